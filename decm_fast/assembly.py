@@ -1,0 +1,162 @@
+"""Element and global operators: stiffness (CSR from COO triplets), load vectors, supports.
+
+The element stiffness is computed once per distinct element mesh; elements that are equal up
+to translation share it. Load vectors are per element, because loads depend on where an
+element sits (edge tractions, body forces given as functions of position).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import kernels as K
+from .mesh import ElementMesh, GridMesh
+from .scene import Scene
+
+log = logging.getLogger(__name__)
+
+
+def constitutive(scene: Scene) -> np.ndarray:
+    """D matrices (n_materials, 3, 3) in the order of ``scene.material_names``."""
+    mats = [scene.materials[n] for n in scene.material_names]
+    E = np.array([m.E for m in mats])
+    nu = np.array([m.nu for m in mats])
+    return K.constitutive_matrices(E, nu, int(scene.analysis.plane_strain))
+
+
+def imposed_strain(scene: Scene, material: np.ndarray) -> np.ndarray:
+    """Thermal strain per triangle (M, 3) from the scene's uniform temperature change."""
+    eps0 = np.zeros((len(material), 3))
+    delta = sum(ld.delta for ld in scene.loads if ld.kind == "temperature")
+    if delta:
+        mats = [scene.materials[n] for n in scene.material_names]
+        alpha = np.array([m.alpha for m in mats])
+        # in plane strain the blocked out-of-plane expansion adds nu * alpha * dT in plane
+        factor = np.array([1.0 + m.nu for m in mats]) if scene.analysis.plane_strain else 1.0
+        e = (alpha * factor * delta)[material]
+        eps0[:, 0] = e
+        eps0[:, 1] = e
+    return eps0
+
+
+def stiffness(points, triangles, material, D, thickness, n_nodes=None) -> sp.csr_matrix:
+    """Assemble the P1 (= Cell Method) stiffness: Numba triplets, summed by COO -> CSR."""
+    n = len(points) if n_nodes is None else n_nodes
+    area, B = K.triangle_operators(points, triangles)
+    rows, cols, vals = K.stiffness_triplets(triangles, area, B, material, D, float(thickness))
+    A = sp.coo_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n)).tocsr()
+    A.sum_duplicates()
+    A.sort_indices()
+    return A
+
+
+@dataclass
+class Model:
+    """Everything the solvers need: mesh, materials, element operators, loads, supports."""
+
+    scene: Scene
+    mesh: GridMesh
+    D: np.ndarray
+    element_K: list  # CSR per element (shared between identical meshes)
+    element_f: list  # distributed loads per element, local DOFs
+    point_f: np.ndarray  # (2N,) point loads on global DOFs
+    fixed: np.ndarray  # (2N,) bool: supported global DOFs
+    eps0: np.ndarray  # (M, 3) imposed strain per global triangle
+    n_stiffness: int = 0  # distinct element stiffness matrices computed
+    timings: dict = field(default_factory=dict)
+
+    @property
+    def n_dofs(self) -> int:
+        return 2 * self.mesh.n_nodes
+
+    def global_load(self) -> np.ndarray:
+        """Sum of the element load vectors on the global DOFs, plus the point loads."""
+        gm = self.mesh
+        dofs = np.concatenate([_dofs(ids) for ids in gm.local_to_global])
+        vals = np.concatenate(self.element_f)
+        return np.bincount(dofs, weights=vals, minlength=self.n_dofs) + self.point_f
+
+    def global_stiffness(self) -> sp.csr_matrix:
+        gm = self.mesh
+        return stiffness(gm.points, gm.triangles, gm.tri_material, self.D,
+                         self.scene.analysis.thickness)
+
+
+def _dofs(nodes: np.ndarray) -> np.ndarray:
+    """Interleaved DOFs (2n, 2n + 1) of the given nodes."""
+    return (2 * np.asarray(nodes)[:, None] + np.arange(2)).ravel()
+
+
+def _element_loads(scene: Scene, gm: GridMesh, e: int, m: ElementMesh, eps0_e, D) -> np.ndarray:
+    t = scene.analysis.thickness
+    n = m.n_nodes
+    f = np.zeros(2 * n)
+    weights = None
+    row, col = divmod(e, gm.cols)
+    for ld in scene.loads:
+        if ld.kind == "body":
+            if weights is None:
+                area, _ = K.triangle_operators(m.points, m.triangles)
+                w = K.tributary_weights(m.points, m.triangles, area,
+                                        int(scene.mesh.dual == "voronoi"))
+                weights = K.nodal_tributary_areas(n, m.triangles, w)
+            if callable(ld.value):
+                x = m.points + gm.origins[e]
+                fx, fy = ld.value(x[:, 0], x[:, 1])
+                val = np.column_stack([np.broadcast_to(fx, n), np.broadcast_to(fy, n)])
+            else:
+                val = np.broadcast_to(np.asarray(ld.value), (n, 2))
+            f += (weights[:, None] * val * t).ravel()
+        elif ld.kind == "traction":
+            on_edge = {"bottom": row == gm.rows - 1, "top": row == 0, "left": col == 0,
+                       "right": col == gm.cols - 1}[ld.edge]
+            if not on_edge:
+                continue
+            nodes = m.sides[ld.edge]
+            p = m.points[nodes]
+            L = np.linalg.norm(np.diff(p, axis=0), axis=1)
+            # uniform traction on a P1 edge: half of each segment's force to each end node
+            share = np.zeros(len(nodes))
+            share[:-1] += 0.5 * L
+            share[1:] += 0.5 * L
+            f[_dofs(nodes)] += (share[:, None] * np.asarray(ld.value)[None, :] * t).ravel()
+    if eps0_e.any():
+        area, B = K.triangle_operators(m.points, m.triangles)
+        f += K.thermal_load(n, m.triangles, area, B, m.material, D, np.ascontiguousarray(eps0_e),
+                            float(t))
+    return f
+
+
+def build_model(scene: Scene, gm: GridMesh) -> Model:
+    """Element stiffness matrices (one per distinct mesh), load vectors and supports."""
+    D = constitutive(scene)
+    t = scene.analysis.thickness
+    by_key: dict = {}
+    element_K = []
+    for m in gm.elements:
+        if m.key not in by_key:
+            by_key[m.key] = stiffness(m.points, m.triangles, m.material, D, t)
+        element_K.append(by_key[m.key])
+    eps0 = imposed_strain(scene, gm.tri_material)
+    element_f = [_element_loads(scene, gm, e, m, eps0[gm.tri_start[e]:gm.tri_start[e + 1]], D)
+                 for e, m in enumerate(gm.elements)]
+    n = gm.n_nodes
+    point_f = np.zeros(2 * n)
+    for ld in scene.loads:
+        if ld.kind == "point":
+            node = gm.hard_nodes[tuple(ld.at)]
+            point_f[2 * node:2 * node + 2] += ld.force
+    fixed = np.zeros(2 * n, dtype=bool)
+    for sup in scene.supports:
+        nodes = gm.edge_nodes[sup.edge] if sup.edge else np.array([gm.hard_nodes[tuple(sup.point)]])
+        for c in sup.components:
+            fixed[2 * nodes + c] = True
+    return Model(scene=scene, mesh=gm, D=D, element_K=element_K, element_f=element_f,
+                 point_f=point_f, fixed=fixed, eps0=eps0, n_stiffness=len(by_key))
+
+
+__all__ = ["Model", "build_model", "constitutive", "imposed_strain", "stiffness"]

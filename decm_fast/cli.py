@@ -1,0 +1,145 @@
+"""Command line: ``decm run SCENE.toml --out DIR``, ``decm demo``, ``decm check SCENE.toml``.
+
+The CLI owns the terminal: it configures logging, shows progress on a TTY, and prints the
+final table. The library itself only logs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+from . import ConvergenceError, SceneError, SweepPatternError, load_scene, shipped_scene, solve
+
+DEMO_SCENE = "paper_3x3_inclusions"
+EXIT_SCENE, EXIT_CONVERGENCE = 2, 3
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="decm", description="Discrete Element Cell Method solver")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp):
+        sp.add_argument("--method", choices=("decm", "monolithic"), help="override [solver] method")
+        sp.add_argument("--tol", type=float, help="override [solver] tol")
+        sp.add_argument("--max-cycles", type=int, help="override [solver] max_cycles")
+        sp.add_argument("--no-check", action="store_true",
+                        help="skip the monolithic check of a decm solve")
+        sp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
+        sp.add_argument("--quiet", "-q", action="store_true", help="no progress, no log lines")
+        sp.add_argument("--verbose", "-v", action="store_true", help="debug log lines")
+
+    r = sub.add_parser("run", help="solve a scene file and write the results")
+    r.add_argument("scene", help="TOML scene file")
+    r.add_argument("--out", required=True, help="output folder")
+    common(r)
+    d = sub.add_parser("demo", help="the paper's 3x3 array with round stiff inclusions, "
+                       "under the shear point load (Section 3.2)")
+    d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    common(d)
+    c = sub.add_parser("check", help="validate a scene file without solving")
+    c.add_argument("scene")
+    return p
+
+
+class _Progress:
+    """A tqdm bar over the outer cycles when stderr is a terminal, else nothing."""
+
+    def __init__(self, enabled: bool, total: int, tol: float):
+        self.bar = None
+        if enabled and sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+            except ImportError:  # pragma: no cover - tqdm is in the [all] extra
+                return
+            self.bar = tqdm(total=total, desc="stabilisation", unit="cycle", leave=False)
+        self.tol = tol
+
+    def __call__(self, cycle: int, gap: float) -> None:
+        if self.bar is not None:
+            self.bar.update(1)
+            self.bar.set_postfix(gap=f"{gap:.2e}", tol=f"{self.tol:.0e}")
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _table(result, out: Path) -> str:
+    s = result.summary()
+    t = s["timings"]
+    rows = [("scene", s["scene"]), ("method", s["method"]), ("DOFs", f"{s['dofs']:,}"),
+            ("elements", f"{s['elements']} ({s['distinct_meshes']} distinct meshes, "
+                         f"{s['factorizations']} factorizations, {s['factorization_backend']})"),
+            ("umax", f"{s['umax']:.6e} m")]
+    if result.history is not None:
+        inner = result.history.inner_counts
+        rows += [("outer cycles", str(s["iterations"])),
+                 ("inner cycles", f"first {inner[0]}, last {inner[-1]}"),
+                 ("element solves", f"{s['element_solves']:,}"),
+                 ("final gap", f"{s['max_gap']:.2e} (tol {s['tol']:g})")]
+        if s["reference"]["relative_error"] is not None:
+            rows.append(("vs monolithic", f"{s['reference']['relative_error']:.2e} (relative, "
+                                          "same mesh)"))
+    rows.append(("time", ", ".join(f"{k} {v:.2f} s" for k, v in t.items())))
+    rows.append(("written", str(out)))
+    w = max(len(k) for k, _ in rows)
+    return "\n".join(f"  {k:<{w}}  {v}" for k, v in rows)
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    level = logging.WARNING if getattr(args, "quiet", False) else (
+        logging.DEBUG if getattr(args, "verbose", False) else logging.INFO)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s",
+                        stream=sys.stderr)
+    try:
+        if args.command == "check":
+            scene = load_scene(args.scene)
+            print(f"{args.scene}: valid ({scene.grid.rows} x {scene.grid.cols} elements, "
+                  f"{len(scene.materials)} materials, {len(scene.loads)} loads)")
+            return 0
+        path = shipped_scene(DEMO_SCENE) if args.command == "demo" else args.scene
+        scene = load_scene(path)
+        # validate the overrides before any work starts
+        overrides = {"method": args.method, "tol": args.tol, "max_cycles": args.max_cycles,
+                     "check": False if args.no_check else None}
+        from dataclasses import replace
+
+        try:
+            solver = replace(scene.solver, **{k: v for k, v in overrides.items() if v is not None})
+        except SceneError as e:
+            raise e.under("solver") from None
+        scene = replace(scene, solver=solver)
+        out = Path(args.out)
+        bar = _Progress(not args.quiet, scene.solver.max_cycles, scene.solver.tol)
+        t0 = time.perf_counter()
+        try:
+            result = solve(scene, progress=bar)
+        finally:
+            bar.close()
+        result.write(out, figures=False if args.no_figures else None)
+        if not args.quiet:
+            print(f"decm {args.command}: done in {time.perf_counter() - t0:.2f} s")
+            print(_table(result, out))
+        return 0
+    except SceneError as e:
+        print(f"decm: error in scene: {e}", file=sys.stderr)
+        return EXIT_SCENE
+    except (ConvergenceError, SweepPatternError) as e:
+        print(f"decm: {type(e).__name__}: {e}", file=sys.stderr)
+        h = getattr(e, "history", None)
+        if h is not None and h.gaps:
+            print("  outer gaps: " + ", ".join(f"{g:.2e}" for g in h.gaps[-8:]), file=sys.stderr)
+        if h is not None and h.rows:
+            print("  last row stabilisation gaps: "
+                  + ", ".join(f"{g:.2e}" for g in h.rows[-1]["gaps"][-8:]), file=sys.stderr)
+        print("  nothing was written", file=sys.stderr)
+        return EXIT_CONVERGENCE
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

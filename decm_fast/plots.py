@@ -1,0 +1,199 @@
+"""Figures in the style of the paper: discrete colour ranges, deformed shapes with factor k.
+
+- stress maps (Figs. 22-24): one flat colour per triangle (the Cell Method stress is
+  constant on a triangle) from a discrete scale whose two end ranges are wider than the
+  others, so the elastic range keeps its detail while the peaks near point loads and
+  supports stay visible;
+- deformed configuration (Figs. 15-19): thin undeformed element outlines, thick deformed
+  ones, displacements amplified by k;
+- the convergence history of the stabilisation.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+COMPONENTS = {"sxx": (0, r"$\sigma_x$"), "syy": (1, r"$\sigma_y$"), "sxy": (2, r"$\tau_{xy}$")}
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def discrete_levels(values: np.ndarray, n: int = 10) -> np.ndarray:
+    """``n + 1`` range edges over ``values`` whose first and last ranges are the widest.
+
+    The inner ``n - 2`` ranges split the 2nd-98th percentile span evenly; the end ranges take
+    the tails. When the tails are too short for that (nearly uniform fields), the end ranges
+    are made twice as wide as the inner ones.
+    """
+    v = np.asarray(values, dtype=float)
+    lo, hi = float(v.min()), float(v.max())
+    span = hi - lo
+    if span <= 1e-12 * max(abs(lo), abs(hi), 1e-300):
+        pad = max(abs(lo) * 1e-6, 1e-300)
+        return np.linspace(lo - pad, hi + pad, n + 1)
+    n_in = n - 2
+    a, b = np.percentile(v, [2.0, 98.0])
+    d = (b - a) / n_in
+    if not (d > 0 and a - lo > d and hi - b > d):
+        d = span / (n_in + 4)
+        a, b = lo + 2 * d, hi - 2 * d
+    return np.concatenate([[lo], a + d * np.arange(n_in + 1), [hi]])
+
+
+def amplification(result) -> float:
+    """The factor k of the scene, or one that makes the largest displacement 10% of the
+    domain, rounded to one significant digit as the paper's 200, 400, 500."""
+    k = result.scene.output.amplification
+    if k > 0:
+        return k
+    umax = result.umax
+    if umax <= 0:
+        return 1.0
+    raw = 0.1 * max(result.scene.grid.extent) / umax
+    p = 10 ** math.floor(math.log10(raw))
+    return float(max(1, round(raw / p)) * p)
+
+
+def _element_outlines(result, k: float):
+    gm = result.model.mesh
+    xy = result.points + k * result.displacement
+    out = []
+    for ids, m in zip(gm.local_to_global, gm.elements):
+        ring = ids[np.r_[np.arange(m.n_boundary), 0]]
+        out.append((result.points[ring], xy[ring]))
+    return out
+
+
+def _material_edges(result):
+    """Edges between triangles of different materials (the inclusion contours)."""
+    T = result.triangles
+    e = np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]])
+    mat = np.tile(result.material, 3)
+    key = np.sort(e, axis=1)
+    order = np.lexsort((key[:, 1], key[:, 0]))
+    key, mat = key[order], mat[order]
+    same = (key[1:] == key[:-1]).all(1)
+    diff = same & (mat[1:] != mat[:-1])
+    return key[1:][diff]
+
+
+def _frame(ax, result, title):
+    W, H = result.scene.grid.extent
+    ax.set_aspect("equal")
+    ax.set_title(title)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    pad = 0.04 * max(W, H)
+    ax.set_xlim(-pad, W + pad)
+    ax.set_ylim(-pad, H + pad)
+
+
+def stress_map(result, component: str, path, levels: int | None = None) -> None:
+    """Discrete colour map of one stress component on the undeformed mesh."""
+    plt = _pyplot()
+    from matplotlib.colors import BoundaryNorm
+
+    idx, label = COMPONENTS[component]
+    values = result.stress[:, idx]
+    edges = discrete_levels(values, levels or result.scene.output.levels)
+    cmap = plt.get_cmap("jet", len(edges) - 1)
+    norm = BoundaryNorm(edges, cmap.N)
+    W, H = result.scene.grid.extent
+    fig, ax = plt.subplots(figsize=(6.4 * min(2.0, max(0.6, W / H)) + 1.5, 6.0))
+    tp = ax.tripcolor(result.points[:, 0], result.points[:, 1], result.triangles,
+                      facecolors=values, cmap=cmap, norm=norm, shading="flat")
+    for p0, _ in _element_outlines(result, 0.0):
+        ax.plot(p0[:, 0], p0[:, 1], color="k", lw=0.6)
+    cb = fig.colorbar(tp, ax=ax, ticks=edges, spacing="uniform")
+    cb.ax.set_yticklabels([f"{v:.3g}" for v in edges])
+    cb.set_label(f"{label} (Pa)")
+    _frame(ax, result, f"{label}  [{result.scene.name}, {result.method}]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def deformed(result, path, k: float | None = None) -> float:
+    """Thin: undeformed element outlines; thick: deformed ones, displacements times k."""
+    plt = _pyplot()
+    k = amplification(result) if k is None else k
+    W, H = result.scene.grid.extent
+    fig, ax = plt.subplots(figsize=(6.4 * min(2.0, max(0.6, W / H)), 6.0))
+    xy = result.points + k * result.displacement
+    me = _material_edges(result)
+    if len(me):
+        seg = xy[me]
+        ax.plot(seg[:, :, 0].T, seg[:, :, 1].T, color="tab:red", lw=0.8)
+    for p0, p1 in _element_outlines(result, k):
+        ax.plot(p0[:, 0], p0[:, 1], color="0.55", lw=0.6)
+        ax.plot(p1[:, 0], p1[:, 1], color="k", lw=1.8)
+    _frame(ax, result, f"deformed configuration, amplification k = {k:g}")
+    lo = np.minimum(xy.min(0), 0.0)
+    hi = np.maximum(xy.max(0), [W, H])
+    pad = 0.04 * max(W, H)
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return k
+
+
+def convergence(result, path) -> None:
+    """Relative twin-node gap per cycle (outer and inner) against the tolerance."""
+    plt = _pyplot()
+    h = result.history
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax = axes[0]
+    if len(h.gaps) > 1:
+        ax.semilogy(np.arange(1, len(h.gaps) + 1), np.maximum(h.gaps, 1e-300), "o-", ms=3,
+                    label="row level (top-bottom-top)")
+        ax.set_xlabel("outer cycle")
+    else:
+        g = h.rows[0]["gaps"]
+        ax.semilogy(np.arange(1, len(g) + 1), np.maximum(g, 1e-300), "o-", ms=3,
+                    label="element level (left-right-left)")
+        ax.set_xlabel("inner cycle")
+    ax.axhline(h.tol, color="k", ls="--", lw=0.8, label=f"tol = {h.tol:g}")
+    ax.set_ylabel("relative twin-node gap")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    ax = axes[1]
+    inner = [r["inner"] for r in h.rows]
+    ax.plot(np.arange(1, len(inner) + 1), inner, ".-")
+    ax.set_xlabel("row stabilisation (in order)")
+    ax.set_ylabel("inner cycles")
+    ax.set_title(f"{h.element_solves} element solves")
+    ax.grid(True, alpha=0.3)
+    fig.suptitle(f"stabilisation history [{result.scene.name}]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_figures(result, directory) -> list[Path]:
+    """All figures of a run: sxx, syy, sxy maps, the deformed shape and the history."""
+    directory = Path(directory)
+    out = []
+    for comp in COMPONENTS:
+        p = directory / f"{comp}.png"
+        stress_map(result, comp, p)
+        out.append(p)
+    p = directory / "deformed.png"
+    deformed(result, p)
+    out.append(p)
+    if result.history is not None:
+        p = directory / "convergence.png"
+        convergence(result, p)
+        out.append(p)
+    return out

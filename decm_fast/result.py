@@ -1,0 +1,236 @@
+"""Results of a solve: fields on the merged mesh, run information, and the files a run writes.
+
+Stresses, principal stresses and nodal averages are computed on first access only.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from . import kernels as K
+from .assembly import Model
+from .scene import Scene, scene_to_dict
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(eq=False)
+class Result:
+    """The solution of a scene on its merged mesh (twin nodes merged).
+
+    Attributes
+    ----------
+    points, triangles
+        Merged mesh: (N, 2) coordinates and (M, 3) node indices.
+    displacement
+        (N, 2) nodal displacements.
+    stress
+        (M, 3) constant stress per triangle, (sxx, syy, sxy) in Pa.
+    material, material_names
+        (M,) index of each triangle's material into ``material_names``.
+    element
+        (M,) flat discrete-element index ``row * cols + col``.
+    iterations
+        Outer (top-to-bottom-to-top) cycles; 1 for a single row, 0 for ``monolithic``.
+    history
+        The stabilisation history (gaps after every cycle, inner cycle counts), or None.
+    timings
+        Seconds spent in mesh, assemble, factor, solve, and in total.
+    """
+
+    scene: Scene
+    model: Model
+    method: str
+    u: np.ndarray
+    reactions: np.ndarray
+    history: object = None
+    twins: dict | None = None
+    timings: dict = field(default_factory=dict)
+    reference_error: float | None = None
+    factorizations: int = 0
+    sweep_edge: str | None = None
+    backend: str = ""
+
+    # ------------------------------------------------------------------ fields
+    @property
+    def points(self) -> np.ndarray:
+        return self.model.mesh.points
+
+    @property
+    def triangles(self) -> np.ndarray:
+        return self.model.mesh.triangles
+
+    @property
+    def displacement(self) -> np.ndarray:
+        return self.u.reshape(-1, 2)
+
+    @property
+    def material(self) -> np.ndarray:
+        return self.model.mesh.tri_material
+
+    @property
+    def material_names(self) -> tuple[str, ...]:
+        return self.scene.material_names
+
+    @property
+    def element(self) -> np.ndarray:
+        return self.model.mesh.tri_element
+
+    @cached_property
+    def _operators(self):
+        return K.triangle_operators(self.points, self.triangles)
+
+    @cached_property
+    def stress(self) -> np.ndarray:
+        _, B = self._operators
+        return K.triangle_stresses(self.triangles, B, self.material, self.model.D, self.u,
+                                   self.model.eps0)
+
+    @cached_property
+    def principal(self) -> np.ndarray:
+        """(M, 3): s1 >= s2 and the angle of s1 from the x axis (rad)."""
+        return K.principal_stresses(self.stress)
+
+    def nodal_stress(self) -> np.ndarray:
+        """Area-weighted nodal averages (N, 3) of the triangle stresses, for smooth plots."""
+        area, _ = self._operators
+        return K.nodal_average(len(self.points), self.triangles, self.stress, area)
+
+    # ------------------------------------------------------------------ run information
+    @property
+    def iterations(self) -> int:
+        return len(self.history.gaps) if self.history is not None else 0
+
+    @property
+    def converged(self) -> bool:
+        # a solve that did not converge raises ConvergenceError instead of returning
+        return True
+
+    @property
+    def max_gap(self) -> float:
+        """Largest relative twin-node gap left at the end (0 for the monolithic solve)."""
+        if self.history is None:
+            return 0.0
+        last_inner = {r["row"]: r["gap"] for r in self.history.rows}  # latest per view row
+        return float(max([*self.history.gaps[-1:], *last_inner.values()], default=0.0))
+
+    @property
+    def dofs(self) -> int:
+        return self.model.n_dofs
+
+    @property
+    def umax(self) -> float:
+        """Largest nodal displacement magnitude (m)."""
+        return float(np.sqrt((self.displacement**2).sum(1)).max())
+
+    def reaction_resultants(self) -> dict:
+        """Sum of the support reactions on each supported edge or point (N)."""
+        gm = self.model.mesh
+        R = self.reactions.reshape(-1, 2)
+        out = {}
+        for i, sup in enumerate(self.scene.supports):
+            if sup.edge:
+                nodes, name = gm.edge_nodes[sup.edge], sup.edge
+            else:
+                nodes, name = [gm.hard_nodes[tuple(sup.point)]], f"point{i}"
+            out[name] = R[nodes].sum(0).tolist()
+        return out
+
+    def summary(self) -> dict:
+        """The run in numbers, as written to ``summary.json``."""
+        gm = self.model.mesh
+        out = {
+            "scene": self.scene.name,
+            "method": self.method,
+            "converged": self.converged,
+            "iterations": self.iterations,
+            "max_gap": self.max_gap,
+            "tol": self.scene.solver.tol if self.method != "monolithic" else None,
+            "dofs": self.dofs,
+            "nodes": int(len(self.points)),
+            "triangles": int(len(self.triangles)),
+            "elements": gm.rows * gm.cols,
+            "distinct_meshes": gm.n_distinct,
+            "factorizations": self.factorizations,
+            "factorization_backend": self.backend,
+            "umax": self.umax,
+            "reaction_resultants": self.reaction_resultants(),
+            "timings": {k: float(v) for k, v in self.timings.items()},
+        }
+        if self.history is not None:
+            out["reference"] = {"method": "monolithic", "relative_error": self.reference_error}
+            out["sweep_support_edge"] = self.sweep_edge
+            out["element_solves"] = self.history.element_solves
+            out["history"] = {"gaps": self.history.gaps, "force_gaps": self.history.force_gaps,
+                              "inner_counts": self.history.inner_counts}
+        if self.scene.mesh.dual == "voronoi":
+            out["obtuse_triangles"] = gm.obtuse
+        out["scene_definition"] = scene_to_dict(self.scene)
+        return out
+
+    # ------------------------------------------------------------------ files
+    def write(self, directory: str | Path, figures: bool | None = None,
+              vtu: bool | None = None) -> list[Path]:
+        """Write ``result.vtu``, ``summary.json`` and the PNG figures into ``directory``.
+
+        Every file is first written to a temporary folder; only when all of them exist are
+        they moved into place, so a failure leaves ``directory`` as it was.
+        """
+        out = self.scene.output
+        figures = out.figures if figures is None else figures
+        vtu = out.vtu if vtu is None else vtu
+        directory = Path(directory)
+        parent = directory.resolve().parent
+        parent.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=parent))
+        try:
+            (tmp / "summary.json").write_text(json.dumps(self.summary(), indent=2,
+                                                         default=_json_default) + "\n")
+            if vtu:
+                self.write_vtu(tmp / "result.vtu")
+            if figures:
+                from . import plots
+
+                plots.write_figures(self, tmp)
+            directory.mkdir(parents=True, exist_ok=True)
+            written = []
+            for f in sorted(tmp.iterdir()):
+                os.replace(f, directory / f.name)
+                written.append(directory / f.name)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        log.info("wrote %d files to %s", len(written), directory)
+        return written
+
+    def write_vtu(self, path: str | Path) -> None:
+        """ParaView file: point data ``displacement`` (3 components, z = 0, for Warp By
+        Vector), cell data ``stress``, ``principal``, ``material`` and ``element``."""
+        import meshio
+
+        pts = np.column_stack([self.points, np.zeros(len(self.points))])
+        disp = np.column_stack([self.displacement, np.zeros(len(self.points))])
+        mesh = meshio.Mesh(
+            pts, [("triangle", self.triangles)],
+            point_data={"displacement": disp},
+            cell_data={"stress": [self.stress], "principal": [self.principal],
+                       "material": [self.material.astype(np.int32)],
+                       "element": [self.element.astype(np.int32)]},
+        )
+        mesh.write(str(path), file_format="vtu")
+
+
+def _json_default(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    raise TypeError(f"cannot serialise {type(obj).__name__}")

@@ -1,0 +1,94 @@
+"""``solve(scene) -> Result``: mesh, assemble, then the paper's stabilisation or the reference."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from .assembly import build_model
+from .factor import BACKEND
+from .mesh import build_mesh
+from .monolithic import solve_monolithic
+from .result import Result
+from .scene import Scene, SceneError
+from .stabilisation import solve_decm
+
+log = logging.getLogger(__name__)
+
+
+def solve(scene: Scene, method: str | None = None, tol: float | None = None,
+          max_cycles: int | None = None, check: bool | None = None, progress=None) -> Result:
+    """Solve a scene.
+
+    Parameters
+    ----------
+    scene
+        The model, from :func:`decm_fast.load_scene` or built in Python.
+    method, tol, max_cycles, check
+        Override the scene's ``[solver]`` options. ``check`` (decm only) also solves
+        monolithically on the same mesh and stores the relative difference.
+    progress
+        Optional callable ``progress(cycle, gap)``, called after every outer cycle.
+
+    Raises
+    ------
+    SceneError
+        For bad options, before any work.
+    ConvergenceError
+        When the stabilisation diverges or runs out of cycles; it carries the history.
+    SweepPatternError
+        When an element would be unrestrained under the sweep pattern.
+    """
+    changes = {k: v for k, v in (("method", method), ("tol", tol), ("max_cycles", max_cycles),
+                                 ("check", check)) if v is not None}
+    if changes:
+        try:
+            scene = replace(scene, solver=replace(scene.solver, **changes))
+        except SceneError as e:
+            raise e.under("solver") from None
+    opts = scene.solver
+    t0 = time.perf_counter()
+    gm = build_mesh(scene)
+    t1 = time.perf_counter()
+    model = build_model(scene, gm)
+    t2 = time.perf_counter()
+    timings = {"mesh": t1 - t0, "assemble": t2 - t1}
+    history = twins = None
+    reference_error = None
+    sweep_edge = None
+    if opts.method == "monolithic":
+        u, info = solve_monolithic(model)
+        timings["assemble"] += info["timings"]["assemble"]
+        reactions = info["reactions"]
+    else:
+        u, info = solve_decm(model, opts.tol, opts.max_cycles, progress)
+        history, twins, sweep_edge = info["history"], info["twins"], info["sweep_edge"]
+        reactions = _reactions(model, u)
+        if opts.check:
+            tc = time.perf_counter()
+            u_ref, _ = solve_monolithic(model)
+            reference_error = float(np.abs(u - u_ref).max() / max(np.abs(u_ref).max(), 1e-300))
+            timings["check"] = time.perf_counter() - tc
+            log.info("decm vs monolithic on the same mesh: relative difference %.3e",
+                     reference_error)
+    timings["factor"] = info["timings"]["factor"]
+    timings["solve"] = info["timings"]["solve"]
+    timings["total"] = time.perf_counter() - t0 - timings.get("check", 0.0)
+    return Result(
+        scene=scene, model=model, method=opts.method, u=u, reactions=reactions,
+        history=history, twins=twins, timings=timings, reference_error=reference_error,
+        factorizations=info["factorizations"], sweep_edge=sweep_edge, backend=BACKEND)
+
+
+def _reactions(model, u):
+    """Support reactions ``K u - f`` on the fixed DOFs, summed over the elements."""
+    gm = model.mesh
+    r = -model.global_load()
+    for e, ids in enumerate(gm.local_to_global):
+        dofs = (2 * ids[:, None] + np.arange(2)).ravel()
+        r[dofs] += model.element_K[e] @ u[dofs]
+    r[~model.fixed] = 0.0
+    return r

@@ -1,0 +1,228 @@
+"""Cell Method kernels on triangles: constitutive matrices, operators, stiffness, loads, stresses.
+
+On a triangle the Cell Method stiffness equals the P1 (constant strain) stiffness, whatever
+the dual cell (barycentric or Voronoi): the force on a dual cell depends only on the midpoints
+of the two primal edges its boundary joins. The dual changes the tributary areas only.
+
+Degrees of freedom are interleaved: node ``n`` carries ``2n`` (x) and ``2n + 1`` (y). Strains
+use the engineering shear strain, ``[exx, eyy, gxy]``.
+"""
+
+import numpy as np
+from numba import float64, int64, types
+
+from ._jit import jit, prange
+
+_f1 = float64[::1]
+_f2 = float64[:, ::1]
+_f3 = float64[:, :, ::1]
+_i1 = int64[::1]
+_i2 = int64[:, ::1]
+
+
+@jit(_f3(_f1, _f1, int64))
+def constitutive_matrices(E, nu, plane_strain):
+    """Plane-stress (``plane_strain == 0``) or plane-strain D matrices, one per material."""
+    n = E.shape[0]
+    D = np.zeros((n, 3, 3))
+    for m in range(n):
+        if plane_strain:
+            c = E[m] / ((1.0 + nu[m]) * (1.0 - 2.0 * nu[m]))
+            D[m, 0, 0] = c * (1.0 - nu[m])
+            D[m, 1, 1] = c * (1.0 - nu[m])
+            D[m, 0, 1] = c * nu[m]
+            D[m, 1, 0] = c * nu[m]
+            D[m, 2, 2] = c * (1.0 - 2.0 * nu[m]) / 2.0
+        else:
+            c = E[m] / (1.0 - nu[m] * nu[m])
+            D[m, 0, 0] = c
+            D[m, 1, 1] = c
+            D[m, 0, 1] = c * nu[m]
+            D[m, 1, 0] = c * nu[m]
+            D[m, 2, 2] = c * (1.0 - nu[m]) / 2.0
+    return D
+
+
+@jit(types.Tuple((_f1, _f3))(_f2, _i2), parallel=True)
+def triangle_operators(points, triangles):
+    """Signed areas and strain-displacement operators ``B`` (M, 3, 6) of the triangles."""
+    M = triangles.shape[0]
+    area = np.empty(M)
+    B = np.zeros((M, 3, 6))
+    for t in prange(M):
+        i, j, k = triangles[t, 0], triangles[t, 1], triangles[t, 2]
+        xi, yi = points[i, 0], points[i, 1]
+        xj, yj = points[j, 0], points[j, 1]
+        xk, yk = points[k, 0], points[k, 1]
+        two_a = (xj - xi) * (yk - yi) - (xk - xi) * (yj - yi)
+        area[t] = 0.5 * two_a
+        b0, b1, b2 = yj - yk, yk - yi, yi - yj
+        c0, c1, c2 = xk - xj, xi - xk, xj - xi
+        inv = 1.0 / two_a
+        B[t, 0, 0] = b0 * inv
+        B[t, 0, 2] = b1 * inv
+        B[t, 0, 4] = b2 * inv
+        B[t, 1, 1] = c0 * inv
+        B[t, 1, 3] = c1 * inv
+        B[t, 1, 5] = c2 * inv
+        B[t, 2, 0] = c0 * inv
+        B[t, 2, 1] = b0 * inv
+        B[t, 2, 2] = c1 * inv
+        B[t, 2, 3] = b1 * inv
+        B[t, 2, 4] = c2 * inv
+        B[t, 2, 5] = b2 * inv
+    return area, B
+
+
+@jit(types.Tuple((_i1, _i1, _f1))(_i2, _f1, _f3, _i1, _f3, float64), parallel=True)
+def stiffness_triplets(triangles, area, B, material, D, thickness):
+    """COO triplets of ``t A B^T D B`` for every triangle; triangle ``t`` owns slots 36t..36t+35.
+
+    Each thread writes only its own slots; the duplicates are summed by the COO to CSR
+    conversion, so the matrix does not depend on the number of threads.
+    """
+    M = triangles.shape[0]
+    rows = np.empty(36 * M, dtype=np.int64)
+    cols = np.empty(36 * M, dtype=np.int64)
+    vals = np.empty(36 * M)
+    for t in prange(M):
+        Dm = D[material[t]]
+        dofs = np.empty(6, dtype=np.int64)
+        for a in range(3):
+            dofs[2 * a] = 2 * triangles[t, a]
+            dofs[2 * a + 1] = 2 * triangles[t, a] + 1
+        DB = np.zeros((3, 6))
+        for k in range(3):
+            for b in range(6):
+                s = 0.0
+                for m in range(3):
+                    s += Dm[k, m] * B[t, m, b]
+                DB[k, b] = s
+        w = thickness * area[t]
+        base = 36 * t
+        for a in range(6):
+            for b in range(6):
+                s = 0.0
+                for k in range(3):
+                    s += B[t, k, a] * DB[k, b]
+                rows[base + 6 * a + b] = dofs[a]
+                cols[base + 6 * a + b] = dofs[b]
+                vals[base + 6 * a + b] = w * s
+    return rows, cols, vals
+
+
+@jit(_f2(_f2, _i2, _f1, int64), parallel=True)
+def tributary_weights(points, triangles, area, voronoi):
+    """Share of each triangle's area given to each of its vertices' dual cells (M, 3).
+
+    Barycentric dual: A/3 each. Voronoi dual: ``(|e_ij|^2 cot(theta_k) + |e_ik|^2 cot(theta_j))/8``,
+    which is negative at the two vertices next to an obtuse angle.
+    """
+    M = triangles.shape[0]
+    w = np.empty((M, 3))
+    for t in prange(M):
+        if not voronoi:
+            w[t, 0] = area[t] / 3.0
+            w[t, 1] = area[t] / 3.0
+            w[t, 2] = area[t] / 3.0
+            continue
+        two_a = 2.0 * area[t]
+        for a in range(3):
+            i = triangles[t, a]
+            j = triangles[t, (a + 1) % 3]
+            k = triangles[t, (a + 2) % 3]
+            # cot of the angle at k (opposite edge ij) and at j (opposite edge ik)
+            cot_k = ((points[i, 0] - points[k, 0]) * (points[j, 0] - points[k, 0])
+                     + (points[i, 1] - points[k, 1]) * (points[j, 1] - points[k, 1])) / two_a
+            cot_j = ((points[i, 0] - points[j, 0]) * (points[k, 0] - points[j, 0])
+                     + (points[i, 1] - points[j, 1]) * (points[k, 1] - points[j, 1])) / two_a
+            lij = (points[i, 0] - points[j, 0]) ** 2 + (points[i, 1] - points[j, 1]) ** 2
+            lik = (points[i, 0] - points[k, 0]) ** 2 + (points[i, 1] - points[k, 1]) ** 2
+            w[t, a] = (lij * cot_k + lik * cot_j) / 8.0
+    return w
+
+
+@jit(_f1(int64, _i2, _f2))
+def nodal_tributary_areas(n_nodes, triangles, weights):
+    """Area of each node's dual cell: the sum of its triangles' shares (serial scatter)."""
+    A = np.zeros(n_nodes)
+    for t in range(triangles.shape[0]):
+        for a in range(3):
+            A[triangles[t, a]] += weights[t, a]
+    return A
+
+
+@jit(_f1(int64, _i2, _f1, _f3, _i1, _f3, _f2, float64))
+def thermal_load(n_nodes, triangles, area, B, material, D, eps0, thickness):
+    """Nodal forces ``t A B^T D eps0`` of an imposed (thermal) strain, summed per node."""
+    f = np.zeros(2 * n_nodes)
+    for t in range(triangles.shape[0]):
+        Dm = D[material[t]]
+        s0 = np.zeros(3)
+        for k in range(3):
+            for m in range(3):
+                s0[k] += Dm[k, m] * eps0[t, m]
+        w = thickness * area[t]
+        for a in range(3):
+            n = triangles[t, a]
+            for c in range(2):
+                s = 0.0
+                for k in range(3):
+                    s += B[t, k, 2 * a + c] * s0[k]
+                f[2 * n + c] += w * s
+    return f
+
+
+@jit(_f2(_i2, _f3, _i1, _f3, _f1, _f2), parallel=True)
+def triangle_stresses(triangles, B, material, D, u, eps0):
+    """Constant stress ``D (B u - eps0)`` of each triangle, as (sxx, syy, sxy)."""
+    M = triangles.shape[0]
+    S = np.empty((M, 3))
+    for t in prange(M):
+        e = np.zeros(3)
+        for a in range(3):
+            n = triangles[t, a]
+            for c in range(2):
+                ua = u[2 * n + c]
+                for k in range(3):
+                    e[k] += B[t, k, 2 * a + c] * ua
+        for k in range(3):
+            e[k] -= eps0[t, k]
+        Dm = D[material[t]]
+        for k in range(3):
+            S[t, k] = Dm[k, 0] * e[0] + Dm[k, 1] * e[1] + Dm[k, 2] * e[2]
+    return S
+
+
+@jit(_f2(_f2), parallel=True)
+def principal_stresses(stress):
+    """Principal stresses ``s1 >= s2`` and the angle of s1 from the x axis (rad, in (-pi/2, pi/2])."""
+    M = stress.shape[0]
+    P = np.empty((M, 3))
+    for t in prange(M):
+        sxx, syy, sxy = stress[t, 0], stress[t, 1], stress[t, 2]
+        c = 0.5 * (sxx + syy)
+        r = np.sqrt((0.5 * (sxx - syy)) ** 2 + sxy * sxy)
+        P[t, 0] = c + r
+        P[t, 1] = c - r
+        P[t, 2] = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    return P
+
+
+@jit(_f2(int64, _i2, _f2, _f1))
+def nodal_average(n_nodes, triangles, values, weights):
+    """Weighted average at the nodes of per-triangle values (serial scatter, for plots)."""
+    k = values.shape[1]
+    acc = np.zeros((n_nodes, k))
+    wsum = np.zeros(n_nodes)
+    for t in range(triangles.shape[0]):
+        for a in range(3):
+            n = triangles[t, a]
+            wsum[n] += weights[t]
+            for c in range(k):
+                acc[n, c] += weights[t] * values[t, c]
+    for n in range(n_nodes):
+        if wsum[n] != 0.0:
+            for c in range(k):
+                acc[n, c] /= wsum[n]
+    return acc

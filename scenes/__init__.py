@@ -1,0 +1,1 @@
+"""The scenes shipped with decm_fast (TOML files), installed as ``decm_fast.scenes``."""
