@@ -152,7 +152,7 @@ class _ElementGeometry:
                 continue
             poly = inc.contour(scene.mesh.inclusion_size)
             # put vertices within round-off of a side exactly on it
-            for k, (axis, val) in enumerate(((1, 0.0), (0, self.w), (1, self.h), (0, 0.0))):
+            for axis, val in ((1, 0.0), (0, self.w), (1, self.h), (0, 0.0)):
                 near = np.abs(poly[:, axis] - val) <= self.tol
                 poly[near, axis] = val
             self.contours.append(poly)

@@ -499,15 +499,18 @@ class Load:
 class SolverOptions:
     """How to solve: ``method`` ``"decm"`` (the paper's stabilisation) or ``"monolithic"``.
 
-    ``tol`` is the relative twin-node displacement gap that ends both stabilisation loops;
-    ``max_cycles`` bounds each loop. ``check`` also solves monolithically and reports the
-    difference (only for ``decm``).
+    ``tol`` is the relative twin-node displacement gap that ends the outer (row-level)
+    loop, ``inner_tol`` the one that ends each row stabilisation (default ``tol / 10``: the
+    inner loops must be tighter than the outer one, or their residue becomes a floor the
+    outer gap cannot get under). ``max_cycles`` bounds each loop. ``check`` also solves
+    monolithically and reports the difference (only for ``decm``).
     """
 
     method: str = "decm"
     tol: float = 1e-8
     max_cycles: int = 1000
     check: bool = True
+    inner_tol: float | None = None
 
     def __post_init__(self):
         _choice("method", self.method, METHODS)
@@ -515,6 +518,11 @@ class SolverOptions:
         if tol >= 1.0:
             raise SceneError("tol", self.tol, "must be less than 1 (it is a relative gap)")
         object.__setattr__(self, "tol", tol)
+        if self.inner_tol is not None:
+            inner = _number("inner_tol", self.inner_tol, positive=True)
+            if inner > tol:
+                raise SceneError("inner_tol", self.inner_tol, f"must not exceed tol = {tol:g}")
+            object.__setattr__(self, "inner_tol", inner)
         object.__setattr__(self, "max_cycles", _integer("max_cycles", self.max_cycles,
                                                         positive=True))
         if not isinstance(self.check, bool):
@@ -578,6 +586,12 @@ class Scene:
             if (ov.rows is None or row in ov.rows) and (ov.cols is None or col in ov.cols):
                 name = ov.material
         return name
+
+    @property
+    def inner_tol(self) -> float:
+        """The row stabilisation tolerance: ``solver.inner_tol``, or ``solver.tol / 10``."""
+        s = self.solver
+        return s.inner_tol if s.inner_tol is not None else s.tol / 10
 
     def with_solver(self, **changes) -> Scene:
         """A copy with some solver options changed (validated)."""
@@ -785,7 +799,8 @@ def _self_intersects(p: np.ndarray) -> bool:
     a0, a1 = p, np.roll(p, -1, axis=0)
     X = _segments_cross(a0, a1, a0, a1)
     idx = np.arange(n)
-    near = (np.abs(idx[:, None] - idx[None, :]) <= 1) | (np.abs(idx[:, None] - idx[None, :]) == n - 1)
+    step = np.abs(idx[:, None] - idx[None, :])
+    near = (step <= 1) | (step == n - 1)  # neighbouring edges share a vertex
     return bool((X & ~near).any())
 
 

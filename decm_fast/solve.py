@@ -64,7 +64,7 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         timings["assemble"] += info["timings"]["assemble"]
         reactions = info["reactions"]
     else:
-        u, info = solve_decm(model, opts.tol, opts.max_cycles, progress)
+        u, info = solve_decm(model, opts.tol, scene.inner_tol, opts.max_cycles, progress)
         history, twins, sweep_edge = info["history"], info["twins"], info["sweep_edge"]
         reactions = _reactions(model, u)
         if opts.check:

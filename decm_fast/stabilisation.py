@@ -113,6 +113,7 @@ class History:
     """What the stabilisation did: the gap after every cycle, at both levels."""
 
     tol: float
+    inner_tol: float
     gaps: list = field(default_factory=list)  # relative row-level gap after each outer cycle
     force_gaps: list = field(default_factory=list)  # relative force mismatch, downward pass
     rows: list = field(default_factory=list)  # one dict per row stabilisation
@@ -127,7 +128,8 @@ class History:
         return [out[k] for k in sorted(out)]
 
     def as_dict(self) -> dict:
-        return {"tol": self.tol, "gaps": self.gaps, "force_gaps": self.force_gaps,
+        return {"tol": self.tol, "inner_tol": self.inner_tol, "gaps": self.gaps,
+                "force_gaps": self.force_gaps,
                 "inner_counts": self.inner_counts, "rows": self.rows,
                 "element_solves": self.element_solves}
 
@@ -293,10 +295,10 @@ class Stabilisation:
             record["gaps"].append(rel)
             abs_gaps.append(gap)
             self._guard(abs_gaps, f"row stabilisation (view row {i}, outer cycle {cycle})")
-            if rel < self.tol:
+            if rel < self.inner_tol:
                 return
         raise ConvergenceError(
-            f"the row stabilisation of view row {i} did not reach tol = {self.tol:g} in "
+            f"the row stabilisation of view row {i} did not reach tol = {self.inner_tol:g} in "
             f"{self.max_cycles} cycles (gap {record['gap']:.3g})", self.history, "max_cycles")
 
     def _guard(self, abs_gaps, where):
@@ -315,9 +317,10 @@ class Stabilisation:
                 "material reaches the element sides.", self.history, "diverged")
 
     # ---------------------------------------------------------------- the outer cycles
-    def run(self, tol: float, max_cycles: int, progress=None) -> History:
-        self.tol, self.max_cycles = tol, max_cycles
-        self.history = History(tol=tol)
+    def run(self, tol: float, inner_tol: float, max_cycles: int, progress=None) -> History:
+        """Outer cycles until the row-level gap is below ``tol``; rows to ``inner_tol``."""
+        self.tol, self.inner_tol, self.max_cycles = tol, inner_tol, max_cycles
+        self.history = History(tol=tol, inner_tol=self.inner_tol)
         nI = self.layout.n_rows
         dirty = [True] * nI
         abs_gaps = []
@@ -397,13 +400,14 @@ class Stabilisation:
         return out
 
 
-def solve_decm(model: Model, tol: float, max_cycles: int, progress=None) -> tuple[np.ndarray, dict]:
+def solve_decm(model: Model, tol: float, inner_tol: float, max_cycles: int,
+               progress=None) -> tuple[np.ndarray, dict]:
     """Run the paper's stabilisation on ``model``; return displacements and run information."""
     edge = primary_support_edge(model.scene)
     layout = SweepLayout(model.mesh.rows, model.mesh.cols, edge)
     stab = Stabilisation(model, layout)
     t0 = time.perf_counter()
-    history = stab.run(tol, max_cycles, progress)
+    history = stab.run(tol, inner_tol, max_cycles, progress)
     t1 = time.perf_counter()
     u = stab.displacement()
     if not np.isfinite(u).all():  # pragma: no cover - guarded per cycle

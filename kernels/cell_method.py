@@ -196,7 +196,7 @@ def triangle_stresses(triangles, B, material, D, u, eps0):
 
 @jit(_f2(_f2), parallel=True)
 def principal_stresses(stress):
-    """Principal stresses ``s1 >= s2`` and the angle of s1 from the x axis (rad, in (-pi/2, pi/2])."""
+    """Principal stresses ``s1 >= s2`` and the angle of s1 from the x axis (rad, -pi/2..pi/2)."""
     M = stress.shape[0]
     P = np.empty((M, 3))
     for t in prange(M):
