@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import triangle as tr
 
-from .scene import VOID, Scene, _distance_to_segments
+from .scene import VOID, Scene, _distance_to_segments, interior_point
 
 log = logging.getLogger(__name__)
 
@@ -106,6 +106,9 @@ def _side_params(length, fixed, hfun_list, n_sample=64):
     for a, b in zip(knots[:-1], knots[1:]):
         s = np.linspace(a, b, n_sample)
         h = np.min([f(s) for f in hfun_list], axis=0)
+        # Round to 9 digits: the two neighbours of a side compute their sizes from their own
+        # contours, and round-off must not make translated copies of an element differ.
+        h = _round_sig(h, 9)
         inv = 1.0 / h
         cum = np.concatenate([[0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(s))])
         n = max(1, int(round(cum[-1])))
@@ -115,15 +118,10 @@ def _side_params(length, fixed, hfun_list, n_sample=64):
     return np.concatenate(out)
 
 
-def _interior_point(poly):
-    """A point strictly inside a simple polygon: the centroid of its largest triangle."""
-    n = len(poly)
-    seg = np.column_stack([np.arange(n), (np.arange(n) + 1) % n])
-    t = tr.triangulate({"vertices": poly, "segments": seg}, "pQ")
-    p = t["vertices"][t["triangles"]]
-    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
-    return p[np.argmax(area)].mean(axis=0)
+def _round_sig(x, digits):
+    e = np.floor(np.log10(np.abs(x)))
+    f = 10.0 ** (digits - 1 - e)
+    return np.round(x * f) / f
 
 
 def _on_side(pts, w, h, tol):
@@ -228,7 +226,7 @@ def _mesh_element(geo: _ElementGeometry, params: dict, mopt, cache: dict) -> Ele
         s0, s1 = np.where(on, side, -1), np.roll(np.where(on, side, -1), -1)
         along = (s0 >= 0) & (s0 == s1)
         segments.append(seg[~along])
-        inner = _interior_point(poly)
+        inner = interior_point(poly)
         if mat < 0:
             holes.append(inner)
         else:

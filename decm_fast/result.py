@@ -133,16 +133,26 @@ class Result:
         return float(np.sqrt((self.displacement**2).sum(1)).max())
 
     def reaction_resultants(self) -> dict:
-        """Sum of the support reactions on each supported edge or point (N)."""
+        """Sum of the support reactions of each support (N), keyed by edge or ``pointK``.
+
+        A DOF fixed by several supports counts for the first one listed only, so the
+        resultants add up to the total reaction.
+        """
         gm = self.model.mesh
-        R = self.reactions.reshape(-1, 2)
+        claimed = np.zeros(self.model.n_dofs, dtype=bool)
         out = {}
         for i, sup in enumerate(self.scene.supports):
             if sup.edge:
                 nodes, name = gm.edge_nodes[sup.edge], sup.edge
             else:
-                nodes, name = [gm.hard_nodes[tuple(sup.point)]], f"point{i}"
-            out[name] = R[nodes].sum(0).tolist()
+                nodes, name = np.array([gm.hard_nodes[tuple(sup.point)]]), f"point{i}"
+            total = [0.0, 0.0]
+            for c in sup.components:
+                dofs = 2 * nodes + c
+                dofs = dofs[~claimed[dofs]]
+                claimed[dofs] = True
+                total[c] = float(self.reactions[dofs].sum())
+            out[name] = total
         return out
 
     def summary(self) -> dict:

@@ -47,6 +47,9 @@ VOID = "void"
 METHODS = ("decm", "monolithic")
 # A scene that would create more nodes than this is refused before meshing.
 MAX_NODES = 20_000_000
+MAX_ELEMENTS = 1_000_000
+# Contour vertices per inclusion; more means inclusion_size is far too small for the shape.
+MAX_CONTOUR = 200_000
 
 
 class SceneError(ValueError):
@@ -65,15 +68,33 @@ class SceneError(ValueError):
         return SceneError(key, self.value, self.message)
 
 
+class _Missing:
+    def __repr__(self):
+        return "(missing)"
+
+
+MISSING_VALUE = _Missing()
+
+
+def _plain(value: Any) -> Any:
+    """Dataclasses to dicts, tuples to lists, numpy scalars to numbers: what TOML shows."""
+    if hasattr(value, "__dataclass_fields__"):
+        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)
+                if getattr(value, f.name) is not None}
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
 def _show(value: Any) -> str:
-    if callable(value):
+    if callable(value) and not hasattr(value, "__dataclass_fields__"):
         return "<function>"
-    if isinstance(value, str):
-        return repr(value)
-    if isinstance(value, tuple):
-        value = list(value)
-    text = repr(value)
-    return text if len(text) <= 120 else text[:117] + "..."
+    text = repr(_plain(value))
+    return text if len(text) <= 160 else text[:157] + "..."
 
 
 # ---------------------------------------------------------------------------------------------
@@ -179,6 +200,12 @@ class Grid:
     def __post_init__(self):
         rows = _integer("rows", self.rows, positive=True)
         cols = _integer("cols", self.cols, positive=True)
+        for name, n in (("rows", rows), ("cols", cols)):
+            if n > MAX_ELEMENTS:
+                raise SceneError(name, n, f"is more than {MAX_ELEMENTS:,} elements")
+        if rows * cols > MAX_ELEMENTS:
+            raise SceneError("rows", rows, f"rows x cols = {rows * cols:,} elements is more than "
+                             f"{MAX_ELEMENTS:,}")
         if self.size is not None:
             if self.widths is not None or self.heights is not None:
                 raise SceneError("size", self.size, "give either size or widths/heights, not both")
@@ -188,7 +215,7 @@ class Grid:
         else:
             if self.widths is None or self.heights is None:
                 missing = "widths" if self.widths is None else "heights"
-                raise SceneError(missing, None, "give size, or both widths and heights")
+                raise SceneError(missing, MISSING_VALUE, "give size, or both widths and heights")
             widths = _positive_list("widths", self.widths)
             heights = _positive_list("heights", self.heights)
             if len(widths) != cols:
@@ -295,8 +322,12 @@ class ElementOverride:
         _string("material", self.material)
         for name in ("rows", "cols"):
             v = getattr(self, name)
-            if v is not None:
-                object.__setattr__(self, name, tuple(v) if not isinstance(v, tuple) else v)
+            if v is None:
+                continue
+            if isinstance(v, (str, bytes, dict)) or not hasattr(v, "__len__") or len(v) == 0 \
+                    or any(isinstance(i, bool) or not isinstance(i, (int, np.integer)) for i in v):
+                raise SceneError(name, v, "must be a non-empty list of integer indices")
+            object.__setattr__(self, name, tuple(int(i) for i in v))
 
 
 @dataclass(frozen=True)
@@ -342,30 +373,36 @@ class Inclusion:
             raise SceneError("angle", self.angle, f"is not used by shape = {self.shape!r}")
         if self.shape in ("circle", "ellipse"):
             if self.center is None:
-                raise SceneError("center", None, f"is required for shape = {self.shape!r}")
+                raise SceneError("center", MISSING_VALUE, f"is required for shape = {self.shape!r}")
             object.__setattr__(self, "center", _vector("center", self.center))
         if self.shape == "circle":
             if self.radius is None:
-                raise SceneError("radius", None, "is required for shape = 'circle'")
+                raise SceneError("radius", MISSING_VALUE, "is required for shape = 'circle'")
             object.__setattr__(self, "radius", _number("radius", self.radius, positive=True))
         elif self.shape == "ellipse":
             if self.semi_axes is None:
-                raise SceneError("semi_axes", None, "is required for shape = 'ellipse'")
+                raise SceneError("semi_axes", MISSING_VALUE, "is required for shape = 'ellipse'")
             object.__setattr__(self, "semi_axes",
                                _vector("semi_axes", self.semi_axes, positive=True))
             object.__setattr__(self, "angle", _number("angle", self.angle))
         else:
             v = self.vertices
             if v is None:
-                raise SceneError("vertices", None, "is required for shape = 'polygon'")
+                raise SceneError("vertices", MISSING_VALUE, "is required for shape = 'polygon'")
             if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) < 3:
                 raise SceneError("vertices", v, "must be a list of at least 3 [x, y] points")
             pts = tuple(_vector("vertices", p) for p in v)
             arr = np.asarray(pts)
-            if abs(_signed_area(arr)) <= 1e-12 * np.ptp(arr, axis=0).max() ** 2:
-                raise SceneError("vertices", [list(p) for p in pts], "polygon has zero area")
+            ext = float(np.ptp(arr, axis=0).max())
+            for a in range(len(arr)):
+                close = np.flatnonzero(np.abs(arr[a + 1:] - arr[a]).max(axis=1) <= 1e-12 * ext)
+                if len(close):
+                    raise SceneError("vertices", pts, f"vertex {list(pts[a])} is repeated "
+                                     f"(positions {a} and {a + 1 + int(close[0])})")
             if _self_intersects(arr):
-                raise SceneError("vertices", [list(p) for p in pts], "polygon intersects itself")
+                raise SceneError("vertices", pts, "polygon intersects itself")
+            if abs(_signed_area(arr)) <= 1e-12 * ext**2:
+                raise SceneError("vertices", pts, "polygon has zero area")
             object.__setattr__(self, "vertices", pts)
         e = self.elements
         if isinstance(e, str):
@@ -378,11 +415,24 @@ class Inclusion:
             for p in e:
                 if isinstance(p, (str, bytes)) or not hasattr(p, "__len__") or len(p) != 2:
                     raise SceneError("elements", e, "must be 'all' or a list of [row, col]")
-                pairs.append((_integer("elements", p[0]), _integer("elements", p[1])))
+                try:
+                    pairs.append((_integer("elements", p[0]), _integer("elements", p[1])))
+                except SceneError:
+                    raise SceneError("elements", p, "each entry must be [row, col] with "
+                                     "integer indices") from None
             object.__setattr__(self, "elements", tuple(pairs))
 
     def applies_to(self, row: int, col: int) -> bool:
         return self.elements == "all" or (row, col) in self.elements
+
+    def perimeter(self) -> float:
+        """Length of the contour (Ramanujan's approximation for ellipses; exact for circles)."""
+        if self.shape == "polygon":
+            p = np.asarray(self.vertices, dtype=float)
+            return float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
+        a, b = (self.radius, self.radius) if self.shape == "circle" else self.semi_axes
+        h = ((a - b) / (a + b)) ** 2
+        return math.pi * (a + b) * (1 + 3 * h / (10 + math.sqrt(4 - 3 * h)))
 
     def contour(self, target: float) -> np.ndarray:
         """Counter-clockwise polygon (n, 2) approximating the contour with edges of ``target``.
@@ -400,14 +450,8 @@ class Inclusion:
                 s = np.arange(n)[:, None] / n
                 out.append(a + s * (b - a))
             return np.concatenate(out)
-        if self.shape == "circle":
-            a = b = self.radius
-        else:
-            a, b = self.semi_axes
-        # Ramanujan's perimeter approximation is exact for circles.
-        h = ((a - b) / (a + b)) ** 2
-        perimeter = math.pi * (a + b) * (1 + 3 * h / (10 + math.sqrt(4 - 3 * h)))
-        n = max(16, 4 * int(math.ceil(perimeter / target / 4 - 1e-9)))
+        a, b = (self.radius, self.radius) if self.shape == "circle" else self.semi_axes
+        n = max(16, 4 * int(math.ceil(self.perimeter() / target / 4 - 1e-9)))
         t = 2 * math.pi * np.arange(n) / n
         cos_t, sin_t = np.cos(t), np.sin(t)
         # exact values at the quarter points, so that tangency with a side is exact
@@ -479,7 +523,7 @@ class Load:
         for name in ("at", "force", "edge", "value", "delta"):
             v = getattr(self, name)
             if name in used and v is None:
-                raise SceneError(name, None, f"is required for kind = {self.kind!r}")
+                raise SceneError(name, MISSING_VALUE, f"is required for kind = {self.kind!r}")
             if name not in used and v is not None:
                 raise SceneError(name, v, f"is not used by kind = {self.kind!r}")
         if self.kind == "point":
@@ -640,6 +684,20 @@ def _check_scene(s: Scene) -> None:
         _index_list(f"{key}.rows", ov.rows, g.rows)
         _index_list(f"{key}.cols", ov.cols, g.cols)
 
+    # sizes first: the geometric checks below build contours
+    matrix_nodes, contour_nodes = _node_estimate(s)
+    if matrix_nodes + contour_nodes > MAX_NODES:
+        key = "size" if matrix_nodes >= contour_nodes else "inclusion_size"
+        raise SceneError(f"mesh.{key}", getattr(s.mesh, key), f"would create about "
+                         f"{matrix_nodes + contour_nodes:.3g} nodes (limit {MAX_NODES:.0e}); "
+                         "use a larger size")
+    for i, inc in enumerate(s.inclusions):
+        n = inc.perimeter() / s.mesh.inclusion_size
+        if n > MAX_CONTOUR:
+            raise SceneError("mesh.inclusion_size", s.mesh.inclusion_size,
+                             f"would put about {n:.3g} points on the contour of inclusions[{i}] "
+                             f"(limit {MAX_CONTOUR:,}); use a larger size")
+
     per_element: dict[tuple[int, int], list[int]] = {}
     for i, inc in enumerate(s.inclusions):
         key = f"inclusions[{i}]"
@@ -650,15 +708,19 @@ def _check_scene(s: Scene) -> None:
             targets = list(inc.elements)
             for r, c in targets:
                 if not (0 <= r < g.rows and 0 <= c < g.cols):
-                    raise SceneError(f"{key}.elements", [list(p) for p in inc.elements],
+                    raise SceneError(f"{key}.elements", inc.elements,
                                      f"element [{r}, {c}] is outside the {g.rows} x {g.cols} grid")
-        poly = inc.contour(min(s.mesh.inclusion_size, _inclusion_extent(inc) / 8))
+        lo, hi = _bounding_box(inc)
         for r, c in targets:
             w, h = g.widths[c], g.heights[r]
             et = 1e-9 * max(w, h)
-            if (poly[:, 0].min() < -et or poly[:, 1].min() < -et or poly[:, 0].max() > w + et
-                    or poly[:, 1].max() > h + et):
-                what = "center" if inc.center is not None else "vertices"
+            if lo[0] < -et or lo[1] < -et or hi[0] > w + et or hi[1] > h + et:
+                if inc.shape == "polygon":
+                    what = "vertices"
+                else:
+                    inside = -et <= inc.center[0] <= w + et and -et <= inc.center[1] <= h + et
+                    what = ("radius" if inc.shape == "circle" else "semi_axes") if inside \
+                        else "center"
                 raise SceneError(f"{key}.{what}", getattr(inc, what),
                                  f"the inclusion leaves element [{r}, {c}] "
                                  f"(size {w:g} x {h:g}; coordinates are element-local)")
@@ -667,9 +729,7 @@ def _check_scene(s: Scene) -> None:
         for a in range(len(idx)):
             for b in range(a + 1, len(idx)):
                 ia, ib = s.inclusions[idx[a]], s.inclusions[idx[b]]
-                pa = ia.contour(s.mesh.inclusion_size)
-                pb = ib.contour(s.mesh.inclusion_size)
-                if _polygons_overlap(pa, pb):
+                if _inclusions_overlap(ia, ib, s.mesh.inclusion_size):
                     raise SceneError(f"inclusions[{idx[b]}]", _inclusion_summary(ib),
                                      f"overlaps inclusions[{idx[a]}] in element [{r}, {c}]")
     if not s.supports:
@@ -686,24 +746,60 @@ def _check_scene(s: Scene) -> None:
             for p in (a, b, 0.5 * (a + b)):
                 fixed_pts.append((p, sup.components))
     _check_rigid_modes(fixed_pts, s.supports)
-    n_temp = 0
+    first_temperature = None
     for i, ld in enumerate(s.loads):
         key = f"loads[{i}]"
         if ld.kind == "point":
             _check_inside(f"{key}.at", ld.at, W, H, tol)
             _check_not_in_void(s, f"{key}.at", ld.at)
         if ld.kind == "temperature":
-            n_temp += 1
+            if first_temperature is not None:
+                raise SceneError(f"{key}.kind", ld.kind, f"a second temperature load (the first "
+                                 f"is loads[{first_temperature}]); the change is uniform, give "
+                                 "one")
+            first_temperature = i
             if all(m.alpha == 0.0 for m in s.materials.values()):
                 raise SceneError(f"{key}.delta", ld.delta, "no material has a thermal expansion "
                                  "coefficient alpha, so this load would do nothing")
-    if n_temp > 1:
-        raise SceneError("loads", f"{n_temp} temperature loads", "give at most one temperature "
-                         "load (the change is uniform)")
-    estimate = _node_estimate(s)
-    if estimate > MAX_NODES:
-        raise SceneError("mesh.size", s.mesh.size, f"would create about {estimate:.3g} nodes "
-                         f"(limit {MAX_NODES:.0e}); use a larger size")
+
+
+def _bounding_box(inc: Inclusion) -> tuple[np.ndarray, np.ndarray]:
+    """Exact bounding box of the inclusion's shape (element coordinates)."""
+    if inc.shape == "polygon":
+        v = np.asarray(inc.vertices)
+        return v.min(axis=0), v.max(axis=0)
+    c = np.asarray(inc.center)
+    if inc.shape == "circle":
+        return c - inc.radius, c + inc.radius
+    a, b = inc.semi_axes
+    phi = math.radians(inc.angle)
+    half = np.array([math.hypot(a * math.cos(phi), b * math.sin(phi)),
+                     math.hypot(a * math.sin(phi), b * math.cos(phi))])
+    return c - half, c + half
+
+
+def _inclusions_overlap(ia: Inclusion, ib: Inclusion, target: float) -> bool:
+    """Whether two inclusions share area (touching at points or along edges is allowed)."""
+    pa, pb = ia.contour(target), ib.contour(target)
+    if _polygons_overlap(pa, pb):
+        return True
+    # coincident contours neither cross nor have vertices strictly inside: test interiors
+    qa, qb = interior_point(pa), interior_point(pb)
+    return bool(_points_in_polygon(qa[None], pb, strict=True)[0]
+                or _points_in_polygon(qb[None], pa, strict=True)[0])
+
+
+def interior_point(poly: np.ndarray) -> np.ndarray:
+    """A point strictly inside a simple polygon: the centroid of its largest triangle."""
+    import triangle as tr
+
+    n = len(poly)
+    seg = np.column_stack([np.arange(n), (np.arange(n) + 1) % n])
+    t = tr.triangulate({"vertices": poly, "segments": seg}, "pQ")
+    p = t["vertices"][t["triangles"]]
+    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    return p[np.argmax(area)].mean(axis=0)
 
 
 def _inclusion_extent(inc: Inclusion) -> float:
@@ -762,14 +858,17 @@ def _check_rigid_modes(fixed_pts, supports):
                          "leave a rigid-body motion free; the stiffness would be singular")
 
 
-def _node_estimate(s: Scene) -> float:
+def _node_estimate(s: Scene) -> tuple[float, float]:
+    """Rough node counts of the matrix (from ``size``) and of the refined zones (contours)."""
     W, H = s.grid.extent
-    n = W * H / (0.433 * s.mesh.size**2)
+    # divide twice: size**2 may underflow to zero
+    n = W * H / 0.433 / s.mesh.size / s.mesh.size
+    m = 0.0
     for inc in s.inclusions:
         k = s.grid.n_elements if inc.elements == "all" else len(inc.elements)
         ext = _inclusion_extent(inc)
-        n += k * 4 * ext / s.mesh.inclusion_size * max(1.0, s.mesh.size / s.mesh.inclusion_size)
-    return n
+        m += k * 4 * ext / s.mesh.inclusion_size * max(1.0, s.mesh.size / s.mesh.inclusion_size)
+    return n, m
 
 
 # ---------------------------------------------------------------------------------------------
@@ -879,7 +978,7 @@ def _build(cls, data, key):
                 if f.default is MISSING and f.default_factory is MISSING]
     for r in required:
         if r not in kwargs:
-            raise SceneError(f"{key}.{r}", None, "is required")
+            raise SceneError(f"{key}.{r}", MISSING_VALUE, "is required")
     try:
         return cls(**kwargs)
     except SceneError as e:
@@ -897,7 +996,7 @@ def scene_from_dict(data: dict, name: str = "scene") -> Scene:
                              + ", ".join(sorted(known)))
     for req in ("grid", "mesh", "materials", "supports"):
         if req not in data:
-            raise SceneError(req, None, "this section is required")
+            raise SceneError(req, MISSING_VALUE, "this section is required")
     kwargs: dict[str, Any] = {}
     for sec, cls in _SECTIONS.items():
         if sec in data:
@@ -924,6 +1023,8 @@ def load_scene(path: str | Path) -> Scene:
         text = path.read_text(encoding="utf-8")
     except OSError as e:
         raise SceneError("<file>", str(path), f"cannot be read ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise SceneError("<file>", str(path), f"is not UTF-8 text (byte {e.start})") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:

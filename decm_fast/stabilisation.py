@@ -37,9 +37,13 @@ from .factor import SingularMatrixError, factorize
 
 log = logging.getLogger(__name__)
 
-# Divergence: a gap this many times above the best one seen, or growing this many times in a row.
-_GROWTH = 1e4
-_RISES = 12
+# Divergence: over a window of cycles the relative gap has not fallen (by 10%) while the
+# absolute gap has grown tenfold. The absolute gap alone is not enough: while the load
+# spreads through a tall grid it grows legitimately, together with the displacements. The
+# relative gap alone is not enough either: when the scheme diverges the displacements grow
+# with the gap and their ratio settles near 1.
+_WINDOWS = (6, 40)
+_STAGNATION = 100  # cycles without a new best relative gap
 
 
 class SweepLayout:
@@ -269,7 +273,7 @@ class Stabilisation:
             self.solve_element(row[0])
             record["inner"] = 1
             return
-        abs_gaps = []
+        abs_gaps, rel_gaps = [], []
         for k in range(1, self.max_cycles + 1):
             # left to right: impose forces on the left, compute reactions on the right
             for j in range(nJ):
@@ -294,34 +298,43 @@ class Stabilisation:
             record["gap"] = rel
             record["gaps"].append(rel)
             abs_gaps.append(gap)
-            self._guard(abs_gaps, f"row stabilisation (view row {i}, outer cycle {cycle})")
+            rel_gaps.append(rel)
+            self._guard(rel_gaps, abs_gaps, f"row stabilisation (view row {i}, outer cycle "
+                        f"{cycle})")
             if rel < self.inner_tol:
                 return
         raise ConvergenceError(
             f"the row stabilisation of view row {i} did not reach tol = {self.inner_tol:g} in "
             f"{self.max_cycles} cycles (gap {record['gap']:.3g})", self.history, "max_cycles")
 
-    def _guard(self, abs_gaps, where):
-        g = abs_gaps[-1]
-        if not math.isfinite(g):
+    def _guard(self, rel_gaps, abs_gaps, where):
+        """Raise ConvergenceError on a non-finite, diverging or stagnating gap."""
+        if not (math.isfinite(abs_gaps[-1]) and math.isfinite(rel_gaps[-1])):
             raise ConvergenceError(f"{where}: the twin-node gap became non-finite",
                                    self.history, "non-finite")
-        best = min(abs_gaps)
-        rises = 0
-        for a, b in zip(abs_gaps[-_RISES - 1:-1], abs_gaps[-_RISES:]):
-            rises = rises + 1 if b > a else 0
-        if (best > 0 and g > _GROWTH * best) or rises >= _RISES:
+        for w in _WINDOWS:
+            if len(rel_gaps) > w and rel_gaps[-1] >= 0.9 * rel_gaps[-1 - w] \
+                    and abs_gaps[-1] > 10.0 * abs_gaps[-1 - w]:
+                raise ConvergenceError(
+                    f"{where}: the stabilisation diverges (over {w} cycles the absolute gap "
+                    f"grew from {abs_gaps[-1 - w]:.3g} to {abs_gaps[-1]:.3g} m while the "
+                    f"relative gap stayed at {rel_gaps[-1]:.3g}). The paper's scheme is known "
+                    "to diverge when stiff material reaches the element sides and on slender "
+                    "elements; use method='monolithic'.", self.history, "diverged")
+        n = _STAGNATION
+        if len(rel_gaps) > n and min(rel_gaps[-n:]) >= min(rel_gaps[:-n]):
             raise ConvergenceError(
-                f"{where}: the stabilisation diverges (gap {g:.3g}, best {best:.3g}, "
-                f"{rises} rises in a row). The paper's scheme is known to diverge when stiff "
-                "material reaches the element sides.", self.history, "diverged")
+                f"{where}: the gap has not improved for {n} cycles (best "
+                f"{min(rel_gaps):.3g}, tol {self.tol:g})", self.history, "stagnated")
 
     # ---------------------------------------------------------------- the outer cycles
     def run(self, tol: float, inner_tol: float, max_cycles: int, progress=None) -> History:
         """Outer cycles until the row-level gap is below ``tol``; rows to ``inner_tol``."""
-        self.tol, self.inner_tol, self.max_cycles = tol, inner_tol, max_cycles
-        self.history = History(tol=tol, inner_tol=self.inner_tol)
         nI = self.layout.n_rows
+        # with a single row the element-level loop is the whole stabilisation
+        inner_tol = tol if nI == 1 else inner_tol
+        self.tol, self.inner_tol, self.max_cycles = tol, inner_tol, max_cycles
+        self.history = History(tol=tol, inner_tol=inner_tol)
         dirty = [True] * nI
         abs_gaps = []
         for cycle in range(1, max_cycles + 1):
@@ -363,7 +376,7 @@ class Stabilisation:
             log.debug("outer cycle %d: gap %.3e", cycle, rel)
             if nI == 1 or rel < tol:
                 break
-            self._guard(abs_gaps, f"outer cycle {cycle}")
+            self._guard(self.history.gaps, abs_gaps, f"outer cycle {cycle}")
         else:
             raise ConvergenceError(
                 f"the stabilisation did not reach tol = {tol:g} in {max_cycles} outer cycles "

@@ -1,0 +1,186 @@
+"""Cell Method kernels against scikit-fem's P1 elasticity on the same mesh, and invariants."""
+
+import numba
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from conftest import grid_scene
+from skfem import Basis, BilinearForm, ElementTriP1, ElementVector, MeshTri, asm
+from skfem.helpers import ddot, sym_grad, trace
+
+import decm_fast as d
+from decm_fast import kernels as K
+from decm_fast.assembly import build_model, constitutive, stiffness
+from decm_fast.mesh import build_mesh
+
+
+def skfem_stiffness(points, triangles, material, scene):
+    """P1 plane elasticity with scikit-fem, one basis per material, in our DOF order."""
+    mesh = MeshTri(points.T.copy(), triangles.T.copy())
+    e = ElementVector(ElementTriP1())
+    A = None
+    for k, name in enumerate(scene.material_names):
+        sel = np.flatnonzero(material == k)
+        if len(sel) == 0:
+            continue
+        m = scene.materials[name]
+        mu = m.E / (2 * (1 + m.nu))
+        lam = m.E * m.nu / ((1 + m.nu) * (1 - 2 * m.nu))
+        if not scene.analysis.plane_strain:
+            lam = 2 * lam * mu / (lam + 2 * mu)
+        t = scene.analysis.thickness
+
+        @BilinearForm
+        def form(u, v, w, lam=lam, mu=mu, t=t):
+            eu, ev = sym_grad(u), sym_grad(v)
+            return t * (2 * mu * ddot(eu, ev) + lam * trace(eu) * trace(ev))
+
+        part = asm(form, Basis(mesh, e, elements=sel))
+        A = part if A is None else A + part
+    basis = Basis(mesh, e)
+    # scikit-fem numbers vector DOFs through nodal_dofs; map them onto ours (2n + c)
+    perm = np.empty(2 * len(points), dtype=np.int64)
+    perm[(2 * np.arange(len(points))[None, :] + np.arange(2)[:, None]).ravel()] = \
+        basis.nodal_dofs.ravel()
+    return sp.csr_matrix(A)[perm][:, perm]
+
+
+@pytest.mark.parametrize("analysis", ["plane_stress", "plane_strain"])
+def test_stiffness_equals_skfem_p1(analysis):
+    scene = grid_scene(2, 2, mesh=0.008, radius=0.0125, inclusion_size=0.004,
+                       analysis=d.Analysis(type=analysis, thickness=0.7))
+    gm = build_mesh(scene)
+    model = build_model(scene, gm)
+    ours = model.global_stiffness()
+    ref = skfem_stiffness(gm.points, gm.triangles, gm.tri_material, scene)
+    diff = abs(ours - ref).max()
+    assert diff / abs(ref).max() < 1e-12
+    assert len(np.unique(gm.tri_material)) == 2
+
+
+def test_element_stiffness_equals_skfem_p1():
+    scene = grid_scene(1, 1, mesh=0.006, radius=0.0125, inclusion_size=0.003)
+    m = build_mesh(scene).elements[0]
+    ours = stiffness(m.points, m.triangles, m.material, constitutive(scene), 1.0)
+    ref = skfem_stiffness(m.points, m.triangles, m.material, scene)
+    assert abs(ours - ref).max() / abs(ref).max() < 1e-12
+
+
+def rigid_modes(points):
+    x, y = points[:, 0], points[:, 1]
+    n = len(points)
+    R = np.zeros((2 * n, 3))
+    R[0::2, 0] = 1.0
+    R[1::2, 1] = 1.0
+    R[0::2, 2] = -y
+    R[1::2, 2] = x
+    return R
+
+
+def test_rigid_body_modes_symmetry_positive_energy():
+    scene = grid_scene(1, 1, mesh=0.008, radius=0.0125, inclusion_size=0.004)
+    m = build_mesh(scene).elements[0]
+    A = stiffness(m.points, m.triangles, m.material, constitutive(scene), 1.0)
+    R = rigid_modes(m.points)
+    scale = abs(A).max() * np.abs(R).max()
+    assert np.abs(A @ R).max() / scale < 1e-12
+    assert abs(A - A.T).max() / abs(A).max() < 1e-15
+    ev = np.linalg.eigvalsh(A.toarray())
+    # exactly three zero eigenvalues (the rigid modes), the rest strictly positive
+    assert np.all(ev[:3] < 1e-9 * ev[-1])
+    assert ev[3] > 1e-9 * ev[-1]
+
+
+def test_constitutive_matrices():
+    D = K.constitutive_matrices(np.array([2.0e7]), np.array([0.3]), 0)[0]
+    assert D[0, 0] == pytest.approx(2.0e7 / 0.91)
+    assert D[0, 1] == pytest.approx(0.3 * 2.0e7 / 0.91)
+    assert D[2, 2] == pytest.approx(2.0e7 / 2.6)
+    Dp = K.constitutive_matrices(np.array([2.0e7]), np.array([0.3]), 1)[0]
+    c = 2.0e7 / (1.3 * 0.4)
+    assert Dp[0, 0] == pytest.approx(0.7 * c)
+    assert Dp[2, 2] == pytest.approx(0.2 * c)
+
+
+def test_tributary_weights_barycentric_and_voronoi():
+    # an obtuse (157 degree) isosceles triangle: the paper's "sign error" of the Voronoi dual
+    half = np.radians(157.0) / 2
+    # counter-clockwise: apex, lower left, lower right
+    pts = np.array([[0.0, 0.0], [-np.sin(half), -np.cos(half)], [np.sin(half), -np.cos(half)]])
+    tri = np.array([[0, 1, 2]])
+    area, _ = K.triangle_operators(pts, tri)
+    bary = K.tributary_weights(pts, tri, area, 0)[0]
+    voro = K.tributary_weights(pts, tri, area, 1)[0]
+    assert np.allclose(bary, area[0] / 3)
+    assert voro.sum() == pytest.approx(area[0], rel=1e-12)
+    # closed form with unit legs: base angles 11.5 deg, base length 2 sin(78.5 deg)
+    cot = lambda a: 1.0 / np.tan(np.radians(a))  # noqa: E731
+    apex = 2 * cot(11.5) / 8
+    base = ((2 * np.sin(np.radians(78.5))) ** 2 * cot(157.0) + cot(11.5)) / 8
+    assert voro[0] == pytest.approx(apex, rel=1e-12)  # +6.29 A
+    assert voro[1] == pytest.approx(base, rel=1e-12)  # -2.64 A: negative
+    assert voro[2] == pytest.approx(base, rel=1e-12)
+    assert base < 0
+
+
+def test_voronoi_equals_barycentric_on_acute_mesh_totals():
+    scene = grid_scene(1, 1, mesh=0.01)
+    m = build_mesh(scene).elements[0]
+    area, _ = K.triangle_operators(m.points, m.triangles)
+    for dual in (0, 1):
+        w = K.tributary_weights(m.points, m.triangles, area, dual)
+        A = K.nodal_tributary_areas(m.n_nodes, m.triangles, w)
+        assert A.sum() == pytest.approx(0.05 * 0.05, rel=1e-12)
+
+
+def test_principal_stresses_match_eigen_decomposition():
+    rng = np.random.default_rng(0)
+    S = rng.normal(size=(50, 3)) * 1e4
+    P = K.principal_stresses(S)
+    for s, p in zip(S, P):
+        T = np.array([[s[0], s[2]], [s[2], s[1]]])
+        ev, vec = np.linalg.eigh(T)
+        assert p[0] == pytest.approx(ev[1], abs=1e-8)
+        assert p[1] == pytest.approx(ev[0], abs=1e-8)
+        n = np.array([np.cos(p[2]), np.sin(p[2])])
+        assert np.allclose(T @ n, p[0] * n, atol=1e-6)
+
+
+def test_stress_of_linear_field_and_nodal_average():
+    scene = grid_scene(1, 1, mesh=0.01)
+    m = build_mesh(scene).elements[0]
+    D = constitutive(scene)
+    area, B = K.triangle_operators(m.points, m.triangles)
+    exx, eyy, gxy = 1e-3, -2e-4, 5e-4
+    x, y = m.points[:, 0], m.points[:, 1]
+    u = np.column_stack([exx * x + gxy * y, eyy * y]).ravel()
+    S = K.triangle_stresses(m.triangles, B, m.material, D, u, np.zeros((len(m.triangles), 3)))
+    expect = D[0] @ np.array([exx, eyy, gxy])
+    assert np.abs(S - expect).max() / np.abs(expect).max() < 1e-12
+    N = K.nodal_average(m.n_nodes, m.triangles, S, area)
+    assert np.abs(N - expect).max() / np.abs(expect).max() < 1e-12
+
+
+def test_kernels_identical_for_one_and_two_threads():
+    scene = grid_scene(2, 2, mesh=0.006, radius=0.0125, inclusion_size=0.003)
+    gm = build_mesh(scene)
+    D = constitutive(scene)
+    u = np.random.default_rng(1).normal(size=2 * gm.n_nodes)
+    eps0 = np.zeros((len(gm.triangles), 3))
+    out = []
+    for n in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+        numba.set_num_threads(n)
+        area, B = K.triangle_operators(gm.points, gm.triangles)
+        trip = K.stiffness_triplets(gm.triangles, area, B, gm.tri_material, D, 1.0)
+        S = K.triangle_stresses(gm.triangles, B, gm.tri_material, D, u, eps0)
+        out.append((trip, S))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    (t1, s1), (t2, s2) = out
+    for a, b in zip(t1, t2):
+        assert np.array_equal(a, b)
+    assert np.array_equal(s1, s2)
+
+
+def test_cholmod_is_the_backend():
+    # the tests must exercise CHOLMOD, not the SuperLU fallback
+    assert d.FACTORIZATION_BACKEND == "cholmod"

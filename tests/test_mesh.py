@@ -1,0 +1,140 @@
+"""Element meshes: twin nodes, sharing, refinement, regions, holes, pinned points, duals."""
+
+import logging
+
+import numpy as np
+import pytest
+from conftest import MATS, grid_scene, tri_area
+
+import decm_fast as d
+from decm_fast.mesh import build_mesh
+
+
+def edge_lengths(points, triangles):
+    p = points[triangles]
+    return np.linalg.norm(p - np.roll(p, -1, axis=1), axis=2)
+
+
+def test_twin_nodes_coincide_and_merge():
+    scene = grid_scene(2, 3, widths=(0.03, 0.05, 0.04), heights=(0.06, 0.02), mesh=0.005,
+                       size=(0.03, 0.03))
+    gm = build_mesh(scene)
+    # every element's local nodes, moved to global coordinates, are exactly the global points
+    for e, (m, ids) in enumerate(zip(gm.elements, gm.local_to_global)):
+        assert np.abs(m.points + gm.origins[e] - gm.points[ids]).max() < 1e-15
+    # twin sides: same global ids, in the same order
+    C = gm.cols
+    for r in range(gm.rows):
+        for c in range(C - 1):
+            a, b = r * C + c, r * C + c + 1
+            right = gm.local_to_global[a][gm.elements[a].sides["right"]]
+            left = gm.local_to_global[b][gm.elements[b].sides["left"]]
+            assert np.array_equal(right, left)
+    for r in range(gm.rows - 1):
+        for c in range(C):
+            a, b = r * C + c, (r + 1) * C + c
+            bottom = gm.local_to_global[a][gm.elements[a].sides["bottom"]]
+            top = gm.local_to_global[b][gm.elements[b].sides["top"]]
+            assert np.array_equal(bottom, top)
+    # merged: no two global points coincide, and every point belongs to a triangle
+    q = np.round(gm.points / 1e-12).astype(np.int64)
+    assert len(np.unique(q, axis=0)) == gm.n_nodes
+    assert np.array_equal(np.unique(gm.triangles), np.arange(gm.n_nodes))
+
+
+def test_identical_elements_share_one_mesh():
+    gm = build_mesh(grid_scene(3, 4, mesh=0.006, radius=0.0125, inclusion_size=0.002))
+    assert gm.n_distinct == 1
+    assert all(m is gm.elements[0] for m in gm.elements)
+
+
+def test_refinement_along_contours_and_coarsening_away():
+    scene = grid_scene(1, 1, mesh=0.006, radius=0.0125, inclusion_size=0.0015)
+    gm = build_mesh(scene)
+    m = gm.elements[0]
+    L = edge_lengths(m.points, m.triangles)
+    c = m.points[m.triangles].mean(axis=1)
+    r = np.linalg.norm(c - 0.025, axis=1)
+    near = np.abs(r - 0.0125) < 0.001
+    far = r > 0.021  # the corners of the element, 8 mm or more from the contour
+    assert 0.6 * 0.0015 < np.median(L[near]) < 1.6 * 0.0015
+    assert np.median(L[far]) > 2.0 * np.median(L[near])
+    assert np.median(L[far]) < 1.5 * 0.006
+
+
+def test_region_materials_and_area():
+    scene = grid_scene(1, 1, mesh=0.004, radius=0.0125, inclusion_size=0.001)
+    gm = build_mesh(scene)
+    p = gm.points[gm.triangles]
+    area = tri_area(gm.points, gm.triangles)
+    stiff = scene.material_names.index("stiff")
+    a_inc = area[gm.tri_material == stiff].sum()
+    assert a_inc == pytest.approx(np.pi * 0.0125**2, rel=2e-3)  # polygon of 80 sides
+    assert area.sum() == pytest.approx(0.05**2, rel=1e-12)
+    c = p.mean(axis=1)
+    inside = np.linalg.norm(c - 0.025, axis=1) < 0.0125
+    assert np.array_equal(inside, gm.tri_material == stiff)
+
+
+def test_void_inclusion_is_a_hole():
+    mats = dict(MATS)
+    scene = d.Scene(grid=d.Grid(1, 2, size=(0.05, 0.05)), mesh=d.MeshOptions(size=0.005,
+                    inclusion_size=0.002), materials=mats,
+                    inclusions=[d.Inclusion(shape="circle", center=(0.025, 0.025),
+                                            radius=0.01, material="void")],
+                    supports=[d.Support(edge="bottom")],
+                    loads=[d.Load(kind="point", at=(0.0, 0.05), force=(1.0, 0.0))])
+    gm = build_mesh(scene)
+    p = gm.points[gm.triangles]
+    area = tri_area(gm.points, gm.triangles)
+    hole = 2 * np.pi * 0.01**2
+    assert area.sum() == pytest.approx(2 * 0.05**2 - hole, rel=2e-3)
+    for e in range(2):
+        c = gm.points[gm.triangles[gm.tri_element == e]].mean(axis=1) - gm.origins[e]
+        assert (np.linalg.norm(c - 0.025, axis=1) > 0.0099).all()
+
+
+def test_pinned_points_become_nodes():
+    pts = [(0.0123, 0.0377), (0.05, 0.0311), (0.0731, 0.05), (0.1, 0.1)]
+    loads = [d.Load(kind="point", at=p, force=(1.0, 0.0)) for p in pts]
+    gm = build_mesh(grid_scene(2, 2, mesh=0.006, loads=loads))
+    for p in pts:
+        assert np.abs(gm.points[gm.hard_nodes[p]] - p).max() < 1e-15
+    # the point on the vertical side x = 0.05 is a twin node of both elements of row 0
+    n = gm.hard_nodes[(0.05, 0.0311)]
+    assert n in gm.local_to_global[2] and n in gm.local_to_global[3]
+
+
+@pytest.mark.parametrize("inclusion", [
+    d.Inclusion(shape="ellipse", center=(0.025, 0.02), semi_axes=(0.015, 0.006), angle=30.0,
+                material="stiff"),
+    # a brick along the bottom side: its lower edge lies on the element side
+    d.Inclusion(shape="polygon", vertices=((0.01, 0.0), (0.04, 0.0), (0.04, 0.02), (0.01, 0.02)),
+                material="stiff"),
+    # touching all four sides (the paper's literal R = 25 mm)
+    d.Inclusion(shape="circle", center=(0.025, 0.025), radius=0.025, material="stiff"),
+])
+def test_inclusion_shapes_mesh_with_quality(inclusion):
+    scene = d.Scene(grid=d.Grid(2, 2, size=(0.05, 0.05)),
+                    mesh=d.MeshOptions(size=0.005, inclusion_size=0.002), materials=MATS,
+                    inclusions=[inclusion], supports=[d.Support(edge="bottom")])
+    gm = build_mesh(scene)
+    p = gm.points[gm.triangles]
+    area = tri_area(gm.points, gm.triangles)
+    assert area.sum() == pytest.approx(4 * 0.05**2, rel=1e-12)
+    assert area.min() > 0
+    assert (gm.tri_material == 1).any()
+
+
+def test_voronoi_dual_warns_and_counts_obtuse(caplog):
+    scene = grid_scene(1, 1, mesh=0.006, radius=0.0125, inclusion_size=0.0015)
+    voro = d.Scene(**{**scene.__dict__, "mesh": d.MeshOptions(size=0.006, inclusion_size=0.0015,
+                                                                dual="voronoi")})
+    with caplog.at_level(logging.WARNING, logger="decm_fast"):
+        gm = build_mesh(voro)
+    assert gm.obtuse > 0
+    assert any(f"{gm.obtuse} of" in r.getMessage() for r in caplog.records)
+    with caplog.at_level(logging.WARNING, logger="decm_fast"):
+        caplog.clear()
+        build_mesh(scene)
+    assert not caplog.records
