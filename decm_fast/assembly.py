@@ -8,7 +8,7 @@ element sits (edge tractions, body forces given as functions of position).
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
@@ -66,8 +66,6 @@ class Model:
     point_f: np.ndarray  # (2N,) point loads on global DOFs
     fixed: np.ndarray  # (2N,) bool: supported global DOFs
     eps0: np.ndarray  # (M, 3) imposed strain per global triangle
-    n_stiffness: int = 0  # distinct element stiffness matrices computed
-    timings: dict = field(default_factory=dict)
 
     @property
     def n_dofs(self) -> int:
@@ -156,7 +154,7 @@ def build_model(scene: Scene, gm: GridMesh) -> Model:
         for c in sup.components:
             fixed[2 * nodes + c] = True
     return Model(scene=scene, mesh=gm, D=D, element_K=element_K, element_f=element_f,
-                 point_f=point_f, fixed=fixed, eps0=eps0, n_stiffness=len(by_key))
+                 point_f=point_f, fixed=fixed, eps0=eps0)
 
 
 __all__ = ["Model", "build_model", "constitutive", "imposed_strain", "stiffness"]

@@ -16,7 +16,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import triangle as tr
@@ -69,7 +69,6 @@ class GridMesh:
     cols: int
     n_distinct: int = 0
     obtuse: int = 0
-    timings: dict = field(default_factory=dict)
 
     @property
     def n_nodes(self) -> int:

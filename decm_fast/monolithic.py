@@ -28,7 +28,12 @@ def solve_monolithic(model: Model) -> tuple[np.ndarray, dict]:
                                   f"domain is not held by the supports ({e})") from None
     t2 = time.perf_counter()
     u = np.zeros(model.n_dofs)
-    u[free] = factor(f[free])
+    ff = f[free]
+    uf = factor(ff)
+    # one step of iterative refinement: with stiffness contrasts of 1e6 the Cholesky round-off
+    # otherwise shows as a 1e-7 defect in the equilibrium of the reactions
+    uf += factor(ff - Kff @ uf)
+    u[free] = uf
     reactions = K @ u - f
     reactions[free] = 0.0
     t3 = time.perf_counter()

@@ -1,0 +1,81 @@
+"""Every shipped scene runs, with its key numbers pinned as regressions."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import decm_fast as d
+from decm_fast.cli import DEMO_SCENE
+
+SCENES = Path(__file__).parent.parent / "scenes"
+
+# scene: DOFs, outer cycles of decm at tol 1e-8 (None: decm diverges), umax of the
+# monolithic solve (m), distinct meshes. Measured on this code; a change is a regression
+# unless explained.
+PINNED = {
+    "paper_1x3": (1808, 1, 2.2982979890796216e-04, 1),
+    "paper_3x3": (5276, 36, 4.018735379047969e-04, 1),
+    "paper_3x3_inclusions": (10334, 35, 3.435028265999649e-04, 1),
+    "paper_6x4_axial": (27410, 50, 1.1227888950615767e-04, 1),
+    "cantilever_fig27": (7838, 37, 1.6953191180377808e-03, 3),
+    "hard_contrast_1e6": (10334, 35, 3.434121851903914e-04, 1),
+    "hard_touching_inclusions": (25232, None, 1.1944141710259187e-04, 1),
+}
+
+
+def test_every_shipped_scene_is_pinned():
+    assert sorted(p.stem for p in SCENES.glob("*.toml")) == sorted(PINNED)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED))
+def test_shipped_scene(name):
+    dofs, cycles, umax, distinct = PINNED[name]
+    scene = d.load_scene(SCENES / f"{name}.toml")
+    assert scene.name == name
+    ref = d.solve(scene, method="monolithic")
+    assert ref.dofs == dofs
+    assert ref.model.mesh.n_distinct == distinct
+    assert ref.umax == pytest.approx(umax, rel=1e-9)
+    # equilibrium: the support reactions balance the applied loads (to the round-off of
+    # K u, whose terms reach 1e10 N inside the 1e13 Pa inclusions of hard_contrast_1e6)
+    applied = ref.model.global_load().reshape(-1, 2).sum(0)
+    reaction = np.sum(list(ref.reaction_resultants().values()), axis=0)
+    assert np.allclose(reaction, -applied, rtol=0, atol=1e-7 * np.abs(applied).max())
+    if cycles is None:
+        with pytest.raises(d.ConvergenceError) as err:
+            d.solve(scene, method="decm")
+        assert err.value.reason == "diverged"
+        assert err.value.history.rows[0]["gaps"]
+        return
+    res = d.solve(scene, method="decm", tol=1e-8, check=False)
+    assert abs(res.iterations - cycles) <= 1
+    err = np.abs(res.displacement - ref.displacement).max() / np.abs(ref.displacement).max()
+    assert err < 10 * 1e-8
+    assert res.umax == pytest.approx(umax, rel=1e-7)
+
+
+def test_paper_1x3_row_cycles_and_load_path():
+    res = d.solve(d.load_scene(SCENES / "paper_1x3.toml"), check=False)
+    # one row: one left-to-right-to-left stabilisation, about 0.5^k, 27 cycles to 1e-8
+    assert res.iterations == 1
+    assert 24 <= res.history.rows[0]["inner"] <= 30
+    # the load point moves most, in the load direction
+    n = res.model.mesh.hard_nodes[(0.0, 0.05)]
+    assert np.argmax(np.linalg.norm(res.displacement, axis=1)) == n
+    assert res.displacement[n, 0] > 0
+
+
+def test_demo_is_the_paper_shear_scene_with_the_safe_radius():
+    scene = d.load_scene(d.shipped_scene(DEMO_SCENE))
+    assert scene.name == "paper_3x3_inclusions"
+    (inc,) = scene.inclusions
+    assert inc.radius == 0.0125 and inc.center == (0.025, 0.025)
+    assert scene.materials["stiff"].E / scene.materials["matrix"].E == pytest.approx(1000.0)
+    assert [ld.kind for ld in scene.loads] == ["point"]
+    assert scene.loads[0].at == (0.0, 0.15) and scene.loads[0].force == (500.0, 0.0)
+
+
+def test_shipped_scene_lookup_error_lists_names():
+    with pytest.raises(d.SceneError, match="paper_1x3"):
+        d.shipped_scene("no_such_scene")
