@@ -65,13 +65,12 @@ def test_refinement_along_contours_and_coarsening_away():
 def test_region_materials_and_area():
     scene = grid_scene(1, 1, mesh=0.004, radius=0.0125, inclusion_size=0.001)
     gm = build_mesh(scene)
-    p = gm.points[gm.triangles]
     area = tri_area(gm.points, gm.triangles)
     stiff = scene.material_names.index("stiff")
     a_inc = area[gm.tri_material == stiff].sum()
     assert a_inc == pytest.approx(np.pi * 0.0125**2, rel=2e-3)  # polygon of 80 sides
     assert area.sum() == pytest.approx(0.05**2, rel=1e-12)
-    c = p.mean(axis=1)
+    c = gm.points[gm.triangles].mean(axis=1)
     inside = np.linalg.norm(c - 0.025, axis=1) < 0.0125
     assert np.array_equal(inside, gm.tri_material == stiff)
 
@@ -85,7 +84,6 @@ def test_void_inclusion_is_a_hole():
                     supports=[d.Support(edge="bottom")],
                     loads=[d.Load(kind="point", at=(0.0, 0.05), force=(1.0, 0.0))])
     gm = build_mesh(scene)
-    p = gm.points[gm.triangles]
     area = tri_area(gm.points, gm.triangles)
     hole = 2 * np.pi * 0.01**2
     assert area.sum() == pytest.approx(2 * 0.05**2 - hole, rel=2e-3)
@@ -119,7 +117,6 @@ def test_inclusion_shapes_mesh_with_quality(inclusion):
                     mesh=d.MeshOptions(size=0.005, inclusion_size=0.002), materials=MATS,
                     inclusions=[inclusion], supports=[d.Support(edge="bottom")])
     gm = build_mesh(scene)
-    p = gm.points[gm.triangles]
     area = tri_area(gm.points, gm.triangles)
     assert area.sum() == pytest.approx(4 * 0.05**2, rel=1e-12)
     assert area.min() > 0
