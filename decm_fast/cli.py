@@ -104,16 +104,9 @@ def main(argv=None) -> int:
             return 0
         path = shipped_scene(DEMO_SCENE) if args.command == "demo" else args.scene
         scene = load_scene(path)
-        # validate the overrides before any work starts
-        overrides = {"method": args.method, "tol": args.tol, "max_cycles": args.max_cycles,
-                     "check": False if args.no_check else None}
-        from dataclasses import replace
-
-        try:
-            solver = replace(scene.solver, **{k: v for k, v in overrides.items() if v is not None})
-        except SceneError as e:
-            raise e.under("solver") from None
-        scene = replace(scene, solver=solver)
+        # the overrides are validated here, before any work starts
+        scene = scene.with_solver(method=args.method, tol=args.tol, max_cycles=args.max_cycles,
+                                  check=False if args.no_check else None)
         out = Path(args.out)
         bar = _Progress(not args.quiet, scene.solver.max_cycles, scene.solver.tol)
         t0 = time.perf_counter()

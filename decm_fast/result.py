@@ -173,6 +173,7 @@ class Result:
             "factorizations": self.factorizations,
             "factorization_backend": self.backend,
             "umax": self.umax,
+            "material_names": list(self.material_names),
             "reaction_resultants": self.reaction_resultants(),
             "timings": {k: float(v) for k, v in self.timings.items()},
         }

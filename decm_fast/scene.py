@@ -78,6 +78,8 @@ MISSING_VALUE = _Missing()
 
 def _plain(value: Any) -> Any:
     """Dataclasses to dicts, tuples to lists, numpy scalars to numbers: what TOML shows."""
+    if callable(value) and not hasattr(value, "__dataclass_fields__"):
+        return "<function>"
     if hasattr(value, "__dataclass_fields__"):
         return {f.name: _plain(getattr(value, f.name)) for f in fields(value)
                 if getattr(value, f.name) is not None}
@@ -91,9 +93,8 @@ def _plain(value: Any) -> Any:
 
 
 def _show(value: Any) -> str:
-    if callable(value) and not hasattr(value, "__dataclass_fields__"):
-        return "<function>"
-    text = repr(_plain(value))
+    plain = _plain(value)
+    text = plain if plain == "<function>" else repr(plain)
     return text if len(text) <= 160 else text[:157] + "..."
 
 
@@ -638,8 +639,17 @@ class Scene:
         return s.inner_tol if s.inner_tol is not None else s.tol / 10
 
     def with_solver(self, **changes) -> Scene:
-        """A copy with some solver options changed (validated)."""
-        return replace(self, solver=replace(self.solver, **changes))
+        """A copy with some solver options changed; ``None`` values are ignored.
+
+        The new options are validated; errors name the ``solver.`` key.
+        """
+        changes = {k: v for k, v in changes.items() if v is not None}
+        if not changes:
+            return self
+        try:
+            return replace(self, solver=replace(self.solver, **changes))
+        except SceneError as e:
+            raise e.under("solver") from None
 
 
 def _check_types(scene: Scene) -> None:
@@ -1034,16 +1044,4 @@ def load_scene(path: str | Path) -> Scene:
 
 def scene_to_dict(scene: Scene) -> dict:
     """A TOML-like dictionary of a scene (functions become ``'<function>'``), for summaries."""
-    def conv(obj):
-        if hasattr(obj, "__dataclass_fields__"):
-            return {f.name: conv(getattr(obj, f.name)) for f in fields(obj)
-                    if getattr(obj, f.name) is not None}
-        if isinstance(obj, dict):
-            return {k: conv(v) for k, v in obj.items()}
-        if isinstance(obj, (list, tuple)):
-            return [conv(v) for v in obj]
-        if callable(obj):
-            return "<function>"
-        return obj
-    return conv(scene)
-
+    return _plain(scene)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import replace
 
 import numpy as np
 
@@ -13,7 +12,7 @@ from .factor import BACKEND
 from .mesh import build_mesh
 from .monolithic import solve_monolithic
 from .result import Result
-from .scene import Scene, SceneError
+from .scene import Scene
 from .stabilisation import solve_decm
 
 log = logging.getLogger(__name__)
@@ -42,13 +41,7 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     SweepPatternError
         When an element would be unrestrained under the sweep pattern.
     """
-    changes = {k: v for k, v in (("method", method), ("tol", tol), ("max_cycles", max_cycles),
-                                 ("check", check)) if v is not None}
-    if changes:
-        try:
-            scene = replace(scene, solver=replace(scene.solver, **changes))
-        except SceneError as e:
-            raise e.under("solver") from None
+    scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
     t0 = time.perf_counter()
     gm = build_mesh(scene)
