@@ -230,10 +230,28 @@ def _mesh_element(geo: _ElementGeometry, params: dict, mopt, cache: dict) -> Ele
             holes.append(inner)
         else:
             regions.append([inner[0], inner[1], mat + 1, 0.0])
-    if len(hard):
-        vertices.append(hard)
-    n_in = n_vert + len(hard)
-    pslg = {"vertices": np.concatenate(vertices), "segments": np.concatenate(segments)}
+    # Pinned points: one on an existing vertex reuses it, one on a contour edge splits that
+    # edge; Triangle fails on duplicate vertices and on vertices lying on -Y segments.
+    segs = np.concatenate(segments)
+    verts = np.concatenate(vertices)
+    hard_idx = np.empty(len(hard), dtype=np.int64)
+    new = []
+    for k, q in enumerate(hard):
+        dv = np.abs(verts - q).max(axis=1)
+        if dv.min() <= geo.tol:
+            hard_idx[k] = int(dv.argmin())
+            continue
+        hard_idx[k] = n_vert + len(new)
+        new.append(q)
+        ds = _distance_to_segments(q[None, :], verts[segs[:, 0]], verts[segs[:, 1]], each=True)[0]
+        if ds.min() <= geo.tol:
+            a, b = segs[int(ds.argmin())]
+            segs = np.concatenate([np.delete(segs, int(ds.argmin()), axis=0),
+                                   [[a, hard_idx[k]], [hard_idx[k], b]]])
+    if new:
+        verts = np.concatenate([verts, np.asarray(new)])
+    n_in = len(verts)
+    pslg = {"vertices": verts, "segments": segs}
     if regions:
         pslg["regions"] = np.asarray(regions)
     if holes:
@@ -272,7 +290,7 @@ def _mesh_element(geo: _ElementGeometry, params: dict, mopt, cache: dict) -> Ele
         remap[keep] = np.arange(len(keep))
         P, T = P[keep], remap[T]
     mesh = ElementMesh(points=P, triangles=T, material=material, sides=sides, n_boundary=nb,
-                       hard=np.arange(n_vert, n_in), key=key)
+                       hard=hard_idx, key=key)
     cache[key] = mesh
     return mesh
 

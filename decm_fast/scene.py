@@ -933,16 +933,18 @@ def _point_in_polygon(q: np.ndarray, p: np.ndarray, strict=False) -> bool:
     return bool(_points_in_polygon(np.asarray(q, dtype=float)[None, :], p, strict)[0])
 
 
-def _distance_to_segments(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distance from each point q (n, 2) to the nearest of the segments a-b (m, 2)."""
+def _distance_to_segments(q: np.ndarray, a: np.ndarray, b: np.ndarray,
+                          each: bool = False) -> np.ndarray:
+    """Distance from each point q (n, 2) to the nearest of the segments a-b (m, 2), or with
+    ``each`` to every segment (n, m)."""
     ab = b - a
     L2 = np.maximum((ab**2).sum(1), 1e-300)
-    out = np.full(len(q), np.inf)
+    out = np.full((len(q), len(a)) if each else len(q), np.inf)
     for start in range(0, len(q), 4096):
         Q = q[start:start + 4096, None, :]
         t = np.clip(((Q - a[None]) * ab[None]).sum(-1) / L2[None], 0.0, 1.0)
         d = np.sqrt(((a[None] + t[..., None] * ab[None] - Q) ** 2).sum(-1))
-        out[start:start + 4096] = d.min(axis=1)
+        out[start:start + 4096] = d if each else d.min(axis=1)
     return out
 
 

@@ -175,7 +175,7 @@ class Stabilisation:
             is_v[_dofs(m.sides[lay.next])] = True
             is_v &= ~(sup | is_h)
         is_dir = sup | is_h | is_v
-        self._check_restrained(e, row, col, gm.points[gm.local_to_global[e]], is_dir)
+        self._check_restrained(row, col, gm.points[gm.local_to_global[e]], is_dir)
         free = np.flatnonzero(~is_dir)
         dirs = np.flatnonzero(is_dir)
         pos_free = np.full(nl, -1)
@@ -214,7 +214,7 @@ class Stabilisation:
     def n_factorizations(self) -> int:
         return len(self._factors)
 
-    def _check_restrained(self, e, row, col, xy, is_dir):
+    def _check_restrained(self, row, col, xy, is_dir):
         # the three rigid-body modes restricted to the Dirichlet DOFs must have rank 3
         nodes = np.repeat(np.arange(len(xy)), 2)
         comp = np.tile([0, 1], len(xy))
@@ -226,13 +226,12 @@ class Stabilisation:
         rank = 0 if len(modes) == 0 else np.linalg.matrix_rank(modes, tol=1e-9 * max(
             1.0, float(np.abs(modes).max())))
         if rank < 3:
-            free_modes = {0: "translation", 1: "one rigid motion", 2: "two rigid motions"}[rank]
             raise SweepPatternError(
                 f"element [{row}, {col}] would be unrestrained under the sweep pattern for the "
-                f"support on the {self.layout.edge} edge: its Dirichlet sides (supports, the "
-                f"{self.layout.down} and {self.layout.next} interfaces) leave "
-                f"{3 - rank} rigid-body mode(s) free ({free_modes} held only). "
-                "Support a whole edge, or use method='monolithic'.")
+                f"support on the {self.layout.edge} edge: its Dirichlet DOFs (supports, and the "
+                f"interfaces on its {self.layout.down} and {self.layout.next} sides) leave "
+                f"{3 - rank} of its 3 rigid-body modes free. Support a whole edge, or use "
+                "method='monolithic'.")
 
     def _check_ownership(self):
         # every unsupported DOF must be free in exactly one element

@@ -135,3 +135,19 @@ def test_voronoi_dual_warns_and_counts_obtuse(caplog):
         caplog.clear()
         build_mesh(scene)
     assert not caplog.records
+
+
+@pytest.mark.parametrize("where", ["contour vertex", "contour edge", "inside inclusion"])
+def test_pinned_point_on_an_inclusion_contour(where):
+    # a duplicate vertex, or a vertex on a -Y segment, makes Triangle fail: the mesher must
+    # reuse the contour vertex or split the contour edge
+    R, c, half = 0.0125, 0.025, np.pi / 40  # the contour has 40 edges at inclusion_size 0.002
+    p = {"contour vertex": (c + R, c),
+         "contour edge": (c + R * np.cos(half) ** 2, c + R * np.cos(half) * np.sin(half)),
+         "inside inclusion": (0.03, 0.03)}[where]
+    scene = grid_scene(1, 2, mesh=0.006, radius=R, inclusion_size=0.002,
+                       loads=[d.Load(kind="point", at=p, force=(1.0, 0.0))])
+    gm = build_mesh(scene)
+    n = gm.hard_nodes[p]
+    assert np.abs(gm.points[n] - p).max() < 1e-12
+    assert tri_area(gm.points, gm.triangles).sum() == pytest.approx(2 * 0.05**2, rel=1e-12)
