@@ -25,6 +25,21 @@ def test_decm_equals_monolithic_for_each_support_edge(edge, at):
     assert rel_max(res.displacement, ref.displacement) < 10 * TOL
 
 
+@pytest.mark.parametrize("supports,sweep", [
+    ([d.Support(edge="bottom"), d.Support(edge="left", fix=("x",))], "bottom"),
+    ([d.Support(edge="left"), d.Support(edge="right", fix=("y",))], "left"),
+    # the most constrained edge leads the sweep, whatever the order
+    ([d.Support(edge="top", fix=("y",)), d.Support(edge="bottom")], "bottom"),
+])
+def test_decm_with_a_second_supported_edge(supports, sweep):
+    scene = grid_scene(3, 3, mesh=0.01, supports=supports,
+                       loads=[d.Load(kind="traction", edge="top", value=(2.0e3, -1.0e3)),
+                              d.Load(kind="body", value=(1.0e4, -2.0e4))])
+    res, ref = both(scene)
+    assert res.sweep_edge == sweep
+    assert rel_max(res.displacement, ref.displacement) < 10 * TOL
+
+
 @pytest.mark.parametrize("rows,cols", [(1, 3), (1, 5), (3, 1), (2, 4), (4, 2)])
 def test_decm_equals_monolithic_on_several_grids(rows, cols):
     scene = grid_scene(rows, cols, mesh=0.01, radius=0.012, inclusion_size=0.004)
