@@ -87,6 +87,16 @@ def _material_edges(result):
     return key[1:][diff]
 
 
+def _figsize(W: float, H: float, colorbar: bool) -> tuple[float, float]:
+    """A figure that fits the domain's aspect ratio, with room for a colour bar."""
+    extra = 1.8 if colorbar else 0.6
+    if W >= H:
+        w = 8.0 if W < 1.5 * H else 11.0
+        return w, max(3.2, (w - extra) * H / W + 1.3)
+    h = 7.5
+    return max(4.5, (h - 1.3) * W / H + extra), h
+
+
 def _frame(ax, result, title):
     W, H = result.scene.grid.extent
     ax.set_aspect("equal")
@@ -109,7 +119,7 @@ def stress_map(result, component: str, path, levels: int | None = None) -> None:
     cmap = plt.get_cmap("jet", len(edges) - 1)
     norm = BoundaryNorm(edges, cmap.N)
     W, H = result.scene.grid.extent
-    fig, ax = plt.subplots(figsize=(6.4 * min(2.0, max(0.6, W / H)) + 1.5, 6.0))
+    fig, ax = plt.subplots(figsize=_figsize(W, H, True))
     tp = ax.tripcolor(result.points[:, 0], result.points[:, 1], result.triangles,
                       facecolors=values, cmap=cmap, norm=norm, shading="flat")
     for p0, _ in _element_outlines(result, 0.0):
@@ -128,7 +138,7 @@ def deformed(result, path, k: float | None = None) -> float:
     plt = _pyplot()
     k = amplification(result) if k is None else k
     W, H = result.scene.grid.extent
-    fig, ax = plt.subplots(figsize=(6.4 * min(2.0, max(0.6, W / H)), 6.0))
+    fig, ax = plt.subplots(figsize=_figsize(W, H, False))
     xy = result.points + k * result.displacement
     me = _material_edges(result)
     if len(me):
