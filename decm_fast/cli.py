@@ -23,7 +23,8 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(sp):
-        sp.add_argument("--method", choices=("decm", "monolithic"), help="override [solver] method")
+        sp.add_argument("--method", choices=("decm", "decm-fast", "decm-direct", "monolithic"),
+                        help="override [solver] method")
         sp.add_argument("--tol", type=float, help="override [solver] tol")
         sp.add_argument("--max-cycles", type=int, help="override [solver] max_cycles")
         sp.add_argument("--no-check", action="store_true",
@@ -75,15 +76,19 @@ def _table(result, out: Path) -> str:
             ("elements", f"{s['elements']} ({s['distinct_meshes']} distinct meshes, "
                          f"{s['factorizations']} factorizations, {s['factorization_backend']})"),
             ("umax", f"{s['umax']:.6e} m")]
-    if result.history is not None:
+    if result.method == "decm":
         inner = result.history.inner_counts
         rows += [("outer cycles", str(s["iterations"])),
                  ("inner cycles", f"first {inner[0]}, last {inner[-1]}"),
                  ("element solves", f"{s['element_solves']:,}"),
                  ("final gap", f"{s['max_gap']:.2e} (tol {s['tol']:g})")]
-        if s["reference"]["relative_error"] is not None:
-            rows.append(("vs monolithic", f"{s['reference']['relative_error']:.2e} (relative, "
-                                          "same mesh)"))
+    elif result.method == "decm-fast":
+        rows += [("CG iterations", f"{s['iterations']} (cond ~ "
+                                   f"{result.history.condition:.3g})"),
+                 ("final residual", f"{s['max_gap']:.2e} (tol {s['tol']:g})")]
+    if s.get("reference", {}).get("relative_error") is not None:
+        rows.append(("vs monolithic", f"{s['reference']['relative_error']:.2e} (relative, "
+                                      "same mesh)"))
     rows.append(("time", ", ".join(f"{k} {v:.2f} s" for k, v in t.items())))
     rows.append(("written", str(out)))
     w = max(len(k) for k, _ in rows)

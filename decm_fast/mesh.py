@@ -74,6 +74,11 @@ class GridMesh:
     def n_nodes(self) -> int:
         return len(self.points)
 
+    @property
+    def n_grid_nodes(self) -> int:
+        """Grid corner nodes come first in the numbering: ids 0 .. (rows+1)(cols+1) - 1."""
+        return (self.rows + 1) * (self.cols + 1)
+
     def element_index(self, row: int, col: int) -> int:
         return row * self.cols + col
 
@@ -136,17 +141,15 @@ def _on_side(pts, w, h, tol):
 class _ElementGeometry:
     """What the mesher needs to know about one element before the side points exist."""
 
-    def __init__(self, scene: Scene, row: int, col: int):
-        g = scene.grid
-        self.w, self.h = g.widths[col], g.heights[row]
+    def __init__(self, scene: Scene, w: float, h: float, material: str, inclusions):
+        self.w, self.h = w, h
         self.tol = 1e-9 * max(self.w, self.h)
         names = scene.material_names
-        self.material = names.index(scene.element_material(row, col))
+        self.material = names.index(material)
         self.contours = []  # (n, 2) local CCW polygons
         self.contour_material = []  # global material index, or -1 for a hole
-        for inc in scene.inclusions:
-            if not inc.applies_to(row, col):
-                continue
+        for i in inclusions:
+            inc = scene.inclusions[i]
             poly = inc.contour(scene.mesh.inclusion_size)
             # put vertices within round-off of a side exactly on it
             for axis, val in ((1, 0.0), (0, self.w), (1, self.h), (0, 0.0)):
@@ -156,9 +159,9 @@ class _ElementGeometry:
             self.contour_material.append(-1 if inc.material == VOID else names.index(inc.material))
         m = scene.mesh
         self.hfun = _sizing(self.contours, m.size, m.inclusion_size, m.grading)
-        self.hard_interior = []  # local points pinned inside
+        self.touch = self._touch_params()
 
-    def touch_params(self):
+    def _touch_params(self):
         """Contour vertices on each side, as the side parameter (x or y)."""
         out = {s: [] for s in SIDES}
         for poly in self.contours:
@@ -169,22 +172,18 @@ class _ElementGeometry:
         return out
 
 
-def _mesh_element(geo: _ElementGeometry, params: dict, mopt, cache: dict) -> ElementMesh:
-    """Mesh one element from its side parameters (shared with the neighbours)."""
+def _mesh_element(geo: _ElementGeometry, params: dict, hard, mopt, cache: dict,
+                  cache_key: tuple) -> ElementMesh:
+    """Mesh one element from its side parameters (shared with the neighbours).
+
+    ``cache_key`` names everything the mesh depends on (geometry, side points, pinned
+    points), so elements equal up to translation get the same mesh object.
+    """
+    if cache_key in cache:
+        return cache[cache_key]
+    key = hashlib.sha1(repr(cache_key).encode()).hexdigest()
     w, h = geo.w, geo.h
-    hard = np.asarray(geo.hard_interior, dtype=float).reshape(-1, 2)
-    key_parts = [np.array([w, h, geo.material, mopt.size, mopt.inclusion_size, mopt.grading,
-                           mopt.min_angle, mopt.dual == "voronoi"], dtype=float)]
-    key_parts += [params[s] for s in SIDES] + [hard]
-    for poly, mat in zip(geo.contours, geo.contour_material):
-        key_parts += [poly, np.array([mat], dtype=float)]
-    digest = hashlib.sha1()
-    for part in key_parts:
-        digest.update(np.ascontiguousarray(part, dtype=float).tobytes())
-        digest.update(b"|")
-    key = digest.hexdigest()
-    if key in cache:
-        return cache[key]
+    hard = np.asarray(hard, dtype=float).reshape(-1, 2)
 
     pb, pr, pt, pl = (params[s] for s in SIDES)
     boundary = np.concatenate([
@@ -289,9 +288,11 @@ def _mesh_element(geo: _ElementGeometry, params: dict, mopt, cache: dict) -> Ele
         remap = np.full(len(P), -1)
         remap[keep] = np.arange(len(keep))
         P, T = P[keep], remap[T]
+    if (_tri_areas(P, T) <= 0).any():  # pragma: no cover - defensive
+        raise RuntimeError("an element mesh has inverted or degenerate triangles")
     mesh = ElementMesh(points=P, triangles=T, material=material, sides=sides, n_boundary=nb,
                        hard=hard_idx, key=key)
-    cache[key] = mesh
+    cache[cache_key] = mesh
     return mesh
 
 
@@ -299,6 +300,17 @@ def _tri_areas(P, T):
     p = P[T]
     return 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
                   - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+
+
+def _side_sizing(geo: _ElementGeometry, name: str):
+    """The element's wanted edge length along one of its sides, as a function of s."""
+    if name == "bottom":
+        return lambda s: geo.hfun(np.column_stack([s, 0 * s]))
+    if name == "top":
+        return lambda s: geo.hfun(np.column_stack([s, 0 * s + geo.h]))
+    if name == "left":
+        return lambda s: geo.hfun(np.column_stack([0 * s, s]))
+    return lambda s: geo.hfun(np.column_stack([0 * s + geo.w, s]))
 
 
 def _scene_points(scene: Scene):
@@ -315,14 +327,28 @@ def build_mesh(scene: Scene) -> GridMesh:
     xl, yl = g.x_lines(), g.y_lines()
     W, H = g.extent
     tol = 1e-9 * max(W, H)
-    geos = [[_ElementGeometry(scene, r, c) for c in range(C)] for r in range(R)]
+    # geometry shared by elements of the same size, material and inclusions
+    applies = {(r, c): [] for r in range(R) for c in range(C)}
+    for i, inc in enumerate(scene.inclusions):
+        for rc in (applies if inc.elements == "all" else inc.elements):
+            applies[rc].append(i)
+    geo_cache: dict = {}
+    gkey = [[None] * C for _ in range(R)]
+    for r in range(R):
+        for c in range(C):
+            key = (g.widths[c], g.heights[r], scene.element_material(r, c), tuple(applies[r, c]))
+            if key not in geo_cache:
+                geo_cache[key] = _ElementGeometry(scene, key[0], key[1], key[2], key[3])
+            gkey[r][c] = key
+    geos = [[geo_cache[gkey[r][c]] for c in range(C)] for r in range(R)]
+    hard = {}  # (r, c) -> element-local points pinned inside
 
     # fixed parameters on every global side: contour touch points and scene points
     hfix = {(k, c): [] for k in range(R + 1) for c in range(C)}  # horizontal line k, column c
     vfix = {(r, k): [] for r in range(R) for k in range(C + 1)}  # row r, vertical line k
     for r in range(R):
         for c in range(C):
-            t = geos[r][c].touch_params()
+            t = geos[r][c].touch
             hfix[(r + 1, c)] += t["bottom"]
             hfix[(r, c)] += t["top"]
             vfix[(r, c)] += t["left"]
@@ -344,24 +370,29 @@ def build_mesh(scene: Scene) -> GridMesh:
             vfix[(r, int(kv[0]))].append(y - yl[r + 1])
             located[p] = ("v", r, int(kv[0]), y - yl[r + 1])
         else:
-            geos[r][c].hard_interior.append((x - xl[c], y - yl[r + 1]))
-            located[p] = ("in", r, c, len(geos[r][c].hard_interior) - 1)
+            hard.setdefault((r, c), []).append((x - xl[c], y - yl[r + 1]))
+            located[p] = ("in", r, c, len(hard[(r, c)]) - 1)
+
+    # side points depend only on the side's length, its fixed points and the geometry of
+    # its neighbours: compute each distinct side once
+    side_cache: dict = {}
+
+    def side(length, fixed, adjacent):
+        key = (length, tuple(sorted(set(fixed))), adjacent)
+        if key not in side_cache:
+            funs = [_side_sizing(geo_cache[gk], name) for gk, name in adjacent]
+            side_cache[key] = _side_params(length, fixed, funs)
+        return side_cache[key]
 
     hpar, vpar = {}, {}
     for (k, c), fixed in hfix.items():
-        funs = []
-        if k >= 1:  # bottom side of row k - 1: local y = 0
-            funs.append(lambda s, e=geos[k - 1][c]: e.hfun(np.column_stack([s, 0 * s])))
-        if k < R:  # top side of row k: local y = h
-            funs.append(lambda s, e=geos[k][c]: e.hfun(np.column_stack([s, 0 * s + e.h])))
-        hpar[(k, c)] = _side_params(g.widths[c], fixed, funs)
+        adj = ((gkey[k - 1][c], "bottom"),) if k >= 1 else ()
+        adj += ((gkey[k][c], "top"),) if k < R else ()
+        hpar[(k, c)] = side(g.widths[c], fixed, adj)
     for (r, k), fixed in vfix.items():
-        funs = []
-        if k >= 1:  # right side of column k - 1
-            funs.append(lambda s, e=geos[r][k - 1]: e.hfun(np.column_stack([0 * s + e.w, s])))
-        if k < C:  # left side of column k
-            funs.append(lambda s, e=geos[r][k]: e.hfun(np.column_stack([0 * s, s])))
-        vpar[(r, k)] = _side_params(g.heights[r], fixed, funs)
+        adj = ((gkey[r][k - 1], "right"),) if k >= 1 else ()
+        adj += ((gkey[r][k], "left"),) if k < C else ()
+        vpar[(r, k)] = side(g.heights[r], fixed, adj)
 
     cache: dict = {}
     elements = []
@@ -369,7 +400,10 @@ def build_mesh(scene: Scene) -> GridMesh:
         for c in range(C):
             params = {"bottom": hpar[(r + 1, c)], "top": hpar[(r, c)],
                       "left": vpar[(r, c)], "right": vpar[(r, c + 1)]}
-            elements.append(_mesh_element(geos[r][c], params, scene.mesh, cache))
+            pinned = tuple(hard.get((r, c), ()))
+            # the side points themselves (not how they were made) decide the mesh
+            ck = (gkey[r][c], *(params[s].tobytes() for s in SIDES), pinned, scene.mesh)
+            elements.append(_mesh_element(geos[r][c], params, pinned, scene.mesh, cache, ck))
 
     # --- global numbering: grid corners, then side interiors, then element interiors
     corner_id = np.arange((R + 1) * (C + 1)).reshape(R + 1, C + 1)
@@ -437,8 +471,6 @@ def build_mesh(scene: Scene) -> GridMesh:
                   triangles=triangles, tri_element=tri_element, tri_material=tri_material,
                   tri_start=tri_start, edge_nodes=edge_nodes, hard_nodes=hard_nodes,
                   rows=R, cols=C, n_distinct=len(cache))
-    if (_tri_areas(points, triangles) <= 0).any():  # pragma: no cover - defensive
-        raise RuntimeError("the mesh has inverted or degenerate triangles")
     if scene.mesh.dual == "voronoi":
         gm.obtuse = count_obtuse(points, triangles)
         if gm.obtuse:

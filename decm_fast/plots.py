@@ -163,6 +163,20 @@ def convergence(result, path) -> None:
     """Relative twin-node gap per cycle (outer and inner) against the tolerance."""
     plt = _pyplot()
     h = result.history
+    if not hasattr(h, "rows"):  # conjugate gradients: one residual per iteration
+        fig, ax = plt.subplots(figsize=(6.5, 4.2))
+        ax.semilogy(np.arange(1, h.iterations + 1), np.maximum(h.residuals, 1e-300), "o-",
+                    ms=3, label="relative preconditioned residual")
+        ax.axhline(h.tol, color="k", ls="--", lw=0.8, label=f"tol = {h.tol:g}")
+        ax.set_xlabel("conjugate-gradient iteration")
+        ax.set_ylabel("relative residual")
+        ax.set_title(f"{h.method} (BDDC), cond ~ {h.condition:.3g}  [{result.scene.name}]")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     ax = axes[0]
     if len(h.gaps) > 1:

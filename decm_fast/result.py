@@ -51,7 +51,7 @@ class Result:
     model: Model
     method: str
     u: np.ndarray
-    reactions: np.ndarray
+    _reactions: np.ndarray | None = None
     history: object = None
     twins: dict | None = None
     timings: dict = field(default_factory=dict)
@@ -85,6 +85,19 @@ class Result:
     def element(self) -> np.ndarray:
         return self.model.mesh.tri_element
 
+    @property
+    def reactions(self) -> np.ndarray:
+        """Support reactions (2N,): ``K u - f`` on the fixed DOFs, zero elsewhere."""
+        if self._reactions is None:
+            gm, model = self.model.mesh, self.model
+            r = -model.global_load()
+            for e, ids in enumerate(gm.local_to_global):
+                dofs = (2 * ids[:, None] + np.arange(2)).ravel()
+                r[dofs] += model.element_K[e] @ self.u[dofs]
+            r[~model.fixed] = 0.0
+            self._reactions = r
+        return self._reactions
+
     @cached_property
     def _operators(self):
         return K.triangle_operators(self.points, self.triangles)
@@ -108,7 +121,8 @@ class Result:
     # ------------------------------------------------------------------ run information
     @property
     def iterations(self) -> int:
-        return len(self.history.gaps) if self.history is not None else 0
+        """Outer cycles (decm), CG iterations (decm-fast), 0 (monolithic, decm-direct)."""
+        return self.history.iterations if self.history is not None else 0
 
     @property
     def converged(self) -> bool:
@@ -118,10 +132,7 @@ class Result:
     @property
     def max_gap(self) -> float:
         """Largest relative twin-node gap left at the end (0 for the monolithic solve)."""
-        if self.history is None:
-            return 0.0
-        last_inner = {r["row"]: r["gap"] for r in self.history.rows}  # latest per view row
-        return float(max([*self.history.gaps[-1:], *last_inner.values()], default=0.0))
+        return self.history.final_gap if self.history is not None else 0.0
 
     @property
     def dofs(self) -> int:
@@ -164,7 +175,7 @@ class Result:
             "converged": self.converged,
             "iterations": self.iterations,
             "max_gap": self.max_gap,
-            "tol": self.scene.solver.tol if self.method != "monolithic" else None,
+            "tol": self.scene.solver.tol if self.history is not None else None,
             "dofs": self.dofs,
             "nodes": int(len(self.points)),
             "triangles": int(len(self.triangles)),
@@ -177,12 +188,15 @@ class Result:
             "reaction_resultants": self.reaction_resultants(),
             "timings": {k: float(v) for k, v in self.timings.items()},
         }
-        if self.history is not None:
+        if self.method != "monolithic":
             out["reference"] = {"method": "monolithic", "relative_error": self.reference_error}
+        if self.history is not None:
+            h = self.history.as_dict()
+            h.pop("rows", None)  # the per-row gap lists are long; their counts stay
+            out["history"] = h
+        if self.method == "decm":
             out["sweep_support_edge"] = self.sweep_edge
             out["element_solves"] = self.history.element_solves
-            out["history"] = {"gaps": self.history.gaps, "force_gaps": self.history.force_gaps,
-                              "inner_counts": self.history.inner_counts}
         if self.scene.mesh.dual == "voronoi":
             out["obtuse_triangles"] = gm.obtuse
         out["scene_definition"] = scene_to_dict(self.scene)

@@ -44,7 +44,7 @@ __all__ = [
 
 EDGES = ("bottom", "top", "left", "right")
 VOID = "void"
-METHODS = ("decm", "monolithic")
+METHODS = ("decm", "decm-fast", "decm-direct", "monolithic")
 # A scene that would create more nodes than this is refused before meshing.
 MAX_NODES = 20_000_000
 MAX_ELEMENTS = 1_000_000
@@ -542,13 +542,17 @@ class Load:
 
 @dataclass(frozen=True)
 class SolverOptions:
-    """How to solve: ``method`` ``"decm"`` (the paper's stabilisation) or ``"monolithic"``.
+    """How to solve: ``method`` ``"decm"`` (the paper's stabilisation), ``"decm-fast"`` (the
+    same twin-node problem by BDDC-preconditioned conjugate gradients), ``"decm-direct"``
+    (the condensed twin-node problem factorized) or ``"monolithic"`` (the reference).
 
     ``tol`` is the relative twin-node displacement gap that ends the outer (row-level)
     loop, ``inner_tol`` the one that ends each row stabilisation (default ``tol / 10``: the
     inner loops must be tighter than the outer one, or their residue becomes a floor the
     outer gap cannot get under). ``max_cycles`` bounds each loop. ``check`` also solves
-    monolithically and reports the difference (only for ``decm``).
+    monolithically and reports the difference (only for the decm methods). For
+    ``decm-fast``, ``tol`` bounds the relative preconditioned residual and ``max_cycles`` the
+    iterations.
     """
 
     method: str = "decm"

@@ -9,6 +9,7 @@ import numpy as np
 
 from .assembly import build_model
 from .factor import BACKEND
+from .fast import solve_decm_fast
 from .mesh import build_mesh
 from .monolithic import solve_monolithic
 from .result import Result
@@ -57,31 +58,25 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         timings["assemble"] += info["timings"]["assemble"]
         reactions = info["reactions"]
     else:
-        u, info = solve_decm(model, opts.tol, scene.inner_tol, opts.max_cycles, progress)
-        history, twins, sweep_edge = info["history"], info["twins"], info["sweep_edge"]
-        reactions = _reactions(model, u)
+        if opts.method == "decm":
+            u, info = solve_decm(model, opts.tol, scene.inner_tol, opts.max_cycles, progress)
+            history, twins, sweep_edge = info["history"], info["twins"], info["sweep_edge"]
+        else:
+            direct = opts.method == "decm-direct"
+            u, info = solve_decm_fast(model, opts.tol, opts.max_cycles, progress, direct=direct)
+            history = None if direct else info["history"]
+        reactions = None  # computed by the Result when asked for
         if opts.check:
             tc = time.perf_counter()
             u_ref, _ = solve_monolithic(model)
             reference_error = float(np.abs(u - u_ref).max() / max(np.abs(u_ref).max(), 1e-300))
             timings["check"] = time.perf_counter() - tc
-            log.info("decm vs monolithic on the same mesh: relative difference %.3e",
-                     reference_error)
+            log.info("%s vs monolithic on the same mesh: relative difference %.3e",
+                     opts.method, reference_error)
     timings["factor"] = info["timings"]["factor"]
     timings["solve"] = info["timings"]["solve"]
     timings["total"] = time.perf_counter() - t0 - timings.get("check", 0.0)
     return Result(
-        scene=scene, model=model, method=opts.method, u=u, reactions=reactions,
+        scene=scene, model=model, method=opts.method, u=u, _reactions=reactions,
         history=history, twins=twins, timings=timings, reference_error=reference_error,
         factorizations=info["factorizations"], sweep_edge=sweep_edge, backend=BACKEND)
-
-
-def _reactions(model, u):
-    """Support reactions ``K u - f`` on the fixed DOFs, summed over the elements."""
-    gm = model.mesh
-    r = -model.global_load()
-    for e, ids in enumerate(gm.local_to_global):
-        dofs = (2 * ids[:, None] + np.arange(2)).ravel()
-        r[dofs] += model.element_K[e] @ u[dofs]
-    r[~model.fixed] = 0.0
-    return r

@@ -124,6 +124,16 @@ class History:
     element_solves: int = 0
 
     @property
+    def iterations(self) -> int:
+        return len(self.gaps)
+
+    @property
+    def final_gap(self) -> float:
+        """Largest gap left: the last outer gap and each row's last inner gap."""
+        last_inner = {r["row"]: r["gap"] for r in self.rows}
+        return float(max([*self.gaps[-1:], *last_inner.values()], default=0.0))
+
+    @property
     def inner_counts(self) -> list:
         """Inner cycle counts of each row stabilisation, grouped by outer cycle."""
         out: dict = {}
@@ -132,8 +142,8 @@ class History:
         return [out[k] for k in sorted(out)]
 
     def as_dict(self) -> dict:
-        return {"tol": self.tol, "inner_tol": self.inner_tol, "gaps": self.gaps,
-                "force_gaps": self.force_gaps,
+        return {"method": "decm", "tol": self.tol, "inner_tol": self.inner_tol,
+                "gaps": self.gaps, "force_gaps": self.force_gaps,
                 "inner_counts": self.inner_counts, "rows": self.rows,
                 "element_solves": self.element_solves}
 

@@ -15,8 +15,12 @@ from .cell_method import (
     triangle_stresses,
     tributary_weights,
 )
+from .substructure import bddc_finish, bddc_local, schur_apply
 
 __all__ = [
+    "bddc_finish",
+    "bddc_local",
+    "schur_apply",
     "constitutive_matrices",
     "nodal_average",
     "nodal_tributary_areas",

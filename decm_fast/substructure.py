@@ -1,0 +1,317 @@
+"""Discrete elements condensed onto their twin nodes, for the accelerated solvers.
+
+Each element's DOFs are split into twin-node (interface) DOFs ``B``, shared with a
+neighbour, and element-interior DOFs ``I`` (which include free domain-boundary DOFs).
+Eliminating ``I`` gives the element's Schur complement ``S = K_BB - K_BI K_II^-1 K_IB``,
+a dense matrix on its twin nodes. The twin-node problem ``sum_e S_e u_B = g`` is what the
+paper's stabilisation solves iteratively; here it is solved by conjugate gradients with a
+BDDC preconditioner (Dohrmann 2003) whose coarse space lives on the grid's cross points.
+
+Elements with the same mesh and the same DOF pattern (interior, dual, primal, supported)
+form one *type* and share one factorization and one set of dense operators; a periodic
+grid has at most 9 types. The operators of distinct types are built in parallel threads.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from . import kernels as K
+from .assembly import Model, _dofs
+from .factor import SingularMatrixError, factorize
+
+log = logging.getLogger(__name__)
+
+INTERIOR, DUAL, PRIMAL, FIXED = 0, 1, 2, 3
+# A type with at least this many elements is applied as one matrix-matrix product (BLAS);
+# the others go through the Numba kernels element by element.
+GEMM_MIN = 8
+
+
+class _Type:
+    """Dense operators of one element type (all local orders: primal first, then dual)."""
+
+    def __init__(self, Kl: sp.csr_matrix, code: np.ndarray, label: str):
+        self.I = np.flatnonzero(code == INTERIOR)
+        self.B = np.concatenate([np.flatnonzero(code == PRIMAL), np.flatnonzero(code == DUAL)])
+        self.p = int((code == PRIMAL).sum())
+        KI = Kl[self.I]
+        K_II = KI[:, self.I].tocsc()
+        self.K_IB = KI[:, self.B].toarray()
+        K_BB = Kl[self.B][:, self.B].toarray()
+        if len(self.I):
+            try:
+                self.factor = factorize(K_II)
+            except SingularMatrixError as err:
+                raise SingularMatrixError(f"{label}: the element-interior stiffness is singular "
+                                          f"({err})") from None
+            X = self.factor(self.K_IB) if self.K_IB.shape[1] else self.K_IB
+            S = K_BB - self.K_IB.T @ X
+        else:
+            self.factor = None
+            S = K_BB
+        self.S = 0.5 * (S + S.T)
+        p = self.p
+        Sdd = self.S[p:, p:]
+        if len(Sdd):
+            try:
+                c = sla.cho_factor(Sdd, lower=True)
+            except np.linalg.LinAlgError:
+                raise SingularMatrixError(f"{label}: with its cross points held, the element's "
+                                          "twin-node stiffness is singular") from None
+            self.Sdd_inv = sla.cho_solve(c, np.eye(len(Sdd)))
+            self.Sdd_inv = 0.5 * (self.Sdd_inv + self.Sdd_inv.T)
+            phi_d = -self.Sdd_inv @ self.S[p:, :p]
+        else:
+            self.Sdd_inv = np.zeros((0, 0))
+            phi_d = np.zeros((0, p))
+        self.Phi = np.vstack([np.eye(p), phi_d])
+        self.S_coarse = self.Phi.T @ self.S @ self.Phi
+
+    def interior_solve(self, F: np.ndarray) -> np.ndarray:
+        """``K_II^-1 F`` for a block of right-hand sides (one column per element)."""
+        if self.factor is None or F.shape[1] == 0:
+            return np.zeros_like(F)
+        return self.factor(F)
+
+
+class Substructure:
+    """The twin-node (interface) problem of a model, with everything its solvers need.
+
+    ``elements`` restricts the work to a subset (one MPI rank's block); the numbering of
+    the interface is global in any case.
+    """
+
+    def __init__(self, model: Model, elements=None, threads: int | None = None):
+        t0 = time.perf_counter()
+        self.model = model
+        gm = model.mesh
+        ne = gm.rows * gm.cols
+        self.elements = np.arange(ne) if elements is None else np.asarray(elements)
+        n_nodes = gm.n_nodes
+        count = np.bincount(np.concatenate(gm.local_to_global), minlength=n_nodes)
+        node_of = np.repeat(np.arange(n_nodes), 2)
+        iface = (count[node_of] >= 2) & ~model.fixed
+        corner = node_of < gm.n_grid_nodes
+        primal = iface & corner
+        self.gamma_of = np.full(model.n_dofs, -1, dtype=np.int64)
+        self.gamma_dofs = np.flatnonzero(iface)
+        self.gamma_of[self.gamma_dofs] = np.arange(len(self.gamma_dofs))
+        self.primal_of = np.full(model.n_dofs, -1, dtype=np.int64)
+        self.primal_dofs = np.flatnonzero(primal)
+        self.primal_of[self.primal_dofs] = np.arange(len(self.primal_dofs))
+        self.n_gamma = len(self.gamma_dofs)
+        self.n_primal = len(self.primal_dofs)
+
+        # element types: same mesh and same DOF pattern
+        keys, etype, codes = {}, [], {}
+        gdofs = []
+        for e in self.elements:
+            gdof = _dofs(gm.local_to_global[e])
+            code = np.where(model.fixed[gdof], FIXED,
+                            np.where(primal[gdof], PRIMAL, np.where(iface[gdof], DUAL, INTERIOR)))
+            key = (gm.elements[e].key, code.astype(np.int8).tobytes())
+            if key not in keys:
+                keys[key] = len(keys)
+                codes[keys[key]] = (int(e), code)
+            etype.append(keys[key])
+            gdofs.append(gdof)
+        # elements of one type next to each other: their slots form one block, and a block
+        # is one matrix-matrix product
+        order = np.argsort(np.asarray(etype), kind="stable")
+        self.elements = self.elements[order]
+        self.etype = np.asarray(etype, dtype=np.int64)[order]
+        self.gdofs = [gdofs[k] for k in order]
+        t1 = time.perf_counter()
+
+        def build(t):
+            e, code = codes[t]
+            r, c = divmod(e, gm.cols)
+            return _Type(model.element_K[e], code, f"element [{r}, {c}]")
+
+        n_types = len(codes)
+        workers = threads or min(n_types, _cpu_count())
+        if workers > 1:
+            # CHOLMOD and LAPACK release the GIL: distinct types factorize in parallel
+            with ThreadPoolExecutor(workers) as pool:
+                self.types = list(pool.map(build, range(n_types)))
+        else:
+            self.types = [build(t) for t in range(n_types)]
+        t2 = time.perf_counter()
+        self._pack()
+        self.timings = {"classify": t1 - t0, "factor": t2 - t1,
+                        "pack": time.perf_counter() - t2}
+        log.info("substructure: %d elements, %d types, %d twin-node DOFs, %d coarse DOFs",
+                 len(self.elements), n_types, self.n_gamma, self.n_primal)
+
+    # ---------------------------------------------------------------- packing for the kernels
+    def _pack(self):
+        T = self.types
+        self.nB = np.array([len(t.B) for t in T], dtype=np.int64)
+        self.nP = np.array([t.p for t in T], dtype=np.int64)
+        self.S_flat, self.S_off = _flat([t.S for t in T])
+        self.Sdd_flat, self.Sdd_off = _flat([t.Sdd_inv for t in T])
+        self.PhiT_flat, self.Phi_off = _flat([t.Phi.T for t in T])
+        nb_e = self.nB[self.etype]
+        self.off = np.concatenate([[0], np.cumsum(nb_e)[:-1]]).astype(np.int64)
+        self.gidx = np.concatenate([self.gamma_of[g[T[t].B]]
+                                    for g, t in zip(self.gdofs, self.etype)]).astype(np.int64)
+        np_e = self.nP[self.etype]
+        self.poff = np.concatenate([[0], np.cumsum(np_e)[:-1]]).astype(np.int64)
+        self.pidx = np.concatenate([self.primal_of[g[T[t].B[:T[t].p]]]
+                                    for g, t in zip(self.gdofs, self.etype)]).astype(np.int64)
+        self.n_slots = len(self.gidx)
+        # blocks of same-type elements: (type, first element, count)
+        starts = np.flatnonzero(np.r_[True, self.etype[1:] != self.etype[:-1]])
+        counts = np.diff(np.r_[starts, len(self.etype)])
+        self.blocks = [(int(self.etype[b]), int(b), int(m)) for b, m in zip(starts, counts)]
+        big = [blk for blk in self.blocks if blk[2] >= GEMM_MIN]
+        self.gemm_blocks = big
+        small = [np.arange(b, b + m) for t, b, m in self.blocks if m < GEMM_MIN]
+        self.small = np.concatenate(small).astype(np.int64) if small else np.zeros(0, np.int64)
+        # stiffness scaling: each element's share of a twin DOF follows its diagonal of S
+        diag = np.concatenate([np.diag(T[t].S) for t in self.etype])
+        total = self.sum_to_gamma(diag)
+        self.weights = diag / total[self.gidx]
+        self._coarse_factor = None
+
+    def _block(self, arr, t, b, m, width=None):
+        """View of the packed slots of elements b .. b + m (all of type t) as (m, n_B)."""
+        n = self.nB[t] if width is None else width
+        o = self.off[b] if width is None else self.poff[b]
+        return arr[o:o + m * n].reshape(m, n)
+
+    def sum_to_gamma(self, packed: np.ndarray) -> np.ndarray:
+        """Sum packed per-element values onto the interface (the twin nodes' sum)."""
+        return np.bincount(self.gidx, weights=packed, minlength=self.n_gamma)
+
+    # ---------------------------------------------------------------- operators
+    def apply(self, x: np.ndarray) -> np.ndarray:
+        """``sum_e R_e^T S_e R_e x``: the twin-node stiffness applied to ``x``."""
+        out = np.empty(self.n_slots)
+        for t, b, m in self.gemm_blocks:
+            np.matmul(x[self._block(self.gidx, t, b, m)], self.types[t].S,
+                      out=self._block(out, t, b, m))
+        if len(self.small):
+            K.schur_apply(self.small, x, self.gidx, self.off, self.etype, self.S_flat,
+                          self.S_off, self.nB, out)
+        return self.sum_to_gamma(out)
+
+    def coarse_matrix(self) -> sp.csr_matrix:
+        rows, cols, vals = [], [], []
+        for t, b, m in self.blocks:
+            p = self.nP[t]
+            P = self._block(self.pidx, t, b, m, width=p)
+            rows.append(np.repeat(P, p, axis=1).ravel())
+            cols.append(np.tile(P, (1, p)).ravel())
+            vals.append(np.tile(self.types[t].S_coarse.ravel(), m))
+        n = self.n_primal
+        return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                             shape=(n, n)).tocsr()
+
+    def precondition(self, r: np.ndarray, coarse_solve=None) -> np.ndarray:
+        """The BDDC preconditioner: scaled local Neumann solves plus the coarse correction."""
+        if self._coarse_factor is None and coarse_solve is None:
+            self._coarse_factor = factorize(self.coarse_matrix())
+        solve = coarse_solve or self._coarse_factor
+        out = np.empty(self.n_slots)
+        coarse = np.empty(len(self.pidx))
+        scaled = {}
+        for t, b, m in self.gemm_blocks:
+            T, p = self.types[t], self.nP[t]
+            RE = self._block(self.weights, t, b, m) * r[self._block(self.gidx, t, b, m)]
+            scaled[b] = RE
+            np.matmul(RE, T.Phi, out=self._block(coarse, t, b, m, width=p))
+            Y = self._block(out, t, b, m)
+            Y[:, :p] = 0.0
+            Y[:, p:] = RE[:, p:] @ T.Sdd_inv
+        if len(self.small):
+            K.bddc_local(self.small, r, self.gidx, self.off, self.etype, self.weights, self.nB,
+                         self.nP, self.Sdd_flat, self.Sdd_off, self.PhiT_flat, self.Phi_off,
+                         self.poff, coarse, out)
+        rP = np.bincount(self.pidx, weights=coarse, minlength=self.n_primal)
+        uP = solve(rP)
+        for t, b, m in self.gemm_blocks:
+            T, p = self.types[t], self.nP[t]
+            Y = self._block(out, t, b, m)
+            Y += uP[self._block(self.pidx, t, b, m, width=p)] @ T.Phi.T
+            Y *= self._block(self.weights, t, b, m)
+        if len(self.small):
+            K.bddc_finish(self.small, uP, self.off, self.pidx, self.poff, self.etype,
+                          self.weights, self.nB, self.nP, self.PhiT_flat, self.Phi_off, out)
+        return self.sum_to_gamma(out)
+
+    # ---------------------------------------------------------------- loads and recovery
+    def _element_loads(self) -> list:
+        """Local load vectors; point loads on interior DOFs go to their (only) element."""
+        m = self.model
+        out = []
+        for e, g in zip(self.elements, self.gdofs):
+            f = m.element_f[e].copy()
+            inner = self.gamma_of[g] < 0
+            f[inner] += m.point_f[g[inner]]
+            out.append(f)
+        return out
+
+    def condensed_rhs(self) -> np.ndarray:
+        """``g = sum_e R_e^T (f_B - K_BI K_II^-1 f_I)`` plus the point loads on twin nodes."""
+        loads = self._element_loads()
+        packed = np.empty(self.n_slots)
+        for t, b, m in self.blocks:
+            T = self.types[t]
+            F = np.stack(loads[b:b + m])  # (m, n_local)
+            X = T.interior_solve(np.ascontiguousarray(F[:, T.I].T))
+            self._block(packed, t, b, m)[:] = F[:, T.B] - (T.K_IB.T @ X).T
+        g = self.sum_to_gamma(packed)
+        g += self.model.point_f[self.gamma_dofs]
+        self._loads = loads
+        return g
+
+    def recover(self, x: np.ndarray) -> np.ndarray:
+        """Global displacements from the twin-node solution: each interior solved once."""
+        u = np.zeros(self.model.n_dofs)
+        u[self.gamma_dofs] = x
+        for t, b, m in self.blocks:
+            T = self.types[t]
+            UB = x[self._block(self.gidx, t, b, m)]
+            F = np.stack([f[T.I] for f in self._loads[b:b + m]])
+            UI = T.interior_solve(np.ascontiguousarray((F - UB @ T.K_IB.T).T))
+            G = np.stack([g[T.I] for g in self.gdofs[b:b + m]])
+            u[G] = UI.T
+        return u
+
+    def assembled(self) -> sp.csr_matrix:
+        """The twin-node stiffness as one sparse matrix (for the direct interface solve)."""
+        rows, cols, vals = [], [], []
+        for t, b, m in self.blocks:
+            n = self.nB[t]
+            G = self._block(self.gidx, t, b, m)
+            rows.append(np.repeat(G, n, axis=1).ravel())
+            cols.append(np.tile(G, (1, n)).ravel())
+            vals.append(np.tile(self.types[t].S.ravel(), m))
+        n = self.n_gamma
+        return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                             shape=(n, n)).tocsr()
+
+
+def _flat(mats):
+    sizes = [m.size for m in mats]
+    off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    flat = np.concatenate([np.ascontiguousarray(m, dtype=float).ravel() for m in mats]) \
+        if mats else np.zeros(0)
+    return np.ascontiguousarray(flat), off
+
+
+def _cpu_count() -> int:
+    import os
+
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1

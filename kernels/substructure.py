@@ -1,0 +1,100 @@
+"""Batched kernels of the interface (substructured) solvers.
+
+Every element owns a contiguous slot of its interface values in "packed" arrays: element
+``e`` holds ``off[e] .. off[e] + n_B(type of e)``. Dense operators are stored once per element
+*type* (elements with the same mesh and DOF pattern share them) in flat arrays with per-type
+offsets. The kernels handle the elements listed in ``elems`` (those whose type has too few
+members for a matrix-matrix product), each in one ``prange`` iteration that writes only its
+own slot; sums over twin nodes are done afterwards by a serial scatter, so results do not
+depend on the number of threads.
+
+The inner products are split over four accumulators: without ``fastmath`` (kept off for
+reproducibility) a single accumulator is bound by the latency of the additions.
+"""
+
+import numpy as np
+from numba import float64, int64, types
+
+from ._jit import jit, prange
+
+_f1 = float64[::1]
+_i1 = int64[::1]
+
+
+@jit(float64(_f1, int64, _f1, int64))
+def _dot(a, a0, b, n):
+    """``sum_j a[a0 + j] * b[j]``, j < n, with four independent accumulators."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    n4 = n - n % 4
+    for j in range(0, n4, 4):
+        s0 += a[a0 + j] * b[j]
+        s1 += a[a0 + j + 1] * b[j + 1]
+        s2 += a[a0 + j + 2] * b[j + 2]
+        s3 += a[a0 + j + 3] * b[j + 3]
+    for j in range(n4, n):
+        s0 += a[a0 + j] * b[j]
+    return (s0 + s1) + (s2 + s3)
+
+
+@jit(types.void(_i1, _f1, _i1, _i1, _i1, _f1, _i1, _i1, _f1), parallel=True)
+def schur_apply(elems, x, gidx, off, etype, S, S_off, nB, out):
+    """``out[slot e] = S_type(e) @ x[gidx[slot e]]`` for the listed elements."""
+    for k in prange(elems.shape[0]):
+        e = elems[k]
+        t = etype[e]
+        n = nB[t]
+        o = off[e]
+        xe = np.empty(n)
+        for j in range(n):
+            xe[j] = x[gidx[o + j]]
+        for i in range(n):
+            out[o + i] = _dot(S, S_off[t] + i * n, xe, n)
+
+
+@jit(types.void(_i1, _f1, _i1, _i1, _i1, _f1, _i1, _i1, _f1, _i1, _f1, _i1, _i1, _f1, _f1),
+     parallel=True)
+def bddc_local(elems, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Phi_off, poff,
+               coarse, out):
+    """First half of the BDDC preconditioner for the listed elements.
+
+    With ``re = w * r[slot]`` (primal DOFs first): the coarse right-hand side ``Phi^T re`` goes
+    to ``coarse[poff[e]..]``, the local correction ``[0; Sdd^-1 re_dual]`` to ``out[slot]``.
+    ``PhiT`` holds Phi transposed (p rows of length n_B).
+    """
+    for k in prange(elems.shape[0]):
+        e = elems[k]
+        t = etype[e]
+        n = nB[t]
+        p = nP[t]
+        nd = n - p
+        o = off[e]
+        re = np.empty(n)
+        for j in range(n):
+            re[j] = w[o + j] * r[gidx[o + j]]
+        for i in range(p):
+            coarse[poff[e] + i] = _dot(PhiT, Phi_off[t] + i * n, re, n)
+            out[o + i] = 0.0
+        rd = re[p:].copy()
+        for i in range(nd):
+            out[o + p + i] = _dot(Sdd_inv, Sdd_off[t] + i * nd, rd, nd)
+
+
+@jit(types.void(_i1, _f1, _i1, _i1, _i1, _i1, _f1, _i1, _i1, _f1, _i1, _f1), parallel=True)
+def bddc_finish(elems, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off, out):
+    """Second half: ``out[slot] = w * (out[slot] + Phi uP[pidx])`` for the listed elements."""
+    for k in prange(elems.shape[0]):
+        e = elems[k]
+        t = etype[e]
+        n = nB[t]
+        p = nP[t]
+        o = off[e]
+        q = poff[e]
+        f0 = Phi_off[t]
+        for i in range(n):
+            acc = out[o + i]
+            for j in range(p):
+                acc += PhiT[f0 + j * n + i] * uP[pidx[q + j]]
+            out[o + i] = w[o + i] * acc
