@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -43,15 +44,17 @@ def imposed_strain(scene: Scene, material: np.ndarray) -> np.ndarray:
     return eps0
 
 
-def stiffness(points, triangles, material, D, thickness, n_nodes=None) -> sp.csr_matrix:
-    """Assemble the P1 (= Cell Method) stiffness: Numba triplets, summed by COO -> CSR."""
-    n = len(points) if n_nodes is None else n_nodes
+def stiffness(points, triangles, material, D, thickness, parallel=True) -> sp.csr_matrix:
+    """Assemble the P1 (= Cell Method) stiffness straight into CSR with the Numba kernel.
+
+    ``parallel=False`` runs it in the calling thread only (for element matrices built by a
+    thread pool: the kernel releases the GIL).
+    """
+    n = len(points)
     area, B = K.triangle_operators(points, triangles)
-    rows, cols, vals = K.stiffness_triplets(triangles, area, B, material, D, float(thickness))
-    A = sp.coo_matrix((vals, (rows, cols)), shape=(2 * n, 2 * n)).tocsr()
-    A.sum_duplicates()
-    A.sort_indices()
-    return A
+    kernel = K.assemble_csr if parallel else K.assemble_csr_serial
+    indptr, indices, data = kernel(n, triangles, area, B, material, D, float(thickness))
+    return sp.csr_matrix((data, indices, indptr), shape=(2 * n, 2 * n))
 
 
 @dataclass
@@ -61,15 +64,32 @@ class Model:
     scene: Scene
     mesh: GridMesh
     D: np.ndarray
-    element_K: list  # CSR per element (shared between identical meshes)
     element_f: list  # distributed loads per element, local DOFs
     point_f: np.ndarray  # (2N,) point loads on global DOFs
     fixed: np.ndarray  # (2N,) bool: supported global DOFs
-    eps0: np.ndarray  # (M, 3) imposed strain per global triangle
+
+    @cached_property
+    def eps0(self) -> np.ndarray:
+        """(M, 3) imposed (thermal) strain of every merged triangle, for the stresses."""
+        return imposed_strain(self.scene, self.mesh.tri_material)
 
     @property
     def n_dofs(self) -> int:
         return 2 * self.mesh.n_nodes
+
+    @cached_property
+    def element_K(self) -> list:
+        """CSR stiffness per element, computed once per distinct mesh (and on first use:
+        the monolithic solve never needs it)."""
+        by_key: dict = {}
+        for m in self.mesh.elements:
+            by_key.setdefault(m.key, m)
+        mats = dict(zip(by_key, _map_threads(self.element_stiffness, list(by_key.values()))))
+        return [mats[m.key] for m in self.mesh.elements]
+
+    def element_stiffness(self, m: ElementMesh) -> sp.csr_matrix:
+        return stiffness(m.points, m.triangles, m.material, self.D,
+                         self.scene.analysis.thickness, parallel=False)
 
     def global_load(self) -> np.ndarray:
         """Sum of the element load vectors on the global DOFs, plus the point loads."""
@@ -82,6 +102,18 @@ class Model:
         gm = self.mesh
         return stiffness(gm.points, gm.triangles, gm.tri_material, self.D,
                          self.scene.analysis.thickness)
+
+
+def _map_threads(func, items):
+    """``[func(x) for x in items]`` on a thread pool (the kernels release the GIL)."""
+    if len(items) < 8:
+        return [func(x) for x in items]
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .substructure import _cpu_count
+
+    with ThreadPoolExecutor(_cpu_count()) as pool:
+        return list(pool.map(func, items, chunksize=max(1, len(items) // (8 * _cpu_count()))))
 
 
 def _dofs(nodes: np.ndarray) -> np.ndarray:
@@ -132,16 +164,12 @@ def _element_loads(scene: Scene, gm: GridMesh, e: int, m: ElementMesh, eps0_e, D
 def build_model(scene: Scene, gm: GridMesh) -> Model:
     """Element stiffness matrices (one per distinct mesh), load vectors and supports."""
     D = constitutive(scene)
-    t = scene.analysis.thickness
-    by_key: dict = {}
-    element_K = []
-    for m in gm.elements:
-        if m.key not in by_key:
-            by_key[m.key] = stiffness(m.points, m.triangles, m.material, D, t)
-        element_K.append(by_key[m.key])
-    eps0 = imposed_strain(scene, gm.tri_material)
-    element_f = [_element_loads(scene, gm, e, m, eps0[gm.tri_start[e]:gm.tri_start[e + 1]], D)
-                 for e, m in enumerate(gm.elements)]
+    strains: dict = {}  # imposed strain per distinct mesh
+    element_f = []
+    for e, m in enumerate(gm.elements):
+        if m.key not in strains:
+            strains[m.key] = imposed_strain(scene, m.material)
+        element_f.append(_element_loads(scene, gm, e, m, strains[m.key], D))
     n = gm.n_nodes
     point_f = np.zeros(2 * n)
     for ld in scene.loads:
@@ -153,8 +181,8 @@ def build_model(scene: Scene, gm: GridMesh) -> Model:
         nodes = gm.edge_nodes[sup.edge] if sup.edge else np.array([gm.hard_nodes[tuple(sup.point)]])
         for c in sup.components:
             fixed[2 * nodes + c] = True
-    return Model(scene=scene, mesh=gm, D=D, element_K=element_K, element_f=element_f,
-                 point_f=point_f, fixed=fixed, eps0=eps0)
+    return Model(scene=scene, mesh=gm, D=D, element_f=element_f,
+                 point_f=point_f, fixed=fixed)
 
 
 __all__ = ["Model", "build_model", "constitutive", "imposed_strain", "stiffness"]

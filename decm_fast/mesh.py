@@ -17,11 +17,13 @@ import hashlib
 import logging
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import triangle as tr
 
-from .scene import VOID, Scene, _distance_to_segments, interior_point
+from . import kernels as K
+from .scene import VOID, Scene, _distance_to_segments, _inner_point
 
 log = logging.getLogger(__name__)
 
@@ -59,10 +61,6 @@ class GridMesh:
     origins: np.ndarray  # (n_elements, 2) bottom-left corners
     local_to_global: list  # per element: (n_local,) global node ids
     points: np.ndarray  # (N, 2) global coordinates, twin nodes merged
-    triangles: np.ndarray  # (M, 3) global node ids, elements one after the other
-    tri_element: np.ndarray  # (M,) flat element index
-    tri_material: np.ndarray  # (M,) index into Scene.material_names
-    tri_start: np.ndarray  # (n_elements + 1,) triangle range of each element
     edge_nodes: dict  # domain edge -> global node ids ordered along the edge
     hard_nodes: dict  # (x, y) of a scene point -> global node id
     rows: int
@@ -73,6 +71,34 @@ class GridMesh:
     @property
     def n_nodes(self) -> int:
         return len(self.points)
+
+    # The merged triangle arrays are built on first use: the substructured solvers never
+    # need them, and at 64 x 64 elements they are the largest arrays of a run.
+    @cached_property
+    def tri_start(self) -> np.ndarray:
+        """(n_elements + 1,) range of each element's triangles in the merged arrays."""
+        counts = np.array([len(m.triangles) for m in self.elements])
+        return np.concatenate([[0], np.cumsum(counts)])
+
+    @property
+    def n_triangles(self) -> int:
+        return int(self.tri_start[-1])
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        """(M, 3) global node ids, elements one after the other."""
+        return np.ascontiguousarray(np.concatenate(
+            [ids[m.triangles] for ids, m in zip(self.local_to_global, self.elements)]))
+
+    @cached_property
+    def tri_element(self) -> np.ndarray:
+        """(M,) flat element index of each triangle."""
+        return np.repeat(np.arange(len(self.elements)), np.diff(self.tri_start))
+
+    @cached_property
+    def tri_material(self) -> np.ndarray:
+        """(M,) index of each triangle's material into ``Scene.material_names``."""
+        return np.concatenate([m.material for m in self.elements])
 
     @property
     def n_grid_nodes(self) -> int:
@@ -90,11 +116,12 @@ def _sizing(contours, size, inc_size, grading):
     """Target edge length as a function of element-local points: refined along contours."""
     if not contours:
         return lambda q: np.full(len(q), size)
-    a = np.concatenate([c for c in contours])
-    b = np.concatenate([np.roll(c, -1, axis=0) for c in contours])
+    a = np.ascontiguousarray(np.concatenate(contours))
+    b = np.ascontiguousarray(np.concatenate([np.roll(c, -1, axis=0) for c in contours]))
 
     def h(q):
-        return np.minimum(size, inc_size + grading * _distance_to_segments(q, a, b))
+        d = K.distance_to_segments(np.ascontiguousarray(q, dtype=float), a, b)
+        return np.minimum(size, inc_size + grading * d)
 
     return h
 
@@ -147,6 +174,7 @@ class _ElementGeometry:
         names = scene.material_names
         self.material = names.index(material)
         self.contours = []  # (n, 2) local CCW polygons
+        self.centers = []  # a point inside each contour
         self.contour_material = []  # global material index, or -1 for a hole
         for i in inclusions:
             inc = scene.inclusions[i]
@@ -156,6 +184,7 @@ class _ElementGeometry:
                 near = np.abs(poly[:, axis] - val) <= self.tol
                 poly[near, axis] = val
             self.contours.append(poly)
+            self.centers.append(_inner_point(inc, poly))
             self.contour_material.append(-1 if inc.material == VOID else names.index(inc.material))
         m = scene.mesh
         self.hfun = _sizing(self.contours, m.size, m.inclusion_size, m.grading)
@@ -204,7 +233,7 @@ def _mesh_element(geo: _ElementGeometry, params: dict, hard, mopt, cache: dict,
     segments = [np.column_stack([np.arange(nb), (np.arange(nb) + 1) % nb])]
     n_vert = nb
     regions, holes = [], []
-    for poly, mat in zip(geo.contours, geo.contour_material):
+    for poly, mat, inner in zip(geo.contours, geo.contour_material, geo.centers):
         side = _on_side(poly, w, h, geo.tol)
         idx = np.empty(len(poly), dtype=np.int64)
         on = side >= 0
@@ -224,7 +253,6 @@ def _mesh_element(geo: _ElementGeometry, params: dict, hard, mopt, cache: dict,
         s0, s1 = np.where(on, side, -1), np.roll(np.where(on, side, -1), -1)
         along = (s0 >= 0) & (s0 == s1)
         segments.append(seg[~along])
-        inner = interior_point(poly)
         if mat < 0:
             holes.append(inner)
         else:
@@ -437,12 +465,6 @@ def build_mesh(scene: Scene) -> GridMesh:
             pts.append(m.points[m.n_boundary:] + origins[r * C + c])
             l2g.append(ids)
     points = np.ascontiguousarray(np.concatenate(pts))
-    triangles = np.ascontiguousarray(np.concatenate([ids[m.triangles]
-                                                     for ids, m in zip(l2g, elements)]))
-    counts = np.array([len(m.triangles) for m in elements])
-    tri_start = np.concatenate([[0], np.cumsum(counts)])
-    tri_element = np.repeat(np.arange(R * C), counts)
-    tri_material = np.concatenate([m.material for m in elements])
 
     def join(chains):
         return np.concatenate([chains[0]] + [ch[1:] for ch in chains[1:]])
@@ -468,18 +490,17 @@ def build_mesh(scene: Scene) -> GridMesh:
             e = r * C + c
             hard_nodes[p] = int(l2g[e][elements[e].hard[j]])
     gm = GridMesh(elements=elements, origins=origins, local_to_global=l2g, points=points,
-                  triangles=triangles, tri_element=tri_element, tri_material=tri_material,
-                  tri_start=tri_start, edge_nodes=edge_nodes, hard_nodes=hard_nodes,
-                  rows=R, cols=C, n_distinct=len(cache))
+                  edge_nodes=edge_nodes, hard_nodes=hard_nodes, rows=R, cols=C,
+                  n_distinct=len(cache))
     if scene.mesh.dual == "voronoi":
-        gm.obtuse = count_obtuse(points, triangles)
+        gm.obtuse = sum(count_obtuse(m.points, m.triangles) for m in elements)
         if gm.obtuse:
             log.warning("Voronoi dual: %d of %d triangles are obtuse; their circumcentres lie "
                         "outside them and give negative tributary areas (use dual = "
                         "'barycentric' for body, thermal and mass loads)",
-                        gm.obtuse, len(triangles))
+                        gm.obtuse, gm.n_triangles)
     log.info("mesh: %d elements (%d distinct meshes), %d nodes, %d triangles",
-             R * C, gm.n_distinct, gm.n_nodes, len(triangles))
+             R * C, gm.n_distinct, gm.n_nodes, gm.n_triangles)
     return gm
 
 

@@ -178,7 +178,7 @@ class Result:
             "tol": self.scene.solver.tol if self.history is not None else None,
             "dofs": self.dofs,
             "nodes": int(len(self.points)),
-            "triangles": int(len(self.triangles)),
+            "triangles": gm.n_triangles,
             "elements": gm.rows * gm.cols,
             "distinct_meshes": gm.n_distinct,
             "factorizations": self.factorizations,

@@ -798,9 +798,14 @@ def _inclusions_overlap(ia: Inclusion, ib: Inclusion, target: float) -> bool:
     if _polygons_overlap(pa, pb):
         return True
     # coincident contours neither cross nor have vertices strictly inside: test interiors
-    qa, qb = interior_point(pa), interior_point(pb)
+    qa, qb = _inner_point(ia, pa), _inner_point(ib, pb)
     return bool(_points_in_polygon(qa[None], pb, strict=True)[0]
                 or _points_in_polygon(qb[None], pa, strict=True)[0])
+
+
+def _inner_point(inc: Inclusion, poly: np.ndarray) -> np.ndarray:
+    """A point strictly inside the inclusion: the centre of a circle or ellipse."""
+    return np.asarray(inc.center, dtype=float) if inc.center is not None else interior_point(poly)
 
 
 def interior_point(poly: np.ndarray) -> np.ndarray:

@@ -22,6 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from . import cholmod
 from . import kernels as K
 from .assembly import Model, _dofs
 from .factor import SingularMatrixError, factorize
@@ -41,18 +42,29 @@ class _Type:
         self.I = np.flatnonzero(code == INTERIOR)
         self.B = np.concatenate([np.flatnonzero(code == PRIMAL), np.flatnonzero(code == DUAL)])
         self.p = int((code == PRIMAL).sum())
-        KI = Kl[self.I]
-        K_II = KI[:, self.I].tocsc()
-        self.K_IB = KI[:, self.B].toarray()
-        K_BB = Kl[self.B][:, self.B].toarray()
-        if len(self.I):
+        # one pass over the element's CSR gives the three blocks (scipy's fancy indexing
+        # cost as much as the factorization)
+        nI, nB = len(self.I), len(self.B)
+        pos = np.full(Kl.shape[0], -1, dtype=np.int64)
+        pos[self.I] = np.arange(nI)
+        pos[self.B] = nI + np.arange(nB)
+        ptr, cols, vals, self.K_IB, K_BB = K.split_blocks(
+            Kl.indptr.astype(np.int32, copy=False), Kl.indices.astype(np.int32, copy=False),
+            Kl.data, pos, nI, nB)
+        K_II = sp.csr_matrix((vals, cols, ptr), shape=(nI, nI))
+        if nI:
             try:
-                self.factor = factorize(K_II)
+                # the ctypes binding releases the GIL: distinct types factorize in parallel
+                self.factor = cholmod.Factor(K_II) if cholmod.AVAILABLE else factorize(K_II)
             except SingularMatrixError as err:
                 raise SingularMatrixError(f"{label}: the element-interior stiffness is singular "
                                           f"({err})") from None
-            X = self.factor(self.K_IB) if self.K_IB.shape[1] else self.K_IB
-            S = K_BB - self.K_IB.T @ X
+            if not self.K_IB.shape[1]:
+                S = K_BB
+            elif hasattr(self.factor, "schur_correction"):
+                S = K_BB - self.factor.schur_correction(self.K_IB)
+            else:
+                S = K_BB - self.K_IB.T @ self.factor(self.K_IB)
         else:
             self.factor = None
             S = K_BB
@@ -130,10 +142,12 @@ class Substructure:
         self.gdofs = [gdofs[k] for k in order]
         t1 = time.perf_counter()
 
+        Ks = model.element_K  # built in parallel, once per distinct mesh
+
         def build(t):
             e, code = codes[t]
             r, c = divmod(e, gm.cols)
-            return _Type(model.element_K[e], code, f"element [{r}, {c}]")
+            return _Type(Ks[e], code, f"element [{r}, {c}]")
 
         n_types = len(codes)
         workers = threads or min(n_types, _cpu_count())
@@ -145,7 +159,7 @@ class Substructure:
             self.types = [build(t) for t in range(n_types)]
         t2 = time.perf_counter()
         self._pack()
-        self.timings = {"classify": t1 - t0, "factor": t2 - t1,
+        self.timings = {"classify": t1 - t0, "stiffness_and_factor": t2 - t1,
                         "pack": time.perf_counter() - t2}
         log.info("substructure: %d elements, %d types, %d twin-node DOFs, %d coarse DOFs",
                  len(self.elements), n_types, self.n_gamma, self.n_primal)

@@ -5,27 +5,32 @@ input and hand over contiguous float64/int64 arrays. The JIT options live in :mo
 """
 
 from .cell_method import (
+    assemble_csr,
+    assemble_csr_serial,
     constitutive_matrices,
     nodal_average,
     nodal_tributary_areas,
     principal_stresses,
-    stiffness_triplets,
     thermal_load,
     triangle_operators,
     triangle_stresses,
     tributary_weights,
 )
+from .sparse import distance_to_segments, split_blocks
 from .substructure import bddc_finish, bddc_local, schur_apply
 
 __all__ = [
+    "assemble_csr",
+    "assemble_csr_serial",
     "bddc_finish",
     "bddc_local",
     "schur_apply",
+    "split_blocks",
     "constitutive_matrices",
+    "distance_to_segments",
     "nodal_average",
     "nodal_tributary_areas",
     "principal_stresses",
-    "stiffness_triplets",
     "thermal_load",
     "triangle_operators",
     "triangle_stresses",

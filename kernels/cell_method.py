@@ -74,43 +74,6 @@ def triangle_operators(points, triangles):
     return area, B
 
 
-@jit(types.Tuple((_i1, _i1, _f1))(_i2, _f1, _f3, _i1, _f3, float64), parallel=True)
-def stiffness_triplets(triangles, area, B, material, D, thickness):
-    """COO triplets of ``t A B^T D B`` for every triangle; triangle ``t`` owns slots 36t..36t+35.
-
-    Each thread writes only its own slots; the duplicates are summed by the COO to CSR
-    conversion, so the matrix does not depend on the number of threads.
-    """
-    M = triangles.shape[0]
-    rows = np.empty(36 * M, dtype=np.int64)
-    cols = np.empty(36 * M, dtype=np.int64)
-    vals = np.empty(36 * M)
-    for t in prange(M):
-        Dm = D[material[t]]
-        dofs = np.empty(6, dtype=np.int64)
-        for a in range(3):
-            dofs[2 * a] = 2 * triangles[t, a]
-            dofs[2 * a + 1] = 2 * triangles[t, a] + 1
-        DB = np.zeros((3, 6))
-        for k in range(3):
-            for b in range(6):
-                s = 0.0
-                for m in range(3):
-                    s += Dm[k, m] * B[t, m, b]
-                DB[k, b] = s
-        w = thickness * area[t]
-        base = 36 * t
-        for a in range(6):
-            for b in range(6):
-                s = 0.0
-                for k in range(3):
-                    s += B[t, k, a] * DB[k, b]
-                rows[base + 6 * a + b] = dofs[a]
-                cols[base + 6 * a + b] = dofs[b]
-                vals[base + 6 * a + b] = w * s
-    return rows, cols, vals
-
-
 @jit(_f2(_f2, _i2, _f1, int64), parallel=True)
 def tributary_weights(points, triangles, area, voronoi):
     """Share of each triangle's area given to each of its vertices' dual cells (M, 3).
@@ -226,3 +189,157 @@ def nodal_average(n_nodes, triangles, values, weights):
             for c in range(k):
                 acc[n, c] /= wsum[n]
     return acc
+
+
+# ---------------------------------------------------------------------------------------------
+# CSR assembly without triplets: each node assembles its own two rows
+# ---------------------------------------------------------------------------------------------
+
+
+@jit(types.Tuple((_i1, _i1, _i1))(int64, _i2))
+def node_triangles(n_nodes, triangles):
+    """Node-to-triangle incidence: (pointer, triangle, local vertex) in triangle order."""
+    M = triangles.shape[0]
+    ptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    for t in range(M):
+        for a in range(3):
+            ptr[triangles[t, a] + 1] += 1
+    for n in range(n_nodes):
+        ptr[n + 1] += ptr[n]
+    fill = ptr[:-1].copy()
+    tri = np.empty(3 * M, dtype=np.int64)
+    loc = np.empty(3 * M, dtype=np.int64)
+    for t in range(M):
+        for a in range(3):
+            n = triangles[t, a]
+            tri[fill[n]] = t
+            loc[fill[n]] = a
+            fill[n] += 1
+    return ptr, tri, loc
+
+
+@jit(int64(int64, _i2, _i1, _i1, _i1))
+def _neighbours(n, triangles, inc_ptr, inc_tri, out):
+    """Sorted distinct nodes of the triangles around node n, written to out; their count."""
+    k = 0
+    for q in range(inc_ptr[n], inc_ptr[n + 1]):
+        t = inc_tri[q]
+        for a in range(3):
+            m = triangles[t, a]
+            # insertion into the sorted prefix, skipping duplicates
+            j = k - 1
+            while j >= 0 and out[j] > m:
+                j -= 1
+            if j >= 0 and out[j] == m:
+                continue
+            for i in range(k, j + 1, -1):
+                out[i] = out[i - 1]
+            out[j + 1] = m
+            k += 1
+    return k
+
+
+@jit(types.void(int64, _i2, _f1, _f3, _i1, _f3, float64, _i1, _i1, _i1, _i1, _i1, _i1, _f1))
+def _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc, nb_ptr,
+               nb, indptr, data):
+    """Rows 2n and 2n+1 of the stiffness: node n's share of each triangle around it."""
+    deg = nb_ptr[n + 1] - nb_ptr[n]
+    r0 = indptr[2 * n]
+    r1 = indptr[2 * n + 1]
+    for j in range(2 * deg):
+        data[r0 + j] = 0.0
+        data[r1 + j] = 0.0
+    for q in range(inc_ptr[n], inc_ptr[n + 1]):
+        t = inc_tri[q]
+        a = inc_loc[q]
+        Dm = D[material[t]]
+        w = thickness * area[t]
+        for c in range(2):
+            # row (2a + c) of B^T D B for triangle t
+            db0 = Dm[0, 0] * B[t, 0, 2 * a + c] + Dm[1, 0] * B[t, 1, 2 * a + c] \
+                + Dm[2, 0] * B[t, 2, 2 * a + c]
+            db1 = Dm[0, 1] * B[t, 0, 2 * a + c] + Dm[1, 1] * B[t, 1, 2 * a + c] \
+                + Dm[2, 1] * B[t, 2, 2 * a + c]
+            db2 = Dm[0, 2] * B[t, 0, 2 * a + c] + Dm[1, 2] * B[t, 1, 2 * a + c] \
+                + Dm[2, 2] * B[t, 2, 2 * a + c]
+            row = r0 if c == 0 else r1
+            for b in range(3):
+                m = triangles[t, b]
+                k = nb_ptr[n]
+                while nb[k] != m:
+                    k += 1
+                pos = row + 2 * (k - nb_ptr[n])
+                for d in range(2):
+                    col = 2 * b + d
+                    data[pos + d] += w * (db0 * B[t, 0, col] + db1 * B[t, 1, col]
+                                          + db2 * B[t, 2, col])
+
+
+@jit(types.Tuple((_i1, _i1, _f1))(int64, _i2, _f1, _f3, _i1, _f3, float64), parallel=True)
+def assemble_csr(n_nodes, triangles, area, B, material, D, thickness):
+    """The P1 stiffness straight into CSR (sorted, no duplicates), in parallel over nodes.
+
+    Each node computes its own two rows from the triangles around it, so there are no
+    scatter races and the sums are in the same order for any number of threads.
+    """
+    inc_ptr, inc_tri, inc_loc = node_triangles(n_nodes, triangles)
+    deg = np.zeros(n_nodes, dtype=np.int64)
+    for n in prange(n_nodes):
+        scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
+        deg[n] = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
+    nb_ptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    for n in range(n_nodes):
+        nb_ptr[n + 1] = nb_ptr[n] + deg[n]
+    nb = np.empty(nb_ptr[n_nodes], dtype=np.int64)
+    for n in prange(n_nodes):
+        scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
+        k = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
+        for j in range(k):
+            nb[nb_ptr[n] + j] = scratch[j]
+    indptr = np.zeros(2 * n_nodes + 1, dtype=np.int64)
+    for n in range(n_nodes):
+        indptr[2 * n + 1] = indptr[2 * n] + 2 * deg[n]
+        indptr[2 * n + 2] = indptr[2 * n + 1] + 2 * deg[n]
+    indices = np.empty(indptr[2 * n_nodes], dtype=np.int64)
+    data = np.empty(indptr[2 * n_nodes])
+    for n in prange(n_nodes):
+        for c in range(2):
+            r = indptr[2 * n + c]
+            for j in range(deg[n]):
+                indices[r + 2 * j] = 2 * nb[nb_ptr[n] + j]
+                indices[r + 2 * j + 1] = 2 * nb[nb_ptr[n] + j] + 1
+        _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc,
+                   nb_ptr, nb, indptr, data)
+    return indptr, indices, data
+
+
+@jit(types.Tuple((_i1, _i1, _f1))(int64, _i2, _f1, _f3, _i1, _f3, float64))
+def assemble_csr_serial(n_nodes, triangles, area, B, material, D, thickness):
+    """:func:`assemble_csr` in one thread, for small element matrices built in a thread pool."""
+    inc_ptr, inc_tri, inc_loc = node_triangles(n_nodes, triangles)
+    deg = np.zeros(n_nodes, dtype=np.int64)
+    scratch = np.empty(3 * triangles.shape[0] + 3, dtype=np.int64)
+    nb_ptr = np.zeros(n_nodes + 1, dtype=np.int64)
+    for n in range(n_nodes):
+        deg[n] = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
+        nb_ptr[n + 1] = nb_ptr[n] + deg[n]
+    nb = np.empty(nb_ptr[n_nodes], dtype=np.int64)
+    for n in range(n_nodes):
+        k = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
+        for j in range(k):
+            nb[nb_ptr[n] + j] = scratch[j]
+    indptr = np.zeros(2 * n_nodes + 1, dtype=np.int64)
+    for n in range(n_nodes):
+        indptr[2 * n + 1] = indptr[2 * n] + 2 * deg[n]
+        indptr[2 * n + 2] = indptr[2 * n + 1] + 2 * deg[n]
+    indices = np.empty(indptr[2 * n_nodes], dtype=np.int64)
+    data = np.empty(indptr[2 * n_nodes])
+    for n in range(n_nodes):
+        for c in range(2):
+            r = indptr[2 * n + c]
+            for j in range(deg[n]):
+                indices[r + 2 * j] = 2 * nb[nb_ptr[n] + j]
+                indices[r + 2 * j + 1] = 2 * nb[nb_ptr[n] + j] + 1
+        _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc,
+                   nb_ptr, nb, indptr, data)
+    return indptr, indices, data

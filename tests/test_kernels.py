@@ -58,12 +58,16 @@ def test_stiffness_equals_skfem_p1(analysis):
     assert len(np.unique(gm.tri_material)) == 2
 
 
-def test_element_stiffness_equals_skfem_p1():
+@pytest.mark.parametrize("parallel", [True, False])
+def test_element_stiffness_equals_skfem_p1(parallel):
     scene = grid_scene(1, 1, mesh=0.006, radius=0.0125, inclusion_size=0.003)
     m = build_mesh(scene).elements[0]
-    ours = stiffness(m.points, m.triangles, m.material, constitutive(scene), 1.0)
+    ours = stiffness(m.points, m.triangles, m.material, constitutive(scene), 1.0,
+                     parallel=parallel)
     ref = skfem_stiffness(m.points, m.triangles, m.material, scene)
     assert abs(ours - ref).max() / abs(ref).max() < 1e-12
+    # sorted column indices, no duplicates: a canonical CSR
+    assert ours.has_sorted_indices and ours.nnz == ref.nnz
 
 
 def rigid_modes(points):
@@ -171,7 +175,7 @@ def test_kernels_identical_for_one_and_two_threads():
     for n in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
         numba.set_num_threads(n)
         area, B = K.triangle_operators(gm.points, gm.triangles)
-        trip = K.stiffness_triplets(gm.triangles, area, B, gm.tri_material, D, 1.0)
+        trip = K.assemble_csr(gm.n_nodes, gm.triangles, area, B, gm.tri_material, D, 1.0)
         S = K.triangle_stresses(gm.triangles, B, gm.tri_material, D, u, eps0)
         out.append((trip, S))
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

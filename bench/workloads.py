@@ -1,0 +1,53 @@
+"""The benchmark workloads as scenes: periodic, random (non-periodic) and touching inclusions.
+
+Every workload is the paper's axial case (Section 3.3): round stiff inclusions (contrast
+1000) in 50 mm elements, base clamped, p_y = 10 kN/m^2 on top. The mesh sizes give about
+340 nodes per element (32 x 32 elements: about 0.66M DOFs).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import decm_fast as d
+
+L = 0.05
+MESH = {"size": 0.006, "inclusion_size": 0.0024}
+MATERIALS = {"matrix": d.Material(E=2.0e7, nu=0.3), "stiff": d.Material(E=2.0e10, nu=0.3)}
+
+
+def _scene(n, inclusions, name, mesh=None):
+    return d.Scene(grid=d.Grid(n, n, size=(L, L)), mesh=d.MeshOptions(**(mesh or MESH)),
+                   materials=MATERIALS, inclusions=inclusions,
+                   supports=[d.Support(edge="bottom")],
+                   loads=[d.Load(kind="traction", edge="top", value=(0.0, 1.0e4))], name=name)
+
+
+def periodic(n: int) -> d.Scene:
+    """The same element everywhere: R = 12.5 mm at the centre."""
+    inc = d.Inclusion(shape="circle", center=(L / 2, L / 2), radius=0.0125, material="stiff")
+    return _scene(n, [inc], f"periodic_{n}x{n}")
+
+
+def random(n: int, seed: int = 0) -> d.Scene:
+    """One inclusion per element with random radius (6-16 mm) and position: no two alike."""
+    rng = np.random.default_rng(seed)
+    incs = []
+    for r in range(n):
+        for c in range(n):
+            R = rng.uniform(0.006, 0.016)
+            m = R + 0.003  # keep matrix between inclusion and sides
+            cx, cy = rng.uniform(m, L - m, size=2)
+            incs.append(d.Inclusion(shape="circle", center=(float(cx), float(cy)), radius=float(R),
+                                    material="stiff", elements=[(r, c)]))
+    return _scene(n, incs, f"random_{n}x{n}")
+
+
+def touching(n: int) -> d.Scene:
+    """The hard case: R = 25 mm, each inclusion touches all four sides of its element."""
+    inc = d.Inclusion(shape="circle", center=(L / 2, L / 2), radius=0.025, material="stiff")
+    return _scene(n, [inc], f"touching_{n}x{n}",
+                  mesh={"size": 0.006, "inclusion_size": 0.003})
+
+
+WORKLOADS = {"periodic": periodic, "random": random, "touching": touching}

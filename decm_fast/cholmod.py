@@ -1,0 +1,150 @@
+"""A minimal ctypes binding to CHOLMOD for many small factorizations in parallel threads.
+
+scikit-sparse holds the GIL while CHOLMOD works, so threads cannot factorize distinct
+elements at the same time through it. A ctypes call releases the GIL for its duration,
+so this binding (analyze, factorize, solve; the integer API of CHOLMOD 3, which is what
+SuiteSparse 5.x ships) lets a thread pool factorize distinct elements in parallel.
+
+Each thread keeps its own ``cholmod_common``; a factor may be solved from any thread.
+Printing by CHOLMOD is switched off through ``SuiteSparse_config.printf_func``, as the
+library only logs. If the shared library cannot be loaded, :data:`AVAILABLE` is False and
+callers fall back to :mod:`decm_fast.factor`.
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+import ctypes.util
+import threading
+
+import numpy as np
+import scipy.sparse as sp
+
+from .factor import SingularMatrixError
+
+_COMMON_BYTES = 16384  # sizeof(cholmod_common) is 2664 in CHOLMOD 3.0; leave ample room
+_CHOLMOD_A, _CHOLMOD_L, _CHOLMOD_D, _CHOLMOD_P = 0, 4, 6, 7
+_INT, _REAL, _DOUBLE = 0, 1, 0
+
+
+class _Sparse(C.Structure):
+    _fields_ = [("nrow", C.c_size_t), ("ncol", C.c_size_t), ("nzmax", C.c_size_t),
+                ("p", C.c_void_p), ("i", C.c_void_p), ("nz", C.c_void_p), ("x", C.c_void_p),
+                ("z", C.c_void_p), ("stype", C.c_int), ("itype", C.c_int), ("xtype", C.c_int),
+                ("dtype", C.c_int), ("sorted", C.c_int), ("packed", C.c_int)]
+
+
+class _Dense(C.Structure):
+    _fields_ = [("nrow", C.c_size_t), ("ncol", C.c_size_t), ("nzmax", C.c_size_t),
+                ("d", C.c_size_t), ("x", C.c_void_p), ("z", C.c_void_p), ("xtype", C.c_int),
+                ("dtype", C.c_int)]
+
+
+class _FactorHead(C.Structure):
+    # the first two fields of cholmod_factor: its size, and the column where it failed
+    _fields_ = [("n", C.c_size_t), ("minor", C.c_size_t)]
+
+
+def _load():
+    for name in ("libcholmod.so.3", ctypes.util.find_library("cholmod")):
+        if not name:
+            continue
+        try:
+            lib = C.CDLL(name)
+        except OSError:
+            continue
+        if not hasattr(lib, "cholmod_analyze"):  # pragma: no cover
+            continue
+        lib.cholmod_analyze.restype = C.c_void_p
+        lib.cholmod_analyze.argtypes = [C.POINTER(_Sparse), C.c_void_p]
+        lib.cholmod_factorize.argtypes = [C.POINTER(_Sparse), C.c_void_p, C.c_void_p]
+        lib.cholmod_solve.restype = C.POINTER(_Dense)
+        lib.cholmod_solve.argtypes = [C.c_int, C.c_void_p, C.POINTER(_Dense), C.c_void_p]
+        lib.cholmod_free_dense.argtypes = [C.POINTER(C.POINTER(_Dense)), C.c_void_p]
+        lib.cholmod_free_factor.argtypes = [C.POINTER(C.c_void_p), C.c_void_p]
+        lib.cholmod_start.argtypes = [C.c_void_p]
+        try:
+            config = C.CDLL(ctypes.util.find_library("suitesparseconfig")
+                            or "libsuitesparseconfig.so.5")
+            # struct SuiteSparse_config: malloc, calloc, realloc, free, printf, ...
+            funcs = (C.c_void_p * 5).in_dll(config, "SuiteSparse_config")
+            funcs[4] = None  # no printing from CHOLMOD
+        except (OSError, ValueError):  # pragma: no cover - printing stays on
+            pass
+        return lib
+    return None
+
+
+_lib = _load()
+AVAILABLE = _lib is not None
+_local = threading.local()
+
+
+def _common():
+    c = getattr(_local, "common", None)
+    if c is None:
+        c = C.create_string_buffer(_COMMON_BYTES)
+        _lib.cholmod_start(c)
+        _local.common = c
+    return c
+
+
+class Factor:
+    """CHOLMOD factorization of a symmetric positive definite sparse matrix (GIL-free)."""
+
+    def __init__(self, A: sp.spmatrix):
+        A = sp.csr_matrix(A)
+        A.sort_indices()
+        # CSR of a symmetric matrix is the CSC of its transpose; CHOLMOD reads only the
+        # lower triangle (stype = -1), so the full matrix can be passed as it is.
+        self._keep = (np.ascontiguousarray(A.indptr, dtype=np.int32),
+                      np.ascontiguousarray(A.indices, dtype=np.int32),
+                      np.ascontiguousarray(A.data, dtype=np.float64))
+        p, i, x = self._keep
+        self.n = A.shape[0]
+        S = _Sparse(self.n, self.n, len(x), p.ctypes.data, i.ctypes.data, None, x.ctypes.data,
+                    None, -1, _INT, _REAL, _DOUBLE, 1, 1)
+        common = _common()
+        self._L = C.c_void_p(_lib.cholmod_analyze(C.byref(S), common))
+        if not self._L.value:
+            raise MemoryError("CHOLMOD could not analyse the matrix")
+        _lib.cholmod_factorize(C.byref(S), self._L, common)
+        head = _FactorHead.from_address(self._L.value)
+        if head.minor < head.n:
+            self.free()
+            raise SingularMatrixError(f"the matrix is not positive definite (column {head.minor})")
+        self._keep = None  # CHOLMOD holds its own copy of the factor
+
+    def _solve(self, system: int, b: np.ndarray) -> np.ndarray:
+        b = np.asarray(b, dtype=np.float64)
+        vec = b.ndim == 1
+        B = np.asfortranarray(b.reshape(self.n, -1))
+        ncol = B.shape[1]
+        D = _Dense(self.n, ncol, self.n * ncol, self.n, B.ctypes.data, None, _REAL, _DOUBLE)
+        common = _common()
+        X = _lib.cholmod_solve(system, self._L, C.byref(D), common)
+        if not X:
+            raise MemoryError("CHOLMOD could not solve")
+        ptr = C.cast(X.contents.x, C.POINTER(C.c_double))
+        out = np.ctypeslib.as_array(ptr, shape=(ncol, self.n)).T.copy()
+        _lib.cholmod_free_dense(C.byref(X), common)
+        return out[:, 0] if vec else out
+
+    def __call__(self, b: np.ndarray) -> np.ndarray:
+        """``A^-1 b`` for a vector or a block of columns."""
+        return self._solve(_CHOLMOD_A, b)
+
+    def schur_correction(self, B: np.ndarray) -> np.ndarray:
+        """``B^T A^-1 B`` from forward solves only: with ``A = P^T L D L^T P`` (D = I for an
+        LL' factor), ``Y = L^-1 P B`` and ``B^T A^-1 B = Y^T D^-1 Y``."""
+        Y = self._solve(_CHOLMOD_L, self._solve(_CHOLMOD_P, B))
+        return Y.T @ self._solve(_CHOLMOD_D, Y)
+
+    def free(self):
+        if getattr(self, "_L", None) is not None and self._L.value:
+            _lib.cholmod_free_factor(C.byref(self._L), _common())
+            self._L = None
+
+    def __del__(self):
+        if _lib is not None:
+            self.free()

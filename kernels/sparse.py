@@ -1,0 +1,86 @@
+"""Sparse-matrix and geometry helpers used while setting up elements (serial kernels)."""
+
+import numpy as np
+from numba import float64, int64, types
+
+from ._jit import jit
+
+_f1 = float64[::1]
+_f2 = float64[:, ::1]
+_i1 = int64[::1]
+_i4 = types.int32[::1]
+
+
+@jit(types.Tuple((_i1, _i1, _f1, _f2, _f2))(_i4, _i4, _f1, _i1, int64, int64))
+def split_blocks(indptr, indices, data, pos, nI, nB):
+    """Blocks of a CSR matrix after renumbering ``pos`` (-1: drop the row/column).
+
+    New indices below ``nI`` are "interior", the next ``nB`` "boundary". Returns ``K_II`` as
+    CSR (indptr, indices, data; columns sorted) and dense ``K_IB`` (nI, nB), ``K_BB`` (nB, nB).
+    """
+    n = indptr.shape[0] - 1
+    count = np.zeros(nI + 1, dtype=np.int64)
+    KIB = np.zeros((nI, nB))
+    KBB = np.zeros((nB, nB))
+    for r in range(n):
+        a = pos[r]
+        if a < 0:
+            continue
+        for k in range(indptr[r], indptr[r + 1]):
+            b = pos[indices[k]]
+            if b < 0:
+                continue
+            if a < nI:
+                if b < nI:
+                    count[a + 1] += 1
+                else:
+                    KIB[a, b - nI] += data[k]
+            elif b >= nI:
+                KBB[a - nI, b - nI] += data[k]
+    ptr = np.cumsum(count)
+    cols = np.empty(ptr[nI], dtype=np.int64)
+    vals = np.empty(ptr[nI])
+    fill = ptr[:-1].copy()
+    for r in range(n):
+        a = pos[r]
+        if a < 0 or a >= nI:
+            continue
+        for k in range(indptr[r], indptr[r + 1]):
+            b = pos[indices[k]]
+            if 0 <= b < nI:
+                cols[fill[a]] = b
+                vals[fill[a]] = data[k]
+                fill[a] += 1
+    # sort each row by column (rows are short: insertion sort)
+    for a in range(nI):
+        for k in range(ptr[a] + 1, ptr[a + 1]):
+            c, v = cols[k], vals[k]
+            j = k - 1
+            while j >= ptr[a] and cols[j] > c:
+                cols[j + 1] = cols[j]
+                vals[j + 1] = vals[j]
+                j -= 1
+            cols[j + 1] = c
+            vals[j + 1] = v
+    return ptr, cols, vals, KIB, KBB
+
+
+@jit(_f1(_f2, _f2, _f2))
+def distance_to_segments(q, a, b):
+    """Distance from each point q (n, 2) to the nearest of the segments a-b (m, 2)."""
+    n, m = q.shape[0], a.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        best = np.inf
+        for j in range(m):
+            dx, dy = b[j, 0] - a[j, 0], b[j, 1] - a[j, 1]
+            px, py = q[i, 0] - a[j, 0], q[i, 1] - a[j, 1]
+            L2 = dx * dx + dy * dy
+            t = (px * dx + py * dy) / L2 if L2 > 0.0 else 0.0
+            t = min(1.0, max(0.0, t))
+            ex, ey = px - t * dx, py - t * dy
+            d2 = ex * ex + ey * ey
+            if d2 < best:
+                best = d2
+        out[i] = np.sqrt(best)
+    return out
