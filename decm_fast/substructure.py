@@ -19,7 +19,6 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 
 from . import cholmod
@@ -33,6 +32,8 @@ INTERIOR, DUAL, PRIMAL, FIXED = 0, 1, 2, 3
 # A type with at least this many elements is applied as one matrix-matrix product (BLAS);
 # the others go through the Numba kernels element by element.
 GEMM_MIN = 8
+# Elements handled together when condensing loads and recovering interiors.
+CHUNK = 128
 
 
 class _Type:
@@ -59,32 +60,18 @@ class _Type:
             except SingularMatrixError as err:
                 raise SingularMatrixError(f"{label}: the element-interior stiffness is singular "
                                           f"({err})") from None
-            if not self.K_IB.shape[1]:
-                S = K_BB
-            elif hasattr(self.factor, "schur_correction"):
-                S = K_BB - self.factor.schur_correction(self.K_IB)
-            else:
-                S = K_BB - self.K_IB.T @ self.factor(self.K_IB)
+            S = K_BB - self.K_IB.T @ self.factor(self.K_IB) if nB else K_BB
         else:
             self.factor = None
             S = K_BB
-        self.S = 0.5 * (S + S.T)
-        p = self.p
-        Sdd = self.S[p:, p:]
-        if len(Sdd):
-            try:
-                c = sla.cho_factor(Sdd, lower=True)
-            except np.linalg.LinAlgError:
-                raise SingularMatrixError(f"{label}: with its cross points held, the element's "
-                                          "twin-node stiffness is singular") from None
-            self.Sdd_inv = sla.cho_solve(c, np.eye(len(Sdd)))
-            self.Sdd_inv = 0.5 * (self.Sdd_inv + self.Sdd_inv.T)
-            phi_d = -self.Sdd_inv @ self.S[p:, :p]
-        else:
-            self.Sdd_inv = np.zeros((0, 0))
-            phi_d = np.zeros((0, p))
-        self.Phi = np.vstack([np.eye(p), phi_d])
-        self.S_coarse = self.Phi.T @ self.S @ self.Phi
+        self.S = np.ascontiguousarray(0.5 * (S + S.T))
+        try:
+            self.Sdd_inv, self.Phi, self.S_coarse = K.element_operators(self.S, self.p)
+        except np.linalg.LinAlgError:
+            raise SingularMatrixError(f"{label}: with its cross points held, the element's "
+                                      "twin-node stiffness is singular") from None
+        # only a ring of interior DOFs touches the twin nodes: keep K_IB sparse
+        self.K_IB = sp.csr_matrix(self.K_IB)
 
     def interior_solve(self, F: np.ndarray) -> np.ndarray:
         """``K_II^-1 F`` for a block of right-hand sides (one column per element)."""
@@ -232,7 +219,8 @@ class Substructure:
     def precondition(self, r: np.ndarray, coarse_solve=None) -> np.ndarray:
         """The BDDC preconditioner: scaled local Neumann solves plus the coarse correction."""
         if self._coarse_factor is None and coarse_solve is None:
-            self._coarse_factor = factorize(self.coarse_matrix())
+            Sc = self.coarse_matrix()
+            self._coarse_factor = cholmod.Factor(Sc) if cholmod.AVAILABLE else factorize(Sc)
         solve = coarse_solve or self._coarse_factor
         out = np.empty(self.n_slots)
         coarse = np.empty(len(self.pidx))
@@ -262,42 +250,53 @@ class Substructure:
         return self.sum_to_gamma(out)
 
     # ---------------------------------------------------------------- loads and recovery
-    def _element_loads(self) -> list:
-        """Local load vectors; point loads on interior DOFs go to their (only) element."""
-        m = self.model
-        out = []
-        for e, g in zip(self.elements, self.gdofs):
-            f = m.element_f[e].copy()
-            inner = self.gamma_of[g] < 0
-            f[inner] += m.point_f[g[inner]]
-            out.append(f)
-        return out
+    def _interior_loads(self, t: int, ks: range) -> np.ndarray:
+        """Interior load vectors (n_I, len(ks)) of elements ks (all of type t), point loads on
+        interior DOFs included (each such DOF lies in one element only)."""
+        m, T = self.model, self.types[t]
+        F = np.empty((len(T.I), len(ks)))
+        for j, k in enumerate(ks):
+            g = self.gdofs[k][T.I]
+            F[:, j] = m.element_f[self.elements[k]][T.I] + m.point_f[g]
+        return F
+
+    def _chunks(self):
+        """(type, elements) pieces of at most CHUNK elements: bounded temporaries."""
+        for t, b, m in self.blocks:
+            for s in range(b, b + m, CHUNK):
+                yield t, range(s, min(s + CHUNK, b + m))
 
     def condensed_rhs(self) -> np.ndarray:
         """``g = sum_e R_e^T (f_B - K_BI K_II^-1 f_I)`` plus the point loads on twin nodes."""
-        loads = self._element_loads()
+        m = self.model
         packed = np.empty(self.n_slots)
-        for t, b, m in self.blocks:
+
+        def work(piece):
+            t, ks = piece
             T = self.types[t]
-            F = np.stack(loads[b:b + m])  # (m, n_local)
-            X = T.interior_solve(np.ascontiguousarray(F[:, T.I].T))
-            self._block(packed, t, b, m)[:] = F[:, T.B] - (T.K_IB.T @ X).T
+            X = T.interior_solve(self._interior_loads(t, ks))
+            fB = np.stack([m.element_f[self.elements[k]][T.B] for k in ks])
+            self._block(packed, t, ks.start, len(ks))[:] = fB - (T.K_IB.T @ X).T
+
+        _run(work, list(self._chunks()))
         g = self.sum_to_gamma(packed)
-        g += self.model.point_f[self.gamma_dofs]
-        self._loads = loads
+        g += m.point_f[self.gamma_dofs]
         return g
 
     def recover(self, x: np.ndarray) -> np.ndarray:
         """Global displacements from the twin-node solution: each interior solved once."""
         u = np.zeros(self.model.n_dofs)
         u[self.gamma_dofs] = x
-        for t, b, m in self.blocks:
+
+        def work(piece):
+            t, ks = piece
             T = self.types[t]
-            UB = x[self._block(self.gidx, t, b, m)]
-            F = np.stack([f[T.I] for f in self._loads[b:b + m]])
-            UI = T.interior_solve(np.ascontiguousarray((F - UB @ T.K_IB.T).T))
-            G = np.stack([g[T.I] for g in self.gdofs[b:b + m]])
-            u[G] = UI.T
+            UB = x[self._block(self.gidx, t, ks.start, len(ks))]
+            UI = T.interior_solve(self._interior_loads(t, ks) - T.K_IB @ UB.T)
+            for j, k in enumerate(ks):
+                u[self.gdofs[k][T.I]] = UI[:, j]  # interior DOFs of distinct elements
+
+        _run(work, list(self._chunks()))
         return u
 
     def assembled(self) -> sp.csr_matrix:
@@ -312,6 +311,18 @@ class Substructure:
         n = self.n_gamma
         return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                              shape=(n, n)).tocsr()
+
+
+def _run(func, items):
+    """Run ``func`` over items on a thread pool (CHOLMOD and BLAS release the GIL)."""
+    workers = min(_cpu_count(), len(items))
+    if workers <= 1:
+        for it in items:
+            func(it)
+        return
+    with ThreadPoolExecutor(workers) as pool:
+        for _ in pool.map(func, items):
+            pass
 
 
 def _flat(mats):

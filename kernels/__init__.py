@@ -17,7 +17,7 @@ from .cell_method import (
     tributary_weights,
 )
 from .sparse import distance_to_segments, split_blocks
-from .substructure import bddc_finish, bddc_local, schur_apply
+from .substructure import bddc_finish, bddc_local, element_operators, schur_apply
 
 __all__ = [
     "assemble_csr",
@@ -27,6 +27,7 @@ __all__ = [
     "schur_apply",
     "split_blocks",
     "constitutive_matrices",
+    "element_operators",
     "distance_to_segments",
     "nodal_average",
     "nodal_tributary_areas",

@@ -98,3 +98,31 @@ def bddc_finish(elems, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off, out
             for j in range(p):
                 acc += PhiT[f0 + j * n + i] * uP[pidx[q + j]]
             out[o + i] = w[o + i] * acc
+
+
+@jit(types.Tuple((float64[:, ::1], float64[:, ::1], float64[:, ::1]))(float64[:, ::1], int64))
+def element_operators(S, p):
+    """BDDC pieces of one element from its Schur complement ``S`` (primal DOFs first).
+
+    Returns ``Sdd^-1`` (the dual block inverted), the coarse basis ``Phi = [I; -Sdd^-1 Sdp]``
+    and the coarse matrix ``Phi^T S Phi``. Raises ``LinAlgError`` when ``Sdd`` is not positive
+    definite (an element that its cross points do not hold).
+    """
+    n = S.shape[0]
+    nd = n - p
+    Sdd = np.ascontiguousarray(S[p:, p:])
+    if nd > 0:
+        np.linalg.cholesky(Sdd)  # raises if not positive definite
+        inv = np.linalg.inv(Sdd)
+        Sdd_inv = 0.5 * (inv + inv.T)
+    else:
+        Sdd_inv = np.zeros((0, 0))
+    Phi = np.zeros((n, p))
+    for i in range(p):
+        Phi[i, i] = 1.0
+    if nd > 0 and p > 0:
+        Sdp = np.ascontiguousarray(S[p:, :p])
+        Phi[p:, :] = -(Sdd_inv @ Sdp)
+    Sc = np.ascontiguousarray(Phi.T) @ (S @ Phi)
+    Sc = 0.5 * (Sc + Sc.T)
+    return np.ascontiguousarray(Sdd_inv), Phi, np.ascontiguousarray(Sc)
