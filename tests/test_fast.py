@@ -1,0 +1,161 @@
+"""decm-fast (BDDC-preconditioned CG on the twin-node problem) and decm-direct."""
+
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+from conftest import grid_scene, rel_max
+
+import decm_fast as d
+from decm_fast import substructure
+from decm_fast.assembly import build_model
+from decm_fast.mesh import build_mesh
+
+sys.path.insert(0, str(Path(__file__).parent.parent / "bench"))
+import workloads  # noqa: E402
+
+TOL = 1e-8
+FAST = ("decm-fast", "decm-direct")
+
+
+def agree(scene, method, **kw):
+    ref = d.solve(scene, method="monolithic")
+    res = d.solve(scene, method=method, tol=TOL, check=False, **kw)
+    return res, rel_max(res.displacement, ref.displacement)
+
+
+@pytest.mark.parametrize("method", FAST)
+@pytest.mark.parametrize("edge,at", [("bottom", (0.0, 0.15)), ("top", (0.15, 0.0)),
+                                     ("left", (0.15, 0.15)), ("right", (0.0, 0.15))])
+def test_equals_monolithic_for_each_support_edge(method, edge, at):
+    scene = grid_scene(3, 3, mesh=0.008, edge=edge, radius=0.012, inclusion_size=0.004,
+                       loads=[d.Load(kind="point", at=at, force=(300.0, 200.0))])
+    res, err = agree(scene, method)
+    assert err < TOL
+
+
+@pytest.mark.parametrize("method", FAST)
+def test_equals_monolithic_on_non_uniform_grid_with_all_loads(method):
+    mats = {"matrix": d.Material(E=2e7, nu=0.3, alpha=1e-5),
+            "stiff": d.Material(E=2e10, nu=0.3, alpha=3e-6)}
+    loads = [d.Load(kind="traction", edge="top", value=(1.0e3, -2.0e3)),
+             d.Load(kind="body", value=(0.0, -2.4e4)),
+             d.Load(kind="temperature", delta=15.0),
+             d.Load(kind="point", at=(0.05, 0.05), force=(40.0, 0.0)),   # cross point
+             d.Load(kind="point", at=(0.061, 0.071), force=(0.0, 30.0))]  # element interior
+    scene = grid_scene(3, 3, widths=(0.03, 0.05, 0.04), heights=(0.02, 0.06, 0.03),
+                       mesh=0.006, loads=loads, materials=mats)
+    res, err = agree(scene, method)
+    assert err < TOL
+
+
+@pytest.mark.parametrize("method", FAST)
+@pytest.mark.parametrize("case", ["touching_1e3", "touching_1e6", "points", "slender", "tall",
+                                  "wide", "one_edge_roller"])
+def test_converges_where_the_paper_scheme_does_not(method, case):
+    P = [d.Load(kind="point", at=(0.0, 0.15), force=(500.0, 0.0))]
+    scenes = {
+        # stiff inclusions touching the element sides: the paper's sweeps diverge
+        "touching_1e3": grid_scene(3, 3, mesh=0.008, radius=0.025, inclusion_size=0.003,
+                                   contrast=1e3),
+        "touching_1e6": grid_scene(3, 3, mesh=0.008, radius=0.025, inclusion_size=0.003,
+                                   contrast=1e6),
+        # point supports only: unrestrained elements under the sweep pattern
+        "points": grid_scene(3, 3, mesh=0.01, loads=P,
+                             supports=[d.Support(point=(0.0, 0.0)),
+                                       d.Support(point=(0.15, 0.0), fix=("y",))]),
+        # tall thin elements side by side: the element-level sweep diverges
+        "slender": grid_scene(1, 4, size=(0.005, 0.05), mesh=0.0025,
+                              loads=[d.Load(kind="point", at=(0.0, 0.05), force=(500.0, 0.0))]),
+        "tall": grid_scene(16, 1, mesh=0.01),
+        "wide": grid_scene(1, 16, mesh=0.01),
+        # a roller on one edge and a pin at one point
+        "one_edge_roller": grid_scene(3, 3, mesh=0.01, loads=P,
+                                      supports=[d.Support(edge="bottom", fix=("y",)),
+                                                d.Support(point=(0.0, 0.0), fix=("x",))]),
+    }
+    res, err = agree(scenes[case], method)
+    assert err < TOL
+
+
+def test_the_paper_scheme_indeed_fails_on_those_cases():
+    # the cases above are hard for the faithful scheme (so the test above means something)
+    with pytest.raises(d.ConvergenceError):
+        d.solve(grid_scene(3, 3, mesh=0.008, radius=0.025, inclusion_size=0.003), method="decm")
+    with pytest.raises(d.SweepPatternError):
+        d.solve(grid_scene(3, 3, mesh=0.01, supports=[d.Support(point=(0.0, 0.0)),
+                                                      d.Support(point=(0.15, 0.0), fix=("y",))]),
+                method="decm")
+
+
+def test_iterations_do_not_grow_with_the_number_of_elements():
+    its = {}
+    for n in (4, 8, 16):
+        res = d.solve(workloads.periodic(n), method="decm-fast", tol=TOL, check=False)
+        its[n] = res.iterations
+        assert res.history.residuals[-1] < TOL
+    assert max(its.values()) <= 1.5 * min(its.values()), its
+
+
+def test_periodic_grid_needs_at_most_nine_factorizations():
+    scene = workloads.periodic(64)
+    model = build_model(scene, build_mesh(scene))
+    assert model.mesh.n_distinct == 1
+    sub = substructure.Substructure(model)
+    # corner, edge and interior positions: 3 x 3 patterns of one mesh
+    assert len(sub.types) <= 9
+    assert len(sub.elements) == 64 * 64
+
+
+def test_blas_blocks_and_numba_kernels_agree(monkeypatch):
+    scene = workloads.periodic(6)
+    ref = d.solve(scene, method="decm-fast", tol=1e-10, check=False)
+    monkeypatch.setattr(substructure, "GEMM_MIN", 10**9)  # every element through Numba
+    alt = d.solve(scene, method="decm-fast", tol=1e-10, check=False)
+    assert ref.iterations == alt.iterations
+    assert rel_max(alt.displacement, ref.displacement) < 1e-12
+
+
+def test_identical_for_one_and_two_numba_threads():
+    scene = workloads.random(4, seed=3)
+    out = []
+    for n in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+        numba.set_num_threads(n)
+        out.append(d.solve(scene, method="decm-fast", check=False).displacement.copy())
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert rel_max(out[0], out[1]) <= 1e-12
+
+
+def test_history_and_summary():
+    res = d.solve(workloads.periodic(4), method="decm-fast", check=True)
+    h = res.history
+    assert res.iterations == len(h.residuals) > 3
+    assert h.residuals[-1] < TOL <= h.residuals[-2]
+    assert 1.0 <= h.condition < 50.0  # BDDC with cross points: a small condition number
+    s = res.summary()
+    assert s["method"] == "decm-fast"
+    assert s["history"]["iterations"] == res.iterations
+    assert s["reference"]["relative_error"] < TOL
+    assert s["factorizations"] <= 9
+
+
+def test_non_convergence_raises_with_history():
+    with pytest.raises(d.ConvergenceError) as err:
+        d.solve(workloads.periodic(4), method="decm-fast", max_cycles=3)
+    assert err.value.reason == "max_cycles"
+    assert len(err.value.history.residuals) == 3
+
+
+def test_cli_runs_decm_fast(tmp_path):
+    from decm_fast.cli import main
+
+    out = tmp_path / "o"
+    scene = Path(__file__).parent.parent / "scenes" / "paper_3x3_inclusions.toml"
+    assert main(["run", str(scene), "--out", str(out), "--method", "decm-fast", "--quiet"]) == 0
+    import json
+
+    s = json.loads((out / "summary.json").read_text())
+    assert s["method"] == "decm-fast" and s["reference"]["relative_error"] < TOL
+    assert (out / "convergence.png").stat().st_size > 1000
