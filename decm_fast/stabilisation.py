@@ -31,7 +31,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .assembly import Model, _dofs
+from . import cholmod
+from . import kernels as K
+from .assembly import Model, _dofs, _map_threads
 from .errors import ConvergenceError, SweepPatternError
 from .factor import SingularMatrixError, factorize
 
@@ -83,36 +85,6 @@ def primary_support_edge(scene) -> str:
 
 
 @dataclass
-class _Workspace:
-    """One element's fixed Dirichlet/Neumann pattern, operators and current solution."""
-
-    e: int
-    row: int
-    col: int
-    gdof: np.ndarray  # local -> global DOF
-    free: np.ndarray  # local free DOFs
-    dir: np.ndarray  # local Dirichlet DOFs (support, then lam_h, then lam_v entries mixed)
-    factor: object
-    K_fD: object
-    K_Df: object
-    K_DD: object
-    f_free: np.ndarray
-    f_dir: np.ndarray
-    d_sup: np.ndarray  # positions in dir that are supported (value 0)
-    d_h: np.ndarray  # positions in dir taking lam_h
-    d_v: np.ndarray  # positions in dir taking lam_v
-    g_d_h: np.ndarray  # their global DOFs
-    g_d_v: np.ndarray
-    n_v: np.ndarray  # positions in free receiving g_v (view-left interface)
-    n_h: np.ndarray  # positions in free receiving g_h (view-top interface)
-    g_n_v: np.ndarray
-    g_n_h: np.ndarray
-    u_free: np.ndarray = None
-    u_dir: np.ndarray = None
-    reaction: np.ndarray = None  # on the Dirichlet DOFs, from the latest solve
-
-
-@dataclass
 class History:
     """What the stabilisation did: the gap after every cycle, at both levels."""
 
@@ -148,6 +120,34 @@ class History:
                 "element_solves": self.element_solves}
 
 
+class _Type:
+    """Condensed operator of all elements with one mesh and one Dirichlet/Neumann pattern.
+
+    Local DOFs: ``free`` (solved), among them the Neumann twin DOFs ``N`` (positions in
+    ``free``), and the Dirichlet twin DOFs ``D``; supported DOFs are zero. One element solve
+    is ``[u_N; r_D] = c + M [g_N; u_D]``.
+    """
+
+    def __init__(self, Kl, free, N_pos, D, factor):
+        self.free, self.N_pos, self.D = free, N_pos, D
+        self.K_fD = Kl[free][:, D].tocsr()
+        self.K_Df = self.K_fD.T.tocsr()
+        K_DD = Kl[D][:, D].toarray()
+        self.factor = factor
+        nN, nD, nf = len(N_pos), len(D), len(free)
+        E_N = np.zeros((nf, nN))
+        E_N[N_pos, np.arange(nN)] = 1.0
+        X = self.factor(np.hstack([E_N, self.K_fD.toarray()])) if nN + nD else np.zeros((nf, 0))
+        XN = X[N_pos]
+        M = np.empty((nN + nD, nN + nD))
+        M[:nN, :nN] = XN[:, :nN]
+        M[:nN, nN:] = -XN[:, nN:]
+        M[nN:, :nN] = self.K_Df @ X[:, :nN]
+        M[nN:, nN:] = K_DD - self.K_Df @ X[:, nN:]
+        self.M = np.ascontiguousarray(M)
+        self.nN, self.nD = nN, nD
+
+
 class Stabilisation:
     """The DECM solve of a :class:`~decm_fast.assembly.Model` by the paper's cycles."""
 
@@ -159,15 +159,13 @@ class Stabilisation:
         self.lam_v = np.zeros(n)
         self.g_h = np.zeros(n)
         self.g_v = np.zeros(n)
-        self._factors: dict = {}
         t0 = time.perf_counter()
-        self.ws = [[self._workspace(i, j) for j in range(layout.n_cols)]
-                   for i in range(layout.n_rows)]
-        self._check_ownership()
+        self._build()
         self.t_factor = time.perf_counter() - t0
 
     # ---------------------------------------------------------------- set-up
-    def _workspace(self, i: int, j: int) -> _Workspace:
+    def _classify(self, i: int, j: int):
+        """The fixed pattern of view element (i, j): free, Neumann and Dirichlet DOFs."""
         model, lay = self.model, self.layout
         gm = model.mesh
         row, col = lay.element(i, j)
@@ -186,42 +184,127 @@ class Stabilisation:
             is_v &= ~(sup | is_h)
         is_dir = sup | is_h | is_v
         self._check_restrained(row, col, gm.points[gm.local_to_global[e]], is_dir)
-        free = np.flatnonzero(~is_dir)
-        dirs = np.flatnonzero(is_dir)
-        pos_free = np.full(nl, -1)
-        pos_free[free] = np.arange(len(free))
-        pos_dir = np.full(nl, -1)
-        pos_dir[dirs] = np.arange(len(dirs))
-        on_prev = np.zeros(nl, dtype=bool)
-        on_up = np.zeros(nl, dtype=bool)
+        on_v = np.zeros(nl, dtype=bool)
+        on_h = np.zeros(nl, dtype=bool)
         if j > 0:
-            on_prev[_dofs(m.sides[lay.prev])] = True
+            on_v[_dofs(m.sides[lay.prev])] = True
         if i > 0:
-            on_up[_dofs(m.sides[lay.up])] = True
-        n_v = np.flatnonzero(on_prev & ~is_dir)
-        n_h = np.flatnonzero(on_up & ~is_dir)
-        Kl = model.element_K[e]
-        key = (m.key, free.tobytes())
-        if key not in self._factors:
+            on_h[_dofs(m.sides[lay.up])] = True
+        on_v &= ~is_dir
+        on_h &= ~is_dir
+        # one code per local DOF decides the type: 0 free, 1/2/3 Neumann (v/h/both),
+        # 4 Dirichlet from the row interface, 5 from the element interface, 6 supported
+        code = np.where(sup, 6, np.where(is_h, 4, np.where(is_v, 5,
+                        on_v.astype(np.int8) + 2 * on_h.astype(np.int8))))
+        return e, row, col, gdof, code.astype(np.int8)
+
+    def _build(self):
+        lay, model = self.layout, self.model
+        gm = model.mesh
+        nI, nJ = lay.n_rows, lay.n_cols
+        info = [self._classify(i, j) for i in range(nI) for j in range(nJ)]
+        types, etype = {}, []
+        for e, row, col, _, code in info:
+            key = (gm.elements[e].key, code.tobytes())
+            if key not in types:
+                types[key] = (len(types), e, row, col, code)
+            etype.append(types[key][0])
+        Ks = model.element_K
+        # one factorization per mesh and free set: the operators of several patterns
+        # (differing only in which twin DOFs take forces) share it
+        factors: dict = {}
+        for _, e, row, col, code in types.values():
+            free = np.flatnonzero(code <= 3)
+            factors.setdefault((gm.elements[e].key, free.tobytes()), (e, row, col, free))
+
+        def factorize_free(item):
+            e, row, col, free = item
+            K_ff = Ks[e][free][:, free]
             try:
-                self._factors[key] = factorize(Kl[free][:, free])
+                return cholmod.Factor(K_ff) if cholmod.AVAILABLE else factorize(K_ff)
             except SingularMatrixError as err:
-                raise SweepPatternError(f"element [{row}, {col}]: its free stiffness is singular "
-                                        f"under the sweep pattern ({err})") from None
-        # point loads go to the owner of each DOF only: the element where it is free
-        f = model.element_f[e].copy()
-        f[free] += model.point_f[gdof[free]]
-        return _Workspace(
-            e=e, row=row, col=col, gdof=gdof, free=free, dir=dirs, factor=self._factors[key],
-            K_fD=Kl[free][:, dirs].tocsr(), K_Df=Kl[dirs][:, free].tocsr(),
-            K_DD=Kl[dirs][:, dirs].tocsr(), f_free=f[free], f_dir=f[dirs],
-            d_sup=pos_dir[np.flatnonzero(sup)], d_h=pos_dir[np.flatnonzero(is_h)],
-            d_v=pos_dir[np.flatnonzero(is_v)], g_d_h=gdof[is_h], g_d_v=gdof[is_v],
-            n_v=pos_free[n_v], n_h=pos_free[n_h], g_n_v=gdof[n_v], g_n_h=gdof[n_h],
-            u_free=np.zeros(len(free)), u_dir=np.zeros(len(dirs)), reaction=np.zeros(len(dirs)))
+                raise SweepPatternError(f"element [{row}, {col}]: its free stiffness is "
+                                        f"singular under the sweep pattern ({err})") from None
+
+        self._factors = dict(zip(factors, _map_threads(factorize_free, list(factors.values()))))
+
+        def build(entry):
+            _, e, row, col, code = entry
+            free = np.flatnonzero(code <= 3)
+            N_pos = np.flatnonzero(code[free] >= 1)
+            D = np.sort(np.flatnonzero((code == 4) | (code == 5)))
+            factor = self._factors[(gm.elements[e].key, free.tobytes())]
+            return _Type(Ks[e], free, N_pos, D, factor)
+
+        entries = sorted(types.values())
+        self.types = _map_threads(build, entries)
+        self.etype = np.asarray(etype, dtype=np.int64)
+        T = self.types
+        self.nN = np.array([t.nN for t in T], dtype=np.int64)
+        self.nD = np.array([t.nD for t in T], dtype=np.int64)
+        self.M_flat = np.ascontiguousarray(np.concatenate([t.M.ravel() for t in T]))
+        self.M_off = np.concatenate([[0], np.cumsum([t.M.size for t in T])[:-1]]).astype(
+            np.int64)
+        self.elem = np.array([x[0] for x in info], dtype=np.int64)  # flat element of slot k
+        self.gdofs = [x[3] for x in info]
+        codes = [x[4] for x in info]
+        width = self.nN[self.etype] + self.nD[self.etype]
+        self.off = np.concatenate([[0], np.cumsum(width)[:-1]]).astype(np.int64)
+        self.N_off = np.concatenate([[0], np.cumsum(self.nN[self.etype])[:-1]]).astype(np.int64)
+        self.D_off = np.concatenate([[0], np.cumsum(self.nD[self.etype])[:-1]]).astype(np.int64)
+        Ngd, Nv, Nh, Dgd, Dk = [], [], [], [], []
+        for k, t in enumerate(self.etype):
+            tp, g, code = T[t], self.gdofs[k], codes[k]
+            nloc = tp.free[tp.N_pos]
+            Ngd.append(g[nloc])
+            Nv.append((code[nloc] & 1).astype(bool))
+            Nh.append((code[nloc] & 2).astype(bool))
+            Dgd.append(g[tp.D])
+            Dk.append(np.where(code[tp.D] == 4, 1, 2))
+        cat = np.concatenate
+        self.Ngd, self.Nv, self.Nh = cat(Ngd).astype(np.int64), cat(Nv), cat(Nh)
+        self.Dgd, self.Dk = cat(Dgd).astype(np.int64), cat(Dk).astype(np.int64)
+        self._check_ownership()
+        # element loads (point loads go to the owner of each DOF: where it is free)
+        self.f = []
+        for k, t in enumerate(self.etype):
+            tp, g = T[t], self.gdofs[k]
+            f = model.element_f[self.elem[k]].copy()
+            f[tp.free] += model.point_f[g[tp.free]]
+            self.f.append(f)
+        self.c = np.empty(int(width.sum()))
+        for t, ks in _group(self.etype):
+            tp = T[t]
+            F = np.stack([self.f[k][tp.free] for k in ks], axis=1)
+            Y = tp.factor(F) if F.size else F
+            cD = (tp.K_Df @ Y).T - np.stack([self.f[k][tp.D] for k in ks])
+            for j, k in enumerate(ks):
+                o = self.off[k]
+                self.c[o:o + tp.nN] = Y[tp.N_pos, j]
+                self.c[o + tp.nN:o + tp.nN + tp.nD] = cD[j]
+        self.out = np.zeros_like(self.c)
+        self.rows = [np.arange(i * nJ, (i + 1) * nJ, dtype=np.int64) for i in range(nI)]
+        # row-level index sets: reactions on lam_h DOFs, displacements on g_h DOFs
+        self.row_Rh, self.row_Nh = [], []
+        for row in self.rows:
+            pos, gd, npos, ngd = [], [], [], []
+            for k in row:
+                t = self.etype[k]
+                d = np.arange(self.D_off[k], self.D_off[k] + self.nD[t])
+                sel = d[self.Dk[d] == 1]
+                pos.append(self.off[k] + self.nN[t] + (sel - self.D_off[k]))
+                gd.append(self.Dgd[sel])
+                q = np.arange(self.N_off[k], self.N_off[k] + self.nN[t])
+                qs = q[self.Nh[q]]
+                npos.append(self.off[k] + (qs - self.N_off[k]))
+                ngd.append(self.Ngd[qs])
+            self.row_Rh.append((cat(pos).astype(np.int64), cat(gd).astype(np.int64)))
+            self.row_Nh.append((cat(npos).astype(np.int64), cat(ngd).astype(np.int64)))
+        self.row_scale = np.zeros(nI)
 
     @property
     def n_factorizations(self) -> int:
+        """Distinct factorizations (per mesh and free set; condensed operators may be more)."""
         return len(self._factors)
 
     def _check_restrained(self, row, col, xy, is_dir):
@@ -241,67 +324,42 @@ class Stabilisation:
                 f"support on the {self.layout.edge} edge: its Dirichlet DOFs (supports, and the "
                 f"interfaces on its {self.layout.down} and {self.layout.next} sides) leave "
                 f"{3 - rank} of its 3 rigid-body modes free. Support a whole edge, or use "
-                "method='monolithic'.")
+                "method='monolithic' or 'decm-fast'.")
 
     def _check_ownership(self):
         # every unsupported DOF must be free in exactly one element
         count = np.zeros(self.model.n_dofs, dtype=np.int64)
-        for row in self.ws:
-            for w in row:
-                np.add.at(count, w.gdof[w.free], 1)
+        for k, t in enumerate(self.etype):
+            np.add.at(count, self.gdofs[k][self.types[t].free], 1)
         bad = (count != 1) & ~self.model.fixed
         if bad.any():  # pragma: no cover - guaranteed by the pattern
             raise RuntimeError(f"{int(bad.sum())} DOFs are not owned by exactly one element")
 
-    # ---------------------------------------------------------------- one element
-    def solve_element(self, w: _Workspace) -> None:
-        """Solve one workspace with the current twin-node data; keep its reactions."""
-        uD = w.u_dir
-        uD[w.d_sup] = 0.0
-        uD[w.d_h] = self.lam_h[w.g_d_h]
-        uD[w.d_v] = self.lam_v[w.g_d_v]
-        rhs = w.f_free - w.K_fD @ uD
-        rhs[w.n_v] += self.g_v[w.g_n_v]
-        rhs[w.n_h] += self.g_h[w.g_n_h]
-        w.u_free = w.factor(rhs)
-        w.reaction = w.K_Df @ w.u_free + w.K_DD @ uD - w.f_dir
-        self.history.element_solves += 1
-
-    def _scale(self) -> float:
-        return max(max(float(np.abs(w.u_free).max(initial=0.0)),
-                       float(np.abs(w.u_dir).max(initial=0.0))) for r in self.ws for w in r)
+    def _args(self):
+        return (self.etype, self.M_flat, self.M_off, self.nN, self.nD, self.c, self.off,
+                self.Ngd, self.Nv, self.Nh, self.N_off, self.Dgd, self.Dk, self.D_off,
+                self.lam_h, self.lam_v, self.g_h, self.g_v, self.out)
 
     # ---------------------------------------------------------------- one row
     def stabilise_row(self, i: int, cycle: int, direction: str) -> None:
         """Left-to-right-to-left cycles over view row ``i`` until its twin-node gap < tol."""
-        row = self.ws[i]
+        row = self.rows[i]
         nJ = len(row)
         record = {"cycle": cycle, "pass": direction, "row": i, "inner": 0, "gap": 0.0, "gaps": []}
         self.history.rows.append(record)
+        args = self._args()
         if nJ == 1:
-            self.solve_element(row[0])
+            K.solve_condensed(int(row[0]), *args)
             record["inner"] = 1
+            self.history.element_solves += 1
+            o, t = self.off[row[0]], self.etype[row[0]]
+            self.row_scale[i] = float(np.abs(self.out[o:o + self.nN[t]]).max(initial=0.0))
             return
         abs_gaps, rel_gaps = [], []
         for k in range(1, self.max_cycles + 1):
-            # left to right: impose forces on the left, compute reactions on the right
-            for j in range(nJ):
-                w = row[j]
-                self.solve_element(w)
-                if j < nJ - 1:
-                    # semi-difference: the reaction acts with opposite sign on the neighbour
-                    self.g_v[w.g_d_v] = 0.5 * (self.g_v[w.g_d_v] - w.reaction[w.d_v])
-            # right to left: impose displacements on the right, compute those on the left
-            gap = 0.0
-            for j in range(nJ - 1, 0, -1):
-                w = row[j]
-                if j < nJ - 1:
-                    self.solve_element(w)
-                u_left = w.u_free[w.n_v]
-                lam = self.lam_v[w.g_n_v]
-                gap = max(gap, float(np.abs(u_left - lam).max(initial=0.0)))
-                self.lam_v[w.g_n_v] = 0.5 * (lam + u_left)  # semi-sum
-            scale = self._scale()
+            gap, self.row_scale[i] = K.row_cycle(row, *args)
+            self.history.element_solves += 2 * nJ - 2
+            scale = float(self.row_scale.max())
             rel = gap / scale if scale > 0 else 0.0
             record["inner"] = k
             record["gap"] = rel
@@ -354,10 +412,10 @@ class Stabilisation:
                     self.stabilise_row(i, cycle, "down")
                     dirty[i] = False
                 if i < nI - 1:
-                    R = np.zeros(self.model.n_dofs)
-                    for w in self.ws[i]:
-                        np.add.at(R, w.g_d_h, w.reaction[w.d_h])
-                    gd = np.unique(np.concatenate([w.g_d_h for w in self.ws[i]]))
+                    pos, gdr = self.row_Rh[i]
+                    # the reactions of all elements of the row on each twin DOF, summed
+                    R = np.bincount(gdr, weights=self.out[pos], minlength=self.model.n_dofs)
+                    gd = np.unique(gdr)
                     fgap = max(fgap, float(np.abs(self.g_h[gd] + R[gd]).max(initial=0.0)))
                     fscale = max(fscale, float(np.abs(R[gd]).max(initial=0.0)))
                     self.g_h[gd] = 0.5 * (self.g_h[gd] - R[gd])  # semi-difference
@@ -369,13 +427,13 @@ class Stabilisation:
                     self.stabilise_row(i, cycle, "up")
                     dirty[i] = False
                 if i > 0:
-                    gd = np.concatenate([w.g_n_h for w in self.ws[i]])
-                    u_top = np.concatenate([w.u_free[w.n_h] for w in self.ws[i]])
+                    pos, gd = self.row_Nh[i]
+                    u_top = self.out[pos]
                     lam = self.lam_h[gd]
                     gap = max(gap, float(np.abs(u_top - lam).max(initial=0.0)))
                     self.lam_h[gd] = 0.5 * (lam + u_top)  # semi-sum
                     dirty[i - 1] = True
-            scale = self._scale()
+            scale = float(self.row_scale.max())
             rel = gap / scale if scale > 0 else 0.0
             self.history.gaps.append(rel)
             self.history.force_gaps.append(fgap / fscale if fscale > 0 else 0.0)
@@ -394,32 +452,57 @@ class Stabilisation:
 
     # ---------------------------------------------------------------- results
     def displacement(self) -> np.ndarray:
-        """Global displacements (2N,): each DOF from its owner element, supports zero."""
+        """Global displacements (2N,): each DOF from its owner element, supports zero.
+
+        The sweeps work on twin nodes only; each element's interior is solved once here,
+        with its final twin-node data.
+        """
         u = np.zeros(self.model.n_dofs)
-        for row in self.ws:
-            for w in row:
-                u[w.gdof[w.free]] = w.u_free
+        for t, ks in _group(self.etype):
+            tp = self.types[t]
+            F = np.empty((len(tp.free), len(ks)))
+            UD = np.empty((len(tp.D), len(ks)))
+            for j, k in enumerate(ks):
+                o = self.N_off[k]
+                g = np.zeros(len(tp.free))
+                g[tp.N_pos] = (np.where(self.Nv[o:o + tp.nN], self.g_v[self.Ngd[o:o + tp.nN]], 0.0)
+                               + np.where(self.Nh[o:o + tp.nN], self.g_h[self.Ngd[o:o + tp.nN]],
+                                          0.0))
+                F[:, j] = self.f[k][tp.free] + g
+                d = self.D_off[k]
+                UD[:, j] = np.where(self.Dk[d:d + tp.nD] == 1, self.lam_h[self.Dgd[d:d + tp.nD]],
+                                    self.lam_v[self.Dgd[d:d + tp.nD]])
+            U = tp.factor(F - tp.K_fD @ UD) if F.size else F
+            for j, k in enumerate(ks):
+                u[self.gdofs[k][tp.free]] = U[:, j]
         return u
 
     def twins(self) -> dict:
         """Twin-node data per interface DOF: imposed force, summed reaction, displacement gap."""
         out = {}
         n = self.model.n_dofs
-        for name, g, lam, d_attr, gd_attr, n_attr, gn_attr in (
-                ("vertical", self.g_v, self.lam_v, "d_v", "g_d_v", "n_v", "g_n_v"),
-                ("horizontal", self.g_h, self.lam_h, "d_h", "g_d_h", "n_h", "g_n_h")):
-            R = np.zeros(n)
-            used = np.zeros(n, dtype=bool)
+        d_pos = np.concatenate([self.off[k] + self.nN[t] + np.arange(self.nD[t])
+                                for k, t in enumerate(self.etype)]).astype(np.int64)
+        n_pos = np.concatenate([self.off[k] + np.arange(self.nN[t])
+                                for k, t in enumerate(self.etype)]).astype(np.int64)
+        for name, g, lam, kind, flag in (("vertical", self.g_v, self.lam_v, 2, self.Nv),
+                                         ("horizontal", self.g_h, self.lam_h, 1, self.Nh)):
+            sel = self.Dk == kind
+            R = np.bincount(self.Dgd[sel], weights=self.out[d_pos[sel]], minlength=n)
+            dof = np.unique(self.Dgd[sel])
             u_n = np.zeros(n)
-            for row in self.ws:
-                for w in row:
-                    np.add.at(R, getattr(w, gd_attr), w.reaction[getattr(w, d_attr)])
-                    used[getattr(w, gd_attr)] = True
-                    u_n[getattr(w, gn_attr)] = w.u_free[getattr(w, n_attr)]
-            dof = np.flatnonzero(used)
+            u_n[self.Ngd[flag]] = self.out[n_pos[flag]]
             out[name] = {"dof": dof, "force": g[dof].copy(), "reaction": R[dof],
                          "gap": u_n[dof] - lam[dof]}
         return out
+
+
+def _group(etype):
+    """(type, slots) for every type present, in slot order."""
+    groups: dict = {}
+    for k, t in enumerate(etype):
+        groups.setdefault(int(t), []).append(k)
+    return groups.items()
 
 
 def solve_decm(model: Model, tol: float, inner_tol: float, max_cycles: int,

@@ -17,6 +17,7 @@ from .cell_method import (
     tributary_weights,
 )
 from .sparse import distance_to_segments, split_blocks
+from .stabilisation import row_cycle, solve_condensed
 from .substructure import bddc_finish, bddc_local, element_operators, schur_apply
 
 __all__ = [
@@ -24,7 +25,9 @@ __all__ = [
     "assemble_csr_serial",
     "bddc_finish",
     "bddc_local",
+    "row_cycle",
     "schur_apply",
+    "solve_condensed",
     "split_blocks",
     "constitutive_matrices",
     "element_operators",
