@@ -12,7 +12,15 @@ import sys
 import time
 from pathlib import Path
 
-from . import ConvergenceError, SceneError, SweepPatternError, load_scene, shipped_scene, solve
+from . import (
+    ConvergenceError,
+    SceneError,
+    SweepPatternError,
+    load_scene,
+    parallel,
+    shipped_scene,
+    solve,
+)
 
 DEMO_SCENE = "paper_3x3_inclusions"
 EXIT_SCENE, EXIT_CONVERGENCE = 2, 3
@@ -97,6 +105,10 @@ def _table(result, out: Path) -> str:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    comm = parallel.world()
+    root = comm.rank == 0
+    if not root:  # the other MPI ranks work silently; rank 0 reports and writes
+        args.quiet = True
     level = logging.WARNING if getattr(args, "quiet", False) else (
         logging.DEBUG if getattr(args, "verbose", False) else logging.INFO)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s",
@@ -116,18 +128,23 @@ def main(argv=None) -> int:
         bar = _Progress(not args.quiet, scene.solver.max_cycles, scene.solver.tol)
         t0 = time.perf_counter()
         try:
-            result = solve(scene, progress=bar)
+            result = solve(scene, progress=bar, comm=comm)
         finally:
             bar.close()
-        result.write(out, figures=False if args.no_figures else None)
+        if root:  # one result, written once
+            result.write(out, figures=False if args.no_figures else None)
+        comm.barrier()
         if not args.quiet:
             print(f"decm {args.command}: done in {time.perf_counter() - t0:.2f} s")
             print(_table(result, out))
         return 0
     except SceneError as e:
-        print(f"decm: error in scene: {e}", file=sys.stderr)
+        if root:
+            print(f"decm: error in scene: {e}", file=sys.stderr)
         return EXIT_SCENE
     except (ConvergenceError, SweepPatternError) as e:
+        if not root:
+            return EXIT_CONVERGENCE
         print(f"decm: {type(e).__name__}: {e}", file=sys.stderr)
         h = getattr(e, "history", None)
         if h is not None and h.gaps:

@@ -111,18 +111,18 @@ def _lanczos_condition(alphas, betas):
 
 
 def solve_decm_fast(model: Model, tol: float, max_iter: int, progress=None,
-                    direct: bool = False) -> tuple[np.ndarray, dict]:
+                    direct: bool = False, comm=None) -> tuple[np.ndarray, dict]:
     """Condense every element onto its twin nodes, solve the twin-node problem, recover."""
     # The work is many small dense products and small factorizations, batched over the
     # elements: threaded BLAS only adds overhead there (measured 2.7x slower at 32 x 32),
     # while the elements themselves run in parallel.
     with threadpool_limits(limits=1, user_api="blas"):
-        return _solve(model, tol, max_iter, progress, direct)
+        return _solve(model, tol, max_iter, progress, direct, comm)
 
 
-def _solve(model, tol, max_iter, progress, direct):
+def _solve(model, tol, max_iter, progress, direct, comm):
     t0 = time.perf_counter()
-    sub = Substructure(model)
+    sub = Substructure(model, comm=comm)
     g = sub.condensed_rhs()
     t1 = time.perf_counter()
     history = KrylovHistory(tol=tol, method="decm-direct" if direct else "decm-fast")
@@ -131,7 +131,7 @@ def _solve(model, tol, max_iter, progress, direct):
     elif direct:
         x = factorize(sub.assembled())(g)
     else:
-        x = pcg(sub.apply, sub.precondition, g, tol, max_iter, progress=progress,
+        x = pcg(sub.apply, sub.precondition, g, tol, max_iter, dot=sub.dot, progress=progress,
                 history=history)
     t2 = time.perf_counter()
     u = sub.recover(x)
@@ -141,6 +141,7 @@ def _solve(model, tol, max_iter, progress, direct):
     log.info("%s: %d types for %d elements, %d twin-node DOFs, %d iterations (cond ~ %.3g)",
              history.method, len(sub.types), len(sub.elements), sub.n_gamma,
              history.iterations, history.condition)
-    return u, {"history": history, "factorizations": len(sub.types), "substructure": sub,
+    types = sub.comm.allreduce(len(sub.types))  # summed over ranks
+    return u, {"history": history, "factorizations": types, "ranks": sub.comm.size,
                "timings": {"factor": t1 - t0, "solve": t3 - t1, "iterate": t2 - t1,
                            "recover": t3 - t2}}

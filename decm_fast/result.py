@@ -59,6 +59,7 @@ class Result:
     factorizations: int = 0
     sweep_edge: str | None = None
     backend: str = ""
+    ranks: int = 1
 
     # ------------------------------------------------------------------ fields
     @property
@@ -183,6 +184,7 @@ class Result:
             "distinct_meshes": gm.n_distinct,
             "factorizations": self.factorizations,
             "factorization_backend": self.backend,
+            "ranks": self.ranks,
             "umax": self.umax,
             "material_names": list(self.material_names),
             "reaction_resultants": self.reaction_resultants(),

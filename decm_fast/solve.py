@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from . import parallel
 from .assembly import build_model
 from .factor import BACKEND
 from .fast import solve_decm_fast
@@ -20,7 +21,8 @@ log = logging.getLogger(__name__)
 
 
 def solve(scene: Scene, method: str | None = None, tol: float | None = None,
-          max_cycles: int | None = None, check: bool | None = None, progress=None) -> Result:
+          max_cycles: int | None = None, check: bool | None = None, progress=None,
+          comm=None) -> Result:
     """Solve a scene.
 
     Parameters
@@ -32,6 +34,9 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         monolithically on the same mesh and stores the relative difference.
     progress
         Optional callable ``progress(cycle, gap)``, called after every outer cycle.
+    comm
+        Communicator for ``decm-fast`` on several processes; by default MPI's world when
+        started by ``mpiexec``, else one process. Every rank returns the whole result.
 
     Raises
     ------
@@ -44,6 +49,12 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     """
     scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
+    comm = parallel.world() if comm is None else comm
+    if comm.size > 1 and opts.method != "decm-fast":
+        if comm.rank == 0:
+            log.warning("only decm-fast is distributed over MPI ranks; %s runs whole on each "
+                        "of the %d ranks", opts.method, comm.size)
+        comm = parallel.SerialComm()
     t0 = time.perf_counter()
     gm = build_mesh(scene)
     t1 = time.perf_counter()
@@ -63,7 +74,8 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
             history, twins, sweep_edge = info["history"], info["twins"], info["sweep_edge"]
         else:
             direct = opts.method == "decm-direct"
-            u, info = solve_decm_fast(model, opts.tol, opts.max_cycles, progress, direct=direct)
+            u, info = solve_decm_fast(model, opts.tol, opts.max_cycles, progress, direct=direct,
+                                      comm=comm)
             history = None if direct else info["history"]
         reactions = None  # computed by the Result when asked for
         if opts.check:
@@ -79,4 +91,5 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     return Result(
         scene=scene, model=model, method=opts.method, u=u, _reactions=reactions,
         history=history, twins=twins, timings=timings, reference_error=reference_error,
-        factorizations=info["factorizations"], sweep_edge=sweep_edge, backend=BACKEND)
+        factorizations=info["factorizations"], sweep_edge=sweep_edge, backend=BACKEND,
+        ranks=info.get("ranks", 1))

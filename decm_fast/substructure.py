@@ -25,6 +25,7 @@ from . import cholmod
 from . import kernels as K
 from .assembly import Model, _dofs
 from .factor import SingularMatrixError, factorize
+from .parallel import SerialComm, block_partition
 
 log = logging.getLogger(__name__)
 
@@ -87,12 +88,18 @@ class Substructure:
     the interface is global in any case.
     """
 
-    def __init__(self, model: Model, elements=None, threads: int | None = None):
+    def __init__(self, model: Model, threads: int | None = None, comm=None):
         t0 = time.perf_counter()
         self.model = model
+        self.comm = comm or SerialComm()
         gm = model.mesh
         ne = gm.rows * gm.cols
-        self.elements = np.arange(ne) if elements is None else np.asarray(elements)
+        if self.comm.size > 1:
+            self.part = block_partition(gm.rows, gm.cols, self.comm.size)
+            self.elements = np.flatnonzero(self.part == self.comm.rank)
+        else:
+            self.part = np.zeros(ne, dtype=np.int64)
+            self.elements = np.arange(ne)
         n_nodes = gm.n_nodes
         count = np.bincount(np.concatenate(gm.local_to_global), minlength=n_nodes)
         node_of = np.repeat(np.arange(n_nodes), 2)
@@ -107,6 +114,7 @@ class Substructure:
         self.primal_of[self.primal_dofs] = np.arange(len(self.primal_dofs))
         self.n_gamma = len(self.gamma_dofs)
         self.n_primal = len(self.primal_dofs)
+        self._local_interface(gm, iface)
 
         # element types: same mesh and same DOF pattern
         keys, etype, codes = {}, [], {}
@@ -148,8 +156,49 @@ class Substructure:
         self._pack()
         self.timings = {"classify": t1 - t0, "stiffness_and_factor": t2 - t1,
                         "pack": time.perf_counter() - t2}
-        log.info("substructure: %d elements, %d types, %d twin-node DOFs, %d coarse DOFs",
-                 len(self.elements), n_types, self.n_gamma, self.n_primal)
+        log.info("substructure (rank %d of %d): %d elements, %d types, %d twin-node DOFs, "
+                 "%d coarse DOFs", self.comm.rank, self.comm.size, len(self.elements), n_types,
+                 self.n_gamma, self.n_primal)
+
+    def _local_interface(self, gm, iface):
+        """This rank's twin-node DOFs, which it owns, and what it shares with whom."""
+        comm = self.comm
+        if comm.size == 1:
+            self.local = np.arange(self.n_gamma)
+            self.owned = None
+            self.shared = {}
+            return
+        # (twin DOF, rank) pairs over all elements: the mesh is known on every rank
+        pairs = []
+        for e in range(gm.rows * gm.cols):
+            g = self.gamma_of[_dofs(gm.local_to_global[e])]
+            g = g[g >= 0]
+            pairs.append(g * comm.size + self.part[e])
+        pairs = np.unique(np.concatenate(pairs))
+        dof, rank = pairs // comm.size, pairs % comm.size
+        self.local = np.unique(dof[rank == comm.rank])
+        owner = np.full(self.n_gamma, comm.size, dtype=np.int64)
+        np.minimum.at(owner, dof, rank)
+        self.owned = owner[self.local] == comm.rank
+        mine = np.isin(dof, self.local)
+        self.shared = {}
+        for q in np.unique(rank[mine & (rank != comm.rank)]):
+            g = np.sort(dof[mine & (rank == q)])
+            self.shared[int(q)] = np.searchsorted(self.local, g)
+
+    def assemble(self, v: np.ndarray) -> np.ndarray:
+        """Add the neighbouring ranks' contributions on shared twin DOFs (in place)."""
+        if self.shared:
+            recv = self.comm.exchange({q: v[idx] for q, idx in self.shared.items()})
+            for q, idx in self.shared.items():
+                v[idx] += recv[q]
+        return v
+
+    def dot(self, a: np.ndarray, b: np.ndarray) -> float:
+        """Global dot product of two assembled twin-node vectors (each DOF counted once)."""
+        if self.owned is None:
+            return float(np.dot(a, b))
+        return self.comm.allreduce(float(np.dot(a[self.owned], b[self.owned])))
 
     # ---------------------------------------------------------------- packing for the kernels
     def _pack(self):
@@ -161,8 +210,8 @@ class Substructure:
         self.PhiT_flat, self.Phi_off = _flat([t.Phi.T for t in T])
         nb_e = self.nB[self.etype]
         self.off = np.concatenate([[0], np.cumsum(nb_e)[:-1]]).astype(np.int64)
-        self.gidx = np.concatenate([self.gamma_of[g[T[t].B]]
-                                    for g, t in zip(self.gdofs, self.etype)]).astype(np.int64)
+        gglobal = np.concatenate([self.gamma_of[g[T[t].B]] for g, t in zip(self.gdofs, self.etype)])
+        self.gidx = np.searchsorted(self.local, gglobal).astype(np.int64)  # local numbering
         np_e = self.nP[self.etype]
         self.poff = np.concatenate([[0], np.cumsum(np_e)[:-1]]).astype(np.int64)
         self.pidx = np.concatenate([self.primal_of[g[T[t].B[:T[t].p]]]
@@ -178,7 +227,7 @@ class Substructure:
         self.small = np.concatenate(small).astype(np.int64) if small else np.zeros(0, np.int64)
         # stiffness scaling: each element's share of a twin DOF follows its diagonal of S
         diag = np.concatenate([np.diag(T[t].S) for t in self.etype])
-        total = self.sum_to_gamma(diag)
+        total = self.assemble(self.sum_to_gamma(diag))
         self.weights = diag / total[self.gidx]
         self._coarse_factor = None
 
@@ -189,8 +238,8 @@ class Substructure:
         return arr[o:o + m * n].reshape(m, n)
 
     def sum_to_gamma(self, packed: np.ndarray) -> np.ndarray:
-        """Sum packed per-element values onto the interface (the twin nodes' sum)."""
-        return np.bincount(self.gidx, weights=packed, minlength=self.n_gamma)
+        """Sum packed per-element values onto this rank's twin DOFs (before assembly)."""
+        return np.bincount(self.gidx, weights=packed, minlength=len(self.local))
 
     # ---------------------------------------------------------------- operators
     def apply(self, x: np.ndarray) -> np.ndarray:
@@ -202,7 +251,7 @@ class Substructure:
         if len(self.small):
             K.schur_apply(self.small, x, self.gidx, self.off, self.etype, self.S_flat,
                           self.S_off, self.nB, out)
-        return self.sum_to_gamma(out)
+        return self.assemble(self.sum_to_gamma(out))
 
     def coarse_matrix(self) -> sp.csr_matrix:
         rows, cols, vals = [], [], []
@@ -213,8 +262,10 @@ class Substructure:
             cols.append(np.tile(P, (1, p)).ravel())
             vals.append(np.tile(self.types[t].S_coarse.ravel(), m))
         n = self.n_primal
-        return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                             shape=(n, n)).tocsr()
+        parts = self.comm.allgather((np.concatenate(rows), np.concatenate(cols),
+                                     np.concatenate(vals)))
+        rows, cols, vals = (np.concatenate([p[k] for p in parts]) for k in range(3))
+        return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
 
     def precondition(self, r: np.ndarray, coarse_solve=None) -> np.ndarray:
         """The BDDC preconditioner: scaled local Neumann solves plus the coarse correction."""
@@ -224,11 +275,9 @@ class Substructure:
         solve = coarse_solve or self._coarse_factor
         out = np.empty(self.n_slots)
         coarse = np.empty(len(self.pidx))
-        scaled = {}
         for t, b, m in self.gemm_blocks:
             T, p = self.types[t], self.nP[t]
             RE = self._block(self.weights, t, b, m) * r[self._block(self.gidx, t, b, m)]
-            scaled[b] = RE
             np.matmul(RE, T.Phi, out=self._block(coarse, t, b, m, width=p))
             Y = self._block(out, t, b, m)
             Y[:, :p] = 0.0
@@ -237,7 +286,7 @@ class Substructure:
             K.bddc_local(self.small, r, self.gidx, self.off, self.etype, self.weights, self.nB,
                          self.nP, self.Sdd_flat, self.Sdd_off, self.PhiT_flat, self.Phi_off,
                          self.poff, coarse, out)
-        rP = np.bincount(self.pidx, weights=coarse, minlength=self.n_primal)
+        rP = self.comm.allreduce(np.bincount(self.pidx, weights=coarse, minlength=self.n_primal))
         uP = solve(rP)
         for t, b, m in self.gemm_blocks:
             T, p = self.types[t], self.nP[t]
@@ -247,7 +296,7 @@ class Substructure:
         if len(self.small):
             K.bddc_finish(self.small, uP, self.off, self.pidx, self.poff, self.etype,
                           self.weights, self.nB, self.nP, self.PhiT_flat, self.Phi_off, out)
-        return self.sum_to_gamma(out)
+        return self.assemble(self.sum_to_gamma(out))
 
     # ---------------------------------------------------------------- loads and recovery
     def _interior_loads(self, t: int, ks: range) -> np.ndarray:
@@ -280,13 +329,18 @@ class Substructure:
 
         _run(work, list(self._chunks()))
         g = self.sum_to_gamma(packed)
-        g += m.point_f[self.gamma_dofs]
-        return g
+        point = m.point_f[self.gamma_dofs[self.local]]
+        g += point if self.owned is None else np.where(self.owned, point, 0.0)
+        return self.assemble(g)
 
     def recover(self, x: np.ndarray) -> np.ndarray:
-        """Global displacements from the twin-node solution: each interior solved once."""
+        """Global displacements from the twin-node solution: each interior solved once.
+
+        On several ranks, each recovers its own elements and the pieces are gathered, so
+        every rank returns the whole field.
+        """
         u = np.zeros(self.model.n_dofs)
-        u[self.gamma_dofs] = x
+        u[self.gamma_dofs[self.local]] = x
 
         def work(piece):
             t, ks = piece
@@ -297,10 +351,18 @@ class Substructure:
                 u[self.gdofs[k][T.I]] = UI[:, j]  # interior DOFs of distinct elements
 
         _run(work, list(self._chunks()))
+        if self.comm.size > 1:
+            mine = np.concatenate([self.gamma_dofs[self.local[self.owned]]]
+                                  + [g[self.types[t].I] for g, t in zip(self.gdofs, self.etype)])
+            pieces = self.comm.allgather((mine, u[mine]))
+            u = np.zeros(self.model.n_dofs)
+            for idx, val in pieces:
+                u[idx] = val
         return u
 
     def assembled(self) -> sp.csr_matrix:
-        """The twin-node stiffness as one sparse matrix (for the direct interface solve)."""
+        """The twin-node stiffness as one sparse matrix (for the direct interface solve;
+        one process only)."""
         rows, cols, vals = [], [], []
         for t, b, m in self.blocks:
             n = self.nB[t]

@@ -1,0 +1,129 @@
+"""Processes: the paper's "arrays of arrays" (end of Section 3.1) over MPI.
+
+Each rank owns a rectangular block of discrete elements. Twin-node values shared between
+blocks are summed by point-to-point exchanges with the neighbouring ranks only; the Krylov
+method uses global reductions (dot products, and the small coarse problem). The same
+solver code runs on one process through :class:`SerialComm`.
+
+MPI is used when the process was started by ``mpiexec`` with more than one rank (and
+mpi4py is installed: ``pip install 'decm_fast[mpi]'``).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+
+class SerialComm:
+    """One process: every exchange and reduction is the identity."""
+
+    rank = 0
+    size = 1
+
+    def allreduce(self, x):
+        return x
+
+    def bcast(self, x):
+        return x
+
+    def allgather(self, x):
+        return [x]
+
+    def exchange(self, sends: dict) -> dict:  # pragma: no cover - no neighbours
+        return {}
+
+    def barrier(self):
+        pass
+
+
+class MPIComm:
+    """mpi4py's communicator behind the same small interface."""
+
+    def __init__(self, comm):
+        from mpi4py import MPI
+
+        self._MPI = MPI
+        self.comm = comm
+        self.rank = comm.Get_rank()
+        self.size = comm.Get_size()
+
+    def allreduce(self, x):
+        if isinstance(x, np.ndarray):
+            out = np.empty_like(x)
+            self.comm.Allreduce(np.ascontiguousarray(x), out, op=self._MPI.SUM)
+            return out
+        return self.comm.allreduce(x, op=self._MPI.SUM)
+
+    def bcast(self, x):
+        return self.comm.bcast(x, root=0)
+
+    def allgather(self, x):
+        return self.comm.allgather(x)
+
+    def exchange(self, sends: dict) -> dict:
+        """Send ``sends[q]`` (float arrays) to each neighbour q and receive theirs."""
+        reqs, recv = [], {}
+        for q, buf in sends.items():
+            recv[q] = np.empty_like(buf)
+            reqs.append(self.comm.Irecv(recv[q], source=q, tag=17))
+        for q, buf in sends.items():
+            reqs.append(self.comm.Isend(np.ascontiguousarray(buf), dest=q, tag=17))
+        self._MPI.Request.Waitall(reqs)
+        return recv
+
+    def barrier(self):
+        self.comm.Barrier()
+
+
+def launched_by_mpiexec() -> bool:
+    """Whether this process is one of several MPI ranks (MPICH/Hydra or Open MPI)."""
+    for key in ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "MPI_LOCALNRANKS"):
+        try:
+            if int(os.environ.get(key, "1")) > 1:
+                return True
+        except ValueError:  # pragma: no cover
+            pass
+    return False
+
+
+def world():
+    """The communicator of this run: MPI's world when started by mpiexec, else serial."""
+    if not launched_by_mpiexec():
+        return SerialComm()
+    try:
+        from mpi4py import MPI
+    except ImportError as err:
+        raise RuntimeError("started by mpiexec with several ranks, but mpi4py is not "
+                           "installed: pip install 'decm_fast[mpi]'") from err
+    return MPIComm(MPI.COMM_WORLD) if MPI.COMM_WORLD.Get_size() > 1 else SerialComm()
+
+
+def block_partition(rows: int, cols: int, size: int) -> np.ndarray:
+    """Rank of each element (flat ``row * cols + col``): a px x py grid of element blocks
+    with the shortest block boundaries (the least twin-node traffic)."""
+    if size > rows * cols:
+        raise ValueError(f"{size} ranks for {rows * cols} discrete elements: use at most one "
+                         "rank per element")
+    best = None
+    for py in range(1, size + 1):
+        if size % py:
+            continue
+        px = size // py
+        if py > rows or px > cols:
+            continue
+        cut = (py - 1) * cols + (px - 1) * rows  # twin sides cut by the blocks
+        if best is None or cut < best[0]:
+            best = (cut, px, py)
+    if best is None:
+        raise ValueError(f"{size} ranks cannot tile a {rows} x {cols} grid; choose a rank "
+                         "count that factors into at most rows x cols blocks")
+    _, px, py = best
+    # balanced blocks: every block gets floor or ceil of rows / py rows (and so for columns)
+    r = (np.arange(rows)[:, None] * py) // rows
+    c = (np.arange(cols)[None, :] * px) // cols
+    return (r * px + c).ravel()

@@ -1,0 +1,79 @@
+"""decm-fast on two MPI ranks gives the one-process result, and one result is written."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+import decm_fast as d
+from decm_fast.parallel import block_partition
+
+ROOT = Path(__file__).parent.parent
+MPIEXEC = shutil.which("mpiexec", path=str(Path(sys.executable).parent)) or shutil.which("mpiexec")
+
+
+def _mpiexec(args, timeout=180):
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    return subprocess.run([MPIEXEC, "-n", "2", sys.executable, *args], capture_output=True,
+                          text=True, timeout=timeout, env=env, cwd=ROOT)
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not installed (extra [mpi])")
+def test_cli_on_two_ranks_equals_one_process(tmp_path):
+    scene = ROOT / "scenes" / "paper_3x3_inclusions.toml"
+    out = tmp_path / "mpi"
+    p = _mpiexec(["-m", "decm_fast.cli", "run", str(scene), "--out", str(out), "--method",
+                  "decm-fast", "--no-figures"])
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert p.stdout.count("decm run: done") == 1  # one rank reports
+    assert sorted(f.name for f in out.iterdir()) == ["result.vtu", "summary.json"]
+    s = json.loads((out / "summary.json").read_text())
+    assert s["ranks"] == 2 and s["method"] == "decm-fast"
+    u_mpi = meshio.read(out / "result.vtu").point_data["displacement"][:, :2]
+    ref = d.solve(d.load_scene(scene), method="decm-fast", check=False)
+    assert np.abs(u_mpi - ref.displacement).max() <= 1e-10 * np.abs(ref.displacement).max()
+    assert s["iterations"] == ref.iterations
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not installed (extra [mpi])")
+def test_library_on_two_ranks_non_periodic(tmp_path):
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import sys, numpy as np\n"
+        f"sys.path.insert(0, {str(ROOT / 'bench')!r})\n"
+        "import workloads, decm_fast as d\n"
+        "from decm_fast import parallel\n"
+        "comm = parallel.world()\n"
+        "sc = workloads.random(5, seed=2)\n"
+        "r = d.solve(sc, method='decm-fast', check=False)\n"
+        "if comm.rank == 0:\n"
+        f"    np.save({str(tmp_path / 'u.npy')!r}, r.u)\n"
+        "    print('ranks', comm.size, 'iterations', r.iterations)\n")
+    p = _mpiexec([str(script)])
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "ranks 2" in p.stdout
+    sys.path.insert(0, str(ROOT / "bench"))
+    import workloads
+
+    ref = d.solve(workloads.random(5, seed=2), method="decm-fast", check=False)
+    u = np.load(tmp_path / "u.npy")
+    assert np.abs(u - ref.u).max() <= 1e-10 * np.abs(ref.u).max()
+
+
+def test_block_partition_is_balanced_and_contiguous():
+    part = block_partition(7, 5, 4)
+    counts = np.bincount(part)
+    assert len(counts) == 4 and counts.min() >= 7 * 5 // 4 - 3
+    grid = part.reshape(7, 5)
+    # blocks: each rank's elements form one rectangle
+    for q in range(4):
+        r, c = np.nonzero(grid == q)
+        assert (grid[r.min():r.max() + 1, c.min():c.max() + 1] == q).all()
+    with pytest.raises(ValueError, match="at most one rank per element"):
+        block_partition(2, 2, 5)
