@@ -4,7 +4,6 @@ import sys
 from pathlib import Path
 
 import numba
-import numpy as np
 import pytest
 from conftest import grid_scene, rel_max
 
