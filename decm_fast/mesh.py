@@ -47,6 +47,7 @@ class ElementMesh:
     n_boundary: int
     hard: np.ndarray
     key: str
+    base_material: int = 0  # the element's own material (its inclusions excepted)
 
     @property
     def n_nodes(self) -> int:
@@ -319,7 +320,7 @@ def _mesh_element(geo: _ElementGeometry, params: dict, hard, mopt, cache: dict,
     if (_tri_areas(P, T) <= 0).any():  # pragma: no cover - defensive
         raise RuntimeError("an element mesh has inverted or degenerate triangles")
     mesh = ElementMesh(points=P, triangles=T, material=material, sides=sides, n_boundary=nb,
-                       hard=hard_idx, key=key)
+                       hard=hard_idx, key=key, base_material=geo.material)
     cache[cache_key] = mesh
     return mesh
 

@@ -105,7 +105,7 @@ class Substructure:
         node_of = np.repeat(np.arange(n_nodes), 2)
         iface = (count[node_of] >= 2) & ~model.fixed
         corner = node_of < gm.n_grid_nodes
-        primal = iface & corner
+        primal = iface & (corner | _stiff_contact(model)[node_of])
         self.gamma_of = np.full(model.n_dofs, -1, dtype=np.int64)
         self.gamma_dofs = np.flatnonzero(iface)
         self.gamma_of[self.gamma_dofs] = np.arange(len(self.gamma_dofs))
@@ -373,6 +373,34 @@ class Substructure:
         n = self.n_gamma
         return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                              shape=(n, n)).tocsr()
+
+
+# A twin node touching material this many times stiffer than its element's own material
+# becomes a coarse (primal) DOF, next to the cross points.
+STIFF_CONTACT = 10.0
+
+
+def _stiff_contact(model) -> np.ndarray:
+    """Nodes where stiff inclusions reach the twin sides (per node, bool).
+
+    Where a stiff inclusion touches an element side, stiff material joins the elements
+    through a few twin nodes. Coarse DOFs on the cross points alone do not see that path,
+    and the BDDC condition number grows with the contrast and with the grid; making those
+    nodes primal removes that growth.
+    """
+    gm = model.mesh
+    E = np.array([model.scene.materials[n].E for n in model.scene.material_names])
+    out = np.zeros(gm.n_nodes, dtype=bool)
+    seen: dict = {}
+    for m, ids in zip(gm.elements, gm.local_to_global):
+        if m.key not in seen:
+            stiff = E[m.material] > STIFF_CONTACT * E[m.base_material]
+            local = np.zeros(m.n_nodes, dtype=bool)
+            local[m.triangles[stiff].ravel()] = True
+            local[m.n_boundary:] = False  # only the side nodes matter
+            seen[m.key] = np.flatnonzero(local)
+        out[ids[seen[m.key]]] = True
+    return out
 
 
 def _run(func, items):

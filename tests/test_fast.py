@@ -158,3 +158,18 @@ def test_cli_runs_decm_fast(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["method"] == "decm-fast" and s["reference"]["relative_error"] < TOL
     assert (out / "convergence.png").stat().st_size > 1000
+
+
+def test_stiff_contacts_join_the_coarse_space():
+    # touching inclusions: without the contact nodes as coarse DOFs, BDDC needed 52, 168 and
+    # 198 iterations at 4x4, 16x16 and 32x32 (condition numbers up to 4e5)
+    scene = workloads.touching(8)
+    res, err = agree(scene, "decm-fast")
+    assert err < TOL
+    assert res.iterations <= 15 and res.history.condition < 10
+    model = build_model(scene, build_mesh(scene))
+    sub = substructure.Substructure(model)
+    contact = substructure._stiff_contact(model)
+    # the side midpoints where the inclusions touch are coarse DOFs, besides the cross points
+    assert sub.n_primal > 2 * ((8 + 1) ** 2 - 9 - 2 * 8)
+    assert contact[sub.primal_dofs // 2].sum() > 0
