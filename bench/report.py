@@ -142,7 +142,8 @@ def plot(recs, path):
              "decm-direct": ("tab:green", "^")}
     for ax, wl in zip(axes[0], workloads):
         sizes = sorted({r["n"] for r in recs if r.get("workload") == wl})
-        for n, alpha in zip(sizes, np.linspace(0.35, 1.0, len(sizes))):
+        labelled = set()
+        for n, alpha in zip(sizes[::-1], np.linspace(1.0, 0.35, len(sizes))):
             for m, (color, marker) in style.items():
                 pts = [(_time(r), max(r["error"], 1e-16)) for r in recs
                        if r.get("workload") == wl and r["n"] == n and r["method"] == m
@@ -151,11 +152,14 @@ def plot(recs, path):
                     continue
                 pts.sort()
                 x, y = zip(*pts)
+                label = None if m in labelled else f"{m} (up to {n}x{n})"
+                labelled.add(m)
                 ax.loglog(x, y, marker=marker, color=color, alpha=alpha, ls="-" if len(x) > 1
-                          else "", label=f"{m} {n}x{n}" if n == sizes[-1] or m == "decm" else None)
-        ax.set_title(f"{wl} (shade: grid size)")
+                          else "", label=label)
+        ax.set_title(f"{wl}: {', '.join(f'{n}x{n}' for n in sizes)} (darker: larger)",
+                     fontsize=9)
         ax.set_xlabel("wall time (s)")
-        ax.set_ylabel("relative error vs monolithic")
+        ax.set_ylabel("relative error vs monolithic (reference at 1e-16)")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=7)
     fig.tight_layout()

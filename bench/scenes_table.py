@@ -25,20 +25,26 @@ def first_below(gaps, level):
 
 
 def main():
-    print("| scene | DOFs | cycles to 1e-2 / 1e-3 / 1e-8 | paper | element solves | "
-          "decm vs monolithic | decm time (s) | monolithic time (s) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| scene | DOFs | decm cycles to 1e-2 / 1e-3 / 1e-8 | paper | element solves | "
+          "decm vs monolithic | decm time (s) | decm-fast iterations, error | decm-fast time (s) "
+          "| monolithic time (s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for path in sorted(SCENES.glob("*.toml")):
         scene = d.load_scene(path)
         t0 = time.perf_counter()
         ref = d.solve(scene, method="monolithic")
         t_mono = time.perf_counter() - t0
         t0 = time.perf_counter()
+        fast = d.solve(scene, method="decm-fast", tol=1e-8, check=False)
+        t_fast = time.perf_counter() - t0
+        e_fast = np.abs(fast.u - ref.u).max() / np.abs(ref.u).max()
+        fast_cols = f"{fast.iterations}, {e_fast:.1e} | {t_fast:.2f}"
+        t0 = time.perf_counter()
         try:
             res = d.solve(scene, method="decm", tol=1e-8, check=False)
         except d.ConvergenceError as e:
             print(f"| {scene.name} | {ref.dofs:,} | {e.reason} in the first row stabilisation "
-                  f"| | | | | {t_mono:.2f} |")
+                  f"| | | | | {fast_cols} | {t_mono:.2f} |")
             continue
         t_decm = time.perf_counter() - t0
         h = res.history
@@ -49,7 +55,7 @@ def main():
         err = np.abs(res.displacement - ref.displacement).max() / np.abs(ref.displacement).max()
         print(f"| {scene.name} | {res.dofs:,} | {c[0]} / {c[1]} / {c[2]} {unit} | "
               f"{PAPER.get(scene.name, '')} | {h.element_solves:,} | {err:.1e} | {t_decm:.2f} | "
-              f"{t_mono:.2f} |")
+              f"{fast_cols} | {t_mono:.2f} |")
 
 
 if __name__ == "__main__":
