@@ -10,8 +10,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-import decm_fast as d  # noqa: E402
 from workloads import WORKLOADS  # noqa: E402
+
+import decm_fast as d  # noqa: E402
 
 
 def peak_mb() -> float:

@@ -104,8 +104,8 @@ def full_table(recs):
             f"| {r['workload']} | {r['n']}x{r['n']} | {_fmt(r.get('dofs'), ',')} | {r['method']} | "
             f"{_fmt(r['tol'], 'g')} | {status} | {_fmt(_time(r), '.2f')} | "
             f"{_fmt(t.get('mesh'), '.2f')} | {_fmt(t.get('assemble'), '.2f')} | "
-            f"{_fmt(t.get('factor'), '.2f')} | {_fmt(it, '.2f')} | {_fmt(r.get('iterations'), 'd')} "
-            f"| {r['peak_mb']:.0f} |")
+            f"{_fmt(t.get('factor'), '.2f')} | {_fmt(it, '.2f')} | "
+            f"{_fmt(r.get('iterations'), 'd')} | {r['peak_mb']:.0f} |")
     return "\n".join(rows) + "\n"
 
 

@@ -17,9 +17,9 @@ import time
 import numpy as np
 import pytest
 from conftest import current_mb, max_size, peak_mb, reset_peak
+from workloads import WORKLOADS
 
 import decm_fast as d
-from workloads import WORKLOADS
 
 SIZES = {"periodic": (4, 8, 16, 32, 64), "random": (4, 8, 16, 32), "touching": (4, 8, 16, 32)}
 TOLS = (1e-4, 1e-6, 1e-8)
@@ -90,9 +90,9 @@ def _skfem_solve(scene):
     fixed = perm[np.flatnonzero(model.fixed)]
     t2 = time.perf_counter()
     x = np.zeros(2 * gm.n_nodes)
-    I = np.setdiff1d(np.arange(2 * gm.n_nodes), fixed)
+    interior = np.setdiff1d(np.arange(2 * gm.n_nodes), fixed)
     Ac, fc = condense(A, f, D=fixed)[:2]
-    x[I] = spsolve(Ac.tocsc(), fc)
+    x[interior] = spsolve(Ac.tocsc(), fc)
     t3 = time.perf_counter()
     return x[perm], {"mesh": t1 - t0, "assemble": t2 - t1, "factor": 0.0, "solve": t3 - t2,
                      "total": t3 - t0}

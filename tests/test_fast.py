@@ -4,6 +4,7 @@ import sys
 from pathlib import Path
 
 import numba
+import numpy as np
 import pytest
 from conftest import grid_scene, rel_max
 
@@ -173,3 +174,23 @@ def test_stiff_contacts_join_the_coarse_space():
     # the side midpoints where the inclusions touch are coarse DOFs, besides the cross points
     assert sub.n_primal > 2 * ((8 + 1) ** 2 - 9 - 2 * 8)
     assert contact[sub.primal_dofs // 2].sum() > 0
+
+
+def test_identical_for_numba_num_threads_1_and_2_in_separate_processes(tmp_path):
+    # the environment variable, as a user sets it, read when Numba starts
+    import os
+    import subprocess
+
+    code = ("import sys, numpy as np; sys.path.insert(0, 'bench'); import workloads, "
+            "decm_fast as d; r = d.solve(workloads.random(4, seed=5), method='{m}', "
+            "check=False); np.save(sys.argv[1], r.u)")
+    root = Path(__file__).parent.parent
+    for m in ("decm-fast", "decm"):
+        out = []
+        for n in ("1", "2"):
+            f = tmp_path / f"{m}-{n}.npy"
+            env = dict(os.environ, NUMBA_NUM_THREADS=n)
+            subprocess.run([sys.executable, "-c", code.format(m=m), str(f)], cwd=root, env=env,
+                           check=True, capture_output=True)
+            out.append(np.load(f))
+        assert rel_max(out[0], out[1]) <= 1e-12, m
