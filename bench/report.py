@@ -33,12 +33,11 @@ def targets(recs):
         if not (mono and fast and fast[0].get("timings")):
             return None
         m, f = mono[0], fast[0]
-        return (_time(f) / _time(m), f["peak_mb"] / m["peak_mb"],
-                (f["peak_mb"] - f["base_mb"]) / (m["peak_mb"] - m["base_mb"]), m, f)
+        return _time(f) / _time(m), m, f
 
     r = ratio("periodic", 32)
     if r:
-        t, mem, dmem, m, f = r
+        t, m, f = r
         lines.append(f"| periodic 32 x 32 ({m['dofs']:,} DOFs): decm-fast to 1e-8 / monolithic, "
                      f"time | <= 0.10 | {t:.3f} ({_time(f):.2f} s / {_time(m):.2f} s) | "
                      f"{'met' if t <= 0.1 else 'missed'} |")
@@ -53,7 +52,7 @@ def targets(recs):
                      f"{f['base_mb']:.0f} MB import baseline: {above:.3f}) | {ok} |")
     r = ratio("random", 32)
     if r:
-        t, mem, dmem, m, f = r
+        t, m, f = r
         lines.append(f"| random 32 x 32 ({m['dofs']:,} DOFs): decm-fast to 1e-8 / monolithic, "
                      f"time | <= 0.30 | {t:.3f} ({_time(f):.2f} s / {_time(m):.2f} s) | "
                      f"{'met' if t <= 0.3 else 'missed'} |")

@@ -275,6 +275,50 @@ def _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, 
                                           + db2 * B[t, 2, col])
 
 
+@jit(_i1(_i1))
+def _offsets(counts):
+    """Exclusive prefix sums: ``[0, c0, c0 + c1, ...]``."""
+    out = np.zeros(counts.shape[0] + 1, dtype=np.int64)
+    for i in range(counts.shape[0]):
+        out[i + 1] = out[i] + counts[i]
+    return out
+
+
+@jit(_i1(_i1))
+def _dof_indptr(deg):
+    """CSR row pointers: node n's rows 2n and 2n+1 each hold its 2 deg[n] columns."""
+    n_nodes = deg.shape[0]
+    indptr = np.zeros(2 * n_nodes + 1, dtype=np.int64)
+    for n in range(n_nodes):
+        indptr[2 * n + 1] = indptr[2 * n] + 2 * deg[n]
+        indptr[2 * n + 2] = indptr[2 * n + 1] + 2 * deg[n]
+    return indptr
+
+
+@jit(types.void(int64, _i1, _i1, _i1, _i1, _i1))
+def _node_indices(n, deg, nb_ptr, nb, indptr, indices):
+    """Column indices of rows 2n and 2n+1: both components of every neighbour, sorted."""
+    for c in range(2):
+        r = indptr[2 * n + c]
+        for j in range(deg[n]):
+            indices[r + 2 * j] = 2 * nb[nb_ptr[n] + j]
+            indices[r + 2 * j + 1] = 2 * nb[nb_ptr[n] + j] + 1
+
+
+@jit(types.void(int64, _i2, _i1, _i1, _i1, _i1))
+def _store_neighbours(n, triangles, inc_ptr, inc_tri, nb_ptr, nb):
+    scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
+    k = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
+    for j in range(k):
+        nb[nb_ptr[n] + j] = scratch[j]
+
+
+@jit(int64(int64, _i2, _i1, _i1))
+def _degree(n, triangles, inc_ptr, inc_tri):
+    scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
+    return _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
+
+
 @jit(types.Tuple((_i1, _i1, _f1))(int64, _i2, _f1, _f3, _i1, _f3, float64), parallel=True)
 def assemble_csr(n_nodes, triangles, area, B, material, D, thickness):
     """The P1 stiffness straight into CSR (sorted, no duplicates), in parallel over nodes.
@@ -285,29 +329,16 @@ def assemble_csr(n_nodes, triangles, area, B, material, D, thickness):
     inc_ptr, inc_tri, inc_loc = node_triangles(n_nodes, triangles)
     deg = np.zeros(n_nodes, dtype=np.int64)
     for n in prange(n_nodes):
-        scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
-        deg[n] = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
-    nb_ptr = np.zeros(n_nodes + 1, dtype=np.int64)
-    for n in range(n_nodes):
-        nb_ptr[n + 1] = nb_ptr[n] + deg[n]
+        deg[n] = _degree(n, triangles, inc_ptr, inc_tri)
+    nb_ptr = _offsets(deg)
     nb = np.empty(nb_ptr[n_nodes], dtype=np.int64)
     for n in prange(n_nodes):
-        scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
-        k = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
-        for j in range(k):
-            nb[nb_ptr[n] + j] = scratch[j]
-    indptr = np.zeros(2 * n_nodes + 1, dtype=np.int64)
-    for n in range(n_nodes):
-        indptr[2 * n + 1] = indptr[2 * n] + 2 * deg[n]
-        indptr[2 * n + 2] = indptr[2 * n + 1] + 2 * deg[n]
+        _store_neighbours(n, triangles, inc_ptr, inc_tri, nb_ptr, nb)
+    indptr = _dof_indptr(deg)
     indices = np.empty(indptr[2 * n_nodes], dtype=np.int64)
     data = np.empty(indptr[2 * n_nodes])
     for n in prange(n_nodes):
-        for c in range(2):
-            r = indptr[2 * n + c]
-            for j in range(deg[n]):
-                indices[r + 2 * j] = 2 * nb[nb_ptr[n] + j]
-                indices[r + 2 * j + 1] = 2 * nb[nb_ptr[n] + j] + 1
+        _node_indices(n, deg, nb_ptr, nb, indptr, indices)
         _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc,
                    nb_ptr, nb, indptr, data)
     return indptr, indices, data
@@ -318,28 +349,17 @@ def assemble_csr_serial(n_nodes, triangles, area, B, material, D, thickness):
     """:func:`assemble_csr` in one thread, for small element matrices built in a thread pool."""
     inc_ptr, inc_tri, inc_loc = node_triangles(n_nodes, triangles)
     deg = np.zeros(n_nodes, dtype=np.int64)
-    scratch = np.empty(3 * triangles.shape[0] + 3, dtype=np.int64)
-    nb_ptr = np.zeros(n_nodes + 1, dtype=np.int64)
     for n in range(n_nodes):
-        deg[n] = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
-        nb_ptr[n + 1] = nb_ptr[n] + deg[n]
+        deg[n] = _degree(n, triangles, inc_ptr, inc_tri)
+    nb_ptr = _offsets(deg)
     nb = np.empty(nb_ptr[n_nodes], dtype=np.int64)
     for n in range(n_nodes):
-        k = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
-        for j in range(k):
-            nb[nb_ptr[n] + j] = scratch[j]
-    indptr = np.zeros(2 * n_nodes + 1, dtype=np.int64)
-    for n in range(n_nodes):
-        indptr[2 * n + 1] = indptr[2 * n] + 2 * deg[n]
-        indptr[2 * n + 2] = indptr[2 * n + 1] + 2 * deg[n]
+        _store_neighbours(n, triangles, inc_ptr, inc_tri, nb_ptr, nb)
+    indptr = _dof_indptr(deg)
     indices = np.empty(indptr[2 * n_nodes], dtype=np.int64)
     data = np.empty(indptr[2 * n_nodes])
     for n in range(n_nodes):
-        for c in range(2):
-            r = indptr[2 * n + c]
-            for j in range(deg[n]):
-                indices[r + 2 * j] = 2 * nb[nb_ptr[n] + j]
-                indices[r + 2 * j + 1] = 2 * nb[nb_ptr[n] + j] + 1
+        _node_indices(n, deg, nb_ptr, nb, indptr, indices)
         _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc,
                    nb_ptr, nb, indptr, data)
     return indptr, indices, data
