@@ -254,6 +254,17 @@ def _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, 
         a = inc_loc[q]
         Dm = D[material[t]]
         w = thickness * area[t]
+        # where the triangle's three nodes sit in node n's (sorted) neighbour list
+        k0 = nb_ptr[n]
+        p0 = k0
+        while nb[p0] != triangles[t, 0]:
+            p0 += 1
+        p1 = k0
+        while nb[p1] != triangles[t, 1]:
+            p1 += 1
+        p2 = k0
+        while nb[p2] != triangles[t, 2]:
+            p2 += 1
         for c in range(2):
             # row (2a + c) of B^T D B for triangle t
             db0 = Dm[0, 0] * B[t, 0, 2 * a + c] + Dm[1, 0] * B[t, 1, 2 * a + c] \
@@ -264,11 +275,8 @@ def _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, 
                 + Dm[2, 2] * B[t, 2, 2 * a + c]
             row = r0 if c == 0 else r1
             for b in range(3):
-                m = triangles[t, b]
-                k = nb_ptr[n]
-                while nb[k] != m:
-                    k += 1
-                pos = row + 2 * (k - nb_ptr[n])
+                k = p0 if b == 0 else (p1 if b == 1 else p2)
+                pos = row + 2 * (k - k0)
                 for d in range(2):
                     col = 2 * b + d
                     data[pos + d] += w * (db0 * B[t, 0, col] + db1 * B[t, 1, col]
@@ -327,13 +335,19 @@ def assemble_csr(n_nodes, triangles, area, B, material, D, thickness):
     scatter races and the sums are in the same order for any number of threads.
     """
     inc_ptr, inc_tri, inc_loc = node_triangles(n_nodes, triangles)
+    # a node in k triangles has at most 2k + 1 distinct nodes around it (itself included;
+    # k + 2 unless the domain pinches there): find them once, into slots of that size,
+    # then compact
+    wide_ptr = 2 * inc_ptr + np.arange(n_nodes + 1)
+    wide = np.empty(wide_ptr[n_nodes], dtype=np.int64)
     deg = np.zeros(n_nodes, dtype=np.int64)
     for n in prange(n_nodes):
-        deg[n] = _degree(n, triangles, inc_ptr, inc_tri)
+        deg[n] = _neighbours(n, triangles, inc_ptr, inc_tri, wide[wide_ptr[n]:wide_ptr[n + 1]])
     nb_ptr = _offsets(deg)
     nb = np.empty(nb_ptr[n_nodes], dtype=np.int64)
     for n in prange(n_nodes):
-        _store_neighbours(n, triangles, inc_ptr, inc_tri, nb_ptr, nb)
+        for j in range(deg[n]):
+            nb[nb_ptr[n] + j] = wide[wide_ptr[n] + j]
     indptr = _dof_indptr(deg)
     indices = np.empty(indptr[2 * n_nodes], dtype=np.int64)
     data = np.empty(indptr[2 * n_nodes])
