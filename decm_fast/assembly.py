@@ -1,4 +1,4 @@
-"""Element and global operators: stiffness (CSR from COO triplets), load vectors, supports.
+"""Element and global operators: stiffness (CSR, Numba), load vectors, supports.
 
 The element stiffness is computed once per distinct element mesh; elements that are equal up
 to translation share it. Load vectors are per element, because loads depend on where an
@@ -8,7 +8,7 @@ element sits (edge tractions, body forces given as functions of position).
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -29,10 +29,12 @@ def constitutive(scene: Scene) -> np.ndarray:
     return K.constitutive_matrices(E, nu, int(scene.analysis.plane_strain))
 
 
-def imposed_strain(scene: Scene, material: np.ndarray) -> np.ndarray:
-    """Thermal strain per triangle (M, 3) from the scene's uniform temperature change."""
+def imposed_strain(scene: Scene, material: np.ndarray, delta: float | None = None) -> np.ndarray:
+    """Thermal strain per triangle (M, 3) for a uniform temperature change ``delta`` (by
+    default the scene's)."""
     eps0 = np.zeros((len(material), 3))
-    delta = sum(ld.delta for ld in scene.loads if ld.kind == "temperature")
+    if delta is None:
+        delta = sum(ld.delta for ld in scene.loads if ld.kind == "temperature")
     if delta:
         mats = [scene.materials[n] for n in scene.material_names]
         alpha = np.array([m.alpha for m in mats])
@@ -66,26 +68,62 @@ class Model:
     D: np.ndarray
     element_f: list  # distributed loads per element, local DOFs
     point_f: np.ndarray  # (2N,) point loads on global DOFs
-    fixed: np.ndarray  # (2N,) bool: supported global DOFs
+    fixed: np.ndarray  # (2N,) bool: supported or driven global DOFs
+    fixed_values: np.ndarray = None  # (2N,) prescribed displacements (zero on supports)
+    delta_T: float = 0.0  # the temperature change these loads include
+    constant: tuple = None  # (element_f, point_f, fixed_values, delta_T) of constant loads
+    _shared: dict = field(default_factory=dict)  # lazily built operators, shared by copies
+
+    def __post_init__(self):
+        if self.fixed_values is None:
+            self.fixed_values = np.zeros(len(self.fixed))
 
     @cached_property
     def eps0(self) -> np.ndarray:
         """(M, 3) imposed (thermal) strain of every merged triangle, for the stresses."""
-        return imposed_strain(self.scene, self.mesh.tri_material)
+        return imposed_strain(self.scene, self.mesh.tri_material, self.delta_T)
+
+    def at(self, factor: float) -> "Model":
+        """The model with its ramped loads scaled by ``factor`` (constant loads in full)."""
+        cf, cp, cv, cT = self.constant if self.constant is not None else (
+            [0.0] * len(self.element_f), 0.0, 0.0, 0.0)
+        return replace(
+            self,
+            element_f=[c + factor * (f - c) for f, c in zip(self.element_f, cf)],
+            point_f=cp + factor * (self.point_f - cp),
+            fixed_values=cv + factor * (self.fixed_values - cv),
+            delta_T=cT + factor * (self.delta_T - cT), constant=None)
+
+    def lifted_loads(self, element_f=None, fixed_values=None) -> list:
+        """Element loads with the prescribed displacements moved to the right-hand side:
+        ``f_e - K_e u_e`` where ``u_e`` holds only the prescribed values (so a solver that
+        treats every fixed DOF as zero gets the right free unknowns)."""
+        element_f = self.element_f if element_f is None else element_f
+        fixed_values = self.fixed_values if fixed_values is None else fixed_values
+        if not fixed_values.any():
+            return element_f
+        out = []
+        for e, (f, ids) in enumerate(zip(element_f, self.mesh.local_to_global)):
+            ub = fixed_values[_dofs(ids)]
+            out.append(f - self.element_K[e] @ ub if ub.any() else f)
+        return out
 
     @property
     def n_dofs(self) -> int:
         return 2 * self.mesh.n_nodes
 
-    @cached_property
+    @property
     def element_K(self) -> list:
         """CSR stiffness per element, computed once per distinct mesh (and on first use:
         the monolithic solve never needs it)."""
-        by_key: dict = {}
-        for m in self.mesh.elements:
-            by_key.setdefault(m.key, m)
-        mats = dict(zip(by_key, _map_threads(self.element_stiffness, list(by_key.values()))))
-        return [mats[m.key] for m in self.mesh.elements]
+        if "element_K" not in self._shared:
+            by_key: dict = {}
+            for m in self.mesh.elements:
+                by_key.setdefault(m.key, m)
+            mats = dict(zip(by_key, _map_threads(self.element_stiffness,
+                                                 list(by_key.values()))))
+            self._shared["element_K"] = [mats[m.key] for m in self.mesh.elements]
+        return self._shared["element_K"]
 
     def element_stiffness(self, m: ElementMesh) -> sp.csr_matrix:
         return stiffness(m.points, m.triangles, m.material, self.D,
@@ -121,13 +159,14 @@ def _dofs(nodes: np.ndarray) -> np.ndarray:
     return (2 * np.asarray(nodes)[:, None] + np.arange(2)).ravel()
 
 
-def _element_loads(scene: Scene, gm: GridMesh, e: int, m: ElementMesh, eps0_e, D) -> np.ndarray:
+def _element_loads(scene: Scene, loads, gm: GridMesh, e: int, m: ElementMesh, eps0_e,
+                   D) -> np.ndarray:
     t = scene.analysis.thickness
     n = m.n_nodes
     f = np.zeros(2 * n)
     weights = None
     row, col = divmod(e, gm.cols)
-    for ld in scene.loads:
+    for ld in loads:
         if ld.kind == "body":
             if weights is None:
                 area, _ = K.triangle_operators(m.points, m.triangles)
@@ -161,28 +200,47 @@ def _element_loads(scene: Scene, gm: GridMesh, e: int, m: ElementMesh, eps0_e, D
     return f
 
 
-def build_model(scene: Scene, gm: GridMesh) -> Model:
-    """Element stiffness matrices (one per distinct mesh), load vectors and supports."""
-    D = constitutive(scene)
+def _loads(scene: Scene, gm: GridMesh, D, loads):
+    """Element loads, point loads, prescribed values and temperature change of ``loads``."""
+    delta = sum(ld.delta for ld in loads if ld.kind == "temperature")
     strains: dict = {}  # imposed strain per distinct mesh
     element_f = []
     for e, m in enumerate(gm.elements):
         if m.key not in strains:
-            strains[m.key] = imposed_strain(scene, m.material)
-        element_f.append(_element_loads(scene, gm, e, m, strains[m.key], D))
+            strains[m.key] = imposed_strain(scene, m.material, delta)
+        element_f.append(_element_loads(scene, loads, gm, e, m, strains[m.key], D))
     n = gm.n_nodes
     point_f = np.zeros(2 * n)
-    for ld in scene.loads:
+    values = np.zeros(2 * n)
+    for ld in loads:
         if ld.kind == "point":
             node = gm.hard_nodes[tuple(ld.at)]
             point_f[2 * node:2 * node + 2] += ld.force
+        elif ld.kind == "displacement":
+            for c in ld.components:
+                values[2 * gm.edge_nodes[ld.edge] + c] = ld.value[c]
+    return element_f, point_f, values, delta
+
+
+def build_model(scene: Scene, gm: GridMesh) -> Model:
+    """Load vectors, supports and prescribed displacements (element stiffness on demand)."""
+    D = constitutive(scene)
+    element_f, point_f, values, delta = _loads(scene, gm, D, scene.loads)
+    n = gm.n_nodes
     fixed = np.zeros(2 * n, dtype=bool)
     for sup in scene.supports:
         nodes = gm.edge_nodes[sup.edge] if sup.edge else np.array([gm.hard_nodes[tuple(sup.point)]])
         for c in sup.components:
             fixed[2 * nodes + c] = True
-    return Model(scene=scene, mesh=gm, D=D, element_f=element_f,
-                 point_f=point_f, fixed=fixed)
+    for ld in scene.loads:
+        if ld.kind == "displacement":
+            for c in ld.components:
+                fixed[2 * gm.edge_nodes[ld.edge] + c] = True
+    constant = None
+    if any(ld.constant for ld in scene.loads):
+        constant = _loads(scene, gm, D, [ld for ld in scene.loads if ld.constant])
+    return Model(scene=scene, mesh=gm, D=D, element_f=element_f, point_f=point_f, fixed=fixed,
+                 fixed_values=values, delta_T=delta, constant=constant)
 
 
 __all__ = ["Model", "build_model", "constitutive", "imposed_strain", "stiffness"]

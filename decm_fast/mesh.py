@@ -68,6 +68,7 @@ class GridMesh:
     cols: int
     n_distinct: int = 0
     obtuse: int = 0
+    copy_of: np.ndarray = None  # node -> the merged node it copies (relaxed twin nodes)
 
     @property
     def n_nodes(self) -> int:
@@ -105,6 +106,12 @@ class GridMesh:
     def n_grid_nodes(self) -> int:
         """Grid corner nodes come first in the numbering: ids 0 .. (rows+1)(cols+1) - 1."""
         return (self.rows + 1) * (self.cols + 1)
+
+    @property
+    def is_grid_node(self) -> np.ndarray:
+        """(N,) bool: the node is a grid corner (or a copy of one, where twins separate)."""
+        merged = np.arange(self.n_nodes) if self.copy_of is None else self.copy_of
+        return merged < self.n_grid_nodes
 
     def element_index(self, row: int, col: int) -> int:
         return row * self.cols + col

@@ -21,6 +21,7 @@ def solve_monolithic(model: Model) -> tuple[np.ndarray, dict]:
     t1 = time.perf_counter()
     free = ~model.fixed
     Kff = K[free][:, free]
+    ub = model.fixed_values
     try:
         factor = factorize(Kff)
     except SingularMatrixError as e:
@@ -28,7 +29,9 @@ def solve_monolithic(model: Model) -> tuple[np.ndarray, dict]:
                                   f"domain is not held by the supports ({e})") from None
     t2 = time.perf_counter()
     u = np.zeros(model.n_dofs)
-    ff = f[free]
+    u[~free] = ub[~free]
+    # prescribed displacements move to the right-hand side
+    ff = f[free] - (K[free][:, ~free] @ ub[~free] if ub.any() else 0.0)
     uf = factor(ff)
     # one step of iterative refinement: with stiffness contrasts of 1e6 the Cholesky round-off
     # otherwise shows as a 1e-7 defect in the equilibrium of the reactions

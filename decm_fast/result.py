@@ -60,6 +60,7 @@ class Result:
     sweep_edge: str | None = None
     backend: str = ""
     ranks: int = 1
+    contact: dict | None = None  # pairs, per-step records and fields (relaxed twin nodes)
 
     # ------------------------------------------------------------------ fields
     @property
@@ -90,13 +91,7 @@ class Result:
     def reactions(self) -> np.ndarray:
         """Support reactions (2N,): ``K u - f`` on the fixed DOFs, zero elsewhere."""
         if self._reactions is None:
-            gm, model = self.model.mesh, self.model
-            r = -model.global_load()
-            for e, ids in enumerate(gm.local_to_global):
-                dofs = (2 * ids[:, None] + np.arange(2)).ravel()
-                r[dofs] += model.element_K[e] @ self.u[dofs]
-            r[~model.fixed] = 0.0
-            self._reactions = r
+            self._reactions = _reactions(self.model, self.u)
         return self._reactions
 
     @cached_property
@@ -145,27 +140,37 @@ class Result:
         return float(np.sqrt((self.displacement**2).sum(1)).max())
 
     def reaction_resultants(self) -> dict:
-        """Sum of the support reactions of each support (N), keyed by edge or ``pointK``.
+        """Sum of the reactions of each support and each displacement-driven edge (N), keyed
+        by edge or ``pointK``. A DOF held twice counts for the first holder only, so the
+        resultants add up to the total reaction."""
+        return reaction_resultants(self.scene, self.model, self.reactions)
 
-        A DOF fixed by several supports counts for the first one listed only, so the
-        resultants add up to the total reaction.
-        """
-        gm = self.model.mesh
-        claimed = np.zeros(self.model.n_dofs, dtype=bool)
-        out = {}
-        for i, sup in enumerate(self.scene.supports):
-            if sup.edge:
-                nodes, name = gm.edge_nodes[sup.edge], sup.edge
-            else:
-                nodes, name = np.array([gm.hard_nodes[tuple(sup.point)]]), f"point{i}"
-            total = [0.0, 0.0]
-            for c in sup.components:
-                dofs = 2 * nodes + c
-                dofs = dofs[~claimed[dofs]]
-                claimed[dofs] = True
-                total[c] = float(self.reactions[dofs].sum())
-            out[name] = total
-        return out
+    def step_table(self) -> list:
+        """Per load step: factor, iterations, pairs in each state, reaction resultants."""
+        if self.contact is None:
+            return []
+        rows = []
+        for rec, u in zip(self.contact["steps"], self.contact["fields"]):
+            mk = self.model.at(rec["factor"])
+            res = reaction_resultants(self.scene, mk, _reactions(mk, u))
+            rows.append({**rec, "reactions": res, "driven": _driven(self.scene, rec["factor"]),
+                         "umax": float(np.sqrt((u.reshape(-1, 2) ** 2).sum(1)).max())})
+        return rows
+
+    def pair_table(self, step: int = -1) -> dict:
+        """Per twin pair at a step (default the last): position, state, normal gap, slip,
+        normal force (negative in compression) and tangential force."""
+        if self.contact is None:
+            return {}
+        from .contact import STATE_NAMES
+
+        rec = self.contact["records"][step]
+        pairs = self.contact["pairs"]
+        state = [("debonded " if d else "") + STATE_NAMES[s]
+                 for s, d in zip(rec["state"], rec["debonded"])]
+        return {"x": pairs.points[:, 0], "y": pairs.points[:, 1], "state": state,
+                "gap": rec["gap"], "slip": rec["slip"], "normal_force": rec["normal_force"],
+                "tangential_force": rec["tangential_force"], "length": pairs.length}
 
     def summary(self) -> dict:
         """The run in numbers, as written to ``summary.json``."""
@@ -253,6 +258,42 @@ class Result:
                        "element": [self.element.astype(np.int32)]},
         )
         mesh.write(str(path), file_format="vtu")
+
+
+def _reactions(model, u) -> np.ndarray:
+    gm = model.mesh
+    r = -model.global_load()
+    for e, ids in enumerate(gm.local_to_global):
+        dofs = (2 * ids[:, None] + np.arange(2)).ravel()
+        r[dofs] += model.element_K[e] @ u[dofs]
+    r[~model.fixed] = 0.0
+    return r
+
+
+def reaction_resultants(scene, model, reactions) -> dict:
+    gm = model.mesh
+    claimed = np.zeros(model.n_dofs, dtype=bool)
+    out: dict = {}
+    holders = [(f"point{i}" if s.point is not None else s.edge,
+                np.array([gm.hard_nodes[tuple(s.point)]]) if s.point is not None
+                else gm.edge_nodes[s.edge], s.components) for i, s in enumerate(scene.supports)]
+    holders += [(ld.edge, gm.edge_nodes[ld.edge], ld.components) for ld in scene.loads
+                if ld.kind == "displacement"]
+    for name, nodes, comps in holders:
+        total = out.setdefault(name, [0.0, 0.0])
+        for c in comps:
+            dofs = 2 * nodes + c
+            dofs = dofs[~claimed[dofs]]
+            claimed[dofs] = True
+            total[c] += float(reactions[dofs].sum())
+    return out
+
+
+def _driven(scene, factor) -> float:
+    """The largest imposed displacement at a load factor (m), for load-displacement curves."""
+    vals = [abs(v) * (1.0 if ld.constant else factor) for ld in scene.loads
+            if ld.kind == "displacement" for v in ld.value if v is not None]
+    return float(max(vals, default=0.0))
 
 
 def _json_default(obj):

@@ -499,16 +499,23 @@ _LOAD_KEYS = {
     "traction": {"edge", "value"},
     "body": {"value"},
     "temperature": {"delta"},
+    "displacement": {"edge", "value"},
 }
 
 
 @dataclass(frozen=True)
 class Load:
     """One load: ``point`` force (N) ``at`` a global position, uniform ``traction`` (Pa) on an
-    ``edge``, ``body`` force (N/m^3), or uniform ``temperature`` change ``delta`` (K).
+    ``edge``, ``body`` force (N/m^3), uniform ``temperature`` change ``delta`` (K), or an
+    imposed ``displacement`` (m) of a domain ``edge`` (displacement control).
 
-    In Python, a body force ``value`` may also be a function ``f(x, y) -> (fx, fy)`` taking and
-    returning arrays; it is evaluated at the nodes and lumped on their dual cells.
+    A displacement ``value`` is ``[ux, uy]`` (both imposed) or a table ``{x = ...}`` /
+    ``{y = ...}``: components not given stay free. In Python, a body force ``value`` may also
+    be a function ``f(x, y) -> (fx, fy)`` taking and returning arrays; it is evaluated at the
+    nodes and lumped on their dual cells.
+
+    With ``[steps]``, every load is scaled 1/count ... 1 over the steps, except those with
+    ``constant = true``, which act in full at every step (a preload, self-weight).
     """
 
     kind: str
@@ -517,9 +524,12 @@ class Load:
     edge: str | None = None
     value: Any = None
     delta: float | None = None
+    constant: bool = False
 
     def __post_init__(self):
         _choice("kind", self.kind, tuple(_LOAD_KEYS))
+        if not isinstance(self.constant, bool):
+            raise SceneError("constant", self.constant, "must be true or false")
         used = _LOAD_KEYS[self.kind]
         for name in ("at", "force", "edge", "value", "delta"):
             v = getattr(self, name)
@@ -536,8 +546,114 @@ class Load:
         elif self.kind == "body":
             if not callable(self.value):
                 object.__setattr__(self, "value", _vector("value", self.value))
+        elif self.kind == "displacement":
+            _choice("edge", self.edge, EDGES)
+            v = self.value
+            if isinstance(v, dict):
+                bad = [k for k in v if k not in ("x", "y")]
+                if bad or not v:
+                    raise SceneError("value", v, "a table of displacement components must have "
+                                     "keys 'x' and/or 'y'")
+                comps = tuple(_number(f"value.{k}", v[k]) if k in v else None
+                              for k in ("x", "y"))
+            else:
+                comps = _vector("value", v)
+            object.__setattr__(self, "value", comps)
         else:
             object.__setattr__(self, "delta", _number("delta", self.delta))
+
+    @property
+    def components(self) -> tuple[int, ...]:
+        """Imposed components of a displacement load (0: x, 1: y)."""
+        return tuple(c for c in (0, 1) if self.value[c] is not None)
+
+
+INTERFACE_KINDS = ("bonded", "contact", "cohesive")
+
+
+@dataclass(frozen=True)
+class Interface:
+    """Twin-node behaviour on a set of element sides (every other side stays bonded).
+
+    Select sides with ``between`` (``"rows"``: horizontal sides, ``"cols"``: vertical sides,
+    ``"all"``), optionally restricted to the sides below the listed ``rows`` or right of the
+    listed ``cols``; or list ``sides`` as pairs of adjacent elements ``[[r1, c1], [r2, c2]]``.
+    ``kind``: ``"bonded"``, ``"contact"`` (unilateral, Coulomb ``friction``) or
+    ``"cohesive"`` (bonded until the normal tension or the shear per tributary length exceeds
+    ``tensile_strength`` or ``shear_strength`` (Pa), then contact; an omitted strength never
+    breaks).
+    """
+
+    kind: str
+    between: str | None = None
+    sides: Any = None
+    rows: tuple[int, ...] | None = None
+    cols: tuple[int, ...] | None = None
+    friction: float = 0.0
+    tensile_strength: float | None = None
+    shear_strength: float | None = None
+
+    def __post_init__(self):
+        _choice("kind", self.kind, INTERFACE_KINDS)
+        if (self.between is None) == (self.sides is None):
+            raise SceneError("between", self.between, "give exactly one of between or sides")
+        if self.between is not None:
+            _choice("between", self.between, ("rows", "cols", "all"))
+            if self.rows is not None and self.between == "cols":
+                raise SceneError("rows", self.rows, "selects horizontal sides; between = "
+                                 "'cols' has none")
+            if self.cols is not None and self.between == "rows":
+                raise SceneError("cols", self.cols, "selects vertical sides; between = "
+                                 "'rows' has none")
+        else:
+            if self.rows is not None or self.cols is not None:
+                key = "rows" if self.rows is not None else "cols"
+                raise SceneError(key, getattr(self, key), "is not used with sides")
+            v = self.sides
+            if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) == 0:
+                raise SceneError("sides", v, "must be a non-empty list of [[r1, c1], [r2, c2]]")
+            pairs = []
+            for p in v:
+                try:
+                    (r1, c1), (r2, c2) = p
+                    pairs.append(((_integer("sides", r1), _integer("sides", c1)),
+                                  (_integer("sides", r2), _integer("sides", c2))))
+                except (TypeError, ValueError, SceneError):
+                    raise SceneError("sides", p, "each entry must be [[r1, c1], [r2, c2]]") \
+                        from None
+            object.__setattr__(self, "sides", tuple(pairs))
+        for name in ("rows", "cols"):
+            v = getattr(self, name)
+            if v is not None:
+                if isinstance(v, (str, bytes, dict)) or not hasattr(v, "__len__") or not v \
+                        or any(isinstance(i, bool) or not isinstance(i, (int, np.integer))
+                               for i in v):
+                    raise SceneError(name, v, "must be a non-empty list of integer indices")
+                object.__setattr__(self, name, tuple(int(i) for i in v))
+        object.__setattr__(self, "friction", _number("friction", self.friction,
+                                                     nonnegative=True))
+        for name in ("tensile_strength", "shear_strength"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if self.kind != "cohesive":
+                raise SceneError(name, v, f"applies to kind = 'cohesive' only, not "
+                                 f"{self.kind!r}")
+            object.__setattr__(self, name, _number(name, v, nonnegative=True))
+        if self.kind == "bonded" and self.friction != 0.0:
+            raise SceneError("friction", self.friction, "does nothing on a bonded interface")
+
+
+@dataclass(frozen=True)
+class Steps:
+    """Incremental loading: loads scaled 1/count, 2/count ... 1 (``constant`` ones in full)."""
+
+    count: int = 1
+
+    def __post_init__(self):
+        n = _integer("count", self.count, positive=True)
+        if n > 100_000:
+            raise SceneError("count", n, "is more than 100,000 steps")
 
 
 @dataclass(frozen=True)
@@ -614,10 +730,12 @@ class Scene:
     analysis: Analysis = field(default_factory=Analysis)
     solver: SolverOptions = field(default_factory=SolverOptions)
     output: Output = field(default_factory=Output)
+    interfaces: tuple[Interface, ...] = ()
+    steps: Steps = field(default_factory=Steps)
     name: str = "scene"
 
     def __post_init__(self):
-        for name in ("supports", "loads", "inclusions"):
+        for name in ("supports", "loads", "inclusions", "interfaces"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         object.__setattr__(self, "materials", dict(self.materials))
         _check_types(self)
@@ -658,11 +776,12 @@ class Scene:
 
 def _check_types(scene: Scene) -> None:
     expect = {"grid": Grid, "mesh": MeshOptions, "elements": Elements, "analysis": Analysis,
-              "solver": SolverOptions, "output": Output}
+              "solver": SolverOptions, "output": Output, "steps": Steps}
     for name, cls in expect.items():
         if not isinstance(getattr(scene, name), cls):
             raise SceneError(name, getattr(scene, name), f"must be a {cls.__name__}")
-    for name, cls in (("supports", Support), ("loads", Load), ("inclusions", Inclusion)):
+    for name, cls in (("supports", Support), ("loads", Load), ("inclusions", Inclusion),
+                      ("interfaces", Interface)):
         for i, item in enumerate(getattr(scene, name)):
             if not isinstance(item, cls):
                 raise SceneError(f"{name}[{i}]", item, f"must be a {cls.__name__}")
@@ -759,7 +878,25 @@ def _check_scene(s: Scene) -> None:
             a, b = _edge_ends(sup.edge, W, H)
             for p in (a, b, 0.5 * (a + b)):
                 fixed_pts.append((p, sup.components))
+    driven = {}  # (edge, component) -> load index: displacement control holds the body too
+    for i, ld in enumerate(s.loads):
+        if ld.kind != "displacement":
+            continue
+        for c in ld.components:
+            for j, sup in enumerate(s.supports):
+                if sup.edge == ld.edge and c in sup.components:
+                    raise SceneError(f"loads[{i}].value", list(ld.value), f"imposes "
+                                     f"{'xy'[c]} on edge {ld.edge!r}, which supports[{j}] "
+                                     "already fixes")
+            if (ld.edge, c) in driven:
+                raise SceneError(f"loads[{i}].value", list(ld.value), f"imposes {'xy'[c]} on "
+                                 f"edge {ld.edge!r}, as loads[{driven[ld.edge, c]}] does")
+            driven[ld.edge, c] = i
+        a, b = _edge_ends(ld.edge, W, H)
+        for p in (a, b, 0.5 * (a + b)):
+            fixed_pts.append((p, ld.components))
     _check_rigid_modes(fixed_pts, s.supports)
+    _check_interfaces(s, tol)
     first_temperature = None
     for i, ld in enumerate(s.loads):
         key = f"loads[{i}]"
@@ -775,6 +912,86 @@ def _check_scene(s: Scene) -> None:
             if all(m.alpha == 0.0 for m in s.materials.values()):
                 raise SceneError(f"{key}.delta", ld.delta, "no material has a thermal expansion "
                                  "coefficient alpha, so this load would do nothing")
+
+
+def interface_sides(scene: Scene) -> dict:
+    """The relaxed sides: ``(element a, element b) -> Interface`` for every side whose
+    interface is contact or cohesive (a: the upper or left element; the last match wins)."""
+    g = scene.grid
+    out: dict = {}
+    for spec in scene.interfaces:
+        for key in _selected_sides(spec, g.rows, g.cols):
+            if spec.kind == "bonded":
+                out.pop(key, None)
+            else:
+                out[key] = spec
+    return out
+
+
+def _selected_sides(spec: Interface, R: int, C: int):
+    if spec.sides is not None:
+        for (r1, c1), (r2, c2) in spec.sides:
+            yield ((r1, c1), (r2, c2)) if (r1, c1) < (r2, c2) else ((r2, c2), (r1, c1))
+        return
+    if spec.between in ("rows", "all"):  # horizontal sides below row r
+        for r in spec.rows if spec.rows is not None else range(R - 1):
+            for c in range(C):
+                yield (r, c), (r + 1, c)
+    if spec.between in ("cols", "all"):  # vertical sides right of column c
+        for c in spec.cols if spec.cols is not None else range(C - 1):
+            for r in range(R):
+                yield (r, c), (r, c + 1)
+
+
+def _check_interfaces(s: Scene, tol: float) -> None:
+    g = s.grid
+    for i, spec in enumerate(s.interfaces):
+        key = f"interfaces[{i}]"
+        if spec.sides is not None:
+            for (r1, c1), (r2, c2) in spec.sides:
+                pair = [[r1, c1], [r2, c2]]
+                for r, c in ((r1, c1), (r2, c2)):
+                    if not (0 <= r < g.rows and 0 <= c < g.cols):
+                        raise SceneError(f"{key}.sides", pair, f"element [{r}, {c}] is outside "
+                                         f"the {g.rows} x {g.cols} grid")
+                if abs(r1 - r2) + abs(c1 - c2) != 1:
+                    raise SceneError(f"{key}.sides", pair, "these elements do not share a side")
+        if spec.rows is not None:
+            for r in spec.rows:
+                if not 0 <= r < g.rows - 1:
+                    raise SceneError(f"{key}.rows", list(spec.rows), f"row {r} has no side below "
+                                     f"it inside the grid (rows 0..{g.rows - 2} do)")
+        if spec.cols is not None:
+            for c in spec.cols:
+                if not 0 <= c < g.cols - 1:
+                    raise SceneError(f"{key}.cols", list(spec.cols), f"column {c} has no side "
+                                     f"right of it inside the grid (columns 0..{g.cols - 2} do)")
+        if spec.between == "rows" and g.rows < 2 or spec.between == "cols" and g.cols < 2:
+            raise SceneError(f"{key}.between", spec.between, f"the {g.rows} x {g.cols} grid has "
+                             "no such sides")
+    relaxed = interface_sides(s)
+    if not relaxed:
+        return
+    xl, yl = g.x_lines(), g.y_lines()
+
+    def on_relaxed(p):
+        for (ra, ca), (rb, cb) in relaxed:
+            if ra == rb:  # vertical side at x = xl[cb], rows span
+                if abs(p[0] - xl[cb]) <= tol and yl[ra + 1] - tol <= p[1] <= yl[ra] + tol:
+                    return (ra, ca), (rb, cb)
+            elif abs(p[1] - yl[rb]) <= tol and xl[ca] - tol <= p[0] <= xl[ca + 1] + tol:
+                return (ra, ca), (rb, cb)
+        return None
+
+    for i, ld in enumerate(s.loads):
+        if ld.kind == "point" and (side := on_relaxed(ld.at)):
+            raise SceneError(f"loads[{i}].at", list(ld.at), f"lies on the relaxed side between "
+                             f"elements {list(side[0])} and {list(side[1])}: its twin nodes "
+                             "separate there, so the load has no single node; move it off")
+    for i, sup in enumerate(s.supports):
+        if sup.point is not None and (side := on_relaxed(sup.point)):
+            raise SceneError(f"supports[{i}].point", list(sup.point), "lies on the relaxed side "
+                             f"between elements {list(side[0])} and {list(side[1])}")
 
 
 def _bounding_box(inc: Inclusion) -> tuple[np.ndarray, np.ndarray]:
@@ -975,8 +1192,9 @@ _SECTIONS = {
     "elements": Elements,
     "solver": SolverOptions,
     "output": Output,
+    "steps": Steps,
 }
-_LISTS = {"inclusions": Inclusion, "supports": Support, "loads": Load}
+_LISTS = {"inclusions": Inclusion, "supports": Support, "loads": Load, "interfaces": Interface}
 
 
 def _build(cls, data, key):

@@ -11,10 +11,12 @@ from . import parallel
 from .assembly import build_model
 from .factor import BACKEND
 from .fast import solve_decm_fast
+from .contact import solve_contact
+from .interfaces import split_twins
 from .mesh import build_mesh
 from .monolithic import solve_monolithic
 from .result import Result
-from .scene import Scene
+from .scene import Scene, interface_sides
 from .stabilisation import solve_decm
 
 log = logging.getLogger(__name__)
@@ -57,6 +59,9 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         comm = parallel.SerialComm()
     t0 = time.perf_counter()
     gm = build_mesh(scene)
+    relaxed = bool(interface_sides(scene))
+    if relaxed:
+        gm, pairs = split_twins(gm, scene)
     t1 = time.perf_counter()
     model = build_model(scene, gm)
     t2 = time.perf_counter()
@@ -64,7 +69,23 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     history = twins = None
     reference_error = None
     sweep_edge = None
-    if opts.method == "monolithic":
+    contact = None
+    if relaxed:
+        u, info = solve_contact(model, pairs, opts.method, opts.tol, scene.inner_tol,
+                                opts.max_cycles, progress, comm)
+        history = info["history"]
+        contact = {"pairs": pairs, "steps": info["steps"], "fields": info["fields"],
+                   "records": info["pairs"]}
+        info["factorizations"] = getattr(info["solver"], "factorizations", None) or 1
+        timings.update(info["timings"])
+        if opts.check and opts.method != "monolithic":
+            tc = time.perf_counter()
+            ref, _ = solve_contact(model, pairs, "monolithic", opts.tol, scene.inner_tol,
+                                   opts.max_cycles)
+            reference_error = float(np.abs(u - ref).max() / max(np.abs(ref).max(), 1e-300))
+            timings["check"] = time.perf_counter() - tc
+        reactions = None
+    elif opts.method == "monolithic":
         u, info = solve_monolithic(model)
         timings["assemble"] += info["timings"]["assemble"]
         reactions = info["reactions"]
@@ -92,4 +113,4 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         scene=scene, model=model, method=opts.method, u=u, _reactions=reactions,
         history=history, twins=twins, timings=timings, reference_error=reference_error,
         factorizations=info["factorizations"], sweep_edge=sweep_edge, backend=BACKEND,
-        ranks=info.get("ranks", 1))
+        ranks=info.get("ranks", 1), contact=contact)

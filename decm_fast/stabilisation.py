@@ -75,10 +75,13 @@ class SweepLayout:
 
 
 def primary_support_edge(scene) -> str:
-    """The edge the sweep treats as the paper's clamped bottom: the most constrained one."""
+    """The edge the sweep treats as the paper's clamped bottom: the most constrained one
+    (supports and displacement control both hold it)."""
     best, score = "bottom", -1
     for edge in ("bottom", "left", "right", "top"):
         s = sum(len(sup.fix) for sup in scene.supports if sup.edge == edge)
+        s += sum(len(ld.components) for ld in scene.loads
+                 if ld.kind == "displacement" and ld.edge == edge)
         if s > score:
             best, score = edge, s
     return best
@@ -265,23 +268,8 @@ class Stabilisation:
         self.Ngd, self.Nv, self.Nh = cat(Ngd).astype(np.int64), cat(Nv), cat(Nh)
         self.Dgd, self.Dk = cat(Dgd).astype(np.int64), cat(Dk).astype(np.int64)
         self._check_ownership()
-        # element loads (point loads go to the owner of each DOF: where it is free)
-        self.f = []
-        for k, t in enumerate(self.etype):
-            tp, g = T[t], self.gdofs[k]
-            f = model.element_f[self.elem[k]].copy()
-            f[tp.free] += model.point_f[g[tp.free]]
-            self.f.append(f)
         self.c = np.empty(int(width.sum()))
-        for t, ks in _group(self.etype):
-            tp = T[t]
-            F = np.stack([self.f[k][tp.free] for k in ks], axis=1)
-            Y = tp.factor(F) if F.size else F
-            cD = (tp.K_Df @ Y).T - np.stack([self.f[k][tp.D] for k in ks])
-            for j, k in enumerate(ks):
-                o = self.off[k]
-                self.c[o:o + tp.nN] = Y[tp.N_pos, j]
-                self.c[o + tp.nN:o + tp.nN + tp.nD] = cD[j]
+        self.set_loads()
         self.out = np.zeros_like(self.c)
         self.rows = [np.arange(i * nJ, (i + 1) * nJ, dtype=np.int64) for i in range(nI)]
         # row-level index sets: reactions on lam_h DOFs, displacements on g_h DOFs
@@ -301,6 +289,31 @@ class Stabilisation:
             self.row_Rh.append((cat(pos).astype(np.int64), cat(gd).astype(np.int64)))
             self.row_Nh.append((cat(npos).astype(np.int64), cat(ngd).astype(np.int64)))
         self.row_scale = np.zeros(nI)
+
+    def set_loads(self, element_f=None, point_f=None, fixed_values=None):
+        """Loads of the next run (default: the model's), prescribed values lifted; point loads
+        go to the owner of each DOF (where it is free). The twin-node data starts from zero."""
+        model, T = self.model, self.types
+        self.values = model.fixed_values if fixed_values is None else fixed_values
+        ef = model.lifted_loads(model.element_f if element_f is None else element_f, self.values)
+        pf = model.point_f if point_f is None else point_f
+        self.f = []
+        for k, t in enumerate(self.etype):
+            tp, g = T[t], self.gdofs[k]
+            f = ef[self.elem[k]].copy()
+            f[tp.free] += pf[g[tp.free]]
+            self.f.append(f)
+        for t, ks in _group(self.etype):
+            tp = T[t]
+            F = np.stack([self.f[k][tp.free] for k in ks], axis=1)
+            Y = tp.factor(F) if F.size else F
+            cD = (tp.K_Df @ Y).T - np.stack([self.f[k][tp.D] for k in ks])
+            for j, k in enumerate(ks):
+                o = self.off[k]
+                self.c[o:o + tp.nN] = Y[tp.N_pos, j]
+                self.c[o + tp.nN:o + tp.nN + tp.nD] = cD[j]
+        for a in (self.lam_h, self.lam_v, self.g_h, self.g_v):
+            a[:] = 0.0
 
     @property
     def n_factorizations(self) -> int:
@@ -458,6 +471,8 @@ class Stabilisation:
         with its final twin-node data.
         """
         u = np.zeros(self.model.n_dofs)
+        fixed = self.model.fixed
+        u[fixed] = self.values[fixed]
         for t, ks in _group(self.etype):
             tp = self.types[t]
             F = np.empty((len(tp.free), len(ks)))

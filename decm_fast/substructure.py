@@ -104,7 +104,7 @@ class Substructure:
         count = np.bincount(np.concatenate(gm.local_to_global), minlength=n_nodes)
         node_of = np.repeat(np.arange(n_nodes), 2)
         iface = (count[node_of] >= 2) & ~model.fixed
-        corner = node_of < gm.n_grid_nodes
+        corner = gm.is_grid_node[node_of]
         primal = iface & (corner | _stiff_contact(model)[node_of])
         self.gamma_of = np.full(model.n_dofs, -1, dtype=np.int64)
         self.gamma_dofs = np.flatnonzero(iface)
@@ -239,7 +239,8 @@ class Substructure:
 
     def sum_to_gamma(self, packed: np.ndarray) -> np.ndarray:
         """Sum packed per-element values onto this rank's twin DOFs (before assembly)."""
-        return np.bincount(self.gidx, weights=packed, minlength=len(self.local))
+        # (an empty interface makes bincount return integers)
+        return np.bincount(self.gidx, weights=packed, minlength=len(self.local)).astype(float)
 
     # ---------------------------------------------------------------- operators
     def apply(self, x: np.ndarray) -> np.ndarray:
@@ -299,14 +300,21 @@ class Substructure:
         return self.assemble(self.sum_to_gamma(out))
 
     # ---------------------------------------------------------------- loads and recovery
+    def set_loads(self, element_f=None, point_f=None, fixed_values=None):
+        """The loads of the next solves (default: the model's), prescribed values lifted."""
+        m = self.model
+        self._values = m.fixed_values if fixed_values is None else fixed_values
+        self._ef = m.lifted_loads(m.element_f if element_f is None else element_f, self._values)
+        self._pf = m.point_f if point_f is None else point_f
+
     def _interior_loads(self, t: int, ks: range) -> np.ndarray:
         """Interior load vectors (n_I, len(ks)) of elements ks (all of type t), point loads on
         interior DOFs included (each such DOF lies in one element only)."""
-        m, T = self.model, self.types[t]
+        T = self.types[t]
         F = np.empty((len(T.I), len(ks)))
         for j, k in enumerate(ks):
             g = self.gdofs[k][T.I]
-            F[:, j] = m.element_f[self.elements[k]][T.I] + m.point_f[g]
+            F[:, j] = self._ef[self.elements[k]][T.I] + self._pf[g]
         return F
 
     def _chunks(self):
@@ -315,21 +323,24 @@ class Substructure:
             for s in range(b, b + m, CHUNK):
                 yield t, range(s, min(s + CHUNK, b + m))
 
-    def condensed_rhs(self) -> np.ndarray:
-        """``g = sum_e R_e^T (f_B - K_BI K_II^-1 f_I)`` plus the point loads on twin nodes."""
-        m = self.model
+    def condensed_rhs(self, element_f=None, point_f=None, fixed_values=None) -> np.ndarray:
+        """``g = sum_e R_e^T (f_B - K_BI K_II^-1 f_I)`` plus the point loads on twin nodes.
+
+        The loads default to the model's; the same loads are used by :meth:`recover`.
+        """
+        self.set_loads(element_f, point_f, fixed_values)
         packed = np.empty(self.n_slots)
 
         def work(piece):
             t, ks = piece
             T = self.types[t]
             X = T.interior_solve(self._interior_loads(t, ks))
-            fB = np.stack([m.element_f[self.elements[k]][T.B] for k in ks])
+            fB = np.stack([self._ef[self.elements[k]][T.B] for k in ks])
             self._block(packed, t, ks.start, len(ks))[:] = fB - (T.K_IB.T @ X).T
 
         _run(work, list(self._chunks()))
         g = self.sum_to_gamma(packed)
-        point = m.point_f[self.gamma_dofs[self.local]]
+        point = self._pf[self.gamma_dofs[self.local]]
         g += point if self.owned is None else np.where(self.owned, point, 0.0)
         return self.assemble(g)
 
@@ -341,6 +352,8 @@ class Substructure:
         """
         u = np.zeros(self.model.n_dofs)
         u[self.gamma_dofs[self.local]] = x
+        fixed = self.model.fixed
+        u[fixed] = self._values[fixed]
 
         def work(piece):
             t, ks = piece
@@ -356,6 +369,7 @@ class Substructure:
                                   + [g[self.types[t].I] for g, t in zip(self.gdofs, self.etype)])
             pieces = self.comm.allgather((mine, u[mine]))
             u = np.zeros(self.model.n_dofs)
+            u[fixed] = self._values[fixed]
             for idx, val in pieces:
                 u[idx] = val
         return u

@@ -1,0 +1,357 @@
+"""Contact at the twin nodes: Mode I / Mode II detection, Coulomb friction, debonding.
+
+Section 2.1 of the paper, on the twin pairs of the relaxed sides (see
+:mod:`decm_fast.interfaces`).
+
+1. **Condensation, once.** The structure is solved with every pair DOF prescribed, by
+   the chosen method (``decm`` sweeps, ``decm-fast``, ``decm-direct`` or ``monolithic``). A
+   unit displacement of each pair DOF, and the loads, give the reactions there: the
+   Dirichlet-to-Neumann map ``r = S u_P + r0``, which is exact and linear. The pair DOFs stay
+   Dirichlet for the whole run, so no element factorization is redone, whatever the pairs do.
+2. **Contact, per load step, on the pairs only** (dense and small). Start from the previous
+   step's state and forces; compute the relative displacements of all pairs; then change
+   **one pair at a time**:
+   - first the compenetrating pair with the largest overlap, which is aligned (Mode II):
+     constrained normal to the interface and, while it sticks, along it;
+   - then a closed pair in tension, which opens (Mode I, no force);
+   - then a cohesive pair past its strength, which debonds for good;
+   - then a sticking pair past Coulomb, which slips, with the tangential force at mu|n|
+     opposing the slip;
+   - then a slipping pair whose slip reverses, which sticks again.
+
+   The balancing tangential force of the slipping pairs follows the reaction by bisection,
+   ``f <- (f + mu |n| sign) / 2``, until ``|reaction - balancing| <= tol``. All relative
+   displacements are recomputed after every change. The constrained pair problem is solved
+   exactly, which is the fixed point the paper's bisection between imposed displacement and
+   balancing force converges to.
+3. **Field, per step.** One solve with the pair displacements prescribed gives the whole
+   field, the stresses and the reactions.
+
+A pair that keeps changing state (chattering), or a step that does not settle, raises
+:class:`~decm_fast.errors.ConvergenceError` with the per-pair history.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import scipy.linalg as sla
+
+from .assembly import Model, _dofs
+from .errors import ConvergenceError
+from .interfaces import Pairs
+from .linear import linear_solver, reactions
+
+log = logging.getLogger(__name__)
+
+BONDED, STICK, SLIP, OPEN = 0, 1, 2, 3
+STATE_NAMES = ("bonded", "stick", "slip", "open")
+MAX_CHANGES = 12  # changes of one pair within one step before it counts as chattering
+
+
+@dataclass
+class ContactHistory:
+    """Every state change of every pair, and the iterations of every step."""
+
+    tol: float
+    changes: list = field(default_factory=list)  # (step, iteration, pair, from, to, measure)
+    iterations: list = field(default_factory=list)  # per step
+
+    @property
+    def gaps(self) -> list:  # the generic "one number per iteration" view
+        return self.iterations
+
+    @property
+    def final_gap(self) -> float:
+        return 0.0
+
+    def pair_history(self, pair: int) -> list:
+        return [c for c in self.changes if c[2] == pair]
+
+    def as_dict(self) -> dict:
+        return {"method": "contact", "tol": self.tol, "iterations_per_step": self.iterations,
+                "changes": [{"step": s, "iteration": i, "pair": p, "from": STATE_NAMES[a],
+                             "to": STATE_NAMES[b], "measure": m}
+                            for s, i, p, a, b, m in self.changes[-200:]]}
+
+
+class PairProblem:
+    """The contact problem condensed onto the pairs: ``S u + r0(factor) = contact forces``."""
+
+    def __init__(self, model: Model, pairs: Pairs, method: str, tol: float, inner_tol: float,
+                 max_cycles: int, comm=None):
+        self.pairs = pairs
+        an, at, bn, bt = pairs.dofs()
+        self.P = np.unique(np.concatenate([an, at, bn, bt]))
+        pos = np.full(model.n_dofs, -1, dtype=np.int64)
+        pos[self.P] = np.arange(len(self.P))
+        self.an, self.at, self.bn, self.bt = pos[an], pos[at], pos[bn], pos[bt]
+        fixed = model.fixed.copy()
+        fixed[self.P] = True  # pair DOFs prescribed in every structural solve
+        self.model = replace(model, fixed=fixed)
+        t0 = time.perf_counter()
+        self.solver = linear_solver(self.model, method, tol, inner_tol, max_cycles, comm)
+        t1 = time.perf_counter()
+        n = len(self.P)
+        cols = np.zeros((model.n_dofs, n))
+        cols[self.P, np.arange(n)] = 1.0
+        U = self.solver.solve_many(cols)
+        zero_f = [np.zeros_like(f) for f in model.element_f]
+        S = self._reactions_many(U, zero_f)
+        self.S = 0.5 * (S + S.T)
+        self.r0_full = self._r0(model)
+        self.r0_const = self._r0(model.at(0.0)) if model.constant is not None else \
+            np.zeros(n)
+        self.timings = {"factor": t1 - t0, "condense": time.perf_counter() - t1}
+
+    def _reactions_many(self, U, element_f):
+        m = self.model
+        gm = m.mesh
+        want = np.zeros(m.n_dofs, dtype=bool)
+        want[self.P] = True
+        R = np.zeros((m.n_dofs, U.shape[1]))
+        for e, ids in enumerate(gm.local_to_global):
+            d = _dofs(ids)
+            if want[d].any():
+                R[d] += m.element_K[e] @ U[d] - element_f[e][:, None]
+        return R[self.P]
+
+    def _r0(self, model: Model) -> np.ndarray:
+        """Reactions at the pairs under ``model``'s loads with the pairs held at zero."""
+        values = np.where(model.fixed, model.fixed_values, 0.0)
+        u = self.solver.solve(model.element_f, model.point_f, values)
+        return reactions(self.model, u, model.element_f, model.point_f, self.P)[self.P]
+
+    def r0(self, factor: float) -> np.ndarray:
+        return self.r0_const + factor * (self.r0_full - self.r0_const)
+
+    # ------------------------------------------------------------------ one constrained solve
+    def solve(self, state, offset_t, friction_force, r0):
+        """Displacements and pair forces for the given states (stick/bonded: both directions
+        tied; slip: normal tied, tangential force given; open: free)."""
+        n = len(self.P)
+        tie_i, tie_j, tie_o = [], [], []
+        closed = state != OPEN
+        tied_t = (state == STICK) | (state == BONDED)
+        for p in np.flatnonzero(closed):
+            tie_i.append(self.an[p])
+            tie_j.append(self.bn[p])
+            tie_o.append(0.0)
+            if tied_t[p]:
+                tie_i.append(self.at[p])
+                tie_j.append(self.bt[p])
+                tie_o.append(offset_t[p])
+        F = np.zeros(n)
+        slip = state == SLIP
+        np.add.at(F, self.bt[slip], friction_force[slip])
+        np.add.at(F, self.at[slip], -friction_force[slip])
+        root, off = _tie_groups(n, tie_i, tie_j, tie_o)
+        reps, T = np.unique(root, return_inverse=True)
+        m = len(reps)
+        A = np.zeros((m, m))
+        So = self.S @ off
+        np.add.at(A, (T[:, None], T[None, :]), self.S)
+        rhs = np.bincount(T, weights=F - r0 - So, minlength=m)
+        try:
+            c = sla.cho_factor(A)
+            v = sla.cho_solve(c, rhs)
+        except np.linalg.LinAlgError:
+            return None
+        u = v[T] + off
+        R = self.S @ u + r0 - F  # what the ties must supply
+        lam = np.zeros(len(tie_i))
+        if tie_i:
+            B = np.zeros((n, len(tie_i)))
+            B[tie_j, np.arange(len(tie_i))] += 1.0  # force on b
+            B[tie_i, np.arange(len(tie_i))] -= 1.0  # and the opposite on a
+            tied_pos = np.flatnonzero(np.abs(B).sum(1) > 0)
+            lam = np.linalg.lstsq(B[tied_pos], R[tied_pos], rcond=None)[0]
+        # per pair, in (n, t): force on b, relative displacement of b from a
+        lam_n = np.zeros(len(state))
+        lam_t = friction_force * slip
+        k = 0
+        for p in np.flatnonzero(closed):
+            lam_n[p] = lam[k] * self.pairs.sign[p]
+            k += 1
+            if tied_t[p]:
+                lam_t[p] = lam[k]
+                k += 1
+        gap = self.pairs.sign * (u[self.bn] - u[self.an])
+        slip_t = u[self.bt] - u[self.at]
+        return u, lam_n, lam_t, gap, slip_t
+
+
+def _tie_groups(n, ii, jj, oo):
+    """Union of tied positions: u[j] = u[i] + o. Returns each position's root and its offset
+    from the root (a tree of ties; a redundant tie in a cycle is consistent or ignored)."""
+    adj: dict = {}
+    for i, j, o in zip(ii, jj, oo):
+        adj.setdefault(i, []).append((j, o))
+        adj.setdefault(j, []).append((i, -o))
+    root = np.arange(n)
+    off = np.zeros(n)
+    seen = np.zeros(n, dtype=bool)
+    for start in adj:
+        if seen[start]:
+            continue
+        seen[start] = True
+        stack = [start]
+        while stack:
+            i = stack.pop()
+            for j, o in adj[i]:
+                if not seen[j]:
+                    seen[j] = True
+                    root[j] = start
+                    off[j] = off[i] + o
+                    stack.append(j)
+    return root, off
+
+
+@dataclass
+class StepRecord:
+    step: int
+    factor: float
+    iterations: int
+    counts: dict
+    reactions: dict
+    driven: float
+    umax: float
+
+
+def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol: float,
+                  max_cycles: int, progress=None, comm=None):
+    """Incremental contact solve; returns the last step's field and everything recorded."""
+    scene = model.scene
+    t0 = time.perf_counter()
+    prob = PairProblem(model, pairs, method, tol, inner_tol, max_cycles, comm)
+    t1 = time.perf_counter()
+    n_p = len(pairs)
+    state = np.where(pairs.cohesive, BONDED, STICK)  # at rest, closed, nothing has slipped
+    debonded = np.zeros(n_p, dtype=bool)
+    offset_t = np.zeros(n_p)
+    friction_force = np.zeros(n_p)
+    slip_ref = np.zeros(n_p)  # where each slipping pair's current slip started
+    thickness = scene.analysis.thickness
+    history = ContactHistory(tol=tol)
+    steps, fields, pair_records = [], [], []
+    count = scene.steps.count
+    t_contact = t_field = 0.0
+    for k in range(1, count + 1):
+        factor = k / count
+        r0 = prob.r0(factor)
+        tc = time.perf_counter()
+        it, changes = 0, np.zeros(n_p, dtype=np.int64)
+        while True:
+            it += 1
+            sol = prob.solve(state, offset_t, friction_force, r0)
+            if sol is None:
+                raise ConvergenceError(
+                    f"step {k}: with {int((state == OPEN).sum())} of {n_p} pairs open, part of "
+                    "the structure is no longer held (the contact constraints left a rigid-body "
+                    "motion free)", history, "unrestrained")
+            u, lam_n, lam_t, gap, slip_t = sol
+            uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
+            fscale = max(float(np.abs(r0).max(initial=0.0)),
+                         float(np.abs(lam_n).max(initial=0.0)), 1e-300)
+            gtol, ftol = tol * uscale, tol * fscale
+            change = _next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref,
+                                  friction_force, pairs, thickness, gtol, ftol)
+            if change is None:
+                # the balancing tangential forces of slipping pairs follow the reactions
+                target = pairs.friction * np.maximum(lam_n, 0.0) * np.sign(friction_force)
+                slip = state == SLIP
+                miss = np.abs(friction_force - target) * slip
+                if miss.max(initial=0.0) <= ftol:
+                    break
+                friction_force[slip] = 0.5 * (friction_force[slip] + target[slip])
+            else:
+                p, new, measure = change
+                history.changes.append((k, it, int(p), int(state[p]), new, float(measure)))
+                if state[p] == BONDED:
+                    debonded[p] = True
+                if new == STICK:
+                    offset_t[p] = slip_t[p]
+                elif new == SLIP:
+                    friction_force[p] = pairs.friction[p] * max(lam_n[p], 0.0) * np.sign(
+                        lam_t[p])
+                    slip_ref[p] = slip_t[p]
+                state[p] = new
+                changes[p] += 1
+                if changes[p] > MAX_CHANGES:
+                    raise ConvergenceError(
+                        f"step {k}: pair {p} at {pairs.points[p].round(6).tolist()} changed state "
+                        f"{changes[p]} times (chattering); its history is in .history",
+                        history, "chattering")
+            if it >= max_cycles:
+                raise ConvergenceError(f"step {k}: the contact state did not settle in "
+                                       f"{max_cycles} iterations", history, "max_cycles")
+        history.iterations.append(it)
+        t_contact += time.perf_counter() - tc
+        slip_ref = np.where(state == SLIP, slip_t, slip_ref)
+        # the whole field, with the pair displacements prescribed
+        tf = time.perf_counter()
+        mk = model.at(factor)
+        values = np.where(model.fixed, mk.fixed_values, 0.0)
+        values[prob.P] = u
+        field_u = prob.solver.solve(mk.element_f, mk.point_f, values)
+        t_field += time.perf_counter() - tf
+        fields.append(field_u)
+        counts = {name: int((state == s).sum()) for s, name in enumerate(STATE_NAMES)}
+        counts["debonded"] = int(debonded.sum())
+        rec = {"state": state.copy(), "debonded": debonded.copy(), "gap": gap.copy(),
+               "slip": slip_t.copy(), "normal_force": -lam_n.copy(),
+               "tangential_force": lam_t.copy()}
+        pair_records.append(rec)
+        steps.append({"step": k, "factor": factor, "iterations": it, "counts": counts})
+        if progress is not None:
+            progress(k, 0.0)
+        log.info("step %d/%d (factor %.3g): %d iterations; %s", k, count, factor, it,
+                 ", ".join(f"{v} {n}" for n, v in counts.items() if v))
+    info = {"steps": steps, "fields": fields, "pairs": pair_records, "history": history,
+            "solver": prob.solver, "problem": prob,
+            "timings": {"factor": prob.timings["factor"], "condense": prob.timings["condense"],
+                        "contact": t_contact, "solve": t_field, "setup": t1 - t0}}
+    return fields[-1], info
+
+
+def _next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, friction_force, pairs,
+                 thickness, gtol, ftol):
+    """The one change to make now (pair, new state, measure), or None when all laws hold."""
+    contact = ~pairs.cohesive | debonded
+    # 1. compenetration: align the pair with the largest overlap (Mode II)
+    over = np.where((state == OPEN) & (gap < -gtol), -gap, -np.inf)
+    if over.max(initial=-np.inf) > 0:
+        p = int(np.argmax(over))
+        return p, STICK, over[p]
+    # 2. a closed contact pair in tension opens (Mode I: no force)
+    tension = np.where(contact & ((state == STICK) | (state == SLIP)) & (lam_n < -ftol),
+                       -lam_n, -np.inf)
+    if tension.max(initial=-np.inf) > 0:
+        p = int(np.argmax(tension))
+        return p, OPEN, tension[p]
+    # 3. a cohesive pair past its strength debonds, for good (the nodal relaxation of Fig. 6)
+    area = pairs.length * thickness
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.fmax(np.where(lam_n < 0, -lam_n, 0.0) / (area * pairs.tensile),
+                        np.abs(lam_t) / (area * pairs.shear))
+    ratio = np.where((state == BONDED) & (ratio > 1.0 + 1e-12), ratio, -np.inf)
+    if ratio.max(initial=-np.inf) > 0:
+        p = int(np.argmax(ratio))
+        return p, STICK, ratio[p]
+    # 4. Coulomb: a sticking pair whose tangential force exceeds mu |n| slips
+    excess = np.where(contact & (state == STICK),
+                      np.abs(lam_t) - pairs.friction * np.maximum(lam_n, 0.0), -np.inf)
+    if excess.max(initial=-np.inf) > ftol:
+        p = int(np.argmax(excess))
+        return p, SLIP, excess[p]
+    # 5. a slipping pair whose slip runs along its friction force (a reversal) sticks again
+    rate = slip_t - slip_ref
+    wrong = np.where((state == SLIP) & (rate * friction_force > gtol),
+                     rate * np.sign(friction_force), -np.inf)
+    if wrong.max(initial=-np.inf) > 0:
+        p = int(np.argmax(wrong))
+        return p, STICK, wrong[p]
+    return None
