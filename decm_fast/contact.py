@@ -39,6 +39,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 from .assembly import Model, _dofs
 from .errors import ConvergenceError
@@ -149,26 +150,21 @@ class PairProblem:
         np.add.at(F, self.bt[slip], friction_force[slip])
         np.add.at(F, self.at[slip], -friction_force[slip])
         root, off = _tie_groups(n, tie_i, tie_j, tie_o)
-        reps, T = np.unique(root, return_inverse=True)
-        m = len(reps)
-        A = np.zeros((m, m))
+        # the reduced matrix G S G^T, G summing the positions of each tie group
+        _, T = np.unique(root, return_inverse=True)
+        m = int(T.max()) + 1 if n else 0
+        G = sp.csr_matrix((np.ones(n), (T, np.arange(n))), shape=(m, n))
+        A = np.asarray((G @ (G @ self.S).T).T)
         So = self.S @ off
-        np.add.at(A, (T[:, None], T[None, :]), self.S)
         rhs = np.bincount(T, weights=F - r0 - So, minlength=m)
         try:
-            c = sla.cho_factor(A)
-            v = sla.cho_solve(c, rhs)
+            v = sla.cho_solve(sla.cho_factor(A), rhs)
         except np.linalg.LinAlgError:
             return None
         u = v[T] + off
         R = self.S @ u + r0 - F  # what the ties must supply
-        lam = np.zeros(len(tie_i))
-        if tie_i:
-            B = np.zeros((n, len(tie_i)))
-            B[tie_j, np.arange(len(tie_i))] += 1.0  # force on b
-            B[tie_i, np.arange(len(tie_i))] -= 1.0  # and the opposite on a
-            tied_pos = np.flatnonzero(np.abs(B).sum(1) > 0)
-            lam = np.linalg.lstsq(B[tied_pos], R[tied_pos], rcond=None)[0]
+        lam = _tie_forces(n, np.asarray(tie_i, dtype=np.int64), np.asarray(tie_j, dtype=np.int64),
+                          R)
         # per pair, in (n, t): force on b, relative displacement of b from a
         lam_n = np.zeros(len(state))
         lam_t = friction_force * slip
@@ -182,6 +178,36 @@ class PairProblem:
         gap = self.pairs.sign * (u[self.bn] - u[self.an])
         slip_t = u[self.bt] - u[self.at]
         return u, lam_n, lam_t, gap, slip_t
+
+
+def _tie_forces(n, ii, jj, R):
+    """Force of each tie (on its b side; the opposite on a) from the net forces R it must
+    supply. Where a position is in one tie only, that tie's force is R there; ties that share
+    positions (cross points where several relaxed sides meet) get the least-squares forces."""
+    lam = np.zeros(len(ii))
+    if not len(ii):
+        return lam
+    count = np.bincount(np.concatenate([ii, jj]), minlength=n)
+    alone_b = count[jj] == 1
+    alone_a = (count[ii] == 1) & ~alone_b
+    lam[alone_b] = R[jj[alone_b]]
+    lam[alone_a] = -R[ii[alone_a]]
+    rest = np.flatnonzero(~(alone_a | alone_b))
+    if len(rest):
+        pos = np.unique(np.concatenate([ii[rest], jj[rest]]))
+        idx = {p: k for k, p in enumerate(pos)}
+        B = np.zeros((len(pos), len(rest)))
+        for c, t in enumerate(rest):
+            B[idx[jj[t]], c] += 1.0
+            B[idx[ii[t]], c] -= 1.0
+        # the shared positions also carry the forces already fixed by the other ties
+        known = np.zeros(len(pos))
+        for t in np.flatnonzero(alone_a | alone_b):
+            for p_, sgn in ((jj[t], 1.0), (ii[t], -1.0)):
+                if p_ in idx:
+                    known[idx[p_]] += sgn * lam[t]
+        lam[rest] = np.linalg.lstsq(B, R[pos] - known, rcond=None)[0]
+    return lam
 
 
 def _tie_groups(n, ii, jj, oo):
