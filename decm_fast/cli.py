@@ -84,7 +84,14 @@ def _table(result, out: Path) -> str:
             ("elements", f"{s['elements']} ({s['distinct_meshes']} distinct meshes, "
                          f"{s['factorizations']} factorizations, {s['factorization_backend']})"),
             ("umax", f"{s['umax']:.6e} m")]
-    if result.method == "decm":
+    if result.contact is not None:
+        q = s["contact"]
+        last = s["steps"][-1]
+        rows += [("load steps", f"{len(s['steps'])}, contact iterations {s['iterations']}"),
+                 ("twin pairs", ", ".join(f"{v} {k}" for k, v in last["counts"].items() if v)),
+                 ("contact laws", f"compenetration {q['max_compenetration']:.2e} m, Coulomb "
+                                  f"excess {q['max_coulomb_excess']:.2e} N")]
+    elif result.method == "decm":
         inner = result.history.inner_counts
         rows += [("outer cycles", str(s["iterations"])),
                  ("inner cycles", f"first {inner[0]}, last {inner[-1]}"),
@@ -147,9 +154,13 @@ def main(argv=None) -> int:
             return EXIT_CONVERGENCE
         print(f"decm: {type(e).__name__}: {e}", file=sys.stderr)
         h = getattr(e, "history", None)
-        if h is not None and h.gaps:
+        if h is not None and getattr(h, "changes", None):
+            print("  last pair changes: " + "; ".join(
+                f"step {c[0]} pair {c[2]} {c[3]}->{c[4]}" for c in h.changes[-6:]),
+                file=sys.stderr)
+        elif h is not None and h.gaps:
             print("  outer gaps: " + ", ".join(f"{g:.2e}" for g in h.gaps[-8:]), file=sys.stderr)
-        if h is not None and h.rows:
+        if h is not None and getattr(h, "rows", None):
             print("  last row stabilisation gaps: "
                   + ", ".join(f"{g:.2e}" for g in h.rows[-1]["gaps"][-8:]), file=sys.stderr)
         print("  nothing was written", file=sys.stderr)

@@ -90,6 +90,11 @@ class PairProblem:
         pos = np.full(model.n_dofs, -1, dtype=np.int64)
         pos[self.P] = np.arange(len(self.P))
         self.an, self.at, self.bn, self.bt = pos[an], pos[at], pos[bn], pos[bt]
+        # pair DOFs that a support or displacement control already holds keep that value
+        self.held = model.fixed[self.P]
+        self.held_full = model.fixed_values[self.P]
+        self.held_const = model.at(0.0).fixed_values[self.P] if model.constant is not None \
+            else np.zeros(len(self.P))
         fixed = model.fixed.copy()
         fixed[self.P] = True  # pair DOFs prescribed in every structural solve
         self.model = replace(model, fixed=fixed)
@@ -129,10 +134,14 @@ class PairProblem:
     def r0(self, factor: float) -> np.ndarray:
         return self.r0_const + factor * (self.r0_full - self.r0_const)
 
+    def held_values(self, factor: float) -> np.ndarray:
+        return self.held_const + factor * (self.held_full - self.held_const)
+
     # ------------------------------------------------------------------ one constrained solve
-    def solve(self, state, offset_t, friction_force, r0):
+    def solve(self, state, offset_t, friction_force, r0, held):
         """Displacements and pair forces for the given states (stick/bonded: both directions
-        tied; slip: normal tied, tangential force given; open: free)."""
+        tied; slip: normal tied, tangential force given; open: free); ``held`` are the values
+        of the pair DOFs that supports or displacement control prescribe."""
         n = len(self.P)
         tie_i, tie_j, tie_o = [], [], []
         closed = state != OPEN
@@ -153,12 +162,19 @@ class PairProblem:
         # the reduced matrix G S G^T, G summing the positions of each tie group
         _, T = np.unique(root, return_inverse=True)
         m = int(T.max()) + 1 if n else 0
+        # a group holding a supported or driven DOF has its value
+        known = np.zeros(m, dtype=bool)
+        value = np.zeros(m)
+        known[T[self.held]] = True
+        value[T[self.held]] = held[self.held] - off[self.held]
         G = sp.csr_matrix((np.ones(n), (T, np.arange(n))), shape=(m, n))
         A = np.asarray((G @ (G @ self.S).T).T)
         So = self.S @ off
-        rhs = np.bincount(T, weights=F - r0 - So, minlength=m)
+        rhs = np.bincount(T, weights=F - r0 - So, minlength=m) - A[:, known] @ value[known]
+        free = ~known
+        v = value.copy()
         try:
-            v = sla.cho_solve(sla.cho_factor(A), rhs)
+            v[free] = sla.cho_solve(sla.cho_factor(A[np.ix_(free, free)]), rhs[free])
         except np.linalg.LinAlgError:
             return None
         u = v[T] + off
@@ -268,11 +284,12 @@ def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol
     for k in range(1, count + 1):
         factor = k / count
         r0 = prob.r0(factor)
+        held = prob.held_values(factor)
         tc = time.perf_counter()
         it, changes = 0, np.zeros(n_p, dtype=np.int64)
         while True:
             it += 1
-            sol = prob.solve(state, offset_t, friction_force, r0)
+            sol = prob.solve(state, offset_t, friction_force, r0, held)
             if sol is None:
                 raise ConvergenceError(
                     f"step {k}: with {int((state == OPEN).sum())} of {n_p} pairs open, part of "

@@ -147,6 +147,21 @@ def deformed(result, path, k: float | None = None) -> float:
     for p0, p1 in _element_outlines(result, k):
         ax.plot(p0[:, 0], p0[:, 1], color="0.55", lw=0.6)
         ax.plot(p1[:, 0], p1[:, 1], color="k", lw=1.8)
+    if result.contact is not None:
+        # the pairs that left the bonded state, on the deformed shape (cf. Fig. 9)
+        rec = result.contact["records"][-1]
+        pairs = result.contact["pairs"]
+        mid = 0.5 * (xy[pairs.a] + xy[pairs.b])
+        for code, name, color, marker in ((1, "stick", "tab:green", "."),
+                                          (2, "slip (Mode II)", "tab:orange", "o"),
+                                          (3, "open (Mode I)", "tab:red", "x")):
+            sel = rec["state"] == code
+            if sel.any():
+                ax.plot(mid[sel, 0], mid[sel, 1], marker, color=color, ms=5, ls="",
+                        label=f"{name}: {int(sel.sum())}")
+        if rec["debonded"].any():
+            ax.plot([], [], " ", label=f"debonded: {int(rec['debonded'].sum())}")
+        ax.legend(fontsize=8, loc="best")
     _frame(ax, result, f"deformed configuration, amplification k = {k:g}")
     lo = np.minimum(xy.min(0), 0.0)
     hi = np.maximum(xy.max(0), [W, H])
@@ -205,6 +220,51 @@ def convergence(result, path) -> None:
     plt.close(fig)
 
 
+def load_displacement(result, path) -> None:
+    """Reaction resultants of the supported and driven edges over the load steps."""
+    plt = _pyplot()
+    rows = result.step_table()
+    driven = any(r["driven"] > 0 for r in rows)
+    x = [r["driven"] * 1e3 if driven else r["factor"] for r in rows]
+    fig, ax = plt.subplots(figsize=(6.5, 4.4))
+    for edge in rows[0]["reactions"]:
+        for c, comp in enumerate("xy"):
+            y = [r["reactions"][edge][c] for r in rows]
+            if np.abs(y).max() > 1e-9 * max(1e-300, max(
+                    abs(v) for r in rows for vv in r["reactions"].values() for v in vv)):
+                ax.plot(x, y, "o-", ms=3, label=f"R{comp} on {edge}")
+    ax.set_xlabel("imposed displacement (mm)" if driven else "load factor")
+    ax.set_ylabel("reaction resultant (N)")
+    ax.set_title(f"load-displacement curve [{result.scene.name}]")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def contact_iterations(result, path) -> None:
+    """Contact iterations and pair states over the load steps."""
+    plt = _pyplot()
+    rows = result.step_table()
+    steps = [r["step"] for r in rows]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    axes[0].bar(steps, [r["iterations"] for r in rows], color="tab:blue")
+    axes[0].set_xlabel("load step")
+    axes[0].set_ylabel("contact iterations (one pair change each)")
+    for name in rows[0]["counts"]:
+        axes[1].plot(steps, [r["counts"][name] for r in rows], "o-", ms=3, label=name)
+    axes[1].set_xlabel("load step")
+    axes[1].set_ylabel("pairs")
+    axes[1].legend()
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"contact history [{result.scene.name}]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def write_figures(result, directory) -> list[Path]:
     """All figures of a run: sxx, syy, sxy maps, the deformed shape and the history."""
     directory = Path(directory)
@@ -216,7 +276,13 @@ def write_figures(result, directory) -> list[Path]:
     p = directory / "deformed.png"
     deformed(result, p)
     out.append(p)
-    if result.history is not None:
+    if result.contact is not None:
+        for name, func in (("load_displacement.png", load_displacement),
+                           ("convergence.png", contact_iterations)):
+            p = directory / name
+            func(result, p)
+            out.append(p)
+    elif result.history is not None:
         p = directory / "convergence.png"
         convergence(result, p)
         out.append(p)

@@ -117,8 +117,12 @@ class Result:
     # ------------------------------------------------------------------ run information
     @property
     def iterations(self) -> int:
-        """Outer cycles (decm), CG iterations (decm-fast), 0 (monolithic, decm-direct)."""
-        return self.history.iterations if self.history is not None else 0
+        """Outer cycles (decm), CG iterations (decm-fast), 0 (monolithic, decm-direct); with
+        relaxed twin nodes, the contact iterations summed over the load steps."""
+        if self.history is None:
+            return 0
+        its = self.history.iterations
+        return int(sum(its)) if isinstance(its, list) else its
 
     @property
     def converged(self) -> bool:
@@ -156,6 +160,30 @@ class Result:
             rows.append({**rec, "reactions": res, "driven": _driven(self.scene, rec["factor"]),
                          "umax": float(np.sqrt((u.reshape(-1, 2) ** 2).sum(1)).max())})
         return rows
+
+    def contact_quality(self, step: int = -1) -> dict:
+        """How well the contact laws hold at a step: compenetration, complementarity, Coulomb."""
+        t = self.pair_table(step)
+        pairs = self.contact["pairs"]
+        gap, N, T = t["gap"], t["normal_force"], t["tangential_force"]
+        closed = np.array([not s.endswith("open") for s in t["state"]])
+        contact = np.array([not s.startswith("bonded") for s in t["state"]])
+        scale_u = max(self.umax, 1e-300)
+        scale_f = max(float(np.abs(N).max(initial=0.0)), 1e-300)
+        c = contact & closed
+        return {
+            "pairs": len(gap),
+            "max_compenetration": float(max(0.0, -gap.min(initial=0.0))),
+            "max_compenetration_relative": float(max(0.0, -gap.min(initial=0.0)) / scale_u),
+            "max_tension_in_contact": float(max(0.0, N[contact].max(initial=0.0))),
+            "max_gap_times_force_relative": float(np.abs(gap * N)[contact].max(initial=0.0)
+                                                  / (scale_u * scale_f)),
+            "max_coulomb_excess": float((np.abs(T) - pairs.friction * np.abs(N))[c]
+                                        .max(initial=0.0)),
+            "max_coulomb_excess_relative": float((np.abs(T) - pairs.friction * np.abs(N))[c]
+                                                 .max(initial=0.0) / scale_f),
+            "max_force_on_open_pairs": float(np.abs(N)[~closed].max(initial=0.0)),
+        }
 
     def pair_table(self, step: int = -1) -> dict:
         """Per twin pair at a step (default the last): position, state, normal gap, slip,
@@ -201,9 +229,12 @@ class Result:
             h = self.history.as_dict()
             h.pop("rows", None)  # the per-row gap lists are long; their counts stay
             out["history"] = h
-        if self.method == "decm":
+        if self.method == "decm" and self.contact is None:
             out["sweep_support_edge"] = self.sweep_edge
             out["element_solves"] = self.history.element_solves
+        if self.contact is not None:
+            out["steps"] = self.step_table()
+            out["contact"] = self.contact_quality()
         if self.scene.mesh.dual == "voronoi":
             out["obtuse_triangles"] = gm.obtuse
         out["scene_definition"] = scene_to_dict(self.scene)
@@ -229,6 +260,10 @@ class Result:
                                                          default=_json_default) + "\n")
             if vtu:
                 self.write_vtu(tmp / "result.vtu")
+                if self.contact is not None:
+                    self._write_series(tmp)
+            if self.contact is not None:
+                self._write_tables(tmp)
             if figures:
                 from . import plots
 
@@ -243,21 +278,73 @@ class Result:
         log.info("wrote %d files to %s", len(written), directory)
         return written
 
-    def write_vtu(self, path: str | Path) -> None:
+    def write_vtu(self, path: str | Path, step: int | None = None) -> None:
         """ParaView file: point data ``displacement`` (3 components, z = 0, for Warp By
-        Vector), cell data ``stress``, ``principal``, ``material`` and ``element``."""
+        Vector), cell data ``stress``, ``principal``, ``material`` and ``element``. With
+        relaxed twin nodes, also point data ``pair_state`` (-1 off the pairs; 0 bonded,
+        1 stick, 2 slip, 3 open), ``pair_gap`` and ``pair_normal_force``. ``step`` picks a
+        load step (default: the last)."""
         import meshio
 
-        pts = np.column_stack([self.points, np.zeros(len(self.points))])
-        disp = np.column_stack([self.displacement, np.zeros(len(self.points))])
+        res = self if step is None else self._at_step(step)
+        pts = np.column_stack([res.points, np.zeros(len(res.points))])
+        disp = np.column_stack([res.displacement, np.zeros(len(res.points))])
+        point_data = {"displacement": disp}
+        if self.contact is not None:
+            rec = self.contact["records"][-1 if step is None else step]
+            pairs = self.contact["pairs"]
+            for name, key, fill in (("pair_state", "state", -1), ("pair_gap", "gap", 0.0),
+                                    ("pair_normal_force", "normal_force", 0.0)):
+                v = np.full(len(res.points), fill, dtype=float)
+                v[pairs.a] = rec[key]
+                v[pairs.b] = rec[key]
+                point_data[name] = v
         mesh = meshio.Mesh(
-            pts, [("triangle", self.triangles)],
-            point_data={"displacement": disp},
-            cell_data={"stress": [self.stress], "principal": [self.principal],
-                       "material": [self.material.astype(np.int32)],
-                       "element": [self.element.astype(np.int32)]},
+            pts, [("triangle", res.triangles)],
+            point_data=point_data,
+            cell_data={"stress": [res.stress], "principal": [res.principal],
+                       "material": [res.material.astype(np.int32)],
+                       "element": [res.element.astype(np.int32)]},
         )
         mesh.write(str(path), file_format="vtu")
+
+    def _at_step(self, step: int) -> Result:
+        """This result at an earlier load step (fields and loads of that step)."""
+        rec = self.contact["steps"][step]
+        return Result(scene=self.scene, model=self.model.at(rec["factor"]), method=self.method,
+                      u=self.contact["fields"][step])
+
+    def _write_series(self, directory: Path) -> None:
+        """One vtu per load step and a ParaView collection (time = load factor)."""
+        lines = ['<?xml version="1.0"?>',
+                 '<VTKFile type="Collection" version="0.1">', "  <Collection>"]
+        for k, rec in enumerate(self.contact["steps"]):
+            name = f"step_{rec['step']:04d}.vtu"
+            self.write_vtu(directory / name, step=k)
+            lines.append(f'    <DataSet timestep="{rec["factor"]:.17g}" file="{name}"/>')
+        lines += ["  </Collection>", "</VTKFile>", ""]
+        (directory / "steps.pvd").write_text("\n".join(lines))
+
+    def _write_tables(self, directory: Path) -> None:
+        """``steps.csv`` (the load-displacement curve) and ``pairs.csv`` (the last step)."""
+        rows = self.step_table()
+        edges = list(rows[0]["reactions"]) if rows else []
+        states = list(rows[0]["counts"]) if rows else []
+        head = ["step", "factor", "imposed_displacement", "umax", "iterations"]
+        head += [f"R{c}_{e}" for e in edges for c in "xy"] + [f"n_{s}" for s in states]
+        out = [",".join(head)]
+        for r in rows:
+            vals = [r["step"], r["factor"], r["driven"], r["umax"], r["iterations"]]
+            vals += [r["reactions"][e][c] for e in edges for c in (0, 1)]
+            vals += [r["counts"][s] for s in states]
+            out.append(",".join(f"{v:.10g}" if isinstance(v, float) else str(v) for v in vals))
+        (directory / "steps.csv").write_text("\n".join(out) + "\n")
+        t = self.pair_table()
+        keys = ["x", "y", "state", "gap", "slip", "normal_force", "tangential_force", "length"]
+        out = [",".join(keys)]
+        for i in range(len(t["x"])):
+            out.append(",".join(t[k][i] if k == "state" else f"{t[k][i]:.10g}" for k in keys))
+        (directory / "pairs.csv").write_text("\n".join(out) + "\n")
 
 
 def _reactions(model, u) -> np.ndarray:

@@ -1,0 +1,197 @@
+"""Contact at the twin nodes: friction, Mode I/II detection, debonding, outputs, errors."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import rel_max
+
+import decm_fast as d
+from decm_fast import contact
+
+SCENES = Path(__file__).parent.parent / "scenes"
+W, P, MU = 0.05, 1.0e4, 0.3
+
+
+def friction_scene(**kw):
+    return d.load_scene(SCENES / "contact_friction_blocks.toml").with_solver(**kw)
+
+
+@pytest.fixture(scope="module")
+def friction():
+    return d.solve(friction_scene(), check=False)
+
+
+def test_friction_plateau_at_mu_p_width(friction):
+    limit = MU * P * W
+    R = np.array([-row["reactions"]["bottom"][0] for row in friction.step_table()])
+    top = np.array([row["reactions"]["top"][0] for row in friction.step_table()])
+    assert np.allclose(R, top, rtol=1e-8)  # the driven edge and the support balance
+    assert R[0] < R[1] < R[2]  # it rises while the block is held
+    plateau = R[-8:]
+    assert np.abs(plateau / limit - 1).max() < 0.01
+    assert R.max() <= limit * (1 + 1e-6)  # never more than Coulomb allows
+
+
+def test_pairs_stick_below_the_friction_limit(friction):
+    limit = MU * P * W
+    rows = friction.step_table()
+    low = [r for r in rows if -r["reactions"]["bottom"][0] < 0.4 * limit]
+    assert low, "the first steps must stay well below the limit"
+    for r in low:
+        assert r["counts"]["stick"] == 11 and r["counts"]["slip"] == r["counts"]["open"] == 0
+    assert rows[-1]["counts"]["slip"] > 0 and rows[-1]["counts"]["stick"] == 0
+
+
+@pytest.mark.parametrize("method", ["monolithic", "decm", "decm-direct"])
+def test_friction_same_with_every_method(friction, method):
+    other = d.solve(friction_scene(method=method), check=False)
+    assert rel_max(other.displacement, friction.displacement) < 1e-6
+    assert [r["counts"] for r in other.step_table()] == \
+        [r["counts"] for r in friction.step_table()]
+
+
+@pytest.fixture(scope="module")
+def eccentric():
+    return d.solve(d.load_scene(SCENES / "contact_eccentric_block.toml"), check=False)
+
+
+def test_eccentric_load_opens_one_side(eccentric):
+    t = eccentric.pair_table()
+    open_ = np.array([s == "open" for s in t["state"]])
+    assert open_.any() and (~open_).any()
+    # closed under the load (x = 5 mm), open beyond: one contiguous Mode I zone
+    assert t["x"][~open_].max() < t["x"][open_].min()
+    assert t["x"][~open_].min() == 0.0 and t["x"][open_].max() == pytest.approx(W)
+    # the closed pairs carry the whole load
+    assert t["normal_force"][~open_].sum() == pytest.approx(-400.0, rel=1e-9)
+
+
+def test_no_compenetration_and_complementarity(eccentric):
+    tol = eccentric.scene.solver.tol
+    t = eccentric.pair_table()
+    gap, N, T = t["gap"], t["normal_force"], t["tangential_force"]
+    u, F = eccentric.umax, np.abs(N).max()
+    assert gap.min() >= -tol * u  # no compenetration beyond tol
+    assert N.max() <= tol * F  # compression only
+    assert np.abs(gap * N).max() <= tol * u * F  # gap * force ~ 0, pair by pair
+    assert (np.abs(T) - 0.5 * np.abs(N)).max() <= tol * F  # |t| <= mu |n|
+    q = eccentric.contact_quality()
+    assert q["max_compenetration_relative"] <= tol and q["max_force_on_open_pairs"] == 0.0
+
+
+def test_eccentric_same_with_decm_fast(eccentric):
+    fast = d.solve(d.load_scene(SCENES / "contact_eccentric_block.toml"), method="decm-fast",
+                   check=False)
+    assert fast.pair_table()["state"] == eccentric.pair_table()["state"]
+    assert rel_max(fast.displacement, eccentric.displacement) < 1e-6
+
+
+@pytest.fixture(scope="module")
+def tiles():
+    return d.solve(d.load_scene(SCENES / "cohesive_tiles_thermal.toml"), check=False)
+
+
+def test_tiles_debond_from_the_joints(tiles):
+    pairs = tiles.contact["pairs"]
+    joints = np.array([0.10, 0.11, 0.21, 0.22])  # edges of the two 10 mm joints
+    debonds = [(c[0], c[1], c[2]) for c in tiles.history.changes if c[3] == contact.BONDED]
+    assert debonds, "the heating must debond some pairs"
+    first_step = debonds[0][0]
+    first = [p for s, _, p in debonds if s == first_step]
+    x = pairs.points[first, 0]
+    # the very first pairs to go sit at a joint edge; the whole first wave near the joints
+    assert np.abs(pairs.points[debonds[0][2], 0] - joints).min() < 1e-9
+    assert np.abs(x[:, None] - joints[None]).min(1).max() < 0.035
+    # the middles of the tiles are still bonded then
+    rec = tiles.contact["records"][first_step - 1]
+    centre = np.abs(pairs.points[:, 0][:, None] - np.array([0.05, 0.16, 0.27])[None]).min(1)
+    assert (rec["state"][centre < 0.01] == contact.BONDED).all()
+    assert not rec["debonded"][centre < 0.01].any()
+    # and the debonding spreads, irreversibly, over the steps
+    n = [r["counts"]["debonded"] for r in tiles.step_table()]
+    assert n == sorted(n) and 0 < n[-1] < len(pairs)
+
+
+def test_tiles_reaction_balance(tiles):
+    # a uniform temperature change loads nothing from outside: the reactions sum to zero
+    for row in tiles.step_table():
+        R = np.sum(list(row["reactions"].values()), axis=0)
+        scale = max(np.abs(tiles.pair_table()["normal_force"]).max(), 1.0)
+        assert np.abs(R).max() <= 1e-8 * scale
+
+
+@pytest.mark.parametrize("method", ["monolithic", "decm-fast"])
+def test_bonded_scene_through_the_contact_path(method):
+    # a cohesive interface that never breaks is bonded: it must give the merged answer
+    base = d.load_scene(SCENES / "paper_3x3.toml")
+    tied = d.Scene(**{**base.__dict__, "interfaces": (
+        d.Interface(kind="cohesive", between="all", friction=0.3),)})
+    ref = d.solve(base, method="monolithic")
+    res = d.solve(tied, method=method, tol=1e-12, check=False)
+    assert res.contact is not None and len(res.contact["pairs"]) > 0
+    # merged node n and each of its copies carry the same displacement
+    u = res.displacement[np.arange(len(res.points))]
+    merged = res.model.mesh.copy_of
+    assert np.abs(u - ref.displacement[merged]).max() <= 1e-10 * np.abs(ref.displacement).max()
+
+
+def test_non_convergence_raises_with_the_pair_history():
+    with pytest.raises(d.ConvergenceError) as err:
+        d.solve(friction_scene(method="monolithic", max_cycles=3), check=False)
+    e = err.value
+    assert e.reason == "max_cycles"
+    assert e.history.changes and e.history.pair_history(e.history.changes[-1][2])
+
+
+def test_chattering_raises(monkeypatch):
+    monkeypatch.setattr(contact, "MAX_CHANGES", 0)
+    with pytest.raises(d.ConvergenceError) as err:
+        d.solve(friction_scene(method="monolithic"), check=False)
+    assert err.value.reason == "chattering" and "changed state" in str(err.value)
+
+
+def test_frictionless_sliding_block_is_unrestrained():
+    sc = d.load_scene(SCENES / "contact_friction_blocks.toml")
+    sc = d.Scene(**{**sc.__dict__, "interfaces": (
+        d.Interface(kind="contact", between="rows", friction=0.0),),
+        "loads": (d.Load(kind="traction", edge="top", value=(0.0, -1e4)),
+                  d.Load(kind="traction", edge="left", value=(1e3, 0.0)))})
+    with pytest.raises(d.ConvergenceError) as err:
+        d.solve(sc, method="monolithic", check=False)
+    assert err.value.reason == "unrestrained"
+
+
+@pytest.mark.parametrize("kw,key", [
+    ({"kind": "contact", "sides": (((0, 0), (0, 5)),)}, "sides"),
+    ({"kind": "contact", "sides": (((0, 0), (1, 1)),)}, "sides"),
+    ({"kind": "contact", "between": "rows", "friction": -0.1}, "friction"),
+    ({"kind": "contact", "between": "rows", "tensile_strength": 1e5}, "tensile_strength"),
+    ({"kind": "bonded", "between": "rows", "shear_strength": 1e5}, "shear_strength"),
+    ({"kind": "glued", "between": "rows"}, "kind"),
+    ({"kind": "contact", "between": "rows", "cols": (0,)}, "cols"),
+])
+def test_bad_interface_is_refused(kw, key):
+    base = d.load_scene(SCENES / "paper_3x3.toml")
+    with pytest.raises(d.SceneError) as err:
+        d.Scene(**{**base.__dict__, "interfaces": (d.Interface(**kw),)})
+    assert key in str(err.value)
+
+
+def test_cli_writes_the_contact_outputs(tmp_path):
+    from decm_fast.cli import main
+
+    out = tmp_path / "o"
+    assert main(["run", str(SCENES / "contact_eccentric_block.toml"), "--out", str(out),
+                 "--quiet"]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"steps.csv", "pairs.csv", "steps.pvd", "load_displacement.png", "deformed.png",
+            "result.vtu", "step_0001.vtu", "step_0004.vtu"} <= names
+    s = json.loads((out / "summary.json").read_text())
+    assert len(s["steps"]) == 4 and s["steps"][-1]["counts"]["open"] > 0
+    assert s["contact"]["max_compenetration"] == 0.0
+    lines = (out / "steps.csv").read_text().splitlines()
+    assert lines[0].startswith("step,factor,imposed_displacement") and len(lines) == 5
+    pairs = (out / "pairs.csv").read_text().splitlines()
+    assert len(pairs) == 14 and "open" in pairs[-1]
