@@ -15,6 +15,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .mesh import GridMesh
 from .scene import Interface, Scene, interface_sides
@@ -52,71 +54,56 @@ def split_twins(gm: GridMesh, scene: Scene) -> tuple[GridMesh, Pairs]:
     """Give the twin nodes of every contact or cohesive side one copy per element group."""
     relaxed = interface_sides(scene)
     C = gm.cols
-    l2g = [ids.copy() for ids in gm.local_to_global]
-    # union-find over (element, local node) incidences of each global node
+    l2g = gm.local_to_global
+    # incidences: one per (element, local node); bonded sides join the incidences of a node
     inc_node = np.concatenate(l2g)
-    inc_elem = np.repeat(np.arange(len(l2g)), [len(x) for x in l2g])
     starts = np.concatenate([[0], np.cumsum([len(x) for x in l2g])])
-    parent = np.arange(len(inc_node))
-
-    def find(i):
-        root = i
-        while parent[root] != root:
-            root = parent[root]
-        while parent[i] != root:
-            parent[i], i = root, parent[i]
-        return root
-
-    def join(ea, side_a, eb, side_b):
-        la = gm.elements[ea].sides[side_a]
-        lb = gm.elements[eb].sides[side_b]
-        for i, j in zip(starts[ea] + la, starts[eb] + lb):
-            ri, rj = find(i), find(j)
-            if ri != rj:
-                parent[max(ri, rj)] = min(ri, rj)
-
+    links = []
     for r in range(gm.rows):
         for c in range(C):
             e = r * C + c
             if c + 1 < C and ((r, c), (r, c + 1)) not in relaxed:
-                join(e, "right", e + 1, "left")
+                links.append((starts[e] + gm.elements[e].sides["right"],
+                              starts[e + 1] + gm.elements[e + 1].sides["left"]))
             if r + 1 < gm.rows and ((r, c), (r + 1, c)) not in relaxed:
-                join(e, "bottom", e + C, "top")
-    roots = np.array([find(i) for i in range(len(inc_node))])
-    # one copy per (node, group): the group holding the node's first incidence keeps its id
-    points = [gm.points]
-    copy_of = list(range(gm.n_nodes))
-    new_id = np.empty(len(inc_node), dtype=np.int64)
-    nxt = gm.n_nodes
-    groups_of: dict = {}
-    for k in range(len(inc_node)):
-        groups_of.setdefault(int(inc_node[k]), {}).setdefault(int(roots[k]), []).append(k)
-    extra = []
-    for n, groups in groups_of.items():
-        for g_i, (_, ks) in enumerate(sorted(groups.items(), key=lambda kv: min(kv[1]))):
-            gid = n if g_i == 0 else nxt + len(extra)
-            if g_i:
-                extra.append(n)
-            new_id[ks] = gid
-    if extra:
-        points.append(gm.points[extra])
-        copy_of += extra
-    for e in range(len(l2g)):
-        l2g[e] = new_id[starts[e]:starts[e + 1]]
-    copy_of = np.asarray(copy_of, dtype=np.int64)
-    points = np.ascontiguousarray(np.concatenate(points))
-    # every copy of an edge node lies on that edge
-    copies: dict = {}
-    for i, n in enumerate(copy_of):
-        copies.setdefault(int(n), []).append(i)
-    edge_nodes = {k: np.array([c for n in v for c in copies[int(n)]], dtype=np.int64)
-                  for k, v in gm.edge_nodes.items()}
+                links.append((starts[e] + gm.elements[e].sides["bottom"],
+                              starts[e + C] + gm.elements[e + C].sides["top"]))
+    n_inc = len(inc_node)
+    i = np.concatenate([li for li, _ in links]) if links else np.zeros(0, np.int64)
+    j = np.concatenate([lj for _, lj in links]) if links else np.zeros(0, np.int64)
+    graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n_inc, n_inc))
+    _, label = connected_components(graph, directed=False)
+    # one copy per (node, group of incidences); the group holding the node's first incidence
+    # keeps the node's id, so a scene without relaxed sides keeps its numbering
+    _, group_first, inverse = np.unique(inc_node * n_inc + label, return_index=True,
+                                        return_inverse=True)
+    group_node = inc_node[group_first]
+    node_first = np.full(gm.n_nodes, n_inc, dtype=np.int64)
+    np.minimum.at(node_first, inc_node, np.arange(n_inc))
+    extra = np.flatnonzero(group_first != node_first[group_node])
+    extra = extra[np.lexsort((group_first[extra], node_first[group_node[extra]]))]
+    group_id = group_node.copy()
+    group_id[extra] = gm.n_nodes + np.arange(len(extra))
+    new_id = group_id[inverse.ravel()]
+    l2g = [new_id[starts[e]:starts[e + 1]] for e in range(len(l2g))]
+    copy_of = np.concatenate([np.arange(gm.n_nodes), group_node[extra]]).astype(np.int64)
+    points = np.ascontiguousarray(gm.points[copy_of])
+    # every copy of an edge node lies on that edge, listed in the edge's order
+    edge_nodes = {k: _copies_of(copy_of, v, gm.n_nodes) for k, v in gm.edge_nodes.items()}
     hard_nodes = dict(gm.hard_nodes)
     out = replace(gm, local_to_global=l2g, points=points, edge_nodes=edge_nodes,
                   hard_nodes=hard_nodes, copy_of=copy_of)
     for name in ("triangles", "tri_element", "tri_material", "tri_start"):
         out.__dict__.pop(name, None)  # cached on the merged mesh
     return out, _pairs(out, relaxed, scene)
+
+
+def _copies_of(copy_of: np.ndarray, nodes: np.ndarray, n_nodes: int) -> np.ndarray:
+    """All copies of ``nodes``, grouped by node in the order of ``nodes``."""
+    rank = np.full(n_nodes, -1, dtype=np.int64)
+    rank[nodes] = np.arange(len(nodes))
+    found = np.flatnonzero(rank[copy_of] >= 0)
+    return found[np.lexsort((found, rank[copy_of[found]]))]
 
 
 def _pairs(gm: GridMesh, relaxed: dict, scene: Scene) -> Pairs:
@@ -141,7 +128,9 @@ def _pairs(gm: GridMesh, relaxed: dict, scene: Scene) -> Pairs:
         cols["length"].append(L[keep])
         cols["spec"] += [spec] * int(keep.sum())
         cols["side"] += [((ra, ca), (rb, cb))] * int(keep.sum())
-    cat = (lambda v, dt: np.concatenate(v).astype(dt) if v else np.zeros(0, dt))
+    def cat(v, dt):
+        return np.concatenate(v).astype(dt) if v else np.zeros(0, dt)
+
     a, b = cat(cols["a"], np.int64), cat(cols["b"], np.int64)
     # a node on two collinear relaxed sides (between the same two copies) is one pair
     key = a * gm.n_nodes + b

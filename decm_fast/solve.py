@@ -9,9 +9,9 @@ import numpy as np
 
 from . import parallel
 from .assembly import build_model
+from .contact import solve_contact
 from .factor import BACKEND
 from .fast import solve_decm_fast
-from .contact import solve_contact
 from .interfaces import split_twins
 from .mesh import build_mesh
 from .monolithic import solve_monolithic

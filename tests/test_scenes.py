@@ -23,9 +23,40 @@ PINNED = {
     "hard_touching_inclusions": (25232, None, 1.1944141710259187e-04, 1),
 }
 
+# contact scenes, solved by their own method: DOFs (pair copies included), twin pairs, the
+# pairs in each state at the last step, umax at the last step (m), contact iterations summed
+# over the steps
+PINNED_CONTACT = {
+    "contact_friction_blocks": (864, 11, {"slip": 6, "open": 5}, 1.5072068785599903e-03, 134),
+    "contact_eccentric_block": (1254, 13, {"stick": 4, "open": 9}, 4.2567087825505566e-04, 13),
+    "cohesive_tiles_thermal": (10370, 129, {"bonded": 71, "open": 58, "debonded": 58},
+                               1.2319417292958528e-05, 268),
+}
+
 
 def test_every_shipped_scene_is_pinned():
-    assert sorted(p.stem for p in SCENES.glob("*.toml")) == sorted(PINNED)
+    assert sorted(p.stem for p in SCENES.glob("*.toml")) == sorted(PINNED | PINNED_CONTACT)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED_CONTACT))
+def test_shipped_contact_scene(name):
+    dofs, n_pairs, counts, umax, iterations = PINNED_CONTACT[name]
+    scene = d.load_scene(SCENES / f"{name}.toml")
+    res = d.solve(scene, check=False)
+    assert res.dofs == dofs and len(res.contact["pairs"]) == n_pairs
+    steps = res.step_table()
+    assert len(steps) == scene.steps.count and steps[-1]["factor"] == 1.0
+    assert {k: v for k, v in steps[-1]["counts"].items() if v} == counts
+    assert res.umax == pytest.approx(umax, rel=1e-6)
+    # the pair-at-a-time alignment changes one pair per iteration: a change in the count is a
+    # change in the path, to be explained
+    assert abs(sum(s["iterations"] for s in steps) - iterations) <= 2
+    # every step balances: the reactions on the held edges cancel the applied loads
+    for s in steps:
+        mk = res.model.at(s["factor"])
+        applied = mk.global_load().reshape(-1, 2).sum(0)
+        total = np.sum(list(s["reactions"].values()), axis=0)
+        assert np.allclose(total, -applied, rtol=0, atol=1e-6 * max(np.abs(total).max(), 1.0))
 
 
 @pytest.mark.parametrize("name", sorted(PINNED))
