@@ -40,9 +40,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from .assembly import Model, _dofs
 from .errors import ConvergenceError
+from .factor import SingularMatrixError, factorize
 from .interfaces import Pairs
 from .linear import linear_solver, reactions
 
@@ -50,6 +52,8 @@ log = logging.getLogger(__name__)
 
 BONDED, STICK, SLIP, OPEN = 0, 1, 2, 3
 STATE_NAMES = ("bonded", "stick", "slip", "open")
+CONDENSE_BLOCK = 256  # pair DOFs condensed per batch of structural solves
+DENSE_LIMIT = 1500  # pair DOFs above which the reduced pair system is sparse
 MAX_CHANGES = 12  # changes of one pair within one step before it counts as chattering
 
 
@@ -102,12 +106,41 @@ class PairProblem:
         self.solver = linear_solver(self.model, method, tol, inner_tol, max_cycles, comm)
         t1 = time.perf_counter()
         n = len(self.P)
-        cols = np.zeros((model.n_dofs, n))
-        cols[self.P, np.arange(n)] = 1.0
-        U = self.solver.solve_many(cols)
+        # With the pair DOFs prescribed, the structure falls apart into its bonded groups of
+        # elements, and a unit displacement moves only its own group: one solve condenses one
+        # pair DOF of every group at once, so the solves number the most pair DOFs of a group,
+        # not all of them. Blocks of columns keep memory at n_dofs x CONDENSE_BLOCK.
+        group = _bonded_groups(model.mesh)[self.P // 2]
+        order = np.lexsort((np.arange(n), group))
+        count = np.bincount(group)
+        start = np.concatenate([[0], np.cumsum(count)])
+        rank = np.empty(n, dtype=np.int64)
+        rank[order] = np.arange(n) - start[group[order]]
+        column = np.full((len(count), int(count.max(initial=0))), -1, dtype=np.int64)
+        column[group, rank] = np.arange(n)  # column[g, k]: the k-th pair DOF of group g
         zero_f = [np.zeros_like(f) for f in model.element_f]
-        S = self._reactions_many(U, zero_f)
-        self.S = 0.5 * (S + S.T)
+        rows = np.arange(n)
+        self.condensing_solves = column.shape[1]
+        si, sj, sv = [], [], []
+        for lo in range(0, column.shape[1], CONDENSE_BLOCK):
+            ks = range(lo, min(column.shape[1], lo + CONDENSE_BLOCK))
+            units = np.zeros((model.n_dofs, len(ks)))
+            for j, k in enumerate(ks):
+                units[self.P[column[:, k][column[:, k] >= 0]], j] = 1.0
+            R = self._reactions_many(self.solver.solve_many(units), zero_f)
+            for j, k in enumerate(ks):
+                c = column[group, k]  # the unit that moved each row's group in this solve
+                ok = c >= 0
+                si.append(rows[ok])
+                sj.append(c[ok])
+                sv.append(R[ok, j])
+        S = sp.csr_matrix((np.concatenate(sv), (np.concatenate(si), np.concatenate(sj))),
+                          shape=(n, n)) if n else sp.csr_matrix((0, 0))
+        # S couples the pair DOFs of a group only: dense while small, else sparse, so the
+        # reduced system of a large masonry-like scene (every side relaxed) stays sparse
+        self.sparse = n > DENSE_LIMIT
+        self.S = 0.5 * (S + S.T) if self.sparse else (0.5 * (S + S.T)).toarray()
+        self._reduced_key = None
         self.r0_full = self._r0(model)
         self.r0_const = self._r0(model.at(0.0)) if model.constant is not None else \
             np.zeros(n)
@@ -143,17 +176,12 @@ class PairProblem:
         tied; slip: normal tied, tangential force given; open: free); ``held`` are the values
         of the pair DOFs that supports or displacement control prescribe."""
         n = len(self.P)
-        tie_i, tie_j, tie_o = [], [], []
         closed = state != OPEN
         tied_t = (state == STICK) | (state == BONDED)
-        for p in np.flatnonzero(closed):
-            tie_i.append(self.an[p])
-            tie_j.append(self.bn[p])
-            tie_o.append(0.0)
-            if tied_t[p]:
-                tie_i.append(self.at[p])
-                tie_j.append(self.bt[p])
-                tie_o.append(offset_t[p])
+        # ties u[j] = u[i] + o: the normal of every closed pair, then the tangent of the tied
+        tie_i = np.concatenate([self.an[closed], self.at[tied_t]])
+        tie_j = np.concatenate([self.bn[closed], self.bt[tied_t]])
+        tie_o = np.concatenate([np.zeros(int(closed.sum())), offset_t[tied_t]])
         F = np.zeros(n)
         slip = state == SLIP
         np.add.at(F, self.bt[slip], friction_force[slip])
@@ -167,33 +195,73 @@ class PairProblem:
         value = np.zeros(m)
         known[T[self.held]] = True
         value[T[self.held]] = held[self.held] - off[self.held]
-        G = sp.csr_matrix((np.ones(n), (T, np.arange(n))), shape=(m, n))
-        A = np.asarray((G @ (G @ self.S).T).T)
         So = self.S @ off
-        rhs = np.bincount(T, weights=F - r0 - So, minlength=m) - A[:, known] @ value[known]
-        free = ~known
+        solve_free, A_fk = self._reduced(T, m, known)
+        rhs = np.bincount(T, weights=F - r0 - So, minlength=m)[~known] - A_fk @ value[known]
         v = value.copy()
         try:
-            v[free] = sla.cho_solve(sla.cho_factor(A[np.ix_(free, free)]), rhs[free])
-        except np.linalg.LinAlgError:
+            v[~known] = solve_free(rhs)
+        except (np.linalg.LinAlgError, SingularMatrixError):
             return None
         u = v[T] + off
         R = self.S @ u + r0 - F  # what the ties must supply
-        lam = _tie_forces(n, np.asarray(tie_i, dtype=np.int64), np.asarray(tie_j, dtype=np.int64),
-                          R)
+        lam = _tie_forces(n, tie_i, tie_j, R)
         # per pair, in (n, t): force on b, relative displacement of b from a
+        n_closed = int(closed.sum())
         lam_n = np.zeros(len(state))
+        lam_n[closed] = lam[:n_closed] * self.pairs.sign[closed]
         lam_t = friction_force * slip
-        k = 0
-        for p in np.flatnonzero(closed):
-            lam_n[p] = lam[k] * self.pairs.sign[p]
-            k += 1
-            if tied_t[p]:
-                lam_t[p] = lam[k]
-                k += 1
+        lam_t[tied_t] = lam[n_closed:]
         gap = self.pairs.sign * (u[self.bn] - u[self.an])
         slip_t = u[self.bt] - u[self.at]
         return u, lam_n, lam_t, gap, slip_t
+
+
+    def _reduced(self, T, m, known):
+        """Factorized G S G^T on the free tie groups, G summing the positions of each group.
+
+        It depends on the tie pattern only, so the friction bisection, which changes the
+        slipping forces and not the states, reuses it."""
+        key = (T.tobytes(), known.tobytes())
+        if key == self._reduced_key:
+            return self._reduced_value
+        n = len(T)
+        G = sp.csr_matrix((np.ones(n), (T, np.arange(n))), shape=(m, n))
+        free = np.flatnonzero(~known)
+        if self.sparse:
+            A = (G @ self.S @ G.T).tocsr()
+            A_ff, A_fk = A[free][:, free], A[free][:, np.flatnonzero(known)]
+            try:
+                f = factorize(A_ff)
+            except SingularMatrixError:
+                f = _raise_singular
+        else:
+            A = np.asarray((G @ (G @ self.S).T).T)
+            A_ff, A_fk = A[np.ix_(free, free)], A[np.ix_(free, known)]
+            try:
+                c = sla.cho_factor(A_ff)
+
+                def f(b):
+                    return sla.cho_solve(c, b)
+            except np.linalg.LinAlgError:
+                f = _raise_singular
+        self._reduced_key, self._reduced_value = key, (f, A_fk)
+        return f, A_fk
+
+
+def _raise_singular(b):
+    raise SingularMatrixError("the reduced pair system is singular")
+
+
+def _bonded_groups(gm) -> np.ndarray:
+    """Per node: the group of elements it belongs to, elements joined by shared nodes."""
+    n_e = len(gm.local_to_global)
+    nodes = np.concatenate(gm.local_to_global)
+    elems = np.repeat(np.arange(n_e), [len(x) for x in gm.local_to_global])
+    graph = sp.coo_matrix((np.ones(len(nodes)), (elems, n_e + nodes)),
+                          shape=(n_e + gm.n_nodes, n_e + gm.n_nodes))
+    _, label = connected_components(graph, directed=False)
+    return label[n_e:]
 
 
 def _tie_forces(n, ii, jj, R):
@@ -211,45 +279,43 @@ def _tie_forces(n, ii, jj, R):
     rest = np.flatnonzero(~(alone_a | alone_b))
     if len(rest):
         pos = np.unique(np.concatenate([ii[rest], jj[rest]]))
-        idx = {p: k for k, p in enumerate(pos)}
+        rank = np.full(n, -1, dtype=np.int64)
+        rank[pos] = np.arange(len(pos))
+        cols = np.arange(len(rest))
         B = np.zeros((len(pos), len(rest)))
-        for c, t in enumerate(rest):
-            B[idx[jj[t]], c] += 1.0
-            B[idx[ii[t]], c] -= 1.0
+        np.add.at(B, (rank[jj[rest]], cols), 1.0)
+        np.add.at(B, (rank[ii[rest]], cols), -1.0)
         # the shared positions also carry the forces already fixed by the other ties
-        known = np.zeros(len(pos))
-        for t in np.flatnonzero(alone_a | alone_b):
-            for p_, sgn in ((jj[t], 1.0), (ii[t], -1.0)):
-                if p_ in idx:
-                    known[idx[p_]] += sgn * lam[t]
-        lam[rest] = np.linalg.lstsq(B, R[pos] - known, rcond=None)[0]
+        done = np.flatnonzero(alone_a | alone_b)
+        known = np.zeros(n)
+        np.add.at(known, jj[done], lam[done])
+        np.add.at(known, ii[done], -lam[done])
+        lam[rest] = np.linalg.lstsq(B, R[pos] - known[pos], rcond=None)[0]
     return lam
 
 
 def _tie_groups(n, ii, jj, oo):
-    """Union of tied positions: u[j] = u[i] + o. Returns each position's root and its offset
-    from the root (a tree of ties; a redundant tie in a cycle is consistent or ignored)."""
-    adj: dict = {}
-    for i, j, o in zip(ii, jj, oo):
-        adj.setdefault(i, []).append((j, o))
-        adj.setdefault(j, []).append((i, -o))
-    root = np.arange(n)
+    """Union of tied positions: u[j] = u[i] + o. Returns each position's root (the smallest
+    position of its group) and its offset from the root; a redundant tie in a cycle is
+    consistent or ignored."""
+    graph = sp.coo_matrix((np.ones(len(ii)), (ii, jj)), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    first = np.full(n, n, dtype=np.int64)
+    np.minimum.at(first, label, np.arange(n))
+    root = first[label]
     off = np.zeros(n)
-    seen = np.zeros(n, dtype=bool)
-    for start in adj:
-        if seen[start]:
-            continue
-        seen[start] = True
-        stack = [start]
-        while stack:
-            i = stack.pop()
-            for j, o in adj[i]:
-                if not seen[j]:
-                    seen[j] = True
-                    root[j] = start
-                    off[j] = off[i] + o
-                    stack.append(j)
-    return root, off
+    known = root == np.arange(n)
+    # groups are small (two to four copies of a node), so a few sweeps over the ties reach
+    # every position from its root
+    while True:
+        fwd = known[ii] & ~known[jj]
+        off[jj[fwd]] = off[ii[fwd]] + oo[fwd]
+        known[jj[fwd]] = True
+        bwd = known[jj] & ~known[ii]
+        off[ii[bwd]] = off[jj[bwd]] - oo[bwd]
+        known[ii[bwd]] = True
+        if not (fwd.any() or bwd.any()):
+            return root, off
 
 
 @dataclass
@@ -299,15 +365,18 @@ def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol
             uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
             fscale = max(float(np.abs(r0).max(initial=0.0)),
                          float(np.abs(lam_n).max(initial=0.0)), 1e-300)
-            gtol, ftol = tol * uscale, tol * fscale
+            ftol = tol * fscale
+            # the balancing tangential forces of slipping pairs follow the reactions, by
+            # bisection; a slip reversal is judged only once they balance, since a force left
+            # over from an earlier normal force can push a pair at the friction limit backwards
+            target = pairs.friction * np.maximum(lam_n, 0.0) * np.sign(friction_force)
+            slip = state == SLIP
+            miss = np.abs(friction_force - target) * slip
+            balanced = miss.max(initial=0.0) <= ftol
             change = _next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref,
-                                  friction_force, pairs, thickness, gtol, ftol)
+                                  pairs, thickness, uscale, fscale, tol, reversals=balanced)
             if change is None:
-                # the balancing tangential forces of slipping pairs follow the reactions
-                target = pairs.friction * np.maximum(lam_n, 0.0) * np.sign(friction_force)
-                slip = state == SLIP
-                miss = np.abs(friction_force - target) * slip
-                if miss.max(initial=0.0) <= ftol:
+                if balanced:
                     break
                 friction_force[slip] = 0.5 * (friction_force[slip] + target[slip])
             else:
@@ -360,22 +429,37 @@ def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol
     return fields[-1], info
 
 
-def _next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, friction_force, pairs,
-                 thickness, gtol, ftol):
-    """The one change to make now (pair, new state, measure), or None when all laws hold."""
+def _next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, pairs, thickness, uscale,
+                 fscale, tol, reversals=True):
+    """The one change to make now (pair, new state, measure), or None when all laws hold.
+
+    Among the contact laws the largest violation goes first, whatever its kind, each measured
+    against the scale of its quantity (gaps and slips against the largest displacement,
+    forces against the largest force): a tiny overlap must not jump ahead of a pair far past
+    its friction limit, or pairs at the edge of contact flip back and forth while the rest
+    of the interface is still far from settled. Debonding, which cannot be undone, waits
+    until the contact laws hold. ``reversals=False`` leaves slip reversals unjudged (the
+    friction forces are still being balanced)."""
+    if not len(state):
+        return None
     contact = ~pairs.cohesive | debonded
-    # 1. compenetration: align the pair with the largest overlap (Mode II)
-    over = np.where((state == OPEN) & (gap < -gtol), -gap, -np.inf)
-    if over.max(initial=-np.inf) > 0:
-        p = int(np.argmax(over))
-        return p, STICK, over[p]
-    # 2. a closed contact pair in tension opens (Mode I: no force)
-    tension = np.where(contact & ((state == STICK) | (state == SLIP)) & (lam_n < -ftol),
-                       -lam_n, -np.inf)
-    if tension.max(initial=-np.inf) > 0:
-        p = int(np.argmax(tension))
-        return p, OPEN, tension[p]
-    # 3. a cohesive pair past its strength debonds, for good (the nodal relaxation of Fig. 6)
+    closed_contact = contact & ((state == STICK) | (state == SLIP))
+    none = np.full(len(state), -np.inf)
+    # compenetration of an open pair: align it (Mode II), the largest overlap first
+    over = np.where((state == OPEN) & (gap < 0), -gap / uscale, none)
+    # a closed contact pair in tension opens (Mode I: no force)
+    tension = np.where(closed_contact & (lam_n < 0), -lam_n / fscale, none)
+    # Coulomb: a sticking pair whose tangential force exceeds mu |n| slips
+    excess = np.where(contact & (state == STICK),
+                      (np.abs(lam_t) - pairs.friction * np.maximum(lam_n, 0.0)) / fscale, none)
+    # a slipping pair whose slip runs along its friction force (lam_t on b) sticks again
+    wrong = np.where((state == SLIP) & reversals,
+                     (slip_t - slip_ref) * np.sign(lam_t) / uscale, none)
+    laws = np.stack([over, tension, excess, wrong])
+    kind, p = np.unravel_index(np.argmax(laws), laws.shape)
+    if laws[kind, p] > tol:
+        return int(p), (STICK, OPEN, SLIP, STICK)[kind], float(laws[kind, p])
+    # a cohesive pair past its strength debonds, for good (the nodal relaxation of Fig. 6)
     area = pairs.length * thickness
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.fmax(np.where(lam_n < 0, -lam_n, 0.0) / (area * pairs.tensile),
@@ -383,18 +467,5 @@ def _next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, friction_
     ratio = np.where((state == BONDED) & (ratio > 1.0 + 1e-12), ratio, -np.inf)
     if ratio.max(initial=-np.inf) > 0:
         p = int(np.argmax(ratio))
-        return p, STICK, ratio[p]
-    # 4. Coulomb: a sticking pair whose tangential force exceeds mu |n| slips
-    excess = np.where(contact & (state == STICK),
-                      np.abs(lam_t) - pairs.friction * np.maximum(lam_n, 0.0), -np.inf)
-    if excess.max(initial=-np.inf) > ftol:
-        p = int(np.argmax(excess))
-        return p, SLIP, excess[p]
-    # 5. a slipping pair whose slip runs along its friction force (a reversal) sticks again
-    rate = slip_t - slip_ref
-    wrong = np.where((state == SLIP) & (rate * friction_force > gtol),
-                     rate * np.sign(friction_force), -np.inf)
-    if wrong.max(initial=-np.inf) > 0:
-        p = int(np.argmax(wrong))
-        return p, STICK, wrong[p]
+        return p, STICK, float(ratio[p])
     return None

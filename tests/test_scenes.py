@@ -27,10 +27,10 @@ PINNED = {
 # pairs in each state at the last step, umax at the last step (m), contact iterations summed
 # over the steps
 PINNED_CONTACT = {
-    "contact_friction_blocks": (864, 11, {"slip": 6, "open": 5}, 1.5072068785599903e-03, 134),
+    "contact_friction_blocks": (864, 11, {"slip": 6, "open": 5}, 1.5072068785599903e-03, 92),
     "contact_eccentric_block": (1254, 13, {"stick": 4, "open": 9}, 4.2567087825505566e-04, 13),
     "cohesive_tiles_thermal": (10370, 129, {"bonded": 71, "open": 58, "debonded": 58},
-                               1.2319417292958528e-05, 268),
+                               1.2319417292958528e-05, 327),
 }
 
 
