@@ -122,6 +122,52 @@ def test_tiles_reaction_balance(tiles):
         assert np.abs(R).max() <= 1e-8 * scale
 
 
+@pytest.fixture(scope="module")
+def wall():
+    return d.solve(d.load_scene(SCENES / "contact_masonry_wall.toml"), check=False)
+
+
+def test_wall_cross_points_have_four_copies(wall):
+    gm = wall.model.mesh
+    copies = np.bincount(gm.copy_of)
+    inner_cross = [(0.05, 0.05), (0.05, 0.1), (0.1, 0.05), (0.1, 0.1)]
+    for xy in inner_cross:
+        n = np.flatnonzero(np.all(np.isclose(gm.points, xy), axis=1))
+        assert len(n) == 4 and copies[gm.copy_of[n[0]]] == 4
+
+
+def test_wall_contact_laws_hold_at_every_step(wall):
+    tol = wall.scene.solver.tol
+    for k, row in enumerate(wall.step_table()):
+        q = wall.contact_quality(k)
+        assert q["max_compenetration_relative"] <= tol
+        assert q["max_tension_in_contact"] == 0.0 and q["max_force_on_open_pairs"] == 0.0
+        assert q["max_coulomb_excess_relative"] <= 10 * tol
+        # the base carries the 300 N lateral load (2 kPa on 0.15 m) and the 3 kN on top
+        R = row["reactions"]["bottom"]
+        assert R[0] == pytest.approx(-2.0e3 * 0.15 * row["factor"], rel=1e-6)
+        assert R[1] == pytest.approx(2.0e4 * 0.15, rel=1e-6)
+    last = wall.step_table()[-1]["counts"]
+    assert last["slip"] > 0 and last["open"] > 0 and last["stick"] > 0
+
+
+def test_wall_same_with_monolithic_and_the_sparse_pair_system(wall, monkeypatch):
+    ref = d.solve(d.load_scene(SCENES / "contact_masonry_wall.toml"), method="monolithic",
+                  check=False)
+    assert ref.pair_table()["state"] == wall.pair_table()["state"]
+    assert rel_max(ref.displacement, wall.displacement) < 1e-6
+    monkeypatch.setattr(contact, "DENSE_LIMIT", 0)  # the path of large interfaces
+    calls = []
+    factorize = contact.factorize
+    monkeypatch.setattr(contact, "factorize", lambda A: calls.append(A.shape) or factorize(A))
+    sparse = d.solve(d.load_scene(SCENES / "contact_masonry_wall.toml"), method="monolithic",
+                     check=False)
+    # one sparse factorization per tie pattern met, fewer than the iterations
+    assert 0 < len(calls) < sum(r["iterations"] for r in sparse.step_table())
+    assert sparse.pair_table()["state"] == ref.pair_table()["state"]
+    assert rel_max(sparse.displacement, ref.displacement) < 1e-9
+
+
 @pytest.mark.parametrize("method", ["monolithic", "decm-fast"])
 def test_bonded_scene_through_the_contact_path(method):
     # a cohesive interface that never breaks is bonded: it must give the merged answer
