@@ -141,6 +141,7 @@ class PairProblem:
         self.sparse = n > DENSE_LIMIT
         self.S = 0.5 * (S + S.T) if self.sparse else (0.5 * (S + S.T)).toarray()
         self._reduced_key = None
+        self.reduced_factorizations = 0
         self.r0_full = self._r0(model)
         self.r0_const = self._r0(model.at(0.0)) if model.constant is not None else \
             np.zeros(n)
@@ -225,6 +226,7 @@ class PairProblem:
         key = (T.tobytes(), known.tobytes())
         if key == self._reduced_key:
             return self._reduced_value
+        self.reduced_factorizations += 1
         n = len(T)
         G = sp.csr_matrix((np.ones(n), (T, np.arange(n))), shape=(m, n))
         free = np.flatnonzero(~known)

@@ -234,7 +234,9 @@ class Result:
             out["element_solves"] = self.history.element_solves
         if self.contact is not None:
             out["steps"] = self.step_table()
-            out["contact"] = self.contact_quality()
+            out["contact"] = {**self.contact_quality(),
+                              **{k: self.contact[k] for k in ("pair_dofs", "condensing_solves",
+                                                              "reduced_factorizations")}}
         if self.scene.mesh.dual == "voronoi":
             out["obtuse_triangles"] = gm.obtuse
         out["scene_definition"] = scene_to_dict(self.scene)

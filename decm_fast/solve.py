@@ -74,8 +74,11 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         u, info = solve_contact(model, pairs, opts.method, opts.tol, scene.inner_tol,
                                 opts.max_cycles, progress, comm)
         history = info["history"]
+        prob = info["problem"]
         contact = {"pairs": pairs, "steps": info["steps"], "fields": info["fields"],
-                   "records": info["pairs"]}
+                   "records": info["pairs"], "pair_dofs": len(prob.P),
+                   "condensing_solves": prob.condensing_solves,
+                   "reduced_factorizations": prob.reduced_factorizations}
         info["factorizations"] = getattr(info["solver"], "factorizations", None) or 1
         timings.update(info["timings"])
         if opts.check and opts.method != "monolithic":

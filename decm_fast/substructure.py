@@ -417,16 +417,25 @@ def _stiff_contact(model) -> np.ndarray:
     return out
 
 
+_POOL: ThreadPoolExecutor | None = None
+
+
 def _run(func, items):
-    """Run ``func`` over items on a thread pool (CHOLMOD and BLAS release the GIL)."""
+    """Run ``func`` over items on a thread pool (CHOLMOD and BLAS release the GIL).
+
+    The pool lives for the process: the contact condensation calls this twice per structural
+    solve, hundreds of times, and starting threads each time cost as much as the work. The
+    pieces are disjoint, so the result does not depend on which thread runs which."""
+    global _POOL
     workers = min(_cpu_count(), len(items))
     if workers <= 1:
         for it in items:
             func(it)
         return
-    with ThreadPoolExecutor(workers) as pool:
-        for _ in pool.map(func, items):
-            pass
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(_cpu_count(), thread_name_prefix="decm_fast")
+    for _ in _POOL.map(func, items):
+        pass
 
 
 def _flat(mats):
