@@ -365,8 +365,11 @@ def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol
                     "motion free)", history, "unrestrained")
             u, lam_n, lam_t, gap, slip_t = sol
             uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
-            fscale = max(float(np.abs(r0).max(initial=0.0)),
-                         float(np.abs(lam_n).max(initial=0.0)), 1e-300)
+            # forces are judged against the interface forces (the reactions with the pairs
+            # held, only while the interface carries nothing yet)
+            fscale = max(float(np.abs(lam_n).max(initial=0.0)),
+                         float(np.abs(lam_t).max(initial=0.0))) or \
+                max(float(np.abs(r0).max(initial=0.0)), 1e-300)
             ftol = tol * fscale
             # the balancing tangential forces of slipping pairs follow the reactions, by
             # bisection; a slip reversal is judged only once they balance, since a force left

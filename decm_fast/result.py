@@ -169,7 +169,10 @@ class Result:
         closed = np.array([not s.endswith("open") for s in t["state"]])
         contact = np.array([not s.startswith("bonded") for s in t["state"]])
         scale_u = max(self.umax, 1e-300)
-        scale_f = max(float(np.abs(N).max(initial=0.0)), 1e-300)
+        # the scales the contact iterations judge by: the largest displacement, the largest
+        # interface force
+        scale_f = max(float(np.abs(N).max(initial=0.0)), float(np.abs(T).max(initial=0.0)),
+                      1e-300)
         c = contact & closed
         return {
             "pairs": len(gap),
