@@ -54,7 +54,8 @@ BONDED, STICK, SLIP, OPEN = 0, 1, 2, 3
 STATE_NAMES = ("bonded", "stick", "slip", "open")
 CONDENSE_BLOCK = 256  # pair DOFs condensed per batch of structural solves
 DENSE_LIMIT = 1500  # pair DOFs above which the reduced pair system is sparse
-MAX_CHANGES = 12  # changes of one pair within one step before it counts as chattering
+MAX_CHANGES = 40  # changes of one pair within one step: beyond, it does not settle
+MAX_FLIPS = 3  # changes of one pair straight back to its previous state, nothing else moving
 
 
 @dataclass
@@ -354,7 +355,8 @@ def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol
         r0 = prob.r0(factor)
         held = prob.held_values(factor)
         tc = time.perf_counter()
-        it, changes = 0, np.zeros(n_p, dtype=np.int64)
+        it, changes, flips = 0, np.zeros(n_p, dtype=np.int64), np.zeros(n_p, dtype=np.int64)
+        last = (-1, -1, -1)  # the previous change: pair, from, to
         while True:
             it += 1
             sol = prob.solve(state, offset_t, friction_force, r0, held)
@@ -395,13 +397,17 @@ def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol
                     friction_force[p] = pairs.friction[p] * max(lam_n[p], 0.0) * np.sign(
                         lam_t[p])
                     slip_ref[p] = slip_t[p]
+                # a pair that undoes its own change while nothing else moved flips back and
+                # forth (chattering); one that keeps changing as its neighbours settle does not
+                flips[p] += last == (p, new, state[p])
+                last = (p, int(state[p]), new)
                 state[p] = new
                 changes[p] += 1
-                if changes[p] > MAX_CHANGES:
+                if changes[p] > MAX_CHANGES or flips[p] > MAX_FLIPS:
                     raise ConvergenceError(
                         f"step {k}: pair {p} at {pairs.points[p].round(6).tolist()} changed state "
-                        f"{changes[p]} times (chattering); its history is in .history",
-                        history, "chattering")
+                        f"{changes[p]} times, {flips[p]} of them straight back (chattering); its "
+                        "history is in .history", history, "chattering")
             if it >= max_cycles:
                 raise ConvergenceError(f"step {k}: the contact state did not settle in "
                                        f"{max_cycles} iterations", history, "max_cycles")

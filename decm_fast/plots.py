@@ -234,6 +234,7 @@ def load_displacement(result, path) -> None:
                     abs(v) for r in rows for vv in r["reactions"].values() for v in vv)):
                 ax.plot(x, y, "o-", ms=3, label=f"R{comp} on {edge}")
     ax.set_xlabel("imposed displacement (mm)" if driven else "load factor")
+    ax.set_xlim(left=0.0)  # the first step is at 1/count: the curve is not drawn from zero
     ax.set_ylabel("reaction resultant (N)")
     ax.set_title(f"load-displacement curve [{result.scene.name}]")
     ax.grid(True, alpha=0.3)
@@ -251,7 +252,7 @@ def contact_iterations(result, path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     axes[0].bar(steps, [r["iterations"] for r in rows], color="tab:blue")
     axes[0].set_xlabel("load step")
-    axes[0].set_ylabel("contact iterations (one pair change each)")
+    axes[0].set_ylabel("contact iterations (pair changes and friction balancing)")
     for name in rows[0]["counts"]:
         axes[1].plot(steps, [r["counts"][name] for r in rows], "o-", ms=3, label=name)
     axes[1].set_xlabel("load step")

@@ -198,6 +198,21 @@ def test_chattering_raises(monkeypatch):
     assert err.value.reason == "chattering" and "changed state" in str(err.value)
 
 
+def test_a_pair_flipping_back_and_forth_is_chattering(monkeypatch):
+    # a pair that opens and closes again and again, nothing else changing, is caught after
+    # MAX_FLIPS returns, long before MAX_CHANGES
+    def flip(state, *args, **kw):
+        return 3, contact.OPEN if state[3] != contact.OPEN else contact.STICK, 1.0
+
+    monkeypatch.setattr(contact, "_next_change", flip)
+    with pytest.raises(d.ConvergenceError) as err:
+        d.solve(friction_scene(method="monolithic"), check=False)
+    assert err.value.reason == "chattering"
+    history = err.value.history.pair_history(3)
+    assert len(history) == contact.MAX_FLIPS + 2 < contact.MAX_CHANGES
+    assert [c[4] for c in history[:2]] == [contact.OPEN, contact.STICK]
+
+
 def test_frictionless_sliding_block_is_unrestrained():
     sc = d.load_scene(SCENES / "contact_friction_blocks.toml")
     sc = d.Scene(**{**sc.__dict__, "interfaces": (
