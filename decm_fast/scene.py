@@ -949,13 +949,13 @@ def _check_interfaces(s: Scene, tol: float) -> None:
         key = f"interfaces[{i}]"
         if spec.sides is not None:
             for j, ((r1, c1), (r2, c2)) in enumerate(spec.sides):
-                pair = [[r1, c1], [r2, c2]]
+                pair, where = [[r1, c1], [r2, c2]], f"{key}.sides[{j}]"
                 for r, c in ((r1, c1), (r2, c2)):
                     if not (0 <= r < g.rows and 0 <= c < g.cols):
-                        raise SceneError(f"{key}.sides[{j}]", pair, f"element [{r}, {c}] is outside "
-                                         f"the {g.rows} x {g.cols} grid")
+                        raise SceneError(where, pair, f"element [{r}, {c}] is outside the "
+                                         f"{g.rows} x {g.cols} grid")
                 if abs(r1 - r2) + abs(c1 - c2) != 1:
-                    raise SceneError(f"{key}.sides[{j}]", pair, "these elements do not share a side")
+                    raise SceneError(where, pair, "these elements do not share a side")
         if spec.rows is not None:
             for r in spec.rows:
                 if not 0 <= r < g.rows - 1:
