@@ -435,6 +435,7 @@ def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol
                  ", ".join(f"{v} {n}" for n, v in counts.items() if v))
     info = {"steps": steps, "fields": fields, "pairs": pair_records, "history": history,
             "solver": prob.solver, "problem": prob,
+            "ranks": prob.solver.sub.comm.size if hasattr(prob.solver, "sub") else 1,
             "timings": {"factor": prob.timings["factor"], "condense": prob.timings["condense"],
                         "contact": t_contact, "solve": t_field, "setup": t1 - t0}}
     return fields[-1], info

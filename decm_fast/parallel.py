@@ -100,7 +100,51 @@ def world():
     except ImportError as err:
         raise RuntimeError("started by mpiexec with several ranks, but mpi4py is not "
                            "installed: pip install 'decm_fast[mpi]'") from err
-    return MPIComm(MPI.COMM_WORLD) if MPI.COMM_WORLD.Get_size() > 1 else SerialComm()
+    if MPI.COMM_WORLD.Get_size() <= 1:
+        return SerialComm()
+    share_cores(MPI.COMM_WORLD)
+    return MPIComm(MPI.COMM_WORLD)
+
+
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
+_threads: int | None = None  # threads per rank once shared, None: all the process may use
+_limits = None  # the BLAS limit, kept alive for the life of the process
+
+
+def threads() -> int | None:
+    """Threads this process should use, when ranks share the node's cores; else None."""
+    return _threads
+
+
+def share_cores(comm) -> None:
+    """Give each rank on a node its share of the cores, once per process.
+
+    Every rank would otherwise start as many BLAS, Numba and pool threads as the node has
+    cores, and the oversubscribed threads spin against each other: two ranks on two cores ran
+    a contact scene 40 times slower. A thread count the user set (OMP_NUM_THREADS,
+    OPENBLAS_NUM_THREADS or NUMBA_NUM_THREADS) is left alone."""
+    global _threads, _limits
+    if _threads is not None or any(k in os.environ for k in THREAD_VARIABLES):
+        return
+    from mpi4py import MPI
+
+    local = comm.Split_type(MPI.COMM_TYPE_SHARED)
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        cores = os.cpu_count() or 1
+    on_node = local.Get_size()
+    local.Free()
+    _threads = max(1, cores // on_node)
+    from threadpoolctl import threadpool_limits
+
+    _limits = threadpool_limits(limits=_threads)
+    import numba
+
+    numba.set_num_threads(min(_threads, numba.config.NUMBA_NUM_THREADS))
+    if comm.Get_rank() == 0:
+        log.info("%d ranks on this node share its %d cores: %d thread(s) each (set "
+                 "OMP_NUM_THREADS to choose)", on_node, cores, _threads)
 
 
 def block_partition(rows: int, cols: int, size: int) -> np.ndarray:

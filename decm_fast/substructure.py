@@ -449,6 +449,10 @@ def _flat(mats):
 def _cpu_count() -> int:
     import os
 
+    from .parallel import threads
+
+    if threads() is not None:  # MPI ranks sharing a node's cores
+        return threads()
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - not on Linux

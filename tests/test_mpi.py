@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import decm_fast as d
+from decm_fast import parallel
 from decm_fast.parallel import block_partition
 
 ROOT = Path(__file__).parent.parent
@@ -62,6 +63,33 @@ def test_library_on_two_ranks_non_periodic(tmp_path):
     import workloads
 
     ref = d.solve(workloads.random(5, seed=2), method="decm-fast", check=False)
+    u = np.load(tmp_path / "u.npy")
+    assert np.abs(u - ref.u).max() <= 1e-10 * np.abs(ref.u).max()
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not installed (extra [mpi])")
+def test_contact_on_two_ranks_sharing_the_cores(tmp_path):
+    # no thread variables set: the ranks split the cores between them themselves
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import numpy as np, decm_fast as d\n"
+        "from decm_fast import parallel\n"
+        "comm = parallel.world()\n"
+        f"r = d.solve(d.load_scene({str(ROOT / 'scenes' / 'contact_friction_blocks.toml')!r}),"
+        " method='decm-fast', check=False)\n"
+        "if comm.rank == 0:\n"
+        f"    np.save({str(tmp_path / 'u.npy')!r}, r.u)\n"
+        "    print('ranks', r.ranks, 'threads', parallel.threads())\n"
+        "    print('states', ' '.join(r.pair_table()['state']))\n")
+    env = {k: v for k, v in os.environ.items() if k not in parallel.THREAD_VARIABLES}
+    p = subprocess.run([MPIEXEC, "-n", "2", sys.executable, str(script)], capture_output=True,
+                       text=True, timeout=180, env=env, cwd=ROOT)
+    assert p.returncode == 0, p.stderr[-2000:]
+    cores = len(os.sched_getaffinity(0))
+    assert f"ranks 2 threads {max(1, cores // 2)}" in p.stdout
+    ref = d.solve(d.load_scene(ROOT / "scenes" / "contact_friction_blocks.toml"),
+                  method="decm-fast", check=False)
+    assert f"states {' '.join(ref.pair_table()['state'])}" in p.stdout
     u = np.load(tmp_path / "u.npy")
     assert np.abs(u - ref.u).max() <= 1e-10 * np.abs(ref.u).max()
 
