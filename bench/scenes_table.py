@@ -1,4 +1,4 @@
-"""Table of the shipped scenes: DOFs, cycles (with the paper's counts), error, timings.
+"""Table of the shipped linear scenes: DOFs, cycles (with the paper's counts), error, timings.
 
     .venv/bin/python bench/scenes_table.py > bench/results/scenes.md
 
@@ -31,6 +31,8 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|---|")
     for path in sorted(SCENES.glob("*.toml")):
         scene = d.load_scene(path)
+        if scene.interfaces:
+            continue  # contact scenes: bench/contact_table.py
         t0 = time.perf_counter()
         ref = d.solve(scene, method="monolithic")
         t_mono = time.perf_counter() - t0
