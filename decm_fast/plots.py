@@ -128,9 +128,7 @@ def stress_map(result, component: str, path, levels: int | None = None) -> None:
     cb.ax.set_yticklabels([f"{v:.3g}" for v in edges])
     cb.set_label(f"{label} (Pa)")
     _frame(ax, result, f"{label}  [{result.scene.name}, {result.method}]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path, 130)
 
 
 def deformed(result, path, k: float | None = None) -> float:
@@ -168,9 +166,7 @@ def deformed(result, path, k: float | None = None) -> float:
     pad = 0.04 * max(W, H)
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    _save(fig, path, 130)
     return k
 
 
@@ -188,9 +184,7 @@ def convergence(result, path) -> None:
         ax.set_title(f"{h.method} (BDDC), cond ~ {h.condition:.3g}  [{result.scene.name}]")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
-        fig.tight_layout()
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        _save(fig, path, 110)
         return
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     ax = axes[0]
@@ -215,8 +209,14 @@ def convergence(result, path) -> None:
     ax.set_title(f"{h.element_solves} element solves")
     ax.grid(True, alpha=0.3)
     fig.suptitle(f"stabilisation history [{result.scene.name}]")
+    _save(fig, path, 110)
+
+
+def _save(fig, path, dpi: int) -> None:
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
 
 
@@ -239,9 +239,7 @@ def load_displacement(result, path) -> None:
     ax.set_title(f"load-displacement curve [{result.scene.name}]")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, 110)
 
 
 def contact_iterations(result, path) -> None:
@@ -261,9 +259,7 @@ def contact_iterations(result, path) -> None:
     for ax in axes:
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"contact history [{result.scene.name}]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, 110)
 
 
 def write_figures(result, directory) -> list[Path]:
