@@ -207,7 +207,11 @@ class PairProblem:
             return None
         u = v[T] + off
         R = self.S @ u + r0 - F  # what the ties must supply
-        lam = _tie_forces(n, tie_i, tie_j, R)
+        # where a support or the displacement control holds both copies, it takes the force:
+        # the tie carries none, so such a pair never opens or slips
+        free_tie = ~(self.held[tie_i] & self.held[tie_j])
+        lam = np.zeros(len(tie_i))
+        lam[free_tie] = _tie_forces(n, tie_i[free_tie], tie_j[free_tie], R)
         # per pair, in (n, t): force on b, relative displacement of b from a
         n_closed = int(closed.sum())
         lam_n = np.zeros(len(state))

@@ -149,6 +149,11 @@ def test_wall_contact_laws_hold_at_every_step(wall):
         assert R[1] == pytest.approx(2.0e4 * 0.15, rel=1e-6)
     last = wall.step_table()[-1]["counts"]
     assert last["slip"] > 0 and last["open"] > 0 and last["stick"] > 0
+    # the pairs at the clamped base are held by the support: they carry nothing, never slip
+    t = wall.pair_table()
+    base = t["y"] == 0.0
+    assert base.sum() == 2 and all(s == "stick" for s in np.array(t["state"])[base])
+    assert not t["normal_force"][base].any() and not t["tangential_force"][base].any()
 
 
 def test_wall_same_with_monolithic_and_the_sparse_pair_system(wall, monkeypatch):

@@ -29,8 +29,8 @@ PINNED = {
 PINNED_CONTACT = {
     "contact_friction_blocks": (864, 11, {"slip": 6, "open": 5}, 1.5072068785599903e-03, 97),
     "contact_eccentric_block": (1254, 13, {"stick": 4, "open": 9}, 4.2567087825505566e-04, 13),
-    "contact_masonry_wall": (5580, 156, {"stick": 83, "slip": 69, "open": 4},
-                             2.0687649182506843e-04, 344),
+    "contact_masonry_wall": (5580, 156, {"stick": 85, "slip": 67, "open": 4},
+                             2.06876493276124e-04, 340),
     "cohesive_tiles_thermal": (10370, 129, {"bonded": 71, "open": 58, "debonded": 58},
                                1.2319417292958528e-05, 336),
 }
