@@ -41,12 +41,14 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
+from threadpoolctl import threadpool_limits
 
 from .assembly import Model, _dofs
 from .errors import ConvergenceError
 from .factor import SingularMatrixError, factorize
 from .interfaces import Pairs
 from .linear import linear_solver, reactions
+from .pair_system import BorderedPairSystem
 
 log = logging.getLogger(__name__)
 
@@ -54,6 +56,7 @@ BONDED, STICK, SLIP, OPEN = 0, 1, 2, 3
 STATE_NAMES = ("bonded", "stick", "slip", "open")
 CONDENSE_BLOCK = 256  # pair DOFs condensed per batch of structural solves
 DENSE_LIMIT = 1500  # pair DOFs above which the reduced pair system is sparse
+BORDER_MAX = 800  # released tie components handled against the all-tied factorization
 MAX_CHANGES = 40  # changes of one pair within one step: beyond, it does not settle
 MAX_FLIPS = 3  # changes of one pair straight back to its previous state, nothing else moving
 
@@ -143,6 +146,16 @@ class PairProblem:
         self.S = 0.5 * (S + S.T) if self.sparse else (0.5 * (S + S.T)).toarray()
         self._reduced_key = None
         self.reduced_factorizations = 0
+        # a large interface: one factorization of the all-tied system, states as released ties
+        self.border = None
+        self.bordered_iterations = 0
+        if BORDER_MAX > 0:
+            all_tied, _ = _tie_groups(n, np.concatenate([self.an, self.at]),
+                                      np.concatenate([self.bn, self.bt]), np.zeros(2 * len(pairs)))
+            self.border = BorderedPairSystem(self.S, self.held,
+                                             np.unique(all_tied, return_inverse=True)[1].ravel(),
+                                             BORDER_MAX)
+            self.reduced_factorizations += self.border.factorizations
         self.r0_full = self._r0(model)
         self.r0_const = self._r0(model.at(0.0)) if model.constant is not None else \
             np.zeros(n)
@@ -189,23 +202,13 @@ class PairProblem:
         np.add.at(F, self.bt[slip], friction_force[slip])
         np.add.at(F, self.at[slip], -friction_force[slip])
         root, off = _tie_groups(n, tie_i, tie_j, tie_o)
-        # the reduced matrix G S G^T, G summing the positions of each tie group
-        _, T = np.unique(root, return_inverse=True)
-        m = int(T.max()) + 1 if n else 0
-        # a group holding a supported or driven DOF has its value
-        known = np.zeros(m, dtype=bool)
-        value = np.zeros(m)
-        known[T[self.held]] = True
-        value[T[self.held]] = held[self.held] - off[self.held]
-        So = self.S @ off
-        solve_free, A_fk = self._reduced(T, m, known)
-        rhs = np.bincount(T, weights=F - r0 - So, minlength=m)[~known] - A_fk @ value[known]
-        v = value.copy()
-        try:
-            v[~known] = solve_free(rhs)
-        except (np.linalg.LinAlgError, SingularMatrixError):
-            return None
-        u = v[T] + off
+        u = None if self.border is None else self.border.solve(root, off, F, r0, held)
+        if u is not None:
+            self.bordered_iterations += 1
+        else:
+            u = self._grouped_solve(root, off, F, r0, held)
+            if u is None:
+                return None
         R = self.S @ u + r0 - F  # what the ties must supply
         # where a support or the displacement control holds both copies, it takes the force:
         # the tie carries none, so such a pair never opens or slips
@@ -222,6 +225,25 @@ class PairProblem:
         slip_t = u[self.bt] - u[self.at]
         return u, lam_n, lam_t, gap, slip_t
 
+    def _grouped_solve(self, root, off, F, r0, held):
+        """Assemble and factorize (once per tie pattern) the system in the tie groups."""
+        n = len(self.P)
+        _, T = np.unique(root, return_inverse=True)
+        m = int(T.max()) + 1 if n else 0
+        # a group holding a supported or driven DOF has its value
+        known = np.zeros(m, dtype=bool)
+        value = np.zeros(m)
+        known[T[self.held]] = True
+        value[T[self.held]] = held[self.held] - off[self.held]
+        So = self.S @ off
+        solve_free, A_fk = self._reduced(T, m, known)
+        rhs = np.bincount(T, weights=F - r0 - So, minlength=m)[~known] - A_fk @ value[known]
+        v = value.copy()
+        try:
+            v[~known] = solve_free(rhs)
+        except (np.linalg.LinAlgError, SingularMatrixError):
+            return None
+        return v[T] + off
 
     def _reduced(self, T, m, known):
         """Factorized G S G^T on the free tie groups, G summing the positions of each group.
@@ -285,20 +307,56 @@ def _tie_forces(n, ii, jj, R):
     lam[alone_a] = -R[ii[alone_a]]
     rest = np.flatnonzero(~(alone_a | alone_b))
     if len(rest):
-        pos = np.unique(np.concatenate([ii[rest], jj[rest]]))
-        rank = np.full(n, -1, dtype=np.int64)
-        rank[pos] = np.arange(len(pos))
-        cols = np.arange(len(rest))
-        B = np.zeros((len(pos), len(rest)))
-        np.add.at(B, (rank[jj[rest]], cols), 1.0)
-        np.add.at(B, (rank[ii[rest]], cols), -1.0)
         # the shared positions also carry the forces already fixed by the other ties
         done = np.flatnonzero(alone_a | alone_b)
         known = np.zeros(n)
         np.add.at(known, jj[done], lam[done])
         np.add.at(known, ii[done], -lam[done])
-        lam[rest] = np.linalg.lstsq(B, R[pos] - known[pos], rcond=None)[0]
+        lam[rest] = _shared_tie_forces(n, ii[rest], jj[rest], R - known)
     return lam
+
+
+def _shared_tie_forces(n, ii, jj, R):
+    """Least-squares forces of ties that share positions, ``B lam = R`` with B the signed
+    incidence of ties on positions. The ties fall apart into small clusters (the copies of
+    one cross point), solved as stacks of equal-shaped pseudo-inverses."""
+    graph = sp.coo_matrix((np.ones(len(ii)), (ii, jj)), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    pos = np.unique(np.concatenate([ii, jj]))
+    # clusters numbered 0.., positions and ties ranked within their cluster
+    cl_of_pos = np.unique(label[pos], return_inverse=True)[1].ravel()
+    n_cl = int(cl_of_pos.max()) + 1
+    local = np.full(n, -1, dtype=np.int64)
+    local[pos] = _rank_within(cl_of_pos)
+    cl_of_tie = cl_of_pos[np.searchsorted(pos, ii)]
+    tie_local = _rank_within(cl_of_tie)
+    n_pos = np.bincount(cl_of_pos, minlength=n_cl)
+    n_tie = np.bincount(cl_of_tie, minlength=n_cl)
+    lam = np.zeros(len(ii))
+    shapes = np.unique(np.column_stack([n_pos, n_tie]), axis=0)
+    for np_, nt in shapes:
+        members = np.flatnonzero((n_pos == np_) & (n_tie == nt))
+        index = np.full(n_cl, -1, dtype=np.int64)
+        index[members] = np.arange(len(members))
+        t = np.flatnonzero(index[cl_of_tie] >= 0)
+        B = np.zeros((len(members), np_, nt))
+        np.add.at(B, (index[cl_of_tie[t]], local[jj[t]], tie_local[t]), 1.0)
+        np.add.at(B, (index[cl_of_tie[t]], local[ii[t]], tie_local[t]), -1.0)
+        p = pos[index[cl_of_pos] >= 0]
+        rhs = np.zeros((len(members), np_))
+        rhs[index[cl_of_pos[np.searchsorted(pos, p)]], local[p]] = R[p]
+        x = np.linalg.pinv(B) @ rhs[:, :, None]
+        lam[t] = x[index[cl_of_tie[t]], tie_local[t], 0]
+    return lam
+
+
+def _rank_within(group):
+    """Position of each entry within its group, in the order of the entries."""
+    order = np.argsort(group, kind="stable")
+    start = np.concatenate([[0], np.cumsum(np.bincount(group))])
+    rank = np.empty(len(group), dtype=np.int64)
+    rank[order] = np.arange(len(group)) - start[group[order]]
+    return rank
 
 
 def _tie_groups(n, ii, jj, oo):
@@ -361,60 +419,63 @@ def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol
         tc = time.perf_counter()
         it, changes, flips = 0, np.zeros(n_p, dtype=np.int64), np.zeros(n_p, dtype=np.int64)
         last = (-1, -1, -1)  # the previous change: pair, from, to
-        while True:
-            it += 1
-            sol = prob.solve(state, offset_t, friction_force, r0, held)
-            if sol is None:
-                raise ConvergenceError(
-                    f"step {k}: with {int((state == OPEN).sum())} of {n_p} pairs open, part of "
-                    "the structure is no longer held (the contact constraints left a rigid-body "
-                    "motion free)", history, "unrestrained")
-            u, lam_n, lam_t, gap, slip_t = sol
-            uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
-            # forces are judged against the interface forces (the reactions with the pairs
-            # held, only while the interface carries nothing yet)
-            fscale = max(float(np.abs(lam_n).max(initial=0.0)),
-                         float(np.abs(lam_t).max(initial=0.0))) or \
-                max(float(np.abs(r0).max(initial=0.0)), 1e-300)
-            ftol = tol * fscale
-            # the balancing tangential forces of slipping pairs follow the reactions, by
-            # bisection; a slip reversal is judged only once they balance, since a force left
-            # over from an earlier normal force can push a pair at the friction limit backwards
-            target = pairs.friction * np.maximum(lam_n, 0.0) * np.sign(friction_force)
-            slip = state == SLIP
-            miss = np.abs(friction_force - target) * slip
-            balanced = miss.max(initial=0.0) <= ftol
-            change = _next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref,
-                                  pairs, thickness, uscale, fscale, tol, reversals=balanced)
-            if change is None:
-                if balanced:
-                    break
-                friction_force[slip] = 0.5 * (friction_force[slip] + target[slip])
-            else:
-                p, new, measure = change
-                history.changes.append((k, it, int(p), int(state[p]), new, float(measure)))
-                if state[p] == BONDED:
-                    debonded[p] = True
-                if new == STICK:
-                    offset_t[p] = slip_t[p]
-                elif new == SLIP:
-                    friction_force[p] = pairs.friction[p] * max(lam_n[p], 0.0) * np.sign(
-                        lam_t[p])
-                    slip_ref[p] = slip_t[p]
-                # a pair that undoes its own change while nothing else moved flips back and
-                # forth (chattering); one that keeps changing as its neighbours settle does not
-                flips[p] += last == (p, new, state[p])
-                last = (p, int(state[p]), new)
-                state[p] = new
-                changes[p] += 1
-                if changes[p] > MAX_CHANGES or flips[p] > MAX_FLIPS:
+        # the iterations work on small dense and sparse systems, where BLAS threads cost
+        # more in waking up than they save (a 6 x 6 wall: 23.6 s with two, 9.0 s with one)
+        with threadpool_limits(limits=1, user_api="blas"):
+            while True:
+                it += 1
+                sol = prob.solve(state, offset_t, friction_force, r0, held)
+                if sol is None:
                     raise ConvergenceError(
-                        f"step {k}: pair {p} at {pairs.points[p].round(6).tolist()} changed state "
-                        f"{changes[p]} times, {flips[p]} of them straight back (chattering); its "
-                        "history is in .history", history, "chattering")
-            if it >= max_cycles:
-                raise ConvergenceError(f"step {k}: the contact state did not settle in "
-                                       f"{max_cycles} iterations", history, "max_cycles")
+                        f"step {k}: with {int((state == OPEN).sum())} of {n_p} pairs open, part "
+                        "of the structure is no longer held (the contact constraints left a "
+                        "rigid-body motion free)", history, "unrestrained")
+                u, lam_n, lam_t, gap, slip_t = sol
+                uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
+                # forces are judged against the interface forces (the reactions with the pairs
+                # held, only while the interface carries nothing yet)
+                fscale = max(float(np.abs(lam_n).max(initial=0.0)),
+                             float(np.abs(lam_t).max(initial=0.0))) or \
+                    max(float(np.abs(r0).max(initial=0.0)), 1e-300)
+                ftol = tol * fscale
+                # the balancing tangential forces of slipping pairs follow the reactions, by
+                # bisection; a slip reversal is judged only once they balance, since a force left
+                # over from an earlier normal force can push a pair at the friction limit backwards
+                target = pairs.friction * np.maximum(lam_n, 0.0) * np.sign(friction_force)
+                slip = state == SLIP
+                miss = np.abs(friction_force - target) * slip
+                balanced = miss.max(initial=0.0) <= ftol
+                change = _next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref,
+                                      pairs, thickness, uscale, fscale, tol, reversals=balanced)
+                if change is None:
+                    if balanced:
+                        break
+                    friction_force[slip] = 0.5 * (friction_force[slip] + target[slip])
+                else:
+                    p, new, measure = change
+                    history.changes.append((k, it, int(p), int(state[p]), new, float(measure)))
+                    if state[p] == BONDED:
+                        debonded[p] = True
+                    if new == STICK:
+                        offset_t[p] = slip_t[p]
+                    elif new == SLIP:
+                        friction_force[p] = pairs.friction[p] * max(lam_n[p], 0.0) * np.sign(
+                            lam_t[p])
+                        slip_ref[p] = slip_t[p]
+                    # a pair that undoes its own change while nothing else moved flips back and
+                    # forth (chattering); one that keeps changing as its neighbours settle does not
+                    flips[p] += last == (p, new, state[p])
+                    last = (p, int(state[p]), new)
+                    state[p] = new
+                    changes[p] += 1
+                    if changes[p] > MAX_CHANGES or flips[p] > MAX_FLIPS:
+                        raise ConvergenceError(
+                            f"step {k}: pair {p} at {pairs.points[p].round(6).tolist()} changed "
+                            f"state {changes[p]} times, {flips[p]} of them straight back "
+                            "(chattering); its history is in .history", history, "chattering")
+                if it >= max_cycles:
+                    raise ConvergenceError(f"step {k}: the contact state did not settle in "
+                                           f"{max_cycles} iterations", history, "max_cycles")
         history.iterations.append(it)
         t_contact += time.perf_counter() - tc
         slip_ref = np.where(state == SLIP, slip_t, slip_ref)

@@ -238,8 +238,9 @@ class Result:
         if self.contact is not None:
             out["steps"] = self.step_table()
             out["contact"] = {**self.contact_quality(),
-                              **{k: self.contact[k] for k in ("pair_dofs", "condensing_solves",
-                                                              "reduced_factorizations")}}
+                              **{k: self.contact[k] for k in (
+                                  "pair_dofs", "condensing_solves", "reduced_factorizations",
+                                  "bordered_iterations")}}
         if self.scene.mesh.dual == "voronoi":
             out["obtuse_triangles"] = gm.obtuse
         out["scene_definition"] = scene_to_dict(self.scene)

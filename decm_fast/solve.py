@@ -78,7 +78,8 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         contact = {"pairs": pairs, "steps": info["steps"], "fields": info["fields"],
                    "records": info["pairs"], "pair_dofs": len(prob.P),
                    "condensing_solves": prob.condensing_solves,
-                   "reduced_factorizations": prob.reduced_factorizations}
+                   "reduced_factorizations": prob.reduced_factorizations,
+                   "bordered_iterations": prob.bordered_iterations}
         info["factorizations"] = getattr(info["solver"], "factorizations", None) or 1
         timings.update(info["timings"])
         if opts.check and opts.method != "monolithic":

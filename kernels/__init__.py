@@ -16,6 +16,7 @@ from .cell_method import (
     triangle_stresses,
     tributary_weights,
 )
+from .contact import cholesky_delete
 from .sparse import distance_to_segments, split_blocks
 from .stabilisation import row_cycle, solve_condensed
 from .substructure import bddc_finish, bddc_local, element_operators, schur_apply
@@ -25,6 +26,7 @@ __all__ = [
     "assemble_csr_serial",
     "bddc_finish",
     "bddc_local",
+    "cholesky_delete",
     "row_cycle",
     "schur_apply",
     "solve_condensed",

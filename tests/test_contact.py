@@ -156,21 +156,52 @@ def test_wall_contact_laws_hold_at_every_step(wall):
     assert not t["normal_force"][base].any() and not t["tangential_force"][base].any()
 
 
-def test_wall_same_with_monolithic_and_the_sparse_pair_system(wall, monkeypatch):
+def test_wall_same_with_monolithic(wall):
     ref = d.solve(d.load_scene(SCENES / "contact_masonry_wall.toml"), method="monolithic",
                   check=False)
     assert ref.pair_table()["state"] == wall.pair_table()["state"]
     assert rel_max(ref.displacement, wall.displacement) < 1e-6
-    monkeypatch.setattr(contact, "DENSE_LIMIT", 0)  # the path of large interfaces
+
+
+@pytest.mark.parametrize("path", ["dense", "sparse"])
+def test_wall_same_through_the_refactorized_pair_system(wall, monkeypatch, path):
+    # by default released ties are solved against one all-tied factorization; here the
+    # reduced system is assembled and factorized anew for each tie pattern instead, dense or
+    # sparse (as when a state releases more than BORDER_MAX components)
+    assert wall.contact["reduced_factorizations"] == 1
+    assert wall.contact["bordered_iterations"] == sum(r["iterations"]
+                                                      for r in wall.step_table())
+    monkeypatch.setattr(contact, "BORDER_MAX", 0)
+    if path == "sparse":
+        monkeypatch.setattr(contact, "DENSE_LIMIT", 0)
     calls = []
     factorize = contact.factorize
     monkeypatch.setattr(contact, "factorize", lambda A: calls.append(A.shape) or factorize(A))
-    sparse = d.solve(d.load_scene(SCENES / "contact_masonry_wall.toml"), method="monolithic",
-                     check=False)
-    # one sparse factorization per tie pattern met, fewer than the iterations
-    assert 0 < len(calls) < sum(r["iterations"] for r in sparse.step_table())
-    assert sparse.pair_table()["state"] == ref.pair_table()["state"]
-    assert rel_max(sparse.displacement, ref.displacement) < 1e-9
+    res = d.solve(d.load_scene(SCENES / "contact_masonry_wall.toml"), check=False)
+    iterations = sum(r["iterations"] for r in res.step_table())
+    assert res.contact["bordered_iterations"] == 0
+    # one factorization per tie pattern met, fewer than the iterations
+    assert 1 < res.contact["reduced_factorizations"] < iterations
+    assert (len(calls) == res.contact["reduced_factorizations"]) == (path == "sparse")
+    assert res.pair_table()["state"] == wall.pair_table()["state"]
+    assert rel_max(res.displacement, wall.displacement) < 1e-9
+
+
+def test_cholesky_delete_matches_a_fresh_factorization():
+    from decm_fast.kernels import cholesky_delete
+
+    rng = np.random.default_rng(3)
+    for k in (1, 2, 7, 40):
+        A = rng.standard_normal((k, k))
+        W = A @ A.T + k * np.eye(k)
+        for j in range(k):
+            L = np.zeros((48, 48))
+            L[:k, :k] = np.linalg.cholesky(W)
+            cholesky_delete(L, k, j)
+            keep = np.delete(np.arange(k), j)
+            ref = np.linalg.cholesky(W[np.ix_(keep, keep)])
+            assert np.abs(L[:k - 1, :k - 1] - ref).max(initial=0.0) < 1e-12 * k
+            assert not L[k - 1:].any() and not L[:, k - 1:].any()
 
 
 @pytest.mark.parametrize("method", ["monolithic", "decm-fast"])

@@ -1,0 +1,197 @@
+"""The reduced pair system of a large interface, factorized once for the whole run.
+
+The contact iterations change one pair at a time, and each change changes which pair DOFs are
+tied together. Refactorizing the reduced system at every change costs one sparse factorization
+per iteration (30 ms at 2,920 pair DOFs). Here the system is factorized once with every pair
+tied: that is the bonded structure, always restrained. Each state is then that system with
+some ties released.
+
+A released tie splits a group of tied DOFs into components. Every component but the one
+holding the group's first DOF gets one more unknown ``w``, its shift. In the group unknowns
+``v`` and the shifts ``w`` the energy gives
+
+    [A0   B] [v]   [b_v]          A0 = G0 S G0^T,  B = G0 S Z,  D = Z^T S Z,
+    [B^T  D] [w] = [b_w],
+
+where ``G0`` sums the DOFs of each all-tied group and ``Z`` is the indicator of each
+split-off component. Eliminating ``v`` with the one factorization of A0 leaves the small
+dense system ``W w = b_w - B^T A0^-1 b_v``, with ``W = D - B^T A0^-1 B``.
+
+A component's column of ``A0^-1 B`` is computed once, when the component appears. The
+Cholesky factor of W grows by one row when a component appears (one triangular solve) and
+loses one when it goes (a rank-one update). So a change costs one solve with A0 and
+O(components^2), not a sparse factorization.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from .factor import SingularMatrixError, factorize
+from .kernels import cholesky_delete
+
+SINGULAR = 1e-12  # a new pivot of W below this fraction of its diagonal: W is singular
+
+
+class BorderedPairSystem:
+    """Solves ``S u = F - r0`` under ties, against one factorization of the all-tied system.
+
+    ``solve`` returns None where it does not apply: a group partly held, more released
+    components than ``max_components``, or a singular W (the state may leave a rigid-body
+    motion free). The caller then assembles and factorizes the reduced system of that
+    state, which also decides whether it is singular."""
+
+    def __init__(self, S, held, group_of, max_components: int):
+        n = S.shape[0]
+        self.S, self.n, self.held, self.max_components = S, n, held, max_components
+        m = int(group_of.max()) + 1 if n else 0
+        held_group = np.zeros(m, dtype=bool)
+        held_group[group_of[held]] = True
+        # a group is held throughout (copies of a supported or driven node) or free
+        self.ok = bool((held == held_group[group_of]).all())
+        free_group = np.flatnonzero(~held_group)
+        row = np.full(m, -1, dtype=np.int64)
+        row[free_group] = np.arange(len(free_group))
+        free = np.flatnonzero(~held)
+        self.G = sp.csr_matrix((np.ones(len(free)), (row[group_of[free]], free)),
+                               shape=(len(free_group), n))
+        first = np.full(m, n, dtype=np.int64)
+        np.minimum.at(first, group_of, np.arange(n))
+        self.group_first = first[group_of]  # per DOF: the first DOF of its all-tied group
+        # keys of components: (first DOF, size, sum of squared DOFs) identify a subset of a
+        # group of at most four copies; packed into one integer while that fits
+        self._span = 4 * n * n + 1
+        self.ok &= (5 * n + 5) * self._span < 2 ** 62
+        self._solve0 = None
+        if self.ok:
+            A0 = self.G @ S @ self.G.T
+            try:
+                if sp.issparse(A0):
+                    self._solve0 = factorize(sp.csc_matrix(A0))
+                else:
+                    c = sla.cho_factor(np.asarray(A0))
+                    self._solve0 = lambda b: sla.cho_solve(c, b)
+            except (SingularMatrixError, np.linalg.LinAlgError):
+                self.ok = False
+        self.factorizations = 1
+        self._reset(64)
+
+    def _reset(self, cap):
+        """Forget every released component."""
+        self.cap = cap
+        self._SZ = np.zeros((self.n, cap))  # per storage slot: S z
+        self._Y = np.zeros((self.G.shape[0], cap))  # per storage slot: A0^-1 G0 S z
+        self._key = np.full(cap, -1, dtype=np.int64)  # per storage slot; -1: free
+        self._L = np.zeros((cap, cap))  # Cholesky factor of W, in factor order
+        self._order = np.zeros(cap, dtype=np.int64)  # factor position -> storage slot
+        self.k = 0
+
+    def _grow(self):
+        cap = 2 * self.cap
+        SZ, Y, key, L, order = self._SZ, self._Y, self._key, self._L, self._order
+        self._reset(cap)
+        k = self.k = int((key >= 0).sum())
+        self._SZ[:, :SZ.shape[1]], self._Y[:, :Y.shape[1]] = SZ, Y
+        self._key[:len(key)] = key
+        self._L[:L.shape[0], :L.shape[1]] = L
+        self._order[:len(order)] = order
+        self.k = k
+
+    def _drop(self, pos):
+        """Remove the component at factor position ``pos``."""
+        slot = self._order[pos]
+        cholesky_delete(self._L, self.k, pos)
+        self._order[pos:self.k - 1] = self._order[pos + 1:self.k].copy()
+        self.k -= 1
+        self._key[slot] = -1
+        self._SZ[:, slot] = 0.0
+        self._Y[:, slot] = 0.0
+
+    def _append(self, members, key, comp_sums_of):
+        """Add a released component; False when W turns singular."""
+        if self.k == self.cap or (self._key >= 0).all():
+            self._grow()
+        slot = int(np.flatnonzero(self._key < 0)[0])
+        sz = np.asarray(self.S[members].sum(axis=0)).ravel()  # S is symmetric: rows slice fast
+        y = self._solve0(self.G @ sz)
+        gy = self.G.T @ y
+        k = self.k
+        # W[j, new] = z_j^T S z_new - (S z_j)^T G0^T A0^-1 G0 S z_new for the factor's j
+        live = self._order[:k]
+        col = comp_sums_of(sz)[live] - (self._SZ.T @ gy)[live]
+        diag = sz[members].sum() - sz @ gy
+        lrow = sla.solve_triangular(self._L[:k, :k], col, lower=True, check_finite=False) \
+            if k else np.zeros(0)
+        pivot = diag - lrow @ lrow
+        if not pivot > SINGULAR * abs(diag):
+            return False
+        self._L[k, :k] = lrow
+        self._L[k, k] = np.sqrt(pivot)
+        self._order[k] = slot
+        self._key[slot] = key
+        self._SZ[:, slot] = sz
+        self._Y[:, slot] = y
+        self.k += 1
+        return True
+
+    def solve(self, root, off, F, r0, held_values):
+        """Pair displacements for the ties summarised by ``root`` and ``off`` (each DOF's
+        tie component and its offset from the component's first DOF), or None."""
+        if not self.ok:
+            return None
+        # the components split off their all-tied group: those without the group's first DOF
+        released = ~self.held & (root != root[self.group_first])
+        comp_root = root[released]
+        order = np.argsort(comp_root, kind="stable")
+        dofs = np.flatnonzero(released)[order]
+        n_dofs = len(dofs)
+        starts = np.flatnonzero(np.diff(comp_root[order], prepend=-1)) if n_dofs else \
+            np.zeros(0, dtype=np.int64)
+        if len(starts) > self.max_components:
+            return None
+        sizes = np.diff(np.append(starts, n_dofs))
+        keys = ((dofs[starts] * 5 + sizes) * self._span
+                + np.add.reduceat(dofs * dofs, starts)) if n_dofs else starts
+
+        def comp_sums_of(x):  # per storage slot: the sum of x over the slot's component
+            out = np.zeros(self.cap)
+            if n_dofs:
+                stored = slot_of >= 0
+                out[slot_of[stored]] = np.add.reduceat(x[dofs], starts)[stored]
+            return out
+
+        # which stored components are still released; forget the others
+        stored = np.flatnonzero(self._key >= 0)
+        by_key = stored[np.argsort(self._key[stored])]
+        at = np.searchsorted(self._key[by_key], keys)
+        hit = (at < len(by_key)) & (self._key[by_key[np.minimum(at, len(by_key) - 1)]] == keys) \
+            if len(by_key) else np.zeros(len(keys), dtype=bool)
+        slot_of = np.full(len(keys), -1, dtype=np.int64)
+        slot_of[hit] = by_key[at[hit]]
+        current = np.zeros(self.cap, dtype=bool)
+        current[slot_of[hit]] = True
+        for pos in np.flatnonzero(~current[self._order[:self.k]])[::-1]:
+            self._drop(int(pos))
+        for c in np.flatnonzero(~hit):
+            members = dofs[starts[c]:starts[c] + sizes[c]]
+            if not self._append(members, keys[c], comp_sums_of):
+                self._reset(self.cap)
+                return None
+            slot_of[c] = self._order[self.k - 1]
+        cvec = np.where(self.held, held_values, off)
+        rhs = F - r0 - self.S @ cvec
+        x0 = self._solve0(self.G @ rhs)
+        w_slot = np.zeros(self.cap)
+        if self.k:
+            b = comp_sums_of(rhs) - self._SZ.T @ (self.G.T @ x0)
+            live = self._order[:self.k]
+            Lk = self._L[:self.k, :self.k]
+            y = sla.solve_triangular(Lk, b[live], lower=True, check_finite=False)
+            w_slot[live] = sla.solve_triangular(Lk, y, lower=True, trans="T",
+                                                check_finite=False)
+        u = cvec + self.G.T @ (x0 - self._Y @ w_slot)
+        if n_dofs:
+            u[dofs] += np.repeat(w_slot[slot_of], sizes)
+        return u
