@@ -57,6 +57,7 @@ STATE_NAMES = ("bonded", "stick", "slip", "open")
 CONDENSE_BLOCK = 256  # pair DOFs condensed per batch of structural solves
 DENSE_LIMIT = 1500  # pair DOFs above which the reduced pair system is sparse
 BORDER_MAX = 800  # released tie components handled against the all-tied factorization
+BORDER_MIN = 200  # pair DOFs below which refactorizing the small dense system is cheaper
 MAX_CHANGES = 40  # changes of one pair within one step: beyond, it does not settle
 MAX_FLIPS = 3  # changes of one pair straight back to its previous state, nothing else moving
 
@@ -149,7 +150,7 @@ class PairProblem:
         # a large interface: one factorization of the all-tied system, states as released ties
         self.border = None
         self.bordered_iterations = 0
-        if BORDER_MAX > 0:
+        if BORDER_MAX > 0 and n >= BORDER_MIN:
             all_tied, _ = _tie_groups(n, np.concatenate([self.an, self.at]),
                                       np.concatenate([self.bn, self.bt]), np.zeros(2 * len(pairs)))
             self.border = BorderedPairSystem(self.S, self.held,
