@@ -227,7 +227,8 @@ class PairProblem:
         return u, lam_n, lam_t, gap, slip_t
 
     def _grouped_solve(self, root, off, F, r0, held):
-        """Assemble and factorize (once per tie pattern) the system in the tie groups."""
+        """Assemble and factorize (again whenever the tie pattern changes) the system in the tie
+        groups."""
         n = len(self.P)
         _, T = np.unique(root, return_inverse=True)
         m = int(T.max()) + 1 if n else 0
