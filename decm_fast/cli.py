@@ -156,9 +156,9 @@ def main(argv=None) -> int:
         h = getattr(e, "history", None)
         if h is not None and getattr(h, "changes", None):
             print("  last pair changes: " + "; ".join(
-                f"step {c[0]} pair {c[2]} {c[3]}->{c[4]}" for c in h.changes[-6:]),
-                file=sys.stderr)
-        elif h is not None and h.gaps:
+                f"step {c['step']} pair {c['pair']} {c['from']}->{c['to']}"
+                for c in h.as_dict()["changes"][-6:]), file=sys.stderr)
+        elif h is not None and getattr(h, "gaps", None):
             print("  outer gaps: " + ", ".join(f"{g:.2e}" for g in h.gaps[-8:]), file=sys.stderr)
         if h is not None and getattr(h, "rows", None):
             print("  last row stabilisation gaps: "

@@ -38,14 +38,13 @@ import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from threadpoolctl import threadpool_limits
 
 from .assembly import Model, _dofs
 from .errors import ConvergenceError
-from .factor import SingularMatrixError, factorize
+from .factor import SingularMatrixError, factorize_any
 from .interfaces import Pairs
 from .linear import linear_solver, reactions
 from .pair_system import BorderedPairSystem
@@ -69,10 +68,6 @@ class ContactHistory:
     tol: float
     changes: list = field(default_factory=list)  # (step, iteration, pair, from, to, measure)
     iterations: list = field(default_factory=list)  # per step
-
-    @property
-    def gaps(self) -> list:  # the generic "one number per iteration" view
-        return self.iterations
 
     @property
     def final_gap(self) -> float:
@@ -116,13 +111,9 @@ class PairProblem:
         # pair DOF of every group at once, so the solves number the most pair DOFs of a group,
         # not all of them. Blocks of columns keep memory at n_dofs x CONDENSE_BLOCK.
         group = _bonded_groups(model.mesh)[self.P // 2]
-        order = np.lexsort((np.arange(n), group))
         count = np.bincount(group)
-        start = np.concatenate([[0], np.cumsum(count)])
-        rank = np.empty(n, dtype=np.int64)
-        rank[order] = np.arange(n) - start[group[order]]
         column = np.full((len(count), int(count.max(initial=0))), -1, dtype=np.int64)
-        column[group, rank] = np.arange(n)  # column[g, k]: the k-th pair DOF of group g
+        column[group, _rank_within(group)] = np.arange(n)  # column[g, k]: the k-th pair DOF of group g
         zero_f = [np.zeros_like(f) for f in model.element_f]
         rows = np.arange(n)
         self.condensing_solves = column.shape[1]
@@ -262,20 +253,13 @@ class PairProblem:
         if self.sparse:
             A = (G @ self.S @ G.T).tocsr()
             A_ff, A_fk = A[free][:, free], A[free][:, np.flatnonzero(known)]
-            try:
-                f = factorize(A_ff)
-            except SingularMatrixError:
-                f = _raise_singular
         else:
             A = np.asarray((G @ (G @ self.S).T).T)
             A_ff, A_fk = A[np.ix_(free, free)], A[np.ix_(free, known)]
-            try:
-                c = sla.cho_factor(A_ff)
-
-                def f(b):
-                    return sla.cho_solve(c, b)
-            except np.linalg.LinAlgError:
-                f = _raise_singular
+        try:
+            f = factorize_any(A_ff)
+        except SingularMatrixError:
+            f = _raise_singular
         self._reduced_key, self._reduced_value = key, (f, A_fk)
         return f, A_fk
 
@@ -383,17 +367,6 @@ def _tie_groups(n, ii, jj, oo):
         known[ii[bwd]] = True
         if not (fwd.any() or bwd.any()):
             return root, off
-
-
-@dataclass
-class StepRecord:
-    step: int
-    factor: float
-    iterations: int
-    counts: dict
-    reactions: dict
-    driven: float
-    umax: float
 
 
 def solve_contact(model: Model, pairs: Pairs, method: str, tol: float, inner_tol: float,

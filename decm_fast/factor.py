@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse as sp
 
 log = logging.getLogger(__name__)
@@ -60,3 +61,15 @@ class Factor:
 def factorize(A: sp.spmatrix) -> Factor:
     """Factorize ``A`` once; the returned object solves for any right-hand side."""
     return Factor(A)
+
+
+def factorize_any(A):
+    """:func:`factorize` for a sparse ``A``, dense Cholesky (LAPACK) for a dense one; either
+    raises :class:`SingularMatrixError`. Returns the solve function."""
+    if sp.issparse(A):
+        return factorize(A)
+    try:
+        c = sla.cho_factor(np.asarray(A))
+    except np.linalg.LinAlgError as e:
+        raise SingularMatrixError(str(e)) from None
+    return lambda b: sla.cho_solve(c, b)

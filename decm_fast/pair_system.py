@@ -29,7 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from .factor import SingularMatrixError, factorize
+from .factor import SingularMatrixError, factorize_any
 from .kernels import cholesky_delete
 
 SINGULAR = 1e-12  # a new pivot of W below this fraction of its diagonal: W is singular
@@ -66,14 +66,9 @@ class BorderedPairSystem:
         self.ok &= (5 * n + 5) * self._span < 2 ** 62
         self._solve0 = None
         if self.ok:
-            A0 = self.G @ S @ self.G.T
             try:
-                if sp.issparse(A0):
-                    self._solve0 = factorize(sp.csc_matrix(A0))
-                else:
-                    c = sla.cho_factor(np.asarray(A0))
-                    self._solve0 = lambda b: sla.cho_solve(c, b)
-            except (SingularMatrixError, np.linalg.LinAlgError):
+                self._solve0 = factorize_any(self.G @ S @ self.G.T)
+            except SingularMatrixError:
                 self.ok = False
         self.factorizations = 1
         self._reset(64)
@@ -91,8 +86,8 @@ class BorderedPairSystem:
     def _grow(self):
         cap = 2 * self.cap
         SZ, Y, key, L, order = self._SZ, self._Y, self._key, self._L, self._order
+        k = self.k
         self._reset(cap)
-        k = self.k = int((key >= 0).sum())
         self._SZ[:, :SZ.shape[1]], self._Y[:, :Y.shape[1]] = SZ, Y
         self._key[:len(key)] = key
         self._L[:L.shape[0], :L.shape[1]] = L

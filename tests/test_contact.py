@@ -4,6 +4,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 import pytest
 from conftest import rel_max
 
@@ -175,8 +176,9 @@ def test_wall_same_through_the_refactorized_pair_system(wall, monkeypatch, path)
     if path == "sparse":
         monkeypatch.setattr(contact, "DENSE_LIMIT", 0)
     calls = []
-    factorize = contact.factorize
-    monkeypatch.setattr(contact, "factorize", lambda A: calls.append(A.shape) or factorize(A))
+    factorize = contact.factorize_any  # counts the sparse factorizations only
+    monkeypatch.setattr(contact, "factorize_any",
+                        lambda A: (sp.issparse(A) and calls.append(A.shape)) or factorize(A))
     res = d.solve(d.load_scene(SCENES / "contact_masonry_wall.toml"), check=False)
     iterations = sum(r["iterations"] for r in res.step_table())
     assert res.contact["bordered_iterations"] == 0
