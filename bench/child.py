@@ -8,11 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).parent))
-
-from workloads import WORKLOADS  # noqa: E402
-
-import decm_fast as d  # noqa: E402
+import decm_fast as d
+from decm_fast.scene.workloads import WORKLOADS
 
 
 def peak_mb() -> float:

@@ -17,9 +17,9 @@ import time
 import numpy as np
 import pytest
 from conftest import current_mb, max_size, peak_mb, reset_peak
-from workloads import WORKLOADS
 
 import decm_fast as d
+from decm_fast.scene.workloads import WORKLOADS
 
 SIZES = {"periodic": (4, 8, 16, 32, 64), "random": (4, 8, 16, 32), "touching": (4, 8, 16, 32)}
 TOLS = (1e-4, 1e-6, 1e-8)
@@ -58,8 +58,8 @@ def _skfem_solve(scene):
     from skfem import Basis, BilinearForm, ElementTriP1, ElementVector, MeshTri, asm, condense
     from skfem.helpers import ddot, sym_grad, trace
 
-    from decm_fast.assembly import build_model
     from decm_fast.mesh import build_mesh
+    from decm_fast.model import build_model
 
     t0 = time.perf_counter()
     gm = build_mesh(scene)
@@ -86,7 +86,7 @@ def _skfem_solve(scene):
     perm[(2 * np.arange(gm.n_nodes)[None, :] + np.arange(2)[:, None]).ravel()] = \
         basis.nodal_dofs.ravel()
     f = np.empty(2 * gm.n_nodes)
-    f[perm] = model.global_load()
+    f[perm] = model.global_load(model.loads())
     fixed = perm[np.flatnonzero(model.fixed)]
     t2 = time.perf_counter()
     x = np.zeros(2 * gm.n_nodes)
@@ -147,8 +147,8 @@ def test_assembly_speed_against_scikit_fem(benchmark, records):
     from skfem import Basis, ElementTriP1, ElementVector, MeshTri, asm
     from skfem.models.elasticity import linear_elasticity
 
-    from decm_fast.assembly import build_model
     from decm_fast.mesh import build_mesh
+    from decm_fast.model import build_model
 
     scene = WORKLOADS["periodic"](min(32, max_size()))
     model = build_model(scene, build_mesh(scene))
@@ -195,7 +195,7 @@ def test_peak_memory_in_fresh_processes(records, workload, n):
 def test_first_call_jit_cost(records):
     """Import plus a first tiny solve in a fresh process: cold (empty cache) and warm."""
     code = ("import time; t = time.perf_counter(); import decm_fast as d, sys; "
-            "sys.path.insert(0, 'bench'); import workloads; "
+            "from decm_fast.scene import workloads; "
             "d.solve(workloads.periodic(2), method='decm-fast', check=False); "
             "print(time.perf_counter() - t)")
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

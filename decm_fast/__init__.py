@@ -5,16 +5,33 @@ twin nodes by the paper's stabilisation cycles::
 
     import decm_fast
     scene = decm_fast.load_scene("scenes/paper_3x3_inclusions.toml")
-    result = decm_fast.solve(scene)            # method="decm" | "monolithic"
+    result = decm_fast.solve(scene)            # method="decm" | "decm-fast" | ...
     result.write("out/demo")                   # result.vtu, summary.json, PNG figures
+
+The package follows the flow of a run: :mod:`.scene` (what is modelled) -> :mod:`.mesh`
+(the discrete elements and their twin nodes) -> :mod:`.model` (stiffness, materials,
+loads) -> :mod:`.solvers` (the methods, one protocol) and :mod:`.contact` -> :mod:`.analysis`
+(the load steps) -> :mod:`.output` (results, files, figures).
 """
 
 import logging
+from importlib.util import find_spec as _find_spec
+from pathlib import Path as _Path
 
-from .errors import ConvergenceError, SweepPatternError
-from .factor import BACKEND as FACTORIZATION_BACKEND
-from .result import Result
-from .scene import (
+# An installed decm_fast holds ``kernels`` and ``scenes`` inside it (pyproject.toml maps the
+# repository's top-level folders there). A source checkout that was never installed has them
+# beside the package: look there too, so that ``import decm_fast`` works from the checkout.
+_ROOT = _Path(__file__).resolve().parent.parent
+if _find_spec(f"{__name__}.kernels") is None:
+    if not (_ROOT / "kernels" / "__init__.py").is_file():  # pragma: no cover
+        raise ImportError("decm_fast.kernels is missing: install the project with "
+                          "'bash scripts/setup.sh' (or pip install -e .) from its repository")
+    __path__.append(str(_ROOT))
+
+from .analysis import StaticAnalysis, solve  # noqa: E402
+from .errors import ConvergenceError, SingularMatrixError, SweepPatternError  # noqa: E402
+from .output import Result  # noqa: E402
+from .scene import (  # noqa: E402
     Analysis,
     ElementOverride,
     Elements,
@@ -33,7 +50,8 @@ from .scene import (
     load_scene,
     scene_from_dict,
 )
-from .solve import solve
+from .solvers import BACKEND as FACTORIZATION_BACKEND  # noqa: E402
+from .solvers import SOLVERS, Solver, make_solver  # noqa: E402
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
@@ -41,6 +59,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "FACTORIZATION_BACKEND",
+    "SOLVERS",
     "Analysis",
     "ConvergenceError",
     "ElementOverride",
@@ -55,11 +74,15 @@ __all__ = [
     "Result",
     "Scene",
     "SceneError",
+    "SingularMatrixError",
+    "Solver",
     "SolverOptions",
+    "StaticAnalysis",
     "Steps",
     "Support",
     "SweepPatternError",
     "load_scene",
+    "make_solver",
     "scene_from_dict",
     "shipped_scene",
     "solve",

@@ -13,14 +13,16 @@ import time
 from pathlib import Path
 
 from . import (
+    SOLVERS,
     ConvergenceError,
     SceneError,
+    SingularMatrixError,
     SweepPatternError,
     load_scene,
-    parallel,
     shipped_scene,
     solve,
 )
+from .solvers import parallel
 
 DEMO_SCENE = "paper_3x3_inclusions"
 EXIT_SCENE, EXIT_CONVERGENCE = 2, 3
@@ -31,8 +33,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(sp):
-        sp.add_argument("--method", choices=("decm", "decm-fast", "decm-direct", "monolithic"),
-                        help="override [solver] method")
+        sp.add_argument("--method", choices=tuple(SOLVERS), help="override [solver] method")
         sp.add_argument("--tol", type=float, help="override [solver] tol")
         sp.add_argument("--max-cycles", type=int, help="override [solver] max_cycles")
         sp.add_argument("--no-check", action="store_true",
@@ -84,23 +85,13 @@ def _table(result, out: Path) -> str:
             ("elements", f"{s['elements']} ({s['distinct_meshes']} distinct meshes, "
                          f"{s['factorizations']} factorizations, {s['factorization_backend']})"),
             ("umax", f"{s['umax']:.6e} m")]
+    rows += result.history.report()
     if result.contact is not None:
         q = s["contact"]
-        last = s["steps"][-1]
-        rows += [("load steps", f"{len(s['steps'])}, contact iterations {s['iterations']}"),
-                 ("twin pairs", ", ".join(f"{v} {k}" for k, v in last["counts"].items() if v)),
+        rows += [("twin pairs", ", ".join(f"{v} {k}" for k, v in s["steps"][-1]["counts"].items()
+                                          if v)),
                  ("contact laws", f"compenetration {q['max_compenetration']:.2e} m, Coulomb "
                                   f"excess {q['max_coulomb_excess']:.2e} N")]
-    elif result.method == "decm":
-        inner = result.history.inner_counts
-        rows += [("outer cycles", str(s["iterations"])),
-                 ("inner cycles", f"first {inner[0]}, last {inner[-1]}"),
-                 ("element solves", f"{s['element_solves']:,}"),
-                 ("final gap", f"{s['max_gap']:.2e} (tol {s['tol']:g})")]
-    elif result.method == "decm-fast":
-        rows += [("CG iterations", f"{s['iterations']} (cond ~ "
-                                   f"{result.history.condition:.3g})"),
-                 ("final residual", f"{s['max_gap']:.2e} (tol {s['tol']:g})")]
     if s.get("reference", {}).get("relative_error") is not None:
         rows.append(("vs monolithic", f"{s['reference']['relative_error']:.2e} (relative, "
                                       "same mesh)"))
@@ -149,22 +140,20 @@ def main(argv=None) -> int:
         if root:
             print(f"decm: error in scene: {e}", file=sys.stderr)
         return EXIT_SCENE
-    except (ConvergenceError, SweepPatternError) as e:
-        if not root:
-            return EXIT_CONVERGENCE
-        print(f"decm: {type(e).__name__}: {e}", file=sys.stderr)
-        h = getattr(e, "history", None)
-        if h is not None and getattr(h, "changes", None):
-            print("  last pair changes: " + "; ".join(
-                f"step {c['step']} pair {c['pair']} {c['from']}->{c['to']}"
-                for c in h.as_dict()["changes"][-6:]), file=sys.stderr)
-        elif h is not None and getattr(h, "gaps", None):
-            print("  outer gaps: " + ", ".join(f"{g:.2e}" for g in h.gaps[-8:]), file=sys.stderr)
-        if h is not None and getattr(h, "rows", None):
-            print("  last row stabilisation gaps: "
-                  + ", ".join(f"{g:.2e}" for g in h.rows[-1]["gaps"][-8:]), file=sys.stderr)
+    except ConvergenceError as e:
+        return _failed(root, e, e.history.failure_report())
+    except (SweepPatternError, SingularMatrixError) as e:
+        return _failed(root, e, [])
+
+
+def _failed(root: bool, error: Exception, lines: list) -> int:
+    """Report a run that could not be solved (rank 0 only); nothing was written."""
+    if root:
+        print(f"decm: {type(error).__name__}: {error}", file=sys.stderr)
+        for line in lines:
+            print(line, file=sys.stderr)
         print("  nothing was written", file=sys.stderr)
-        return EXIT_CONVERGENCE
+    return EXIT_CONVERGENCE
 
 
 if __name__ == "__main__":  # pragma: no cover

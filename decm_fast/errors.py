@@ -4,11 +4,26 @@ from __future__ import annotations
 
 
 class ConvergenceError(RuntimeError):
-    """The stabilisation did not converge: it diverged, produced a non-finite value, or ran
-    out of cycles. ``history`` holds every gap measured up to the failure, ``reason`` is one
-    of ``"diverged"``, ``"non-finite"`` or ``"max_cycles"``."""
+    """A solve did not converge. ``history`` holds everything measured up to the failure
+    (the run's history record); ``reason`` is one of:
+
+    - ``"diverged"``: the paper's stabilisation diverges (its gap grows while the relative
+      gap stalls);
+    - ``"stagnated"``: the gap has not improved for many cycles;
+    - ``"non-finite"``: a gap or residual became NaN or infinite;
+    - ``"max_cycles"``: the cycle, iteration or contact-iteration limit was reached;
+    - ``"breakdown"``: conjugate gradients met a direction of non-positive curvature (the
+      twin-node operator is not positive definite);
+    - ``"unrestrained"``: the contact states left a rigid-body motion free;
+    - ``"chattering"``: a twin pair keeps changing state within a load step.
+    """
+
+    REASONS = ("diverged", "stagnated", "non-finite", "max_cycles", "breakdown",
+               "unrestrained", "chattering")
 
     def __init__(self, message: str, history, reason: str):
+        if reason not in self.REASONS:  # pragma: no cover - a programming error
+            raise ValueError(f"unknown failure reason {reason!r}")
         super().__init__(message)
         self.history = history
         self.reason = reason
@@ -16,3 +31,7 @@ class ConvergenceError(RuntimeError):
 
 class SweepPatternError(ValueError):
     """Some discrete element has no Dirichlet data to hold it under the sweep pattern."""
+
+
+class SingularMatrixError(RuntimeError):
+    """The matrix to factorize is singular or not positive definite."""

@@ -16,8 +16,9 @@ from .cell_method import (
     triangle_stresses,
     tributary_weights,
 )
-from .contact import cholesky_delete
-from .sparse import distance_to_segments, split_blocks
+from .dense import cholesky_delete, strided_dot
+from .geometry import nearest_segment
+from .sparse import split_blocks
 from .stabilisation import row_cycle, solve_condensed
 from .substructure import bddc_finish, bddc_local, element_operators, schur_apply
 
@@ -27,16 +28,17 @@ __all__ = [
     "bddc_finish",
     "bddc_local",
     "cholesky_delete",
+    "constitutive_matrices",
+    "element_operators",
+    "nearest_segment",
+    "nodal_average",
+    "nodal_tributary_areas",
+    "principal_stresses",
     "row_cycle",
     "schur_apply",
     "solve_condensed",
     "split_blocks",
-    "constitutive_matrices",
-    "element_operators",
-    "distance_to_segments",
-    "nodal_average",
-    "nodal_tributary_areas",
-    "principal_stresses",
+    "strided_dot",
     "thermal_load",
     "triangle_operators",
     "triangle_stresses",

@@ -11,16 +11,10 @@ use the engineering shear strain, ``[exx, eyy, gxy]``.
 import numpy as np
 from numba import float64, int64, types
 
-from ._jit import jit, prange
-
-_f1 = float64[::1]
-_f2 = float64[:, ::1]
-_f3 = float64[:, :, ::1]
-_i1 = int64[::1]
-_i2 = int64[:, ::1]
+from ._jit import f1, f2, f3, i1, i2, jit, prange
 
 
-@jit(_f3(_f1, _f1, int64))
+@jit(f3(f1, f1, int64))
 def constitutive_matrices(E, nu, plane_strain):
     """Plane-stress (``plane_strain == 0``) or plane-strain D matrices, one per material."""
     n = E.shape[0]
@@ -43,7 +37,7 @@ def constitutive_matrices(E, nu, plane_strain):
     return D
 
 
-@jit(types.Tuple((_f1, _f3))(_f2, _i2), parallel=True)
+@jit(types.Tuple((f1, f3))(f2, i2), parallel=True)
 def triangle_operators(points, triangles):
     """Signed areas and strain-displacement operators ``B`` (M, 3, 6) of the triangles."""
     M = triangles.shape[0]
@@ -74,7 +68,7 @@ def triangle_operators(points, triangles):
     return area, B
 
 
-@jit(_f2(_f2, _i2, _f1, int64), parallel=True)
+@jit(f2(f2, i2, f1, int64), parallel=True)
 def tributary_weights(points, triangles, area, voronoi):
     """Share of each triangle's area given to each of its vertices' dual cells (M, 3).
 
@@ -105,7 +99,7 @@ def tributary_weights(points, triangles, area, voronoi):
     return w
 
 
-@jit(_f1(int64, _i2, _f2))
+@jit(f1(int64, i2, f2))
 def nodal_tributary_areas(n_nodes, triangles, weights):
     """Area of each node's dual cell: the sum of its triangles' shares (serial scatter)."""
     A = np.zeros(n_nodes)
@@ -115,7 +109,7 @@ def nodal_tributary_areas(n_nodes, triangles, weights):
     return A
 
 
-@jit(_f1(int64, _i2, _f1, _f3, _i1, _f3, _f2, float64))
+@jit(f1(int64, i2, f1, f3, i1, f3, f2, float64))
 def thermal_load(n_nodes, triangles, area, B, material, D, eps0, thickness):
     """Nodal forces ``t A B^T D eps0`` of an imposed (thermal) strain, summed per node."""
     f = np.zeros(2 * n_nodes)
@@ -136,7 +130,7 @@ def thermal_load(n_nodes, triangles, area, B, material, D, eps0, thickness):
     return f
 
 
-@jit(_f2(_i2, _f3, _i1, _f3, _f1, _f2), parallel=True)
+@jit(f2(i2, f3, i1, f3, f1, f2), parallel=True)
 def triangle_stresses(triangles, B, material, D, u, eps0):
     """Constant stress ``D (B u - eps0)`` of each triangle, as (sxx, syy, sxy)."""
     M = triangles.shape[0]
@@ -157,7 +151,7 @@ def triangle_stresses(triangles, B, material, D, u, eps0):
     return S
 
 
-@jit(_f2(_f2), parallel=True)
+@jit(f2(f2), parallel=True)
 def principal_stresses(stress):
     """Principal stresses ``s1 >= s2`` and the angle of s1 from the x axis (rad, -pi/2..pi/2)."""
     M = stress.shape[0]
@@ -172,7 +166,7 @@ def principal_stresses(stress):
     return P
 
 
-@jit(_f2(int64, _i2, _f2, _f1))
+@jit(f2(int64, i2, f2, f1))
 def nodal_average(n_nodes, triangles, values, weights):
     """Weighted average at the nodes of per-triangle values (serial scatter, for plots)."""
     k = values.shape[1]
@@ -196,7 +190,7 @@ def nodal_average(n_nodes, triangles, values, weights):
 # ---------------------------------------------------------------------------------------------
 
 
-@jit(types.Tuple((_i1, _i1, _i1))(int64, _i2))
+@jit(types.Tuple((i1, i1, i1))(int64, i2))
 def node_triangles(n_nodes, triangles):
     """Node-to-triangle incidence: (pointer, triangle, local vertex) in triangle order."""
     M = triangles.shape[0]
@@ -218,7 +212,7 @@ def node_triangles(n_nodes, triangles):
     return ptr, tri, loc
 
 
-@jit(int64(int64, _i2, _i1, _i1, _i1))
+@jit(int64(int64, i2, i1, i1, i1))
 def _neighbours(n, triangles, inc_ptr, inc_tri, out):
     """Sorted distinct nodes of the triangles around node n, written to out; their count."""
     k = 0
@@ -239,7 +233,7 @@ def _neighbours(n, triangles, inc_ptr, inc_tri, out):
     return k
 
 
-@jit(types.void(int64, _i2, _f1, _f3, _i1, _f3, float64, _i1, _i1, _i1, _i1, _i1, _i1, _f1))
+@jit(types.void(int64, i2, f1, f3, i1, f3, float64, i1, i1, i1, i1, i1, i1, f1))
 def _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc, nb_ptr,
                nb, indptr, data):
     """Rows 2n and 2n+1 of the stiffness: node n's share of each triangle around it."""
@@ -283,7 +277,7 @@ def _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, 
                                           + db2 * B[t, 2, col])
 
 
-@jit(_i1(_i1))
+@jit(i1(i1))
 def _offsets(counts):
     """Exclusive prefix sums: ``[0, c0, c0 + c1, ...]``."""
     out = np.zeros(counts.shape[0] + 1, dtype=np.int64)
@@ -292,18 +286,18 @@ def _offsets(counts):
     return out
 
 
-@jit(_i1(_i1))
-def _dof_indptr(deg):
-    """CSR row pointers: node n's rows 2n and 2n+1 each hold its 2 deg[n] columns."""
+@jit(types.Tuple((i1, i1, f1))(i1))
+def _csr_arrays(deg):
+    """CSR arrays to fill: node n's rows 2n and 2n+1 each hold its 2 deg[n] columns."""
     n_nodes = deg.shape[0]
     indptr = np.zeros(2 * n_nodes + 1, dtype=np.int64)
     for n in range(n_nodes):
         indptr[2 * n + 1] = indptr[2 * n] + 2 * deg[n]
         indptr[2 * n + 2] = indptr[2 * n + 1] + 2 * deg[n]
-    return indptr
+    return indptr, np.empty(indptr[2 * n_nodes], dtype=np.int64), np.empty(indptr[2 * n_nodes])
 
 
-@jit(types.void(int64, _i1, _i1, _i1, _i1, _i1))
+@jit(types.void(int64, i1, i1, i1, i1, i1))
 def _node_indices(n, deg, nb_ptr, nb, indptr, indices):
     """Column indices of rows 2n and 2n+1: both components of every neighbour, sorted."""
     for c in range(2):
@@ -313,7 +307,16 @@ def _node_indices(n, deg, nb_ptr, nb, indptr, indices):
             indices[r + 2 * j + 1] = 2 * nb[nb_ptr[n] + j] + 1
 
 
-@jit(types.void(int64, _i2, _i1, _i1, _i1, _i1))
+@jit(types.void(int64, i2, f1, f3, i1, f3, float64, i1, i1, i1, i1, i1, i1, i1, i1, f1))
+def _node_csr(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc, deg,
+              nb_ptr, nb, indptr, indices, data):
+    """Rows 2n and 2n+1 of the stiffness: their column indices and values."""
+    _node_indices(n, deg, nb_ptr, nb, indptr, indices)
+    _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc, nb_ptr,
+               nb, indptr, data)
+
+
+@jit(types.void(int64, i2, i1, i1, i1, i1))
 def _store_neighbours(n, triangles, inc_ptr, inc_tri, nb_ptr, nb):
     scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
     k = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
@@ -321,13 +324,13 @@ def _store_neighbours(n, triangles, inc_ptr, inc_tri, nb_ptr, nb):
         nb[nb_ptr[n] + j] = scratch[j]
 
 
-@jit(int64(int64, _i2, _i1, _i1))
+@jit(int64(int64, i2, i1, i1))
 def _degree(n, triangles, inc_ptr, inc_tri):
     scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
     return _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
 
 
-@jit(types.Tuple((_i1, _i1, _f1))(int64, _i2, _f1, _f3, _i1, _f3, float64), parallel=True)
+@jit(types.Tuple((i1, i1, f1))(int64, i2, f1, f3, i1, f3, float64), parallel=True)
 def assemble_csr(n_nodes, triangles, area, B, material, D, thickness):
     """The P1 stiffness straight into CSR (sorted, no duplicates), in parallel over nodes.
 
@@ -348,17 +351,14 @@ def assemble_csr(n_nodes, triangles, area, B, material, D, thickness):
     for n in prange(n_nodes):
         for j in range(deg[n]):
             nb[nb_ptr[n] + j] = wide[wide_ptr[n] + j]
-    indptr = _dof_indptr(deg)
-    indices = np.empty(indptr[2 * n_nodes], dtype=np.int64)
-    data = np.empty(indptr[2 * n_nodes])
+    indptr, indices, data = _csr_arrays(deg)
     for n in prange(n_nodes):
-        _node_indices(n, deg, nb_ptr, nb, indptr, indices)
-        _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc,
-                   nb_ptr, nb, indptr, data)
+        _node_csr(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc,
+                  deg, nb_ptr, nb, indptr, indices, data)
     return indptr, indices, data
 
 
-@jit(types.Tuple((_i1, _i1, _f1))(int64, _i2, _f1, _f3, _i1, _f3, float64))
+@jit(types.Tuple((i1, i1, f1))(int64, i2, f1, f3, i1, f3, float64))
 def assemble_csr_serial(n_nodes, triangles, area, B, material, D, thickness):
     """:func:`assemble_csr` in one thread, for small element matrices built in a thread pool."""
     inc_ptr, inc_tri, inc_loc = node_triangles(n_nodes, triangles)
@@ -369,11 +369,8 @@ def assemble_csr_serial(n_nodes, triangles, area, B, material, D, thickness):
     nb = np.empty(nb_ptr[n_nodes], dtype=np.int64)
     for n in range(n_nodes):
         _store_neighbours(n, triangles, inc_ptr, inc_tri, nb_ptr, nb)
-    indptr = _dof_indptr(deg)
-    indices = np.empty(indptr[2 * n_nodes], dtype=np.int64)
-    data = np.empty(indptr[2 * n_nodes])
+    indptr, indices, data = _csr_arrays(deg)
     for n in range(n_nodes):
-        _node_indices(n, deg, nb_ptr, nb, indptr, indices)
-        _node_rows(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc,
-                   nb_ptr, nb, indptr, data)
+        _node_csr(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, inc_loc,
+                  deg, nb_ptr, nb, indptr, indices, data)
     return indptr, indices, data

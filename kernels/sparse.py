@@ -1,17 +1,12 @@
-"""Sparse-matrix and geometry helpers used while setting up elements (serial kernels)."""
+"""Sparse-matrix helpers used while setting up elements (serial kernels)."""
 
 import numpy as np
-from numba import float64, int64, types
+from numba import int64, types
 
-from ._jit import jit
-
-_f1 = float64[::1]
-_f2 = float64[:, ::1]
-_i1 = int64[::1]
-_i4 = types.int32[::1]
+from ._jit import f1, f2, i1, i4, jit
 
 
-@jit(types.Tuple((_i1, _i1, _f1, _f2, _f2))(_i4, _i4, _f1, _i1, int64, int64))
+@jit(types.Tuple((i1, i1, f1, f2, f2))(i4, i4, f1, i1, int64, int64))
 def split_blocks(indptr, indices, data, pos, nI, nB):
     """Blocks of a CSR matrix after renumbering ``pos`` (-1: drop the row/column).
 
@@ -63,24 +58,3 @@ def split_blocks(indptr, indices, data, pos, nI, nB):
             cols[j + 1] = c
             vals[j + 1] = v
     return ptr, cols, vals, KIB, KBB
-
-
-@jit(_f1(_f2, _f2, _f2))
-def distance_to_segments(q, a, b):
-    """Distance from each point q (n, 2) to the nearest of the segments a-b (m, 2)."""
-    n, m = q.shape[0], a.shape[0]
-    out = np.empty(n)
-    for i in range(n):
-        best = np.inf
-        for j in range(m):
-            dx, dy = b[j, 0] - a[j, 0], b[j, 1] - a[j, 1]
-            px, py = q[i, 0] - a[j, 0], q[i, 1] - a[j, 1]
-            L2 = dx * dx + dy * dy
-            t = (px * dx + py * dy) / L2 if L2 > 0.0 else 0.0
-            t = min(1.0, max(0.0, t))
-            ex, ey = px - t * dx, py - t * dy
-            d2 = ex * ex + ey * ey
-            if d2 < best:
-                best = d2
-        out[i] = np.sqrt(best)
-    return out

@@ -15,16 +15,12 @@ Dirichlet ones (``nD``). Neumann entry k takes ``g_v`` and/or ``g_h`` at global 
 import numpy as np
 from numba import float64, int64, types
 
-from ._jit import jit
-from .substructure import _dot
-
-_f1 = float64[::1]
-_i1 = int64[::1]
-_b1 = types.boolean[::1]
+from ._jit import b1, f1, i1, jit
+from .dense import strided_dot
 
 
-@jit(types.void(int64, _i1, _f1, _i1, _i1, _i1, _f1, _i1, _i1, _b1, _b1, _i1, _i1, _i1, _i1,
-                _f1, _f1, _f1, _f1, _f1))
+@jit(types.void(int64, i1, f1, i1, i1, i1, f1, i1, i1, b1, b1, i1, i1, i1, i1,
+                f1, f1, f1, f1, f1))
 def solve_condensed(e, etype, M, M_off, nN, nD, c, off, Ngd, Nv, Nh, N_off, Dgd, Dk, D_off,
                     lam_h, lam_v, g_h, g_v, out):
     """One element solve with the current twin-node data: ``out[slot] = c + M x``."""
@@ -46,11 +42,11 @@ def solve_condensed(e, etype, M, M_off, nN, nD, c, off, Ngd, Nv, Nh, N_off, Dgd,
         x[a + i] = lam_h[gd] if Dk[D_off[e] + i] == 1 else lam_v[gd]
     o = off[e]
     for i in range(n):
-        out[o + i] = c[o + i] + _dot(M, M_off[t] + i * n, x, n)
+        out[o + i] = c[o + i] + strided_dot(M, M_off[t] + i * n, x, n)
 
 
-@jit(types.UniTuple(float64, 2)(_i1, _i1, _f1, _i1, _i1, _i1, _f1, _i1, _i1, _b1, _b1, _i1,
-                                _i1, _i1, _i1, _f1, _f1, _f1, _f1, _f1))
+@jit(types.UniTuple(float64, 2)(i1, i1, f1, i1, i1, i1, f1, i1, i1, b1, b1, i1,
+                                i1, i1, i1, f1, f1, f1, f1, f1))
 def row_cycle(row, etype, M, M_off, nN, nD, c, off, Ngd, Nv, Nh, N_off, Dgd, Dk, D_off,
               lam_h, lam_v, g_h, g_v, out):
     """One left-to-right-to-left cycle over the elements of a (view) row.

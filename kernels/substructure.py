@@ -15,31 +15,11 @@ reproducibility) a single accumulator is bound by the latency of the additions.
 import numpy as np
 from numba import float64, int64, types
 
-from ._jit import jit, prange
-
-_f1 = float64[::1]
-_i1 = int64[::1]
+from ._jit import f1, i1, jit, prange
+from .dense import strided_dot
 
 
-@jit(float64(_f1, int64, _f1, int64))
-def _dot(a, a0, b, n):
-    """``sum_j a[a0 + j] * b[j]``, j < n, with four independent accumulators."""
-    s0 = 0.0
-    s1 = 0.0
-    s2 = 0.0
-    s3 = 0.0
-    n4 = n - n % 4
-    for j in range(0, n4, 4):
-        s0 += a[a0 + j] * b[j]
-        s1 += a[a0 + j + 1] * b[j + 1]
-        s2 += a[a0 + j + 2] * b[j + 2]
-        s3 += a[a0 + j + 3] * b[j + 3]
-    for j in range(n4, n):
-        s0 += a[a0 + j] * b[j]
-    return (s0 + s1) + (s2 + s3)
-
-
-@jit(types.void(_i1, _f1, _i1, _i1, _i1, _f1, _i1, _i1, _f1), parallel=True)
+@jit(types.void(i1, f1, i1, i1, i1, f1, i1, i1, f1), parallel=True)
 def schur_apply(elems, x, gidx, off, etype, S, S_off, nB, out):
     """``out[slot e] = S_type(e) @ x[gidx[slot e]]`` for the listed elements."""
     for k in prange(elems.shape[0]):
@@ -51,10 +31,10 @@ def schur_apply(elems, x, gidx, off, etype, S, S_off, nB, out):
         for j in range(n):
             xe[j] = x[gidx[o + j]]
         for i in range(n):
-            out[o + i] = _dot(S, S_off[t] + i * n, xe, n)
+            out[o + i] = strided_dot(S, S_off[t] + i * n, xe, n)
 
 
-@jit(types.void(_i1, _f1, _i1, _i1, _i1, _f1, _i1, _i1, _f1, _i1, _f1, _i1, _i1, _f1, _f1),
+@jit(types.void(i1, f1, i1, i1, i1, f1, i1, i1, f1, i1, f1, i1, i1, f1, f1),
      parallel=True)
 def bddc_local(elems, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Phi_off, poff,
                coarse, out):
@@ -75,14 +55,14 @@ def bddc_local(elems, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Ph
         for j in range(n):
             re[j] = w[o + j] * r[gidx[o + j]]
         for i in range(p):
-            coarse[poff[e] + i] = _dot(PhiT, Phi_off[t] + i * n, re, n)
+            coarse[poff[e] + i] = strided_dot(PhiT, Phi_off[t] + i * n, re, n)
             out[o + i] = 0.0
         rd = re[p:].copy()
         for i in range(nd):
-            out[o + p + i] = _dot(Sdd_inv, Sdd_off[t] + i * nd, rd, nd)
+            out[o + p + i] = strided_dot(Sdd_inv, Sdd_off[t] + i * nd, rd, nd)
 
 
-@jit(types.void(_i1, _f1, _i1, _i1, _i1, _i1, _f1, _i1, _i1, _f1, _i1, _f1), parallel=True)
+@jit(types.void(i1, f1, i1, i1, i1, i1, f1, i1, i1, f1, i1, f1), parallel=True)
 def bddc_finish(elems, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off, out):
     """Second half: ``out[slot] = w * (out[slot] + Phi uP[pidx])`` for the listed elements."""
     for k in prange(elems.shape[0]):

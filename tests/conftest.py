@@ -1,4 +1,11 @@
-"""Shared scene builders for the tests: small, fast meshes of the paper's set-up."""
+"""Shared scene builders for the tests: small, fast meshes of the paper's set-up, and a way
+to run code under a given number of Numba threads."""
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -52,3 +59,29 @@ def tri_area(points, triangles):
     p = points[triangles]
     return 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
                         - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def in_numba_threads(code: str, threads: int, tmp_path: Path) -> dict:
+    """Run ``code`` in a fresh Python process with ``NUMBA_NUM_THREADS=threads`` and return
+    the arrays it stores in the dict ``out`` (it may import this module's helpers).
+
+    Numba reads the variable when it starts, so only a new process really changes the
+    thread count; the process first checks that Numba does run that many threads, so a
+    comparison of 1 with 2 threads cannot silently compare 1 with 1."""
+    script = tmp_path / f"threads_{threads}.py"
+    npz = tmp_path / f"threads_{threads}.npz"
+    script.write_text(
+        f"import sys; sys.path.insert(0, {str(ROOT / 'tests')!r})\n"
+        "import numba, numpy as np\n"
+        f"assert numba.config.NUMBA_NUM_THREADS == {threads}, numba.config.NUMBA_NUM_THREADS\n"
+        f"assert numba.get_num_threads() == {threads}, numba.get_num_threads()\n"
+        "out = {}\n" + textwrap.dedent(code) + f"\nnp.savez({str(npz)!r}, **out)\n")
+    env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
+    p = subprocess.run([sys.executable, str(script)], cwd=ROOT, env=env, capture_output=True,
+                       text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    with np.load(npz) as data:
+        return {k: data[k] for k in data.files}

@@ -88,7 +88,9 @@ def test_run_summary(decm_run):
     s = read_summary(out)
     assert s["scene"] == "paper_1x3"
     assert s["method"] == "decm"
-    assert s["converged"] is True
+    # converged is the history's measured final gap against tol, not a constant
+    assert s["converged"] is True and s["history"]["converged"] is True
+    assert s["history"]["final_gap"] == s["max_gap"] < s["tol"]
     assert isinstance(s["iterations"], int) and s["iterations"] >= 1
     assert s["tol"] == pytest.approx(1e-8)
     assert 0.0 <= s["max_gap"] < s["tol"]
@@ -165,7 +167,9 @@ def test_monolithic(tmp_path, decm_run):
     s = read_summary(out)
     assert s["method"] == "monolithic"
     assert s["iterations"] == 0
-    assert s["max_gap"] == 0.0
+    # a direct solve's one gap: the normwise backward error of the factorized system
+    assert s["history"]["measure"] == "normwise backward error"
+    assert 0.0 < s["max_gap"] < 1e-14 and s["converged"] is True
     assert "reference" not in s
     # same mesh, same answer as the decm run
     assert s["umax"] == pytest.approx(read_summary(decm_run[1])["umax"], rel=1e-6)

@@ -4,12 +4,13 @@ import json
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
 import pytest
+import scipy.sparse as sp
 from conftest import rel_max
 
 import decm_fast as d
 from decm_fast import contact
+from decm_fast.contact import laws, problem, settle
 
 SCENES = Path(__file__).parent.parent / "scenes"
 W, P, MU = 0.05, 1.0e4, 0.3
@@ -95,9 +96,10 @@ def tiles():
 
 
 def test_tiles_debond_from_the_joints(tiles):
-    pairs = tiles.contact["pairs"]
+    pairs = tiles.contact.pairs
     joints = np.array([0.10, 0.11, 0.21, 0.22])  # edges of the two 10 mm joints
-    debonds = [(c[0], c[1], c[2]) for c in tiles.history.changes if c[3] == contact.BONDED]
+    debonds = [(c.step, c.iteration, c.pair) for c in tiles.history.changes
+               if c.old == contact.BONDED]
     assert debonds, "the heating must debond some pairs"
     first_step = debonds[0][0]
     first = [p for s, _, p in debonds if s == first_step]
@@ -106,10 +108,10 @@ def test_tiles_debond_from_the_joints(tiles):
     assert np.abs(pairs.points[debonds[0][2], 0] - joints).min() < 1e-9
     assert np.abs(x[:, None] - joints[None]).min(1).max() < 0.035
     # the middles of the tiles are still bonded then
-    rec = tiles.contact["records"][first_step - 1]
+    rec = tiles.steps[first_step - 1].contact
     centre = np.abs(pairs.points[:, 0][:, None] - np.array([0.05, 0.16, 0.27])[None]).min(1)
-    assert (rec["state"][centre < 0.01] == contact.BONDED).all()
-    assert not rec["debonded"][centre < 0.01].any()
+    assert (rec.state[centre < 0.01] == contact.BONDED).all()
+    assert not rec.debonded[centre < 0.01].any()
     # and the debonding spreads, irreversibly, over the steps
     n = [r["counts"]["debonded"] for r in tiles.step_table()]
     assert n == sorted(n) and 0 < n[-1] < len(pairs)
@@ -169,22 +171,22 @@ def test_wall_same_through_the_refactorized_pair_system(wall, monkeypatch, path)
     # by default released ties are solved against one all-tied factorization; here the
     # reduced system is assembled and factorized anew for each tie pattern instead, dense or
     # sparse (as when a state releases more than BORDER_MAX components)
-    assert wall.contact["reduced_factorizations"] == 1
-    assert wall.contact["bordered_iterations"] == sum(r["iterations"]
+    assert wall.contact.reduced_factorizations == 1
+    assert wall.contact.bordered_iterations == sum(r["iterations"]
                                                       for r in wall.step_table())
-    monkeypatch.setattr(contact, "BORDER_MAX", 0)
+    monkeypatch.setattr(problem, "BORDER_MAX", 0)
     if path == "sparse":
-        monkeypatch.setattr(contact, "DENSE_LIMIT", 0)
+        monkeypatch.setattr(problem, "DENSE_LIMIT", 0)
     calls = []
-    factorize = contact.factorize_any  # counts the sparse factorizations only
-    monkeypatch.setattr(contact, "factorize_any",
+    factorize = problem.factorize_any  # counts the sparse factorizations only
+    monkeypatch.setattr(problem, "factorize_any",
                         lambda A: (sp.issparse(A) and calls.append(A.shape)) or factorize(A))
     res = d.solve(d.load_scene(SCENES / "contact_masonry_wall.toml"), check=False)
     iterations = sum(r["iterations"] for r in res.step_table())
-    assert res.contact["bordered_iterations"] == 0
+    assert res.contact.bordered_iterations == 0
     # one factorization per tie pattern met, fewer than the iterations
-    assert 1 < res.contact["reduced_factorizations"] < iterations
-    assert (len(calls) == res.contact["reduced_factorizations"]) == (path == "sparse")
+    assert 1 < res.contact.reduced_factorizations < iterations
+    assert (len(calls) == res.contact.reduced_factorizations) == (path == "sparse")
     assert res.pair_table()["state"] == wall.pair_table()["state"]
     assert rel_max(res.displacement, wall.displacement) < 1e-9
 
@@ -214,7 +216,7 @@ def test_bonded_scene_through_the_contact_path(method):
         d.Interface(kind="cohesive", between="all", friction=0.3),)})
     ref = d.solve(base, method="monolithic")
     res = d.solve(tied, method=method, tol=1e-12, check=False)
-    assert res.contact is not None and len(res.contact["pairs"]) > 0
+    assert res.contact is not None and len(res.contact.pairs) > 0
     # merged node n and each of its copies carry the same displacement
     u = res.displacement[np.arange(len(res.points))]
     merged = res.model.mesh.copy_of
@@ -226,11 +228,11 @@ def test_non_convergence_raises_with_the_pair_history():
         d.solve(friction_scene(method="monolithic", max_cycles=3), check=False)
     e = err.value
     assert e.reason == "max_cycles"
-    assert e.history.changes and e.history.pair_history(e.history.changes[-1][2])
+    assert e.history.changes and e.history.pair_history(e.history.changes[-1].pair)
 
 
 def test_chattering_raises(monkeypatch):
-    monkeypatch.setattr(contact, "MAX_CHANGES", 0)
+    monkeypatch.setattr(settle, "MAX_CHANGES", 0)
     with pytest.raises(d.ConvergenceError) as err:
         d.solve(friction_scene(method="monolithic"), check=False)
     assert err.value.reason == "chattering" and "changed state" in str(err.value)
@@ -240,15 +242,15 @@ def test_a_pair_flipping_back_and_forth_is_chattering(monkeypatch):
     # a pair that opens and closes again and again, nothing else changing, is caught after
     # MAX_FLIPS returns, long before MAX_CHANGES
     def flip(state, *args, **kw):
-        return 3, contact.OPEN if state[3] != contact.OPEN else contact.STICK, 1.0
+        return (3, contact.OPEN if state[3] != contact.OPEN else contact.STICK, 1.0), 1.0
 
-    monkeypatch.setattr(contact, "_next_change", flip)
+    monkeypatch.setattr(laws, "next_change", flip)
     with pytest.raises(d.ConvergenceError) as err:
         d.solve(friction_scene(method="monolithic"), check=False)
     assert err.value.reason == "chattering"
     history = err.value.history.pair_history(3)
-    assert len(history) == contact.MAX_FLIPS + 2 < contact.MAX_CHANGES
-    assert [c[4] for c in history[:2]] == [contact.OPEN, contact.STICK]
+    assert len(history) == settle.MAX_FLIPS + 2 < settle.MAX_CHANGES
+    assert [c.new for c in history[:2]] == [contact.OPEN, contact.STICK]
 
 
 def test_frictionless_sliding_block_is_unrestrained():

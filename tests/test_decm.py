@@ -21,7 +21,7 @@ def test_decm_equals_monolithic_for_each_support_edge(edge, at):
     scene = grid_scene(3, 3, mesh=0.008, edge=edge,
                        loads=[d.Load(kind="point", at=at, force=(300.0, 200.0))])
     res, ref = both(scene)
-    assert res.sweep_edge == edge
+    assert res.history.sweep_edge == edge
     assert rel_max(res.displacement, ref.displacement) < 10 * TOL
 
 
@@ -36,7 +36,7 @@ def test_decm_with_a_second_supported_edge(supports, sweep):
                        loads=[d.Load(kind="traction", edge="top", value=(2.0e3, -1.0e3)),
                               d.Load(kind="body", value=(1.0e4, -2.0e4))])
     res, ref = both(scene)
-    assert res.sweep_edge == sweep
+    assert res.history.sweep_edge == sweep
     assert rel_max(res.displacement, ref.displacement) < 10 * TOL
 
 
@@ -74,22 +74,22 @@ def test_action_equals_reaction_at_converged_twin_nodes():
     res = d.solve(grid_scene(3, 3, mesh=0.008, radius=0.012, inclusion_size=0.004),
                   tol=TOL, check=False)
     for kind in ("vertical", "horizontal"):
-        tw = res.twins[kind]
-        scale = np.abs(tw["reaction"]).max()
-        assert len(tw["dof"]) > 0
+        tw = res.history.twins[kind]
+        scale = np.abs(tw.reaction).max()
+        assert len(tw.dof) > 0
         # the force imposed on the Neumann twin equals minus the Dirichlet twin's reaction
-        assert np.abs(tw["force"] + tw["reaction"]).max() / scale < 1e-6
-        assert np.abs(tw["gap"]).max() / res.umax < 10 * TOL
+        assert np.abs(tw.force + tw.reaction).max() / scale < 1e-6
+        assert np.abs(tw.gap).max() / res.umax < 10 * TOL
 
 
 def test_single_row_contracts_by_one_half_per_cycle():
     res = d.solve(grid_scene(1, 3, mesh=0.008), tol=1e-10, check=False)
     assert res.iterations == 1
-    gaps = np.array(res.history.rows[0]["gaps"])
+    gaps = np.array(res.history.rows[0].gaps)
     ratios = gaps[4:] / gaps[3:-1]
     assert 0.4 < np.median(ratios) < 0.6
     # about 0.5^k: 30 to 36 cycles to 1e-10, as the prototype measured
-    assert 28 <= res.history.rows[0]["inner"] <= 38
+    assert 28 <= res.history.rows[0].inner <= 38
 
 
 def test_history_records_inner_and_outer_cycles():
@@ -101,7 +101,7 @@ def test_history_records_inner_and_outer_cycles():
     # the inner loops speed up as the outer cycles improve the row data (the paper's remark)
     assert np.mean(counts[0]) > 3 * np.mean(counts[-1])
     # a left-right-left cycle over 3 elements solves 3 + 1 of them
-    assert h.element_solves == sum(4 * r["inner"] for r in h.rows)
+    assert h.element_solves == sum(4 * r.inner for r in h.rows)
 
 
 def test_identical_elements_share_factorizations():
@@ -126,7 +126,7 @@ def test_max_cycles_raises_with_history():
         d.solve(grid_scene(3, 3, mesh=0.01), max_cycles=4)
     assert err.value.reason == "max_cycles"
     assert len(err.value.history.rows) > 0
-    assert all(np.isfinite(r["gap"]) for r in err.value.history.rows)
+    assert all(np.isfinite(r.gap) for r in err.value.history.rows)
 
 
 def test_zero_load_converges_at_once_to_zero():

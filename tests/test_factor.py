@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from decm_fast import factor
+from decm_fast.solvers import factorization as factor
 
 
 def spd(n=60, seed=0):

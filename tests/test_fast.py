@@ -1,20 +1,16 @@
 """decm-fast (BDDC-preconditioned CG on the twin-node problem) and decm-direct."""
 
-import sys
 from pathlib import Path
 
-import numba
 import numpy as np
 import pytest
-from conftest import grid_scene, rel_max
+from conftest import grid_scene, in_numba_threads, rel_max
 
 import decm_fast as d
-from decm_fast import substructure
-from decm_fast.assembly import build_model
 from decm_fast.mesh import build_mesh
-
-sys.path.insert(0, str(Path(__file__).parent.parent / "bench"))
-import workloads  # noqa: E402
+from decm_fast.model import build_model
+from decm_fast.scene import workloads
+from decm_fast.solvers import substructure
 
 TOL = 1e-8
 FAST = ("decm-fast", "decm-direct")
@@ -95,18 +91,19 @@ def test_iterations_do_not_grow_with_the_number_of_elements():
     for n in (4, 8, 16):
         res = d.solve(workloads.periodic(n), method="decm-fast", tol=TOL, check=False)
         its[n] = res.iterations
-        assert res.history.residuals[-1] < TOL
+        assert res.history.gaps[-1] < TOL
     assert max(its.values()) <= 1.5 * min(its.values()), its
 
 
-def test_periodic_grid_needs_at_most_nine_factorizations():
-    scene = workloads.periodic(64)
+def test_periodic_grid_needs_nine_factorizations():
+    scene = workloads.periodic(5)
     model = build_model(scene, build_mesh(scene))
     assert model.mesh.n_distinct == 1
     sub = substructure.Substructure(model)
-    # corner, edge and interior positions: 3 x 3 patterns of one mesh
-    assert len(sub.types) <= 9
-    assert len(sub.elements) == 64 * 64
+    # corner, edge and interior positions: 3 x 3 patterns of one mesh (a 5 x 5 grid has
+    # them all, as any larger one)
+    assert len(sub.types) == sub.factorizations == 9
+    assert len(sub.elements) == 5 * 5
 
 
 def test_blas_blocks_and_numba_kernels_agree(monkeypatch):
@@ -118,34 +115,25 @@ def test_blas_blocks_and_numba_kernels_agree(monkeypatch):
     assert rel_max(alt.displacement, ref.displacement) < 1e-12
 
 
-def test_identical_for_one_and_two_numba_threads():
-    scene = workloads.random(4, seed=3)
-    out = []
-    for n in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
-        numba.set_num_threads(n)
-        out.append(d.solve(scene, method="decm-fast", check=False).displacement.copy())
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    assert rel_max(out[0], out[1]) <= 1e-12
-
-
 def test_history_and_summary():
     res = d.solve(workloads.periodic(4), method="decm-fast", check=True)
     h = res.history
-    assert res.iterations == len(h.residuals) > 3
-    assert h.residuals[-1] < TOL <= h.residuals[-2]
+    assert res.iterations == h.iterations == len(h.gaps) > 3
+    assert h.gaps[-1] < TOL <= h.gaps[-2]
+    assert res.converged and res.max_gap == h.gaps[-1]
     assert 1.0 <= h.condition < 50.0  # BDDC with cross points: a small condition number
     s = res.summary()
     assert s["method"] == "decm-fast"
     assert s["history"]["iterations"] == res.iterations
     assert s["reference"]["relative_error"] < TOL
-    assert s["factorizations"] <= 9
+    assert s["factorizations"] == 9 and s["global_factorizations"] == 1  # the coarse problem
 
 
 def test_non_convergence_raises_with_history():
     with pytest.raises(d.ConvergenceError) as err:
         d.solve(workloads.periodic(4), method="decm-fast", max_cycles=3)
     assert err.value.reason == "max_cycles"
-    assert len(err.value.history.residuals) == 3
+    assert len(err.value.history.gaps) == 3 and not err.value.history.converged
 
 
 def test_cli_runs_decm_fast(tmp_path):
@@ -170,7 +158,7 @@ def test_stiff_contacts_join_the_coarse_space():
     assert res.iterations <= 15 and res.history.condition < 10
     model = build_model(scene, build_mesh(scene))
     sub = substructure.Substructure(model)
-    contact = substructure._stiff_contact(model)
+    contact = substructure.stiff_contact(model)
     # the side midpoints where the inclusions touch are coarse DOFs, besides the cross points
     assert sub.n_primal > 2 * ((8 + 1) ** 2 - 9 - 2 * 8)
     assert contact[sub.primal_dofs // 2].sum() > 0
@@ -178,19 +166,12 @@ def test_stiff_contacts_join_the_coarse_space():
 
 def test_identical_for_numba_num_threads_1_and_2_in_separate_processes(tmp_path):
     # the environment variable, as a user sets it, read when Numba starts
-    import os
-    import subprocess
-
-    code = ("import sys, numpy as np; sys.path.insert(0, 'bench'); import workloads, "
-            "decm_fast as d; r = d.solve(workloads.random(4, seed=5), method='{m}', "
-            "check=False); np.save(sys.argv[1], r.u)")
-    root = Path(__file__).parent.parent
+    code = """
+    import decm_fast as d
+    from decm_fast.scene import workloads
     for m in ("decm-fast", "decm"):
-        out = []
-        for n in ("1", "2"):
-            f = tmp_path / f"{m}-{n}.npy"
-            env = dict(os.environ, NUMBA_NUM_THREADS=n)
-            subprocess.run([sys.executable, "-c", code.format(m=m), str(f)], cwd=root, env=env,
-                           check=True, capture_output=True)
-            out.append(np.load(f))
-        assert rel_max(out[0], out[1]) <= 1e-12, m
+        out[m] = d.solve(workloads.random(4, seed=5), method=m, check=False).u
+    """
+    one, two = (in_numba_threads(code, n, tmp_path) for n in (1, 2))
+    for m in ("decm-fast", "decm"):
+        assert np.array_equal(one[m], two[m]), m

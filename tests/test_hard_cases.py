@@ -1,10 +1,9 @@
 """Hard cases, each tested for the behaviour promised: stiffness contrast, touching
 inclusions, point loads on twin nodes, slivers, many elements, thread counts."""
 
-import numba
 import numpy as np
 import pytest
-from conftest import grid_scene, rel_max
+from conftest import grid_scene, in_numba_threads, rel_max
 
 import decm_fast as d
 
@@ -26,9 +25,9 @@ def test_touching_inclusions_diverge_and_are_detected_early(contrast):
     e = err.value
     assert e.reason == "diverged"
     first = e.history.rows[0]
-    assert first["cycle"] == 1 and first["inner"] <= 12  # caught in the first row
+    assert first.cycle == 1 and first.inner <= 12  # caught in the first row
     assert "diverges" in str(e)
-    assert np.isfinite(first["gaps"]).all()
+    assert np.isfinite(first.gaps).all()
     ref = d.solve(scene, method="monolithic")
     assert np.isfinite(ref.displacement).all() and ref.umax > 0
 
@@ -71,7 +70,7 @@ def test_slender_sliver_elements_diverge_and_are_detected():
     with pytest.raises(d.ConvergenceError) as err:
         d.solve(scene)
     assert err.value.reason == "diverged"
-    assert err.value.history.rows[0]["inner"] <= 12
+    assert err.value.history.rows[0].inner <= 12
 
 
 def test_tall_column_converges_although_its_absolute_gap_first_grows():
@@ -91,13 +90,12 @@ def test_many_elements():
     assert 36 < res.iterations < 80
 
 
-def test_decm_identical_for_one_and_two_threads():
-    scene = grid_scene(2, 3, mesh=0.008, radius=0.012, inclusion_size=0.003)
-    out = []
-    for n in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
-        numba.set_num_threads(n)
-        r = d.solve(scene, check=False)
-        out.append((r.displacement.copy(), r.stress.copy()))
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    assert np.abs(out[0][0] - out[1][0]).max() <= 1e-12 * np.abs(out[0][0]).max()
-    assert np.abs(out[0][1] - out[1][1]).max() <= 1e-12 * np.abs(out[0][1]).max()
+def test_decm_identical_for_one_and_two_threads(tmp_path):
+    code = """
+    import decm_fast as d
+    from conftest import grid_scene
+    r = d.solve(grid_scene(2, 3, mesh=0.008, radius=0.012, inclusion_size=0.003), check=False)
+    out["u"], out["stress"] = r.u, r.stress
+    """
+    one, two = (in_numba_threads(code, n, tmp_path) for n in (1, 2))
+    assert np.array_equal(one["u"], two["u"]) and np.array_equal(one["stress"], two["stress"])

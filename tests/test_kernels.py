@@ -1,17 +1,21 @@
 """Cell Method kernels against scikit-fem's P1 elasticity on the same mesh, and invariants."""
 
-import numba
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from conftest import grid_scene
+from conftest import grid_scene, in_numba_threads
 from skfem import Basis, BilinearForm, ElementTriP1, ElementVector, MeshTri, asm
 from skfem.helpers import ddot, sym_grad, trace
 
 import decm_fast as d
 from decm_fast import kernels as K
-from decm_fast.assembly import build_model, constitutive, stiffness
 from decm_fast.mesh import build_mesh
+from decm_fast.model import build_model, constitutive, stiffness
+
+
+def scene_D(scene):
+    """Constitutive matrices of the scene's materials, in index order."""
+    return constitutive(scene.material_table, scene.analysis.plane_strain)
 
 
 def skfem_stiffness(points, triangles, material, scene):
@@ -62,7 +66,7 @@ def test_stiffness_equals_skfem_p1(analysis):
 def test_element_stiffness_equals_skfem_p1(parallel):
     scene = grid_scene(1, 1, mesh=0.006, radius=0.0125, inclusion_size=0.003)
     m = build_mesh(scene).elements[0]
-    ours = stiffness(m.points, m.triangles, m.material, constitutive(scene), 1.0,
+    ours = stiffness(m.points, m.triangles, m.material, scene_D(scene), 1.0,
                      parallel=parallel)
     ref = skfem_stiffness(m.points, m.triangles, m.material, scene)
     assert abs(ours - ref).max() / abs(ref).max() < 1e-12
@@ -84,7 +88,7 @@ def rigid_modes(points):
 def test_rigid_body_modes_symmetry_positive_energy():
     scene = grid_scene(1, 1, mesh=0.008, radius=0.0125, inclusion_size=0.004)
     m = build_mesh(scene).elements[0]
-    A = stiffness(m.points, m.triangles, m.material, constitutive(scene), 1.0)
+    A = stiffness(m.points, m.triangles, m.material, scene_D(scene), 1.0)
     R = rigid_modes(m.points)
     scale = abs(A).max() * np.abs(R).max()
     assert np.abs(A @ R).max() / scale < 1e-12
@@ -153,7 +157,7 @@ def test_principal_stresses_match_eigen_decomposition():
 def test_stress_of_linear_field_and_nodal_average():
     scene = grid_scene(1, 1, mesh=0.01)
     m = build_mesh(scene).elements[0]
-    D = constitutive(scene)
+    D = scene_D(scene)
     area, B = K.triangle_operators(m.points, m.triangles)
     exx, eyy, gxy = 1e-3, -2e-4, 5e-4
     x, y = m.points[:, 0], m.points[:, 1]
@@ -165,24 +169,26 @@ def test_stress_of_linear_field_and_nodal_average():
     assert np.abs(N - expect).max() / np.abs(expect).max() < 1e-12
 
 
-def test_kernels_identical_for_one_and_two_threads():
+def test_kernels_identical_for_one_and_two_threads(tmp_path):
+    code = """
+    from conftest import grid_scene
+    from decm_fast import kernels as K
+    from decm_fast.mesh import build_mesh
+    from decm_fast.model import constitutive
     scene = grid_scene(2, 2, mesh=0.006, radius=0.0125, inclusion_size=0.003)
     gm = build_mesh(scene)
-    D = constitutive(scene)
+    D = constitutive(scene.material_table, False)
     u = np.random.default_rng(1).normal(size=2 * gm.n_nodes)
-    eps0 = np.zeros((len(gm.triangles), 3))
-    out = []
-    for n in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
-        numba.set_num_threads(n)
-        area, B = K.triangle_operators(gm.points, gm.triangles)
-        trip = K.assemble_csr(gm.n_nodes, gm.triangles, area, B, gm.tri_material, D, 1.0)
-        S = K.triangle_stresses(gm.triangles, B, gm.tri_material, D, u, eps0)
-        out.append((trip, S))
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    (t1, s1), (t2, s2) = out
-    for a, b in zip(t1, t2):
-        assert np.array_equal(a, b)
-    assert np.array_equal(s1, s2)
+    area, B = K.triangle_operators(gm.points, gm.triangles)
+    out["indptr"], out["indices"], out["data"] = K.assemble_csr(
+        gm.n_nodes, gm.triangles, area, B, gm.tri_material, D, 1.0)
+    out["stress"] = K.triangle_stresses(gm.triangles, B, gm.tri_material, D, u,
+                                        np.zeros((len(gm.triangles), 3)))
+    out["principal"] = K.principal_stresses(out["stress"])
+    """
+    one, two = (in_numba_threads(code, n, tmp_path) for n in (1, 2))
+    for key in one:
+        assert np.array_equal(one[key], two[key]), key
 
 
 def test_cholmod_is_the_backend():

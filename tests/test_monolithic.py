@@ -17,9 +17,9 @@ from skfem import (
 from test_kernels import skfem_stiffness
 
 import decm_fast as d
-from decm_fast.assembly import build_model
 from decm_fast.mesh import build_mesh
-from decm_fast.monolithic import solve_monolithic
+from decm_fast.model import build_model
+from decm_fast.solvers import MonolithicSolver
 
 
 @pytest.mark.parametrize("analysis", ["plane_stress", "plane_strain"])
@@ -31,7 +31,8 @@ def test_monolithic_equals_skfem(analysis):
                        analysis=d.Analysis(type=analysis, thickness=0.5))
     gm = build_mesh(scene)
     model = build_model(scene, gm)
-    u, info = solve_monolithic(model)
+    solver = MonolithicSolver(model, scene.solver)
+    u = solver.solve(model.loads(), model.prescribed())
 
     # scikit-fem: its own stiffness and its own load vectors, in our DOF order
     mesh = MeshTri(gm.points.T.copy(), gm.triangles.T.copy())
@@ -50,11 +51,12 @@ def test_monolithic_equals_skfem(analysis):
     f = (trac + body)[perm]
     node = gm.hard_nodes[(0.0, 0.1)]
     f[2 * node] += 300.0
-    assert rel_max(model.global_load(), f) < 1e-12
+    assert rel_max(model.global_load(model.loads()), f) < 1e-12
     bottom = np.flatnonzero(np.isclose(gm.points[:, 1], 0.0))
     fixed = np.concatenate([2 * bottom, 2 * bottom + 1])
     ref = solve(*condense(A, f, D=fixed))
     assert rel_max(u, ref) < 1e-10
     # the reactions balance the applied loads
-    R = info["reactions"].reshape(-1, 2).sum(0)
+    r = solver.reactions(u, model.loads())
+    R = np.where(model.fixed, r, 0.0).reshape(-1, 2).sum(0)
     assert np.allclose(R, -f.reshape(-1, 2).sum(0), rtol=1e-9, atol=1e-9 * np.abs(f).sum())

@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import decm_fast as d
-from decm_fast import parallel
-from decm_fast.parallel import block_partition
+from decm_fast.scene import workloads
+from decm_fast.solvers import parallel
+from decm_fast.solvers.parallel import block_partition
 
 ROOT = Path(__file__).parent.parent
 MPIEXEC = shutil.which("mpiexec", path=str(Path(sys.executable).parent)) or shutil.which("mpiexec")
@@ -46,10 +47,9 @@ def test_cli_on_two_ranks_equals_one_process(tmp_path):
 def test_library_on_two_ranks_non_periodic(tmp_path):
     script = tmp_path / "run.py"
     script.write_text(
-        "import sys, numpy as np\n"
-        f"sys.path.insert(0, {str(ROOT / 'bench')!r})\n"
-        "import workloads, decm_fast as d\n"
-        "from decm_fast import parallel\n"
+        "import numpy as np, decm_fast as d\n"
+        "from decm_fast.scene import workloads\n"
+        "from decm_fast.solvers import parallel\n"
         "comm = parallel.world()\n"
         "sc = workloads.random(5, seed=2)\n"
         "r = d.solve(sc, method='decm-fast', check=False)\n"
@@ -59,9 +59,6 @@ def test_library_on_two_ranks_non_periodic(tmp_path):
     p = _mpiexec([str(script)])
     assert p.returncode == 0, p.stderr[-2000:]
     assert "ranks 2" in p.stdout
-    sys.path.insert(0, str(ROOT / "bench"))
-    import workloads
-
     ref = d.solve(workloads.random(5, seed=2), method="decm-fast", check=False)
     u = np.load(tmp_path / "u.npy")
     assert np.abs(u - ref.u).max() <= 1e-10 * np.abs(ref.u).max()
@@ -73,13 +70,14 @@ def test_contact_on_two_ranks_sharing_the_cores(tmp_path):
     script = tmp_path / "run.py"
     script.write_text(
         "import numpy as np, decm_fast as d\n"
-        "from decm_fast import parallel\n"
+        "from decm_fast import threads\n"
+        "from decm_fast.solvers import parallel\n"
         "comm = parallel.world()\n"
         f"r = d.solve(d.load_scene({str(ROOT / 'scenes' / 'contact_friction_blocks.toml')!r}),"
         " method='decm-fast', check=False)\n"
         "if comm.rank == 0:\n"
         f"    np.save({str(tmp_path / 'u.npy')!r}, r.u)\n"
-        "    print('ranks', r.ranks, 'threads', parallel.threads())\n"
+        "    print('ranks', r.ranks, 'threads', threads.shared())\n"
         "    print('states', ' '.join(r.pair_table()['state']))\n")
     env = {k: v for k, v in os.environ.items() if k not in parallel.THREAD_VARIABLES}
     p = subprocess.run([MPIEXEC, "-n", "2", sys.executable, str(script)], capture_output=True,

@@ -45,7 +45,7 @@ def test_shipped_contact_scene(name):
     dofs, n_pairs, counts, umax, iterations = PINNED_CONTACT[name]
     scene = d.load_scene(SCENES / f"{name}.toml")
     res = d.solve(scene, check=False)
-    assert res.dofs == dofs and len(res.contact["pairs"]) == n_pairs
+    assert res.dofs == dofs and len(res.contact.pairs) == n_pairs
     steps = res.step_table()
     assert len(steps) == scene.steps.count and steps[-1]["factor"] == 1.0
     assert {k: v for k, v in steps[-1]["counts"].items() if v} == counts
@@ -54,9 +54,8 @@ def test_shipped_contact_scene(name):
     # change in the path, to be explained
     assert abs(sum(s["iterations"] for s in steps) - iterations) <= 2
     # every step balances: the reactions on the held edges cancel the applied loads
-    for s in steps:
-        mk = res.model.at(s["factor"])
-        applied = mk.global_load().reshape(-1, 2).sum(0)
+    for s, st in zip(steps, res.steps):
+        applied = res.model.global_load(st.loads).reshape(-1, 2).sum(0)
         total = np.sum(list(s["reactions"].values()), axis=0)
         assert np.allclose(total, -applied, rtol=0, atol=1e-6 * max(np.abs(total).max(), 1.0))
 
@@ -75,14 +74,14 @@ def test_shipped_scene(name):
     assert ref.umax == pytest.approx(umax, rel=pin)
     # equilibrium: the support reactions balance the applied loads (to the round-off of
     # K u, whose terms reach 1e10 N inside the 1e13 Pa inclusions of hard_contrast_1e6)
-    applied = ref.model.global_load().reshape(-1, 2).sum(0)
+    applied = ref.model.global_load(ref.model.loads()).reshape(-1, 2).sum(0)
     reaction = np.sum(list(ref.reaction_resultants().values()), axis=0)
     assert np.allclose(reaction, -applied, rtol=0, atol=1e-7 * np.abs(applied).max())
     if cycles is None:
         with pytest.raises(d.ConvergenceError) as err:
             d.solve(scene, method="decm")
         assert err.value.reason == "diverged"
-        assert err.value.history.rows[0]["gaps"]
+        assert err.value.history.rows[0].gaps
         return
     res = d.solve(scene, method="decm", tol=1e-8, check=False)
     assert abs(res.iterations - cycles) <= 1
@@ -95,7 +94,7 @@ def test_paper_1x3_row_cycles_and_load_path():
     res = d.solve(d.load_scene(SCENES / "paper_1x3.toml"), check=False)
     # one row: one left-to-right-to-left stabilisation, about 0.5^k, 27 cycles to 1e-8
     assert res.iterations == 1
-    assert 24 <= res.history.rows[0]["inner"] <= 30
+    assert 24 <= res.history.rows[0].inner <= 30
     # the load point moves most, in the load direction
     n = res.model.mesh.hard_nodes[(0.0, 0.05)]
     assert np.argmax(np.linalg.norm(res.displacement, axis=1)) == n

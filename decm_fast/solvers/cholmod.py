@@ -20,7 +20,7 @@ import threading
 import numpy as np
 import scipy.sparse as sp
 
-from .factor import SingularMatrixError
+from ..errors import SingularMatrixError
 
 _COMMON_BYTES = 16384  # sizeof(cholmod_common) is 2664 in CHOLMOD 3.0; leave ample room
 _CHOLMOD_A, _CHOLMOD_L, _CHOLMOD_D, _CHOLMOD_P = 0, 4, 6, 7

@@ -1,15 +1,31 @@
-"""Dense factor updates for the contact iterations (serial kernels)."""
+"""Small dense kernels shared by the solvers: a strided inner product and a Cholesky downdate."""
 
 import math
 
 from numba import float64, int64, types
 
-from ._jit import jit
-
-_f2 = float64[:, ::1]
+from ._jit import f1, f2, jit
 
 
-@jit(types.void(_f2, int64, int64))
+@jit(float64(f1, int64, f1, int64))
+def strided_dot(a, a0, b, n):
+    """``sum_j a[a0 + j] * b[j]``, j < n, with four independent accumulators."""
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    n4 = n - n % 4
+    for j in range(0, n4, 4):
+        s0 += a[a0 + j] * b[j]
+        s1 += a[a0 + j + 1] * b[j + 1]
+        s2 += a[a0 + j + 2] * b[j + 2]
+        s3 += a[a0 + j + 3] * b[j + 3]
+    for j in range(n4, n):
+        s0 += a[a0 + j] * b[j]
+    return (s0 + s1) + (s2 + s3)
+
+
+@jit(types.void(f2, int64, int64))
 def cholesky_delete(L, k, j):
     """Remove row and column ``j`` from the Cholesky factor ``L[:k, :k]``, in place.
 

@@ -6,15 +6,19 @@
   supports stay visible;
 - deformed configuration (Figs. 15-19): thin undeformed element outlines, thick deformed
   ones, displacements amplified by k;
-- the convergence history of the stabilisation.
+- the convergence history of the run, drawn as its method measures it.
 """
 
 from __future__ import annotations
 
 import math
+from functools import singledispatch
 from pathlib import Path
 
 import numpy as np
+
+from ..contact import ContactHistory
+from ..solvers import History, KrylovHistory, StabilisationHistory
 
 COMPONENTS = {"sxx": (0, r"$\sigma_x$"), "syy": (1, r"$\sigma_y$"), "sxy": (2, r"$\tau_{xy}$")}
 
@@ -147,18 +151,18 @@ def deformed(result, path, k: float | None = None) -> float:
         ax.plot(p1[:, 0], p1[:, 1], color="k", lw=1.8)
     if result.contact is not None:
         # the pairs that left the bonded state, on the deformed shape (cf. Fig. 9)
-        rec = result.contact["records"][-1]
-        pairs = result.contact["pairs"]
+        rec = result.load_step.contact
+        pairs = result.contact.pairs
         mid = 0.5 * (xy[pairs.a] + xy[pairs.b])
         for code, name, color, marker in ((1, "stick", "tab:green", "."),
                                           (2, "slip (Mode II)", "tab:orange", "o"),
                                           (3, "open (Mode I)", "tab:red", "x")):
-            sel = rec["state"] == code
+            sel = rec.state == code
             if sel.any():
                 ax.plot(mid[sel, 0], mid[sel, 1], marker, color=color, ms=5, ls="",
                         label=f"{name}: {int(sel.sum())}")
-        if rec["debonded"].any():
-            ax.plot([], [], " ", label=f"debonded: {int(rec['debonded'].sum())}")
+        if rec.debonded.any():
+            ax.plot([], [], " ", label=f"debonded: {int(rec.debonded.sum())}")
         ax.legend(fontsize=8, loc="best")
     _frame(ax, result, f"deformed configuration, amplification k = {k:g}")
     lo = np.minimum(xy.min(0), 0.0)
@@ -170,22 +174,34 @@ def deformed(result, path, k: float | None = None) -> float:
     return k
 
 
-def convergence(result, path) -> None:
+@singledispatch
+def convergence(history: History, result, path) -> bool:
+    """The convergence history of a run as its method measures it; False when the method
+    has none to draw (a direct solve)."""
+    return False
+
+
+@convergence.register
+def _(h: KrylovHistory, result, path) -> bool:
+    """Conjugate gradients: one relative residual per iteration."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    ax.semilogy(np.arange(1, h.iterations + 1), np.maximum(h.gaps, 1e-300), "o-",
+                ms=3, label="relative preconditioned residual")
+    ax.axhline(h.tol, color="k", ls="--", lw=0.8, label=f"tol = {h.tol:g}")
+    ax.set_xlabel("conjugate-gradient iteration")
+    ax.set_ylabel("relative residual")
+    ax.set_title(f"{h.method} (BDDC), cond ~ {h.condition:.3g}  [{result.scene.name}]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    _save(fig, path, 110)
+    return True
+
+
+@convergence.register
+def _(h: StabilisationHistory, result, path) -> bool:
     """Relative twin-node gap per cycle (outer and inner) against the tolerance."""
     plt = _pyplot()
-    h = result.history
-    if not hasattr(h, "rows"):  # conjugate gradients: one residual per iteration
-        fig, ax = plt.subplots(figsize=(6.5, 4.2))
-        ax.semilogy(np.arange(1, h.iterations + 1), np.maximum(h.residuals, 1e-300), "o-",
-                    ms=3, label="relative preconditioned residual")
-        ax.axhline(h.tol, color="k", ls="--", lw=0.8, label=f"tol = {h.tol:g}")
-        ax.set_xlabel("conjugate-gradient iteration")
-        ax.set_ylabel("relative residual")
-        ax.set_title(f"{h.method} (BDDC), cond ~ {h.condition:.3g}  [{result.scene.name}]")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend()
-        _save(fig, path, 110)
-        return
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     ax = axes[0]
     if len(h.gaps) > 1:
@@ -193,7 +209,7 @@ def convergence(result, path) -> None:
                     label="row level (top-bottom-top)")
         ax.set_xlabel("outer cycle")
     else:
-        g = h.rows[0]["gaps"]
+        g = h.rows[0].gaps
         ax.semilogy(np.arange(1, len(g) + 1), np.maximum(g, 1e-300), "o-", ms=3,
                     label="element level (left-right-left)")
         ax.set_xlabel("inner cycle")
@@ -202,7 +218,7 @@ def convergence(result, path) -> None:
     ax.legend()
     ax.grid(True, which="both", alpha=0.3)
     ax = axes[1]
-    inner = [r["inner"] for r in h.rows]
+    inner = [r.inner for r in h.rows]
     ax.plot(np.arange(1, len(inner) + 1), inner, ".-")
     ax.set_xlabel("row stabilisation (in order)")
     ax.set_ylabel("inner cycles")
@@ -210,6 +226,29 @@ def convergence(result, path) -> None:
     ax.grid(True, alpha=0.3)
     fig.suptitle(f"stabilisation history [{result.scene.name}]")
     _save(fig, path, 110)
+    return True
+
+
+@convergence.register
+def _(h: ContactHistory, result, path) -> bool:
+    """Contact iterations and pair states over the load steps."""
+    plt = _pyplot()
+    rows = result.step_table()
+    steps = [r["step"] for r in rows]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    axes[0].bar(steps, [r["iterations"] for r in rows], color="tab:blue")
+    axes[0].set_xlabel("load step")
+    axes[0].set_ylabel("contact iterations (pair changes and friction balancing)")
+    for name in rows[0]["counts"]:
+        axes[1].plot(steps, [r["counts"][name] for r in rows], "o-", ms=3, label=name)
+    axes[1].set_xlabel("load step")
+    axes[1].set_ylabel("pairs")
+    axes[1].legend()
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"contact history [{result.scene.name}]")
+    _save(fig, path, 110)
+    return True
 
 
 def _save(fig, path, dpi: int) -> None:
@@ -242,26 +281,6 @@ def load_displacement(result, path) -> None:
     _save(fig, path, 110)
 
 
-def contact_iterations(result, path) -> None:
-    """Contact iterations and pair states over the load steps."""
-    plt = _pyplot()
-    rows = result.step_table()
-    steps = [r["step"] for r in rows]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    axes[0].bar(steps, [r["iterations"] for r in rows], color="tab:blue")
-    axes[0].set_xlabel("load step")
-    axes[0].set_ylabel("contact iterations (pair changes and friction balancing)")
-    for name in rows[0]["counts"]:
-        axes[1].plot(steps, [r["counts"][name] for r in rows], "o-", ms=3, label=name)
-    axes[1].set_xlabel("load step")
-    axes[1].set_ylabel("pairs")
-    axes[1].legend()
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    fig.suptitle(f"contact history [{result.scene.name}]")
-    _save(fig, path, 110)
-
-
 def write_figures(result, directory) -> list[Path]:
     """All figures of a run: sxx, syy, sxy maps, the deformed shape and the history."""
     directory = Path(directory)
@@ -273,14 +292,11 @@ def write_figures(result, directory) -> list[Path]:
     p = directory / "deformed.png"
     deformed(result, p)
     out.append(p)
-    if result.contact is not None:
-        for name, func in (("load_displacement.png", load_displacement),
-                           ("convergence.png", contact_iterations)):
-            p = directory / name
-            func(result, p)
-            out.append(p)
-    elif result.history is not None:
-        p = directory / "convergence.png"
-        convergence(result, p)
+    if len(result.steps) > 1 or result.contact is not None:
+        p = directory / "load_displacement.png"
+        load_displacement(result, p)
+        out.append(p)
+    p = directory / "convergence.png"
+    if convergence(result.history, result, p):
         out.append(p)
     return out

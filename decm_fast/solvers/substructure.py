@@ -16,15 +16,16 @@ from __future__ import annotations
 
 import logging
 import time
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import scipy.sparse as sp
 
-from . import cholmod
-from . import kernels as K
-from .assembly import Model, _dofs
-from .factor import SingularMatrixError, factorize
+from .. import kernels as K
+from ..errors import SingularMatrixError
+from ..mesh import node_dofs
+from ..model import Loads, Model
+from ..threads import map_threads
+from .factorization import factorize
 from .parallel import SerialComm, block_partition
 
 log = logging.getLogger(__name__)
@@ -57,7 +58,7 @@ class _Type:
         if nI:
             try:
                 # the ctypes binding releases the GIL: distinct types factorize in parallel
-                self.factor = cholmod.Factor(K_II) if cholmod.AVAILABLE else factorize(K_II)
+                self.factor = factorize(K_II)
             except SingularMatrixError as err:
                 raise SingularMatrixError(f"{label}: the element-interior stiffness is singular "
                                           f"({err})") from None
@@ -84,28 +85,31 @@ class _Type:
 class Substructure:
     """The twin-node (interface) problem of a model, with everything its solvers need.
 
-    ``elements`` restricts the work to a subset (one MPI rank's block); the numbering of
-    the interface is global in any case.
+    ``fixed`` is the Dirichlet pattern (default: the model's supports and driven DOFs). On
+    several MPI ranks (``comm``) each rank works on its own block of elements; the
+    numbering of the interface is global in any case. The coarse (primal) DOFs are chosen
+    once, when the object is built, and stay for its life.
     """
 
-    def __init__(self, model: Model, threads: int | None = None, comm=None):
+    def __init__(self, model: Model, fixed: np.ndarray | None = None, comm=None):
         t0 = time.perf_counter()
         self.model = model
+        self.fixed = model.fixed if fixed is None else fixed
         self.comm = comm or SerialComm()
         gm = model.mesh
-        ne = gm.rows * gm.cols
+        ne = gm.n_elements
         if self.comm.size > 1:
             self.part = block_partition(gm.rows, gm.cols, self.comm.size)
-            self.elements = np.flatnonzero(self.part == self.comm.rank)
+            mine = np.flatnonzero(self.part == self.comm.rank)
         else:
             self.part = np.zeros(ne, dtype=np.int64)
-            self.elements = np.arange(ne)
+            mine = np.arange(ne)
         n_nodes = gm.n_nodes
         count = np.bincount(np.concatenate(gm.local_to_global), minlength=n_nodes)
         node_of = np.repeat(np.arange(n_nodes), 2)
-        iface = (count[node_of] >= 2) & ~model.fixed
+        iface = (count[node_of] >= 2) & ~self.fixed
         corner = gm.is_grid_node[node_of]
-        primal = iface & (corner | _stiff_contact(model)[node_of])
+        primal = iface & (corner | stiff_contact(model)[node_of])
         self.gamma_of = np.full(model.n_dofs, -1, dtype=np.int64)
         self.gamma_dofs = np.flatnonzero(iface)
         self.gamma_of[self.gamma_dofs] = np.arange(len(self.gamma_dofs))
@@ -115,50 +119,79 @@ class Substructure:
         self.n_gamma = len(self.gamma_dofs)
         self.n_primal = len(self.primal_dofs)
         self._local_interface(gm, iface)
-
-        # element types: same mesh and same DOF pattern
-        keys, etype, codes = {}, [], {}
-        gdofs = []
-        for e in self.elements:
-            gdof = _dofs(gm.local_to_global[e])
-            code = np.where(model.fixed[gdof], FIXED,
-                            np.where(primal[gdof], PRIMAL, np.where(iface[gdof], DUAL, INTERIOR)))
-            key = (gm.elements[e].key, code.astype(np.int8).tobytes())
-            if key not in keys:
-                keys[key] = len(keys)
-                codes[keys[key]] = (int(e), code)
-            etype.append(keys[key])
-            gdofs.append(gdof)
-        # elements of one type next to each other: their slots form one block, and a block
-        # is one matrix-matrix product
-        order = np.argsort(np.asarray(etype), kind="stable")
-        self.elements = self.elements[order]
-        self.etype = np.asarray(etype, dtype=np.int64)[order]
-        self.gdofs = [gdofs[k] for k in order]
+        # each element's DOF pattern, fixed for the life of the object
+        self._mine = mine
+        self._gdof, self._code = {}, {}
+        for e in mine:
+            gdof = node_dofs(gm.local_to_global[e])
+            self._gdof[int(e)] = gdof
+            self._code[int(e)] = np.where(
+                self.fixed[gdof], FIXED, np.where(primal[gdof], PRIMAL,
+                                                  np.where(iface[gdof], DUAL, INTERIOR)))
+        self._types: dict = {}  # (element key, pattern) -> _Type, for the types in use
+        self.factorizations = 0  # element factorizations computed (K_II of new types)
+        self.coarse_factorizations = 0
         t1 = time.perf_counter()
-
-        Ks = model.element_K  # built in parallel, once per distinct mesh
-
-        def build(t):
-            e, code = codes[t]
-            r, c = divmod(e, gm.cols)
-            return _Type(Ks[e], code, f"element [{r}, {c}]")
-
-        n_types = len(codes)
-        workers = threads or min(n_types, _cpu_count())
-        if workers > 1:
-            # CHOLMOD and LAPACK release the GIL: distinct types factorize in parallel
-            with ThreadPoolExecutor(workers) as pool:
-                self.types = list(pool.map(build, range(n_types)))
-        else:
-            self.types = [build(t) for t in range(n_types)]
+        self._build_types(mine)
         t2 = time.perf_counter()
-        self._pack()
+        self._arrange()
         self.timings = {"classify": t1 - t0, "stiffness_and_factor": t2 - t1,
                         "pack": time.perf_counter() - t2}
         log.info("substructure (rank %d of %d): %d elements, %d types, %d twin-node DOFs, "
-                 "%d coarse DOFs", self.comm.rank, self.comm.size, len(self.elements), n_types,
-                 self.n_gamma, self.n_primal)
+                 "%d coarse DOFs", self.comm.rank, self.comm.size, len(self.elements),
+                 len(self.types), self.n_gamma, self.n_primal)
+
+    def _type_key(self, e: int) -> tuple:
+        # same stiffness and same DOF pattern: same type
+        return self.model.element_key(e), self._code[e].astype(np.int8).tobytes()
+
+    def _build_types(self, elements) -> int:
+        """Build the types of ``elements`` not met before, in parallel threads (CHOLMOD and
+        LAPACK release the GIL); returns how many factorizations that took."""
+        gm = self.model.mesh
+        new: dict = {}
+        for e in map(int, elements):
+            key = self._type_key(e)
+            if key not in self._types:
+                new.setdefault(key, e)
+        if not new:
+            return 0
+        reps = list(new.values())
+        Ks = self.model.element_stiffnesses(reps)
+
+        def build(k):
+            e = reps[k]
+            r, c = divmod(e, gm.cols)
+            return _Type(Ks[k], self._code[e], f"element [{r}, {c}]")
+
+        built = map_threads(build, range(len(reps)))
+        self._types.update(zip(new, built))
+        n = sum(t.factor is not None for t in built)
+        self.factorizations += n
+        return n
+
+    def _arrange(self):
+        """Number the types by first appearance, put elements of one type next to each other
+        (their slots form one block, and a block is one matrix-matrix product) and pack."""
+        keys = [self._type_key(int(e)) for e in self._mine]
+        index: dict = {}
+        etype = [index.setdefault(k, len(index)) for k in keys]
+        self._types = {k: self._types[k] for k in index}  # types no element uses any more go
+        self.types = list(self._types.values())
+        order = np.argsort(np.asarray(etype), kind="stable")
+        self.elements = self._mine[order]
+        self.etype = np.asarray(etype, dtype=np.int64)[order]
+        self.gdofs = [self._gdof[int(e)] for e in self.elements]
+        self._pack()
+
+    def update(self, elements) -> int:
+        """The named elements changed in the model: give this rank's ones their new types
+        (factorizing those not met before), and repack. Returns the factorizations computed;
+        the coarse problem then needs :meth:`factor_coarse` again."""
+        mine = set(self._code)
+        built = self._build_types([e for e in elements if int(e) in mine])
+        self._arrange()
+        return built
 
     def _local_interface(self, gm, iface):
         """This rank's twin-node DOFs, which it owns, and what it shares with whom."""
@@ -171,7 +204,7 @@ class Substructure:
         # (twin DOF, rank) pairs over all elements: the mesh is known on every rank
         pairs = []
         for e in range(gm.rows * gm.cols):
-            g = self.gamma_of[_dofs(gm.local_to_global[e])]
+            g = self.gamma_of[node_dofs(gm.local_to_global[e])]
             g = g[g >= 0]
             pairs.append(g * comm.size + self.part[e])
         pairs = np.unique(np.concatenate(pairs))
@@ -268,12 +301,16 @@ class Substructure:
         rows, cols, vals = (np.concatenate([p[k] for p in parts]) for k in range(3))
         return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
 
-    def precondition(self, r: np.ndarray, coarse_solve=None) -> np.ndarray:
+    def factor_coarse(self) -> None:
+        """Factorize the coarse problem of the current element operators (all ranks)."""
+        self._coarse_factor = factorize(self.coarse_matrix())
+        self.coarse_factorizations += 1
+
+    def precondition(self, r: np.ndarray) -> np.ndarray:
         """The BDDC preconditioner: scaled local Neumann solves plus the coarse correction."""
-        if self._coarse_factor is None and coarse_solve is None:
-            Sc = self.coarse_matrix()
-            self._coarse_factor = cholmod.Factor(Sc) if cholmod.AVAILABLE else factorize(Sc)
-        solve = coarse_solve or self._coarse_factor
+        if self._coarse_factor is None:
+            self.factor_coarse()
+        solve = self._coarse_factor
         out = np.empty(self.n_slots)
         coarse = np.empty(len(self.pidx))
         for t, b, m in self.gemm_blocks:
@@ -300,12 +337,12 @@ class Substructure:
         return self.assemble(self.sum_to_gamma(out))
 
     # ---------------------------------------------------------------- loads and recovery
-    def set_loads(self, element_f=None, point_f=None, fixed_values=None):
-        """The loads of the next solves (default: the model's), prescribed values lifted."""
-        m = self.model
-        self._values = m.fixed_values if fixed_values is None else fixed_values
-        self._ef = m.lifted_loads(m.element_f if element_f is None else element_f, self._values)
-        self._pf = m.point_f if point_f is None else point_f
+    def set_loads(self, loads: Loads, prescribed: np.ndarray):
+        """The loads of the next solves, with ``prescribed`` on the fixed DOFs moved to the
+        right-hand side."""
+        self._values = np.where(self.fixed, prescribed, 0.0)
+        self._ef = self.model.lifted_loads(loads, self._values)
+        self._pf = loads.point_f
 
     def _interior_loads(self, t: int, ks: range) -> np.ndarray:
         """Interior load vectors (n_I, len(ks)) of elements ks (all of type t), point loads on
@@ -323,12 +360,12 @@ class Substructure:
             for s in range(b, b + m, CHUNK):
                 yield t, range(s, min(s + CHUNK, b + m))
 
-    def condensed_rhs(self, element_f=None, point_f=None, fixed_values=None) -> np.ndarray:
+    def condensed_rhs(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:
         """``g = sum_e R_e^T (f_B - K_BI K_II^-1 f_I)`` plus the point loads on twin nodes.
 
-        The loads default to the model's; the same loads are used by :meth:`recover`.
+        :meth:`recover` then uses the same loads.
         """
-        self.set_loads(element_f, point_f, fixed_values)
+        self.set_loads(loads, prescribed)
         packed = np.empty(self.n_slots)
 
         def work(piece):
@@ -338,7 +375,7 @@ class Substructure:
             fB = np.stack([self._ef[self.elements[k]][T.B] for k in ks])
             self._block(packed, t, ks.start, len(ks))[:] = fB - (T.K_IB.T @ X).T
 
-        _run(work, list(self._chunks()))
+        map_threads(work, self._chunks())
         g = self.sum_to_gamma(packed)
         point = self._pf[self.gamma_dofs[self.local]]
         g += point if self.owned is None else np.where(self.owned, point, 0.0)
@@ -352,7 +389,7 @@ class Substructure:
         """
         u = np.zeros(self.model.n_dofs)
         u[self.gamma_dofs[self.local]] = x
-        fixed = self.model.fixed
+        fixed = self.fixed
         u[fixed] = self._values[fixed]
 
         def work(piece):
@@ -363,7 +400,7 @@ class Substructure:
             for j, k in enumerate(ks):
                 u[self.gdofs[k][T.I]] = UI[:, j]  # interior DOFs of distinct elements
 
-        _run(work, list(self._chunks()))
+        map_threads(work, self._chunks())
         if self.comm.size > 1:
             mine = np.concatenate([self.gamma_dofs[self.local[self.owned]]]
                                   + [g[self.types[t].I] for g, t in zip(self.gdofs, self.etype)])
@@ -394,7 +431,7 @@ class Substructure:
 STIFF_CONTACT = 10.0
 
 
-def _stiff_contact(model) -> np.ndarray:
+def stiff_contact(model) -> np.ndarray:
     """Nodes where stiff inclusions reach the twin sides (per node, bool).
 
     Where a stiff inclusion touches an element side, stiff material joins the elements
@@ -403,39 +440,19 @@ def _stiff_contact(model) -> np.ndarray:
     nodes primal removes that growth.
     """
     gm = model.mesh
-    E = np.array([model.scene.materials[n].E for n in model.scene.material_names])
     out = np.zeros(gm.n_nodes, dtype=bool)
     seen: dict = {}
-    for m, ids in zip(gm.elements, gm.local_to_global):
-        if m.key not in seen:
+    for e, (m, ids) in enumerate(zip(gm.elements, gm.local_to_global)):
+        key = model.element_key(e)
+        if key not in seen:
+            E = np.array([mat.E for mat in model.table(e)])
             stiff = E[m.material] > STIFF_CONTACT * E[m.base_material]
             local = np.zeros(m.n_nodes, dtype=bool)
             local[m.triangles[stiff].ravel()] = True
             local[m.n_boundary:] = False  # only the side nodes matter
-            seen[m.key] = np.flatnonzero(local)
-        out[ids[seen[m.key]]] = True
+            seen[key] = np.flatnonzero(local)
+        out[ids[seen[key]]] = True
     return out
-
-
-_POOL: ThreadPoolExecutor | None = None
-
-
-def _run(func, items):
-    """Run ``func`` over items on a thread pool (CHOLMOD and BLAS release the GIL).
-
-    The pool lives for the process: the contact condensation calls this twice per structural
-    solve, hundreds of times, and starting threads each time cost as much as the work. The
-    pieces are disjoint, so the result does not depend on which thread runs which."""
-    global _POOL
-    workers = min(_cpu_count(), len(items))
-    if workers <= 1:
-        for it in items:
-            func(it)
-        return
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(_cpu_count(), thread_name_prefix="decm_fast")
-    for _ in _POOL.map(func, items):
-        pass
 
 
 def _flat(mats):
@@ -444,16 +461,3 @@ def _flat(mats):
     flat = np.concatenate([np.ascontiguousarray(m, dtype=float).ravel() for m in mats]) \
         if mats else np.zeros(0)
     return np.ascontiguousarray(flat), off
-
-
-def _cpu_count() -> int:
-    import os
-
-    from .parallel import threads
-
-    if threads() is not None:  # MPI ranks sharing a node's cores
-        return threads()
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        return os.cpu_count() or 1

@@ -29,8 +29,9 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-from .factor import SingularMatrixError, factorize_any
-from .kernels import cholesky_delete
+from ..errors import SingularMatrixError
+from ..kernels import cholesky_delete
+from ..solvers.factorization import factorize_any
 
 SINGULAR = 1e-12  # a new pivot of W below this fraction of its diagonal: W is singular
 

@@ -2,8 +2,8 @@
 
 Every discrete element keeps its own stiffness and is factorized once. The twin nodes on
 its sides carry either imposed displacements (Dirichlet) or imposed forces (Neumann), in a
-pattern fixed for the whole run (the cross-point recipe of ``notes/numerics.md``), written
-in the frame of the sweep ("view"): the support is at the bottom.
+pattern fixed for the whole run (a cross-point recipe that reproduces the monolithic
+solution), written in the frame of the sweep ("view"): the support is at the bottom.
 
 - view-bottom side: Dirichlet, displacement ``lam_h`` (semi-sums, row level);
 - view-right side: Dirichlet, displacement ``lam_v`` (semi-sums, element level);
@@ -31,11 +31,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import cholmod
-from . import kernels as K
-from .assembly import Model, _dofs, _map_threads
-from .errors import ConvergenceError, SweepPatternError
-from .factor import SingularMatrixError, factorize
+from .. import kernels as K
+from ..errors import ConvergenceError, SingularMatrixError, SweepPatternError
+from ..mesh import node_dofs
+from ..model import Loads, Model
+from ..threads import map_threads
+from .factorization import factorize
+from .history import History
+from .protocol import Solver, register
 
 log = logging.getLogger(__name__)
 
@@ -88,24 +91,50 @@ def primary_support_edge(scene) -> str:
 
 
 @dataclass
-class History:
-    """What the stabilisation did: the gap after every cycle, at both levels."""
+class RowStabilisation:
+    """One stabilisation of a view row: its left-to-right-to-left cycles until the row's
+    twin-node gap fell below the inner tolerance."""
 
-    tol: float
-    inner_tol: float
-    gaps: list = field(default_factory=list)  # relative row-level gap after each outer cycle
-    force_gaps: list = field(default_factory=list)  # relative force mismatch, downward pass
-    rows: list = field(default_factory=list)  # one dict per row stabilisation
+    cycle: int  # the outer cycle it belongs to
+    direction: str  # "down" (top-to-bottom pass) or "up"
+    row: int  # view row
+    inner: int = 0  # inner cycles done
+    gap: float = 0.0  # the last relative gap
+    gaps: list = field(default_factory=list)  # relative gap after each inner cycle
+
+
+@dataclass
+class TwinData:
+    """The twin-node data of one kind of interface at the end of a stabilisation, per
+    interface DOF: the force imposed on the Neumann twin, the summed reaction of the
+    Dirichlet twins, and the displacement gap between them."""
+
+    dof: np.ndarray
+    force: np.ndarray
+    reaction: np.ndarray
+    gap: np.ndarray
+
+
+@dataclass
+class StabilisationHistory(History):
+    """What the stabilisation did: the relative twin-node gap after every outer cycle
+    (``gaps``), the force mismatch of the downward passes, every row stabilisation, and the
+    element solves. ``sweep_edge`` is the support the sweep treats as the paper's bottom;
+    ``twins`` the twin-node data at the end (:meth:`Stabilisation.twins`)."""
+
+    inner_tol: float = 0.0
+    force_gaps: list = field(default_factory=list)
+    rows: list = field(default_factory=list)  # RowStabilisation, in order
     element_solves: int = 0
+    sweep_edge: str = "bottom"
+    twins: dict = field(default_factory=dict)
 
-    @property
-    def iterations(self) -> int:
-        return len(self.gaps)
+    measure = "relative twin-node gap"
 
     @property
     def final_gap(self) -> float:
         """Largest gap left: the last outer gap and each row's last inner gap."""
-        last_inner = {r["row"]: r["gap"] for r in self.rows}
+        last_inner = {r.row: r.gap for r in self.rows}
         return float(max([*self.gaps[-1:], *last_inner.values()], default=0.0))
 
     @property
@@ -113,14 +142,27 @@ class History:
         """Inner cycle counts of each row stabilisation, grouped by outer cycle."""
         out: dict = {}
         for r in self.rows:
-            out.setdefault(r["cycle"], []).append(r["inner"])
+            out.setdefault(r.cycle, []).append(r.inner)
         return [out[k] for k in sorted(out)]
 
     def as_dict(self) -> dict:
-        return {"method": "decm", "tol": self.tol, "inner_tol": self.inner_tol,
-                "gaps": self.gaps, "force_gaps": self.force_gaps,
-                "inner_counts": self.inner_counts, "rows": self.rows,
-                "element_solves": self.element_solves}
+        return {**super().as_dict(), "inner_tol": self.inner_tol,
+                "force_gaps": self.force_gaps, "inner_counts": self.inner_counts,
+                "element_solves": self.element_solves, "sweep_support_edge": self.sweep_edge}
+
+    def report(self) -> list:
+        inner = self.inner_counts
+        return [("outer cycles", str(self.iterations)),
+                ("inner cycles", f"first {inner[0]}, last {inner[-1]}" if inner else "-"),
+                ("element solves", f"{self.element_solves:,}"),
+                ("final gap", f"{self.final_gap:.2e} (tol {self.tol:g})")]
+
+    def failure_report(self) -> list:
+        lines = super().failure_report()
+        if self.rows:
+            lines.append("  last row stabilisation gaps: "
+                         + ", ".join(f"{g:.2e}" for g in self.rows[-1].gaps[-8:]))
+        return lines
 
 
 class _Type:
@@ -152,16 +194,24 @@ class _Type:
 
 
 class Stabilisation:
-    """The DECM solve of a :class:`~decm_fast.assembly.Model` by the paper's cycles."""
+    """The DECM solve of a :class:`~decm_fast.model.Model` by the paper's cycles.
 
-    def __init__(self, model: Model, layout: SweepLayout):
+    ``fixed`` is the Dirichlet pattern of the supports (default: the model's supports and
+    driven DOFs); the twin-node pattern follows from it and from ``layout``.
+    """
+
+    def __init__(self, model: Model, layout: SweepLayout, fixed: np.ndarray | None = None):
         self.model = model
         self.layout = layout
+        self.fixed = model.fixed if fixed is None else fixed
         n = model.n_dofs
         self.lam_h = np.zeros(n)
         self.lam_v = np.zeros(n)
         self.g_h = np.zeros(n)
         self.g_v = np.zeros(n)
+        self._factors: dict = {}  # (element key, free set) -> factorization
+        self._types: dict = {}  # (element key, pattern) -> _Type
+        self.factorizations = 0
         t0 = time.perf_counter()
         self._build()
         self.t_factor = time.perf_counter() - t0
@@ -174,25 +224,25 @@ class Stabilisation:
         row, col = lay.element(i, j)
         e = gm.element_index(row, col)
         m = gm.elements[e]
-        gdof = _dofs(gm.local_to_global[e])
+        gdof = gm.element_dofs(e)
         nl = len(gdof)
-        sup = model.fixed[gdof]
+        sup = self.fixed[gdof]
         is_h = np.zeros(nl, dtype=bool)
         is_v = np.zeros(nl, dtype=bool)
         if i < lay.n_rows - 1:  # an interface below: Dirichlet (bottom wins over right)
-            is_h[_dofs(m.sides[lay.down])] = True
+            is_h[node_dofs(m.sides[lay.down])] = True
             is_h &= ~sup
         if j < lay.n_cols - 1:  # an interface on the right: Dirichlet
-            is_v[_dofs(m.sides[lay.next])] = True
+            is_v[node_dofs(m.sides[lay.next])] = True
             is_v &= ~(sup | is_h)
         is_dir = sup | is_h | is_v
         self._check_restrained(row, col, gm.points[gm.local_to_global[e]], is_dir)
         on_v = np.zeros(nl, dtype=bool)
         on_h = np.zeros(nl, dtype=bool)
         if j > 0:
-            on_v[_dofs(m.sides[lay.prev])] = True
+            on_v[node_dofs(m.sides[lay.prev])] = True
         if i > 0:
-            on_h[_dofs(m.sides[lay.up])] = True
+            on_h[node_dofs(m.sides[lay.up])] = True
         on_v &= ~is_dir
         on_h &= ~is_dir
         # one code per local DOF decides the type: 0 free, 1/2/3 Neumann (v/h/both),
@@ -202,45 +252,86 @@ class Stabilisation:
         return e, row, col, gdof, code.astype(np.int8)
 
     def _build(self):
-        lay, model = self.layout, self.model
-        gm = model.mesh
+        lay = self.layout
         nI, nJ = lay.n_rows, lay.n_cols
         info = [self._classify(i, j) for i in range(nI) for j in range(nJ)]
-        types, etype = {}, []
-        for e, row, col, _, code in info:
-            key = (gm.elements[e].key, code.tobytes())
-            if key not in types:
-                types[key] = (len(types), e, row, col, code)
-            etype.append(types[key][0])
-        Ks = model.element_K
-        # one factorization per mesh and free set: the operators of several patterns
-        # (differing only in which twin DOFs take forces) share it
-        factors: dict = {}
-        for _, e, row, col, code in types.values():
-            free = np.flatnonzero(code <= 3)
-            factors.setdefault((gm.elements[e].key, free.tobytes()), (e, row, col, free))
+        self.elem = np.array([x[0] for x in info], dtype=np.int64)  # flat element of slot k
+        self._where = [(x[1], x[2]) for x in info]  # (row, col) of slot k
+        self.gdofs = [x[3] for x in info]
+        self._codes = [x[4] for x in info]
+        self._build_types(range(len(info)))
+        self._arrange()
+        self._index()
+        self._check_ownership()
+        self.c = np.empty(int((self.nN[self.etype] + self.nD[self.etype]).sum()))
+        self.set_loads(self.model.loads(), self.model.prescribed())
+        self.out = np.zeros_like(self.c)
+        self.rows = [np.arange(i * nJ, (i + 1) * nJ, dtype=np.int64) for i in range(nI)]
+        self._row_index()
+        self.row_scale = np.zeros(nI)
+
+    def _type_key(self, k: int) -> tuple:
+        return self.model.element_key(int(self.elem[k])), self._codes[k].tobytes()
+
+    def _build_types(self, slots) -> None:
+        """The condensed operators of the slots whose (stiffness, pattern) is new. One
+        factorization serves every pattern with the same free set (patterns that differ only
+        in which twin DOFs take forces); the factorizations and operators of distinct keys
+        are built in parallel threads."""
+        model = self.model
+        new_types, new_factors = {}, {}
+        for k in slots:
+            key = self._type_key(k)
+            if key in self._types or key in new_types:
+                continue
+            new_types[key] = k
+            free = np.flatnonzero(self._codes[k] <= 3)
+            fkey = (key[0], free.tobytes())
+            if fkey not in self._factors:
+                new_factors.setdefault(fkey, (k, free))
+        if not new_types:
+            return
+        # every new factorization's slot is one of the new types' slots
+        Ks = dict(zip(new_types.values(),
+                      model.element_stiffnesses([int(self.elem[k]) for k in new_types.values()])))
 
         def factorize_free(item):
-            e, row, col, free = item
-            K_ff = Ks[e][free][:, free]
+            k, free = item
+            row, col = self._where[k]
+            K_ff = Ks[k][free][:, free]
             try:
-                return cholmod.Factor(K_ff) if cholmod.AVAILABLE else factorize(K_ff)
+                return factorize(K_ff)
             except SingularMatrixError as err:
                 raise SweepPatternError(f"element [{row}, {col}]: its free stiffness is "
                                         f"singular under the sweep pattern ({err})") from None
 
-        self._factors = dict(zip(factors, _map_threads(factorize_free, list(factors.values()))))
+        self._factors.update(zip(new_factors, map_threads(
+            factorize_free, list(new_factors.values()), min_items=8)))
+        self.factorizations += len(new_factors)
 
-        def build(entry):
-            _, e, row, col, code = entry
+        def build(k):
+            code = self._codes[k]
             free = np.flatnonzero(code <= 3)
             N_pos = np.flatnonzero(code[free] >= 1)
             D = np.sort(np.flatnonzero((code == 4) | (code == 5)))
-            factor = self._factors[(gm.elements[e].key, free.tobytes())]
-            return _Type(Ks[e], free, N_pos, D, factor)
+            factor = self._factors[(self._type_key(k)[0], free.tobytes())]
+            return _Type(Ks[k], free, N_pos, D, factor)
 
-        entries = sorted(types.values())
-        self.types = _map_threads(build, entries)
+        # types are numbered in the order of their keys' slots, as they were first met
+        order = sorted(new_types.values())
+        self._types.update(zip([self._type_key(k) for k in order],
+                               map_threads(build, order, min_items=8)))
+
+    def _arrange(self) -> None:
+        """Number the types in use by first appearance and pack their operators."""
+        keys = [self._type_key(k) for k in range(len(self.elem))]
+        index: dict = {}
+        etype = [index.setdefault(key, len(index)) for key in keys]
+        self._types = {key: self._types[key] for key in index}
+        used = {(key[0], np.flatnonzero(self._codes[k] <= 3).tobytes())
+                for k, key in enumerate(keys)}
+        self._factors = {f: v for f, v in self._factors.items() if f in used}
+        self.types = list(self._types.values())
         self.etype = np.asarray(etype, dtype=np.int64)
         T = self.types
         self.nN = np.array([t.nN for t in T], dtype=np.int64)
@@ -248,16 +339,18 @@ class Stabilisation:
         self.M_flat = np.ascontiguousarray(np.concatenate([t.M.ravel() for t in T]))
         self.M_off = np.concatenate([[0], np.cumsum([t.M.size for t in T])[:-1]]).astype(
             np.int64)
-        self.elem = np.array([x[0] for x in info], dtype=np.int64)  # flat element of slot k
-        self.gdofs = [x[3] for x in info]
-        codes = [x[4] for x in info]
+
+    def _index(self) -> None:
+        """Per slot: where its data sits in the packed arrays, and which global DOF each
+        Neumann and Dirichlet entry takes (these depend on the patterns only)."""
+        T = self.types
         width = self.nN[self.etype] + self.nD[self.etype]
         self.off = np.concatenate([[0], np.cumsum(width)[:-1]]).astype(np.int64)
         self.N_off = np.concatenate([[0], np.cumsum(self.nN[self.etype])[:-1]]).astype(np.int64)
         self.D_off = np.concatenate([[0], np.cumsum(self.nD[self.etype])[:-1]]).astype(np.int64)
         Ngd, Nv, Nh, Dgd, Dk = [], [], [], [], []
         for k, t in enumerate(self.etype):
-            tp, g, code = T[t], self.gdofs[k], codes[k]
+            tp, g, code = T[t], self.gdofs[k], self._codes[k]
             nloc = tp.free[tp.N_pos]
             Ngd.append(g[nloc])
             Nv.append((code[nloc] & 1).astype(bool))
@@ -267,12 +360,10 @@ class Stabilisation:
         cat = np.concatenate
         self.Ngd, self.Nv, self.Nh = cat(Ngd).astype(np.int64), cat(Nv), cat(Nh)
         self.Dgd, self.Dk = cat(Dgd).astype(np.int64), cat(Dk).astype(np.int64)
-        self._check_ownership()
-        self.c = np.empty(int(width.sum()))
-        self.set_loads()
-        self.out = np.zeros_like(self.c)
-        self.rows = [np.arange(i * nJ, (i + 1) * nJ, dtype=np.int64) for i in range(nI)]
-        # row-level index sets: reactions on lam_h DOFs, displacements on g_h DOFs
+
+    def _row_index(self) -> None:
+        """Row-level index sets: reactions on lam_h DOFs, displacements on g_h DOFs."""
+        cat = np.concatenate
         self.row_Rh, self.row_Nh = [], []
         for row in self.rows:
             pos, gd, npos, ngd = [], [], [], []
@@ -288,15 +379,24 @@ class Stabilisation:
                 ngd.append(self.Ngd[qs])
             self.row_Rh.append((cat(pos).astype(np.int64), cat(gd).astype(np.int64)))
             self.row_Nh.append((cat(npos).astype(np.int64), cat(ngd).astype(np.int64)))
-        self.row_scale = np.zeros(nI)
 
-    def set_loads(self, element_f=None, point_f=None, fixed_values=None):
-        """Loads of the next run (default: the model's), prescribed values lifted; point loads
-        go to the owner of each DOF (where it is free). The twin-node data starts from zero."""
+    def update(self, elements) -> int:
+        """The named elements changed in the model: new operators (and factorizations) for
+        the keys not met before; the patterns, and so every index array, stay. Returns the
+        factorizations computed."""
+        named = {int(e) for e in elements}
+        before = self.factorizations
+        self._build_types([k for k, e in enumerate(self.elem) if int(e) in named])
+        self._arrange()
+        return self.factorizations - before
+
+    def set_loads(self, loads: Loads, prescribed: np.ndarray):
+        """Loads of the next run, prescribed values lifted; point loads go to the owner of
+        each DOF (where it is free). The twin-node data starts from zero."""
         model, T = self.model, self.types
-        self.values = model.fixed_values if fixed_values is None else fixed_values
-        ef = model.lifted_loads(model.element_f if element_f is None else element_f, self.values)
-        pf = model.point_f if point_f is None else point_f
+        self.values = np.where(self.fixed, prescribed, 0.0)
+        ef = model.lifted_loads(loads, self.values)
+        pf = loads.point_f
         self.f = []
         for k, t in enumerate(self.etype):
             tp, g = T[t], self.gdofs[k]
@@ -317,7 +417,8 @@ class Stabilisation:
 
     @property
     def n_factorizations(self) -> int:
-        """Distinct factorizations (per mesh and free set; condensed operators may be more)."""
+        """Distinct factorizations in use (per element key and free set; condensed operators
+        may be more)."""
         return len(self._factors)
 
     def _check_restrained(self, row, col, xy, is_dir):
@@ -344,7 +445,7 @@ class Stabilisation:
         count = np.zeros(self.model.n_dofs, dtype=np.int64)
         for k, t in enumerate(self.etype):
             np.add.at(count, self.gdofs[k][self.types[t].free], 1)
-        bad = (count != 1) & ~self.model.fixed
+        bad = (count != 1) & ~self.fixed
         if bad.any():  # pragma: no cover - guaranteed by the pattern
             raise RuntimeError(f"{int(bad.sum())} DOFs are not owned by exactly one element")
 
@@ -358,12 +459,12 @@ class Stabilisation:
         """Left-to-right-to-left cycles over view row ``i`` until its twin-node gap < tol."""
         row = self.rows[i]
         nJ = len(row)
-        record = {"cycle": cycle, "pass": direction, "row": i, "inner": 0, "gap": 0.0, "gaps": []}
+        record = RowStabilisation(cycle=cycle, direction=direction, row=i)
         self.history.rows.append(record)
         args = self._args()
         if nJ == 1:
             K.solve_condensed(int(row[0]), *args)
-            record["inner"] = 1
+            record.inner = 1
             self.history.element_solves += 1
             o, t = self.off[row[0]], self.etype[row[0]]
             self.row_scale[i] = float(np.abs(self.out[o:o + self.nN[t]]).max(initial=0.0))
@@ -374,9 +475,9 @@ class Stabilisation:
             self.history.element_solves += 2 * nJ - 2
             scale = float(self.row_scale.max())
             rel = gap / scale if scale > 0 else 0.0
-            record["inner"] = k
-            record["gap"] = rel
-            record["gaps"].append(rel)
+            record.inner = k
+            record.gap = rel
+            record.gaps.append(rel)
             abs_gaps.append(gap)
             rel_gaps.append(rel)
             self._guard(rel_gaps, abs_gaps, f"row stabilisation (view row {i}, outer cycle "
@@ -385,7 +486,7 @@ class Stabilisation:
                 return
         raise ConvergenceError(
             f"the row stabilisation of view row {i} did not reach tol = {self.inner_tol:g} in "
-            f"{self.max_cycles} cycles (gap {record['gap']:.3g})", self.history, "max_cycles")
+            f"{self.max_cycles} cycles (gap {record.gap:.3g})", self.history, "max_cycles")
 
     def _guard(self, rel_gaps, abs_gaps, where):
         """Raise ConvergenceError on a non-finite, diverging or stagnating gap."""
@@ -408,13 +509,15 @@ class Stabilisation:
                 f"{min(rel_gaps):.3g}, tol {self.tol:g})", self.history, "stagnated")
 
     # ---------------------------------------------------------------- the outer cycles
-    def run(self, tol: float, inner_tol: float, max_cycles: int, progress=None) -> History:
+    def run(self, tol: float, inner_tol: float, max_cycles: int,
+            progress=None) -> StabilisationHistory:
         """Outer cycles until the row-level gap is below ``tol``; rows to ``inner_tol``."""
         nI = self.layout.n_rows
         # with a single row the element-level loop is the whole stabilisation
         inner_tol = tol if nI == 1 else inner_tol
         self.tol, self.inner_tol, self.max_cycles = tol, inner_tol, max_cycles
-        self.history = History(tol=tol, inner_tol=inner_tol)
+        self.history = StabilisationHistory(method="decm", tol=tol, inner_tol=inner_tol,
+                                            sweep_edge=self.layout.edge)
         dirty = [True] * nI
         abs_gaps = []
         for cycle in range(1, max_cycles + 1):
@@ -471,7 +574,7 @@ class Stabilisation:
         with its final twin-node data.
         """
         u = np.zeros(self.model.n_dofs)
-        fixed = self.model.fixed
+        fixed = self.fixed
         u[fixed] = self.values[fixed]
         for t, ks in _group(self.etype):
             tp = self.types[t]
@@ -493,7 +596,7 @@ class Stabilisation:
         return u
 
     def twins(self) -> dict:
-        """Twin-node data per interface DOF: imposed force, summed reaction, displacement gap."""
+        """Twin-node data of the ``"vertical"`` and ``"horizontal"`` interfaces."""
         out = {}
         n = self.model.n_dofs
         d_pos = np.concatenate([self.off[k] + self.nN[t] + np.arange(self.nD[t])
@@ -507,8 +610,8 @@ class Stabilisation:
             dof = np.unique(self.Dgd[sel])
             u_n = np.zeros(n)
             u_n[self.Ngd[flag]] = self.out[n_pos[flag]]
-            out[name] = {"dof": dof, "force": g[dof].copy(), "reaction": R[dof],
-                         "gap": u_n[dof] - lam[dof]}
+            out[name] = TwinData(dof=dof, force=g[dof].copy(), reaction=R[dof],
+                                 gap=u_n[dof] - lam[dof])
         return out
 
 
@@ -520,21 +623,36 @@ def _group(etype):
     return groups.items()
 
 
-def solve_decm(model: Model, tol: float, inner_tol: float, max_cycles: int,
-               progress=None) -> tuple[np.ndarray, dict]:
-    """Run the paper's stabilisation on ``model``; return displacements and run information."""
-    edge = primary_support_edge(model.scene)
-    layout = SweepLayout(model.mesh.rows, model.mesh.cols, edge)
-    stab = Stabilisation(model, layout)
-    t0 = time.perf_counter()
-    history = stab.run(tol, inner_tol, max_cycles, progress)
-    t1 = time.perf_counter()
-    u = stab.displacement()
-    if not np.isfinite(u).all():  # pragma: no cover - guarded per cycle
-        raise ConvergenceError("non-finite displacements", history, "non-finite")
-    log.info("decm: %d outer cycles, %d element solves, %d factorizations, gap %.2e",
-             len(history.gaps), history.element_solves, stab.n_factorizations,
-             history.gaps[-1] if history.gaps else 0.0)
-    return u, {"history": history, "twins": stab.twins(), "sweep_edge": edge,
-               "factorizations": stab.n_factorizations,
-               "timings": {"factor": stab.t_factor, "solve": t1 - t0}}
+@register
+class DecmSolver(Solver):
+    """The paper's stabilisation cycles on condensed elements (Section 3.1)."""
+
+    name = "decm"
+    description = "the paper's stabilisation cycles, exactly as in Section 3.1"
+
+    def __init__(self, model, options, fixed=None, comm=None, progress=None):
+        super().__init__(model, options, fixed, comm, progress)
+        layout = SweepLayout(model.mesh.rows, model.mesh.cols, primary_support_edge(model.scene))
+        self.stab = Stabilisation(model, layout, self.fixed)
+        self.factorizations = self.stab.factorizations
+        self.timings["factor"] += self.stab.t_factor
+
+    def solve(self, loads, prescribed):
+        t0 = time.perf_counter()
+        stab, opts = self.stab, self.options
+        stab.set_loads(loads, prescribed)
+        self.history = stab.run(opts.tol, opts.inner_tolerance, opts.max_cycles, self.progress)
+        u = stab.displacement()
+        if not np.isfinite(u).all():  # pragma: no cover - guarded per cycle
+            raise ConvergenceError("non-finite displacements", self.history, "non-finite")
+        self.history.twins = stab.twins()
+        log.info("decm: %d outer cycles, %d element solves, %d factorizations, gap %.2e",
+                 self.history.iterations, self.history.element_solves, stab.n_factorizations,
+                 self.history.final_gap)
+        self.solves += 1
+        self.timings["solve"] += time.perf_counter() - t0
+        return u
+
+    def _update(self, elements):
+        self.stab.update(elements)
+        self.factorizations = self.stab.factorizations

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import decm_fast as d
+from . import spec as d
 
 L = 0.05
 MESH = {"size": 0.006, "inclusion_size": 0.0024}

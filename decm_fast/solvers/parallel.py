@@ -16,6 +16,8 @@ import os
 
 import numpy as np
 
+from .. import threads
+
 log = logging.getLogger(__name__)
 
 
@@ -107,13 +109,7 @@ def world():
 
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")
-_threads: int | None = None  # threads per rank once shared, None: all the process may use
 _limits = None  # the BLAS limit, kept alive for the life of the process
-
-
-def threads() -> int | None:
-    """Threads this process should use, when ranks share the node's cores; else None."""
-    return _threads
 
 
 def share_cores(comm) -> None:
@@ -123,28 +119,26 @@ def share_cores(comm) -> None:
     cores, and the oversubscribed threads spin against each other: two ranks on two cores ran
     a contact scene 40 times slower. A thread count the user set (OMP_NUM_THREADS,
     OPENBLAS_NUM_THREADS or NUMBA_NUM_THREADS) is left alone."""
-    global _threads, _limits
-    if _threads is not None or any(k in os.environ for k in THREAD_VARIABLES):
+    global _limits
+    if threads.shared() is not None or any(k in os.environ for k in THREAD_VARIABLES):
         return
     from mpi4py import MPI
 
     local = comm.Split_type(MPI.COMM_TYPE_SHARED)
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        cores = os.cpu_count() or 1
+    cores = threads.cpu_count()
     on_node = local.Get_size()
     local.Free()
-    _threads = max(1, cores // on_node)
+    threads.share(max(1, cores // on_node))
+    n = threads.cpu_count()
     from threadpoolctl import threadpool_limits
 
-    _limits = threadpool_limits(limits=_threads)
+    _limits = threadpool_limits(limits=n)
     import numba
 
-    numba.set_num_threads(min(_threads, numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
     if comm.Get_rank() == 0:
         log.info("%d ranks on this node share its %d cores: %d thread(s) each (set "
-                 "OMP_NUM_THREADS to choose)", on_node, cores, _threads)
+                 "OMP_NUM_THREADS to choose)", on_node, cores, n)
 
 
 def block_partition(rows: int, cols: int, size: int) -> np.ndarray:

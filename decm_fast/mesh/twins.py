@@ -18,10 +18,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .mesh import GridMesh
-from .scene import Interface, Scene, interface_sides
-
-STATES = ("bonded", "stick", "slip", "open")  # a cohesive pair that broke is "debonded" + one
+from ..scene import Interface, Scene
+from .grid import GridMesh
 
 
 @dataclass
@@ -52,7 +50,7 @@ class Pairs:
 
 def split_twins(gm: GridMesh, scene: Scene) -> tuple[GridMesh, Pairs]:
     """Give the twin nodes of every contact or cohesive side one copy per element group."""
-    relaxed = interface_sides(scene)
+    relaxed = scene.relaxed_sides()
     C = gm.cols
     l2g = gm.local_to_global
     # incidences: one per (element, local node); bonded sides join the incidences of a node
@@ -93,8 +91,6 @@ def split_twins(gm: GridMesh, scene: Scene) -> tuple[GridMesh, Pairs]:
     hard_nodes = dict(gm.hard_nodes)
     out = replace(gm, local_to_global=l2g, points=points, edge_nodes=edge_nodes,
                   hard_nodes=hard_nodes, copy_of=copy_of)
-    for name in ("triangles", "tri_element", "tri_material", "tri_start"):
-        out.__dict__.pop(name, None)  # cached on the merged mesh
     return out, _pairs(out, relaxed, scene)
 
 
@@ -128,6 +124,7 @@ def _pairs(gm: GridMesh, relaxed: dict, scene: Scene) -> Pairs:
         cols["length"].append(L[keep])
         cols["spec"] += [spec] * int(keep.sum())
         cols["side"] += [((ra, ca), (rb, cb))] * int(keep.sum())
+
     def cat(v, dt):
         return np.concatenate(v).astype(dt) if v else np.zeros(0, dt)
 

@@ -1,0 +1,71 @@
+"""Typed records of a run: one per load step, one for the contact interface, one per run."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..contact import ContactStep
+from ..mesh import Pairs
+from ..model import Loads
+from ..solvers import History
+
+
+@dataclass(frozen=True)
+class LoadStep:
+    """One load step: its number (from 1) and load factor, the loads it applied, the
+    displacements it found, and the iterations it took (the solver's for a bonded scene,
+    the contact iterations with relaxed twin nodes). ``tables`` is the model's material
+    state then (:meth:`~decm_fast.model.Model.tables`), which the step's stresses and
+    reactions use; ``contact`` holds the pairs at the end of the step."""
+
+    step: int
+    factor: float
+    loads: Loads
+    prescribed: np.ndarray
+    u: np.ndarray
+    iterations: int
+    tables: tuple
+    contact: ContactStep | None = None
+
+
+@dataclass(frozen=True)
+class ContactRun:
+    """The contact interface of a run: the twin pairs, their DOFs, and what solving them
+    cost (condensing structural solves, factorizations of the reduced pair system,
+    iterations answered by the bordered all-tied factorization)."""
+
+    pairs: Pairs
+    pair_dofs: int
+    condensing_solves: int
+    reduced_factorizations: int
+    bordered_iterations: int
+
+
+@dataclass
+class Run:
+    """What a run did: the method and its factorization backend, the ranks, the history of
+    the run (the solver's for a bonded scene, the contact history otherwise), every load
+    step, the timings by phase (seconds), the factorizations (element-level and global),
+    and the difference from the monolithic reference on the same mesh when checked."""
+
+    method: str
+    backend: str
+    ranks: int
+    history: History
+    steps: list
+    factorizations: int
+    global_factorizations: int = 0
+    timings: dict = field(default_factory=dict)
+    reference_error: float | None = None
+    contact: ContactRun | None = None
+
+    @property
+    def iterations(self) -> int:
+        """Iterations summed over the load steps."""
+        return int(sum(s.iterations for s in self.steps))
+
+    @property
+    def last(self) -> LoadStep:
+        return self.steps[-1]

@@ -1,0 +1,158 @@
+"""The static load-step driver: ``solve(scene) -> Result``.
+
+A scene is meshed, its model built, and its loads applied in steps 1/count ... 1 (the
+``constant`` loads in full at every step). A bonded scene solves each step once with the
+chosen method; a scene with relaxed twin nodes condenses the structure onto the pairs once
+and settles the contact laws at every step (:mod:`decm_fast.contact`). The solver is built
+once, through the protocol of :mod:`decm_fast.solvers`, and kept for every step.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from ..contact import ContactHistory, PairProblem, PairStates, settle_step, step_record
+from ..mesh import Pairs, build_mesh, split_twins
+from ..model import Model, build_model
+from ..output.result import Result
+from ..scene import Scene, SolverOptions
+from ..solvers import BACKEND, make_solver
+from ..solvers.parallel import SerialComm, world
+from .records import ContactRun, LoadStep, Run
+
+log = logging.getLogger(__name__)
+
+
+class StaticAnalysis:
+    """The load steps of a model, bonded or with contact at the twin ``pairs``."""
+
+    def __init__(self, model: Model, options: SolverOptions, pairs: Pairs | None = None,
+                 comm=None, progress=None):
+        self.model = model
+        self.options = options
+        self.pairs = pairs if pairs is not None and len(pairs) else None
+        self.comm = comm or SerialComm()
+        self.progress = progress
+
+    def factors(self) -> list:
+        """The load factors of the steps."""
+        count = self.model.scene.steps.count
+        return [k / count for k in range(1, count + 1)]
+
+    def run(self) -> Run:
+        return self._bonded() if self.pairs is None else self._contact()
+
+    def _bonded(self) -> Run:
+        model = self.model
+        solver = make_solver(model, self.options, comm=self.comm, progress=self.progress)
+        steps = []
+        for k, factor in enumerate(self.factors(), start=1):
+            loads, prescribed = model.loads(factor), model.prescribed(factor)
+            u = solver.solve(loads, prescribed)
+            steps.append(LoadStep(k, factor, loads, prescribed, u, solver.history.iterations,
+                                  model.tables()))
+        return Run(method=solver.name, backend=BACKEND, ranks=solver.comm.size,
+                   history=solver.history, steps=steps, factorizations=solver.factorizations,
+                   global_factorizations=solver.global_factorizations,
+                   timings=dict(solver.timings))
+
+    def _contact(self) -> Run:
+        model, opts = self.model, self.options
+        t0 = time.perf_counter()
+        prob = PairProblem(model, self.pairs, opts, self.comm)
+        t1 = time.perf_counter()
+        ps = PairStates.at_rest(self.pairs)
+        history = ContactHistory(method="contact", tol=opts.tol)
+        steps = []
+        t_contact = t_field = 0.0
+        factors = self.factors()
+        for k, factor in enumerate(factors, start=1):
+            tc = time.perf_counter()
+            sol, it = settle_step(prob, ps, k, factor, history, opts.tol, opts.max_cycles,
+                             model.thickness)
+            tf = time.perf_counter()
+            # the whole field, with the pair displacements prescribed
+            loads = model.loads(factor)
+            prescribed = np.where(model.fixed, model.prescribed(factor), 0.0)
+            prescribed[prob.P] = sol.u
+            u = prob.solver.solve(loads, prescribed)
+            t_contact += tf - tc
+            t_field += time.perf_counter() - tf
+            record = step_record(ps, sol)
+            steps.append(LoadStep(k, factor, loads, prescribed, u, it, model.tables(), record))
+            if self.progress is not None:
+                self.progress(k, 0.0)
+            log.info("step %d/%d (factor %.3g): %d iterations; %s", k, len(factors), factor, it,
+                     ", ".join(f"{v} {n}" for n, v in record.counts.items() if v))
+        solver = prob.solver
+        contact = ContactRun(pairs=self.pairs, pair_dofs=len(prob.P),
+                             condensing_solves=prob.condensing_solves,
+                             reduced_factorizations=prob.reduced_factorizations,
+                             bordered_iterations=prob.bordered_iterations)
+        timings = {"factor": prob.timings["factor"], "condense": prob.timings["condense"],
+                   "contact": t_contact, "solve": t_field, "setup": t1 - t0}
+        return Run(method=solver.name, backend=BACKEND, ranks=solver.comm.size, history=history,
+                   steps=steps, factorizations=solver.factorizations,
+                   global_factorizations=solver.global_factorizations, timings=timings,
+                   contact=contact)
+
+
+def solve(scene: Scene, method: str | None = None, tol: float | None = None,
+          max_cycles: int | None = None, check: bool | None = None, progress=None,
+          comm=None) -> Result:
+    """Solve a scene.
+
+    Parameters
+    ----------
+    scene
+        The model, from :func:`decm_fast.load_scene` or built in Python.
+    method, tol, max_cycles, check
+        Override the scene's ``[solver]`` options. ``check`` (every method but
+        ``monolithic``) also solves monolithically on the same mesh and stores the relative
+        difference.
+    progress
+        Optional callable ``progress(iteration, gap)``, called after every outer cycle or CG
+        iteration (bonded scenes) or every load step (contact).
+    comm
+        Communicator for ``decm-fast`` on several processes; by default MPI's world when
+        started by ``mpiexec``, else one process. Every rank returns the whole result.
+
+    Raises
+    ------
+    SceneError
+        For bad options, before any work.
+    ConvergenceError
+        When a solve diverges or runs out of cycles; it carries the history.
+    SweepPatternError
+        When an element would be unrestrained under the sweep pattern.
+    """
+    scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
+    opts = scene.solver
+    comm = world() if comm is None else comm
+    t0 = time.perf_counter()
+    mesh = build_mesh(scene)
+    pairs = None
+    if scene.relaxed_sides():
+        mesh, pairs = split_twins(mesh, scene)
+    t1 = time.perf_counter()
+    model = build_model(scene, mesh)
+    t2 = time.perf_counter()
+    run = StaticAnalysis(model, opts, pairs, comm, progress).run()
+    total = time.perf_counter() - t0
+    solver_timings = dict(run.timings)
+    # the monolithic solver assembles its global matrix: that counts as assembly
+    assemble = t2 - t1 + solver_timings.pop("assemble", 0.0)
+    run.timings = {"mesh": t1 - t0, "assemble": assemble, **solver_timings, "total": total}
+    if opts.check and opts.method != "monolithic":
+        tc = time.perf_counter()
+        ref = StaticAnalysis(model, replace(opts, method="monolithic"), pairs).run()
+        u, u_ref = run.last.u, ref.last.u
+        run.reference_error = float(np.abs(u - u_ref).max() / max(np.abs(u_ref).max(), 1e-300))
+        run.timings["check"] = time.perf_counter() - tc
+        log.info("%s vs monolithic on the same mesh: relative difference %.3e", opts.method,
+                 run.reference_error)
+    return Result(scene=scene, model=model, run=run)

@@ -1,0 +1,112 @@
+"""The contact laws at the twin pairs (Section 2.1): states, the next change to make, and the
+history of the changes.
+
+A pair is ``bonded`` (cohesive, intact), ``stick`` (closed, tied in both directions),
+``slip`` (closed in the normal direction, the tangential force at mu |N| opposing the slip)
+or ``open`` (Mode I: no force). A cohesive pair that broke is ``debonded`` and behaves as a
+contact pair from then on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from ..solvers.history import History
+
+BONDED, STICK, SLIP, OPEN = 0, 1, 2, 3
+STATE_NAMES = ("bonded", "stick", "slip", "open")
+
+
+class PairChange(NamedTuple):
+    """One change of one pair: in load step ``step``, contact iteration ``iteration``, pair
+    ``pair`` went from state ``old`` to ``new``; ``measure`` is the scaled violation (or the
+    strength ratio, for a debonding) that called for it."""
+
+    step: int
+    iteration: int
+    pair: int
+    old: int
+    new: int
+    measure: float
+
+
+@dataclass
+class ContactHistory(History):
+    """The contact iterations of a run: ``gaps`` holds, per iteration, the largest scaled
+    violation of the contact laws (overlap, tension, Coulomb excess, slip reversal) and of
+    the friction balance, so the last one of a converged step is within ``tol``;
+    ``changes`` every state change of every pair; ``per_step`` the iterations of each load
+    step."""
+
+    changes: list = field(default_factory=list)  # PairChange
+    per_step: list = field(default_factory=list)
+
+    measure = "largest scaled violation of the contact laws"
+
+    def pair_history(self, pair: int) -> list:
+        """Every change of one pair, in order."""
+        return [c for c in self.changes if c.pair == pair]
+
+    def as_dict(self) -> dict:
+        d = super().as_dict()
+        d.pop("gaps")  # one per contact iteration: the per-step counts and changes tell more
+        return {**d, "iterations_per_step": self.per_step,
+                "changes": [{"step": c.step, "iteration": c.iteration, "pair": c.pair,
+                             "from": STATE_NAMES[c.old], "to": STATE_NAMES[c.new],
+                             "measure": c.measure} for c in self.changes[-200:]]}
+
+    def report(self) -> list:
+        return [("load steps", f"{len(self.per_step)}, contact iterations "
+                               f"{self.iterations}")]
+
+    def failure_report(self) -> list:
+        return ["  last pair changes: " + "; ".join(
+            f"step {c.step} pair {c.pair} {STATE_NAMES[c.old]}->{STATE_NAMES[c.new]}"
+            for c in self.changes[-6:])] if self.changes else []
+
+
+def next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, pairs, thickness, uscale,
+                fscale, tol, reversals=True):
+    """The one change to make now (pair, new state, measure), or None when all laws hold,
+    and the largest scaled violation of the contact laws (0 when none is violated).
+
+    Among the contact laws the largest violation goes first, whatever its kind, each measured
+    against the scale of its quantity (gaps and slips against the largest displacement,
+    forces against the largest force): a tiny overlap must not jump ahead of a pair far past
+    its friction limit, or pairs at the edge of contact flip back and forth while the rest
+    of the interface is still far from settled. Debonding, which cannot be undone, waits
+    until the contact laws hold. ``reversals=False`` leaves slip reversals unjudged (the
+    friction forces are still being balanced)."""
+    if not len(state):
+        return None, 0.0
+    contact = ~pairs.cohesive | debonded
+    closed_contact = contact & ((state == STICK) | (state == SLIP))
+    none = np.full(len(state), -np.inf)
+    # compenetration of an open pair: align it (Mode II), the largest overlap first
+    over = np.where((state == OPEN) & (gap < 0), -gap / uscale, none)
+    # a closed contact pair in tension opens (Mode I: no force)
+    tension = np.where(closed_contact & (lam_n < 0), -lam_n / fscale, none)
+    # Coulomb: a sticking pair whose tangential force exceeds mu |n| slips
+    excess = np.where(contact & (state == STICK),
+                      (np.abs(lam_t) - pairs.friction * np.maximum(lam_n, 0.0)) / fscale, none)
+    # a slipping pair whose slip runs along its friction force (lam_t on b) sticks again
+    wrong = np.where((state == SLIP) & reversals,
+                     (slip_t - slip_ref) * np.sign(lam_t) / uscale, none)
+    laws = np.stack([over, tension, excess, wrong])
+    kind, p = np.unravel_index(np.argmax(laws), laws.shape)
+    worst = max(float(laws[kind, p]), 0.0)
+    if laws[kind, p] > tol:
+        return (int(p), (STICK, OPEN, SLIP, STICK)[kind], float(laws[kind, p])), worst
+    # a cohesive pair past its strength debonds, for good (the nodal relaxation of Fig. 6)
+    area = pairs.length * thickness
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.fmax(np.where(lam_n < 0, -lam_n, 0.0) / (area * pairs.tensile),
+                        np.abs(lam_t) / (area * pairs.shear))
+    ratio = np.where((state == BONDED) & (ratio > 1.0 + 1e-12), ratio, -np.inf)
+    if ratio.max(initial=-np.inf) > 0:
+        p = int(np.argmax(ratio))
+        return (p, STICK, float(ratio[p])), worst
+    return None, worst

@@ -1,0 +1,256 @@
+"""The structure condensed onto its twin pairs, and the constrained solve of the pairs.
+
+The structure is solved with every pair DOF prescribed, by the chosen method (``decm``
+sweeps, ``decm-fast``, ``decm-direct`` or ``monolithic``). A unit displacement of each pair
+DOF, and the loads, give the reactions there: the Dirichlet-to-Neumann map
+``r = S u_P + r0``, which is exact and linear. The pair DOFs stay Dirichlet for the whole
+run, so no element factorization is redone, whatever the pairs do. When the model changes
+(:meth:`PairProblem.update`), the solver refactorizes the changed elements and only the
+bonded groups holding them are condensed again.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import SingularMatrixError
+from ..mesh import Pairs
+from ..model import Model
+from ..scene import SolverOptions
+from ..solvers import Update, make_solver
+from ..solvers.factorization import factorize_any
+from .laws import BONDED, OPEN, SLIP, STICK
+from .pair_system import BorderedPairSystem
+from .ties import bonded_groups, rank_within, tie_forces, tie_groups
+
+CONDENSE_BLOCK = 256  # pair DOFs condensed per batch of structural solves
+DENSE_LIMIT = 1500  # pair DOFs above which the reduced pair system is sparse
+BORDER_MAX = 800  # released tie components handled against the all-tied factorization
+BORDER_MIN = 200  # pair DOFs below which refactorizing the small dense system is cheaper
+
+
+@dataclass
+class PairSolution:
+    """The pairs under given states: pair-DOF displacements ``u``; per pair the normal force
+    ``lam_n`` on copy b (positive in compression along the pair normal), the tangential
+    force ``lam_t`` on b, the normal gap (b from a, positive open) and the tangential slip."""
+
+    u: np.ndarray
+    lam_n: np.ndarray
+    lam_t: np.ndarray
+    gap: np.ndarray
+    slip_t: np.ndarray
+
+
+class PairProblem:
+    """The contact problem condensed onto the pairs: ``S u + r0(factor) = contact forces``."""
+
+    def __init__(self, model: Model, pairs: Pairs, options: SolverOptions, comm=None):
+        self.model = model
+        self.pairs = pairs
+        an, at, bn, bt = pairs.dofs()
+        self.P = np.unique(np.concatenate([an, at, bn, bt]))
+        pos = np.full(model.n_dofs, -1, dtype=np.int64)
+        pos[self.P] = np.arange(len(self.P))
+        self.an, self.at, self.bn, self.bt = pos[an], pos[at], pos[bn], pos[bt]
+        # pair DOFs that a support or displacement control already holds keep that value
+        self.held = model.fixed[self.P]
+        self.held_full = model.prescribed()[self.P]
+        self.held_const = model.prescribed(0.0)[self.P]
+        fixed = model.fixed.copy()
+        fixed[self.P] = True  # pair DOFs prescribed in every structural solve
+        t0 = time.perf_counter()
+        self.solver = make_solver(model, options, fixed=fixed, comm=comm)
+        t1 = time.perf_counter()
+        # With the pair DOFs prescribed, the structure falls apart into its bonded groups of
+        # elements, and a unit displacement moves only its own group: one solve condenses one
+        # pair DOF of every group at once, so the solves number the most pair DOFs of a group,
+        # not all of them.
+        node_group = bonded_groups(model.mesh)
+        self.group = node_group[self.P // 2]
+        self.element_group = node_group[[ids[0] for ids in model.mesh.local_to_global]]
+        self.condensing_solves = 0
+        # the entries (rows, columns, values) of S, each in the rows of one bonded group
+        self._S_entries = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
+        self._condense(np.unique(self.group))
+        self.reduced_factorizations = 0
+        self.bordered_iterations = 0
+        self._reduced_system()
+        self._loads_at_pairs()
+        self.timings = {"factor": t1 - t0, "condense": time.perf_counter() - t1}
+
+    def _condense(self, groups: np.ndarray) -> None:
+        """The entries of S in the rows and columns of the pair DOFs of ``groups``, by unit
+        displacements; the other groups' entries stay. Blocks of columns keep memory at
+        n_dofs x CONDENSE_BLOCK."""
+        n = len(self.P)
+        mine = np.flatnonzero(np.isin(self.group, groups))
+        group = self.group[mine]
+        count = np.bincount(group)
+        column = np.full((len(count), int(count.max(initial=0))), -1, dtype=np.int64)
+        column[group, rank_within(group)] = mine  # column[g, k]: the k-th pair DOF of group g
+        self.condensing_solves += column.shape[1]
+        si, sj, sv = [], [], []
+        for lo in range(0, column.shape[1], CONDENSE_BLOCK):
+            ks = range(lo, min(column.shape[1], lo + CONDENSE_BLOCK))
+            units = np.zeros((self.model.n_dofs, len(ks)))
+            for j, k in enumerate(ks):
+                units[self.P[column[:, k][column[:, k] >= 0]], j] = 1.0
+            R = self.solver.reactions(self.solver.solve_many(units), None, dofs=self.P)
+            for j, k in enumerate(ks):
+                c = column[group, k]  # the unit that moved each row's group in this solve
+                ok = c >= 0
+                si.append(mine[ok])
+                sj.append(c[ok])
+                sv.append(R[mine[ok], j])
+        keep = ~np.isin(self.group[self._S_entries[0]], groups)
+        self._S_entries = tuple(np.concatenate([old[keep], *new]) for old, new in
+                                zip(self._S_entries, (si, sj, sv)))
+        rows, cols, vals = self._S_entries
+        S = sp.csr_matrix((vals, (rows, cols)), shape=(n, n)) if n else sp.csr_matrix((0, 0))
+        # S couples the pair DOFs of a group only: dense while small, else sparse, so the
+        # reduced system of a large masonry-like scene (every side relaxed) stays sparse
+        self.sparse = n > DENSE_LIMIT
+        self.S = 0.5 * (S + S.T) if self.sparse else (0.5 * (S + S.T)).toarray()
+
+    def _reduced_system(self) -> None:
+        """A large interface: one factorization of the all-tied system, states as released
+        ties; a small one: the reduced system factorized per tie pattern, on demand."""
+        n = len(self.P)
+        self._reduced_key = None
+        self.border = None
+        if BORDER_MAX > 0 and n >= BORDER_MIN:
+            all_tied, _ = tie_groups(n, np.concatenate([self.an, self.at]),
+                                     np.concatenate([self.bn, self.bt]),
+                                     np.zeros(2 * len(self.pairs)))
+            self.border = BorderedPairSystem(self.S, self.held,
+                                             np.unique(all_tied, return_inverse=True)[1].ravel(),
+                                             BORDER_MAX)
+            self.reduced_factorizations += self.border.factorizations
+
+    def _loads_at_pairs(self) -> None:
+        """The reactions at the pairs held at zero, under the full and the constant loads."""
+        self.r0_full = self._r0(1.0)
+        self.r0_const = self._r0(0.0) if self.model.has_constant_loads else \
+            np.zeros(len(self.P))
+
+    def _r0(self, factor: float) -> np.ndarray:
+        """Reactions at the pairs under the loads at ``factor`` with the pairs held at zero."""
+        m = self.model
+        loads = m.loads(factor)
+        u = self.solver.solve(loads, np.where(m.fixed, m.prescribed(factor), 0.0))
+        return self.solver.reactions(u, loads, dofs=self.P)
+
+    def update(self, elements) -> Update:
+        """The named elements changed in the model: the solver refactorizes them, and the
+        bonded groups holding them are condensed again (the other groups' columns of S stay,
+        a unit displacement there does not reach the changed elements)."""
+        done = self.solver.update(elements)
+        groups = np.unique(self.element_group[list(elements)]) if len(elements) else []
+        if len(groups):
+            self._condense(groups)
+            self._reduced_system()
+        # the loads reach every group through the supports' reactions
+        self._loads_at_pairs()
+        return done
+
+    def r0(self, factor: float) -> np.ndarray:
+        return self.r0_const + factor * (self.r0_full - self.r0_const)
+
+    def held_values(self, factor: float) -> np.ndarray:
+        return self.held_const + factor * (self.held_full - self.held_const)
+
+    # ------------------------------------------------------------------ one constrained solve
+    def solve(self, state, offset_t, friction_force, r0, held) -> PairSolution | None:
+        """Displacements and pair forces for the given states (stick/bonded: both directions
+        tied; slip: normal tied, tangential force given; open: free); ``held`` are the values
+        of the pair DOFs that supports or displacement control prescribe. None when the
+        states leave a rigid-body motion free."""
+        n = len(self.P)
+        closed = state != OPEN
+        tied_t = (state == STICK) | (state == BONDED)
+        # ties u[j] = u[i] + o: the normal of every closed pair, then the tangent of the tied
+        tie_i = np.concatenate([self.an[closed], self.at[tied_t]])
+        tie_j = np.concatenate([self.bn[closed], self.bt[tied_t]])
+        tie_o = np.concatenate([np.zeros(int(closed.sum())), offset_t[tied_t]])
+        F = np.zeros(n)
+        slip = state == SLIP
+        np.add.at(F, self.bt[slip], friction_force[slip])
+        np.add.at(F, self.at[slip], -friction_force[slip])
+        root, off = tie_groups(n, tie_i, tie_j, tie_o)
+        u = None if self.border is None else self.border.solve(root, off, F, r0, held)
+        if u is not None:
+            self.bordered_iterations += 1
+        else:
+            u = self._grouped_solve(root, off, F, r0, held)
+            if u is None:
+                return None
+        R = self.S @ u + r0 - F  # what the ties must supply
+        # where a support or the displacement control holds both copies, it takes the force:
+        # the tie carries none, so such a pair never opens or slips
+        free_tie = ~(self.held[tie_i] & self.held[tie_j])
+        lam = np.zeros(len(tie_i))
+        lam[free_tie] = tie_forces(n, tie_i[free_tie], tie_j[free_tie], R)
+        # per pair, in (n, t): force on b, relative displacement of b from a
+        n_closed = int(closed.sum())
+        lam_n = np.zeros(len(state))
+        lam_n[closed] = lam[:n_closed] * self.pairs.sign[closed]
+        lam_t = friction_force * slip
+        lam_t[tied_t] = lam[n_closed:]
+        gap = self.pairs.sign * (u[self.bn] - u[self.an])
+        slip_t = u[self.bt] - u[self.at]
+        return PairSolution(u, lam_n, lam_t, gap, slip_t)
+
+    def _grouped_solve(self, root, off, F, r0, held):
+        """Assemble and factorize (again whenever the tie pattern changes) the system in the tie
+        groups."""
+        n = len(self.P)
+        _, T = np.unique(root, return_inverse=True)
+        m = int(T.max()) + 1 if n else 0
+        # a group holding a supported or driven DOF has its value
+        known = np.zeros(m, dtype=bool)
+        value = np.zeros(m)
+        known[T[self.held]] = True
+        value[T[self.held]] = held[self.held] - off[self.held]
+        So = self.S @ off
+        solve_free, A_fk = self._reduced(T, m, known)
+        rhs = np.bincount(T, weights=F - r0 - So, minlength=m)[~known] - A_fk @ value[known]
+        v = value.copy()
+        try:
+            v[~known] = solve_free(rhs)
+        except (np.linalg.LinAlgError, SingularMatrixError):
+            return None
+        return v[T] + off
+
+    def _reduced(self, T, m, known):
+        """Factorized G S G^T on the free tie groups, G summing the positions of each group.
+
+        It depends on the tie pattern only, so the friction bisection, which changes the
+        slipping forces and not the states, reuses it."""
+        key = (T.tobytes(), known.tobytes())
+        if key == self._reduced_key:
+            return self._reduced_value
+        self.reduced_factorizations += 1
+        n = len(T)
+        G = sp.csr_matrix((np.ones(n), (T, np.arange(n))), shape=(m, n))
+        free = np.flatnonzero(~known)
+        if self.sparse:
+            A = (G @ self.S @ G.T).tocsr()
+            A_ff, A_fk = A[free][:, free], A[free][:, np.flatnonzero(known)]
+        else:
+            A = np.asarray((G @ (G @ self.S).T).T)
+            A_ff, A_fk = A[np.ix_(free, free)], A[np.ix_(free, known)]
+        try:
+            f = factorize_any(A_ff)
+        except SingularMatrixError:
+            f = _raise_singular
+        self._reduced_key, self._reduced_value = key, (f, A_fk)
+        return f, A_fk
+
+
+def _raise_singular(b):
+    raise SingularMatrixError("the reduced pair system is singular")

@@ -1,0 +1,277 @@
+"""One discrete element, meshed by itself with Triangle.
+
+Quality Delaunay triangles, inclusion contours as segments, region attributes for the
+materials, and switch ``Y`` so that no point is added on a segment: the points on the
+element's sides are exactly the ones handed in (shared with the neighbours, see
+:mod:`.grid`), which is what keeps twin nodes matched.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import triangle as tr
+
+from .. import kernels as K
+from ..scene import VOID, Scene
+
+SIDES = ("bottom", "right", "top", "left")
+
+
+@dataclass(frozen=True, eq=False)
+class ElementMesh:
+    """Triangulation of one discrete element, in element coordinates (origin bottom-left).
+
+    ``sides[name]`` lists the local nodes of a side ordered by increasing x (bottom, top) or
+    increasing y (left, right), corners included. The first ``n_boundary`` nodes are the
+    side nodes, in counter-clockwise order from the bottom-left corner. ``hard`` holds the
+    local nodes of the interior points the scene pinned (point loads and supports). ``key``
+    is a digest of everything the mesh depends on: elements equal up to translation share
+    one mesh object, and with it one stiffness.
+    """
+
+    points: np.ndarray
+    triangles: np.ndarray
+    material: np.ndarray
+    sides: dict
+    n_boundary: int
+    hard: np.ndarray
+    key: str
+    base_material: int = 0  # the element's own material (its inclusions excepted)
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.points)
+
+
+def sizing(contours, size, inc_size, grading):
+    """Target edge length as a function of element-local points: refined along contours."""
+    if not contours:
+        return lambda q: np.full(len(q), size)
+    a = np.ascontiguousarray(np.concatenate(contours))
+    b = np.ascontiguousarray(np.concatenate([np.roll(c, -1, axis=0) for c in contours]))
+
+    def h(q):
+        d, _ = K.nearest_segment(np.ascontiguousarray(q, dtype=float), a, b)
+        return np.minimum(size, inc_size + grading * d)
+
+    return h
+
+
+def on_side(pts, w, h, tol):
+    """Which side each local point lies on: 0 bottom, 1 right, 2 top, 3 left, -1 none."""
+    side = np.full(len(pts), -1)
+    side[np.abs(pts[:, 1]) <= tol] = 0
+    side[np.abs(pts[:, 0] - w) <= tol] = 1
+    side[np.abs(pts[:, 1] - h) <= tol] = 2
+    side[np.abs(pts[:, 0]) <= tol] = 3
+    return side
+
+
+def triangle_areas(P, T):
+    """Signed areas of the triangles T of the points P (positive counter-clockwise)."""
+    p = P[T]
+    return 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                  - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+
+
+def count_obtuse(points: np.ndarray, triangles: np.ndarray) -> int:
+    """Number of triangles with an angle above 90 degrees."""
+    p = points[triangles]
+    e = [p[:, (a + 1) % 3] - p[:, a] for a in range(3)]
+    # the angle at vertex a is obtuse when the two edges leaving it have a negative dot product
+    dots = [-(e[a] * e[(a + 2) % 3]).sum(1) for a in range(3)]
+    return int((np.min(dots, axis=0) < 0).sum())
+
+
+class ElementGeometry:
+    """What the mesher needs to know about one element before the side points exist."""
+
+    def __init__(self, scene: Scene, w: float, h: float, material: str, inclusions):
+        self.w, self.h = w, h
+        self.tol = 1e-9 * max(self.w, self.h)
+        names = scene.material_names
+        self.material = names.index(material)
+        self.contours = []  # (n, 2) local CCW polygons
+        self.centers = []  # a point inside each contour
+        self.contour_material = []  # global material index, or -1 for a hole
+        for i in inclusions:
+            inc = scene.inclusions[i]
+            poly = inc.contour(scene.mesh.inclusion_size)
+            # put vertices within round-off of a side exactly on it
+            for axis, val in ((1, 0.0), (0, self.w), (1, self.h), (0, 0.0)):
+                near = np.abs(poly[:, axis] - val) <= self.tol
+                poly[near, axis] = val
+            self.contours.append(poly)
+            self.centers.append(inc.inner_point(poly))
+            self.contour_material.append(-1 if inc.material == VOID else names.index(inc.material))
+        m = scene.mesh
+        self.hfun = sizing(self.contours, m.size, m.inclusion_size, m.grading)
+        self.touch = self._touch_params()
+
+    def _touch_params(self):
+        """Contour vertices on each side, as the side parameter (x or y)."""
+        out = {s: [] for s in SIDES}
+        for poly in self.contours:
+            side = on_side(poly, self.w, self.h, self.tol)
+            for k, name in enumerate(SIDES):
+                sel = poly[side == k]
+                out[name].extend(sel[:, 0] if k in (0, 2) else sel[:, 1])
+        return out
+
+    def side_sizing(self, name: str):
+        """The wanted edge length along one of the element's sides, as a function of s."""
+        if name == "bottom":
+            return lambda s: self.hfun(np.column_stack([s, 0 * s]))
+        if name == "top":
+            return lambda s: self.hfun(np.column_stack([s, 0 * s + self.h]))
+        if name == "left":
+            return lambda s: self.hfun(np.column_stack([0 * s, s]))
+        return lambda s: self.hfun(np.column_stack([0 * s + self.w, s]))
+
+
+def _boundary(geo: ElementGeometry, params: dict):
+    """The side points, counter-clockwise from the bottom-left corner, and each side's nodes."""
+    w, h = geo.w, geo.h
+    pb, pr, pt, pl = (params[s] for s in SIDES)
+    boundary = np.concatenate([
+        np.column_stack([pb[:-1], np.zeros(len(pb) - 1)]),
+        np.column_stack([np.full(len(pr) - 1, w), pr[:-1]]),
+        np.column_stack([pt[::-1][:-1], np.full(len(pt) - 1, h)]),
+        np.column_stack([np.zeros(len(pl) - 1), pl[::-1][:-1]]),
+    ])
+    nb = len(boundary)
+    nB, nR, nT = len(pb) - 1, len(pr) - 1, len(pt) - 1
+    sides = {
+        "bottom": np.arange(0, nB + 1),
+        "right": np.arange(nB, nB + nR + 1),
+        "top": np.arange(nB + nR, nB + nR + nT + 1)[::-1].copy(),
+        "left": np.concatenate([[0], np.arange(nb - 1, nB + nR + nT - 1, -1)]),
+    }
+    return boundary, sides
+
+
+def _contours(geo: ElementGeometry, boundary: np.ndarray):
+    """The planar straight-line graph: vertices, segments, region and hole points."""
+    nb = len(boundary)
+    vertices = [boundary]
+    segments = [np.column_stack([np.arange(nb), (np.arange(nb) + 1) % nb])]
+    n_vert = nb
+    regions, holes = [], []
+    for poly, mat, inner in zip(geo.contours, geo.contour_material, geo.centers):
+        side = on_side(poly, geo.w, geo.h, geo.tol)
+        idx = np.empty(len(poly), dtype=np.int64)
+        on = side >= 0
+        if on.any():
+            # contour vertices on a side are boundary vertices already (they were fixed points)
+            d = np.abs(poly[on][:, None, :] - boundary[None, :, :]).max(axis=2)
+            j = d.argmin(axis=1)
+            if (d[np.arange(len(j)), j] > geo.tol).any():  # pragma: no cover - construction
+                raise RuntimeError("a contour vertex on a side has no boundary twin")
+            idx[on] = j
+        n_new = int((~on).sum())
+        idx[~on] = n_vert + np.arange(n_new)
+        vertices.append(poly[~on])
+        n_vert += n_new
+        seg = np.column_stack([idx, np.roll(idx, -1)])
+        # a contour edge along a side duplicates boundary segments: drop it
+        s0, s1 = np.where(on, side, -1), np.roll(np.where(on, side, -1), -1)
+        along = (s0 >= 0) & (s0 == s1)
+        segments.append(seg[~along])
+        if mat < 0:
+            holes.append(inner)
+        else:
+            regions.append([inner[0], inner[1], mat + 1, 0.0])
+    return np.concatenate(vertices), np.concatenate(segments), regions, holes
+
+
+def _pin(verts, segs, hard, tol):
+    """Add the pinned interior points. One on an existing vertex reuses it, one on a contour
+    edge splits that edge: Triangle fails on duplicate vertices and on vertices lying on -Y
+    segments. Returns the vertices, segments and each pinned point's vertex."""
+    hard_idx = np.empty(len(hard), dtype=np.int64)
+    new = []
+    for k, q in enumerate(hard):  # a few points per element at most
+        dv = np.abs(verts - q).max(axis=1)
+        if dv.min() <= tol:
+            hard_idx[k] = int(dv.argmin())
+            continue
+        hard_idx[k] = len(verts) + len(new)
+        new.append(q)
+        ds, seg = K.nearest_segment(np.ascontiguousarray(q[None, :]),
+                                    np.ascontiguousarray(verts[segs[:, 0]]),
+                                    np.ascontiguousarray(verts[segs[:, 1]]))
+        if ds[0] <= tol:
+            a, b = segs[seg[0]]
+            segs = np.concatenate([np.delete(segs, seg[0], axis=0),
+                                   [[a, hard_idx[k]], [hard_idx[k], b]]])
+    if new:
+        verts = np.concatenate([verts, np.asarray(new)])
+    return verts, segs, hard_idx
+
+
+def _triangulate(geo: ElementGeometry, pslg: dict, mopt):
+    """Quality triangulation, then refinement until every triangle meets the sizing."""
+    q = f"q{mopt.min_angle:g}"
+    area0 = math.sqrt(3) / 4 * mopt.size**2
+    out = tr.triangulate(pslg, f"p{q}YAQa{area0:.17g}")
+    for _ in range(12):
+        P = out["vertices"]
+        T = out["triangles"]
+        c = P[T].mean(axis=1)
+        target = math.sqrt(3) / 4 * geo.hfun(c) ** 2
+        a = triangle_areas(P, T)
+        if (a <= 1.4 * target).all():
+            break
+        again = {"vertices": P, "segments": out["segments"], "triangles": T,
+                 "triangle_max_area": np.minimum(a, target)}
+        if "triangle_attributes" in out:
+            again["triangle_attributes"] = out["triangle_attributes"]
+        out = tr.triangulate(again, f"rp{q}YAQa")
+    return out
+
+
+def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str) -> ElementMesh:
+    """Mesh one element from its side parameters (shared with the neighbours) and pinned
+    interior points; ``key`` names everything the mesh depends on."""
+    hard = np.asarray(hard, dtype=float).reshape(-1, 2)
+    boundary, sides = _boundary(geo, params)
+    verts, segs, regions, holes = _contours(geo, boundary)
+    verts, segs, hard_idx = _pin(verts, segs, hard, geo.tol)
+    n_in = len(verts)
+    pslg = {"vertices": verts, "segments": segs}
+    if regions:
+        pslg["regions"] = np.asarray(regions)
+    if holes:
+        pslg["holes"] = np.asarray(holes)
+    out = _triangulate(geo, pslg, mopt)
+    P = np.ascontiguousarray(out["vertices"], dtype=float)
+    if not np.array_equal(P[:n_in], verts):  # pragma: no cover - Triangle contract
+        raise RuntimeError("Triangle did not keep the input vertices in order")
+    T = np.ascontiguousarray(out["triangles"], dtype=np.int64)
+    attr = out["triangle_attributes"][:, 0].astype(np.int64) if "triangle_attributes" in out \
+        else np.zeros(len(T), dtype=np.int64)
+    material = np.where(attr > 0, attr - 1, geo.material).astype(np.int64)
+    used = np.zeros(len(P), dtype=bool)
+    used[T.ravel()] = True
+    if not used[:n_in].all():  # pragma: no cover - defensive
+        raise RuntimeError("an input vertex is not part of any triangle")
+    if not used.all():
+        # Triangle may leave unused points (in holes); drop them, keeping the input order.
+        keep = np.flatnonzero(used)
+        remap = np.full(len(P), -1)
+        remap[keep] = np.arange(len(keep))
+        P, T = P[keep], remap[T]
+    if (triangle_areas(P, T) <= 0).any():  # pragma: no cover - defensive
+        raise RuntimeError("an element mesh has inverted or degenerate triangles")
+    return ElementMesh(points=P, triangles=T, material=material, sides=sides,
+                       n_boundary=len(boundary), hard=hard_idx, key=key,
+                       base_material=geo.material)
+
+
+def content_key(parts: tuple) -> str:
+    """A digest of everything a mesh depends on."""
+    return hashlib.sha1(repr(parts).encode()).hexdigest()

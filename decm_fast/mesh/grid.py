@@ -1,0 +1,346 @@
+"""The grid of discrete elements: side points shared by neighbours, and the global numbering.
+
+The points of every element side are generated once per *global* side, from the sizes both
+neighbours want there, and handed to both elements: twin nodes therefore have identical
+coordinates by construction, and their global numbering follows from the grid structure
+rather than from a coordinate search. Each element is then meshed by itself
+(:mod:`.element`); elements equal up to translation (same size, inclusions, side points,
+materials) get the same :class:`~.element.ElementMesh` object, so later stages can share
+their work.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..scene import Scene
+from .element import SIDES, ElementGeometry, content_key, count_obtuse, mesh_element
+
+log = logging.getLogger(__name__)
+
+
+def node_dofs(nodes: np.ndarray) -> np.ndarray:
+    """Interleaved DOFs (2n, 2n + 1) of the given nodes."""
+    return (2 * np.asarray(nodes)[:, None] + np.arange(2)).ravel()
+
+
+@dataclass
+class GridMesh:
+    """All discrete-element meshes, with twin nodes merged into a global numbering."""
+
+    elements: list  # ElementMesh per flat element index row * cols + col (shared objects)
+    origins: np.ndarray  # (n_elements, 2) bottom-left corners
+    local_to_global: list  # per element: (n_local,) global node ids
+    points: np.ndarray  # (N, 2) global coordinates, twin nodes merged
+    edge_nodes: dict  # domain edge -> global node ids ordered along the edge
+    hard_nodes: dict  # (x, y) of a scene point -> global node id
+    rows: int
+    cols: int
+    n_distinct: int = 0
+    obtuse: int = 0
+    copy_of: np.ndarray = None  # node -> the merged node it copies (relaxed twin nodes)
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.points)
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.elements)
+
+    def element_dofs(self, e: int) -> np.ndarray:
+        """Global DOFs of element ``e``, in its local order."""
+        return node_dofs(self.local_to_global[e])
+
+    @cached_property
+    def all_element_dofs(self) -> np.ndarray:
+        """The global DOFs of every element's local DOFs, elements one after the other."""
+        return node_dofs(np.concatenate(self.local_to_global))
+
+    # The merged triangle arrays are built on first use: the substructured solvers never
+    # need them, and at 64 x 64 elements they are the largest arrays of a run.
+    @cached_property
+    def tri_start(self) -> np.ndarray:
+        """(n_elements + 1,) range of each element's triangles in the merged arrays."""
+        counts = np.array([len(m.triangles) for m in self.elements])
+        return np.concatenate([[0], np.cumsum(counts)])
+
+    @property
+    def n_triangles(self) -> int:
+        return int(self.tri_start[-1])
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        """(M, 3) global node ids, elements one after the other."""
+        return np.ascontiguousarray(np.concatenate(
+            [ids[m.triangles] for ids, m in zip(self.local_to_global, self.elements)]))
+
+    @cached_property
+    def tri_element(self) -> np.ndarray:
+        """(M,) flat element index of each triangle."""
+        return np.repeat(np.arange(len(self.elements)), np.diff(self.tri_start))
+
+    @cached_property
+    def tri_material(self) -> np.ndarray:
+        """(M,) index of each triangle's material into ``Scene.material_names``."""
+        return np.concatenate([m.material for m in self.elements])
+
+    @property
+    def n_grid_nodes(self) -> int:
+        """Grid corner nodes come first in the numbering: ids 0 .. (rows+1)(cols+1) - 1."""
+        return (self.rows + 1) * (self.cols + 1)
+
+    @property
+    def is_grid_node(self) -> np.ndarray:
+        """(N,) bool: the node is a grid corner (or a copy of one, where twins separate)."""
+        merged = np.arange(self.n_nodes) if self.copy_of is None else self.copy_of
+        return merged < self.n_grid_nodes
+
+    def element_index(self, row: int, col: int) -> int:
+        return row * self.cols + col
+
+
+# ---------------------------------------------------------------------------------------------
+# side points
+
+
+def side_params(length, fixed, hfun_list, n_sample=64):
+    """Points along a side of ``length``: the fixed ones plus a graded subdivision between.
+
+    ``hfun_list`` holds functions of the side parameter s giving the wanted edge length; the
+    side takes the smallest. The count in each interval is the integral of 1/h.
+    """
+    knots = np.unique(np.concatenate([[0.0, length], np.asarray(fixed, dtype=float)]))
+    out = [np.array([0.0])]
+    for a, b in zip(knots[:-1], knots[1:]):
+        s = np.linspace(a, b, n_sample)
+        h = np.min([f(s) for f in hfun_list], axis=0)
+        # Round to 9 digits: the two neighbours of a side compute their sizes from their own
+        # contours, and round-off must not make translated copies of an element differ.
+        h = _round_significant(h, 9)
+        inv = 1.0 / h
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(s))])
+        n = max(1, int(round(cum[-1])))
+        inner = np.interp(cum[-1] * np.arange(1, n) / n, cum, s)
+        out.append(inner)
+        out.append(np.array([b]))
+    return np.concatenate(out)
+
+
+def _round_significant(x, digits):
+    e = np.floor(np.log10(np.abs(x)))
+    f = 10.0 ** (digits - 1 - e)
+    return np.round(x * f) / f
+
+
+@dataclass(frozen=True)
+class ScenePoint:
+    """Where a scene point (a point load or support) falls on the grid: at a grid ``corner``
+    (horizontal line ``line``, vertical line ``col``), on a ``horizontal`` side (line
+    ``line``, column ``col``, at ``s`` from its left end), on a ``vertical`` side (row
+    ``row``, line ``line``, at ``s`` from its bottom) or ``inside`` element (row, col),
+    as its ``index``-th pinned point."""
+
+    on: str
+    row: int = 0
+    col: int = 0
+    line: int = 0
+    s: float = 0.0
+    index: int = 0
+
+
+def _geometries(scene: Scene):
+    """One :class:`ElementGeometry` per distinct (size, material, inclusions), and the key
+    of each element's."""
+    g = scene.grid
+    R, C = g.rows, g.cols
+    applies = {(r, c): [] for r in range(R) for c in range(C)}
+    for i, inc in enumerate(scene.inclusions):
+        for rc in (applies if inc.elements == "all" else inc.elements):
+            applies[rc].append(i)
+    geo: dict = {}
+    gkey = [[None] * C for _ in range(R)]
+    for r in range(R):
+        for c in range(C):
+            key = (g.widths[c], g.heights[r], scene.element_material(r, c), tuple(applies[r, c]))
+            if key not in geo:
+                geo[key] = ElementGeometry(scene, *key)
+            gkey[r][c] = key
+    return geo, gkey
+
+
+def _fixed_side_points(scene: Scene, geo, gkey):
+    """Points every global side must have: contour touch points and scene points. Returns
+    the fixed parameters of the horizontal sides (line k, column c) and the vertical sides
+    (row r, line k), the pinned interior points per element and where each scene point is."""
+    g = scene.grid
+    R, C = g.rows, g.cols
+    xl, yl = g.x_lines(), g.y_lines()
+    tol = 1e-9 * max(g.extent)
+    hfix = {(k, c): [] for k in range(R + 1) for c in range(C)}
+    vfix = {(r, k): [] for r in range(R) for k in range(C + 1)}
+    for r in range(R):
+        for c in range(C):
+            t = geo[gkey[r][c]].touch
+            hfix[(r + 1, c)] += t["bottom"]
+            hfix[(r, c)] += t["top"]
+            vfix[(r, c)] += t["left"]
+            vfix[(r, c + 1)] += t["right"]
+    pinned: dict = {}  # (r, c) -> element-local points pinned inside
+    located = {}
+    points = [tuple(ld.at) for ld in scene.loads if ld.kind == "point"]
+    points += [tuple(s.point) for s in scene.supports if s.point is not None]
+    for p in dict.fromkeys(points):
+        x, y = p
+        kv = np.flatnonzero(np.abs(xl - x) <= tol)
+        kh = np.flatnonzero(np.abs(yl - y) <= tol)
+        c = max(int(min(np.searchsorted(xl, x, side="right") - 1, C - 1)), 0)
+        r = max(int(min(np.searchsorted(-yl, -y, side="right") - 1, R - 1)), 0)
+        if len(kv) and len(kh):
+            located[p] = ScenePoint("corner", line=int(kh[0]), col=int(kv[0]))
+        elif len(kh):
+            hfix[(int(kh[0]), c)].append(x - xl[c])
+            located[p] = ScenePoint("horizontal", line=int(kh[0]), col=c, s=x - xl[c])
+        elif len(kv):
+            vfix[(r, int(kv[0]))].append(y - yl[r + 1])
+            located[p] = ScenePoint("vertical", row=r, line=int(kv[0]), s=y - yl[r + 1])
+        else:
+            pinned.setdefault((r, c), []).append((x - xl[c], y - yl[r + 1]))
+            located[p] = ScenePoint("inside", row=r, col=c, index=len(pinned[(r, c)]) - 1)
+    return hfix, vfix, pinned, located
+
+
+def _side_points(scene: Scene, geo, gkey, hfix, vfix):
+    """The points of every global side, each distinct side computed once: they depend only
+    on its length, its fixed points and the geometry of its neighbours."""
+    g = scene.grid
+    R, C = g.rows, g.cols
+    cache: dict = {}
+
+    def side(length, fixed, adjacent):
+        key = (length, tuple(sorted(set(fixed))), adjacent)
+        if key not in cache:
+            funs = [geo[gk].side_sizing(name) for gk, name in adjacent]
+            cache[key] = side_params(length, fixed, funs)
+        return cache[key]
+
+    hpar, vpar = {}, {}
+    for (k, c), fixed in hfix.items():
+        adj = ((gkey[k - 1][c], "bottom"),) if k >= 1 else ()
+        adj += ((gkey[k][c], "top"),) if k < R else ()
+        hpar[(k, c)] = side(g.widths[c], fixed, adj)
+    for (r, k), fixed in vfix.items():
+        adj = ((gkey[r][k - 1], "right"),) if k >= 1 else ()
+        adj += ((gkey[r][k], "left"),) if k < C else ()
+        vpar[(r, k)] = side(g.heights[r], fixed, adj)
+    return hpar, vpar
+
+
+def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned):
+    """Every element's mesh; elements equal up to translation share one mesh object."""
+    g = scene.grid
+    cache: dict = {}
+    elements = []
+    for r in range(g.rows):
+        for c in range(g.cols):
+            params = {"bottom": hpar[(r + 1, c)], "top": hpar[(r, c)],
+                      "left": vpar[(r, c)], "right": vpar[(r, c + 1)]}
+            pins = tuple(pinned.get((r, c), ()))
+            # the side points themselves (not how they were made) decide the mesh
+            ck = (gkey[r][c], *(params[s].tobytes() for s in SIDES), pins, scene.mesh)
+            if ck not in cache:
+                cache[ck] = mesh_element(geo[gkey[r][c]], params, pins, scene.mesh,
+                                         content_key(ck))
+            elements.append(cache[ck])
+    return elements, len(cache)
+
+
+def _numbering(scene: Scene, elements, hpar, vpar):
+    """Global node ids: grid corners, then side interiors, then element interiors. Returns
+    the ids of the horizontal and vertical sides, each element's local-to-global map, the
+    points and the element origins."""
+    g = scene.grid
+    R, C = g.rows, g.cols
+    xl, yl = g.x_lines(), g.y_lines()
+    corner_id = np.arange((R + 1) * (C + 1)).reshape(R + 1, C + 1)
+    pts = [np.column_stack([np.tile(xl, R + 1), np.repeat(yl, C + 1)])]
+    nid = corner_id.size
+    hid, vid = {}, {}
+    for (k, c), p in hpar.items():
+        inner = np.arange(nid, nid + len(p) - 2)
+        nid += len(inner)
+        hid[(k, c)] = np.concatenate([[corner_id[k, c]], inner, [corner_id[k, c + 1]]])
+        pts.append(np.column_stack([xl[c] + p[1:-1], np.full(len(inner), yl[k])]))
+    for (r, k), p in vpar.items():
+        inner = np.arange(nid, nid + len(p) - 2)
+        nid += len(inner)
+        # ordered by increasing y: from the bottom corner (line r + 1) to the top (line r)
+        vid[(r, k)] = np.concatenate([[corner_id[r + 1, k]], inner, [corner_id[r, k]]])
+        pts.append(np.column_stack([np.full(len(inner), xl[k]), yl[r + 1] + p[1:-1]]))
+    origins = np.array([[xl[c], yl[r + 1]] for r in range(R) for c in range(C)])
+    l2g = []
+    for r in range(R):
+        for c in range(C):
+            m = elements[r * C + c]
+            ids = np.empty(m.n_nodes, dtype=np.int64)
+            ids[m.sides["bottom"]] = hid[(r + 1, c)]
+            ids[m.sides["top"]] = hid[(r, c)]
+            ids[m.sides["left"]] = vid[(r, c)]
+            ids[m.sides["right"]] = vid[(r, c + 1)]
+            n_in = m.n_nodes - m.n_boundary
+            ids[m.n_boundary:] = np.arange(nid, nid + n_in)
+            nid += n_in
+            pts.append(m.points[m.n_boundary:] + origins[r * C + c])
+            l2g.append(ids)
+    return hid, vid, l2g, np.ascontiguousarray(np.concatenate(pts)), origins, corner_id
+
+
+def build_mesh(scene: Scene) -> GridMesh:
+    """Mesh every discrete element of ``scene`` and number the nodes globally."""
+    g = scene.grid
+    R, C = g.rows, g.cols
+    geo, gkey = _geometries(scene)
+    hfix, vfix, pinned, located = _fixed_side_points(scene, geo, gkey)
+    hpar, vpar = _side_points(scene, geo, gkey, hfix, vfix)
+    elements, n_distinct = _element_meshes(scene, geo, gkey, hpar, vpar, pinned)
+    hid, vid, l2g, points, origins, corner_id = _numbering(scene, elements, hpar, vpar)
+
+    def join(chains):
+        return np.concatenate([chains[0]] + [ch[1:] for ch in chains[1:]])
+
+    edge_nodes = {
+        "bottom": join([hid[(R, c)] for c in range(C)]),
+        "top": join([hid[(0, c)] for c in range(C)]),
+        "left": join([vid[(r, 0)] for r in range(R - 1, -1, -1)]),
+        "right": join([vid[(r, C)] for r in range(R - 1, -1, -1)]),
+    }
+    hard_nodes = {}
+    for p, at in located.items():
+        if at.on == "corner":
+            hard_nodes[p] = int(corner_id[at.line, at.col])
+        elif at.on == "horizontal":
+            side = (at.line, at.col)
+            hard_nodes[p] = int(hid[side][np.argmin(np.abs(hpar[side] - at.s))])
+        elif at.on == "vertical":
+            side = (at.row, at.line)
+            hard_nodes[p] = int(vid[side][np.argmin(np.abs(vpar[side] - at.s))])
+        else:
+            e = at.row * C + at.col
+            hard_nodes[p] = int(l2g[e][elements[e].hard[at.index]])
+    gm = GridMesh(elements=elements, origins=origins, local_to_global=l2g, points=points,
+                  edge_nodes=edge_nodes, hard_nodes=hard_nodes, rows=R, cols=C,
+                  n_distinct=n_distinct)
+    if scene.mesh.dual == "voronoi":
+        gm.obtuse = sum(count_obtuse(m.points, m.triangles) for m in elements)
+        if gm.obtuse:
+            log.warning("Voronoi dual: %d of %d triangles are obtuse; their circumcentres lie "
+                        "outside them and give negative tributary areas (use dual = "
+                        "'barycentric' for body, thermal and mass loads)",
+                        gm.obtuse, gm.n_triangles)
+    log.info("mesh: %d elements (%d distinct meshes), %d nodes, %d triangles",
+             R * C, gm.n_distinct, gm.n_nodes, gm.n_triangles)
+    return gm

@@ -1,0 +1,9 @@
+"""The model a run solves: assembly, materials, loads and supports of the discrete elements."""
+
+from .assembly import stiffness
+from .loads import Loads, global_load
+from .materials import constitutive, imposed_strain
+from .model import Model, build_model
+
+__all__ = ["Loads", "Model", "build_model", "constitutive", "global_load", "imposed_strain",
+           "stiffness"]

@@ -1,0 +1,132 @@
+"""Load vectors: distributed loads per discrete element, point loads and prescribed values on
+the global DOFs.
+
+Distributed loads are kept per element, in its local DOFs, because they depend on where the
+element sits (edge tractions, body forces given as functions of position) and on its own
+materials (thermal loads).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import kernels as K
+from ..mesh import ElementMesh, GridMesh, node_dofs
+from .materials import imposed_strain
+
+
+@dataclass(frozen=True)
+class Loads:
+    """The external loads of one load case.
+
+    ``element_f`` holds one vector per discrete element in its local DOFs (distributed
+    loads); ``point_f`` the point loads on the global DOFs; ``delta_T`` the uniform
+    temperature change the element vectors include (the stresses need it).
+    """
+
+    element_f: tuple
+    point_f: np.ndarray
+    delta_T: float = 0.0
+
+    def scaled(self, constant: Loads | None, factor: float) -> Loads:
+        """These loads at ``factor`` of the way from ``constant`` (the loads that act in full
+        at every step; none when ``None``) to themselves."""
+        if constant is None:
+            return Loads(tuple(factor * f for f in self.element_f), factor * self.point_f,
+                         factor * self.delta_T)
+        return Loads(tuple(c + factor * (f - c) for f, c in zip(self.element_f,
+                                                                constant.element_f)),
+                     constant.point_f + factor * (self.point_f - constant.point_f),
+                     constant.delta_T + factor * (self.delta_T - constant.delta_T))
+
+    def with_elements(self, new: dict) -> Loads:
+        """The same loads with the vectors of some elements (``e -> f``) replaced."""
+        element_f = list(self.element_f)
+        for e, f in new.items():
+            element_f[e] = f
+        return Loads(tuple(element_f), self.point_f, self.delta_T)
+
+    def zero(self) -> Loads:
+        """No load at all, in the same layout."""
+        return Loads(tuple(np.zeros_like(f) for f in self.element_f),
+                     np.zeros_like(self.point_f), 0.0)
+
+
+def global_load(mesh: GridMesh, loads: Loads) -> np.ndarray:
+    """The element vectors summed on the global DOFs, plus the point loads."""
+    return np.bincount(mesh.all_element_dofs, weights=np.concatenate(loads.element_f),
+                       minlength=2 * mesh.n_nodes) + loads.point_f
+
+
+def temperature_change(loads) -> float:
+    """The uniform temperature change among ``loads`` (scene loads)."""
+    return sum(ld.delta for ld in loads if ld.kind == "temperature")
+
+
+def element_load(scene, loads, mesh: GridMesh, e: int, table: tuple, D: np.ndarray) -> np.ndarray:
+    """The distributed loads ``loads`` (scene loads) on element ``e`` with material table
+    ``table`` (constitutive matrices ``D``), in its local DOFs."""
+    m: ElementMesh = mesh.elements[e]
+    t = scene.analysis.thickness
+    n = m.n_nodes
+    f = np.zeros(2 * n)
+    row, col = divmod(e, mesh.cols)
+    for ld in loads:
+        if ld.kind == "body":
+            f += _body_load(scene, ld, mesh, e, m) * t
+        elif ld.kind == "traction":
+            on_edge = {"bottom": row == mesh.rows - 1, "top": row == 0, "left": col == 0,
+                       "right": col == mesh.cols - 1}[ld.edge]
+            if not on_edge:
+                continue
+            nodes = m.sides[ld.edge]
+            p = m.points[nodes]
+            L = np.linalg.norm(np.diff(p, axis=0), axis=1)
+            # uniform traction on a P1 edge: half of each segment's force to each end node
+            share = np.zeros(len(nodes))
+            share[:-1] += 0.5 * L
+            share[1:] += 0.5 * L
+            f[node_dofs(nodes)] += (share[:, None] * np.asarray(ld.value)[None, :] * t).ravel()
+    eps0 = imposed_strain(table, scene.analysis.plane_strain, m.material,
+                          temperature_change(loads))
+    if eps0.any():
+        area, B = K.triangle_operators(m.points, m.triangles)
+        f += K.thermal_load(n, m.triangles, area, B, m.material, D, eps0, float(t))
+    return f
+
+
+def _body_load(scene, ld, mesh: GridMesh, e: int, m: ElementMesh) -> np.ndarray:
+    """A body force (per unit volume) lumped on the nodes' dual cells, per unit thickness."""
+    n = m.n_nodes
+    area, _ = K.triangle_operators(m.points, m.triangles)
+    w = K.tributary_weights(m.points, m.triangles, area, int(scene.mesh.dual == "voronoi"))
+    weights = K.nodal_tributary_areas(n, m.triangles, w)
+    if callable(ld.value):
+        x = m.points + mesh.origins[e]
+        fx, fy = ld.value(x[:, 0], x[:, 1])
+        val = np.column_stack([np.broadcast_to(fx, n), np.broadcast_to(fy, n)])
+    else:
+        val = np.broadcast_to(np.asarray(ld.value), (n, 2))
+    return (weights[:, None] * val).ravel()
+
+
+def point_loads(loads, mesh: GridMesh) -> np.ndarray:
+    """Point forces of ``loads`` (scene loads) on the global DOFs."""
+    point_f = np.zeros(2 * mesh.n_nodes)
+    for ld in loads:
+        if ld.kind == "point":
+            node = mesh.hard_nodes[tuple(ld.at)]
+            point_f[2 * node:2 * node + 2] += ld.force
+    return point_f
+
+
+def prescribed_values(loads, mesh: GridMesh) -> np.ndarray:
+    """Imposed displacements of ``loads`` (scene loads) on the global DOFs (zero elsewhere)."""
+    values = np.zeros(2 * mesh.n_nodes)
+    for ld in loads:
+        if ld.kind == "displacement":
+            for c in ld.components:
+                values[2 * mesh.edge_nodes[ld.edge] + c] = ld.value[c]
+    return values

@@ -1,0 +1,40 @@
+"""Constitutive matrices and imposed (thermal) strains of a table of materials.
+
+A *material table* is the tuple of :class:`~decm_fast.scene.Material` that the material
+indices of an element's triangles point into. Every element starts with the scene's table;
+a run may give one element another (a secant stiffness, a damaged material) without
+touching the others.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import kernels as K
+
+
+def constitutive(table: tuple, plane_strain: bool) -> np.ndarray:
+    """D matrices (n_materials, 3, 3) of a material table."""
+    E = np.array([m.E for m in table], dtype=float)
+    nu = np.array([m.nu for m in table], dtype=float)
+    return K.constitutive_matrices(E, nu, int(plane_strain))
+
+
+def imposed_strain(table: tuple, plane_strain: bool, material: np.ndarray,
+                   delta: float) -> np.ndarray:
+    """Thermal strain (M, 3) of the triangles with these material indices, for a uniform
+    temperature change ``delta``."""
+    eps0 = np.zeros((len(material), 3))
+    if delta:
+        alpha = np.array([m.alpha for m in table])
+        # in plane strain the blocked out-of-plane expansion adds nu * alpha * dT in plane
+        factor = np.array([1.0 + m.nu for m in table]) if plane_strain else 1.0
+        e = (alpha * factor * delta)[material]
+        eps0[:, 0] = e
+        eps0[:, 1] = e
+    return eps0
+
+
+def table_key(table: tuple) -> str:
+    """What the stiffness and the loads of an element depend on in its material table."""
+    return repr([(m.E, m.nu, m.alpha) for m in table])

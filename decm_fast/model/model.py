@@ -1,0 +1,278 @@
+"""The model a run solves: mesh, each discrete element's materials and stiffness, loads and
+supports, and the changes a run makes to it element by element.
+
+An element's stiffness is computed once per distinct (mesh, material table): elements equal
+up to translation share it. When a run changes an element (:meth:`Model.set_material`),
+only that element gets a new key, a new stiffness and new load vectors; the solvers then
+refactorize it alone through :meth:`~decm_fast.solvers.Solver.update`.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..mesh import GridMesh
+from ..scene import Material, Scene, SceneError
+from ..threads import map_threads
+from .assembly import stiffness
+from .loads import Loads, element_load, global_load, point_loads, prescribed_values
+from .loads import temperature_change as loads_temperature
+from .materials import constitutive, imposed_strain, table_key
+
+log = logging.getLogger(__name__)
+
+
+class Model:
+    """Everything the solvers need, in a state a run may change element by element.
+
+    ``fixed`` marks the supported and driven global DOFs. The loads are those of the scene:
+    :meth:`loads` and :meth:`prescribed` give them at a load factor, the ``constant`` ones in
+    full at every factor.
+    """
+
+    def __init__(self, scene: Scene, mesh: GridMesh):
+        self.scene = scene
+        self.mesh = mesh
+        self.thickness = scene.analysis.thickness
+        self.plane_strain = scene.analysis.plane_strain
+        base = scene.material_table
+        self._tables = [base] * mesh.n_elements  # per element: its material table
+        self._keys = [f"{m.key}/{table_key(base)}" for m in mesh.elements]
+        self._D: dict = {}  # material table key -> constitutive matrices
+        self._stiffness: dict = {}  # element key -> CSR stiffness, shared by equal elements
+        self.revision = 0  # how many changes the model has taken
+        self.fixed = self._fixed_dofs()
+        self._ramped = _LoadSet(scene.loads, mesh)
+        constant = tuple(ld for ld in scene.loads if ld.constant)
+        self._constant = _LoadSet(constant, mesh) if constant else None
+        for s in self._load_sets():
+            s.element_f = [self._element_load(e, s) for e in range(mesh.n_elements)]
+
+    # ------------------------------------------------------------------ sizes and keys
+    @property
+    def n_dofs(self) -> int:
+        return 2 * self.mesh.n_nodes
+
+    @property
+    def n_elements(self) -> int:
+        return self.mesh.n_elements
+
+    def table(self, e: int) -> tuple:
+        """The material table of element ``e`` (its triangles' material indices point here)."""
+        return self._tables[e]
+
+    def tables(self) -> tuple:
+        """The material tables of all elements now: a snapshot, for results of this state."""
+        return tuple(self._tables)
+
+    def constitutive(self, e: int, tables: tuple | None = None) -> np.ndarray:
+        """Constitutive matrices (n_materials, 3, 3) of element ``e``'s material table (in
+        the snapshot ``tables``, by default now)."""
+        table = (self._tables if tables is None else tables)[e]
+        key = table_key(table)
+        if key not in self._D:
+            self._D[key] = constitutive(table, self.plane_strain)
+        return self._D[key]
+
+    def element_key(self, e: int) -> str:
+        """What element ``e``'s stiffness depends on: equal keys, equal stiffness."""
+        return self._keys[e]
+
+    def distinct_elements(self) -> int:
+        """How many distinct element stiffnesses the model has."""
+        return len(set(self._keys))
+
+    # ------------------------------------------------------------------ changes during a run
+    def set_material(self, elements, name: str, material: Material) -> list[int]:
+        """Give the elements listed the ``material`` where they had the scene material
+        ``name`` (a secant or damaged stiffness, say). Returns the elements whose stiffness
+        changed, to pass to the solver's ``update``."""
+        names = self.scene.material_names
+        if name not in names:
+            raise SceneError("material", name, "unknown material; defined: "
+                             + ", ".join(repr(m) for m in names))
+        if not isinstance(material, Material):
+            raise SceneError("material", material, "must be a Material")
+        k = names.index(name)
+        changed = []
+        for e in map(int, elements):
+            if not 0 <= e < self.n_elements:
+                raise SceneError("elements", e, f"is outside 0..{self.n_elements - 1}")
+            old = self._tables[e]
+            new = old[:k] + (material,) + old[k + 1:]
+            if table_key(new) == table_key(old):
+                continue
+            self._tables[e] = new
+            self._keys[e] = f"{self.mesh.elements[e].key}/{table_key(new)}"
+            for s in self._load_sets():
+                s.element_f[e] = self._element_load(e, s)
+            changed.append(e)
+        if changed:
+            self.revision += 1
+            log.debug("model revision %d: %d elements take a new %r", self.revision,
+                      len(changed), name)
+        return changed
+
+    # ------------------------------------------------------------------ loads
+    def loads(self, factor: float = 1.0) -> Loads:
+        """The loads at a load factor: ramped ones times ``factor``, constant ones in full."""
+        full = self._ramped.loads()
+        if factor == 1.0:
+            return full
+        return full.scaled(None if self._constant is None else self._constant.loads(), factor)
+
+    @property
+    def has_constant_loads(self) -> bool:
+        """Whether some loads act in full at every step (``constant = true``)."""
+        return self._constant is not None
+
+    def prescribed(self, factor: float = 1.0) -> np.ndarray:
+        """Prescribed displacements (n_dofs,) at a load factor (zero on the supports)."""
+        full = self._ramped.values
+        const = 0.0 if self._constant is None else self._constant.values
+        return const + factor * (full - const)
+
+    def _load_sets(self):
+        return [self._ramped] + ([self._constant] if self._constant is not None else [])
+
+    def _element_load(self, e: int, load_set: _LoadSet) -> np.ndarray:
+        return element_load(self.scene, load_set.scene_loads, self.mesh, e, self._tables[e],
+                            self.constitutive(e))
+
+    def global_load(self, loads: Loads) -> np.ndarray:
+        """Element vectors summed on the global DOFs, plus the point loads."""
+        return global_load(self.mesh, loads)
+
+    def lifted_loads(self, loads: Loads, prescribed: np.ndarray) -> list:
+        """Element loads with the prescribed displacements moved to the right-hand side:
+        ``f_e - K_e u_e`` where ``u_e`` holds only the prescribed values (so a solver that
+        treats every fixed DOF as zero gets the right free unknowns)."""
+        if not prescribed.any():
+            return list(loads.element_f)
+        out = []
+        Ks = self.element_stiffnesses()
+        for e, f in enumerate(loads.element_f):
+            ub = prescribed[self.mesh.element_dofs(e)]
+            out.append(f - Ks[e] @ ub if ub.any() else f)
+        return out
+
+    # ------------------------------------------------------------------ stiffness
+    def element_stiffnesses(self, elements=None, tables: tuple | None = None) -> list:
+        """CSR stiffness of each element listed (default all), in the snapshot ``tables``
+        (default now), computed once per distinct key and on first use (the monolithic solve
+        never needs them)."""
+        elements = range(self.n_elements) if elements is None else elements
+        if tables is None:
+            keys = [self._keys[e] for e in elements]
+        else:
+            keys = [f"{self.mesh.elements[e].key}/{table_key(tables[e])}" for e in elements]
+        missing = {}
+        for e, k in zip(elements, keys):
+            if k not in self._stiffness:
+                missing.setdefault(k, e)
+        if missing:
+            mats = map_threads(lambda e: self._stiffness_of(e, tables), list(missing.values()),
+                               min_items=8)
+            self._stiffness.update(zip(missing, mats))
+        return [self._stiffness[k] for k in keys]
+
+    def _stiffness_of(self, e: int, tables: tuple | None) -> sp.csr_matrix:
+        m = self.mesh.elements[e]
+        return stiffness(m.points, m.triangles, m.material, self.constitutive(e, tables),
+                         self.thickness, parallel=False)
+
+    def triangle_constitutive(self, tables: tuple | None = None) -> tuple:
+        """(M,) index of each merged triangle into a table of constitutive matrices, and
+        that table: the scene's materials first, then those of elements that changed."""
+        gm = self.mesh
+        tables = self.tables() if tables is None else tables
+        by_id: dict = {}  # most elements share the very same table object
+        keys = [by_id[id(t)] if id(t) in by_id else by_id.setdefault(id(t), table_key(t))
+                for t in tables]
+        first = {}
+        for e, k in enumerate(keys):
+            first.setdefault(k, e)
+        Ds = [self.constitutive(e, tables) for e in first.values()]
+        offset = np.cumsum([0] + [len(D) for D in Ds])[:-1]
+        slot = dict(zip(first, offset))
+        per_element = np.array([slot[k] for k in keys], dtype=np.int64)
+        index = gm.tri_material + np.repeat(per_element, np.diff(gm.tri_start))
+        return np.ascontiguousarray(index), np.ascontiguousarray(np.concatenate(Ds))
+
+    def global_stiffness(self) -> sp.csr_matrix:
+        """The assembled stiffness of the merged mesh (twin nodes merged)."""
+        gm = self.mesh
+        index, D = self.triangle_constitutive()
+        return stiffness(gm.points, gm.triangles, index, D, self.thickness)
+
+    def imposed_strain(self, delta_T: float, tables: tuple | None = None) -> np.ndarray:
+        """(M, 3) imposed (thermal) strain of every merged triangle, for the stresses."""
+        if not delta_T:
+            return np.zeros((self.mesh.n_triangles, 3))
+        tables = self.tables() if tables is None else tables
+        return np.concatenate([imposed_strain(tables[e], self.plane_strain, m.material, delta_T)
+                               for e, m in enumerate(self.mesh.elements)])
+
+    def reactions(self, u: np.ndarray, loads: Loads | None = None, dofs=None,
+                  tables: tuple | None = None) -> np.ndarray:
+        """``K u - f`` on the global DOFs, assembled element by element (stiffnesses of the
+        snapshot ``tables``, default now); ``u`` may hold one field or a block of columns.
+        With ``dofs``, only those entries (and only the elements touching them are
+        evaluated)."""
+        gm = self.mesh
+        r = np.zeros(u.shape)
+        want = None
+        if dofs is not None:
+            want = np.zeros(self.n_dofs, dtype=bool)
+            want[dofs] = True
+        Ks = self.element_stiffnesses(tables=tables)
+        for e in range(self.n_elements):
+            d = gm.element_dofs(e)
+            if want is not None and not want[d].any():
+                continue
+            r[d] += Ks[e] @ u[d]
+            if loads is not None:
+                f = loads.element_f[e]
+                r[d] -= f if u.ndim == 1 else f[:, None]
+        if loads is not None:
+            r -= loads.point_f if u.ndim == 1 else loads.point_f[:, None]
+        return r if dofs is None else r[dofs]
+
+    # ------------------------------------------------------------------ supports
+    def _fixed_dofs(self) -> np.ndarray:
+        gm, scene = self.mesh, self.scene
+        fixed = np.zeros(self.n_dofs, dtype=bool)
+        for sup in scene.supports:
+            nodes = gm.edge_nodes[sup.edge] if sup.edge else \
+                np.array([gm.hard_nodes[tuple(sup.point)]])
+            for c in sup.components:
+                fixed[2 * nodes + c] = True
+        for ld in scene.loads:
+            if ld.kind == "displacement":
+                for c in ld.components:
+                    fixed[2 * gm.edge_nodes[ld.edge] + c] = True
+        return fixed
+
+
+class _LoadSet:
+    """Scene loads and their vectors: point loads, prescribed values, and (kept up to date
+    by the model as elements change) the element vectors."""
+
+    def __init__(self, scene_loads: tuple, mesh: GridMesh):
+        self.scene_loads = scene_loads
+        self.point_f = point_loads(scene_loads, mesh)
+        self.values = prescribed_values(scene_loads, mesh)
+        self.delta_T = loads_temperature(scene_loads)
+        self.element_f: list = []
+
+    def loads(self) -> Loads:
+        return Loads(tuple(self.element_f), self.point_f, self.delta_T)
+
+
+def build_model(scene: Scene, mesh: GridMesh) -> Model:
+    """The model of ``scene`` on ``mesh``: loads, supports, prescribed displacements
+    (element stiffnesses on demand)."""
+    return Model(scene, mesh)

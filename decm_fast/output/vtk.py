@@ -1,0 +1,51 @@
+"""ParaView files: one ``.vtu`` per result, and a ``.pvd`` series over the load steps."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def write_vtu(result, path: str | Path) -> None:
+    """Point data ``displacement`` (3 components, z = 0, for Warp By Vector), cell data
+    ``stress``, ``principal``, ``material`` and ``element``. With relaxed twin nodes, also
+    point data ``pair_state`` (-1 off the pairs; 0 bonded, 1 stick, 2 slip, 3 open),
+    ``pair_gap`` and ``pair_normal_force`` of the result's load step."""
+    import meshio
+
+    pts = np.column_stack([result.points, np.zeros(len(result.points))])
+    disp = np.column_stack([result.displacement, np.zeros(len(result.points))])
+    point_data = {"displacement": disp}
+    if result.contact is not None:
+        rec = result.load_step.contact
+        pairs = result.contact.pairs
+        for name, values, fill in (("pair_state", rec.state, -1), ("pair_gap", rec.gap, 0.0),
+                                   ("pair_normal_force", rec.normal_force, 0.0)):
+            v = np.full(len(result.points), fill, dtype=float)
+            v[pairs.a] = values
+            v[pairs.b] = values
+            point_data[name] = v
+    mesh = meshio.Mesh(
+        pts, [("triangle", result.triangles)],
+        point_data=point_data,
+        cell_data={"stress": [result.stress], "principal": [result.principal],
+                   "material": [result.material.astype(np.int32)],
+                   "element": [result.element.astype(np.int32)]},
+    )
+    mesh.write(str(path), file_format="vtu")
+
+
+def write_series(result, directory: Path) -> list[Path]:
+    """One vtu per load step and a ParaView collection ``steps.pvd`` (time = load factor)."""
+    lines = ['<?xml version="1.0"?>',
+             '<VTKFile type="Collection" version="0.1">', "  <Collection>"]
+    written = []
+    for k, st in enumerate(result.steps):
+        name = f"step_{st.step:04d}.vtu"
+        write_vtu(result.at_step(k), directory / name)
+        written.append(directory / name)
+        lines.append(f'    <DataSet timestep="{st.factor:.17g}" file="{name}"/>')
+    lines += ["  </Collection>", "</VTKFile>", ""]
+    (directory / "steps.pvd").write_text("\n".join(lines))
+    return written + [directory / "steps.pvd"]

@@ -1,0 +1,84 @@
+"""Plane geometry of small polygons: inclusion contours, for the scene checks and the mesher."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import kernels as K
+
+
+def signed_area(p: np.ndarray) -> float:
+    """Area of the polygon p (n, 2), positive when counter-clockwise."""
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def segments_cross(a0, a1, b0, b1) -> np.ndarray:
+    """Proper crossings between every segment of set a and every segment of set b."""
+    def orient(p, q, r):
+        return ((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+                - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+    A0, A1 = a0[:, None, :], a1[:, None, :]
+    B0, B1 = b0[None, :, :], b1[None, :, :]
+    d1, d2 = orient(A0, A1, B0), orient(A0, A1, B1)
+    d3, d4 = orient(B0, B1, A0), orient(B0, B1, A1)
+    return (d1 * d2 < 0) & (d3 * d4 < 0)
+
+
+def self_intersects(p: np.ndarray) -> bool:
+    """Whether two non-neighbouring edges of the polygon p cross."""
+    n = len(p)
+    a0, a1 = p, np.roll(p, -1, axis=0)
+    X = segments_cross(a0, a1, a0, a1)
+    idx = np.arange(n)
+    step = np.abs(idx[:, None] - idx[None, :])
+    near = (step <= 1) | (step == n - 1)  # neighbouring edges share a vertex
+    return bool((X & ~near).any())
+
+
+def distance_to_contour(q: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Distance from each point q (n, 2) to the contour of the polygon p."""
+    return K.nearest_segment(np.ascontiguousarray(q, dtype=float),
+                             np.ascontiguousarray(p, dtype=float),
+                             np.ascontiguousarray(np.roll(p, -1, axis=0), dtype=float))[0]
+
+
+def points_in_polygon(q: np.ndarray, p: np.ndarray, strict=False) -> np.ndarray:
+    """Even-odd test of the points q (n, 2) against polygon p; ``strict`` excludes the contour."""
+    q = np.atleast_2d(q)
+    x, y = p[None, :, 0], p[None, :, 1]
+    xn, yn = np.roll(x, -1, axis=1), np.roll(y, -1, axis=1)
+    qx, qy = q[:, 0:1], q[:, 1:2]
+    cond = (y > qy) != (yn > qy)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xc = x + (qy - y) * (xn - x) / (yn - y)
+    inside = (np.count_nonzero(cond & (qx < xc), axis=1) % 2).astype(bool)
+    if strict:
+        inside &= distance_to_contour(q, p) > 1e-12 * np.ptp(p, axis=0).max()
+    return inside
+
+
+def point_in_polygon(q: np.ndarray, p: np.ndarray, strict=False) -> bool:
+    """:func:`points_in_polygon` for one point."""
+    return bool(points_in_polygon(np.asarray(q, dtype=float)[None, :], p, strict)[0])
+
+
+def polygons_overlap(pa: np.ndarray, pb: np.ndarray) -> bool:
+    """Whether two polygons share area through crossing edges or vertices strictly inside."""
+    if segments_cross(pa, np.roll(pa, -1, axis=0), pb, np.roll(pb, -1, axis=0)).any():
+        return True
+    return bool(points_in_polygon(pa, pb, strict=True).any()
+                or points_in_polygon(pb, pa, strict=True).any())
+
+
+def interior_point(poly: np.ndarray) -> np.ndarray:
+    """A point strictly inside a simple polygon: the centroid of its largest triangle."""
+    import triangle as tr
+
+    n = len(poly)
+    seg = np.column_stack([np.arange(n), (np.arange(n) + 1) % n])
+    t = tr.triangulate({"vertices": poly, "segments": seg}, "pQ")
+    p = t["vertices"][t["triangles"]]
+    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    return p[np.argmax(area)].mean(axis=0)

@@ -1,0 +1,687 @@
+"""Scenes: what a DECM run models, as frozen dataclasses, built in Python or read from TOML.
+
+Every check that can be made before meshing is made when a :class:`Scene` is built (see
+:mod:`.checks`), so bad input fails before any work starts. Errors are :class:`SceneError`,
+which names the offending key, as written in the TOML file, and its value.
+
+Coordinates: element-level geometry (inclusions) uses the element's bottom-left corner as
+origin; global positions (point loads, point supports) use the domain's bottom-left corner.
+Row 0 is the top row, as in the paper.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from . import checks
+from .geometry import interior_point, self_intersects, signed_area
+from .values import (
+    EDGES,
+    METHODS,
+    MISSING_VALUE,
+    SceneError,
+    choice,
+    flag,
+    indices,
+    integer,
+    number,
+    positive_list,
+    string,
+    vector,
+)
+
+MAX_ELEMENTS = 1_000_000
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Plane model and out-of-plane thickness (m)."""
+
+    type: str = "plane_stress"
+    thickness: float = 1.0
+
+    def __post_init__(self):
+        choice("type", self.type, ("plane_stress", "plane_strain"))
+        object.__setattr__(self, "thickness", number("thickness", self.thickness, positive=True))
+
+    @property
+    def plane_strain(self) -> bool:
+        return self.type == "plane_strain"
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Rows and columns of rectangular discrete elements.
+
+    Give either ``size`` (width, height of every element) or ``widths`` (columns, left to
+    right) and ``heights`` (rows, top to bottom). After construction ``widths`` and
+    ``heights`` are always set.
+    """
+
+    rows: int
+    cols: int
+    size: tuple[float, float] | None = None
+    widths: tuple[float, ...] | None = None
+    heights: tuple[float, ...] | None = None
+
+    def __post_init__(self):
+        rows = integer("rows", self.rows, positive=True)
+        cols = integer("cols", self.cols, positive=True)
+        for name, n in (("rows", rows), ("cols", cols)):
+            if n > MAX_ELEMENTS:
+                raise SceneError(name, n, f"is more than {MAX_ELEMENTS:,} elements")
+        if rows * cols > MAX_ELEMENTS:
+            raise SceneError("rows", rows, f"rows x cols = {rows * cols:,} elements is more than "
+                             f"{MAX_ELEMENTS:,}")
+        if self.size is not None:
+            if self.widths is not None or self.heights is not None:
+                raise SceneError("size", self.size, "give either size or widths/heights, not both")
+            w, h = vector("size", self.size, positive=True)
+            widths, heights = (w,) * cols, (h,) * rows
+            size = (w, h)
+        else:
+            if self.widths is None or self.heights is None:
+                missing = "widths" if self.widths is None else "heights"
+                raise SceneError(missing, MISSING_VALUE, "give size, or both widths and heights")
+            widths = positive_list("widths", self.widths)
+            heights = positive_list("heights", self.heights)
+            if len(widths) != cols:
+                raise SceneError("widths", list(widths), f"must have cols = {cols} entries")
+            if len(heights) != rows:
+                raise SceneError("heights", list(heights), f"must have rows = {rows} entries")
+            size = None
+        for name, value in (("rows", rows), ("cols", cols), ("size", size),
+                            ("widths", widths), ("heights", heights)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def n_elements(self) -> int:
+        return self.rows * self.cols
+
+    @property
+    def extent(self) -> tuple[float, float]:
+        """Width and height of the whole domain."""
+        return float(sum(self.widths)), float(sum(self.heights))
+
+    def x_lines(self) -> np.ndarray:
+        """x of the vertical grid lines, left to right (cols + 1)."""
+        return np.concatenate([[0.0], np.cumsum(self.widths)])
+
+    def y_lines(self) -> np.ndarray:
+        """y of the horizontal grid lines, top to bottom (rows + 1); the bottom is y = 0."""
+        return float(sum(self.heights)) - np.concatenate([[0.0], np.cumsum(self.heights)])
+
+    def origin(self, row: int, col: int) -> tuple[float, float]:
+        """Global coordinates of the bottom-left corner of element (row, col)."""
+        return float(self.x_lines()[col]), float(self.y_lines()[row + 1])
+
+
+@dataclass(frozen=True)
+class MeshOptions:
+    """Target edge lengths (m) and the dual mesh.
+
+    ``size`` applies in the matrix away from inclusions, ``inclusion_size`` along inclusion
+    contours; in between the size grows linearly with the distance to the nearest contour,
+    at rate ``grading``. ``min_angle`` (degrees) is Triangle's quality bound.
+    """
+
+    size: float
+    inclusion_size: float | None = None
+    dual: str = "barycentric"
+    grading: float = 0.3
+    min_angle: float = 30.0
+
+    def __post_init__(self):
+        size = number("size", self.size, positive=True)
+        inc = size if self.inclusion_size is None else number(
+            "inclusion_size", self.inclusion_size, positive=True)
+        if inc > size:
+            raise SceneError("inclusion_size", self.inclusion_size,
+                             f"must not exceed size = {size} (it is the refined size)")
+        choice("dual", self.dual, ("barycentric", "voronoi"))
+        grading = number("grading", self.grading, positive=True)
+        angle = number("min_angle", self.min_angle, positive=True)
+        if angle > 34.0:
+            raise SceneError("min_angle", self.min_angle,
+                             "must be at most 34 degrees (Triangle may not terminate above)")
+        for name, value in (("size", size), ("inclusion_size", inc), ("grading", grading),
+                            ("min_angle", angle)):
+            object.__setattr__(self, name, value)
+
+
+@dataclass(frozen=True)
+class Material:
+    """Linear elastic isotropic material: E (Pa), nu, thermal expansion alpha (1/K)."""
+
+    E: float
+    nu: float
+    alpha: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "E", number("E", self.E, positive=True))
+        object.__setattr__(self, "nu", number("nu", self.nu, lo=-1.0, hi=0.5))
+        object.__setattr__(self, "alpha", number("alpha", self.alpha))
+
+
+@dataclass(frozen=True)
+class ElementOverride:
+    """Give the elements in the selected ``rows`` and ``cols`` (default: all) another material."""
+
+    material: str
+    rows: tuple[int, ...] | None = None
+    cols: tuple[int, ...] | None = None
+
+    def __post_init__(self):
+        string("material", self.material)
+        for name in ("rows", "cols"):
+            object.__setattr__(self, name, indices(name, getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class Elements:
+    """Default material of the discrete elements and per-element overrides (last one wins)."""
+
+    material: str = "matrix"
+    override: tuple[ElementOverride, ...] = ()
+
+    def __post_init__(self):
+        string("material", self.material)
+        object.__setattr__(self, "override", tuple(self.override))
+
+
+@dataclass(frozen=True)
+class Inclusion:
+    """A sub-domain of another material inside discrete elements, in element coordinates.
+
+    ``shape``: ``"circle"`` (``center``, ``radius``), ``"ellipse"`` (``center``,
+    ``semi_axes = [a, b]``, ``angle`` in degrees) or ``"polygon"`` (``vertices``).
+    ``material = "void"`` makes a hole. ``elements``: ``"all"`` or a list of [row, col].
+    """
+
+    shape: str
+    material: str
+    center: tuple[float, float] | None = None
+    radius: float | None = None
+    semi_axes: tuple[float, float] | None = None
+    angle: float = 0.0
+    vertices: tuple[tuple[float, float], ...] | None = None
+    elements: Any = "all"
+
+    def __post_init__(self):
+        choice("shape", self.shape, ("circle", "ellipse", "polygon"))
+        string("material", self.material)
+        allowed = {"circle": {"center", "radius"}, "ellipse": {"center", "semi_axes", "angle"},
+                   "polygon": {"vertices"}}[self.shape]
+        for name in ("center", "radius", "semi_axes", "vertices"):
+            if getattr(self, name) is not None and name not in allowed:
+                raise SceneError(name, getattr(self, name),
+                                 f"is not used by shape = {self.shape!r}")
+        if self.angle != 0.0 and "angle" not in allowed:
+            raise SceneError("angle", self.angle, f"is not used by shape = {self.shape!r}")
+        if self.shape in ("circle", "ellipse"):
+            if self.center is None:
+                raise SceneError("center", MISSING_VALUE, f"is required for shape = {self.shape!r}")
+            object.__setattr__(self, "center", vector("center", self.center))
+        if self.shape == "circle":
+            if self.radius is None:
+                raise SceneError("radius", MISSING_VALUE, "is required for shape = 'circle'")
+            object.__setattr__(self, "radius", number("radius", self.radius, positive=True))
+        elif self.shape == "ellipse":
+            if self.semi_axes is None:
+                raise SceneError("semi_axes", MISSING_VALUE, "is required for shape = 'ellipse'")
+            object.__setattr__(self, "semi_axes",
+                               vector("semi_axes", self.semi_axes, positive=True))
+            object.__setattr__(self, "angle", number("angle", self.angle))
+        else:
+            v = self.vertices
+            if v is None:
+                raise SceneError("vertices", MISSING_VALUE, "is required for shape = 'polygon'")
+            if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) < 3:
+                raise SceneError("vertices", v, "must be a list of at least 3 [x, y] points")
+            pts = tuple(vector("vertices", p) for p in v)
+            arr = np.asarray(pts)
+            ext = float(np.ptp(arr, axis=0).max())
+            for a in range(len(arr)):
+                close = np.flatnonzero(np.abs(arr[a + 1:] - arr[a]).max(axis=1) <= 1e-12 * ext)
+                if len(close):
+                    raise SceneError("vertices", pts, f"vertex {list(pts[a])} is repeated "
+                                     f"(positions {a} and {a + 1 + int(close[0])})")
+            if self_intersects(arr):
+                raise SceneError("vertices", pts, "polygon intersects itself")
+            if abs(signed_area(arr)) <= 1e-12 * ext**2:
+                raise SceneError("vertices", pts, "polygon has zero area")
+            object.__setattr__(self, "vertices", pts)
+        e = self.elements
+        if isinstance(e, str):
+            if e != "all":
+                raise SceneError("elements", e, "must be 'all' or a list of [row, col]")
+        else:
+            if not hasattr(e, "__len__") or len(e) == 0:
+                raise SceneError("elements", e, "must be 'all' or a non-empty list of [row, col]")
+            pairs = []
+            for p in e:
+                if isinstance(p, (str, bytes)) or not hasattr(p, "__len__") or len(p) != 2:
+                    raise SceneError("elements", e, "must be 'all' or a list of [row, col]")
+                try:
+                    pairs.append((integer("elements", p[0]), integer("elements", p[1])))
+                except SceneError:
+                    raise SceneError("elements", p, "each entry must be [row, col] with "
+                                     "integer indices") from None
+            object.__setattr__(self, "elements", tuple(pairs))
+
+    def applies_to(self, row: int, col: int) -> bool:
+        return self.elements == "all" or (row, col) in self.elements
+
+    def perimeter(self) -> float:
+        """Length of the contour (Ramanujan's approximation for ellipses; exact for circles)."""
+        if self.shape == "polygon":
+            p = np.asarray(self.vertices, dtype=float)
+            return float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
+        a, b = (self.radius, self.radius) if self.shape == "circle" else self.semi_axes
+        h = ((a - b) / (a + b)) ** 2
+        return math.pi * (a + b) * (1 + 3 * h / (10 + math.sqrt(4 - 3 * h)))
+
+    def contour(self, target: float) -> np.ndarray:
+        """Counter-clockwise polygon (n, 2) approximating the contour with edges of ``target``.
+
+        Circles and ellipses start at angle 0 with a multiple of 4 vertices, so a contour
+        tangent to an element side touches it at a vertex.
+        """
+        if self.shape == "polygon":
+            pts = np.asarray(self.vertices, dtype=float)
+            if signed_area(pts) < 0:
+                pts = pts[::-1]
+            out = []
+            for a, b in zip(pts, np.roll(pts, -1, axis=0)):
+                n = max(1, int(math.ceil(np.linalg.norm(b - a) / target - 1e-9)))
+                s = np.arange(n)[:, None] / n
+                out.append(a + s * (b - a))
+            return np.concatenate(out)
+        a, b = (self.radius, self.radius) if self.shape == "circle" else self.semi_axes
+        n = max(16, 4 * int(math.ceil(self.perimeter() / target / 4 - 1e-9)))
+        t = 2 * math.pi * np.arange(n) / n
+        cos_t, sin_t = np.cos(t), np.sin(t)
+        # exact values at the quarter points, so that tangency with a side is exact
+        q = np.arange(0, n, n // 4)
+        cos_t[q], sin_t[q] = [1.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, -1.0]
+        x, y = a * cos_t, b * sin_t
+        phi = math.radians(self.angle)
+        c, s = math.cos(phi), math.sin(phi)
+        cx, cy = self.center
+        if self.angle % 90.0 == 0.0:
+            c, s = round(c), round(s)
+        return np.column_stack([cx + c * x - s * y, cy + s * x + c * y])
+
+    def inner_point(self, contour: np.ndarray) -> np.ndarray:
+        """A point strictly inside the inclusion: the centre of a circle or ellipse, else a
+        point inside its ``contour``."""
+        return np.asarray(self.center, dtype=float) if self.center is not None \
+            else interior_point(contour)
+
+    def bounding_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact bounding box of the shape (element coordinates)."""
+        if self.shape == "polygon":
+            v = np.asarray(self.vertices)
+            return v.min(axis=0), v.max(axis=0)
+        c = np.asarray(self.center)
+        if self.shape == "circle":
+            return c - self.radius, c + self.radius
+        a, b = self.semi_axes
+        phi = math.radians(self.angle)
+        half = np.array([math.hypot(a * math.cos(phi), b * math.sin(phi)),
+                         math.hypot(a * math.sin(phi), b * math.cos(phi))])
+        return c - half, c + half
+
+    def extent(self) -> float:
+        """The smallest width of the shape (its diameter for a circle)."""
+        if self.shape == "circle":
+            return 2 * self.radius
+        if self.shape == "ellipse":
+            return 2 * min(self.semi_axes)
+        return float(np.ptp(np.asarray(self.vertices), axis=0).max())
+
+    def summary(self) -> dict:
+        """The keys that define the shape, for error messages."""
+        return {k: getattr(self, k) for k in ("shape", "center", "radius", "semi_axes",
+                                               "vertices") if getattr(self, k) is not None}
+
+
+@dataclass(frozen=True)
+class Support:
+    """Fixed displacement components on a whole domain ``edge`` or at one ``point``."""
+
+    fix: tuple[str, ...] = ("x", "y")
+    edge: str | None = None
+    point: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        if (self.edge is None) == (self.point is None):
+            raise SceneError("edge", self.edge, "give exactly one of edge or point")
+        if self.edge is not None:
+            choice("edge", self.edge, EDGES)
+        else:
+            object.__setattr__(self, "point", vector("point", self.point))
+        fix = self.fix
+        if isinstance(fix, str) or not hasattr(fix, "__len__") or len(fix) == 0:
+            raise SceneError("fix", fix, "must be a non-empty list of 'x' and/or 'y'")
+        if any(c not in ("x", "y") for c in fix) or len(set(fix)) != len(fix):
+            raise SceneError("fix", list(fix), "must list 'x' and/or 'y', each at most once")
+        object.__setattr__(self, "fix", tuple(fix))
+
+    @property
+    def components(self) -> tuple[int, ...]:
+        return tuple(0 if c == "x" else 1 for c in self.fix)
+
+
+_LOAD_KEYS = {
+    "point": {"at", "force"},
+    "traction": {"edge", "value"},
+    "body": {"value"},
+    "temperature": {"delta"},
+    "displacement": {"edge", "value"},
+}
+
+
+@dataclass(frozen=True)
+class Load:
+    """One load: ``point`` force (N) ``at`` a global position, uniform ``traction`` (Pa) on an
+    ``edge``, ``body`` force (N/m^3), uniform ``temperature`` change ``delta`` (K), or an
+    imposed ``displacement`` (m) of a domain ``edge`` (displacement control).
+
+    A displacement ``value`` is ``[ux, uy]`` (both imposed) or a table ``{x = ...}`` /
+    ``{y = ...}``: components not given stay free. In Python, a body force ``value`` may also
+    be a function ``f(x, y) -> (fx, fy)`` taking and returning arrays; it is evaluated at the
+    nodes and lumped on their dual cells.
+
+    With ``[steps]``, every load is scaled 1/count ... 1 over the steps, except those with
+    ``constant = true``, which act in full at every step (a preload, self-weight).
+    """
+
+    kind: str
+    at: tuple[float, float] | None = None
+    force: tuple[float, float] | None = None
+    edge: str | None = None
+    value: Any = None
+    delta: float | None = None
+    constant: bool = False
+
+    def __post_init__(self):
+        choice("kind", self.kind, tuple(_LOAD_KEYS))
+        flag("constant", self.constant)
+        used = _LOAD_KEYS[self.kind]
+        for name in ("at", "force", "edge", "value", "delta"):
+            v = getattr(self, name)
+            if name in used and v is None:
+                raise SceneError(name, MISSING_VALUE, f"is required for kind = {self.kind!r}")
+            if name not in used and v is not None:
+                raise SceneError(name, v, f"is not used by kind = {self.kind!r}")
+        if self.kind == "point":
+            object.__setattr__(self, "at", vector("at", self.at))
+            object.__setattr__(self, "force", vector("force", self.force))
+        elif self.kind == "traction":
+            choice("edge", self.edge, EDGES)
+            object.__setattr__(self, "value", vector("value", self.value))
+        elif self.kind == "body":
+            if not callable(self.value):
+                object.__setattr__(self, "value", vector("value", self.value))
+        elif self.kind == "displacement":
+            choice("edge", self.edge, EDGES)
+            v = self.value
+            if isinstance(v, dict):
+                bad = [k for k in v if k not in ("x", "y")]
+                if bad or not v:
+                    raise SceneError("value", v, "a table of displacement components must have "
+                                     "keys 'x' and/or 'y'")
+                comps = tuple(number(f"value.{k}", v[k]) if k in v else None
+                              for k in ("x", "y"))
+            else:
+                comps = vector("value", v)
+            object.__setattr__(self, "value", comps)
+        else:
+            object.__setattr__(self, "delta", number("delta", self.delta))
+
+    @property
+    def components(self) -> tuple[int, ...]:
+        """Imposed components of a displacement load (0: x, 1: y)."""
+        return tuple(c for c in (0, 1) if self.value[c] is not None)
+
+
+INTERFACE_KINDS = ("bonded", "contact", "cohesive")
+
+
+@dataclass(frozen=True)
+class Interface:
+    """Twin-node behaviour on a set of element sides (every other side stays bonded).
+
+    Select sides with ``between`` (``"rows"``: horizontal sides, ``"cols"``: vertical sides,
+    ``"all"``), optionally restricted to the sides below the listed ``rows`` or right of the
+    listed ``cols``; or list ``sides`` as pairs of adjacent elements ``[[r1, c1], [r2, c2]]``.
+    ``kind``: ``"bonded"``, ``"contact"`` (unilateral, Coulomb ``friction``) or
+    ``"cohesive"`` (bonded until the normal tension or the shear per tributary length exceeds
+    ``tensile_strength`` or ``shear_strength`` (Pa), then contact; an omitted strength never
+    breaks).
+    """
+
+    kind: str
+    between: str | None = None
+    sides: Any = None
+    rows: tuple[int, ...] | None = None
+    cols: tuple[int, ...] | None = None
+    friction: float = 0.0
+    tensile_strength: float | None = None
+    shear_strength: float | None = None
+
+    def __post_init__(self):
+        choice("kind", self.kind, INTERFACE_KINDS)
+        if (self.between is None) == (self.sides is None):
+            raise SceneError("between", self.between, "give exactly one of between or sides")
+        if self.between is not None:
+            choice("between", self.between, ("rows", "cols", "all"))
+            if self.rows is not None and self.between == "cols":
+                raise SceneError("rows", self.rows, "selects horizontal sides; between = "
+                                 "'cols' has none")
+            if self.cols is not None and self.between == "rows":
+                raise SceneError("cols", self.cols, "selects vertical sides; between = "
+                                 "'rows' has none")
+        else:
+            if self.rows is not None or self.cols is not None:
+                key = "rows" if self.rows is not None else "cols"
+                raise SceneError(key, getattr(self, key), "is not used with sides")
+            v = self.sides
+            if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) == 0:
+                raise SceneError("sides", v, "must be a non-empty list of [[r1, c1], [r2, c2]]")
+            pairs = []
+            for p in v:
+                try:
+                    (r1, c1), (r2, c2) = p
+                    pairs.append(((integer("sides", r1), integer("sides", c1)),
+                                  (integer("sides", r2), integer("sides", c2))))
+                except (TypeError, ValueError, SceneError):
+                    raise SceneError("sides", p, "each entry must be [[r1, c1], [r2, c2]]") \
+                        from None
+            object.__setattr__(self, "sides", tuple(pairs))
+        for name in ("rows", "cols"):
+            object.__setattr__(self, name, indices(name, getattr(self, name)))
+        object.__setattr__(self, "friction", number("friction", self.friction,
+                                                     nonnegative=True))
+        for name in ("tensile_strength", "shear_strength"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if self.kind != "cohesive":
+                raise SceneError(name, v, f"applies to kind = 'cohesive' only, not "
+                                 f"{self.kind!r}")
+            object.__setattr__(self, name, number(name, v, nonnegative=True))
+        if self.kind == "bonded" and self.friction != 0.0:
+            raise SceneError("friction", self.friction, "does nothing on a bonded interface")
+
+
+@dataclass(frozen=True)
+class Steps:
+    """Incremental loading: loads scaled 1/count, 2/count ... 1 (``constant`` ones in full)."""
+
+    count: int = 1
+
+    def __post_init__(self):
+        n = integer("count", self.count, positive=True)
+        if n > 100_000:
+            raise SceneError("count", n, "is more than 100,000 steps")
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How to solve: ``method`` ``"decm"`` (the paper's stabilisation), ``"decm-fast"`` (the
+    same twin-node problem by BDDC-preconditioned conjugate gradients), ``"decm-direct"``
+    (the condensed twin-node problem factorized) or ``"monolithic"`` (the reference).
+
+    ``tol`` is the relative twin-node displacement gap that ends the outer (row-level)
+    loop, ``inner_tol`` the one that ends each row stabilisation (default ``tol / 10``: the
+    inner loops must be tighter than the outer one, or their residue becomes a floor the
+    outer gap cannot get under). ``max_cycles`` bounds each loop. ``check`` also solves
+    monolithically and reports the difference (only for the decm methods). For
+    ``decm-fast``, ``tol`` bounds the relative preconditioned residual and ``max_cycles`` the
+    iterations.
+    """
+
+    method: str = "decm"
+    tol: float = 1e-8
+    max_cycles: int = 1000
+    check: bool = True
+    inner_tol: float | None = None
+
+    def __post_init__(self):
+        choice("method", self.method, METHODS)
+        tol = number("tol", self.tol, positive=True)
+        if tol >= 1.0:
+            raise SceneError("tol", self.tol, "must be less than 1 (it is a relative gap)")
+        object.__setattr__(self, "tol", tol)
+        if self.inner_tol is not None:
+            inner = number("inner_tol", self.inner_tol, positive=True)
+            if inner > tol:
+                raise SceneError("inner_tol", self.inner_tol, f"must not exceed tol = {tol:g}")
+            object.__setattr__(self, "inner_tol", inner)
+        object.__setattr__(self, "max_cycles", integer("max_cycles", self.max_cycles,
+                                                        positive=True))
+        flag("check", self.check)
+
+    @property
+    def inner_tolerance(self) -> float:
+        """The row stabilisation tolerance: ``inner_tol``, or ``tol / 10``."""
+        return self.inner_tol if self.inner_tol is not None else self.tol / 10
+
+
+@dataclass(frozen=True)
+class Output:
+    """What a run writes. ``amplification`` is the displacement factor k of the deformed plot
+    (0: chosen so that the largest displacement is 10% of the domain); ``levels`` the number
+    of discrete colour ranges of the stress maps."""
+
+    figures: bool = True
+    vtu: bool = True
+    amplification: float = 0.0
+    levels: int = 10
+
+    def __post_init__(self):
+        for name in ("figures", "vtu"):
+            flag(name, getattr(self, name))
+        object.__setattr__(self, "amplification",
+                           number("amplification", self.amplification, nonnegative=True))
+        levels = integer("levels", self.levels, positive=True)
+        if not 4 <= levels <= 64:
+            raise SceneError("levels", self.levels, "must be between 4 and 64")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A complete DECM model. Construction validates everything that does not need a mesh."""
+
+    grid: Grid
+    mesh: MeshOptions
+    materials: dict[str, Material]
+    supports: tuple[Support, ...]
+    loads: tuple[Load, ...] = ()
+    elements: Elements = field(default_factory=Elements)
+    inclusions: tuple[Inclusion, ...] = ()
+    analysis: Analysis = field(default_factory=Analysis)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    output: Output = field(default_factory=Output)
+    interfaces: tuple[Interface, ...] = ()
+    steps: Steps = field(default_factory=Steps)
+    name: str = "scene"
+
+    def __post_init__(self):
+        for name in ("supports", "loads", "inclusions", "interfaces"):
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        object.__setattr__(self, "materials", dict(self.materials))
+        checks.check_types(self, {"grid": Grid, "mesh": MeshOptions, "elements": Elements,
+                                  "analysis": Analysis, "solver": SolverOptions, "output": Output,
+                                  "steps": Steps, "supports": Support, "loads": Load,
+                                  "inclusions": Inclusion, "interfaces": Interface,
+                                  "materials": Material})
+        checks.check_scene(self)
+
+    # names and indices used by the mesh and the results
+    @property
+    def material_names(self) -> tuple[str, ...]:
+        """Material names in index order (``Result.material`` indexes this tuple)."""
+        return tuple(self.materials)
+
+    @property
+    def material_table(self) -> tuple[Material, ...]:
+        """The materials in index order: the table the triangles' material indices point into."""
+        return tuple(self.materials[n] for n in self.material_names)
+
+    def element_material(self, row: int, col: int) -> str:
+        name = self.elements.material
+        for ov in self.elements.override:
+            if (ov.rows is None or row in ov.rows) and (ov.cols is None or col in ov.cols):
+                name = ov.material
+        return name
+
+    def with_solver(self, **changes) -> Scene:
+        """A copy with some solver options changed; ``None`` values are ignored.
+
+        The new options are validated; errors name the ``solver.`` key.
+        """
+        changes = {k: v for k, v in changes.items() if v is not None}
+        if not changes:
+            return self
+        try:
+            return replace(self, solver=replace(self.solver, **changes))
+        except SceneError as e:
+            raise e.under("solver") from None
+
+    def relaxed_sides(self) -> dict:
+        """The relaxed sides: ``(element a, element b) -> Interface`` for every side whose
+        interface is contact or cohesive (a: the upper or left element; the last match wins)."""
+        g = self.grid
+        out: dict = {}
+        for spec in self.interfaces:
+            for key in selected_sides(spec, g.rows, g.cols):
+                if spec.kind == "bonded":
+                    out.pop(key, None)
+                else:
+                    out[key] = spec
+        return out
+
+
+def selected_sides(spec: Interface, R: int, C: int):
+    """The sides an interface selects, as ``(element a, element b)``, a the upper or left."""
+    if spec.sides is not None:
+        for (r1, c1), (r2, c2) in spec.sides:
+            yield ((r1, c1), (r2, c2)) if (r1, c1) < (r2, c2) else ((r2, c2), (r1, c1))
+        return
+    if spec.between in ("rows", "all"):  # horizontal sides below row r
+        for r in spec.rows if spec.rows is not None else range(R - 1):
+            for c in range(C):
+                yield (r, c), (r + 1, c)
+    if spec.between in ("cols", "all"):  # vertical sides right of column c
+        for c in spec.cols if spec.cols is not None else range(C - 1):
+            for r in range(R):
+                yield (r, c), (r, c + 1)
+
+

@@ -1,0 +1,122 @@
+"""Scene files: TOML in, a validated :class:`~decm_fast.scene.spec.Scene` out, and back."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import MISSING, fields
+from pathlib import Path
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from .spec import (
+    Analysis,
+    ElementOverride,
+    Elements,
+    Grid,
+    Inclusion,
+    Interface,
+    Load,
+    Material,
+    MeshOptions,
+    Output,
+    Scene,
+    SolverOptions,
+    Steps,
+    Support,
+)
+from .values import MISSING_VALUE, SceneError, plain
+
+_SECTIONS = {
+    "analysis": Analysis,
+    "grid": Grid,
+    "mesh": MeshOptions,
+    "elements": Elements,
+    "solver": SolverOptions,
+    "output": Output,
+    "steps": Steps,
+}
+_LISTS = {"inclusions": Inclusion, "supports": Support, "loads": Load, "interfaces": Interface}
+
+
+def build(cls, data, key):
+    """An instance of the section class ``cls`` from its TOML table ``data`` at ``key``."""
+    if not isinstance(data, dict):
+        raise SceneError(key, data, "must be a table")
+    names = [f.name for f in fields(cls)]
+    for k in data:
+        if k not in names:
+            raise SceneError(f"{key}.{k}", data[k], "unknown key; expected one of "
+                             + ", ".join(names))
+    kwargs = dict(data)
+    if cls is Elements and "override" in kwargs:
+        ovs = kwargs["override"]
+        if not isinstance(ovs, list):
+            raise SceneError(f"{key}.override", ovs, "must be an array of tables "
+                             "([[elements.override]])")
+        kwargs["override"] = tuple(build(ElementOverride, o, f"{key}.override[{i}]")
+                                   for i, o in enumerate(ovs))
+    required = [f.name for f in fields(cls)
+                if f.default is MISSING and f.default_factory is MISSING]
+    for r in required:
+        if r not in kwargs:
+            raise SceneError(f"{key}.{r}", MISSING_VALUE, "is required")
+    try:
+        return cls(**kwargs)
+    except SceneError as e:
+        raise e.under(key) from None
+
+
+def scene_from_dict(data: dict, name: str = "scene") -> Scene:
+    """Build a :class:`Scene` from the dictionary of a parsed TOML scene file."""
+    if not isinstance(data, dict):
+        raise SceneError("", data, "a scene must be a table")
+    known = set(_SECTIONS) | set(_LISTS) | {"materials", "name"}
+    for k in data:
+        if k not in known:
+            raise SceneError(k, data[k], "unknown section; expected one of "
+                             + ", ".join(sorted(known)))
+    for req in ("grid", "mesh", "materials", "supports"):
+        if req not in data:
+            raise SceneError(req, MISSING_VALUE, "this section is required")
+    kwargs: dict[str, Any] = {}
+    for sec, cls in _SECTIONS.items():
+        if sec in data:
+            kwargs[sec] = build(cls, data[sec], sec)
+    mats = data["materials"]
+    if not isinstance(mats, dict):
+        raise SceneError("materials", mats, "must be a table of name = { E = ..., nu = ... }")
+    kwargs["materials"] = {k: build(Material, v, f"materials.{k}") for k, v in mats.items()}
+    for sec, cls in _LISTS.items():
+        items = data.get(sec, [])
+        if not isinstance(items, list):
+            raise SceneError(sec, items, f"must be an array of tables ([[{sec}]])")
+        kwargs[sec] = tuple(build(cls, it, f"{sec}[{i}]") for i, it in enumerate(items))
+    kwargs["name"] = data.get("name", name)
+    if not isinstance(kwargs["name"], str):
+        raise SceneError("name", kwargs["name"], "must be a string")
+    return Scene(**kwargs)
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read and validate a TOML scene file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise SceneError("<file>", str(path), f"cannot be read ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise SceneError("<file>", str(path), f"is not UTF-8 text (byte {e.start})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError("<file>", str(path), f"is not valid TOML ({e})") from None
+    return scene_from_dict(data, name=path.stem)
+
+
+def scene_to_dict(scene: Scene) -> dict:
+    """A TOML-like dictionary of a scene (functions become ``'<function>'``), for summaries."""
+    return plain(scene)

@@ -1,0 +1,86 @@
+"""Sparse Cholesky factorization, the one place that picks the library.
+
+CHOLMOD through the ctypes binding of :mod:`.cholmod` when its shared library loads (it
+releases the GIL, so distinct elements factorize in parallel threads); else CHOLMOD through
+scikit-sparse; else scipy's SuperLU, with one warning. Dense matrices go to LAPACK.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+from ..errors import SingularMatrixError
+from . import cholmod
+
+log = logging.getLogger(__name__)
+
+try:
+    from sksparse.cholmod import CholmodNotPositiveDefiniteError
+    from sksparse.cholmod import cholesky as sksparse_cholesky
+except ImportError:  # pragma: no cover - exercised only without the extra
+    sksparse_cholesky = None
+    CholmodNotPositiveDefiniteError = None
+
+BACKEND = "cholmod" if cholmod.AVAILABLE or sksparse_cholesky is not None else "superlu"
+
+_warned = False
+
+
+class Factor:
+    """A factorization of a symmetric positive definite sparse matrix; ``factor(b)`` solves
+    for a vector or a block of columns."""
+
+    def __init__(self, A: sp.spmatrix, backend: str | None = None):
+        global _warned
+        backend = backend or BACKEND
+        self.n = A.shape[0]
+        if backend == "cholmod" and cholmod.AVAILABLE:
+            self._f = cholmod.Factor(A)
+            self._solve = self._f
+        elif backend == "cholmod":  # pragma: no cover - scikit-sparse without libcholmod.so.3
+            try:
+                self._f = sksparse_cholesky(sp.csc_matrix(A))
+            except CholmodNotPositiveDefiniteError as e:
+                raise SingularMatrixError(str(e)) from None
+            self._solve = self._f
+        else:
+            if not _warned:
+                log.warning("CHOLMOD is not available: falling back to scipy's SuperLU, which "
+                            "is slower; install libsuitesparse-dev and "
+                            "pip install 'decm_fast[cholmod]'")
+                _warned = True
+            from scipy.sparse.linalg import splu
+
+            try:
+                self._f = splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A",
+                               diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+            except RuntimeError as e:
+                raise SingularMatrixError(str(e)) from None
+            self._solve = self._f.solve
+
+    def __call__(self, b: np.ndarray) -> np.ndarray:
+        return self._solve(b)
+
+
+def factorize(A: sp.spmatrix) -> Factor:
+    """Factorize the sparse SPD matrix ``A`` once; the result solves for any right-hand side.
+
+    Raises :class:`~decm_fast.errors.SingularMatrixError` when ``A`` is not positive
+    definite."""
+    return Factor(A)
+
+
+def factorize_any(A):
+    """:func:`factorize` for a sparse ``A``, dense Cholesky (LAPACK) for a dense one; either
+    raises :class:`SingularMatrixError`. Returns the solve function."""
+    if sp.issparse(A):
+        return factorize(A)
+    try:
+        c = sla.cho_factor(np.asarray(A))
+    except np.linalg.LinAlgError as e:
+        raise SingularMatrixError(str(e)) from None
+    return lambda b: sla.cho_solve(c, b)

@@ -1,0 +1,126 @@
+"""``decm-fast``: the twin-node problem by BDDC-preconditioned conjugate gradients, and
+``decm-direct``: the same condensed problem assembled and factorized.
+
+Both solve exactly the problem the paper's stabilisation solves (continuity of displacements
+and equilibrium of forces at every twin node, each element factorized once), so they return
+the same answer; they converge where the paper's sweeps do not, and in a number of
+iterations that does not grow with the number of elements.
+
+The work is many small dense products and small factorizations, batched over the elements:
+threaded BLAS only adds overhead there (measured 2.7x slower at 32 x 32), while the elements
+themselves run in parallel threads. So BLAS runs single-threaded inside these solvers.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from .factorization import factorize
+from .history import DirectHistory, backward_error, max_row_sum
+from .krylov import KrylovHistory, pcg
+from .protocol import Solver, register
+from .substructure import Substructure
+
+log = logging.getLogger(__name__)
+
+
+class SubstructuredSolver(Solver):
+    """Elements condensed onto their twin nodes once; each solve condenses the loads, solves
+    the twin-node problem (:meth:`interface_solve`) and recovers the interiors."""
+
+    def __init__(self, model, options, fixed=None, comm=None, progress=None):
+        super().__init__(model, options, fixed, comm, progress)
+        t0 = time.perf_counter()
+        with threadpool_limits(limits=1, user_api="blas"):
+            self.sub = Substructure(model, fixed=self.fixed, comm=self.comm)
+            self._factor_interface()
+        self._count()
+        self.timings["factor"] += time.perf_counter() - t0
+
+    def _count(self):
+        # element factorizations are summed over the ranks; the global ones are shared
+        self.factorizations = self.comm.allreduce(self.sub.factorizations)
+        self.global_factorizations = self.sub.coarse_factorizations \
+            + self._interface_factorizations
+
+    def solve(self, loads, prescribed):
+        t0 = time.perf_counter()
+        sub = self.sub
+        with threadpool_limits(limits=1, user_api="blas"):
+            g = sub.condensed_rhs(loads, prescribed)
+            t1 = time.perf_counter()
+            x = self.interface_solve(g)
+            t2 = time.perf_counter()
+            u = sub.recover(x)
+        t3 = time.perf_counter()
+        for name, dt in (("condense", t1 - t0), ("iterate", t2 - t1), ("recover", t3 - t2),
+                         ("solve", t3 - t0)):
+            self.timings[name] = self.timings.get(name, 0.0) + dt
+        self.solves += 1
+        return u
+
+    def _update(self, elements):
+        with threadpool_limits(limits=1, user_api="blas"):
+            self.sub.update(elements)
+            self._factor_interface()
+        self._count()
+
+    def _factor_interface(self):
+        """Factorize what the interface solve needs once per set of element operators."""
+
+    _interface_factorizations = 0
+
+    def interface_solve(self, g: np.ndarray) -> np.ndarray:
+        """The twin-node displacements for the condensed loads ``g``."""
+        raise NotImplementedError
+
+
+@register
+class DecmFastSolver(SubstructuredSolver):
+    """BDDC-preconditioned conjugate gradients on the twin-node problem."""
+
+    name = "decm-fast"
+    distributed = True
+    description = "the same twin-node problem by conjugate gradients with a BDDC preconditioner"
+
+    def _factor_interface(self):
+        if self.sub.n_gamma:
+            self.sub.factor_coarse()
+
+    def interface_solve(self, g):
+        sub = self.sub
+        self.history = KrylovHistory(method=self.name, tol=self.options.tol)
+        if sub.n_gamma == 0:
+            return g
+        x = pcg(sub.apply, sub.precondition, g, self.options.tol, self.options.max_cycles,
+                self.history, dot=sub.dot, progress=self.progress)
+        log.info("%s: %d types for %d elements, %d twin-node DOFs, %d iterations (cond ~ "
+                 "%.3g)", self.name, len(sub.types), len(sub.elements), sub.n_gamma,
+                 self.history.iterations, self.history.condition)
+        return x
+
+
+@register
+class DecmDirectSolver(SubstructuredSolver):
+    """The condensed twin-node problem assembled and factorized (one process)."""
+
+    name = "decm-direct"
+    description = "the same twin-node problem, condensed, assembled and factorized"
+
+    def _factor_interface(self):
+        self.factor = None
+        if self.sub.n_gamma:
+            S = self.sub.assembled()
+            self.factor = factorize(S)
+            self._S, self._norm = S, max_row_sum(S)
+            self._interface_factorizations += 1
+
+    def interface_solve(self, g):
+        x = g if self.factor is None else self.factor(g)
+        err = 0.0 if self.factor is None else backward_error(self._S, x, g, self._norm)
+        self.history = DirectHistory(method=self.name, tol=self.options.tol, gaps=[err])
+        return x

@@ -1,0 +1,130 @@
+"""The solver protocol: every method is an object built from a model, factorized once,
+solved many times, and updated element by element when the model changes.
+
+- ``solve(loads, prescribed) -> u``: the displacements (n_dofs,) for those loads, with
+  ``prescribed`` imposed on the solver's fixed DOFs; ``history`` then holds that solve's
+  record;
+- ``solve_many(columns)``: the same for prescribed displacements only (no loads), one
+  column (n_dofs, k) each;
+- ``reactions(u, loads, dofs=None)``: ``K u - f`` on the global DOFs;
+- ``update(elements)``: the named discrete elements changed (their stiffness or loads, in
+  the model); refactorize or recondense those only, keep every other factorization, and
+  return what was redone.
+
+The Dirichlet/Neumann pattern ``fixed`` (the model's supports and driven DOFs, plus any the
+caller prescribes, such as contact pair DOFs) is fixed for the life of the object.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import Loads, Model
+from ..scene import SolverOptions
+from .history import History
+from .parallel import SerialComm
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Update:
+    """What :meth:`Solver.update` redid: the elements named, the factorizations it computed
+    for them (element-level; for the monolithic solver, its one matrix of the whole mesh),
+    and the global ones it had to redo besides (the BDDC coarse problem, the assembled
+    interface)."""
+
+    elements: tuple
+    factorizations: int
+    global_factorizations: int
+    seconds: float
+
+
+class Solver(ABC):
+    """One method for the model's equations (see the module's docstring for the protocol).
+
+    ``factorizations`` counts the factorizations the object has computed at element level
+    (the monolithic solver: of its one matrix), ``global_factorizations`` those of global
+    problems built from the elements (the BDDC coarse problem, the assembled interface);
+    both are cumulative. ``timings`` accumulates seconds by phase (``factor``: the set-up,
+    ``solve``: the solves, ``update``: the updates).
+    """
+
+    name: str = ""
+    distributed = False  # whether it runs over several MPI ranks
+    description = ""
+
+    def __init__(self, model: Model, options: SolverOptions, fixed: np.ndarray | None = None,
+                 comm=None, progress=None):
+        self.model = model
+        self.options = options
+        self.fixed = model.fixed if fixed is None else fixed
+        self.comm = comm or SerialComm()
+        self.progress = progress
+        self.factorizations = 0
+        self.global_factorizations = 0
+        self.solves = 0
+        self.history: History | None = None
+        self.timings = {"factor": 0.0, "solve": 0.0}
+
+    @abstractmethod
+    def solve(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:
+        """Displacements for ``loads`` with ``prescribed`` on the fixed DOFs."""
+
+    def solve_many(self, columns: np.ndarray) -> np.ndarray:
+        """Columns (n_dofs, k) of prescribed values, no loads: displacements (n_dofs, k)."""
+        zero = self.model.loads().zero()
+        return np.column_stack([self.solve(zero, columns[:, j])
+                                for j in range(columns.shape[1])])
+
+    def reactions(self, u: np.ndarray, loads: Loads | None, dofs=None) -> np.ndarray:
+        """``K u - f`` on the global DOFs (only ``dofs`` when given)."""
+        return self.model.reactions(u, loads, dofs)
+
+    def update(self, elements) -> Update:
+        """Refactorize or recondense the named elements only; see :class:`Update`."""
+        elements = tuple(sorted({int(e) for e in elements}))
+        t0 = time.perf_counter()
+        before = self.factorizations, self.global_factorizations
+        if elements:
+            self._update(elements)
+        seconds = time.perf_counter() - t0
+        self.timings["update"] = self.timings.get("update", 0.0) + seconds
+        done = Update(elements, self.factorizations - before[0],
+                      self.global_factorizations - before[1], seconds)
+        log.info("%s: updated %d elements (%d factorizations, %d global) in %.3f s", self.name,
+                 len(elements), done.factorizations, done.global_factorizations, seconds)
+        return done
+
+    @abstractmethod
+    def _update(self, elements: tuple) -> None:
+        """Redo what the named elements need, counting what it factorizes."""
+
+
+SOLVERS: dict = {}
+
+
+def register(cls):
+    """Make a :class:`Solver` class available under its ``name`` (a scene's ``method``)."""
+    SOLVERS[cls.name] = cls
+    return cls
+
+
+def make_solver(model: Model, options: SolverOptions, fixed=None, comm=None,
+                progress=None) -> Solver:
+    """The solver the options name, built from ``model``. A method that does not run over
+    several MPI ranks gets one process (each rank then runs it whole)."""
+    cls = SOLVERS[options.method]
+    comm = comm or SerialComm()
+    if comm.size > 1 and not cls.distributed:
+        if comm.rank == 0:
+            log.warning("only %s run over MPI ranks; %s runs whole on each of the %d ranks",
+                        ", ".join(n for n, c in SOLVERS.items() if c.distributed), cls.name,
+                        comm.size)
+        comm = SerialComm()
+    return cls(model, options, fixed=fixed, comm=comm, progress=progress)

@@ -1,0 +1,61 @@
+"""Threads of this process: how many to use, and the one pool that runs work on them.
+
+The kernels, CHOLMOD and BLAS release the GIL, so independent pieces of work (element
+stiffnesses, factorizations of distinct elements, chunks of condensed loads) run in
+parallel threads. One pool lives for the process: the contact condensation hands it work
+hundreds of times, and starting threads each time cost as much as the work.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
+_POOL: ThreadPoolExecutor | None = None
+_POOL_SIZE = 0
+_PREFIX = "decm_fast"
+_share: int | None = None  # threads per MPI rank, once ranks share a node's cores
+
+
+def cpu_count() -> int:
+    """Cores this process may use: its CPU affinity, or its share of the node's cores when
+    several MPI ranks run on it (see :func:`share`)."""
+    if _share is not None:
+        return _share
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def share(threads: int) -> None:
+    """Use ``threads`` threads from now on (set once per process by the MPI start-up)."""
+    global _share
+    _share = max(1, int(threads))
+
+
+def shared() -> int | None:
+    """The thread count set by :func:`share`, or None when the process uses all its cores."""
+    return _share
+
+
+def map_threads(func, items, min_items: int = 2) -> list:
+    """``[func(x) for x in items]``, on the process's thread pool when there are at least
+    ``min_items`` items and more than one core.
+
+    The items must be independent: each call writes only its own results, so the outcome
+    does not depend on which thread runs which. Called from inside the pool, it runs in the
+    calling thread (a pool thread waiting for queued work behind it would deadlock)."""
+    global _POOL, _POOL_SIZE
+    items = list(items)
+    workers = min(cpu_count(), len(items))
+    if workers <= 1 or len(items) < min_items \
+            or threading.current_thread().name.startswith(_PREFIX):
+        return [func(x) for x in items]
+    if _POOL is None or _POOL_SIZE != cpu_count():
+        if _POOL is not None:
+            _POOL.shutdown(wait=True)
+        _POOL_SIZE = cpu_count()
+        _POOL = ThreadPoolExecutor(_POOL_SIZE, thread_name_prefix=_PREFIX)
+    return list(_POOL.map(func, items))
