@@ -5,6 +5,7 @@ script. The scene is the paper's 1 x 3 row (``scenes/paper_1x3.toml``) on a coar
 """
 
 import json
+import os
 import shutil
 import struct
 import subprocess
@@ -270,3 +271,24 @@ def test_console_script(tmp_path):
     assert refused.returncode == 2
     assert "grid.rows = 0: must be a positive integer" in refused.stderr
     assert not (tmp_path / "bad_out").exists()
+
+
+def test_import_from_a_checkout_that_was_never_installed(tmp_path):
+    # the package, its kernels and scenes as a clone has them, with the dependencies
+    # importable but no install of decm_fast (no editable finder: site is not processed)
+    root = Path(__file__).resolve().parent.parent
+    for name in ("decm_fast", "kernels", "scenes"):
+        # the kernels' compiled cache comes along (with the sources' times, so Numba takes it)
+        skip = () if name == "kernels" else ("__pycache__",)
+        shutil.copytree(root / name, tmp_path / name, ignore=shutil.ignore_patterns(*skip))
+    site = [p for p in sys.path if p.endswith("site-packages")]
+    code = ("import decm_fast as d; from decm_fast.scene import workloads; "
+            "assert d.__file__.startswith(%r), d.__file__; "
+            "r = d.solve(workloads.periodic(2), method='decm-fast', check=False); "
+            "print(r.iterations, d.shipped_scene('paper_1x3').name)" % str(tmp_path))
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), *site])
+    p = subprocess.run([sys.executable, "-S", "-c", code], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert p.stdout.split()[1] == "paper_1x3.toml"

@@ -35,3 +35,114 @@ def test_singular_matrix_is_reported():
     A = sp.csc_matrix(np.array([[1.0, 1.0], [1.0, 1.0]]))
     with pytest.raises(factor.SingularMatrixError):
         factor.factorize(A)
+
+
+# ------------------------------------------------------------------ the ctypes CHOLMOD binding
+from concurrent.futures import ThreadPoolExecutor  # noqa: E402
+
+from conftest import grid_scene  # noqa: E402
+
+from decm_fast.contact.pair_system import BorderedPairSystem  # noqa: E402
+from decm_fast.contact.ties import tie_groups  # noqa: E402
+from decm_fast.errors import SingularMatrixError  # noqa: E402
+from decm_fast.mesh import build_mesh  # noqa: E402
+from decm_fast.model import build_model  # noqa: E402
+from decm_fast.solvers import cholmod  # noqa: E402
+
+
+def test_cholmod_binding_against_a_dense_factorization():
+    assert cholmod.AVAILABLE
+    A = spd(80, seed=4)
+    dense = A.toarray()
+    rng = np.random.default_rng(5)
+    b, B = rng.normal(size=80), rng.normal(size=(80, 7))
+    f = cholmod.Factor(A)
+    assert np.abs(f(b) - np.linalg.solve(dense, b)).max() < 1e-12 * np.abs(f(b)).max()
+    X = f(B)
+    assert X.shape == (80, 7)
+    assert np.abs(X - np.linalg.solve(dense, B)).max() < 1e-12 * np.abs(X).max()
+    # the Schur correction from forward solves only: B^T A^-1 B
+    ref = B.T @ np.linalg.solve(dense, B)
+    assert np.abs(f.schur_correction(B) - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_cholmod_binding_refuses_singular_matrices():
+    with pytest.raises(SingularMatrixError, match="not positive definite"):
+        cholmod.Factor(sp.csr_matrix(np.array([[1.0, 1.0], [1.0, 1.0]])))
+    # a floating element's stiffness: its rigid-body modes give round-off pivots, not zeros
+    scene = grid_scene(1, 1, mesh=0.01)
+    K = build_model(scene, build_mesh(scene)).element_stiffnesses()[0]
+    with pytest.raises(SingularMatrixError, match="numerically singular"):
+        cholmod.Factor(K)
+    # node 0 held, and node 1 (further along the bottom side) held vertically: restrained
+    keep = np.setdiff1d(np.arange(K.shape[0]), [0, 1, 3])
+    f = cholmod.Factor(K[keep][:, keep])
+    assert f.rcond > 1e-8
+
+
+@pytest.mark.parametrize("backend", ["cholmod", "superlu"])
+def test_every_backend_refuses_a_floating_element(backend, monkeypatch):
+    monkeypatch.setattr(factor, "BACKEND", backend)
+    monkeypatch.setattr(factor, "_warned", True)
+    scene = grid_scene(1, 1, mesh=0.01)
+    K = build_model(scene, build_mesh(scene)).element_stiffnesses()[0]
+    with pytest.raises(SingularMatrixError, match="singular"):
+        factor.factorize(K)
+
+
+def test_cholmod_binding_in_parallel_threads_gives_the_serial_answers():
+    mats = [spd(300, seed=s) for s in range(8)]
+    b = np.ones(300)
+    serial = [cholmod.Factor(A)(b) for A in mats]
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(lambda A: cholmod.Factor(A)(b), mats))
+    assert all(np.array_equal(s, t) for s, t in zip(serial, threaded))
+
+
+# ------------------------------------------------------------------ the bordered pair system
+def _tied_reference(S, root, off, F, r0, held, held_values):
+    """The pair system under ties, assembled and solved afresh (dense)."""
+    n = len(root)
+    _, T = np.unique(root, return_inverse=True)
+    m = T.max() + 1
+    G = np.zeros((m, n))
+    G[T, np.arange(n)] = 1.0
+    known = np.zeros(m, dtype=bool)
+    known[T[held]] = True
+    v = np.zeros(m)
+    v[T[held]] = held_values[held] - off[held]
+    A = G @ S @ G.T
+    b = G @ (F - r0 - S @ off)
+    f = ~known
+    v[f] = np.linalg.solve(A[np.ix_(f, f)], b[f] - A[np.ix_(f, known)] @ v[known])
+    return G.T @ v + off
+
+
+def test_bordered_pair_system_against_fresh_factorizations():
+    # 30 groups of copies (pairs, and four copies at cross points), one group held by a
+    # support; each state releases some ties and the bordered solve must match a fresh
+    # factorization of that state's system, as components appear and go
+    rng = np.random.default_rng(7)
+    sizes = rng.choice([2, 2, 2, 4], size=30)
+    group_of = np.repeat(np.arange(30), sizes)
+    n = len(group_of)
+    Q = rng.normal(size=(n, n))
+    S = Q @ Q.T + n * np.eye(n)
+    held = group_of == 0
+    held_values = np.where(held, 1e-3, 0.0)
+    ties = [(i, i + 1) for i in range(n - 1) if group_of[i] == group_of[i + 1]]
+    ii, jj = np.array(ties).T
+    system = BorderedPairSystem(S, held, group_of, max_components=64)
+    assert system.ok and system.factorizations == 1
+    F, r0 = rng.normal(size=n), rng.normal(size=n)
+    for trial in range(12):
+        keep = rng.random(len(ties)) > (0.3 if trial % 3 else 0.0)
+        keep |= held[ii] & held[jj]  # the held group stays whole
+        # tangential offsets of sticking pairs; the held copies have none
+        oo = np.where(held[ii[keep]], 0.0, rng.normal(size=keep.sum()) * 1e-4)
+        root, off = tie_groups(n, ii[keep], jj[keep], oo)
+        u = system.solve(root, off, F, r0, held_values)
+        ref = _tied_reference(S, root, off, F, r0, held, held_values)
+        assert u is not None
+        assert np.abs(u - ref).max() < 1e-10 * np.abs(ref).max(), trial
+    assert system.factorizations == 1  # never refactorized

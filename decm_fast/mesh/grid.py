@@ -338,8 +338,8 @@ def build_mesh(scene: Scene) -> GridMesh:
         gm.obtuse = sum(count_obtuse(m.points, m.triangles) for m in elements)
         if gm.obtuse:
             log.warning("Voronoi dual: %d of %d triangles are obtuse; their circumcentres lie "
-                        "outside them and give negative tributary areas (use dual = "
-                        "'barycentric' for body, thermal and mass loads)",
+                        "outside them and give negative tributary areas, which weigh the body "
+                        "forces (use dual = 'barycentric' with body forces)",
                         gm.obtuse, gm.n_triangles)
     log.info("mesh: %d elements (%d distinct meshes), %d nodes, %d triangles",
              R * C, gm.n_distinct, gm.n_nodes, gm.n_triangles)

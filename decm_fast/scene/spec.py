@@ -34,6 +34,9 @@ from .values import (
     vector,
 )
 
+__all__ = ["Analysis", "ElementOverride", "Elements", "Grid", "Inclusion", "Interface", "Load",
+           "Material", "MeshOptions", "Output", "Scene", "SolverOptions", "Steps", "Support"]
+
 MAX_ELEMENTS = 1_000_000
 
 

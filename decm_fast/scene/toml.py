@@ -12,34 +12,20 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from .spec import (
-    Analysis,
-    ElementOverride,
-    Elements,
-    Grid,
-    Inclusion,
-    Interface,
-    Load,
-    Material,
-    MeshOptions,
-    Output,
-    Scene,
-    SolverOptions,
-    Steps,
-    Support,
-)
+from . import spec
 from .values import MISSING_VALUE, SceneError, plain
 
 _SECTIONS = {
-    "analysis": Analysis,
-    "grid": Grid,
-    "mesh": MeshOptions,
-    "elements": Elements,
-    "solver": SolverOptions,
-    "output": Output,
-    "steps": Steps,
+    "analysis": spec.Analysis,
+    "grid": spec.Grid,
+    "mesh": spec.MeshOptions,
+    "elements": spec.Elements,
+    "solver": spec.SolverOptions,
+    "output": spec.Output,
+    "steps": spec.Steps,
 }
-_LISTS = {"inclusions": Inclusion, "supports": Support, "loads": Load, "interfaces": Interface}
+_LISTS = {"inclusions": spec.Inclusion, "supports": spec.Support, "loads": spec.Load,
+          "interfaces": spec.Interface}
 
 
 def build(cls, data, key):
@@ -52,12 +38,12 @@ def build(cls, data, key):
             raise SceneError(f"{key}.{k}", data[k], "unknown key; expected one of "
                              + ", ".join(names))
     kwargs = dict(data)
-    if cls is Elements and "override" in kwargs:
+    if cls is spec.Elements and "override" in kwargs:
         ovs = kwargs["override"]
         if not isinstance(ovs, list):
             raise SceneError(f"{key}.override", ovs, "must be an array of tables "
                              "([[elements.override]])")
-        kwargs["override"] = tuple(build(ElementOverride, o, f"{key}.override[{i}]")
+        kwargs["override"] = tuple(build(spec.ElementOverride, o, f"{key}.override[{i}]")
                                    for i, o in enumerate(ovs))
     required = [f.name for f in fields(cls)
                 if f.default is MISSING and f.default_factory is MISSING]
@@ -70,8 +56,8 @@ def build(cls, data, key):
         raise e.under(key) from None
 
 
-def scene_from_dict(data: dict, name: str = "scene") -> Scene:
-    """Build a :class:`Scene` from the dictionary of a parsed TOML scene file."""
+def scene_from_dict(data: dict, name: str = "scene") -> spec.Scene:
+    """Build a :class:`~decm_fast.scene.spec.Scene` from a parsed TOML scene file."""
     if not isinstance(data, dict):
         raise SceneError("", data, "a scene must be a table")
     known = set(_SECTIONS) | set(_LISTS) | {"materials", "name"}
@@ -89,7 +75,7 @@ def scene_from_dict(data: dict, name: str = "scene") -> Scene:
     mats = data["materials"]
     if not isinstance(mats, dict):
         raise SceneError("materials", mats, "must be a table of name = { E = ..., nu = ... }")
-    kwargs["materials"] = {k: build(Material, v, f"materials.{k}") for k, v in mats.items()}
+    kwargs["materials"] = {k: build(spec.Material, v, f"materials.{k}") for k, v in mats.items()}
     for sec, cls in _LISTS.items():
         items = data.get(sec, [])
         if not isinstance(items, list):
@@ -98,10 +84,10 @@ def scene_from_dict(data: dict, name: str = "scene") -> Scene:
     kwargs["name"] = data.get("name", name)
     if not isinstance(kwargs["name"], str):
         raise SceneError("name", kwargs["name"], "must be a string")
-    return Scene(**kwargs)
+    return spec.Scene(**kwargs)
 
 
-def load_scene(path: str | Path) -> Scene:
+def load_scene(path: str | Path) -> spec.Scene:
     """Read and validate a TOML scene file."""
     path = Path(path)
     try:
@@ -117,6 +103,6 @@ def load_scene(path: str | Path) -> Scene:
     return scene_from_dict(data, name=path.stem)
 
 
-def scene_to_dict(scene: Scene) -> dict:
+def scene_to_dict(scene: spec.Scene) -> dict:
     """A TOML-like dictionary of a scene (functions become ``'<function>'``), for summaries."""
     return plain(scene)

@@ -22,6 +22,12 @@ import scipy.sparse as sp
 
 from ..errors import SingularMatrixError
 
+# A factor whose pivots span more than this (CHOLMOD's rcond: the squared ratio of the smallest
+# to the largest diagonal entry of L, or |D| for LDL') belongs to a numerically singular
+# matrix. Measured: a floating element's stiffness 3.6e-16; the 1e6-contrast scene's
+# monolithic matrix 7.4e-8, its element interiors 2.9e-7; the other shipped scenes above 1e-5.
+RCOND_MIN = 1e-13
+
 _COMMON_BYTES = 16384  # sizeof(cholmod_common) is 2664 in CHOLMOD 3.0; leave ample room
 _CHOLMOD_A, _CHOLMOD_L, _CHOLMOD_D, _CHOLMOD_P = 0, 4, 6, 7
 _INT, _REAL, _DOUBLE = 0, 1, 0
@@ -58,6 +64,8 @@ def _load():
         lib.cholmod_analyze.restype = C.c_void_p
         lib.cholmod_analyze.argtypes = [C.POINTER(_Sparse), C.c_void_p]
         lib.cholmod_factorize.argtypes = [C.POINTER(_Sparse), C.c_void_p, C.c_void_p]
+        lib.cholmod_rcond.restype = C.c_double
+        lib.cholmod_rcond.argtypes = [C.c_void_p, C.c_void_p]
         lib.cholmod_solve.restype = C.POINTER(_Dense)
         lib.cholmod_solve.argtypes = [C.c_int, C.c_void_p, C.POINTER(_Dense), C.c_void_p]
         lib.cholmod_free_dense.argtypes = [C.POINTER(C.POINTER(_Dense)), C.c_void_p]
@@ -110,9 +118,15 @@ class Factor:
             raise MemoryError("CHOLMOD could not analyse the matrix")
         _lib.cholmod_factorize(C.byref(S), self._L, common)
         head = _FactorHead.from_address(self._L.value)
+        self.rcond = _lib.cholmod_rcond(self._L, common)
         if head.minor < head.n:
             self.free()
             raise SingularMatrixError(f"the matrix is not positive definite (column {head.minor})")
+        if not self.rcond >= RCOND_MIN:
+            self.free()
+            # a stiffness with a free rigid-body motion factorizes with round-off pivots
+            raise SingularMatrixError(f"the matrix is numerically singular (pivot ratio "
+                                      f"{self.rcond:.1e} < {RCOND_MIN:g})")
         self._keep = None  # CHOLMOD holds its own copy of the factor
 
     def _solve(self, system: int, b: np.ndarray) -> np.ndarray:

@@ -46,6 +46,7 @@ class Factor:
                 self._f = sksparse_cholesky(sp.csc_matrix(A))
             except CholmodNotPositiveDefiniteError as e:
                 raise SingularMatrixError(str(e)) from None
+            _check_pivots(np.abs(self._f.D()))
             self._solve = self._f
         else:
             if not _warned:
@@ -60,17 +61,27 @@ class Factor:
                                diag_pivot_thresh=0.0, options={"SymmetricMode": True})
             except RuntimeError as e:
                 raise SingularMatrixError(str(e)) from None
+            # without pivoting, U's diagonal holds the pivots of LDL'
+            _check_pivots(np.abs(self._f.U.diagonal()))
             self._solve = self._f.solve
 
     def __call__(self, b: np.ndarray) -> np.ndarray:
         return self._solve(b)
 
 
+def _check_pivots(d: np.ndarray) -> None:
+    """The same test of numerical singularity as the CHOLMOD binding's, on the pivots."""
+    if len(d) and not d.min() >= cholmod.RCOND_MIN * d.max():
+        raise SingularMatrixError(f"the matrix is numerically singular (pivot ratio "
+                                  f"{d.min() / d.max():.1e} < {cholmod.RCOND_MIN:g})")
+
+
 def factorize(A: sp.spmatrix) -> Factor:
     """Factorize the sparse SPD matrix ``A`` once; the result solves for any right-hand side.
 
     Raises :class:`~decm_fast.errors.SingularMatrixError` when ``A`` is not positive
-    definite."""
+    definite, or numerically singular: a stiffness with a rigid-body motion left free
+    factorizes with round-off pivots, which the pivot ratio shows."""
     return Factor(A)
 
 

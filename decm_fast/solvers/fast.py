@@ -34,6 +34,7 @@ class SubstructuredSolver(Solver):
 
     def __init__(self, model, options, fixed=None, comm=None, progress=None):
         super().__init__(model, options, fixed, comm, progress)
+        self._interface_factorizations = 0
         t0 = time.perf_counter()
         with threadpool_limits(limits=1, user_api="blas"):
             self.sub = Substructure(model, fixed=self.fixed, comm=self.comm)
@@ -70,9 +71,7 @@ class SubstructuredSolver(Solver):
         self._count()
 
     def _factor_interface(self):
-        """Factorize what the interface solve needs once per set of element operators."""
-
-    _interface_factorizations = 0
+        """Factorize what the interface solve needs, once per set of element operators."""
 
     def interface_solve(self, g: np.ndarray) -> np.ndarray:
         """The twin-node displacements for the condensed loads ``g``."""

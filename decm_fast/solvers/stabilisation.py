@@ -194,7 +194,8 @@ class _Type:
 
 
 class Stabilisation:
-    """The DECM solve of a :class:`~decm_fast.model.Model` by the paper's cycles.
+    """The DECM solve of a :class:`~decm_fast.model.Model` by the paper's cycles:
+    :meth:`set_loads`, then :meth:`run`, then :meth:`displacement`.
 
     ``fixed`` is the Dirichlet pattern of the supports (default: the model's supports and
     driven DOFs); the twin-node pattern follows from it and from ``layout``.
@@ -263,8 +264,8 @@ class Stabilisation:
         self._arrange()
         self._index()
         self._check_ownership()
-        self.c = np.empty(int((self.nN[self.etype] + self.nD[self.etype]).sum()))
-        self.set_loads(self.model.loads(), self.model.prescribed())
+        # the element constants of the loads, set by set_loads before each run
+        self.c = np.zeros(int((self.nN[self.etype] + self.nD[self.etype]).sum()))
         self.out = np.zeros_like(self.c)
         self.rows = [np.arange(i * nJ, (i + 1) * nJ, dtype=np.int64) for i in range(nI)]
         self._row_index()
