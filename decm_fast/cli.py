@@ -33,7 +33,8 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(sp):
-        sp.add_argument("--method", choices=tuple(SOLVERS), help="override [solver] method")
+        sp.add_argument("--method", choices=tuple(SOLVERS), help="override [solver] method: "
+                        + "; ".join(f"{n}: {c.description}" for n, c in SOLVERS.items()))
         sp.add_argument("--tol", type=float, help="override [solver] tol")
         sp.add_argument("--max-cycles", type=int, help="override [solver] max_cycles")
         sp.add_argument("--no-check", action="store_true",

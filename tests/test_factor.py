@@ -61,9 +61,6 @@ def test_cholmod_binding_against_a_dense_factorization():
     X = f(B)
     assert X.shape == (80, 7)
     assert np.abs(X - np.linalg.solve(dense, B)).max() < 1e-12 * np.abs(X).max()
-    # the Schur correction from forward solves only: B^T A^-1 B
-    ref = B.T @ np.linalg.solve(dense, B)
-    assert np.abs(f.schur_correction(B) - ref).max() < 1e-12 * np.abs(ref).max()
 
 
 def test_cholmod_binding_refuses_singular_matrices():

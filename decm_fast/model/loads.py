@@ -41,13 +41,6 @@ class Loads:
                      constant.point_f + factor * (self.point_f - constant.point_f),
                      constant.delta_T + factor * (self.delta_T - constant.delta_T))
 
-    def with_elements(self, new: dict) -> Loads:
-        """The same loads with the vectors of some elements (``e -> f``) replaced."""
-        element_f = list(self.element_f)
-        for e, f in new.items():
-            element_f[e] = f
-        return Loads(tuple(element_f), self.point_f, self.delta_T)
-
     def zero(self) -> Loads:
         """No load at all, in the same layout."""
         return Loads(tuple(np.zeros_like(f) for f in self.element_f),

@@ -1,14 +1,18 @@
-"""A minimal ctypes binding to CHOLMOD for many small factorizations in parallel threads.
+"""A minimal ctypes binding to CHOLMOD, the factorization of every solver.
 
 scikit-sparse holds the GIL while CHOLMOD works, so threads cannot factorize distinct
 elements at the same time through it. A ctypes call releases the GIL for its duration,
-so this binding (analyze, factorize, solve; the integer API of CHOLMOD 3, which is what
-SuiteSparse 5.x ships) lets a thread pool factorize distinct elements in parallel.
+so this binding (analyze, factorize, rcond, solve; the integer API of CHOLMOD 3, which is
+what SuiteSparse 5.x ships) lets a thread pool factorize distinct elements in parallel.
 
 Each thread keeps its own ``cholmod_common``; a factor may be solved from any thread.
 Printing by CHOLMOD is switched off through ``SuiteSparse_config.printf_func``, as the
 library only logs. If the shared library cannot be loaded, :data:`AVAILABLE` is False and
-callers fall back to :mod:`decm_fast.factor`.
+:mod:`.factorization` falls back to scikit-sparse or SuperLU.
+
+The matrix is read as CSR of its upper triangle (CSC of the lower triangle of its
+transpose): an assembled stiffness is symmetric only to round-off, so the triangle read
+decides the last digits.
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from ..errors import SingularMatrixError
 RCOND_MIN = 1e-13
 
 _COMMON_BYTES = 16384  # sizeof(cholmod_common) is 2664 in CHOLMOD 3.0; leave ample room
-_CHOLMOD_A, _CHOLMOD_L, _CHOLMOD_D, _CHOLMOD_P = 0, 4, 6, 7
+_CHOLMOD_A = 0  # solve A x = b
 _INT, _REAL, _DOUBLE = 0, 1, 0
 
 
@@ -147,12 +151,6 @@ class Factor:
     def __call__(self, b: np.ndarray) -> np.ndarray:
         """``A^-1 b`` for a vector or a block of columns."""
         return self._solve(_CHOLMOD_A, b)
-
-    def schur_correction(self, B: np.ndarray) -> np.ndarray:
-        """``B^T A^-1 B`` from forward solves only: with ``A = P^T L D L^T P`` (D = I for an
-        LL' factor), ``Y = L^-1 P B`` and ``B^T A^-1 B = Y^T D^-1 Y``."""
-        Y = self._solve(_CHOLMOD_L, self._solve(_CHOLMOD_P, B))
-        return Y.T @ self._solve(_CHOLMOD_D, Y)
 
     def free(self):
         if getattr(self, "_L", None) is not None and self._L.value:

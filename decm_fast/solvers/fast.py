@@ -61,7 +61,6 @@ class SubstructuredSolver(Solver):
         for name, dt in (("condense", t1 - t0), ("iterate", t2 - t1), ("recover", t3 - t2),
                          ("solve", t3 - t0)):
             self.timings[name] = self.timings.get(name, 0.0) + dt
-        self.solves += 1
         return u
 
     def _update(self, elements):

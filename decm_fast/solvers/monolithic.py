@@ -59,7 +59,6 @@ class MonolithicSolver(Solver):
         f = self.model.global_load(loads)
         u = np.where(self.fixed, prescribed, 0.0)
         u[self.free] = self._solve_free(f[self.free] - self.K_fx @ prescribed[~self.free])
-        self.solves += 1
         self.timings["solve"] += time.perf_counter() - t0
         return u
 
@@ -68,7 +67,6 @@ class MonolithicSolver(Solver):
         t0 = time.perf_counter()
         U = np.where(self.fixed[:, None], columns, 0.0)
         U[self.free] = self._solve_free(-(self.K_fx @ columns[~self.free]))
-        self.solves += columns.shape[1]
         self.timings["solve"] += time.perf_counter() - t0
         return U
 

@@ -68,7 +68,6 @@ class Solver(ABC):
         self.progress = progress
         self.factorizations = 0
         self.global_factorizations = 0
-        self.solves = 0
         self.history: History | None = None
         self.timings = {"factor": 0.0, "solve": 0.0}
 

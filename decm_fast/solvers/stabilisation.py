@@ -650,7 +650,6 @@ class DecmSolver(Solver):
         log.info("decm: %d outer cycles, %d element solves, %d factorizations, gap %.2e",
                  self.history.iterations, self.history.element_solves, stab.n_factorizations,
                  self.history.final_gap)
-        self.solves += 1
         self.timings["solve"] += time.perf_counter() - t0
         return u
 
