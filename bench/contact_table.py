@@ -48,9 +48,9 @@ def row(scene, method, n=3):
             f"{worst(res, 'max_gap_times_force_relative'):.1e} / "
             f"{worst(res, 'max_tension_in_contact'):.1e} / "
             f"{worst(res, 'max_coulomb_excess_relative'):.1e}")
-    return (f"| {scene.name} | {method} | {res.dofs:,} | {len(c['pairs'])} ({c['pair_dofs']}) "
-            f"| {states} | {it} ({len(steps)} steps) | {c['condensing_solves']} / "
-            f"{c['reduced_factorizations']} | {laws} | {t_c:.3f} | {t_b:.4f} | {t_c / t_b:.0f} |")
+    return (f"| {scene.name} | {method} | {res.dofs:,} | {len(c.pairs)} ({c.pair_dofs}) "
+            f"| {states} | {it} ({len(steps)} steps) | {c.condensing_solves} / "
+            f"{c.reduced_factorizations} | {laws} | {t_c:.3f} | {t_b:.4f} | {t_c / t_b:.0f} |")
 
 
 def plateau():

@@ -51,7 +51,7 @@ def main():
         t_decm = time.perf_counter() - t0
         h = res.history
         # one row: the element-level gaps are the stabilisation; otherwise the row level
-        gaps = h.rows[0]["gaps"] if res.iterations == 1 else h.gaps
+        gaps = h.rows[0].gaps if res.iterations == 1 else h.gaps
         unit = "inner" if res.iterations == 1 else "outer"
         c = [first_below(gaps, x) for x in (1e-2, 1e-3, 1e-8)]
         err = np.abs(res.displacement - ref.displacement).max() / np.abs(ref.displacement).max()

@@ -1,4 +1,5 @@
-"""The reduced pair system of a large interface, factorized once for the whole run.
+"""The reduced pair system of a large interface, factorized once (again only if the structure
+changes, through :meth:`~.problem.PairProblem.update`).
 
 The contact iterations change one pair at a time, and each change changes which pair DOFs are
 tied together. Refactorizing the reduced system at every change costs one sparse factorization

@@ -142,7 +142,7 @@ class PairProblem:
         """Reactions at the pairs under the loads at ``factor`` with the pairs held at zero."""
         m = self.model
         loads = m.loads(factor)
-        u = self.solver.solve(loads, np.where(m.fixed, m.prescribed(factor), 0.0))
+        u = self.solver.solve(loads, m.prescribed(factor))
         return self.solver.reactions(u, loads, dofs=self.P)
 
     def update(self, elements) -> Update:

@@ -47,6 +47,14 @@ class Loads:
                      np.zeros_like(self.point_f), 0.0)
 
 
+def restricted(values: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+    """``values`` on the ``fixed`` DOFs, zero elsewhere (without a copy when it is so
+    already: these vectors span every DOF of a large model)."""
+    if not values.any() or not values[~fixed].any():
+        return values
+    return np.where(fixed, values, 0.0)
+
+
 def global_load(mesh: GridMesh, loads: Loads) -> np.ndarray:
     """The element vectors summed on the global DOFs, plus the point loads."""
     return np.bincount(mesh.all_element_dofs, weights=np.concatenate(loads.element_f),

@@ -130,8 +130,11 @@ class Model:
         return self._constant is not None
 
     def prescribed(self, factor: float = 1.0) -> np.ndarray:
-        """Prescribed displacements (n_dofs,) at a load factor (zero on the supports)."""
+        """Prescribed displacements (n_dofs,) at a load factor (zero on the supports and
+        off the fixed DOFs; read-only at the full load, where it is the model's own)."""
         full = self._ramped.values
+        if factor == 1.0:
+            return full
         const = 0.0 if self._constant is None else self._constant.values
         return const + factor * (full - const)
 
@@ -265,6 +268,7 @@ class _LoadSet:
         self.scene_loads = scene_loads
         self.point_f = point_loads(scene_loads, mesh)
         self.values = prescribed_values(scene_loads, mesh)
+        self.values.flags.writeable = False  # handed out by Model.prescribed, never copied
         self.delta_T = loads_temperature(scene_loads)
         self.element_f: list = []
 

@@ -35,6 +35,7 @@ from .. import kernels as K
 from ..errors import ConvergenceError, SingularMatrixError, SweepPatternError
 from ..mesh import node_dofs
 from ..model import Loads, Model
+from ..model.loads import restricted
 from ..threads import map_threads
 from .factorization import factorize
 from .history import History
@@ -395,7 +396,7 @@ class Stabilisation:
         """Loads of the next run, prescribed values lifted; point loads go to the owner of
         each DOF (where it is free). The twin-node data starts from zero."""
         model, T = self.model, self.types
-        self.values = np.where(self.fixed, prescribed, 0.0)
+        self.values = restricted(prescribed, self.fixed)
         ef = model.lifted_loads(loads, self.values)
         pf = loads.point_f
         self.f = []

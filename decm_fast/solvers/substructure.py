@@ -5,11 +5,14 @@ neighbour, and element-interior DOFs ``I`` (which include free domain-boundary D
 Eliminating ``I`` gives the element's Schur complement ``S = K_BB - K_BI K_II^-1 K_IB``,
 a dense matrix on its twin nodes. The twin-node problem ``sum_e S_e u_B = g`` is what the
 paper's stabilisation solves iteratively; here it is solved by conjugate gradients with a
-BDDC preconditioner (Dohrmann 2003) whose coarse space lives on the grid's cross points.
+BDDC preconditioner (Dohrmann 2003) whose coarse space lives on the grid's cross points and
+on the twin nodes where stiff inclusions reach an element side.
 
-Elements with the same mesh and the same DOF pattern (interior, dual, primal, supported)
-form one *type* and share one factorization and one set of dense operators; a periodic
-grid has at most 9 types. The operators of distinct types are built in parallel threads.
+Elements with the same stiffness (mesh and material table) and the same DOF pattern
+(interior, dual, primal, supported) form one *type* and share one factorization and one set
+of dense operators; a periodic grid has at most 9 types. The operators of distinct types
+are built in parallel threads. When the model changes some elements, only they get new
+types (:meth:`Substructure.update`).
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ from .. import kernels as K
 from ..errors import SingularMatrixError
 from ..mesh import node_dofs
 from ..model import Loads, Model
+from ..model.loads import restricted
 from ..threads import map_threads
 from .factorization import factorize
 from .parallel import SerialComm, block_partition
@@ -126,8 +130,8 @@ class Substructure:
             gdof = node_dofs(gm.local_to_global[e])
             self._gdof[int(e)] = gdof
             self._code[int(e)] = np.where(
-                self.fixed[gdof], FIXED, np.where(primal[gdof], PRIMAL,
-                                                  np.where(iface[gdof], DUAL, INTERIOR)))
+                self.fixed[gdof], FIXED, np.where(primal[gdof], PRIMAL, np.where(
+                    iface[gdof], DUAL, INTERIOR))).astype(np.int8)
         self._types: dict = {}  # (element key, pattern) -> _Type, for the types in use
         self.factorizations = 0  # element factorizations computed (K_II of new types)
         self.coarse_factorizations = 0
@@ -143,7 +147,7 @@ class Substructure:
 
     def _type_key(self, e: int) -> tuple:
         # same stiffness and same DOF pattern: same type
-        return self.model.element_key(e), self._code[e].astype(np.int8).tobytes()
+        return self.model.element_key(e), self._code[e].tobytes()
 
     def _build_types(self, elements) -> int:
         """Build the types of ``elements`` not met before, in parallel threads (CHOLMOD and
@@ -340,7 +344,7 @@ class Substructure:
     def set_loads(self, loads: Loads, prescribed: np.ndarray):
         """The loads of the next solves, with ``prescribed`` on the fixed DOFs moved to the
         right-hand side."""
-        self._values = np.where(self.fixed, prescribed, 0.0)
+        self._values = restricted(prescribed, self.fixed)
         self._ef = self.model.lifted_loads(loads, self._values)
         self._pf = loads.point_f
 
