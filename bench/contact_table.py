@@ -34,7 +34,8 @@ def worst(res, key):
 
 
 def row(scene, method, n=3):
-    bonded = d.Scene(**{**scene.__dict__, "interfaces": ()})
+    # the same scene bonded, solved once (a linear scene needs no load steps)
+    bonded = d.Scene(**{**scene.__dict__, "interfaces": (), "steps": d.Steps(1)})
     try:
         t_c, res = best(lambda: d.solve(scene, method=method, check=False), n)
     except d.ConvergenceError as e:
