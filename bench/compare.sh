@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The benchmark suite on a base revision and then on this working tree, one after the other
-# on this machine, and their comparison in bench/results/compare.md:
+# on this machine, then key configurations of both in turns (bench/interleave.py), and
+# their comparison in bench/results/compare.md:
 #   bash bench/compare.sh BASE_REVISION [pytest options]
 # DECM_BENCH_MAX=16 limits the grid sizes for a quick run.
 set -euo pipefail
@@ -25,4 +26,6 @@ echo "compare: benchmarks of the working tree"
 bash bench/run.sh "$@"
 .venv/bin/python bench/compare.py "$base" "$tmp/base/bench/results/results.json" \
     bench/results/results.json > bench/results/compare.md
+echo "compare: key configurations, interleaved"
+.venv/bin/python bench/interleave.py "$tmp/base" >> bench/results/compare.md
 cat bench/results/compare.md
