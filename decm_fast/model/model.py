@@ -43,7 +43,6 @@ class Model:
         self._keys = [f"{m.key}/{table_key(base)}" for m in mesh.elements]
         self._D: dict = {}  # material table key -> constitutive matrices
         self._stiffness: dict = {}  # element key -> CSR stiffness, shared by equal elements
-        self.revision = 0  # how many changes the model has taken
         self.fixed = self._fixed_dofs()
         self._ramped = _LoadSet(scene.loads, mesh)
         constant = tuple(ld for ld in scene.loads if ld.constant)
@@ -111,9 +110,7 @@ class Model:
                 s.element_f[e] = self._element_load(e, s)
             changed.append(e)
         if changed:
-            self.revision += 1
-            log.debug("model revision %d: %d elements take a new %r", self.revision,
-                      len(changed), name)
+            log.debug("%d elements take a new %r", len(changed), name)
         return changed
 
     # ------------------------------------------------------------------ loads
@@ -171,7 +168,8 @@ class Model:
         if tables is None:
             keys = [self._keys[e] for e in elements]
         else:
-            keys = [f"{self.mesh.elements[e].key}/{table_key(tables[e])}" for e in elements]
+            table_keys = _table_keys(tables)
+            keys = [f"{self.mesh.elements[e].key}/{table_keys[e]}" for e in elements]
         missing = {}
         for e, k in zip(elements, keys):
             if k not in self._stiffness:
@@ -192,9 +190,7 @@ class Model:
         that table: the scene's materials first, then those of elements that changed."""
         gm = self.mesh
         tables = self.tables() if tables is None else tables
-        by_id: dict = {}  # most elements share the very same table object
-        keys = [by_id[id(t)] if id(t) in by_id else by_id.setdefault(id(t), table_key(t))
-                for t in tables]
+        keys = _table_keys(tables)
         first = {}
         for e, k in enumerate(keys):
             first.setdefault(k, e)
@@ -258,6 +254,14 @@ class Model:
                 for c in ld.components:
                     fixed[2 * gm.edge_nodes[ld.edge] + c] = True
         return fixed
+
+
+def _table_keys(tables: tuple) -> list:
+    """The key of each element's material table; most elements share the very same table
+    object, so each distinct object is keyed once."""
+    by_id: dict = {}
+    return [by_id[id(t)] if id(t) in by_id else by_id.setdefault(id(t), table_key(t))
+            for t in tables]
 
 
 class _LoadSet:

@@ -1,4 +1,5 @@
-"""The benchmark workloads as scenes: periodic, random (non-periodic) and touching inclusions.
+"""The benchmark workloads as scenes: periodic, random (non-periodic) and touching inclusions,
+shared by ``bench/`` and the tests.
 
 Every workload is the paper's axial case (Section 3.3): round stiff inclusions (contrast
 1000) in 50 mm elements, base clamped, p_y = 10 kN/m^2 on top. The mesh sizes give about
