@@ -77,7 +77,7 @@ class StaticAnalysis:
             tf = time.perf_counter()
             # the whole field, with the pair displacements prescribed
             loads = model.loads(factor)
-            prescribed = np.where(model.fixed, model.prescribed(factor), 0.0)
+            prescribed = model.prescribed(factor).copy()  # zero off the fixed DOFs already
             prescribed[prob.P] = sol.u
             u = prob.solver.solve(loads, prescribed)
             t_contact += tf - tc

@@ -34,14 +34,13 @@ class Factor:
     """A factorization of a symmetric positive definite sparse matrix; ``factor(b)`` solves
     for a vector or a block of columns."""
 
-    def __init__(self, A: sp.spmatrix, backend: str | None = None):
+    def __init__(self, A: sp.spmatrix):
         global _warned
-        backend = backend or BACKEND
         self.n = A.shape[0]
-        if backend == "cholmod" and cholmod.AVAILABLE:
+        if BACKEND == "cholmod" and cholmod.AVAILABLE:
             self._f = cholmod.Factor(A)
             self._solve = self._f
-        elif backend == "cholmod":  # pragma: no cover - scikit-sparse without libcholmod.so.3
+        elif BACKEND == "cholmod":  # pragma: no cover - scikit-sparse without libcholmod.so.3
             try:
                 self._f = sksparse_cholesky(sp.csc_matrix(A))
             except CholmodNotPositiveDefiniteError as e:
