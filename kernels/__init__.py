@@ -17,6 +17,7 @@ from .cell_method import (
     tributary_weights,
 )
 from .dense import cholesky_delete, strided_dot
+from .fracture import leon_circles, leon_planes, scan_triangles
 from .geometry import nearest_segment
 from .sparse import split_blocks
 from .stabilisation import row_cycle, solve_condensed
@@ -30,11 +31,14 @@ __all__ = [
     "cholesky_delete",
     "constitutive_matrices",
     "element_operators",
+    "leon_circles",
+    "leon_planes",
     "nearest_segment",
     "nodal_average",
     "nodal_tributary_areas",
     "principal_stresses",
     "row_cycle",
+    "scan_triangles",
     "schur_apply",
     "solve_condensed",
     "split_blocks",
