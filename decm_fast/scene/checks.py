@@ -1,12 +1,13 @@
 """Cross-checks of a whole scene, made when it is built: names, indices, sizes, geometry,
-supports, interfaces and loads. Each failure is a :class:`SceneError` naming its key."""
+supports, interfaces, loads and fracture. Each failure is a :class:`SceneError` naming its
+key."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from .geometry import point_in_polygon, points_in_polygon, polygons_overlap
-from .values import VOID, SceneError, indices
+from .values import MISSING_VALUE, VOID, SceneError, indices, plain
 
 # A scene that would create more nodes than this is refused before meshing.
 MAX_NODES = 20_000_000
@@ -14,10 +15,13 @@ MAX_NODES = 20_000_000
 MAX_CONTOUR = 200_000
 
 
-def check_types(scene, expected: dict) -> None:
-    """Every section, list entry and material is of the expected class (``name -> class``)."""
+def check_types(scene, expected: dict, optional=()) -> None:
+    """Every section, list entry and material is of the expected class (``name -> class``);
+    the sections named in ``optional`` may also be ``None``."""
     for name, cls in expected.items():
         value = getattr(scene, name)
+        if value is None and name in optional:
+            continue
         if name == "materials":
             for k, m in value.items():
                 if not isinstance(m, cls):
@@ -38,6 +42,7 @@ def check_scene(s) -> None:
     check_supports(s)
     check_interfaces(s)
     check_loads(s)
+    check_fracture(s)
 
 
 def _tolerance(s) -> float:
@@ -303,3 +308,58 @@ def check_loads(s) -> None:
             if all(m.alpha == 0.0 for m in s.materials.values()):
                 raise SceneError(f"{key}.delta", ld.delta, "no material has a thermal expansion "
                                  "coefficient alpha, so this load would do nothing")
+
+
+def check_fracture(s) -> None:
+    """Bonds only on solid inclusions; initial cracks inside the domain and not of zero
+    length; with ``[fracture]``, something that can crack and a tip radius r, from
+    ``tip_radius`` or G_F, smaller than the domain and not below the increment."""
+    for i, inc in enumerate(s.inclusions):
+        if inc.bond is not None and inc.material == VOID:
+            raise SceneError(f"inclusions[{i}].bond", inc.bond, "a hole (material = 'void') "
+                             "has no contour to bond")
+    W, H = s.grid.extent
+    tol = _tolerance(s)
+    for i, crack in enumerate(s.cracks):
+        for end in ("start", "end"):
+            p = getattr(crack, end)
+            if not (-tol <= p[0] <= W + tol and -tol <= p[1] <= H + tol):
+                raise SceneError(f"cracks[{i}].{end}", list(p), f"lies outside the domain "
+                                 f"[0, {W:g}] x [0, {H:g}] (coordinates are global, origin at "
+                                 "the bottom-left corner)")
+        if crack.length <= tol:
+            raise SceneError(f"cracks[{i}].end", list(crack.end), "is the crack's start: a "
+                             "crack needs a length")
+    f = s.fracture
+    if f is None:
+        return
+    crackable = {name: m for name, m in s.materials.items() if m.crackable}
+    if not crackable and all(inc.bond is None for inc in s.inclusions):
+        raise SceneError("fracture", plain(f), "nothing can crack: no material has f_t and "
+                         "no inclusion has a bond")
+    if f.tip_radius is None:
+        for name, m in crackable.items():
+            if m.G_F is None:
+                raise SceneError("fracture.tip_radius", MISSING_VALUE, f"give it, or G_F on "
+                                 f"material {name!r} (r then follows from l_ch = "
+                                 "E G_F / f_t^2)")
+    side = min(W, H)
+    if f.tip_radius is not None:
+        if f.tip_radius >= side:
+            raise SceneError("fracture.tip_radius", f.tip_radius, f"must be smaller than the "
+                             f"smaller side of the domain ({side:g} m)")
+        r_min, where = f.tip_radius, "fracture.tip_radius"
+    else:
+        r_min = where = None
+        for name, m in crackable.items():
+            r = f.radius(m)
+            if r >= side:
+                raise SceneError(f"materials.{name}.G_F", m.G_F, f"gives r = {r:.3g} m from "
+                                 f"l_ch = E G_F / f_t^2 = {m.characteristic_length:.3g} m "
+                                 f"({f.direction!r}), not smaller than the smaller side of the "
+                                 f"domain ({side:g} m); give fracture.tip_radius")
+            if r_min is None or r < r_min:
+                r_min, where = r, f"material {name!r}, from G_F"
+    if f.increment is not None and r_min is not None and f.increment > r_min:
+        raise SceneError("fracture.increment", f.increment, f"is larger than the tip radius "
+                         f"r = {r_min:.3g} m ({where}); the default is r/2")

@@ -34,8 +34,9 @@ from .values import (
     vector,
 )
 
-__all__ = ["Analysis", "ElementOverride", "Elements", "Grid", "Inclusion", "Interface", "Load",
-           "Material", "MeshOptions", "Output", "Scene", "SolverOptions", "Steps", "Support"]
+__all__ = ["Analysis", "Bond", "Crack", "ElementOverride", "Elements", "Fracture", "Grid",
+           "Inclusion", "Interface", "Load", "Material", "MeshOptions", "Output", "Scene",
+           "SolverOptions", "Steps", "Support"]
 
 MAX_ELEMENTS = 1_000_000
 
@@ -156,18 +157,171 @@ class MeshOptions:
             object.__setattr__(self, name, value)
 
 
+def strengths(f_t, f_c, G_F, *, need_f_c: bool) -> tuple:
+    """Validated ``(f_t, f_c, G_F)``: each given one positive; f_c and G_F need f_t, and
+    f_t needs f_c when ``need_f_c`` (Leon's parabola)."""
+    out = tuple(None if v is None else number(k, v, positive=True)
+                for k, v in (("f_t", f_t), ("f_c", f_c), ("G_F", G_F)))
+    if out[0] is None:
+        for k, v in (("f_c", out[1]), ("G_F", out[2])):
+            if v is not None:
+                raise SceneError(k, v, "requires f_t (without a tensile strength nothing cracks)")
+    elif need_f_c and out[1] is None:
+        raise SceneError("f_t", out[0], "requires f_c: Leon's parabola is fitted to both "
+                         "uniaxial circles (tension f_t and compression f_c)")
+    return out
+
+
 @dataclass(frozen=True)
 class Material:
-    """Linear elastic isotropic material: E (Pa), nu, thermal expansion alpha (1/K)."""
+    """Linear elastic isotropic material, with optional strengths for crack propagation.
+
+    ``E`` Young's modulus (Pa), ``nu`` Poisson's ratio, ``alpha`` thermal expansion (1/K).
+    ``f_t`` and ``f_c`` are the uniaxial tensile and compressive strengths (Pa, both
+    positive) that fit Leon's parabola ``tau^2 = a (f_t - sigma)``; ``G_F`` is the fracture
+    energy (N/m), which sets the tip radius (see :meth:`Fracture.radius`). A material
+    without ``f_t`` never cracks; ``f_t`` needs ``f_c``, and ``f_c`` and ``G_F`` need ``f_t``.
+    """
 
     E: float
     nu: float
     alpha: float = 0.0
+    f_t: float | None = None
+    f_c: float | None = None
+    G_F: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "E", number("E", self.E, positive=True))
         object.__setattr__(self, "nu", number("nu", self.nu, lo=-1.0, hi=0.5))
         object.__setattr__(self, "alpha", number("alpha", self.alpha))
+        for name, value in zip(("f_t", "f_c", "G_F"),
+                               strengths(self.f_t, self.f_c, self.G_F, need_f_c=True)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def crackable(self) -> bool:
+        """Whether the material can crack (it has a tensile strength ``f_t``)."""
+        return self.f_t is not None
+
+    @property
+    def characteristic_length(self) -> float | None:
+        """Hillerborg's ``l_ch = E G_F / f_t^2`` (m), or ``None`` without ``f_t`` and ``G_F``."""
+        if self.f_t is None or self.G_F is None:
+            return None
+        return self.E * self.G_F / self.f_t / self.f_t
+
+
+@dataclass(frozen=True)
+class Bond:
+    """Strength of an inclusion's contour (the inclusion-matrix interface).
+
+    ``f_t`` tensile strength (Pa, required), ``f_c`` compressive strength (Pa) and ``G_F``
+    fracture energy (N/m), each positive when given. In TOML an inline table:
+    ``bond = { f_t = 1.5e6, G_F = 40.0 }``.
+    """
+
+    f_t: float
+    f_c: float | None = None
+    G_F: float | None = None
+
+    def __post_init__(self):
+        if self.f_t is None:
+            raise SceneError("f_t", MISSING_VALUE, "is required (the contour's tensile strength)")
+        for name, value in zip(("f_t", "f_c", "G_F"),
+                               strengths(self.f_t, self.f_c, self.G_F, need_f_c=False)):
+            object.__setattr__(self, name, value)
+
+
+DIRECTIONS = ("pole", "hoop")
+# Ratio g of the largest sigma_1 on a circle of radius r around a mode I tip to K / sqrt(2 pi r).
+# The onset check is the same for both direction rules (the polygon's most critical Mohr
+# circle, in pure tension the largest sigma_1), and that sigma_1 sits at theta = +-60 deg, where
+# sigma_1 = K / sqrt(2 pi r) cos(theta/2) (1 + sin(theta/2)): g = 3 sqrt(3) / 4 = 1.299. A
+# strength check f_t at radius r thus implies the toughness K = f_t sqrt(2 pi r) / g
+# (shared/notes/cracks.md, section 3).
+TIP_FACTOR = 3.0 * math.sqrt(3.0) / 4.0
+
+
+@dataclass(frozen=True)
+class Fracture:
+    """Crack propagation (the ``[fracture]`` section). Without it nothing cracks.
+
+    ``direction``: where a tip goes on the polygon of radius r around it, ``"pole"`` (from
+    the Mohr pole to the tangency point of the critical circle: the paper's rule) or
+    ``"hoop"`` (the largest hoop stress on the circle, a generalised MTS); both extend a tip
+    when its most critical circle crosses Leon's domain. ``tip_radius`` (m): r; by
+    default it follows from each material's fracture energy (:meth:`radius`). ``polygon``:
+    number of sides of the tip polygon (6 to 72, default 12). ``increment`` (m): crack
+    advance per growth, at most r (default r / 2, :meth:`step`). ``max_increments``: growths
+    per load step (default 50). ``crack_friction``: Coulomb friction coefficient of closed
+    crack faces (default 0.6). ``nucleation``: whether new cracks may start away from the
+    existing ones (default true; false: only the ``[[cracks]]`` grow).
+    """
+
+    direction: str = "pole"
+    tip_radius: float | None = None
+    polygon: int = 12
+    increment: float | None = None
+    max_increments: int = 50
+    crack_friction: float = 0.6
+    nucleation: bool = True
+
+    def __post_init__(self):
+        choice("direction", self.direction, DIRECTIONS)
+        for name in ("tip_radius", "increment"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, number(name, getattr(self, name), positive=True))
+        n = integer("polygon", self.polygon)
+        if not 6 <= n <= 72:
+            raise SceneError("polygon", self.polygon, "must be between 6 and 72 (sides of the "
+                             "tip polygon)")
+        object.__setattr__(self, "max_increments", integer("max_increments",
+                                                            self.max_increments, positive=True))
+        object.__setattr__(self, "crack_friction", number("crack_friction", self.crack_friction,
+                                                           nonnegative=True))
+        flag("nucleation", self.nucleation)
+
+    @property
+    def tip_factor(self) -> float:
+        """g = 3 sqrt(3) / 4 = 1.299: the largest sigma_1 on the tip circle over K / sqrt(2 pi
+        r), for both direction rules (they share the onset check)."""
+        return TIP_FACTOR
+
+    def radius(self, material: Material) -> float:
+        """Tip radius r (m) in ``material``: ``tip_radius`` when given, else
+        ``g^2 l_ch / (2 pi)`` with ``l_ch = E G_F / f_t^2``.
+
+        That r makes the strength check at r imply the material's toughness:
+        ``K = f_t sqrt(2 pi r) / g = sqrt(E G_F)``, independent of the mesh.
+        """
+        if self.tip_radius is not None:
+            return self.tip_radius
+        l_ch = material.characteristic_length
+        if l_ch is None:
+            raise SceneError("tip_radius", MISSING_VALUE, "give it, or f_t and G_F on the "
+                             "material (r follows from l_ch = E G_F / f_t^2)")
+        return self.tip_factor**2 * l_ch / (2.0 * math.pi)
+
+    def step(self, r: float) -> float:
+        """Crack advance (m) for tip radius ``r``: ``increment``, or ``r / 2``."""
+        return self.increment if self.increment is not None else 0.5 * r
+
+
+@dataclass(frozen=True)
+class Crack:
+    """An initial crack or notch (``[[cracks]]``): the segment from ``start`` to ``end``, in
+    global coordinates [x, y] (m), origin at the domain's bottom-left corner."""
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+
+    def __post_init__(self):
+        for name in ("start", "end"):
+            object.__setattr__(self, name, vector(name, getattr(self, name)))
+
+    @property
+    def length(self) -> float:
+        return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
 
 
 @dataclass(frozen=True)
@@ -203,6 +357,7 @@ class Inclusion:
     ``shape``: ``"circle"`` (``center``, ``radius``), ``"ellipse"`` (``center``,
     ``semi_axes = [a, b]``, ``angle`` in degrees) or ``"polygon"`` (``vertices``).
     ``material = "void"`` makes a hole. ``elements``: ``"all"`` or a list of [row, col].
+    ``bond``: the strength of the contour, a :class:`Bond` (not on a hole).
     """
 
     shape: str
@@ -213,10 +368,14 @@ class Inclusion:
     angle: float = 0.0
     vertices: tuple[tuple[float, float], ...] | None = None
     elements: Any = "all"
+    bond: Bond | None = None
 
     def __post_init__(self):
         choice("shape", self.shape, ("circle", "ellipse", "polygon"))
         string("material", self.material)
+        if self.bond is not None and not isinstance(self.bond, Bond):
+            raise SceneError("bond", self.bond, "must be a Bond (in TOML an inline table "
+                             "bond = { f_t = ... })")
         allowed = {"circle": {"center", "radius"}, "ellipse": {"center", "semi_axes", "angle"},
                    "polygon": {"vertices"}}[self.shape]
         for name in ("center", "radius", "semi_axes", "vertices"):
@@ -600,7 +759,11 @@ class Output:
 
 @dataclass(frozen=True)
 class Scene:
-    """A complete DECM model. Construction validates everything that does not need a mesh."""
+    """A complete DECM model. Construction validates everything that does not need a mesh.
+
+    ``fracture`` (a :class:`Fracture`, ``[fracture]``) turns crack propagation on;
+    ``cracks`` (:class:`Crack`, ``[[cracks]]``) are the initial cracks and notches.
+    """
 
     grid: Grid
     mesh: MeshOptions
@@ -615,16 +778,19 @@ class Scene:
     interfaces: tuple[Interface, ...] = ()
     steps: Steps = field(default_factory=Steps)
     name: str = "scene"
+    fracture: Fracture | None = None
+    cracks: tuple[Crack, ...] = ()
 
     def __post_init__(self):
-        for name in ("supports", "loads", "inclusions", "interfaces"):
+        for name in ("supports", "loads", "inclusions", "interfaces", "cracks"):
             object.__setattr__(self, name, tuple(getattr(self, name)))
         object.__setattr__(self, "materials", dict(self.materials))
         checks.check_types(self, {"grid": Grid, "mesh": MeshOptions, "elements": Elements,
                                   "analysis": Analysis, "solver": SolverOptions, "output": Output,
                                   "steps": Steps, "supports": Support, "loads": Load,
                                   "inclusions": Inclusion, "interfaces": Interface,
-                                  "materials": Material})
+                                  "materials": Material, "fracture": Fracture,
+                                  "cracks": Crack}, optional=("fracture",))
         checks.check_scene(self)
 
     # names and indices used by the mesh and the results

@@ -23,9 +23,10 @@ _SECTIONS = {
     "solver": spec.SolverOptions,
     "output": spec.Output,
     "steps": spec.Steps,
+    "fracture": spec.Fracture,
 }
 _LISTS = {"inclusions": spec.Inclusion, "supports": spec.Support, "loads": spec.Load,
-          "interfaces": spec.Interface}
+          "interfaces": spec.Interface, "cracks": spec.Crack}
 
 
 def build(cls, data, key):
@@ -45,6 +46,12 @@ def build(cls, data, key):
                              "([[elements.override]])")
         kwargs["override"] = tuple(build(spec.ElementOverride, o, f"{key}.override[{i}]")
                                    for i, o in enumerate(ovs))
+    if cls is spec.Inclusion and "bond" in kwargs:
+        bond = kwargs["bond"]
+        if not isinstance(bond, dict):
+            raise SceneError(f"{key}.bond", bond, "must be an inline table "
+                             "bond = { f_t = ..., f_c = ..., G_F = ... }")
+        kwargs["bond"] = build(spec.Bond, bond, f"{key}.bond")
     required = [f.name for f in fields(cls)
                 if f.default is MISSING and f.default_factory is MISSING]
     for r in required:
@@ -104,5 +111,15 @@ def load_scene(path: str | Path) -> spec.Scene:
 
 
 def scene_to_dict(scene: spec.Scene) -> dict:
-    """A TOML-like dictionary of a scene (functions become ``'<function>'``), for summaries."""
-    return plain(scene)
+    """A TOML-like dictionary of a scene, for summaries and files.
+
+    :func:`scene_from_dict` builds it back into an equal scene, except for a body force
+    given as a function (written ``'<function>'``). ``None`` values are left out.
+    """
+    out = plain(scene)
+    if scene.grid.size is not None:  # widths and heights follow from size
+        del out["grid"]["widths"], out["grid"]["heights"]
+    for ld, d in zip(scene.loads, out["loads"]):
+        if ld.kind == "displacement" and None in ld.value:  # the free component left out
+            d["value"] = {c: v for c, v in zip("xy", ld.value) if v is not None}
+    return out
