@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import triangle as tr
@@ -19,6 +19,7 @@ from .. import kernels as K
 from ..scene import VOID, Scene
 
 SIDES = ("bottom", "right", "top", "left")
+CRACK_MARKER = 3  # Triangle segment marker of crack segments (1: the sides, 2: contours)
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +42,8 @@ class ElementMesh:
     hard: np.ndarray
     key: str
     base_material: int = 0  # the element's own material (its inclusions excepted)
+    # (k, 2) local node pairs of the edges along crack lines (before the faces are split)
+    crack_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
     @property
     def n_nodes(self) -> int:
@@ -188,10 +191,34 @@ def _contours(geo: ElementGeometry, boundary: np.ndarray):
     return np.concatenate(vertices), np.concatenate(segments), regions, holes
 
 
-def _pin(verts, segs, hard, tol):
+def _crack_segments(verts, segs, marks, pieces, tol):
+    """Add the crack pieces as constrained segments (marked CRACK_MARKER). A piece end on an
+    existing vertex (a side point where the crack crosses, a contour vertex) reuses it."""
+    ends = pieces.reshape(-1, 2)
+    idx = np.empty(len(ends), dtype=np.int64)
+    new = []
+    for k, q in enumerate(ends):  # a few crack vertices per element
+        dv = np.abs(verts - q).max(axis=1)
+        dn = [j for j, p in enumerate(new) if np.abs(p - q).max() <= tol]
+        if dv.min() <= tol:
+            idx[k] = int(dv.argmin())
+        elif dn:
+            idx[k] = len(verts) + dn[0]
+        else:
+            idx[k] = len(verts) + len(new)
+            new.append(q)
+    seg = idx.reshape(-1, 2)
+    seg = seg[seg[:, 0] != seg[:, 1]]
+    if new:
+        verts = np.concatenate([verts, np.asarray(new)])
+    return (verts, np.concatenate([segs, seg]),
+            np.concatenate([marks, np.full(len(seg), CRACK_MARKER)]))
+
+
+def _pin(verts, segs, marks, hard, tol):
     """Add the pinned interior points. One on an existing vertex reuses it, one on a contour
     edge splits that edge: Triangle fails on duplicate vertices and on vertices lying on -Y
-    segments. Returns the vertices, segments and each pinned point's vertex."""
+    segments. Returns the vertices, segments, their markers and each pinned point's vertex."""
     hard_idx = np.empty(len(hard), dtype=np.int64)
     new = []
     for k, q in enumerate(hard):  # a few points per element at most
@@ -208,12 +235,13 @@ def _pin(verts, segs, hard, tol):
             a, b = segs[seg[0]]
             segs = np.concatenate([np.delete(segs, seg[0], axis=0),
                                    [[a, hard_idx[k]], [hard_idx[k], b]]])
+            marks = np.concatenate([np.delete(marks, seg[0]), [marks[seg[0]]] * 2])
     if new:
         verts = np.concatenate([verts, np.asarray(new)])
-    return verts, segs, hard_idx
+    return verts, segs, marks, hard_idx
 
 
-def _triangulate(geo: ElementGeometry, pslg: dict, mopt):
+def _triangulate(hfun, pslg: dict, mopt):
     """Quality triangulation, then refinement until every triangle meets the sizing."""
     q = f"q{mopt.min_angle:g}"
     area0 = math.sqrt(3) / 4 * mopt.size**2
@@ -222,11 +250,12 @@ def _triangulate(geo: ElementGeometry, pslg: dict, mopt):
         P = out["vertices"]
         T = out["triangles"]
         c = P[T].mean(axis=1)
-        target = math.sqrt(3) / 4 * geo.hfun(c) ** 2
+        target = math.sqrt(3) / 4 * hfun(c) ** 2
         a = triangle_areas(P, T)
         if (a <= 1.4 * target).all():
             break
         again = {"vertices": P, "segments": out["segments"], "triangles": T,
+                 "segment_markers": out["segment_markers"],
                  "triangle_max_area": np.minimum(a, target)}
         if "triangle_attributes" in out:
             again["triangle_attributes"] = out["triangle_attributes"]
@@ -234,20 +263,29 @@ def _triangulate(geo: ElementGeometry, pslg: dict, mopt):
     return out
 
 
-def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str) -> ElementMesh:
-    """Mesh one element from its side parameters (shared with the neighbours) and pinned
-    interior points; ``key`` names everything the mesh depends on."""
+def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str,
+                 crack=None) -> ElementMesh:
+    """Mesh one element from its side parameters (shared with the neighbours), pinned
+    interior points and the pieces of crack lines in it (an
+    :class:`~.cracks.ElementCrack`, or None); ``key`` names everything the mesh depends on."""
     hard = np.asarray(hard, dtype=float).reshape(-1, 2)
     boundary, sides = _boundary(geo, params)
     verts, segs, regions, holes = _contours(geo, boundary)
-    verts, segs, hard_idx = _pin(verts, segs, hard, geo.tol)
+    n_bound = len(boundary)
+    marks = np.where(np.arange(len(segs)) < n_bound, 1, 2)
+    hfun = geo.hfun
+    if crack is not None:
+        verts, segs, marks = _crack_segments(verts, segs, marks, crack.pieces, geo.tol)
+        hfun = crack.sizing(geo.hfun)
+    verts, segs, marks, hard_idx = _pin(verts, segs, marks, hard, geo.tol)
     n_in = len(verts)
-    pslg = {"vertices": verts, "segments": segs}
+    pslg = {"vertices": verts, "segments": segs,
+            "segment_markers": marks.astype(np.int32).reshape(-1, 1)}
     if regions:
         pslg["regions"] = np.asarray(regions)
     if holes:
         pslg["holes"] = np.asarray(holes)
-    out = _triangulate(geo, pslg, mopt)
+    out = _triangulate(hfun, pslg, mopt)
     P = np.ascontiguousarray(out["vertices"], dtype=float)
     if not np.array_equal(P[:n_in], verts):  # pragma: no cover - Triangle contract
         raise RuntimeError("Triangle did not keep the input vertices in order")
@@ -259,17 +297,19 @@ def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str) -> El
     used[T.ravel()] = True
     if not used[:n_in].all():  # pragma: no cover - defensive
         raise RuntimeError("an input vertex is not part of any triangle")
+    on_crack = out["segments"][out["segment_markers"].ravel() == CRACK_MARKER]
     if not used.all():
         # Triangle may leave unused points (in holes); drop them, keeping the input order.
         keep = np.flatnonzero(used)
         remap = np.full(len(P), -1)
         remap[keep] = np.arange(len(keep))
-        P, T = P[keep], remap[T]
+        P, T, on_crack = P[keep], remap[T], remap[on_crack]
     if (triangle_areas(P, T) <= 0).any():  # pragma: no cover - defensive
         raise RuntimeError("an element mesh has inverted or degenerate triangles")
     return ElementMesh(points=P, triangles=T, material=material, sides=sides,
                        n_boundary=len(boundary), hard=hard_idx, key=key,
-                       base_material=geo.material)
+                       base_material=geo.material,
+                       crack_edges=np.ascontiguousarray(on_crack, dtype=np.int64).reshape(-1, 2))
 
 
 def content_key(parts: tuple) -> str:

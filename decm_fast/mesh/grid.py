@@ -18,6 +18,7 @@ from functools import cached_property
 import numpy as np
 
 from ..scene import Scene
+from .cracks import CrackLayout, element_cracks, side_crossings
 from .element import SIDES, ElementGeometry, content_key, count_obtuse, mesh_element
 
 log = logging.getLogger(__name__)
@@ -43,6 +44,7 @@ class GridMesh:
     n_distinct: int = 0
     obtuse: int = 0
     copy_of: np.ndarray = None  # node -> the merged node it copies (relaxed twin nodes)
+    meshes: dict = None  # content key -> element mesh before any split, reused by a remesh
 
     @property
     def n_nodes(self) -> int:
@@ -103,6 +105,13 @@ class GridMesh:
     def element_index(self, row: int, col: int) -> int:
         return row * self.cols + col
 
+    @property
+    def crack_edges(self) -> np.ndarray:
+        """(k, 2) global node pairs of the mesh edges along crack lines."""
+        parts = [ids[m.crack_edges] for ids, m in zip(self.local_to_global, self.elements)
+                 if len(m.crack_edges)]
+        return np.concatenate(parts) if parts else np.zeros((0, 2), dtype=np.int64)
+
 
 # ---------------------------------------------------------------------------------------------
 # side points
@@ -115,6 +124,9 @@ def side_params(length, fixed, hfun_list, n_sample=64):
     side takes the smallest. The count in each interval is the integral of 1/h.
     """
     knots = np.unique(np.concatenate([[0.0, length], np.asarray(fixed, dtype=float)]))
+    # the two neighbours of a side may hand in the same point within round-off
+    knots = knots[np.r_[True, np.diff(knots) > 1e-9 * length]]
+    knots[-1] = length
     out = [np.array([0.0])]
     for a, b in zip(knots[:-1], knots[1:]):
         s = np.linspace(a, b, n_sample)
@@ -171,6 +183,19 @@ def _geometries(scene: Scene):
                 geo[key] = ElementGeometry(scene, *key)
             gkey[r][c] = key
     return geo, gkey
+
+
+def _crack_side_points(scene: Scene, geo, gkey, cracks: dict, hfix, vfix) -> None:
+    """Add the points where crack lines cross element sides to the sides' fixed points."""
+    C = scene.grid.cols
+    for e, crack in cracks.items():
+        r, c = divmod(e, C)
+        g = geo[gkey[r][c]]
+        t = side_crossings(crack, g.w, g.h)
+        hfix[(r + 1, c)] += t["bottom"]
+        hfix[(r, c)] += t["top"]
+        vfix[(r, c)] += t["left"]
+        vfix[(r, c + 1)] += t["right"]
 
 
 def _fixed_side_points(scene: Scene, geo, gkey):
@@ -240,8 +265,10 @@ def _side_points(scene: Scene, geo, gkey, hfix, vfix):
     return hpar, vpar
 
 
-def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned):
-    """Every element's mesh; elements equal up to translation share one mesh object."""
+def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned, cracks: dict,
+                    reuse: dict):
+    """Every element's mesh; elements equal up to translation share one mesh object, and
+    one found in ``reuse`` (content key -> mesh, from an earlier mesh) is not meshed again."""
     g = scene.grid
     cache: dict = {}
     elements = []
@@ -250,13 +277,16 @@ def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned):
             params = {"bottom": hpar[(r + 1, c)], "top": hpar[(r, c)],
                       "left": vpar[(r, c)], "right": vpar[(r, c + 1)]}
             pins = tuple(pinned.get((r, c), ()))
+            crack = cracks.get(r * g.cols + c)
             # the side points themselves (not how they were made) decide the mesh
-            ck = (gkey[r][c], *(params[s].tobytes() for s in SIDES), pins, scene.mesh)
+            ck = (gkey[r][c], *(params[s].tobytes() for s in SIDES), pins, scene.mesh,
+                  None if crack is None else crack.key())
             if ck not in cache:
-                cache[ck] = mesh_element(geo[gkey[r][c]], params, pins, scene.mesh,
-                                         content_key(ck))
+                key = content_key(ck)
+                cache[ck] = reuse[key] if key in reuse else mesh_element(
+                    geo[gkey[r][c]], params, pins, scene.mesh, key, crack)
             elements.append(cache[ck])
-    return elements, len(cache)
+    return elements, len(cache), {m.key: m for m in cache.values()}
 
 
 def _numbering(scene: Scene, elements, hpar, vpar):
@@ -299,14 +329,28 @@ def _numbering(scene: Scene, elements, hpar, vpar):
     return hid, vid, l2g, np.ascontiguousarray(np.concatenate(pts)), origins, corner_id
 
 
-def build_mesh(scene: Scene) -> GridMesh:
-    """Mesh every discrete element of ``scene`` and number the nodes globally."""
+def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
+               reuse: GridMesh | None = None) -> GridMesh:
+    """Mesh every discrete element of ``scene`` and number the nodes globally.
+
+    With ``cracks``, the crack lines are constrained segments of the elements they cross
+    (their faces are split by :func:`~.cracks.split_crack_nodes`). The element meshes of
+    ``reuse`` (an earlier mesh of the same scene) that did not change are kept, objects and
+    keys: a remesh after a crack increment meshes only the cracked elements again.
+    """
     g = scene.grid
     R, C = g.rows, g.cols
     geo, gkey = _geometries(scene)
     hfix, vfix, pinned, located = _fixed_side_points(scene, geo, gkey)
+    xl, yl = g.x_lines(), g.y_lines()
+    origins = np.array([[xl[c], yl[r + 1]] for r in range(R) for c in range(C)])
+    sizes = np.array([[g.widths[c], g.heights[r]] for r in range(R) for c in range(C)])
+    in_elements = {} if cracks is None else element_cracks(cracks, origins, sizes)
+    _crack_side_points(scene, geo, gkey, in_elements, hfix, vfix)
     hpar, vpar = _side_points(scene, geo, gkey, hfix, vfix)
-    elements, n_distinct = _element_meshes(scene, geo, gkey, hpar, vpar, pinned)
+    elements, n_distinct, meshes = _element_meshes(
+        scene, geo, gkey, hpar, vpar, pinned, in_elements,
+        reuse.meshes if reuse is not None and reuse.meshes else {})
     hid, vid, l2g, points, origins, corner_id = _numbering(scene, elements, hpar, vpar)
 
     def join(chains):
@@ -333,7 +377,7 @@ def build_mesh(scene: Scene) -> GridMesh:
             hard_nodes[p] = int(l2g[e][elements[e].hard[at.index]])
     gm = GridMesh(elements=elements, origins=origins, local_to_global=l2g, points=points,
                   edge_nodes=edge_nodes, hard_nodes=hard_nodes, rows=R, cols=C,
-                  n_distinct=n_distinct)
+                  n_distinct=n_distinct, meshes=meshes)
     if scene.mesh.dual == "voronoi":
         gm.obtuse = sum(count_obtuse(m.points, m.triangles) for m in elements)
         if gm.obtuse:

@@ -1,0 +1,350 @@
+"""Cracks in the mesh: crack lines as constrained segments, and the crack faces split apart.
+
+The mesher takes the crack lines of a :class:`CrackLayout` (global polylines) as constrained
+segments of the elements they cross, and refines every tip neighbourhood (Section 2.2: the
+tip polygon samples the stress at radius r, so the mesh there is finer than r). The points
+where a crack crosses an element side become fixed side points, shared by both neighbours,
+so twin nodes stay matched.
+
+After numbering, :func:`split_crack_nodes` gives every node on a crack line one copy per
+crack face: the triangles around a node are grouped by the edges they share, a crack edge
+separating two groups; each group gets its own copy. A crack tip (one crack edge, its
+triangles joined all around) is not split, nor is a node where a crack ends on a bonded
+side without crossing it. This works on the merged mesh, so a crack that crosses from one
+discrete element to the next splits the side node there into the two faces, each copy
+still shared by both elements.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from .element import content_key
+
+GRADING = 0.25  # growth of the edge length away from a crack tip or line
+
+
+@dataclass(frozen=True, eq=False)
+class CrackLayout:
+    """Where the cracks are, for the mesher: ``lines`` (global polylines (K, 2)), the
+    ``tips`` (t, 2) whose neighbourhood within ``tip_zone`` is meshed at ``tip_size``,
+    and the edge length ``line_size`` along the crack faces."""
+
+    lines: tuple
+    tips: np.ndarray
+    tip_size: float
+    tip_zone: float
+    line_size: float
+
+    @property
+    def segments(self) -> np.ndarray:
+        """(k, 2, 2) every straight piece of every line."""
+        if not self.lines:
+            return np.zeros((0, 2, 2))
+        return np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in self.lines])
+
+    def key(self) -> tuple:
+        return (self.segments.round(12).tobytes(), np.asarray(self.tips).round(12).tobytes(),
+                self.tip_size, self.tip_zone, self.line_size)
+
+
+@dataclass(frozen=True, eq=False)
+class ElementCrack:
+    """The crack pieces inside one element (local coordinates, (k, 2, 2)) and its sizing."""
+
+    pieces: np.ndarray
+    tips: np.ndarray  # local coordinates of the tips near the element
+    tip_size: float
+    tip_zone: float
+    line_size: float
+
+    def key(self) -> tuple:
+        return (self.pieces.round(12).tobytes(), self.tips.round(12).tobytes(), self.tip_size,
+                self.tip_zone, self.line_size)
+
+    def sizing(self, base):
+        """The element's sizing ``base`` refined along the pieces and around the tips."""
+        from .. import kernels as K
+
+        a = np.ascontiguousarray(self.pieces[:, 0])
+        b = np.ascontiguousarray(self.pieces[:, 1])
+        tips = self.tips
+
+        def h(q):
+            q = np.ascontiguousarray(q, dtype=float)
+            out = np.minimum(base(q), self.line_size + GRADING * K.nearest_segment(q, a, b)[0])
+            if len(tips):
+                d = np.sqrt(((q[:, None, :] - tips[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+                out = np.minimum(out, self.tip_size
+                                 + GRADING * np.maximum(d - self.tip_zone, 0.0))
+            return out
+
+        return h
+
+
+def clip_segments(segments: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The parts of ``segments`` (k, 2, 2) inside the rectangle [lo, hi] (Liang-Barsky),
+    as (m, 2, 2); pieces shorter than 1e-12 of the rectangle are dropped."""
+    p, d = segments[:, 0], segments[:, 1] - segments[:, 0]
+    t0, t1 = np.zeros(len(p)), np.ones(len(p))
+    keep = np.ones(len(p), dtype=bool)
+    for axis in (0, 1):
+        for bound, sign in ((lo[axis], -1.0), (hi[axis], 1.0)):
+            # the segment is inside where sign * (p + t d - bound) <= 0
+            num = sign * (bound - p[:, axis])
+            den = sign * d[:, axis]
+            parallel = np.abs(den) <= 1e-300
+            keep &= ~(parallel & (num < 0))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = np.where(parallel, 0.0, num / np.where(parallel, 1.0, den))
+            t0 = np.where(~parallel & (den < 0), np.maximum(t0, t), t0)
+            t1 = np.where(~parallel & (den > 0), np.minimum(t1, t), t1)
+    ext = float(np.max(hi - lo))
+    keep &= (t1 - t0) * np.linalg.norm(d, axis=1) > 1e-12 * ext
+    out = np.stack([p + t0[:, None] * d, p + t1[:, None] * d], axis=1)[keep]
+    # snap to the sides within round-off, so that crossing points match the side points
+    tol = 1e-9 * ext
+    for axis in (0, 1):
+        for bound in (lo[axis], hi[axis]):
+            near = np.abs(out[..., axis] - bound) <= tol
+            out[..., axis][near] = bound
+    return out
+
+
+def element_cracks(layout: CrackLayout, origins: np.ndarray, sizes: np.ndarray) -> dict:
+    """The :class:`ElementCrack` of every element a crack line crosses: flat index -> it."""
+    segs = layout.segments
+    tips = np.asarray(layout.tips, dtype=float).reshape(-1, 2)
+    out = {}
+    if not len(segs):
+        return out
+    smin, smax = segs.min(axis=1), segs.max(axis=1)
+    for e in range(len(origins)):  # one bounding-box test per element and segment
+        lo, hi = origins[e], origins[e] + sizes[e]
+        near = ((smax >= lo - 1e-12) & (smin <= hi + 1e-12)).all(axis=1)
+        if not near.any():
+            continue
+        pieces = clip_segments(segs[near], lo, hi)
+        if not len(pieces):
+            continue
+        reach = layout.tip_zone + float(np.max(sizes[e]))
+        tip_near = tips[(np.abs(tips - np.clip(tips, lo, hi)).max(axis=1) <= reach)] \
+            if len(tips) else tips
+        out[e] = ElementCrack(pieces - lo, tip_near - lo, layout.tip_size, layout.tip_zone,
+                              layout.line_size)
+    return out
+
+
+def side_crossings(crack: ElementCrack, w: float, h: float) -> dict:
+    """Where the pieces meet the element's sides: side name -> parameters (x or y)."""
+    p = crack.pieces.reshape(-1, 2)
+    tol = 1e-9 * max(w, h)
+    out = {"bottom": [], "right": [], "top": [], "left": []}
+    for name, axis, val in (("bottom", 1, 0.0), ("top", 1, h), ("left", 0, 0.0),
+                            ("right", 0, w)):
+        on = np.abs(p[:, axis] - val) <= tol
+        out[name] = list(p[on, 1 - axis])
+    return out
+
+
+@dataclass(frozen=True)
+class CrackFaces:
+    """Node copies facing each other across the cracks: per pair, copy ``a`` and copy ``b``
+    (``b`` on the side the unit normal ``normal`` points to), the tributary ``length`` of
+    crack face and the position."""
+
+    a: np.ndarray
+    b: np.ndarray
+    normal: np.ndarray  # (n, 2)
+    length: np.ndarray
+    points: np.ndarray
+
+    def __len__(self):
+        return len(self.a)
+
+    def opening(self, u: np.ndarray) -> np.ndarray:
+        """Normal opening (b from a along the normal, positive open) of every pair."""
+        du = u.reshape(-1, 2)[self.b] - u.reshape(-1, 2)[self.a]
+        return (du * self.normal).sum(axis=1)
+
+    def sliding(self, u: np.ndarray) -> np.ndarray:
+        """Tangential relative displacement (b from a) of every pair, along the tangent
+        ``(n_y, -n_x)`` (tangent and normal right-handed, as x and y)."""
+        du = u.reshape(-1, 2)[self.b] - u.reshape(-1, 2)[self.a]
+        return du[:, 0] * self.normal[:, 1] - du[:, 1] * self.normal[:, 0]
+
+
+def split_crack_nodes(gm, crack_edges: np.ndarray):
+    """Split the nodes of the crack edges (global node pairs) into one copy per crack face.
+
+    Returns the mesh with the copies (new node ids after the existing ones, each element's
+    local mesh extended by its copies) and the :class:`CrackFaces` pairs.
+    """
+    crack_edges = np.asarray(crack_edges, dtype=np.int64).reshape(-1, 2)
+    n_nodes = gm.n_nodes
+    if not len(crack_edges):
+        return gm, _no_faces()
+    T = gm.triangles
+    crack_nodes = np.unique(crack_edges)
+    is_crack = np.zeros(n_nodes, dtype=bool)
+    is_crack[crack_nodes] = True
+    ekey = np.sort(crack_edges, axis=1)
+    crack_key = np.unique(ekey[:, 0] * n_nodes + ekey[:, 1])
+    # incidences (triangle, corner) of crack nodes
+    tri, corner = np.nonzero(is_crack[T])
+    node = T[tri, corner]
+    inc = np.arange(len(tri))
+    # each incidence sits on two edges of its triangle: (node, next) and (node, previous)
+    recs = []
+    for shift in (1, 2):
+        other = T[tri, (corner + shift) % 3]
+        lo, hi = np.minimum(node, other), np.maximum(node, other)
+        recs.append((lo * n_nodes + hi, node, inc))
+    key = np.concatenate([r[0] for r in recs])
+    rn = np.concatenate([r[1] for r in recs])
+    ri = np.concatenate([r[2] for r in recs])
+    open_edge = ~np.isin(key, crack_key)
+    key, rn, ri = key[open_edge], rn[open_edge], ri[open_edge]
+    order = np.lexsort((rn, key))
+    key, rn, ri = key[order], rn[order], ri[order]
+    # two triangles share a non-crack edge: the incidences of its nodes there are one face
+    same = (key[1:] == key[:-1]) & (rn[1:] == rn[:-1])
+    i, j = ri[:-1][same], ri[1:][same]
+    graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(len(inc), len(inc)))
+    _, label = connected_components(graph, directed=False)
+    # one copy per (node, face); the face of the node's first incidence keeps its id
+    faces, face_first, inverse = np.unique(node * len(inc) + label, return_index=True,
+                                           return_inverse=True)
+    face_node = node[face_first]
+    node_first = np.full(n_nodes, len(inc), dtype=np.int64)
+    np.minimum.at(node_first, node, inc)
+    extra = np.flatnonzero(face_first != node_first[face_node])
+    extra = extra[np.lexsort((face_first[extra], face_node[extra]))]
+    face_id = face_node.copy()
+    face_id[extra] = n_nodes + np.arange(len(extra))
+    T_new = T.copy()
+    T_new[tri, corner] = face_id[inverse.ravel()]
+    if not len(extra):
+        return gm, _no_faces()
+    copy_of_new = np.concatenate([np.arange(n_nodes), face_node[extra]])
+    points = np.ascontiguousarray(gm.points[copy_of_new])
+    base_copy = np.arange(n_nodes) if gm.copy_of is None else gm.copy_of
+    copy_of = base_copy[copy_of_new]
+    elements, l2g = _local_copies(gm, T_new, np.unique(gm.tri_element[tri]), points)
+    edge_nodes = {k: _with_copies(v, copy_of_new, n_nodes) for k, v in gm.edge_nodes.items()}
+    out = replace(gm, elements=elements, local_to_global=l2g, points=points,
+                  edge_nodes=edge_nodes, copy_of=copy_of)
+    return out, _faces(out, T_new, crack_edges, face_node[extra], face_id[extra], n_nodes)
+
+
+def _no_faces() -> CrackFaces:
+    z = np.zeros(0, dtype=np.int64)
+    return CrackFaces(z, z, np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)))
+
+
+def _with_copies(nodes: np.ndarray, copy_of_new: np.ndarray, n_nodes: int) -> np.ndarray:
+    """``nodes`` with every copy made of them, each right after its node."""
+    rank = np.full(n_nodes, -1, dtype=np.int64)
+    rank[nodes] = np.arange(len(nodes))
+    found = np.flatnonzero(rank[copy_of_new] >= 0)
+    return found[np.lexsort((found, rank[copy_of_new[found]]))]
+
+
+def _local_copies(gm, T_new, changed, points):
+    """Each changed element's local mesh with its copies: a local node whose triangles now
+    point to several global copies keeps the first for itself and gets a new local node for
+    each other one."""
+    elements = list(gm.elements)
+    l2g = list(gm.local_to_global)
+    start = gm.tri_start
+    for e in map(int, changed):
+        m = gm.elements[e]
+        ids = gm.local_to_global[e]
+        Tg = T_new[start[e]:start[e + 1]]
+        lt = m.triangles.ravel()
+        g = Tg.ravel()
+        _, first, inv = np.unique(lt * len(points) + g, return_index=True,
+                                      return_inverse=True)
+        loc, glob = lt[first], g[first]
+        # the node's own id when its triangles still use it, else the first copy
+        own = glob == ids[loc]
+        rank = np.lexsort((glob, ~own, loc))
+        keep_first = np.zeros(len(loc), dtype=bool)
+        keep_first[rank[np.r_[True, loc[rank][1:] != loc[rank][:-1]]]] = True
+        new_ids = ids.copy()
+        new_ids[loc[keep_first]] = glob[keep_first]
+        extra = np.flatnonzero(~keep_first)
+        local_of = np.where(keep_first, loc, 0)
+        local_of[extra] = m.n_nodes + np.arange(len(extra))
+        tri_local = local_of[inv.ravel()].reshape(-1, 3)
+        pts = np.concatenate([m.points, m.points[loc[extra]]])
+        sides = {name: _insert_copies(s, loc[extra], local_of[extra])
+                 for name, s in m.sides.items()}
+        key = content_key((m.key, tri_local.tobytes()))
+        elements[e] = replace(m, points=pts, triangles=np.ascontiguousarray(tri_local),
+                              sides=sides, key=key)
+        l2g[e] = np.concatenate([new_ids, glob[extra]])
+    return elements, l2g
+
+
+def _insert_copies(side: np.ndarray, original: np.ndarray, copy: np.ndarray) -> np.ndarray:
+    """A side's local nodes with the copies of its nodes, each right after its original."""
+    pos = np.full(int(max(side.max(initial=0), original.max(initial=0))) + 1, -1)
+    pos[side] = np.arange(len(side))
+    rank = pos[original]
+    on = rank >= 0
+    if not on.any():
+        return side
+    merged = np.concatenate([side, copy[on]])
+    order = np.concatenate([np.arange(len(side)), rank[on] + 0.5])
+    return merged[np.argsort(order, kind="stable")]
+
+
+def _faces(gm, T_new, crack_edges, originals, copies, n_nodes) -> CrackFaces:
+    """The pairs of copies across the crack faces, with normal and tributary length."""
+    P = gm.points
+    a, b = crack_edges[:, 0], crack_edges[:, 1]
+    d = P[b] - P[a]
+    L = np.linalg.norm(d, axis=1)
+    # tangents summed at the nodes, each edge's turned to point towards +x first, so that
+    # the two edges at a node add up instead of cancelling
+    t = d / L[:, None]
+    t *= np.where((t[:, 0] < 0) | ((t[:, 0] == 0) & (t[:, 1] < 0)), -1.0, 1.0)[:, None]
+    tang = np.zeros((n_nodes, 2))
+    length = np.zeros(n_nodes)
+    for nodes in (a, b):
+        np.add.at(tang, nodes, t)
+        np.add.at(length, nodes, 0.5 * L)
+    n = np.column_stack([-tang[originals, 1], tang[originals, 0]])
+    n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+    # the side of the crack a copy's triangles lie on: their centroids along the normal
+    row = np.full(len(P), -1)
+    row[copies] = np.arange(len(copies))
+    cen = P[T_new].mean(axis=1)
+    side = np.zeros(len(copies))
+    for k in range(3):
+        r = row[T_new[:, k]]
+        mine = r >= 0
+        np.add.at(side, r[mine], ((cen[mine] - P[copies[r[mine]]]) * n[r[mine]]).sum(axis=1))
+    flip = side < 0  # the copy lies on the -n side: it is copy a
+    pa = np.where(flip, copies, originals)
+    pb = np.where(flip, originals, copies)
+    return CrackFaces(pa.astype(np.int64), pb.astype(np.int64), n, length[originals],
+                      P[originals].copy())
+
+
+def tip_size_for(radius: float) -> float:
+    """The edge length near a tip: a fifth of the tip radius (the polygon spans about five
+    triangles, whatever the mesh elsewhere)."""
+    return radius / 5.0
+
+
+def polygon(center: np.ndarray, direction: float, radius: float, sides: int) -> np.ndarray:
+    """Vertices of the regular tip polygon, the first straight ahead at angle ``direction``."""
+    phi = direction + 2 * math.pi * np.arange(sides) / sides
+    return np.asarray(center)[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
