@@ -15,11 +15,14 @@ class ConvergenceError(RuntimeError):
     - ``"breakdown"``: conjugate gradients met a direction of non-positive curvature (the
       twin-node operator is not positive definite);
     - ``"unrestrained"``: the contact states left a rigid-body motion free;
-    - ``"chattering"``: a twin pair keeps changing state within a load step.
+    - ``"chattering"``: a twin pair keeps changing state within a load step;
+    - ``"max_increments"``: the cracks still grow after ``max_increments`` changes in one
+      load step;
+    - ``"compenetration"``: crack faces would overlap (contact on crack faces is not built).
     """
 
     REASONS = ("diverged", "stagnated", "non-finite", "max_cycles", "breakdown",
-               "unrestrained", "chattering")
+               "unrestrained", "chattering", "max_increments", "compenetration")
 
     def __init__(self, message: str, history, reason: str):
         if reason not in self.REASONS:  # pragma: no cover - a programming error

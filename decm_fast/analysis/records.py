@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +19,8 @@ class LoadStep:
     displacements it found, and the iterations it took (the solver's for a bonded scene,
     the contact iterations with relaxed twin nodes). ``tables`` is the model's material
     state then (:meth:`~decm_fast.model.Model.tables`), which the step's stresses and
-    reactions use; ``contact`` holds the pairs at the end of the step."""
+    reactions use; ``contact`` holds the pairs at the end of the step. A run that remeshes
+    (cracks) keeps each step's ``model``, since the mesh and its numbering change."""
 
     step: int
     factor: float
@@ -28,6 +30,7 @@ class LoadStep:
     iterations: int
     tables: tuple
     contact: ContactStep | None = None
+    model: Any = None
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,7 @@ class Run:
     timings: dict = field(default_factory=dict)
     reference_error: float | None = None
     contact: ContactRun | None = None
+    cracks: Any = None  # the cracks' record (decm_fast.analysis.cracking.CrackRun)
 
     @property
     def iterations(self) -> int:

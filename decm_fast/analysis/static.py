@@ -22,6 +22,7 @@ from ..output.result import Result
 from ..scene import Scene, SolverOptions
 from ..solvers import BACKEND, make_solver
 from ..solvers.parallel import SerialComm, world
+from .cracking import CrackingAnalysis
 from .records import ContactRun, LoadStep, Run
 
 log = logging.getLogger(__name__)
@@ -133,6 +134,8 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
     comm = world() if comm is None else comm
+    if scene.fracture is not None or scene.cracks:
+        return _cracking(scene, opts, comm, progress)
     t0 = time.perf_counter()
     mesh = build_mesh(scene)
     pairs = None
@@ -156,3 +159,12 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         log.info("%s vs monolithic on the same mesh: relative difference %.3e", opts.method,
                  run.reference_error)
     return Result(scene=scene, model=model, run=run)
+
+
+def _cracking(scene: Scene, opts: SolverOptions, comm, progress) -> Result:
+    """A scene with cracks: the loop of Fig. 32 (:mod:`.cracking`). ``check`` does not
+    apply: the tests compare the methods' crack paths run by run."""
+    t0 = time.perf_counter()
+    run = CrackingAnalysis(scene, opts, comm, progress).run()
+    run.timings["total"] = time.perf_counter() - t0
+    return Result(scene=scene, model=run.last.model, run=run)

@@ -24,6 +24,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from .. import kernels as K
 from .element import content_key
 
 GRADING = 0.25  # growth of the edge length away from a crack tip or line
@@ -69,20 +70,41 @@ class ElementCrack:
 
     def sizing(self, base):
         """The element's sizing ``base`` refined along the pieces and around the tips."""
-        from .. import kernels as K
-
         a = np.ascontiguousarray(self.pieces[:, 0])
         b = np.ascontiguousarray(self.pieces[:, 1])
         tips = self.tips
 
         def h(q):
             q = np.ascontiguousarray(q, dtype=float)
-            out = np.minimum(base(q), self.line_size + GRADING * K.nearest_segment(q, a, b)[0])
+            out = base(q)
+            if len(a):
+                out = np.minimum(out, self.line_size + GRADING * K.nearest_segment(q, a, b)[0])
             if len(tips):
                 d = np.sqrt(((q[:, None, :] - tips[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
                 out = np.minimum(out, self.tip_size
                                  + GRADING * np.maximum(d - self.tip_zone, 0.0))
             return out
+
+        return h
+
+    def side_sizing(self, base):
+        """The sizing the element's sides take: refined only within the tip zones and at
+        the crossings of the crack lines. Grading beyond would change the side points, and
+        with them the neighbour's mesh, at every increment of a tip anywhere near."""
+        inner = self.sizing(base)
+        a = np.ascontiguousarray(self.pieces[:, 0])
+        b = np.ascontiguousarray(self.pieces[:, 1])
+        tips = self.tips
+
+        def h(q):
+            q = np.ascontiguousarray(q, dtype=float)
+            near = np.zeros(len(q), dtype=bool)
+            if len(a):
+                near |= K.nearest_segment(q, a, b)[0] <= 2 * self.line_size
+            if len(tips):
+                d = np.sqrt(((q[:, None, :] - tips[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+                near |= d <= self.tip_zone
+            return np.where(near, inner(q), base(q))
 
         return h
 
@@ -117,24 +139,23 @@ def clip_segments(segments: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.nd
 
 
 def element_cracks(layout: CrackLayout, origins: np.ndarray, sizes: np.ndarray) -> dict:
-    """The :class:`ElementCrack` of every element a crack line crosses: flat index -> it."""
+    """The :class:`ElementCrack` of every element a crack line crosses or a tip's
+    neighbourhood reaches (the tip polygon samples whichever element it falls in, so that
+    element is refined too): flat index -> it."""
     segs = layout.segments
     tips = np.asarray(layout.tips, dtype=float).reshape(-1, 2)
     out = {}
-    if not len(segs):
+    if not len(segs) and not len(tips):
         return out
     smin, smax = segs.min(axis=1), segs.max(axis=1)
+    reach = layout.tip_zone
     for e in range(len(origins)):  # one bounding-box test per element and segment
         lo, hi = origins[e], origins[e] + sizes[e]
         near = ((smax >= lo - 1e-12) & (smin <= hi + 1e-12)).all(axis=1)
-        if not near.any():
+        pieces = clip_segments(segs[near], lo, hi) if near.any() else np.zeros((0, 2, 2))
+        tip_near = tips[np.hypot(*(tips - np.clip(tips, lo, hi)).T) <= reach]
+        if not len(pieces) and not len(tip_near):
             continue
-        pieces = clip_segments(segs[near], lo, hi)
-        if not len(pieces):
-            continue
-        reach = layout.tip_zone + float(np.max(sizes[e]))
-        tip_near = tips[(np.abs(tips - np.clip(tips, lo, hi)).max(axis=1) <= reach)] \
-            if len(tips) else tips
         out[e] = ElementCrack(pieces - lo, tip_near - lo, layout.tip_size, layout.tip_zone,
                               layout.line_size)
     return out

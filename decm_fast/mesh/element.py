@@ -125,15 +125,17 @@ class ElementGeometry:
                 out[name].extend(sel[:, 0] if k in (0, 2) else sel[:, 1])
         return out
 
-    def side_sizing(self, name: str):
-        """The wanted edge length along one of the element's sides, as a function of s."""
+    def side_sizing(self, name: str, hfun=None):
+        """The wanted edge length along one of the element's sides, as a function of s
+        (by the element's sizing, or ``hfun``)."""
+        hfun = self.hfun if hfun is None else hfun
         if name == "bottom":
-            return lambda s: self.hfun(np.column_stack([s, 0 * s]))
+            return lambda s: hfun(np.column_stack([s, 0 * s]))
         if name == "top":
-            return lambda s: self.hfun(np.column_stack([s, 0 * s + self.h]))
+            return lambda s: hfun(np.column_stack([s, 0 * s + self.h]))
         if name == "left":
-            return lambda s: self.hfun(np.column_stack([0 * s, s]))
-        return lambda s: self.hfun(np.column_stack([0 * s + self.w, s]))
+            return lambda s: hfun(np.column_stack([0 * s, s]))
+        return lambda s: hfun(np.column_stack([0 * s + self.w, s]))
 
 
 def _boundary(geo: ElementGeometry, params: dict):
@@ -241,25 +243,52 @@ def _pin(verts, segs, marks, hard, tol):
     return verts, segs, marks, hard_idx
 
 
-def _triangulate(hfun, pslg: dict, mopt):
-    """Quality triangulation, then refinement until every triangle meets the sizing."""
+def _triangulate(hfun, pslg: dict, mopt, n_bound: int, strict: bool = False):
+    """Quality triangulation, then refinement until every triangle meets the sizing.
+
+    ``strict`` (the elements a crack crosses or a tip zone reaches) constrains only the
+    triangles too large, and lets a triangle on a side be as large as its side edge makes
+    it (switch ``Y`` keeps the side points). Otherwise every triangle is held to its own
+    area at each pass as well, which Triangle answers by splitting many of them: meshes
+    12-35% finer than the sizing asks (the shipped scenes and their pinned figures use
+    these), and near a crack tip, where the sizing falls off fast beside coarse sides, a
+    mesh that grows by half at every pass (100,000 nodes in a 50 mm element).
+    """
     q = f"q{mopt.min_angle:g}"
     area0 = math.sqrt(3) / 4 * mopt.size**2
     out = tr.triangulate(pslg, f"p{q}YAQa{area0:.17g}")
+    floor_factor = 0.25 * math.tan(math.radians(mopt.min_angle))
     for _ in range(12):
         P = out["vertices"]
         T = out["triangles"]
         c = P[T].mean(axis=1)
         target = math.sqrt(3) / 4 * hfun(c) ** 2
+        if strict:
+            target = np.maximum(target, floor_factor * _side_edge2(P, T, n_bound))
         a = triangle_areas(P, T)
-        if (a <= 1.4 * target).all():
+        bad = a > 1.4 * target
+        if not bad.any():
             break
+        # a negative area is no constraint
+        limit = np.where(bad, target, -1.0) if strict else np.minimum(a, target)
         again = {"vertices": P, "segments": out["segments"], "triangles": T,
-                 "segment_markers": out["segment_markers"],
-                 "triangle_max_area": np.minimum(a, target)}
+                 "segment_markers": out["segment_markers"], "triangle_max_area": limit}
         if "triangle_attributes" in out:
             again["triangle_attributes"] = out["triangle_attributes"]
         out = tr.triangulate(again, f"rp{q}YAQa")
+        if strict and len(out["vertices"]) == len(P):  # what is left Triangle cannot split
+            break  # (a side or a segment is in the way): it stays a little above its size
+    return out
+
+
+def _side_edge2(P, T, n_bound):
+    """Squared length of the longest edge of each triangle that joins two side points."""
+    on_side = T < n_bound
+    out = np.zeros(len(T))
+    for k in range(3):
+        j = (k + 1) % 3
+        L2 = ((P[T[:, j]] - P[T[:, k]]) ** 2).sum(axis=1)
+        out = np.maximum(out, np.where(on_side[:, k] & on_side[:, j], L2, 0.0))
     return out
 
 
@@ -285,7 +314,7 @@ def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str,
         pslg["regions"] = np.asarray(regions)
     if holes:
         pslg["holes"] = np.asarray(holes)
-    out = _triangulate(hfun, pslg, mopt)
+    out = _triangulate(hfun, pslg, mopt, n_bound, strict=crack is not None)
     P = np.ascontiguousarray(out["vertices"], dtype=float)
     if not np.array_equal(P[:n_in], verts):  # pragma: no cover - Triangle contract
         raise RuntimeError("Triangle did not keep the input vertices in order")

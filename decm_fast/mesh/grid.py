@@ -239,28 +239,34 @@ def _fixed_side_points(scene: Scene, geo, gkey):
     return hfix, vfix, pinned, located
 
 
-def _side_points(scene: Scene, geo, gkey, hfix, vfix):
+def _side_points(scene: Scene, geo, gkey, hfix, vfix, cracks: dict):
     """The points of every global side, each distinct side computed once: they depend only
-    on its length, its fixed points and the geometry of its neighbours."""
+    on its length, its fixed points and the sizing of its neighbours (refined near cracks)."""
     g = scene.grid
     R, C = g.rows, g.cols
     cache: dict = {}
 
+    def sizing(r, c, name):
+        crack = cracks.get(r * C + c)
+        gk = gkey[r][c]
+        if crack is None:
+            return gk, name, None, geo[gk].side_sizing(name)
+        return gk, name, crack.key(), geo[gk].side_sizing(name, crack.side_sizing(geo[gk].hfun))
+
     def side(length, fixed, adjacent):
-        key = (length, tuple(sorted(set(fixed))), adjacent)
+        key = (length, tuple(sorted(set(fixed))), tuple(a[:3] for a in adjacent))
         if key not in cache:
-            funs = [geo[gk].side_sizing(name) for gk, name in adjacent]
-            cache[key] = side_params(length, fixed, funs)
+            cache[key] = side_params(length, fixed, [a[3] for a in adjacent])
         return cache[key]
 
     hpar, vpar = {}, {}
     for (k, c), fixed in hfix.items():
-        adj = ((gkey[k - 1][c], "bottom"),) if k >= 1 else ()
-        adj += ((gkey[k][c], "top"),) if k < R else ()
+        adj = (sizing(k - 1, c, "bottom"),) if k >= 1 else ()
+        adj += (sizing(k, c, "top"),) if k < R else ()
         hpar[(k, c)] = side(g.widths[c], fixed, adj)
     for (r, k), fixed in vfix.items():
-        adj = ((gkey[r][k - 1], "right"),) if k >= 1 else ()
-        adj += ((gkey[r][k], "left"),) if k < C else ()
+        adj = (sizing(r, k - 1, "right"),) if k >= 1 else ()
+        adj += (sizing(r, k, "left"),) if k < C else ()
         vpar[(r, k)] = side(g.heights[r], fixed, adj)
     return hpar, vpar
 
@@ -347,7 +353,7 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
     sizes = np.array([[g.widths[c], g.heights[r]] for r in range(R) for c in range(C)])
     in_elements = {} if cracks is None else element_cracks(cracks, origins, sizes)
     _crack_side_points(scene, geo, gkey, in_elements, hfix, vfix)
-    hpar, vpar = _side_points(scene, geo, gkey, hfix, vfix)
+    hpar, vpar = _side_points(scene, geo, gkey, hfix, vfix, in_elements)
     elements, n_distinct, meshes = _element_meshes(
         scene, geo, gkey, hpar, vpar, pinned, in_elements,
         reuse.meshes if reuse is not None and reuse.meshes else {})

@@ -68,8 +68,10 @@ class Result:
         return self.run.steps
 
     def at_step(self, step: int) -> Result:
-        """This run at another load step (index into :attr:`steps`)."""
-        return Result(scene=self.scene, model=self.model, run=self.run, step_index=step)
+        """This run at another load step (index into :attr:`steps`), on that step's model
+        when the run remeshed (cracks)."""
+        model = self.run.steps[step].model or self.model
+        return Result(scene=self.scene, model=model, run=self.run, step_index=step)
 
     @property
     def method(self) -> str:

@@ -69,6 +69,15 @@ class SubstructuredSolver(Solver):
             self._factor_interface()
         self._count()
 
+    def _remesh(self, elements):
+        # the new substructure takes over the old one's element types: only the remeshed
+        # elements (new keys) are factorized
+        with threadpool_limits(limits=1, user_api="blas"):
+            self.sub = Substructure(self.model, fixed=self.fixed, comm=self.comm,
+                                    reuse=self.sub)
+            self._factor_interface()
+        self._count()
+
     def _factor_interface(self):
         """Factorize what the interface solve needs, once per set of element operators."""
 

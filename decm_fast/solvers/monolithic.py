@@ -74,3 +74,7 @@ class MonolithicSolver(Solver):
         # the global matrix has no element-level factorization to keep: reassemble it with
         # the changed elements and factorize it again
         self._factorize()
+
+    def _remesh(self, elements):
+        self.free = ~self.fixed
+        self._factorize()

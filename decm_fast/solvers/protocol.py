@@ -9,7 +9,10 @@ solved many times, and updated element by element when the model changes.
 - ``reactions(u, loads, dofs=None)``: ``K u - f`` on the global DOFs;
 - ``update(elements)``: the named discrete elements changed (their stiffness or loads, in
   the model); refactorize or recondense those only, keep every other factorization, and
-  return what was redone.
+  return what was redone;
+- ``remesh(model, elements)``: the run has a new model of the same scene, remeshed in the
+  named elements only (a crack increment): move to it, factorizing the remeshed elements
+  and keeping every other element's factorization.
 
 The Dirichlet/Neumann pattern ``fixed`` (the model's supports and driven DOFs, plus any the
 caller prescribes, such as contact pair DOFs) is fixed for the life of the object.
@@ -64,6 +67,7 @@ class Solver(ABC):
         self.model = model
         self.options = options
         self.fixed = model.fixed if fixed is None else fixed
+        self._fixed_by_model = fixed is None
         self.comm = comm or SerialComm()
         self.progress = progress
         self.factorizations = 0
@@ -103,6 +107,30 @@ class Solver(ABC):
     @abstractmethod
     def _update(self, elements: tuple) -> None:
         """Redo what the named elements need, counting what it factorizes."""
+
+    def remesh(self, model: Model, elements) -> Update:
+        """Move to ``model``, the same scene meshed again in ``elements`` only (its node
+        numbering may differ); the fixed DOFs become the new model's. See :class:`Update`."""
+        if not self._fixed_by_model:
+            raise ValueError(f"{self.name}: a solver built with its own fixed DOFs cannot "
+                             "follow a remeshed model")
+        elements = tuple(sorted({int(e) for e in elements}))
+        t0 = time.perf_counter()
+        before = self.factorizations, self.global_factorizations
+        self.model, self.fixed = model, model.fixed
+        self._remesh(elements)
+        seconds = time.perf_counter() - t0
+        self.timings["update"] = self.timings.get("update", 0.0) + seconds
+        done = Update(elements, self.factorizations - before[0],
+                      self.global_factorizations - before[1], seconds)
+        log.info("%s: remeshed %d elements (%d factorizations, %d global) in %.3f s",
+                 self.name, len(elements), done.factorizations, done.global_factorizations,
+                 seconds)
+        return done
+
+    @abstractmethod
+    def _remesh(self, elements: tuple) -> None:
+        """Rebuild on ``self.model``, factorizing the named elements only."""
 
 
 SOLVERS: dict = {}

@@ -202,7 +202,8 @@ class Stabilisation:
     driven DOFs); the twin-node pattern follows from it and from ``layout``.
     """
 
-    def __init__(self, model: Model, layout: SweepLayout, fixed: np.ndarray | None = None):
+    def __init__(self, model: Model, layout: SweepLayout, fixed: np.ndarray | None = None,
+                 reuse: Stabilisation | None = None):
         self.model = model
         self.layout = layout
         self.fixed = model.fixed if fixed is None else fixed
@@ -211,9 +212,12 @@ class Stabilisation:
         self.lam_v = np.zeros(n)
         self.g_h = np.zeros(n)
         self.g_v = np.zeros(n)
-        self._factors: dict = {}  # (element key, free set) -> factorization
-        self._types: dict = {}  # (element key, pattern) -> _Type
-        self.factorizations = 0
+        # (element key, free set) -> factorization and (element key, pattern) -> _Type; a
+        # remeshed model (``reuse``: the stabilisation of the model before) keeps those of its
+        # unchanged elements
+        self._factors: dict = {} if reuse is None else dict(reuse._factors)
+        self._types: dict = {} if reuse is None else dict(reuse._types)
+        self.factorizations = 0 if reuse is None else reuse.factorizations
         t0 = time.perf_counter()
         self._build()
         self.t_factor = time.perf_counter() - t0
@@ -656,4 +660,8 @@ class DecmSolver(Solver):
 
     def _update(self, elements):
         self.stab.update(elements)
+        self.factorizations = self.stab.factorizations
+
+    def _remesh(self, elements):
+        self.stab = Stabilisation(self.model, self.stab.layout, self.fixed, reuse=self.stab)
         self.factorizations = self.stab.factorizations

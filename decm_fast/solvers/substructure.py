@@ -95,7 +95,8 @@ class Substructure:
     once, when the object is built, and stay for its life.
     """
 
-    def __init__(self, model: Model, fixed: np.ndarray | None = None, comm=None):
+    def __init__(self, model: Model, fixed: np.ndarray | None = None, comm=None,
+                 reuse: Substructure | None = None):
         t0 = time.perf_counter()
         self.model = model
         self.fixed = model.fixed if fixed is None else fixed
@@ -132,9 +133,12 @@ class Substructure:
             self._code[int(e)] = np.where(
                 self.fixed[gdof], FIXED, np.where(primal[gdof], PRIMAL, np.where(
                     iface[gdof], DUAL, INTERIOR))).astype(np.int8)
-        self._types: dict = {}  # (element key, pattern) -> _Type, for the types in use
-        self.factorizations = 0  # element factorizations computed (K_II of new types)
-        self.coarse_factorizations = 0
+        # (element key, pattern) -> _Type, for the types in use; a remeshed model (``reuse``:
+        # the substructure of the model before) keeps the types of its unchanged elements
+        self._types: dict = {} if reuse is None else dict(reuse._types)
+        # element factorizations computed (K_II of new types), and coarse ones: cumulative
+        self.factorizations = 0 if reuse is None else reuse.factorizations
+        self.coarse_factorizations = 0 if reuse is None else reuse.coarse_factorizations
         t1 = time.perf_counter()
         self._build_types(mine)
         t2 = time.perf_counter()

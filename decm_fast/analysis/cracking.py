@@ -1,0 +1,409 @@
+"""Crack propagation in load steps: the loop of the paper's Fig. 32.
+
+1. Impose load step k (displacement control: the driven edges' displacements; load control
+   works the same way with the loads).
+2. Solve.
+3. Compute d at every crack tip (:mod:`decm_fast.fracture.tips`), then the nucleation scan
+   over every triangle of every crackable material, away from the tips.
+4. While the smallest d < 0: grow that tip by one increment (or start a crack where the
+   scan found it), remesh the elements the change crosses, hand them to the solver and
+   solve again. One change at a time, as the paper aligns one pair at a time.
+5. Go to the next step.
+
+``max_increments`` bounds the changes per step; reaching it raises
+:class:`~decm_fast.errors.ConvergenceError` with the history of the increments. Only the
+elements a change crosses are meshed again (:func:`~decm_fast.mesh.build_mesh` keeps the
+others' meshes), and the solver keeps every other element's factorization
+(:meth:`~decm_fast.solvers.Solver.remesh`).
+
+Crack faces are traction-free while they open. Contact on closed crack faces (the Section
+2.1 laws) is not built yet: a step whose crack faces would compenetrate stops with a
+:class:`~decm_fast.errors.ConvergenceError` (reason ``"compenetration"``) instead of
+returning overlapping faces.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from .. import kernels as K
+from ..errors import ConvergenceError
+from ..fracture import NEVER_CRACKS, leon_a, scan
+from ..fracture.cracks import CrackSet, seed_crack
+from ..fracture.tips import TIE, TipCheck, check_tip
+from ..mesh import build_mesh
+from ..mesh.cracks import CrackFaces, split_crack_nodes
+from ..model import Model
+from ..scene import Scene, SceneError, SolverOptions
+from ..solvers import BACKEND, make_solver
+from .records import LoadStep, Run
+
+log = logging.getLogger(__name__)
+
+COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacement, let pass
+
+
+@dataclass(frozen=True)
+class Increment:
+    """One change of the crack pattern: the load step, the crack and branch (-1: a
+    nucleation), d before the change (Pa), the direction taken (rad), the kink from the
+    tip's heading (rad), the elements meshed again, and what the solver redid for them."""
+
+    step: int
+    crack: int
+    branch: int
+    d: float
+    direction: float
+    kink: float
+    elements: tuple
+    factorizations: int
+    seconds: float
+
+
+@dataclass(frozen=True)
+class CrackStep:
+    """The cracks at the end of a load step: increments made in it, growing tips, the
+    smallest d left (Pa; inf without tips or crackable material), the elements updated."""
+
+    increments: int
+    tips: int
+    smallest_d: float
+    elements: tuple
+
+
+@dataclass
+class CrackHistory:
+    """Every increment and every step of a cracking run (what an error carries)."""
+
+    method: str
+    increments: list = field(default_factory=list)
+    steps: list = field(default_factory=list)
+
+    def report(self) -> str:
+        return "\n".join(f"step {i.step}: crack {i.crack} branch {i.branch}, d = {i.d:.4g} Pa, "
+                         f"kink {math.degrees(i.kink):.2f} deg, elements {list(i.elements)}"
+                         for i in self.increments)
+
+
+@dataclass(frozen=True)
+class Onset:
+    """Where the crack pattern began to change in a load step: the load factor at which the
+    smallest d reached 0 (between the previous step and this one, on the mesh then), the
+    displacements there and that model."""
+
+    step: int
+    factor: float
+    u: np.ndarray
+    model: Model
+
+
+@dataclass
+class CrackRun:
+    """The cracks of a run: the crack records, the tip radius r, the increment length, the
+    direction rule, every increment, the crack faces of the last mesh, and the onset of
+    every step that changed the cracks."""
+
+    cracks: list
+    radius: float
+    increment: float
+    rule: str
+    history: CrackHistory
+    faces: CrackFaces | None = None
+    onsets: list = field(default_factory=list)
+
+
+def free_surface_nodes(triangles: np.ndarray) -> np.ndarray:
+    """The nodes on edges that belong to one triangle only: the domain's boundary, holes,
+    crack faces and relaxed sides."""
+    e = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]],
+                                triangles[:, [2, 0]]]), axis=1)
+    key = e[:, 0] * (int(triangles.max()) + 1) + e[:, 1]
+    uniq, count = np.unique(key, return_counts=True)
+    single = uniq[count == 1]
+    n = int(triangles.max()) + 1
+    return np.unique(np.concatenate([single // n, single % n]))
+
+
+class CrackingAnalysis:
+    """The load steps of a scene with ``[fracture]`` or ``[[cracks]]``."""
+
+    def __init__(self, scene: Scene, options: SolverOptions, comm=None, progress=None):
+        if scene.relaxed_sides():
+            raise SceneError("interfaces", [i.kind for i in scene.interfaces],
+                             "cracks together with contact or cohesive interfaces are not "
+                             "supported yet")
+        self.scene = scene
+        self.options = options
+        self.comm = comm
+        self.progress = progress
+        fr = scene.fracture
+        self.f_t = np.array([m.f_t if m.crackable and fr is not None else NEVER_CRACKS
+                             for m in scene.material_table])
+        self.a = np.array([leon_a(m.f_t, m.f_c) if m.crackable else math.nan
+                           for m in scene.material_table])
+        crackable = [m for m in scene.material_table if m.crackable]
+        if fr is not None and crackable:
+            self.radius = min(fr.radius(m) for m in crackable)
+            self.increment = fr.step(self.radius)
+        else:  # initial cracks only: the faces are meshed, nothing grows
+            lengths = [c.length for c in scene.cracks]
+            self.radius = min(scene.mesh.size, 0.2 * min(lengths)) if lengths else 0.0
+            self.increment = 0.0
+        self.rule = fr.direction if fr is not None else "pole"
+        self.sides = fr.polygon if fr is not None else 12
+        g = scene.grid
+        self.extent = g.extent
+        self.lines_x = g.x_lines()[1:-1]
+        self.lines_y = g.y_lines()[1:-1]
+        tol = 1e-9 * max(self.extent)
+        tip_size = self.radius / 10
+        self.cracks = CrackSet([seed_crack(c.start, c.end, "initial", 0, self.extent, tol)
+                                for c in scene.cracks], self.extent, tip_size,
+                               1.2 * self.radius, 2 * tip_size)
+        self.history = CrackHistory(method=options.method)
+        self.onsets: list = []
+
+    # ------------------------------------------------------------------ the model
+    def _build(self, previous=None):
+        """Mesh (keeping the unchanged elements of ``previous``), split the crack faces, and
+        build the model. Returns the unsplit mesh, the model, the faces and the elements
+        whose mesh changed."""
+        layout = self.cracks.layout() if self.cracks.cracks else None
+        unsplit = build_mesh(self.scene, layout, reuse=previous)
+        mesh, faces = split_crack_nodes(unsplit, unsplit.crack_edges)
+        changed = () if previous is None else tuple(
+            e for e, (m, p) in enumerate(zip(unsplit.elements, previous.elements))
+            if m.key != p.key)
+        model = Model(self.scene, mesh)
+        self._held(model)
+        return unsplit, model, faces, changed
+
+    def _held(self, model: Model) -> None:
+        """Every piece the cracks cut out must be held by the supports: a free one is a
+        mechanism, reported by name (its extent and elements) before any factorization."""
+        gm = model.mesh
+        T = gm.triangles
+        n = gm.n_nodes
+        i = np.concatenate([T[:, 0], T[:, 1]])
+        j = np.concatenate([T[:, 1], T[:, 2]])
+        graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
+        count, label = connected_components(graph, directed=False)
+        if count == 1:
+            return
+        fixed = model.fixed.reshape(-1, 2)
+        for piece in range(count):
+            nodes = np.flatnonzero(label == piece)
+            p = gm.points[nodes]
+            # the rigid motions (x, y, rotation) seen by the piece's fixed DOFs
+            rows = [np.column_stack([np.ones(len(p)), np.zeros(len(p)), -p[:, 1]])[fixed[nodes, 0]],
+                    np.column_stack([np.zeros(len(p)), np.ones(len(p)), p[:, 0]])[fixed[nodes, 1]]]
+            A = np.concatenate(rows)
+            if len(A) and np.linalg.matrix_rank(A / max(np.abs(A).max(), 1e-300)) == 3:
+                continue
+            elements = np.unique(gm.tri_element[np.isin(T[:, 0], nodes)])
+            raise ConvergenceError(
+                f"the cracks cut out a piece that nothing holds (a mechanism): x "
+                f"{p[:, 0].min():.6g}..{p[:, 0].max():.6g}, y {p[:, 1].min():.6g}.."
+                f"{p[:, 1].max():.6g} m, in elements "
+                f"{[list(divmod(int(e), gm.cols)) for e in elements]}; contact on crack "
+                "faces, which could hold it, is not built yet", self.history, "unrestrained")
+
+    # ------------------------------------------------------------------ the criterion
+    def _stress(self, model: Model, u: np.ndarray, loads) -> np.ndarray:
+        gm = model.mesh
+        _, B = K.triangle_operators(gm.points, gm.triangles)
+        index, D = model.triangle_constitutive()
+        eps0 = model.imposed_strain(loads.delta_T)
+        return K.triangle_stresses(gm.triangles, B, index, D, u, eps0)
+
+    def _checks(self, model: Model, stress: np.ndarray) -> list:
+        """(crack, branch index, branch, TipCheck) of every growing tip."""
+        gm = model.mesh
+        out = []
+        for ci, crack in enumerate(self.cracks.cracks):
+            for bi, br in enumerate(crack.branches):
+                if not br.active:
+                    continue
+                chk = check_tip(br.tip, br.heading, self.radius, self.sides, self.rule,
+                                gm.points, gm.triangles, stress, gm.tri_material, self.f_t,
+                                self.a)
+                out.append((ci, bi, br, chk))
+        return out
+
+    def _nucleation(self, model: Model, stress: np.ndarray):
+        """The most critical triangle away from the cracks, or None: (d, point, direction).
+
+        Among the triangles within ``TIE`` of the smallest d (relative to that circle's
+        radius), the one nearest their common centroid is taken, so that a uniform field
+        nucleates in the middle of the critical region, not at whichever triangle comes
+        first."""
+        if self.scene.fracture is None or not self.scene.fracture.nucleation:
+            return None
+        gm = model.mesh
+        d = scan(stress, gm.tri_material, self.f_t, self.a)
+        cen = gm.points[gm.triangles].mean(axis=1)
+        lines = [ln for c in self.cracks.cracks for ln in c.lines()]
+        if lines:
+            seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
+            near, _ = K.nearest_segment(np.ascontiguousarray(cen),
+                                        np.ascontiguousarray(seg[:, 0]),
+                                        np.ascontiguousarray(seg[:, 1]))
+            d = np.where(near <= 2.0 * self.radius, np.inf, d)
+        k0 = int(np.argmin(d))
+        if not d[k0] < 0:
+            return None
+        s = stress[k0]
+        R = math.hypot(0.5 * (s[0] - s[1]), s[2])
+        near_set = np.flatnonzero(d <= d[k0] + TIE * max(R, 1e-300))
+        mid = cen[near_set].mean(axis=0)
+        k = int(near_set[np.argmin(((cen[near_set] - mid) ** 2).sum(axis=1))])
+        dk, theta1, alpha = K.leon_planes(np.ascontiguousarray(stress[k:k + 1]),
+                                          self.f_t[gm.tri_material[k:k + 1]],
+                                          self.a[gm.tri_material[k:k + 1]])
+        # the crack plane normal to the (tangency) plane normal: theta1 + alpha, + 90 deg
+        return float(dk[0]), cen[k], float(theta1[0] + alpha[0] + math.pi / 2)
+
+    def _nucleate(self, model: Model, point, direction, step):
+        """Start a crack of one increment centred on ``point``, both ends growing; or, when
+        the point lies within half an increment of a free surface (the domain's boundary, a
+        hole), one growing inwards from the surface node nearest it."""
+        h = 0.5 * self.increment
+        t = np.array([math.cos(direction), math.sin(direction)])
+        a, b = point - h * t, point + h * t
+        gm = model.mesh
+        nodes = free_surface_nodes(gm.triangles)
+        dist = np.hypot(*(gm.points[nodes] - point).T)
+        j = int(np.argmin(dist))
+        if dist[j] <= h:
+            on = gm.points[nodes[j]]
+            inward = t if t @ (point - on) >= 0 else -t
+            a, b = on, on + self.increment * inward
+        tol = 1e-9 * max(self.extent)
+        self.cracks.cracks.append(seed_crack(a, b, "nucleation", step, self.extent, tol))
+
+    def _onset(self, model: Model, before: tuple, after: tuple) -> float:
+        """Where between two load states on one mesh (``(factor, stress)`` each) the
+        smallest d reaches 0. The model is linear between changes, so the stresses are
+        interpolated, and the fraction found by bisection (no solve)."""
+        (f0, s0), (f1, s1) = before[:2], after
+
+        def smallest(x):
+            stress = np.ascontiguousarray(s0 + x * (s1 - s0))
+            d = [c[3].d for c in self._checks(model, stress)]
+            nuc = self._nucleation(model, stress)
+            return min(d + [nuc[0] if nuc else math.inf])
+
+        lo, hi = 0.0, 1.0
+        if not smallest(lo) > 0:
+            return f0
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            if smallest(mid) > 0:
+                lo = mid
+            else:
+                hi = mid
+        return f0 + hi * (f1 - f0)
+
+    # ------------------------------------------------------------------ the run
+    def run(self) -> Run:
+        scene = self.scene
+        count = scene.steps.count
+        unsplit, model, faces, _ = self._build()
+        solver = make_solver(model, self.options, comm=self.comm, progress=self.progress)
+        steps = []
+        u0 = solver.solve(model.loads(0.0), model.prescribed(0.0))
+        before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
+        max_inc = scene.fracture.max_increments if scene.fracture is not None else 0
+        t_remesh = t_solve = 0.0
+        for k in range(1, count + 1):
+            factor = k / count
+            n_inc, updated = 0, set()
+            while True:
+                loads, prescribed = model.loads(factor), model.prescribed(factor)
+                ts = time.perf_counter()
+                u = solver.solve(loads, prescribed)
+                t_solve += time.perf_counter() - ts
+                self._faces_open(faces, u, k)
+                if scene.fracture is None:
+                    smallest = math.inf
+                    break
+                stress = self._stress(model, u, loads)
+                checks = self._checks(model, stress)
+                nuc = self._nucleation(model, stress)
+                smallest = min([c[3].d for c in checks] + [nuc[0] if nuc else math.inf])
+                if not smallest < 0:
+                    break
+                if n_inc >= max_inc:
+                    self.history.steps.append(CrackStep(n_inc, len(checks), smallest,
+                                                        tuple(sorted(updated))))
+                    raise ConvergenceError(
+                        f"step {k}: the cracks still grow after max_increments = {max_inc} "
+                        f"increments (smallest d = {smallest:.4g} Pa); the history is in "
+                        ".history", self.history, "max_increments")
+                t0 = time.perf_counter()
+                if n_inc == 0:  # the first change since the last step: where it began
+                    onset = self._onset(model, before, (factor, stress))
+                    self.onsets.append(Onset(k, onset, before[2] + (onset - before[0]) / (
+                        factor - before[0]) * (u - before[2]), model))
+                inc = self._change(model, checks, nuc, k)
+                unsplit, model, faces, changed = self._build(unsplit)
+                done = solver.remesh(model, changed)
+                seconds = time.perf_counter() - t0
+                t_remesh += seconds
+                updated.update(changed)
+                n_inc += 1
+                self.history.increments.append(Increment(k, *inc, changed,
+                                                         done.factorizations, seconds))
+                log.info("step %d, increment %d: crack %d branch %d, d = %.4g Pa, kink %.2f "
+                         "deg; %d elements meshed again", k, n_inc, inc[0], inc[1], inc[2],
+                         math.degrees(inc[4]), len(changed))
+            self.history.steps.append(CrackStep(n_inc, len(self.cracks.tips), smallest,
+                                                tuple(sorted(updated))))
+            if scene.fracture is not None:
+                before = (factor, stress, u)
+            steps.append(LoadStep(k, factor, loads, prescribed, u, n_inc, model.tables(),
+                                  model=model))
+            if self.progress is not None:
+                self.progress(k, 0.0)
+        crack_run = CrackRun(self.cracks.cracks, self.radius, self.increment, self.rule,
+                             self.history, faces, self.onsets)
+        timings = dict(solver.timings)
+        timings.update({"remesh": t_remesh, "solve": t_solve})
+        return Run(method=solver.name, backend=BACKEND, ranks=solver.comm.size,
+                   history=solver.history, steps=steps, factorizations=solver.factorizations,
+                   global_factorizations=solver.global_factorizations, timings=timings,
+                   cracks=crack_run)
+
+    def _change(self, model: Model, checks: list, nuc, step: int) -> tuple:
+        """Grow the most critical tip, or start a crack where the scan found one."""
+        best = min(checks, key=lambda c: c[3].d) if checks else None
+        if best is not None and (nuc is None or best[3].d <= nuc[0]):
+            ci, bi, br, chk = best
+            self.cracks.grow(br, chk.direction, self.increment, self.lines_x, self.lines_y)
+            return ci, bi, chk.d, chk.direction, chk.kink
+        d, point, direction = nuc
+        self._nucleate(model, point, direction, step)
+        return len(self.cracks.cracks) - 1, -1, d, direction, 0.0
+
+    def _faces_open(self, faces: CrackFaces, u: np.ndarray, step: int) -> None:
+        if not len(faces):
+            return
+        gap = faces.opening(u)
+        scale = max(float(np.abs(u).max()), 1e-300)
+        worst = int(np.argmin(gap))
+        if gap[worst] < -COMPENETRATION * scale:
+            raise ConvergenceError(
+                f"step {step}: crack faces overlap by {-gap[worst]:.3g} m at "
+                f"{faces.points[worst].round(6).tolist()}; contact on closed crack faces is "
+                "not built yet", self.history, "compenetration")
+
+
+__all__ = ["CrackHistory", "CrackRun", "CrackStep", "CrackingAnalysis", "Increment", "Onset",
+           "TipCheck", "free_surface_nodes"]

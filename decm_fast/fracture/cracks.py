@@ -1,0 +1,152 @@
+"""The cracks of a run: where they started, the path of every tip, and how a tip grows.
+
+A crack starts from a seed: an initial crack of the scene (``[[cracks]]``, the paper's
+straight cracks at a random angle) or a nucleation segment. Each end of the seed that lies
+inside the material is a tip; an end on the domain boundary is a crack mouth and does not
+grow. Every tip traces a *branch*: the polyline from where it grew (the seed's end) to its
+current position. A tip that reaches the domain boundary stops there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mesh.cracks import CrackLayout
+
+
+@dataclass
+class Branch:
+    """One tip's path: ``points`` from where it grew to the tip, the load step it was born
+    in, and whether it still grows (``stopped`` says why not)."""
+
+    points: list
+    born: int
+    stopped: str = ""
+
+    @property
+    def tip(self) -> np.ndarray:
+        return self.points[-1]
+
+    @property
+    def active(self) -> bool:
+        return not self.stopped
+
+    @property
+    def heading(self) -> float:
+        """Direction (rad) of the branch's last piece: where the tip is going."""
+        d = self.points[-1] - self.points[-2]
+        return math.atan2(d[1], d[0])
+
+    def path(self) -> np.ndarray:
+        """(K, 2) the branch's vertices, from where it grew."""
+        return np.array(self.points)
+
+
+@dataclass
+class Crack:
+    """A crack: its seed segment (2, 2), where it came from (``"initial"`` or
+    ``"nucleation"``), the step of its birth and its branches."""
+
+    seed: np.ndarray
+    origin: str
+    born: int
+    branches: list = field(default_factory=list)
+
+    @property
+    def tips(self) -> list:
+        return [b for b in self.branches if b.active]
+
+    def lines(self) -> list:
+        """The crack as polylines: the seed, then each branch from its seed end on (a branch
+        starts with its seed segment)."""
+        return [self.seed] + [b.path()[1:] for b in self.branches if len(b.points) > 2]
+
+
+def on_boundary(p: np.ndarray, extent, tol: float) -> bool:
+    return bool(p[0] <= tol or p[1] <= tol or p[0] >= extent[0] - tol or
+                p[1] >= extent[1] - tol)
+
+
+def seed_crack(start, end, origin: str, step: int, extent, tol: float) -> Crack:
+    """A crack from a seed segment; each end inside the domain gets a tip growing outwards."""
+    a, b = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
+    crack = Crack(np.array([a, b]), origin, step)
+    for p, q in ((a, b), (b, a)):
+        if not on_boundary(p, extent, tol):
+            # the branch starts with its seed: the heading of a new tip is the seed's direction
+            crack.branches.append(Branch([q, p], step))
+    return crack
+
+
+def clip_to_domain(p: np.ndarray, q: np.ndarray, extent) -> tuple[np.ndarray, bool]:
+    """The segment p -> q cut where it leaves the domain [0, W] x [0, H]: the end, and
+    whether it was cut."""
+    d = q - p
+    t = 1.0
+    for axis in (0, 1):
+        if d[axis] > 0:
+            t = min(t, (extent[axis] - p[axis]) / d[axis])
+        elif d[axis] < 0:
+            t = min(t, -p[axis] / d[axis])
+    if t >= 1.0:
+        return q, False
+    return p + max(t, 0.0) * d, True
+
+
+def avoid_lines(p: np.ndarray, q: np.ndarray, lines_x, lines_y, margin: float) -> np.ndarray:
+    """Move the new tip ``q`` (reached from ``p``) off the element sides: a tip within
+    ``margin`` of a side line goes on past it by ``margin``, so that no crack ends on a
+    side (the side node would be split on one side only) and no crossing point falls
+    within round-off of a tip."""
+    d = q - p
+    L = float(np.hypot(*d))
+    u = d / L
+    s = L
+    for axis, lines in ((0, lines_x), (1, lines_y)):
+        if abs(u[axis]) < 1e-12:
+            continue
+        for line in lines:
+            # distance along the path from the tip's new position to the line
+            t = (line - p[axis]) / u[axis]
+            if abs(t - s) < margin / max(abs(u[axis]), 0.2):
+                s = t + margin / max(abs(u[axis]), 0.2)
+    return p + s * u
+
+
+@dataclass
+class CrackSet:
+    """All cracks of a run, and the layout the mesher needs."""
+
+    cracks: list
+    extent: tuple
+    tip_size: float
+    tip_zone: float
+    line_size: float
+
+    @property
+    def branches(self) -> list:
+        return [b for c in self.cracks for b in c.branches]
+
+    @property
+    def tips(self) -> list:
+        """(crack index, branch) of every growing tip."""
+        return [(i, b) for i, c in enumerate(self.cracks) for b in c.branches if b.active]
+
+    def layout(self) -> CrackLayout:
+        lines = tuple(ln for c in self.cracks for ln in c.lines())
+        tips = np.array([b.tip for _, b in self.tips]).reshape(-1, 2)
+        return CrackLayout(lines, tips, self.tip_size, self.tip_zone, self.line_size)
+
+    def grow(self, branch: Branch, direction: float, length: float, lines_x, lines_y) -> None:
+        """Extend a tip by ``length`` along ``direction``; at the domain boundary it stops."""
+        p = branch.tip
+        q = p + length * np.array([math.cos(direction), math.sin(direction)])
+        q, cut = clip_to_domain(p, q, self.extent)
+        if cut:
+            branch.points.append(q)
+            branch.stopped = "boundary"
+            return
+        branch.points.append(avoid_lines(p, q, lines_x, lines_y, 0.5 * self.tip_size))

@@ -1,0 +1,184 @@
+"""The crack criterion at a tip (Section 2.2): Mohr circles on the tip polygon, Leon's domain.
+
+A regular polygon of radius r is centred on the tip, one vertex straight ahead. At each
+vertex the Mohr circle of the stress of the triangle holding it (in whichever discrete
+element that is) is measured against Leon's domain by its signed distance d. The critical
+circle is the one with the most negative d, and the tip extends when d < 0.
+
+Two rules give the direction:
+
+- ``pole`` (the paper's): the line from the Mohr pole to the tangency point of the critical
+  circle, i.e. the plane whose traction is the point of the circle nearest the parabola.
+  In the vertex regime that plane is normal to sigma_1; otherwise there are two mirror
+  planes, at +-alpha from it. Of the two, the tip takes the one that points nearer the
+  critical vertex: the crack runs into the material whose circle is critical, which is
+  how we read the paper's "constraint conditions".
+- ``hoop``: the generalised maximum tangential stress on the same circle: the hoop stress
+  sampled along it, fitted with the first five terms of Williams' expansion, and the fit's
+  maximum.
+
+The mode I tie of the pole rule (two mirror maxima at +-60 degrees) is broken symmetrically:
+the critical vertex and its mirror about the heading are averaged, with weights that fall
+from equal (equal d) to the critical one alone (d apart by ``TIE`` of the critical radius).
+
+The vertex straight behind the tip lies on the crack faces and is skipped, as are vertices
+outside the material (beyond the domain, in holes) and in materials that never crack.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import kernels as K
+
+TIE = 0.05  # d within 5% of the critical circle's radius: critical together
+HOOP_SAMPLES = 16  # hoop-stress samples per polygon side
+
+
+@dataclass(frozen=True)
+class TipCheck:
+    """The criterion at one tip: the smallest signed distance ``d`` (Pa) of the polygon's
+    Mohr circles to Leon's domain, the radius ``R`` of that circle, the polygon vertices
+    critical together, the direction (rad, from the x axis) the rule gives, and its
+    deviation from the tip's current direction (rad, counter-clockwise positive)."""
+
+    d: float
+    R: float
+    critical: tuple
+    direction: float
+    kink: float
+    vertices: np.ndarray  # (n, 2) the polygon
+    vertex_d: np.ndarray  # (n,) d at each vertex (inf where skipped)
+
+
+def locate(q: np.ndarray, points: np.ndarray, triangles: np.ndarray,
+           candidates: np.ndarray) -> np.ndarray:
+    """The triangle (among ``candidates``) holding each point of ``q``, -1 where none does;
+    barycentric coordinates of each point in each candidate, the first that holds it."""
+    p = points[triangles[candidates]]  # (c, 3, 2)
+    v0, v1 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    det = v0[:, 0] * v1[:, 1] - v0[:, 1] * v1[:, 0]
+    w = q[:, None, :] - p[None, :, 0, :]  # (q, c, 2)
+    l1 = (w[..., 0] * v1[None, :, 1] - w[..., 1] * v1[None, :, 0]) / det[None, :]
+    l2 = (v0[None, :, 0] * w[..., 1] - v0[None, :, 1] * w[..., 0]) / det[None, :]
+    eps = 1e-12
+    inside = (l1 >= -eps) & (l2 >= -eps) & (l1 + l2 <= 1 + eps)
+    found = inside.any(axis=1)
+    first = inside.argmax(axis=1)
+    return np.where(found, candidates[first], -1)
+
+
+def near_triangles(center: np.ndarray, radius: float, points: np.ndarray,
+                   triangles: np.ndarray) -> np.ndarray:
+    """The triangles whose bounding box meets the square of half-side ``radius``."""
+    p = points[triangles]
+    lo, hi = p.min(axis=1), p.max(axis=1)
+    return np.flatnonzero(((hi >= center - radius) & (lo <= center + radius)).all(axis=1))
+
+
+def _wrap(angle):
+    """An angle brought to (-pi, pi]."""
+    return (np.asarray(angle) + math.pi) % (2 * math.pi) - math.pi
+
+
+def _line(angle):
+    """A line's direction brought to (-pi/2, pi/2]."""
+    return (np.asarray(angle) + math.pi / 2) % math.pi - math.pi / 2
+
+
+def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: str,
+              points: np.ndarray, triangles: np.ndarray, stress: np.ndarray,
+              material: np.ndarray, f_t: np.ndarray, a: np.ndarray) -> TipCheck:
+    """The criterion at the tip ``tip`` growing along ``heading`` (rad), from the triangle
+    stresses ``stress`` (M, 3) of the mesh (``points``, ``triangles``), the triangles'
+    ``material`` and the strength tables ``f_t``, ``a`` per material (``f_t = inf``: never
+    cracks)."""
+    phi = heading + 2 * math.pi * np.arange(sides) / sides
+    verts = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
+    cand = near_triangles(tip, 1.01 * radius, points, triangles)
+    tri = locate(verts, points, triangles, cand)
+    behind = np.abs(_wrap(phi - heading - math.pi)) < 1e-9
+    use = (tri >= 0) & ~behind
+    d = np.full(sides, np.inf)
+    theta1 = np.zeros(sides)
+    alpha = np.zeros(sides)
+    R = np.zeros(sides)
+    if use.any():
+        t = tri[use]
+        s = np.ascontiguousarray(stress[t])
+        mat = material[t]
+        dv, th, al = K.leon_planes(s, np.ascontiguousarray(f_t[mat]),
+                                   np.ascontiguousarray(a[mat]))
+        d[use], theta1[use], alpha[use] = dv, th, al
+        R[use] = np.hypot(0.5 * (s[:, 0] - s[:, 1]), s[:, 2])
+    if not np.isfinite(d).any():
+        return TipCheck(math.inf, 0.0, (), heading, 0.0, verts, d)
+    k0 = int(np.argmin(d))
+    tie = np.flatnonzero(d <= d[k0] + TIE * max(R[k0], 1e-300))
+    if rule == "hoop":
+        kink = _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress)
+    else:
+        kink = _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading)
+    return TipCheck(float(d[k0]), float(R[k0]), tuple(int(k) for k in tie),
+                    float(_wrap(heading + kink)), float(kink), verts, d)
+
+
+def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> float:
+    """The pole rule's direction (rad, from the heading) at the critical vertex ``k0``,
+    averaged with its mirror vertex (about the heading) by weights that fall from 1 (equal
+    d) to 0 (d larger by ``TIE`` of the critical radius or more): a mode I tip, whose two
+    mirror maxima differ only by the mesh's scatter, goes straight."""
+
+    def kink(k):
+        normals = theta1[k] + np.array([alpha[k], -alpha[k]])
+        rel = _line(normals + math.pi / 2 - heading)  # the crack line, from the heading
+        toward = _wrap(phi[k] - heading)
+        return float(rel[np.argmin(np.abs(_wrap(rel - toward)))])
+
+    k1 = (sides - k0) % sides
+    if k1 == k0 or not np.isfinite(d[k1]):
+        return kink(k0)
+    w = max(0.0, 1.0 - (d[k1] - d[k0]) / (TIE * max(R[k0], 1e-300)))
+    return (kink(k0) + w * kink(k1)) / (1.0 + w)
+
+
+def williams_hoop(theta: np.ndarray) -> np.ndarray:
+    """(k, 5) angular functions of the hoop stress at a fixed radius, from the first terms of
+    Williams' expansion with traction-free faces: K_I and K_II (r^-1/2), T (r^0) and the
+    two r^1/2 terms."""
+    h = 0.5 * theta
+    return np.column_stack([np.cos(h) ** 3, -np.sin(h) * np.cos(h) ** 2, np.sin(theta) ** 2,
+                            np.cos(h) - np.cos(5 * h) / 5, np.sin(h) - np.sin(5 * h)])
+
+
+def _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress) -> float:
+    """Where the hoop stress peaks on the circle (rad, from the heading).
+
+    The triangle stresses are sampled along the circle and the hoop stress fitted by least
+    squares with :func:`williams_hoop`; the fit's maximum is the direction. The fit averages
+    the scatter of the constant-stress triangles, which at five triangles per radius would
+    otherwise move the maximum by several degrees, and keeps mode I symmetric.
+    """
+    m = HOOP_SAMPLES * sides
+    rel = _wrap(2 * math.pi * (np.arange(m) + 0.5) / m)
+    rel = rel[np.abs(_wrap(rel - math.pi)) > math.pi / sides]  # not on the crack faces
+    phi = heading + rel
+    q = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
+    tri = locate(q, points, triangles, cand)
+    ok = tri >= 0
+    rel, phi, s = rel[ok], phi[ok], stress[tri[ok]]
+    c, sn = np.cos(phi), np.sin(phi)
+    hoop = s[:, 0] * sn * sn + s[:, 1] * c * c - 2 * s[:, 2] * sn * c
+    coef = np.linalg.lstsq(williams_hoop(rel), hoop, rcond=None)[0]
+    grid = np.linspace(-math.pi, math.pi, 3601)[1:-1]
+    fit = williams_hoop(grid) @ coef
+    j = int(np.argmax(fit))
+    if 0 < j < len(grid) - 1:  # a parabola through the best three grid points
+        y0, y1, y2 = fit[j - 1], fit[j], fit[j + 1]
+        den = y0 - 2 * y1 + y2
+        if den < 0:
+            return float(grid[j] + 0.5 * (grid[1] - grid[0]) * (y0 - y2) / den)
+    return float(grid[j])

@@ -1,0 +1,209 @@
+"""Crack propagation (Section 2.2, Fig. 32): the criterion on real fields, straight mode I
+paths, the mixed-mode kink against MTS and the exact field, nucleation at f_t, one element
+per increment through the solver protocol, and the errors a run must raise."""
+
+import math
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import decm_fast as d
+from decm_fast import kernels as K
+from decm_fast.fracture import leon_a
+from decm_fast.fracture.tips import check_tip
+from decm_fast.mesh import build_mesh
+from decm_fast.mesh.cracks import CrackLayout, split_crack_nodes
+from decm_fast.model import build_model
+from decm_fast.solvers import MonolithicSolver
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "shared" / "tools"))
+
+CONCRETE = d.Material(E=3e10, nu=0.2, f_t=3e6, f_c=30e6)
+
+
+def strip(rule="pole", method="monolithic", notch=0.02, top=None, supports=None, **fracture):
+    """A strip 0.1 m wide and 0.2 m tall pulled along y by its top edge (displacement
+    control), with an edge notch at mid-height from the left, on a 3 x 2 grid: the notch
+    line runs inside the middle row and crosses the vertical side at x = 0.05."""
+    W, H = 0.1, 0.2
+    cracks = (d.Crack(start=(0.0, 0.1), end=(notch, 0.1)),) if notch else ()
+    return d.Scene(
+        grid=d.Grid(rows=3, cols=2, size=(W / 2, H / 3)), mesh=d.MeshOptions(size=0.01),
+        materials={"concrete": CONCRETE}, elements=d.Elements(material="concrete"),
+        supports=supports or (d.Support(edge="bottom", fix=("y",)),
+                              d.Support(point=(0.0, 0.0), fix=("x",)),
+                              d.Support(point=(0.0, H), fix=("x",))),
+        loads=(d.Load(kind="displacement", edge="top", value=top or {"y": 2e-5}),),
+        steps=d.Steps(count=8),
+        fracture=d.Fracture(direction=rule, tip_radius=0.005, **fracture),
+        cracks=cracks, solver=d.SolverOptions(method=method, check=False))
+
+
+def deviation_deg(path, y0, x0):
+    """How far the path beyond x0 leaves the line y = y0, as angles (deg): its largest
+    offset over the length it runs, and the slope of the straight line fitted to it."""
+    p = path[path[:, 0] >= x0 - 1e-12]
+    run = p[:, 0].max() - x0
+    offset = np.degrees(np.arctan2(np.abs(p[:, 1] - y0).max(), run))
+    slope = np.degrees(np.arctan(np.polyfit(p[:, 0], p[:, 1], 1)[0]))
+    return float(max(offset, abs(slope)))
+
+
+@pytest.mark.parametrize("rule", ["pole", "hoop"])
+def test_mode_one_runs_straight(rule):
+    res = d.solve(strip(rule, nucleation=False))
+    (crack,) = res.run.cracks.cracks
+    (branch,) = crack.branches
+    path = branch.path()
+    assert branch.stopped == "boundary" and path[-1, 0] == pytest.approx(0.1)
+    # the path deviates from the notch line by under 1 degree over the whole width
+    assert deviation_deg(path, 0.1, 0.02) < 1.0
+    # the increment is r / 2 by default, and every increment meshed one element again, or
+    # two where the tip zone reached the side between them
+    steps = np.linalg.norm(np.diff(path[1:], axis=0), axis=1)
+    assert np.all(steps <= 0.0025 + 0.0005 + 1e-12)  # a tip pushed past a side: r / 10 more
+    incs = res.run.cracks.history.increments
+    assert all(1 <= len(i.elements) <= 2 for i in incs)
+    assert {e for i in incs for e in i.elements} == {2, 3}  # the middle row only
+
+
+def test_decm_fast_follows_the_monolithic_path_one_element_at_a_time():
+    mono = d.solve(strip("hoop", nucleation=False))
+    fast = d.solve(strip("hoop", "decm-fast", nucleation=False))
+    pm = mono.run.cracks.cracks[0].branches[0].path()
+    pf = fast.run.cracks.cracks[0].branches[0].path()
+    assert len(pm) == len(pf)
+    # the same path within a tenth of the tip radius (the meshes follow the paths, so
+    # round-off differences of the solvers move the later vertices a little)
+    assert np.abs(pm - pf).max() < 0.1 * 0.005
+    for inc in fast.run.cracks.history.increments:
+        # decm-fast factorizes only the elements meshed again, one type each
+        assert inc.factorizations == len(inc.elements)
+    # the monolithic reference refactorizes its one matrix per increment
+    assert all(i.factorizations == 1 for i in mono.run.cracks.history.increments)
+
+
+def test_uniform_strip_nucleates_at_the_tensile_strength():
+    scene = strip("pole", notch=None, top={"y": 3e-5})
+    res = d.solve(scene)
+    cr = res.run.cracks
+    (onset,) = cr.onsets
+    # the load at onset: f_t times the cross-section (0.1 m x 1 m)
+    r = onset.model.reactions(onset.u, onset.model.loads(onset.factor))
+    top_nodes = onset.model.mesh.edge_nodes["top"]
+    load = r[2 * top_nodes + 1].sum()
+    assert load == pytest.approx(3e6 * 0.1, rel=0.01)
+    # a uniform field nucleates in the middle of the strip, not at a corner
+    (crack,) = cr.cracks
+    assert crack.origin == "nucleation"
+    mid = crack.seed.mean(axis=0)
+    assert abs(mid[1] - 0.1) < 0.01 and abs(mid[0] - 0.05) < 0.01
+    # normal to sigma_1 (along y): horizontal
+    t = crack.seed[1] - crack.seed[0]
+    assert abs(t[1]) < 1e-9 * abs(t[0])
+
+
+def test_max_increments_raises_with_the_history():
+    with pytest.raises(d.ConvergenceError) as info:
+        d.solve(strip("pole", nucleation=False, max_increments=3))
+    assert info.value.reason == "max_increments"
+    assert len(info.value.history.increments) == 3
+
+
+def test_a_piece_cut_free_is_a_named_mechanism():
+    # the top edge driven along y only, nothing else holding the upper part along x
+    scene = strip("pole", nucleation=False, supports=(d.Support(edge="bottom", fix=("y",)),
+                                                      d.Support(point=(0.0, 0.0), fix=("x",))))
+    with pytest.raises(d.ConvergenceError, match="mechanism") as info:
+        d.solve(scene)
+    assert info.value.reason == "unrestrained"
+    # the upper piece, from the crack up
+    lo, hi = map(float, re.search(r"y ([0-9.e-]+)\.\.([0-9.e-]+) m", str(info.value)).groups())
+    assert lo == pytest.approx(0.1, abs=0.002) and hi == pytest.approx(0.2)
+
+
+# ------------------------------------------------------------------ the criterion on a field
+def inclined_plate(beta_deg, r_over_a=0.02):
+    """A centre crack 2a at beta to the load axis (y) in a plate 20a wide, uniaxial tension;
+    the mesh, model and monolithic field."""
+    import westergaard as W
+
+    a, L, sigma = 0.01, 0.2, 1e6
+    scene = d.Scene(grid=d.Grid(rows=3, cols=3, size=(L / 3, L / 3)),
+                    mesh=d.MeshOptions(size=0.01), materials={"concrete": CONCRETE},
+                    elements=d.Elements(material="concrete"),
+                    supports=(d.Support(point=(0.0, 0.0), fix=("x", "y")),
+                              d.Support(point=(L, 0.0), fix=("y",))),
+                    loads=(d.Load(kind="traction", edge="top", value=(0.0, sigma)),
+                           d.Load(kind="traction", edge="bottom", value=(0.0, -sigma))),
+                    solver=d.SolverOptions(method="monolithic", check=False))
+    psi = math.radians(90.0 - beta_deg)
+    t = np.array([math.cos(psi), math.sin(psi)])
+    c = np.array([L / 2, L / 2])
+    r = r_over_a * a
+    lay = CrackLayout(lines=(np.array([c - a * t, c + a * t]),),
+                      tips=np.array([c - a * t, c + a * t]), tip_size=r / 10,
+                      tip_zone=1.2 * r, line_size=r / 5)
+    gm = build_mesh(scene, lay)
+    gm, _ = split_crack_nodes(gm, gm.crack_edges)
+    model = build_model(scene, gm)
+    u = MonolithicSolver(model, scene.solver).solve(model.loads(), model.prescribed())
+    _, B = K.triangle_operators(gm.points, gm.triangles)
+    index, D = model.triangle_constitutive()
+    stress = K.triangle_stresses(gm.triangles, B, index, D, u, np.zeros((gm.n_triangles, 3)))
+    return dict(gm=gm, stress=stress, tip=c + a * t, heading=psi, r=r, a=a, sigma=sigma,
+                W=W, beta=beta_deg)
+
+
+def kink(p, rule):
+    f_t = np.array([CONCRETE.f_t])
+    a = np.array([leon_a(CONCRETE.f_t, CONCRETE.f_c)])
+    gm = p["gm"]
+    return check_tip(p["tip"], p["heading"], p["r"], 12, rule, gm.points, gm.triangles,
+                     p["stress"], gm.tri_material, f_t, a)
+
+
+@pytest.fixture(scope="module")
+def plate45():
+    return inclined_plate(45.0)
+
+
+def test_hoop_rule_kinks_as_mts_at_45_degrees(plate45):
+    W = plate45["W"]
+    KI, KII, _ = W.sifs(1.0, *W.crack_frame_load(45.0, 0.0))
+    mts = W.mts_angle(KI, KII)
+    assert mts == pytest.approx(-53.13, abs=0.01)
+    got = math.degrees(kink(plate45, "hoop").kink)
+    assert abs(got - mts) < 4.0
+
+
+def test_pole_rule_matches_the_same_rule_on_the_exact_field(plate45):
+    """The pole rule on the finite element field against the pole rule applied to the
+    Westergaard stresses at the same polygon's vertices (the rule is not MTS)."""
+    W, p = plate45["W"], plate45
+    chk = kink(p, "pole")
+    # exact stresses at the polygon vertices (crack frame, then global)
+    a, r, sigma = p["a"], p["r"], p["sigma"]
+    Sx, Sy, Txy = W.crack_frame_load(45.0, 0.0)
+    phi = 2 * np.pi * np.arange(12) / 12
+    z = a + r * np.exp(1j * phi)
+    sx, sy, sxy = W.stresses(z, a, Sx, Sy, Txy)
+    rot = p["heading"]
+    c, s = math.cos(rot), math.sin(rot)
+    R = np.array([[c, -s], [s, c]])
+    S = np.einsum("ij,njk,lk->nil", R, np.stack([np.stack([sx, sxy], -1),
+                                                np.stack([sxy, sy], -1)], 1), R)
+    exact = sigma * np.column_stack([S[:, 0, 0], S[:, 1, 1], S[:, 0, 1]])
+    # the exact field on a one-triangle-per-vertex mesh: each vertex its own triangle
+    tri = np.arange(36).reshape(12, 3)
+    pts = np.repeat(chk.vertices, 3, axis=0) + np.tile([[-1e-7, -1e-7], [1e-7, -1e-7],
+                                                        [0.0, 1e-7]], (12, 1))
+    ref = check_tip(p["tip"], p["heading"], r, 12, "pole", pts, tri, exact,
+                    np.zeros(12, dtype=np.int64), np.array([CONCRETE.f_t]),
+                    np.array([leon_a(CONCRETE.f_t, CONCRETE.f_c)]))
+    assert ref.critical[0] == chk.critical[0]
+    assert abs(math.degrees(chk.kink - ref.kink)) < 4.0
+    assert chk.kink < 0  # it turns the same way as MTS
