@@ -36,8 +36,60 @@ PINNED_CONTACT = {
 }
 
 
+# crack scenes, solved by their own method: cracks, increments, the load factor of the first
+# onset, what it was (a tip growing or a nucleation) and where, every tip at the end, the
+# first increment's kink (deg), nodes of the last mesh
+PINNED_CRACK = {
+    "crack_notched_beam": (1, 0, 0.6264642879332314, "tip", [2.2, 0.5], [[2.2, 0.5]], None,
+                           3865),
+    "crack_inclined_plate": (1, 54, 0.3879484357714773, "tip", [0.0670711, 0.0670711],
+                             [[0.0, 0.0537409], [0.12, 0.0668691]], -46.3943, 773),
+    "crack_plate_hole": (2, 44, 0.4390130260076148, "nucleation", [0.0852598, 0.0760105],
+                         [[0.15, 0.0759751], [0.0, 0.0739902]], 0.0, 1015),
+    "crack_paper_6x4_axial": (0, 0, 0.3121594757822095, "nucleation", [0.0749657, 0.0888405],
+                              [], None, 13705),
+    "crack_paper_3x3_shear": (0, 0, 0.05934043038778328, "nucleation", [0.0006944, 0.0020833],
+                              [], None, 5167),
+}
+
+
 def test_every_shipped_scene_is_pinned():
-    assert sorted(p.stem for p in SCENES.glob("*.toml")) == sorted(PINNED | PINNED_CONTACT)
+    assert sorted(p.stem for p in SCENES.glob("*.toml")) == sorted(PINNED | PINNED_CONTACT
+                                                                   | PINNED_CRACK)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED_CRACK))
+def test_shipped_crack_scene(name):
+    n_cracks, n_inc, onset, kind, where, tips, kink, nodes = PINNED_CRACK[name]
+    res = d.solve(d.load_scene(SCENES / f"{name}.toml"))
+    cr = res.run.cracks
+    assert len(cr.cracks) == n_cracks and len(cr.history.increments) == n_inc
+    first = cr.onsets[0]
+    assert first.factor == pytest.approx(onset, rel=1e-6)
+    assert first.kind == kind and np.allclose(first.point, where, rtol=0, atol=1e-6)
+    got = np.reshape([b.tip for c in cr.cracks for b in c.branches], (-1, 2))
+    assert np.allclose(got, np.reshape(tips, (-1, 2)), rtol=0, atol=1e-6)
+    if kink is not None:
+        assert np.degrees(cr.history.increments[0].kink) == pytest.approx(kink, abs=1e-3)
+    assert res.model.mesh.n_nodes == nodes
+    # every increment meshed again one element, or two where the change reached a side
+    assert all(1 <= len(i.elements) <= 2 for i in cr.history.increments)
+
+
+def test_notched_beam_cracks_at_the_toughness_of_its_fracture_energy():
+    """SENB, a/W = 0.5, S = 4W: with r from G_F the notch starts to crack at the load that
+    K_Ic = sqrt(E G_F) gives through the ASTM E399 calibration, within 5%."""
+    scene = d.load_scene(SCENES / "crack_notched_beam.toml")
+    res = d.solve(scene, method="monolithic")
+    mat = scene.materials["mortar"]
+    K_Ic = np.sqrt(mat.E * mat.G_F)
+    W, S, B, x = 1.0, 4.0, scene.analysis.thickness, 0.5
+    f = 3 * np.sqrt(x) * (1.99 - x * (1 - x) * (2.15 - 3.93 * x + 2.7 * x * x)) / (
+        2 * (1 + 2 * x) * (1 - x) ** 1.5)
+    P_astm = K_Ic * B * W**1.5 / (S * f)
+    assert f == pytest.approx(2.663, abs=1e-3) and P_astm == pytest.approx(72.73e3, rel=1e-3)
+    P = 120e3 * res.run.cracks.peak.factor
+    assert abs(P / P_astm - 1) < 0.05
 
 
 @pytest.mark.parametrize("name", sorted(PINNED_CONTACT))

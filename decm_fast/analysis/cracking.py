@@ -10,7 +10,9 @@
    solve again. One change at a time, as the paper aligns one pair at a time.
 5. Go to the next step.
 
-``max_increments`` bounds the changes per step; reaching it raises
+In load control the run ends at the first onset: the peak, whose load factor is found
+between the last two steps (:class:`Onset`). ``max_increments`` bounds the changes per
+step; reaching it raises
 :class:`~decm_fast.errors.ConvergenceError` with the history of the increments. Only the
 elements a change crosses are meshed again (:func:`~decm_fast.mesh.build_mesh` keeps the
 others' meshes), and the solver keeps every other element's factorization
@@ -48,6 +50,9 @@ from .records import LoadStep, Run
 log = logging.getLogger(__name__)
 
 COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacement, let pass
+# no crack starts within this many tip radii of an existing crack line: the tip polygons
+# judge the material there, and a crack's own faces and mouth disturb the field around it
+NUCLEATION_CLEARANCE = 3.0
 
 
 @dataclass(frozen=True)
@@ -96,19 +101,22 @@ class CrackHistory:
 class Onset:
     """Where the crack pattern began to change in a load step: the load factor at which the
     smallest d reached 0 (between the previous step and this one, on the mesh then), the
-    displacements there and that model."""
+    displacements there and that model, and the first change: ``"tip"`` (an existing tip
+    grows) or ``"nucleation"``, at ``point``."""
 
     step: int
     factor: float
     u: np.ndarray
     model: Model
+    kind: str = "tip"
+    point: np.ndarray | None = None
 
 
 @dataclass
 class CrackRun:
     """The cracks of a run: the crack records, the tip radius r, the increment length, the
-    direction rule, every increment, the crack faces of the last mesh, and the onset of
-    every step that changed the cracks."""
+    direction rule, every increment, the crack faces of the last mesh, the onset of every
+    step that changed the cracks, and (load control) the peak where the run ended."""
 
     cracks: list
     radius: float
@@ -117,18 +125,31 @@ class CrackRun:
     history: CrackHistory
     faces: CrackFaces | None = None
     onsets: list = field(default_factory=list)
+    peak: Onset | None = None  # load control: where the cracks started, and the run ended
 
 
-def free_surface_nodes(triangles: np.ndarray) -> np.ndarray:
-    """The nodes on edges that belong to one triangle only: the domain's boundary, holes,
-    crack faces and relaxed sides."""
+def tip_checks(scene: Scene, factor: float = 1.0, method: str | None = None) -> list:
+    """The criterion at every tip of the scene's initial cracks under its loads at
+    ``factor``, nothing grown: one ``(crack, branch, TipCheck)`` per tip."""
+    scene = scene.with_solver(method=method)
+    analysis = CrackingAnalysis(scene, scene.solver)
+    _, model, _, _ = analysis._build()
+    solver = make_solver(model, scene.solver)
+    loads = model.loads(factor)
+    u = solver.solve(loads, model.prescribed(factor))
+    stress = analysis._stress(model, u, loads)
+    return [(ci, bi, chk) for ci, bi, _, chk in analysis._checks(model, stress)]
+
+
+def free_surface_edges(triangles: np.ndarray) -> np.ndarray:
+    """(k, 2) the edges that belong to one triangle only: the domain's boundary, holes, crack
+    faces and relaxed sides."""
     e = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]],
                                 triangles[:, [2, 0]]]), axis=1)
-    key = e[:, 0] * (int(triangles.max()) + 1) + e[:, 1]
-    uniq, count = np.unique(key, return_counts=True)
-    single = uniq[count == 1]
     n = int(triangles.max()) + 1
-    return np.unique(np.concatenate([single // n, single % n]))
+    uniq, count = np.unique(e[:, 0] * n + e[:, 1], return_counts=True)
+    single = uniq[count == 1]
+    return np.column_stack([single // n, single % n])
 
 
 class CrackingAnalysis:
@@ -163,10 +184,14 @@ class CrackingAnalysis:
         self.lines_x = g.x_lines()[1:-1]
         self.lines_y = g.y_lines()[1:-1]
         tol = 1e-9 * max(self.extent)
+        # h = r / 10 within 1.2 r of every tip: the polygon's vertices then sample the field
+        # some ten triangles from the tip (at r / 5 the mode I kinks scatter by +-5 deg), and
+        # the crack faces behind at r
         tip_size = self.radius / 10
         self.cracks = CrackSet([seed_crack(c.start, c.end, "initial", 0, self.extent, tol)
                                 for c in scene.cracks], self.extent, tip_size,
-                               1.2 * self.radius, 2 * tip_size)
+                               1.2 * self.radius, self.radius)
+        self.load_control = not any(ld.kind == "displacement" for ld in scene.loads)
         self.history = CrackHistory(method=options.method)
         self.onsets: list = []
 
@@ -255,7 +280,7 @@ class CrackingAnalysis:
             near, _ = K.nearest_segment(np.ascontiguousarray(cen),
                                         np.ascontiguousarray(seg[:, 0]),
                                         np.ascontiguousarray(seg[:, 1]))
-            d = np.where(near <= 2.0 * self.radius, np.inf, d)
+            d = np.where(near <= NUCLEATION_CLEARANCE * self.radius, np.inf, d)
         k0 = int(np.argmin(d))
         if not d[k0] < 0:
             return None
@@ -272,21 +297,30 @@ class CrackingAnalysis:
 
     def _nucleate(self, model: Model, point, direction, step):
         """Start a crack of one increment centred on ``point``, both ends growing; or, when
-        the point lies within half an increment of a free surface (the domain's boundary, a
-        hole), one growing inwards from the surface node nearest it."""
+        the point lies within one increment of a free surface (the domain's boundary, a
+        hole), one growing inwards from the nearest point of that surface (a centred seed
+        could reach across a curved surface)."""
         h = 0.5 * self.increment
         t = np.array([math.cos(direction), math.sin(direction)])
         a, b = point - h * t, point + h * t
         gm = model.mesh
-        nodes = free_surface_nodes(gm.triangles)
-        dist = np.hypot(*(gm.points[nodes] - point).T)
-        j = int(np.argmin(dist))
-        if dist[j] <= h:
-            on = gm.points[nodes[j]]
-            inward = t if t @ (point - on) >= 0 else -t
-            a, b = on, on + self.increment * inward
+        edges = free_surface_edges(gm.triangles)
+        mouth = False
+        if len(edges):
+            P = gm.points
+            dist, k = K.nearest_segment(np.ascontiguousarray(point[None, :]),
+                                        np.ascontiguousarray(P[edges[:, 0]]),
+                                        np.ascontiguousarray(P[edges[:, 1]]))
+            if dist[0] <= self.increment:
+                p0, p1 = P[edges[k[0], 0]], P[edges[k[0], 1]]
+                e = p1 - p0
+                s = float(np.clip((point - p0) @ e / (e @ e), 0.0, 1.0))
+                on = p0 + s * e
+                inward = t if t @ (point - on) >= 0 else -t
+                a, b, mouth = on, on + self.increment * inward, True
         tol = 1e-9 * max(self.extent)
-        self.cracks.cracks.append(seed_crack(a, b, "nucleation", step, self.extent, tol))
+        self.cracks.cracks.append(seed_crack(a, b, "nucleation", step, self.extent, tol,
+                                             mouth_at_start=mouth))
 
     def _onset(self, model: Model, before: tuple, after: tuple) -> float:
         """Where between two load states on one mesh (``(factor, stress)`` each) the
@@ -318,6 +352,7 @@ class CrackingAnalysis:
         unsplit, model, faces, _ = self._build()
         solver = make_solver(model, self.options, comm=self.comm, progress=self.progress)
         steps = []
+        peak = None
         u0 = solver.solve(model.loads(0.0), model.prescribed(0.0))
         before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
         max_inc = scene.fracture.max_increments if scene.fracture is not None else 0
@@ -350,8 +385,18 @@ class CrackingAnalysis:
                 t0 = time.perf_counter()
                 if n_inc == 0:  # the first change since the last step: where it began
                     onset = self._onset(model, before, (factor, stress))
+                    tip = min(checks, key=lambda c: c[3].d) if checks else None
+                    first = ("tip", tip[2].tip.copy()) if tip is not None and (
+                        nuc is None or tip[3].d <= nuc[0]) else ("nucleation", nuc[1].copy())
                     self.onsets.append(Onset(k, onset, before[2] + (onset - before[0]) / (
-                        factor - before[0]) * (u - before[2]), model))
+                        factor - before[0]) * (u - before[2]), model, *first))
+                    if self.load_control:
+                        # under a load that does not fall as the cracks open, growth does
+                        # not stop: the onset is the peak, and the run ends there
+                        peak = self.onsets[-1]
+                        log.info("load control: the cracks start at load factor %.6g of step "
+                                 "%d; the run ends at this peak", peak.factor, k)
+                        break
                 inc = self._change(model, checks, nuc, k)
                 unsplit, model, faces, changed = self._build(unsplit)
                 done = solver.remesh(model, changed)
@@ -364,6 +409,12 @@ class CrackingAnalysis:
                 log.info("step %d, increment %d: crack %d branch %d, d = %.4g Pa, kink %.2f "
                          "deg; %d elements meshed again", k, n_inc, inc[0], inc[1], inc[2],
                          math.degrees(inc[4]), len(changed))
+            if peak is not None:  # the last step is the peak itself
+                self.history.steps.append(CrackStep(0, len(self.cracks.tips), 0.0, ()))
+                steps.append(LoadStep(k, peak.factor, model.loads(peak.factor),
+                                      model.prescribed(peak.factor), peak.u, 0, model.tables(),
+                                      model=model))
+                break
             self.history.steps.append(CrackStep(n_inc, len(self.cracks.tips), smallest,
                                                 tuple(sorted(updated))))
             if scene.fracture is not None:
@@ -373,7 +424,7 @@ class CrackingAnalysis:
             if self.progress is not None:
                 self.progress(k, 0.0)
         crack_run = CrackRun(self.cracks.cracks, self.radius, self.increment, self.rule,
-                             self.history, faces, self.onsets)
+                             self.history, faces, self.onsets, peak)
         timings = dict(solver.timings)
         timings.update({"remesh": t_remesh, "solve": t_solve})
         return Run(method=solver.name, backend=BACKEND, ranks=solver.comm.size,
@@ -406,4 +457,4 @@ class CrackingAnalysis:
 
 
 __all__ = ["CrackHistory", "CrackRun", "CrackStep", "CrackingAnalysis", "Increment", "Onset",
-           "TipCheck", "free_surface_nodes"]
+           "TipCheck", "free_surface_edges", "tip_checks"]

@@ -70,12 +70,15 @@ def on_boundary(p: np.ndarray, extent, tol: float) -> bool:
                 p[1] >= extent[1] - tol)
 
 
-def seed_crack(start, end, origin: str, step: int, extent, tol: float) -> Crack:
-    """A crack from a seed segment; each end inside the domain gets a tip growing outwards."""
+def seed_crack(start, end, origin: str, step: int, extent, tol: float,
+               mouth_at_start: bool = False) -> Crack:
+    """A crack from a seed segment; each end inside the domain gets a tip growing outwards,
+    but for an end on the domain's boundary or, with ``mouth_at_start``, a start on another
+    free surface (a hole's): a crack mouth."""
     a, b = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
     crack = Crack(np.array([a, b]), origin, step)
-    for p, q in ((a, b), (b, a)):
-        if not on_boundary(p, extent, tol):
+    for p, q, mouth in ((a, b, mouth_at_start), (b, a, False)):
+        if not mouth and not on_boundary(p, extent, tol):
             # the branch starts with its seed: the heading of a new tip is the seed's direction
             crack.branches.append(Branch([q, p], step))
     return crack

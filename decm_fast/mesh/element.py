@@ -194,52 +194,38 @@ def _contours(geo: ElementGeometry, boundary: np.ndarray):
 
 
 def _crack_segments(verts, segs, marks, pieces, tol):
-    """Add the crack pieces as constrained segments (marked CRACK_MARKER). A piece end on an
-    existing vertex (a side point where the crack crosses, a contour vertex) reuses it."""
-    ends = pieces.reshape(-1, 2)
-    idx = np.empty(len(ends), dtype=np.int64)
-    new = []
-    for k, q in enumerate(ends):  # a few crack vertices per element
-        dv = np.abs(verts - q).max(axis=1)
-        dn = [j for j, p in enumerate(new) if np.abs(p - q).max() <= tol]
-        if dv.min() <= tol:
-            idx[k] = int(dv.argmin())
-        elif dn:
-            idx[k] = len(verts) + dn[0]
-        else:
-            idx[k] = len(verts) + len(new)
-            new.append(q)
+    """Add the crack pieces as constrained segments (marked CRACK_MARKER). Their ends are
+    pinned like the scene's points: one on an existing vertex (a side point where the crack
+    crosses, a contour vertex) reuses it, one on a contour edge (a crack from a hole's
+    surface) splits that edge."""
+    verts, segs, marks, idx = _pin(verts, segs, marks, pieces.reshape(-1, 2), tol)
     seg = idx.reshape(-1, 2)
     seg = seg[seg[:, 0] != seg[:, 1]]
-    if new:
-        verts = np.concatenate([verts, np.asarray(new)])
     return (verts, np.concatenate([segs, seg]),
             np.concatenate([marks, np.full(len(seg), CRACK_MARKER)]))
 
 
 def _pin(verts, segs, marks, hard, tol):
-    """Add the pinned interior points. One on an existing vertex reuses it, one on a contour
-    edge splits that edge: Triangle fails on duplicate vertices and on vertices lying on -Y
-    segments. Returns the vertices, segments, their markers and each pinned point's vertex."""
+    """Add the pinned interior points. One on an existing vertex (or on a point pinned
+    before it) reuses it, one on a contour edge splits that edge: Triangle fails on duplicate
+    vertices and on vertices lying on -Y segments. Returns the vertices, segments, their
+    markers and each pinned point's vertex."""
     hard_idx = np.empty(len(hard), dtype=np.int64)
-    new = []
     for k, q in enumerate(hard):  # a few points per element at most
         dv = np.abs(verts - q).max(axis=1)
         if dv.min() <= tol:
             hard_idx[k] = int(dv.argmin())
             continue
-        hard_idx[k] = len(verts) + len(new)
-        new.append(q)
+        hard_idx[k] = len(verts)
         ds, seg = K.nearest_segment(np.ascontiguousarray(q[None, :]),
                                     np.ascontiguousarray(verts[segs[:, 0]]),
                                     np.ascontiguousarray(verts[segs[:, 1]]))
+        verts = np.concatenate([verts, q[None, :]])
         if ds[0] <= tol:
             a, b = segs[seg[0]]
             segs = np.concatenate([np.delete(segs, seg[0], axis=0),
                                    [[a, hard_idx[k]], [hard_idx[k], b]]])
             marks = np.concatenate([np.delete(marks, seg[0]), [marks[seg[0]]] * 2])
-    if new:
-        verts = np.concatenate([verts, np.asarray(new)])
     return verts, segs, marks, hard_idx
 
 
@@ -325,7 +311,8 @@ def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str,
     used = np.zeros(len(P), dtype=bool)
     used[T.ravel()] = True
     if not used[:n_in].all():  # pragma: no cover - defensive
-        raise RuntimeError("an input vertex is not part of any triangle")
+        raise RuntimeError("an input vertex is not part of any triangle: "
+                           f"{verts[~used[:n_in]].tolist()}")
     on_crack = out["segments"][out["segment_markers"].ravel() == CRACK_MARKER]
     if not used.all():
         # Triangle may leave unused points (in holes); drop them, keeping the input order.
