@@ -93,6 +93,13 @@ def _table(result, out: Path) -> str:
                                           if v)),
                  ("contact laws", f"compenetration {q['max_compenetration']:.2e} m, Coulomb "
                                   f"excess {q['max_coulomb_excess']:.2e} N")]
+    if "cracks" in s:
+        c = s["cracks"]
+        p = c["peak"]
+        peak = (f"peak {p['reaction']:.4g} N at {p['displacement']:.4g} m"
+                if p["reaction"] is not None else f"peak at load factor {p['factor']:.4g}")
+        rows.append(("cracks", f"{c['count']} ({c['increments']} increments, {c['rule']} "
+                               f"rule), {peak} (step {p['step']})"))
     if s.get("reference", {}).get("relative_error") is not None:
         rows.append(("vs monolithic", f"{s['reference']['relative_error']:.2e} (relative, "
                                       "same mesh)"))

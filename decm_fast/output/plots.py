@@ -6,6 +6,9 @@
   supports stay visible;
 - deformed configuration (Figs. 15-19): thin undeformed element outlines, thick deformed
   ones, displacements amplified by k;
+- the crack pattern (Figs. 33-36): the cracks as thick black lines over the discrete map
+  of sigma_1, each crack's birth marked with its load step;
+- the load-displacement curve over the load steps (softening after the cracks cut through);
 - the convergence history of the run, drawn as its method measures it.
 """
 
@@ -19,6 +22,7 @@ import numpy as np
 
 from ..contact import ContactHistory
 from ..solvers import History, KrylovHistory, StabilisationHistory
+from . import tables
 
 COMPONENTS = {"sxx": (0, r"$\sigma_x$"), "syy": (1, r"$\sigma_y$"), "sxy": (2, r"$\tau_{xy}$")}
 
@@ -36,8 +40,10 @@ def discrete_levels(values: np.ndarray, n: int = 10) -> np.ndarray:
     """``n + 1`` range edges over ``values`` whose first and last ranges are the widest.
 
     The inner ``n - 2`` ranges split the 2nd-98th percentile span evenly; the end ranges take
-    the tails. When the tails are too short for that (nearly uniform fields), the end ranges
-    are made twice as wide as the inner ones.
+    the tails. A tail too short for that (one side of a field with a single peak, as sigma_1
+    near a crack tip) gets an end range twice as wide as the inner ones, which then split
+    what is left; with both tails short (nearly uniform fields), the ranges split the whole
+    span so.
     """
     v = np.asarray(values, dtype=float)
     lo, hi = float(v.min()), float(v.max())
@@ -48,9 +54,14 @@ def discrete_levels(values: np.ndarray, n: int = 10) -> np.ndarray:
     n_in = n - 2
     a, b = np.percentile(v, [2.0, 98.0])
     d = (b - a) / n_in
-    if not (d > 0 and a - lo > d and hi - b > d):
-        d = span / (n_in + 4)
-        a, b = lo + 2 * d, hi - 2 * d
+    low, high = bool(d > 0 and a - lo > d), bool(d > 0 and hi - b > d)
+    if not (low and high):
+        start, stop = (a if low else lo), (b if high else hi)
+        d = (stop - start) / (n_in + 2 * (not low) + 2 * (not high))
+        a, b = (a if low else lo + 2 * d), (b if high else hi - 2 * d)
+        if not (d > 0 and (not low or a - lo > d) and (not high or hi - b > d)):
+            d = span / (n_in + 4)
+            a, b = lo + 2 * d, hi - 2 * d
     return np.concatenate([[lo], a + d * np.arange(n_in + 1), [hi]])
 
 
@@ -112,13 +123,12 @@ def _frame(ax, result, title):
     ax.set_ylim(-pad, H + pad)
 
 
-def stress_map(result, component: str, path, levels: int | None = None) -> None:
-    """Discrete colour map of one stress component on the undeformed mesh."""
+def _discrete_map(result, values: np.ndarray, label: str, levels: int | None = None):
+    """A figure with one flat colour per triangle from the discrete scale, the element
+    outlines and the colour bar; returns (figure, axes)."""
     plt = _pyplot()
     from matplotlib.colors import BoundaryNorm
 
-    idx, label = COMPONENTS[component]
-    values = result.stress[:, idx]
     edges = discrete_levels(values, levels or result.scene.output.levels)
     cmap = plt.get_cmap("jet", len(edges) - 1)
     norm = BoundaryNorm(edges, cmap.N)
@@ -131,8 +141,74 @@ def stress_map(result, component: str, path, levels: int | None = None) -> None:
     cb = fig.colorbar(tp, ax=ax, ticks=edges, spacing="uniform")
     cb.ax.set_yticklabels([f"{v:.3g}" for v in edges])
     cb.set_label(f"{label} (Pa)")
+    return fig, ax
+
+
+def stress_map(result, component: str, path, levels: int | None = None) -> None:
+    """Discrete colour map of one stress component on the undeformed mesh."""
+    idx, label = COMPONENTS[component]
+    fig, ax = _discrete_map(result, result.stress[:, idx], label, levels)
     _frame(ax, result, f"{label}  [{result.scene.name}, {result.method}]")
     _save(fig, path, 130)
+
+
+ROUND_OFF = 1e-9  # a stress below this fraction of the run's largest is drawn as zero
+
+
+def crack_pattern(result, path, levels: int | None = None) -> None:
+    """The cracks at the result's load step as thick black lines over the discrete map of
+    sigma_1 there, each crack's birth (the middle of its seed) marked by a dot labelled with
+    its load step. Stresses within round-off of zero (below ``ROUND_OFF`` of the largest
+    sigma_1 of the run, as in a piece the cracks cut free) are drawn as zero; a field that
+    is zero everywhere (the cracks cut the body through) is drawn plain, without a scale."""
+    s1 = result.principal[:, 0]
+    peak = max(float(np.abs(result.at_step(k).principal[:, 0]).max(initial=0.0))
+               for k in range(len(result.steps)))
+    s1 = np.where(np.abs(s1) <= ROUND_OFF * peak, 0.0, s1)
+    label = r"$\sigma_1$"
+    if s1.any():
+        fig, ax = _discrete_map(result, s1, label, levels)
+    else:
+        plt = _pyplot()
+        W, H = result.scene.grid.extent
+        fig, ax = plt.subplots(figsize=_figsize(W, H, False))
+        ax.tripcolor(result.points[:, 0], result.points[:, 1], result.triangles,
+                     facecolors=np.zeros(len(result.triangles)), cmap="Greys", vmin=0.0,
+                     vmax=10.0, shading="flat")
+        for p0, _ in _element_outlines(result, 0.0):
+            ax.plot(p0[:, 0], p0[:, 1], color="k", lw=0.6)
+        label += " = 0"
+    for rec in result.cracks:
+        for line in (rec.seed, *rec.paths):
+            ax.plot(line[:, 0], line[:, 1], color="k", lw=2.6, solid_capstyle="round")
+        b = rec.birth
+        ax.plot(b[0], b[1], "o", color="k", mfc="white", mew=1.2, ms=5, zorder=5)
+        ax.annotate(f"step {rec.born}", b, xytext=(4, 4), textcoords="offset points",
+                    fontsize=7, zorder=6,
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8})
+    _frame(ax, result, f"cracks, {label} at step {result.load_step.step}\n"
+                       f"[{result.scene.name}, {result.method}]")
+    _save(fig, path, 130)
+
+
+def _crack_face_edges(result) -> np.ndarray:
+    """(k, 2) node pairs of the mesh edges on the crack faces, both faces."""
+    gm = result.model.mesh
+    ce = gm.crack_edges
+    if not len(ce):
+        return np.zeros((0, 2), dtype=np.int64)
+    n = len(result.points)
+    merged = np.arange(n) if gm.copy_of is None else gm.copy_of
+    T = result.triangles
+    e = np.sort(np.concatenate([T[:, [0, 1]], T[:, [1, 2]], T[:, [2, 0]]]), axis=1)
+    edges, count = np.unique(e, axis=0, return_counts=True)
+    free = edges[count == 1]  # a crack face is on one triangle only
+
+    def key(pairs):
+        m = np.sort(merged[pairs], axis=1)
+        return m[:, 0] * n + m[:, 1]
+
+    return free[np.isin(key(free), key(ce))]
 
 
 def deformed(result, path, k: float | None = None) -> float:
@@ -149,6 +225,11 @@ def deformed(result, path, k: float | None = None) -> float:
     for p0, p1 in _element_outlines(result, k):
         ax.plot(p0[:, 0], p0[:, 1], color="0.55", lw=0.6)
         ax.plot(p1[:, 0], p1[:, 1], color="k", lw=1.8)
+    if result.run.cracks is not None:
+        # the crack faces, deformed: their opening shows
+        seg = xy[_crack_face_edges(result)]
+        if len(seg):
+            ax.plot(seg[:, :, 0].T, seg[:, :, 1].T, color="tab:red", lw=1.4)
     if result.contact is not None:
         # the pairs that left the bonded state, on the deformed shape (cf. Fig. 9)
         rec = result.load_step.contact
@@ -260,9 +341,16 @@ def _save(fig, path, dpi: int) -> None:
 
 
 def load_displacement(result, path) -> None:
-    """Reaction resultants of the supported and driven edges over the load steps."""
+    """Reaction resultants of the supported and driven edges over the load steps; for a
+    cracking run in displacement control, the reaction of the driven edge against the
+    imposed displacement, with the onsets of cracking and the peak."""
     plt = _pyplot()
     rows = result.step_table()
+    if result.run.cracks is not None:
+        curve = tables.load_curve(result, rows)
+        if curve["control"] == "displacement":
+            _crack_load_displacement(plt, result, curve, path)
+            return
     driven = any(r["driven"] > 0 for r in rows)
     x = [r["driven"] * 1e3 if driven else r["factor"] for r in rows]
     fig, ax = plt.subplots(figsize=(6.5, 4.4))
@@ -281,8 +369,34 @@ def load_displacement(result, path) -> None:
     _save(fig, path, 110)
 
 
+def _crack_load_displacement(plt, result, curve, path) -> None:
+    x, y = curve["displacement"] * 1e3, curve["load"]
+    fig, ax = plt.subplots(figsize=(6.5, 4.4))
+    ax.plot(x, y, "o-", ms=3, color="tab:blue", label="load step")
+    onsets = [tables.onset_point(result, o) for o in result.run.cracks.onsets]
+    if onsets:
+        ox = [o["displacement"] * 1e3 for o in onsets]
+        oy = [o["reaction"] for o in onsets]
+        ax.plot(ox, oy, "v", color="tab:red", ms=6, label="cracks start to grow")
+        for o, xo, yo in zip(onsets, ox, oy):
+            ax.annotate(f"step {o['step']}", (xo, yo), xytext=(4, 2),
+                        textcoords="offset points", fontsize=7)
+    k = curve["peak"]
+    ax.plot(x[k], y[k], "s", ms=8, mfc="none", color="k",
+            label=f"peak over the steps: {y[k]:.4g} N")
+    ax.set_xlabel("imposed displacement (mm)")
+    ax.set_ylabel("reaction of the driven edge (N)")
+    ax.set_xlim(left=0.0)
+    ax.set_ylim(bottom=0.0)
+    ax.set_title(f"load-displacement curve [{result.scene.name}]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, path, 110)
+
+
 def write_figures(result, directory) -> list[Path]:
-    """All figures of a run: sxx, syy, sxy maps, the deformed shape and the history."""
+    """All figures of a run: sxx, syy, sxy maps, the deformed shape, the load-displacement
+    curve (several steps, contact or cracks), the crack pattern and the history."""
     directory = Path(directory)
     out = []
     for comp in COMPONENTS:
@@ -292,9 +406,13 @@ def write_figures(result, directory) -> list[Path]:
     p = directory / "deformed.png"
     deformed(result, p)
     out.append(p)
-    if len(result.steps) > 1 or result.contact is not None:
+    if len(result.steps) > 1 or result.contact is not None or result.run.cracks is not None:
         p = directory / "load_displacement.png"
         load_displacement(result, p)
+        out.append(p)
+    if result.run.cracks is not None:
+        p = directory / "cracks.png"
+        crack_pattern(result, p)
         out.append(p)
     p = directory / "convergence.png"
     if convergence(result.history, result, p):

@@ -2,8 +2,8 @@
 
 A :class:`Result` shows one load step of a run (by default the last); :meth:`Result.at_step`
 gives another. Its fields come from that step's record: the displacements, the loads and the
-model's material state then. Stresses, principal stresses and nodal averages are computed on
-first access only.
+model's material state then, and in a cracking run that step's mesh and cracks. Stresses,
+principal stresses and nodal averages are computed on first access only.
 """
 
 from __future__ import annotations
@@ -102,6 +102,28 @@ class Result:
         """The contact interface's record (pairs and costs), or None for a bonded scene."""
         return self.run.contact
 
+    @cached_property
+    def cracks(self) -> list:
+        """The cracks at this load step, one :class:`~.tables.CrackRecord` each (origin,
+        birth step, seed, tips and their paths); empty for a run without cracks."""
+        return tables.crack_records(self)
+
+    def crack_paths(self) -> list:
+        """One (K, 2) polyline per crack branch that has grown by this load step, from the
+        seed end it grew from to its tip, cracks in order of birth. A branch that has not
+        grown has no polyline, nor has a crack that has not grown (its seed is in
+        :attr:`cracks`)."""
+        return [p for rec in self.cracks for p in rec.paths]
+
+    @property
+    def crack_face(self) -> np.ndarray:
+        """(N,) bool: the node is one of the copies a crack face split it into. (Cracks and
+        relaxed twin nodes do not go together, so every copy of a node is a crack-face one.)"""
+        copy_of = self.model.mesh.copy_of
+        if copy_of is None:
+            return np.zeros(len(self.points), dtype=bool)
+        return np.bincount(copy_of, minlength=len(self.points))[copy_of] > 1
+
     @property
     def iterations(self) -> int:
         """Iterations summed over the load steps: outer cycles (decm), CG iterations
@@ -196,8 +218,14 @@ class Result:
         return tables.reaction_resultants(self.scene, self.model.mesh, self.reactions)
 
     def step_table(self) -> list:
-        """Per load step: factor, iterations, pairs in each state, reaction resultants."""
+        """Per load step: factor, iterations, pairs in each state, the cracks' increments,
+        tips, smallest d and elements updated, reaction resultants
+        (:func:`~.tables.step_table`)."""
         return tables.step_table(self)
+
+    def load_curve(self) -> dict:
+        """The load-displacement curve over the load steps (:func:`~.tables.load_curve`)."""
+        return tables.load_curve(self)
 
     def pair_table(self, step: int = -1) -> dict:
         """Per twin pair at a step (default the last): position, state, normal gap, slip,
@@ -236,8 +264,10 @@ class Result:
         }
         if self.method != "monolithic":
             out["reference"] = {"method": "monolithic", "relative_error": self.reference_error}
-        if len(self.steps) > 1 or self.contact is not None:
-            out["steps"] = self.step_table()
+        if self._series:
+            out["steps"] = rows = self.step_table()
+            if run.cracks is not None:
+                out["cracks"] = tables.crack_summary(self, rows)
         if self.contact is not None:
             c = self.contact
             out["contact"] = {**self.contact_quality(), "pair_dofs": c.pair_dofs,
@@ -249,12 +279,18 @@ class Result:
         out["scene_definition"] = scene_to_dict(self.scene)
         return out
 
+    @property
+    def _series(self) -> bool:
+        """Whether the run has a story over load steps: several steps, contact or cracks."""
+        return len(self.steps) > 1 or self.contact is not None or self.run.cracks is not None
+
     # ------------------------------------------------------------------ files
     def write(self, directory: str | Path, figures: bool | None = None,
               vtu: bool | None = None) -> list[Path]:
         """Write ``result.vtu``, ``summary.json`` and the PNG figures into ``directory``;
-        with several load steps or contact, also ``steps.csv``, one vtu per step and
-        ``steps.pvd``; with contact, ``pairs.csv``.
+        with several load steps, contact or cracks, also ``steps.csv``, one vtu per step
+        (each on its step's mesh) and ``steps.pvd``, and ``load_displacement.png``; with
+        contact, ``pairs.csv``; with cracks, ``cracks.csv`` and ``cracks.png``.
 
         Every file is first written to a temporary folder; only when all of them exist are
         they moved into place, so a failure leaves ``directory`` as it was.
@@ -262,7 +298,7 @@ class Result:
         out = self.scene.output
         figures = out.figures if figures is None else figures
         vtu = out.vtu if vtu is None else vtu
-        series = len(self.steps) > 1 or self.contact is not None
+        series = self._series
         directory = Path(directory)
         parent = directory.resolve().parent
         parent.mkdir(parents=True, exist_ok=True)
@@ -278,6 +314,8 @@ class Result:
                 tables.write_step_csv(self.step_table(), tmp / "steps.csv")
             if self.contact is not None:
                 tables.write_pair_csv(self.pair_table(), tmp / "pairs.csv")
+            if self.run.cracks is not None:
+                tables.write_crack_csv(self.cracks, tmp / "cracks.csv")
             if figures:
                 from . import plots
 

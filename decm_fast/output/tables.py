@@ -1,8 +1,11 @@
 """Tables of a result: reaction resultants, the per-step table, the per-pair table, the
-contact laws' residuals, and the CSV files made from them."""
+contact laws' residuals, the cracks and the load-displacement curve of a cracking run, and
+the CSV files made from them."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +39,16 @@ def driven_displacement(scene, factor) -> float:
     vals = [abs(v) * (1.0 if ld.constant else factor) for ld in scene.loads
             if ld.kind == "displacement" for v in ld.value if v is not None]
     return float(max(vals, default=0.0))
+
+
+def driven_reaction(scene, resultants: dict) -> float | None:
+    """The load a displacement-driven run carries (N): over the driven edges, the largest
+    magnitude of an edge's reaction resultant in the components it drives; None when no
+    edge is driven (load control)."""
+    driven = [(ld.edge, ld.components) for ld in scene.loads if ld.kind == "displacement"]
+    if not driven:
+        return None
+    return max(math.hypot(*(resultants[edge][c] for c in comps)) for edge, comps in driven)
 
 
 def pair_table(result, step: int = -1) -> dict:
@@ -78,14 +91,23 @@ def contact_quality(result, step: int = -1) -> dict:
 
 
 def step_table(result) -> list:
-    """Per load step: step, factor, iterations, pairs in each state (with contact),
-    reaction resultants, the imposed displacement and the largest displacement."""
+    """Per load step: step, factor, iterations, pairs in each state (with contact), the
+    cracks (a cracking run: ``increments`` made in the step, growing ``tips``, the
+    ``smallest_d`` left in Pa, None where nothing was checked, and the count of
+    ``elements_updated``), reaction resultants, the imposed displacement and the largest
+    displacement."""
+    cracks = result.run.cracks
     rows = []
     for k, st in enumerate(result.steps):
         res = result.at_step(k)
         row = {"step": st.step, "factor": st.factor, "iterations": st.iterations}
         if st.contact is not None:
             row["counts"] = st.contact.counts
+        if cracks is not None:
+            cs = cracks.history.steps[k]
+            row.update(increments=cs.increments, tips=cs.tips,
+                       smallest_d=float(cs.smallest_d) if math.isfinite(cs.smallest_d)
+                       else None, elements_updated=len(cs.elements))
         row.update(reactions=res.reaction_resultants(),
                    driven=driven_displacement(result.scene, st.factor), umax=res.umax)
         rows.append(row)
@@ -96,15 +118,25 @@ def write_step_csv(rows: list, path: Path) -> None:
     """``steps.csv``: the load-displacement curve."""
     edges = list(rows[0]["reactions"]) if rows else []
     states = list(rows[0].get("counts", {})) if rows else []
+    cracks = [c for c in CRACK_COLUMNS if rows and c in rows[0]]
     head = ["step", "factor", "imposed_displacement", "umax", "iterations"]
-    head += [f"R{c}_{e}" for e in edges for c in "xy"] + [f"n_{s}" for s in states]
+    head += [f"R{c}_{e}" for e in edges for c in "xy"] + [f"n_{s}" for s in states] + cracks
     out = [",".join(head)]
     for r in rows:
         vals = [r["step"], r["factor"], r["driven"], r["umax"], r["iterations"]]
         vals += [r["reactions"][e][c] for e in edges for c in (0, 1)]
-        vals += [r["counts"][s] for s in states]
-        out.append(",".join(f"{v:.10g}" if isinstance(v, float) else str(v) for v in vals))
+        vals += [r["counts"][s] for s in states] + [r[c] for c in cracks]
+        out.append(",".join(_csv(v) for v in vals))
     path.write_text("\n".join(out) + "\n")
+
+
+CRACK_COLUMNS = ("increments", "tips", "smallest_d", "elements_updated")
+
+
+def _csv(v) -> str:
+    if v is None:
+        return ""
+    return f"{v:.10g}" if isinstance(v, float) else str(v)
 
 
 def write_pair_csv(table: dict, path: Path) -> None:
@@ -114,4 +146,177 @@ def write_pair_csv(table: dict, path: Path) -> None:
     for i in range(len(table["x"])):
         out.append(",".join(table[k][i] if k == "state" else f"{table[k][i]:.10g}"
                             for k in keys))
+    path.write_text("\n".join(out) + "\n")
+
+
+# ---------------------------------------------------------------------------------------------
+# cracks
+
+
+@dataclass(frozen=True, eq=False)
+class CrackTip:
+    """One branch of a crack at a load step: its index among the crack's branches, its
+    ``path`` (K, 2) from the seed end it grows from to the tip, the load step each vertex
+    of the path was added in (``steps``, (K,); the first is the seed's) and its ``state``
+    (``"growing"``, or why it stopped: ``"boundary"``)."""
+
+    branch: int
+    path: np.ndarray
+    steps: np.ndarray
+    state: str
+
+    @property
+    def position(self) -> np.ndarray:
+        """(2,) where the tip is."""
+        return self.path[-1]
+
+    @property
+    def increments(self) -> int:
+        """The increments the branch has grown by."""
+        return len(self.path) - 1
+
+
+@dataclass(frozen=True, eq=False)
+class CrackRecord:
+    """One crack at a load step: its ``index`` in the run (as in the history of increments),
+    ``origin`` (``"initial"`` or ``"nucleation"``), the load step it was ``born`` in (0 for
+    an initial crack), its ``seed`` segment (2, 2), one :class:`CrackTip` per branch and its
+    total ``length`` (m)."""
+
+    index: int
+    origin: str
+    born: int
+    seed: np.ndarray
+    tips: tuple
+    length: float
+
+    @property
+    def branches(self) -> int:
+        return len(self.tips)
+
+    @property
+    def paths(self) -> tuple:
+        """The paths of the branches that grew, (K, 2) each, from the seed end on."""
+        return tuple(t.path for t in self.tips if t.increments)
+
+    @property
+    def birth(self) -> np.ndarray:
+        """Where the crack was born: the middle of its seed."""
+        return self.seed.mean(axis=0)
+
+    def as_dict(self) -> dict:
+        """The crack as ``summary.json`` shows it."""
+        return {"index": self.index, "origin": self.origin, "born": self.born,
+                "seed": self.seed.tolist(), "branches": self.branches, "length": self.length,
+                "tips": [{"branch": t.branch, "position": t.position.tolist(), "state": t.state,
+                          "increments": t.increments} for t in self.tips]}
+
+
+def vertex_steps(cracks) -> tuple[list, dict]:
+    """The load step of every crack vertex, from the history of increments: per crack the
+    step its seed appeared in (0 for an initial crack), and per (crack, branch) the step of
+    each vertex a growth added (``Branch.points[2:]``: each increment of a branch adds one)."""
+    seed = [0] * len(cracks.cracks)
+    grown = {(ci, bi): [] for ci, c in enumerate(cracks.cracks) for bi in range(len(c.branches))}
+    for inc in cracks.history.increments:
+        if inc.branch < 0:  # the nucleation that created the crack
+            seed[inc.crack] = inc.step
+        else:
+            grown[inc.crack, inc.branch].append(inc.step)
+    return seed, grown
+
+
+def crack_records(result) -> list:
+    """The cracks as they stood at the result's load step: a :class:`CrackRecord` each,
+    those born later left out; empty for a run without cracks."""
+    cracks = result.run.cracks
+    if cracks is None:
+        return []
+    upto = result.load_step.step
+    seed_step, grown = vertex_steps(cracks)
+    out = []
+    for ci, crack in enumerate(cracks.cracks):
+        if seed_step[ci] > upto:
+            continue
+        tips = []
+        for bi, br in enumerate(crack.branches):
+            added = [s for s in grown[ci, bi] if s <= upto]  # steps only increase
+            whole = len(added) == len(br.points) - 2
+            tips.append(CrackTip(bi, br.path()[1:2 + len(added)],
+                                 np.array([seed_step[ci]] + added, dtype=np.int64),
+                                 br.stopped if br.stopped and whole else "growing"))
+        length = float(np.linalg.norm(crack.seed[1] - crack.seed[0])) + sum(
+            float(np.linalg.norm(np.diff(t.path, axis=0), axis=1).sum()) for t in tips)
+        out.append(CrackRecord(ci, crack.origin, crack.born, np.array(crack.seed, dtype=float),
+                               tuple(tips), length))
+    return out
+
+
+def load_curve(result, rows: list | None = None) -> dict:
+    """The load-displacement curve, one point per load step. Displacement control
+    (``control = "displacement"``): ``displacement`` imposed (m) and ``load`` the reaction
+    the driven edges carry (N, :func:`driven_reaction`). Load control: the largest nodal
+    displacement (m) and the load factor. ``peak`` is the index of the largest load."""
+    rows = result.step_table() if rows is None else rows
+    scene = result.scene
+    if any(ld.kind == "displacement" for ld in scene.loads):
+        control = "displacement"
+        x = [r["driven"] for r in rows]
+        y = [driven_reaction(scene, r["reactions"]) for r in rows]
+    else:
+        control = "load"
+        x = [r["umax"] for r in rows]
+        y = [r["factor"] for r in rows]
+    y = np.abs(np.array(y, dtype=float))
+    return {"control": control, "step": np.array([r["step"] for r in rows]),
+            "displacement": np.array(x, dtype=float), "load": y,
+            "peak": int(np.argmax(y)) if len(y) else -1}
+
+
+def onset_point(result, onset) -> dict:
+    """Where a load step's cracks began to change (:class:`~decm_fast.analysis.cracking.
+    Onset`): step, load factor, the driven reaction then (N, None under load control) and
+    the displacement (imposed, or under load control the largest nodal one, m)."""
+    scene, model = result.scene, onset.model
+    reaction = None
+    displacement = float(np.sqrt((onset.u.reshape(-1, 2) ** 2).sum(1)).max())
+    if any(ld.kind == "displacement" for ld in scene.loads):
+        r = model.reactions(onset.u, model.loads(onset.factor))
+        r[~model.fixed] = 0.0
+        reaction = driven_reaction(scene, reaction_resultants(scene, model.mesh, r))
+        displacement = driven_displacement(scene, onset.factor)
+    return {"step": onset.step, "factor": float(onset.factor), "reaction": reaction,
+            "displacement": displacement}
+
+
+def crack_summary(result, rows: list | None = None) -> dict:
+    """The ``cracks`` section of ``summary.json``: the cracks, increments, tip radius,
+    increment length, direction rule, the peak of the load-displacement curve over the load
+    steps (its step, factor, reaction and displacement as in :func:`onset_point`) and the
+    onsets."""
+    cracks = result.run.cracks
+    curve = load_curve(result, rows)
+    k = curve["peak"]
+    peak = {"step": int(curve["step"][k]), "factor": float(result.steps[k].factor),
+            "reaction": float(curve["load"][k]) if curve["control"] == "displacement"
+            else None, "displacement": float(curve["displacement"][k])}
+    records = result.cracks
+    return {"count": len(records), "increments": len(cracks.history.increments),
+            "tip_radius": cracks.radius, "increment_length": cracks.increment,
+            "rule": cracks.rule, "control": curve["control"], "peak": peak,
+            "onsets": [onset_point(result, o) for o in cracks.onsets],
+            "cracks": [r.as_dict() for r in records]}
+
+
+def write_crack_csv(records: list, path: Path) -> None:
+    """``cracks.csv``: per crack its seed (branch -1, vertices 0 and 1), then the path of
+    every branch that grew (vertex 0 is the seed end it grew from), with the load step each
+    vertex was added in (0 for an initial crack's seed)."""
+    out = ["crack,branch,vertex,x,y,step"]
+    for rec in records:
+        lines = [(-1, rec.seed, (rec.born, rec.born))]
+        lines += [(t.branch, t.path, t.steps) for t in rec.tips if t.increments]
+        for branch, pts, steps in lines:
+            for v, (p, s) in enumerate(zip(pts, steps)):
+                out.append(f"{rec.index},{branch},{v},{p[0]:.10g},{p[1]:.10g},{s}")
     path.write_text("\n".join(out) + "\n")

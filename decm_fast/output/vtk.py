@@ -11,7 +11,9 @@ def write_vtu(result, path: str | Path) -> None:
     """Point data ``displacement`` (3 components, z = 0, for Warp By Vector), cell data
     ``stress``, ``principal``, ``material`` and ``element``. With relaxed twin nodes, also
     point data ``pair_state`` (-1 off the pairs; 0 bonded, 1 stick, 2 slip, 3 open),
-    ``pair_gap`` and ``pair_normal_force`` of the result's load step."""
+    ``pair_gap`` and ``pair_normal_force`` of the result's load step. In a cracking run,
+    also point data ``crack_face``: 1 on the copies a crack face split a node into, 0
+    elsewhere (the mesh is the load step's own)."""
     import meshio
 
     pts = np.column_stack([result.points, np.zeros(len(result.points))])
@@ -26,6 +28,8 @@ def write_vtu(result, path: str | Path) -> None:
             v[pairs.a] = values
             v[pairs.b] = values
             point_data[name] = v
+    if result.run.cracks is not None:
+        point_data["crack_face"] = result.crack_face.astype(np.int32)
     mesh = meshio.Mesh(
         pts, [("triangle", result.triangles)],
         point_data=point_data,
@@ -37,7 +41,8 @@ def write_vtu(result, path: str | Path) -> None:
 
 
 def write_series(result, directory: Path) -> list[Path]:
-    """One vtu per load step and a ParaView collection ``steps.pvd`` (time = load factor)."""
+    """One vtu per load step, each on that step's mesh (a cracking run remeshes), and a
+    ParaView collection ``steps.pvd`` (time = load factor)."""
     lines = ['<?xml version="1.0"?>',
              '<VTKFile type="Collection" version="0.1">', "  <Collection>"]
     written = []
