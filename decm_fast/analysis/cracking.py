@@ -29,7 +29,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -59,7 +59,9 @@ NUCLEATION_CLEARANCE = 3.0
 class Increment:
     """One change of the crack pattern: the load step, the crack and branch (-1: a
     nucleation), d before the change (Pa), the direction taken (rad), the kink from the
-    tip's heading (rad), the elements meshed again, and what the solver redid for them."""
+    tip's heading (rad), the elements meshed again, what the solver refactorized for them,
+    and the seconds it took: meshing (and the new model), the solver's update, the solve
+    after it and the criterion on the new field."""
 
     step: int
     crack: int
@@ -69,7 +71,16 @@ class Increment:
     kink: float
     elements: tuple
     factorizations: int
-    seconds: float
+    mesh_seconds: float
+    update_seconds: float
+    solve_seconds: float = 0.0
+    check_seconds: float = 0.0
+
+    @property
+    def seconds(self) -> float:
+        """The whole increment: mesh, update, solve and criterion."""
+        return self.mesh_seconds + self.update_seconds + self.solve_seconds + \
+            self.check_seconds
 
 
 @dataclass(frozen=True)
@@ -194,6 +205,7 @@ class CrackingAnalysis:
         self.load_control = not any(ld.kind == "displacement" for ld in scene.loads)
         self.history = CrackHistory(method=options.method)
         self.onsets: list = []
+        self._surfaces = None  # cracks and stopped tips when the pieces were last checked
 
     # ------------------------------------------------------------------ the model
     def _build(self, previous=None):
@@ -207,7 +219,12 @@ class CrackingAnalysis:
             e for e, (m, p) in enumerate(zip(unsplit.elements, previous.elements))
             if m.key != p.key)
         model = Model(self.scene, mesh)
-        self._held(model)
+        # a piece can only come free when a crack reaches a free surface: a tip stopping
+        # there, a crack starting from one, a new crack
+        surfaces = (len(self.cracks.cracks), sum(not b.active for b in self.cracks.branches))
+        if surfaces != self._surfaces:
+            self._held(model)
+            self._surfaces = surfaces
         return unsplit, model, faces, changed
 
     def _held(self, model: Model) -> None:
@@ -256,9 +273,11 @@ class CrackingAnalysis:
             for bi, br in enumerate(crack.branches):
                 if not br.active:
                     continue
+                reach = 1.01 * self.radius
+                near = gm.triangles_near(br.tip - reach, br.tip + reach)
                 chk = check_tip(br.tip, br.heading, self.radius, self.sides, self.rule,
                                 gm.points, gm.triangles, stress, gm.tri_material, self.f_t,
-                                self.a)
+                                self.a, near)
                 out.append((ci, bi, br, chk))
         return out
 
@@ -337,7 +356,7 @@ class CrackingAnalysis:
         lo, hi = 0.0, 1.0
         if not smallest(lo) > 0:
             return f0
-        for _ in range(40):
+        for _ in range(32):  # to 2e-10 of the step
             mid = 0.5 * (lo + hi)
             if smallest(mid) > 0:
                 lo = mid
@@ -357,6 +376,7 @@ class CrackingAnalysis:
         before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
         max_inc = scene.fracture.max_increments if scene.fracture is not None else 0
         t_remesh = t_solve = 0.0
+        incs = self.history.increments
         for k in range(1, count + 1):
             factor = k / count
             n_inc, updated = 0, set()
@@ -364,7 +384,8 @@ class CrackingAnalysis:
                 loads, prescribed = model.loads(factor), model.prescribed(factor)
                 ts = time.perf_counter()
                 u = solver.solve(loads, prescribed)
-                t_solve += time.perf_counter() - ts
+                tc = time.perf_counter()
+                t_solve += tc - ts
                 self._faces_open(faces, u, k)
                 if scene.fracture is None:
                     smallest = math.inf
@@ -372,6 +393,9 @@ class CrackingAnalysis:
                 stress = self._stress(model, u, loads)
                 checks = self._checks(model, stress)
                 nuc = self._nucleation(model, stress)
+                if n_inc:  # the solve and the criterion belong to the increment before
+                    incs[-1] = replace(incs[-1], solve_seconds=tc - ts,
+                                       check_seconds=time.perf_counter() - tc)
                 smallest = min([c[3].d for c in checks] + [nuc[0] if nuc else math.inf])
                 if not smallest < 0:
                     break
@@ -382,7 +406,6 @@ class CrackingAnalysis:
                         f"step {k}: the cracks still grow after max_increments = {max_inc} "
                         f"increments (smallest d = {smallest:.4g} Pa); the history is in "
                         ".history", self.history, "max_increments")
-                t0 = time.perf_counter()
                 if n_inc == 0:  # the first change since the last step: where it began
                     onset = self._onset(model, before, (factor, stress))
                     tip = min(checks, key=lambda c: c[3].d) if checks else None
@@ -397,15 +420,16 @@ class CrackingAnalysis:
                         log.info("load control: the cracks start at load factor %.6g of step "
                                  "%d; the run ends at this peak", peak.factor, k)
                         break
+                t0 = time.perf_counter()
                 inc = self._change(model, checks, nuc, k)
                 unsplit, model, faces, changed = self._build(unsplit)
+                t1 = time.perf_counter()
                 done = solver.remesh(model, changed)
-                seconds = time.perf_counter() - t0
-                t_remesh += seconds
+                t_remesh += time.perf_counter() - t0
                 updated.update(changed)
                 n_inc += 1
-                self.history.increments.append(Increment(k, *inc, changed,
-                                                         done.factorizations, seconds))
+                incs.append(Increment(k, *inc, changed, done.factorizations, t1 - t0,
+                                      done.seconds))
                 log.info("step %d, increment %d: crack %d branch %d, d = %.4g Pa, kink %.2f "
                          "deg; %d elements meshed again", k, n_inc, inc[0], inc[1], inc[2],
                          math.degrees(inc[4]), len(changed))

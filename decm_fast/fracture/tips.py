@@ -72,11 +72,13 @@ def locate(q: np.ndarray, points: np.ndarray, triangles: np.ndarray,
 
 
 def near_triangles(center: np.ndarray, radius: float, points: np.ndarray,
-                   triangles: np.ndarray) -> np.ndarray:
-    """The triangles whose bounding box meets the square of half-side ``radius``."""
-    p = points[triangles]
+                   triangles: np.ndarray, candidates: np.ndarray | None = None) -> np.ndarray:
+    """The triangles (of ``candidates``, default all) whose bounding box meets the square of
+    half-side ``radius``."""
+    cand = np.arange(len(triangles)) if candidates is None else candidates
+    p = points[triangles[cand]]
     lo, hi = p.min(axis=1), p.max(axis=1)
-    return np.flatnonzero(((hi >= center - radius) & (lo <= center + radius)).all(axis=1))
+    return cand[((hi >= center - radius) & (lo <= center + radius)).all(axis=1)]
 
 
 def _wrap(angle):
@@ -91,14 +93,16 @@ def _line(angle):
 
 def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: str,
               points: np.ndarray, triangles: np.ndarray, stress: np.ndarray,
-              material: np.ndarray, f_t: np.ndarray, a: np.ndarray) -> TipCheck:
+              material: np.ndarray, f_t: np.ndarray, a: np.ndarray,
+              candidates: np.ndarray | None = None) -> TipCheck:
     """The criterion at the tip ``tip`` growing along ``heading`` (rad), from the triangle
     stresses ``stress`` (M, 3) of the mesh (``points``, ``triangles``), the triangles'
     ``material`` and the strength tables ``f_t``, ``a`` per material (``f_t = inf``: never
-    cracks)."""
+    cracks). ``candidates`` narrows the search for the polygon's triangles (those of the
+    discrete elements near the tip, say)."""
     phi = heading + 2 * math.pi * np.arange(sides) / sides
     verts = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
-    cand = near_triangles(tip, 1.01 * radius, points, triangles)
+    cand = near_triangles(tip, 1.01 * radius, points, triangles, candidates)
     tri = locate(verts, points, triangles, cand)
     behind = np.abs(_wrap(phi - heading - math.pi)) < 1e-9
     use = (tri >= 0) & ~behind

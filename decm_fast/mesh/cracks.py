@@ -210,7 +210,11 @@ def split_crack_nodes(gm, crack_edges: np.ndarray):
     n_nodes = gm.n_nodes
     if not len(crack_edges):
         return gm, _no_faces()
-    T = gm.triangles
+    # only the elements holding crack edges and their neighbours can hold crack nodes: the
+    # triangles of those, not the whole mesh's
+    near = _near_cracked(gm)
+    T = np.concatenate([gm.local_to_global[e][gm.elements[e].triangles] for e in near])
+    T_element = np.repeat(near, [len(gm.elements[e].triangles) for e in near])
     crack_nodes = np.unique(crack_edges)
     is_crack = np.zeros(n_nodes, dtype=bool)
     is_crack[crack_nodes] = True
@@ -256,11 +260,23 @@ def split_crack_nodes(gm, crack_edges: np.ndarray):
     points = np.ascontiguousarray(gm.points[copy_of_new])
     base_copy = np.arange(n_nodes) if gm.copy_of is None else gm.copy_of
     copy_of = base_copy[copy_of_new]
-    elements, l2g = _local_copies(gm, T_new, np.unique(gm.tri_element[tri]), points)
+    changed = np.unique(T_element[tri])
+    rows = {int(e): T_new[T_element == e] for e in changed}
+    elements, l2g = _local_copies(gm, rows, changed, points)
     edge_nodes = {k: _with_copies(v, copy_of_new, n_nodes) for k, v in gm.edge_nodes.items()}
     out = replace(gm, elements=elements, local_to_global=l2g, points=points,
                   edge_nodes=edge_nodes, copy_of=copy_of)
     return out, _faces(out, T_new, crack_edges, face_node[extra], face_id[extra], n_nodes)
+
+
+def _near_cracked(gm) -> np.ndarray:
+    """The elements with crack edges and their eight neighbours in the grid."""
+    cracked = np.array([e for e, m in enumerate(gm.elements) if len(m.crack_edges)])
+    r, c = np.divmod(cracked, gm.cols)
+    dr, dc = np.meshgrid([-1, 0, 1], [-1, 0, 1])
+    rr, cc = r[:, None] + dr.ravel(), c[:, None] + dc.ravel()
+    ok = (rr >= 0) & (rr < gm.rows) & (cc >= 0) & (cc < gm.cols)
+    return np.unique(rr[ok] * gm.cols + cc[ok])
 
 
 def _no_faces() -> CrackFaces:
@@ -276,17 +292,16 @@ def _with_copies(nodes: np.ndarray, copy_of_new: np.ndarray, n_nodes: int) -> np
     return found[np.lexsort((found, rank[copy_of_new[found]]))]
 
 
-def _local_copies(gm, T_new, changed, points):
-    """Each changed element's local mesh with its copies: a local node whose triangles now
-    point to several global copies keeps the first for itself and gets a new local node for
-    each other one."""
+def _local_copies(gm, rows: dict, changed, points):
+    """Each changed element's local mesh with its copies (``rows[e]``: its triangles in
+    global ids after the split): a local node whose triangles now point to several global
+    copies keeps the first for itself and gets a new local node for each other one."""
     elements = list(gm.elements)
     l2g = list(gm.local_to_global)
-    start = gm.tri_start
     for e in map(int, changed):
         m = gm.elements[e]
         ids = gm.local_to_global[e]
-        Tg = T_new[start[e]:start[e + 1]]
+        Tg = rows[e]
         lt = m.triangles.ravel()
         g = Tg.ravel()
         _, first, inv = np.unique(lt * len(points) + g, return_index=True,

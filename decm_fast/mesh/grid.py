@@ -105,6 +105,22 @@ class GridMesh:
     def element_index(self, row: int, col: int) -> int:
         return row * self.cols + col
 
+    @cached_property
+    def element_boxes(self) -> np.ndarray:
+        """(n_elements, 2, 2) each element's bounding box (lower-left, upper-right)."""
+        lo = np.array([m.points.min(axis=0) for m in self.elements]) + self.origins
+        hi = np.array([m.points.max(axis=0) for m in self.elements]) + self.origins
+        return np.stack([lo, hi], axis=1)
+
+    def triangles_near(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """The merged triangles of the elements whose box meets the box [lo, hi]."""
+        box = self.element_boxes
+        hit = np.flatnonzero(((box[:, 1] >= lo) & (box[:, 0] <= hi)).all(axis=1))
+        start = self.tri_start
+        if not len(hit):
+            return np.zeros(0, dtype=np.int64)
+        return np.concatenate([np.arange(start[e], start[e + 1]) for e in hit])
+
     @property
     def crack_edges(self) -> np.ndarray:
         """(k, 2) global node pairs of the mesh edges along crack lines."""

@@ -8,6 +8,8 @@ Every workload is the paper's axial case (Section 3.3): round stiff inclusions (
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from . import spec as d
@@ -52,3 +54,22 @@ def touching(n: int) -> d.Scene:
 
 
 WORKLOADS = {"periodic": periodic, "random": random, "touching": touching}
+
+
+def cracked_periodic(n: int, max_increments: int = 12) -> d.Scene:
+    """The periodic workload with strengths in the matrix (f_t = 20 kPa; the inclusions never
+    crack), an edge crack from the left side across n/2 elements at 0.7 of a row's height,
+    and the top pulled in displacement control: the tip grows along the row, one increment
+    (r / 2 = 2 mm) at a time, for ``max_increments`` increments in the one load step."""
+    base = periodic(n)
+    H = n * L
+    y0 = H / 2 + 0.2 * L
+    matrix = d.Material(E=2.0e7, nu=0.3, f_t=2.0e4, f_c=2.0e5)
+    return replace(
+        base, materials={"matrix": matrix, "stiff": base.materials["stiff"]},
+        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",)),
+                  d.Support(point=(0.0, H), fix=("x",))),
+        loads=(d.Load(kind="displacement", edge="top", value={"y": 2e-3 * H}),),
+        cracks=(d.Crack(start=(0.0, y0), end=((n // 2 - 0.3) * L, y0)),),
+        fracture=d.Fracture(tip_radius=0.004, max_increments=max_increments, nucleation=False),
+        name=f"cracked_periodic_{n}x{n}")

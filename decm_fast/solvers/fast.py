@@ -35,6 +35,8 @@ class SubstructuredSolver(Solver):
     def __init__(self, model, options, fixed=None, comm=None, progress=None):
         super().__init__(model, options, fixed, comm, progress)
         self._interface_factorizations = 0
+        self._last = None  # the last solve's displacements, carried over a remesh
+        self._guess = None
         t0 = time.perf_counter()
         with threadpool_limits(limits=1, user_api="blas"):
             self.sub = Substructure(model, fixed=self.fixed, comm=self.comm)
@@ -57,6 +59,7 @@ class SubstructuredSolver(Solver):
             x = self.interface_solve(g)
             t2 = time.perf_counter()
             u = sub.recover(x)
+        self._last, self._guess = u, None
         t3 = time.perf_counter()
         for name, dt in (("condense", t1 - t0), ("iterate", t2 - t1), ("recover", t3 - t2),
                          ("solve", t3 - t0)):
@@ -72,11 +75,29 @@ class SubstructuredSolver(Solver):
     def _remesh(self, elements):
         # the new substructure takes over the old one's element types: only the remeshed
         # elements (new keys) are factorized
+        old = self.sub
         with threadpool_limits(limits=1, user_api="blas"):
-            self.sub = Substructure(self.model, fixed=self.fixed, comm=self.comm,
-                                    reuse=self.sub)
+            self.sub = Substructure(self.model, fixed=self.fixed, comm=self.comm, reuse=old)
             self._factor_interface()
         self._count()
+        self._guess = self._carried(old, elements)
+
+    def _carried(self, old: Substructure, elements) -> np.ndarray | None:
+        """The last solve's twin-node displacements carried to the new numbering: every
+        element that was not remeshed keeps its nodes (its local order is the same), and a
+        twin node only a remeshed element knows starts from zero."""
+        if self._last is None:
+            return None
+        gm_old, gm_new = old.model.mesh, self.model.mesh
+        if gm_old.n_elements != gm_new.n_elements:
+            return None
+        keep = sorted(set(range(gm_new.n_elements)) - set(elements))
+        u = np.zeros(self.model.n_dofs)
+        if keep:
+            new = np.concatenate([gm_new.element_dofs(e) for e in keep])
+            was = np.concatenate([gm_old.element_dofs(e) for e in keep])
+            u[new] = self._last[was]
+        return u[self.sub.gamma_dofs[self.sub.local]]
 
     def _factor_interface(self):
         """Factorize what the interface solve needs, once per set of element operators."""
@@ -104,7 +125,7 @@ class DecmFastSolver(SubstructuredSolver):
         if sub.n_gamma == 0:
             return g
         x = pcg(sub.apply, sub.precondition, g, self.options.tol, self.options.max_cycles,
-                self.history, dot=sub.dot, progress=self.progress)
+                self.history, dot=sub.dot, progress=self.progress, x0=self._guess)
         log.info("%s: %d types for %d elements, %d twin-node DOFs, %d iterations (cond ~ "
                  "%.3g)", self.name, len(sub.types), len(sub.elements), sub.n_gamma,
                  self.history.iterations, self.history.condition)

@@ -34,14 +34,26 @@ class KrylovHistory(History):
 
 
 def pcg(apply, precondition, b, tol, max_iter, history: KrylovHistory, dot=np.dot,
-        progress=None):
-    """Preconditioned conjugate gradients, stopping on the relative preconditioned residual;
-    every iteration's residual goes to ``history``."""
-    x = np.zeros_like(b)
-    r = b.copy()
-    z = precondition(r)
-    rz = dot(r, z)
-    rz0 = rz
+        progress=None, x0=None):
+    """Preconditioned conjugate gradients, stopping on the preconditioned residual relative
+    to that of ``b``; every iteration's residual goes to ``history``. ``x0`` is a first
+    guess (the solution before a local change of the model, say): the tolerance still
+    refers to ``b``, so a good guess saves iterations and changes nothing else."""
+    if x0 is None:
+        x = np.zeros_like(b)
+        r = b.copy()
+        z = precondition(r)
+        rz = dot(r, z)
+        rz0 = rz
+    else:
+        x = x0.copy()
+        rz0 = dot(b, precondition(b))
+        r = b - apply(x)
+        z = precondition(r)
+        rz = dot(r, z)
+        if rz0 > 0 and math.sqrt(max(rz, 0.0) / rz0) < tol:
+            history.gaps.append(math.sqrt(max(rz, 0.0) / rz0))
+            return x
     if rz0 <= 0:
         return x
     p = z.copy()

@@ -1,0 +1,79 @@
+"""What a crack increment costs, by method (pytest-benchmark; not part of ``tests/``).
+
+The workload: the periodic grid with a matrix that cracks and an edge crack across half of
+it (:func:`decm_fast.scene.workloads.cracked_periodic`), grown for a fixed number of
+increments in one load step (the run then stops at ``max_increments``, which is what ends
+it here). Both methods grow the same crack; the ratios are measured in one run:
+
+- per increment, the solver's part (``Solver.remesh``: the refactorization of the elements
+  meshed again, or of the monolithic matrix; and the solve after it), and the whole
+  increment (meshing and the new model, update, solve, and the criterion on the new field);
+- the whole cracking run, set-up included.
+
+``bench/results/crack_increments.md`` gets the table.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from conftest import RESULTS
+
+import decm_fast as d
+from decm_fast.scene.workloads import cracked_periodic
+
+METHODS = ("monolithic", "decm-fast")
+
+
+def grow(n: int, method: str, increments: int) -> dict:
+    """Run the cracking workload to ``increments`` increments: the increments' records and
+    the run's seconds."""
+    scene = cracked_periodic(n, increments).with_solver(method=method, check=False, tol=1e-8)
+    t0 = time.perf_counter()
+    with pytest.raises(d.ConvergenceError) as info:
+        d.solve(scene)
+    seconds = time.perf_counter() - t0
+    assert info.value.reason == "max_increments"
+    return {"increments": info.value.history.increments, "seconds": seconds}
+
+
+def phase(incs, name) -> float:
+    return float(np.mean([getattr(i, name) for i in incs]))
+
+
+@pytest.mark.parametrize("n", [16])
+def test_crack_increment_cost(benchmark, n):
+    grow(4, "decm-fast", 2)  # compile and warm everything once
+    runs = {m: grow(n, m, 12) for m in METHODS[:1]}
+    runs["decm-fast"] = benchmark.pedantic(grow, args=(n, "decm-fast", 12), rounds=1,
+                                           iterations=1)
+    rows, out = [], {}
+    for m, run in runs.items():
+        incs = run["increments"][1:]  # the first carries the compilation of the update path
+        solver = phase(incs, "update_seconds") + phase(incs, "solve_seconds")
+        out[m] = {"solver": solver, "increment": phase(incs, "seconds"), "run": run["seconds"],
+                  "elements": [len(i.elements) for i in run["increments"]],
+                  "factorizations": [i.factorizations for i in run["increments"]]}
+        rows.append(f"| {m} | {phase(incs, 'mesh_seconds'):.3f} | "
+                    f"{phase(incs, 'update_seconds'):.3f} | {phase(incs, 'solve_seconds'):.3f} "
+                    f"| {phase(incs, 'check_seconds'):.3f} | {out[m]['increment']:.3f} | "
+                    f"{run['seconds']:.2f} | {max(out[m]['elements'])} | "
+                    f"{max(out[m]['factorizations'])} |")
+    ref, fast = out["monolithic"], out["decm-fast"]
+    ratios = {"solver_per_increment": fast["solver"] / ref["solver"],
+              "increment": fast["increment"] / ref["increment"],
+              "whole_run": fast["run"] / ref["run"]}
+    benchmark.extra_info.update({k: round(v, 4) for k, v in ratios.items()})
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "crack_increments.md").write_text(
+        f"Crack increments on the {n} x {n} periodic grid, 12 increments, one run "
+        "(seconds per increment, means over increments 2-12):\n\n"
+        "| method | mesh + model | update | solve | criterion | increment | whole run | "
+        "elements per increment (max) | factorizations per increment (max) |\n"
+        "|---|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
+        f"decm-fast / monolithic: solver part per increment {ratios['solver_per_increment']:.3f}, "
+        f"whole increment {ratios['increment']:.3f}, whole run {ratios['whole_run']:.3f}.\n")
+    # decm-fast refactorizes only the elements meshed again: one, two where a side is reached
+    assert max(fast["elements"]) <= 2 and max(fast["factorizations"]) <= 2
