@@ -116,11 +116,10 @@ def test_summary_cracks_section(run):
         1, len(cr.history.increments), "pole", "displacement")
     assert c["tip_radius"] == cr.radius and c["increment_length"] == cr.increment
     top = [abs(r["reactions"]["top"][1]) for r in res.step_table()]
-    k = int(np.argmax(top))
-    assert c["peak"]["reaction"] == pytest.approx(top[k])
-    assert c["peak"]["step"] == res.steps[k].step
-    assert c["peak"]["displacement"] == pytest.approx(2e-5 * res.steps[k].factor)
     (onset,) = c["onsets"]
+    # the crack starts between two steps: the peak is its onset, above every step's load
+    assert c["peak"] == onset and abs(onset["reaction"]) > max(top)
+    assert c["peak"]["displacement"] == pytest.approx(2e-5 * onset["factor"])
     assert onset["step"] == cut_step(res) + 1 and onset["factor"] == cr.onsets[0].factor
     # the load at the onset is above the last step before it (the model is linear there)
     assert onset["reaction"] > top[cut_step(res) - 1]

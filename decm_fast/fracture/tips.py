@@ -17,9 +17,11 @@ Two rules give the direction:
   sampled along it, fitted with the first five terms of Williams' expansion, and the fit's
   maximum.
 
-The mode I tie of the pole rule (two mirror maxima at +-60 degrees) is broken symmetrically:
-the critical vertex and its mirror about the heading are averaged, with weights that fall
-from equal (equal d) to the critical one alone (d apart by ``TIE`` of the critical radius).
+The pole rule's vertices are 360/n degrees apart, and the critical one can pass from a vertex
+to the next with a small change of the field: the directions of the vertices critical
+together are averaged, with weights that fall from 1 (the smallest d) to 0 (d larger by
+``TIE`` of the critical radius). That also breaks the mode I tie (two mirror maxima at +-60
+degrees) symmetrically.
 
 The vertex straight behind the tip lies on the crack faces and is skipped, as are vertices
 outside the material (beyond the domain, in holes) and in materials that never crack.
@@ -131,22 +133,21 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
 
 
 def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> float:
-    """The pole rule's direction (rad, from the heading) at the critical vertex ``k0``,
-    averaged with its mirror vertex (about the heading) by weights that fall from 1 (equal
-    d) to 0 (d larger by ``TIE`` of the critical radius or more): a mode I tip, whose two
-    mirror maxima differ only by the mesh's scatter, goes straight."""
-
-    def kink(k):
+    """The pole rule's direction (rad, from the heading): the mean of the directions at the
+    vertices critical together, weighted from 1 (the smallest d) down to 0 (d larger by
+    ``TIE`` of the critical circle's radius). The direction then follows the field
+    continuously as the critical circle passes from one vertex to the next, and a mode I
+    tip, whose two mirror maxima differ only by the mesh's scatter, goes straight."""
+    ok = np.flatnonzero(np.isfinite(d))
+    w = np.maximum(0.0, 1.0 - (d[ok] - d[k0]) / (TIE * max(R[k0], 1e-300)))
+    kinks = []
+    for k in ok[w > 0]:  # the few vertices critical together
         normals = theta1[k] + np.array([alpha[k], -alpha[k]])
         rel = _line(normals + math.pi / 2 - heading)  # the crack line, from the heading
         toward = _wrap(phi[k] - heading)
-        return float(rel[np.argmin(np.abs(_wrap(rel - toward)))])
-
-    k1 = (sides - k0) % sides
-    if k1 == k0 or not np.isfinite(d[k1]):
-        return kink(k0)
-    w = max(0.0, 1.0 - (d[k1] - d[k0]) / (TIE * max(R[k0], 1e-300)))
-    return (kink(k0) + w * kink(k1)) / (1.0 + w)
+        kinks.append(rel[np.argmin(np.abs(_wrap(rel - toward)))])
+    w = w[w > 0]
+    return float(np.dot(w, kinks) / w.sum())
 
 
 def williams_hoop(theta: np.ndarray) -> np.ndarray:

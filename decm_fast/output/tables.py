@@ -291,21 +291,28 @@ def onset_point(result, onset) -> dict:
 
 def crack_summary(result, rows: list | None = None) -> dict:
     """The ``cracks`` section of ``summary.json``: the cracks, increments, tip radius,
-    increment length, direction rule, the peak of the load-displacement curve over the load
-    steps (its step, factor, reaction and displacement as in :func:`onset_point`) and the
-    onsets."""
+    increment length, direction rule, the peak load and the displacement at it (step, factor,
+    reaction and displacement as in :func:`onset_point`) and the onsets.
+
+    The peak is the largest load over the load steps and the onsets: a crack starts between
+    two steps, at its onset, so in displacement control the onset's load exceeds both steps'
+    (under load control the run ends at its onset, the peak)."""
     cracks = result.run.cracks
     curve = load_curve(result, rows)
     k = curve["peak"]
     peak = {"step": int(curve["step"][k]), "factor": float(result.steps[k].factor),
             "reaction": float(curve["load"][k]) if curve["control"] == "displacement"
             else None, "displacement": float(curve["displacement"][k])}
+    onsets = [onset_point(result, o) for o in cracks.onsets]
+    key = "reaction" if curve["control"] == "displacement" else "factor"
+    for o in onsets:
+        if abs(o[key]) > abs(peak[key]):
+            peak = o
     records = result.cracks
     return {"count": len(records), "increments": len(cracks.history.increments),
             "tip_radius": cracks.radius, "increment_length": cracks.increment,
             "rule": cracks.rule, "control": curve["control"], "peak": peak,
-            "onsets": [onset_point(result, o) for o in cracks.onsets],
-            "cracks": [r.as_dict() for r in records]}
+            "onsets": onsets, "cracks": [r.as_dict() for r in records]}
 
 
 def write_crack_csv(records: list, path: Path) -> None:
