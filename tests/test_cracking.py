@@ -86,6 +86,49 @@ def test_decm_fast_follows_the_monolithic_path_one_element_at_a_time():
     assert all(i.factorizations == 1 for i in mono.run.cracks.history.increments)
 
 
+def square_grid(method):
+    """A 3 x 3 grid of square elements, clamped base, an edge crack in the middle row."""
+    L = 0.05
+    return d.Scene(
+        grid=d.Grid(rows=3, cols=3, size=(L, L)), mesh=d.MeshOptions(size=0.005),
+        materials={"matrix": d.Material(E=2e7, nu=0.3, f_t=2e4, f_c=2e5)},
+        supports=(d.Support(edge="bottom"), d.Support(point=(0.0, 3 * L), fix=("x",))),
+        loads=(d.Load(kind="displacement", edge="top", value={"y": 3e-4}),),
+        cracks=(d.Crack(start=(0.0, 0.07), end=(0.03, 0.07)),),
+        fracture=d.Fracture(direction="hoop", tip_radius=0.004, increment=0.004,
+                            nucleation=False, max_increments=40),
+        steps=d.Steps(count=3), solver=d.SolverOptions(method=method, tol=1e-10, check=False))
+
+
+def test_every_method_gives_the_same_path_and_curve():
+    runs = {m: d.solve(square_grid(m)) for m in ("monolithic", "decm-direct", "decm-fast")}
+    ref = runs["monolithic"]
+    p_ref = ref.run.cracks.cracks[0].branches[0].path()
+    for m, res in runs.items():
+        cr = res.run.cracks
+        # the onset comes before any growth: the same to the solvers' tolerance
+        assert cr.onsets[0].factor == pytest.approx(ref.run.cracks.onsets[0].factor, rel=1e-8)
+        p = cr.cracks[0].branches[0].path()
+        assert len(p) == len(p_ref) and np.abs(p - p_ref).max() < 0.1 * cr.radius, m
+        # the load-displacement curve: the peak (the onset; the crack then cuts through in
+        # that step) and the driven edge's reaction at every step, zero to round-off after
+        peak = res.summary()["cracks"]["peak"]
+        peak_ref = ref.summary()["cracks"]["peak"]
+        assert peak["reaction"] == pytest.approx(peak_ref["reaction"], rel=1e-6)
+        assert abs(peak_ref["reaction"]) > 1e3
+        for a, b in zip(res.step_table(), ref.step_table()):
+            assert a["reactions"]["top"][1] == pytest.approx(
+                b["reactions"]["top"][1], rel=1e-3, abs=1e-6 * abs(peak_ref["reaction"]))
+
+
+def test_the_paper_scheme_reports_its_divergence_on_a_cracked_grid():
+    # a cracked element is far softer than its neighbours: the faithful scheme's error map
+    # leaves its contraction range (numerics.md section 2), and it says so
+    with pytest.raises(d.ConvergenceError) as info:
+        d.solve(square_grid("decm"))
+    assert info.value.reason == "diverged"
+
+
 def test_uniform_strip_nucleates_at_the_tensile_strength():
     scene = strip("pole", notch=None, top={"y": 3e-5})
     res = d.solve(scene)
