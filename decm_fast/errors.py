@@ -17,12 +17,11 @@ class ConvergenceError(RuntimeError):
     - ``"unrestrained"``: the contact states left a rigid-body motion free;
     - ``"chattering"``: a twin pair keeps changing state within a load step;
     - ``"max_increments"``: the cracks still grow after ``max_increments`` changes in one
-      load step;
-    - ``"compenetration"``: crack faces would overlap (contact on crack faces is not built).
+      load step.
     """
 
     REASONS = ("diverged", "stagnated", "non-finite", "max_cycles", "breakdown",
-               "unrestrained", "chattering", "max_increments", "compenetration")
+               "unrestrained", "chattering", "max_increments")
 
     def __init__(self, message: str, history, reason: str):
         if reason not in self.REASONS:  # pragma: no cover - a programming error

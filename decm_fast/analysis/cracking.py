@@ -18,10 +18,11 @@ elements a change crosses are meshed again (:func:`~decm_fast.mesh.build_mesh` k
 others' meshes), and the solver keeps every other element's factorization
 (:meth:`~decm_fast.solvers.Solver.remesh`).
 
-Crack faces are traction-free while they open. Contact on closed crack faces (the Section
-2.1 laws) is not built yet: a step whose crack faces would compenetrate stops with a
-:class:`~decm_fast.errors.ConvergenceError` (reason ``"compenetration"``) instead of
-returning overlapping faces.
+Crack faces are traction-free while they open. Once faces would overlap, every solve goes
+through the crack face pairs, with the Section 2.1 laws: closed faces stick or slip by
+Coulomb (``crack_friction``), open ones carry nothing (:mod:`decm_fast.contact.crack_faces`).
+A piece the cracks cut out must still be held by the supports: one that only closed crack
+faces would hold is reported as a mechanism (not yet solved through the pairs).
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .. import kernels as K
+from ..contact import OPEN, STICK, ContactHistory, PairStates, settle_step, step_record
+from ..contact.crack_faces import CrackFaceProblem, crack_pairs
 from ..errors import ConvergenceError
 from ..fracture import NEVER_CRACKS, leon_a, scan
 from ..fracture.cracks import CrackSet, seed_crack
@@ -206,6 +209,9 @@ class CrackingAnalysis:
         self.history = CrackHistory(method=options.method)
         self.onsets: list = []
         self._surfaces = None  # cracks and stopped tips when the pieces were last checked
+        self._contact_on = False  # crack faces have touched: solve through the pairs
+        self._states = None  # the crack pairs' positions and states at the last contact solve
+        self.contact_history = ContactHistory(method="crack contact", tol=options.tol)
 
     # ------------------------------------------------------------------ the model
     def _build(self, previous=None):
@@ -254,8 +260,9 @@ class CrackingAnalysis:
                 f"the cracks cut out a piece that nothing holds (a mechanism): x "
                 f"{p[:, 0].min():.6g}..{p[:, 0].max():.6g}, y {p[:, 1].min():.6g}.."
                 f"{p[:, 1].max():.6g} m, in elements "
-                f"{[list(divmod(int(e), gm.cols)) for e in elements]}; contact on crack "
-                "faces, which could hold it, is not built yet", self.history, "unrestrained")
+                f"{[list(divmod(int(e), gm.cols)) for e in elements]}: no support holds it "
+                "(a piece held only by closed crack faces is not solved yet)", self.history,
+                "unrestrained")
 
     # ------------------------------------------------------------------ the criterion
     def _stress(self, model: Model, u: np.ndarray, loads) -> np.ndarray:
@@ -384,9 +391,9 @@ class CrackingAnalysis:
                 loads, prescribed = model.loads(factor), model.prescribed(factor)
                 ts = time.perf_counter()
                 u = solver.solve(loads, prescribed)
+                u, contact = self._crack_contact(model, faces, u, factor, k)
                 tc = time.perf_counter()
                 t_solve += tc - ts
-                self._faces_open(faces, u, k)
                 if scene.fracture is None:
                     smallest = math.inf
                     break
@@ -444,7 +451,7 @@ class CrackingAnalysis:
             if scene.fracture is not None:
                 before = (factor, stress, u)
             steps.append(LoadStep(k, factor, loads, prescribed, u, n_inc, model.tables(),
-                                  model=model))
+                                  contact, model=model))
             if self.progress is not None:
                 self.progress(k, 0.0)
         crack_run = CrackRun(self.cracks.cracks, self.radius, self.increment, self.rule,
@@ -467,17 +474,51 @@ class CrackingAnalysis:
         self._nucleate(model, point, direction, step)
         return len(self.cracks.cracks) - 1, -1, d, direction, 0.0
 
-    def _faces_open(self, faces: CrackFaces, u: np.ndarray, step: int) -> None:
+    def _crack_contact(self, model: Model, faces: CrackFaces, u: np.ndarray, factor: float,
+                       step: int):
+        """The field with contact on the crack faces (Section 2.1), and the pairs' record.
+
+        While every face stays open the free solve is the answer. Where faces would overlap,
+        the structure is condensed onto the crack face pairs (:mod:`~decm_fast.contact.
+        crack_faces`) and the pairs settled one change at a time, as the twin pairs are:
+        closed faces stick or slip by Coulomb (``crack_friction``), open ones carry nothing.
+        Once faces have touched, every later solve of the run goes through the pairs."""
         if not len(faces):
-            return
+            return u, None
         gap = faces.opening(u)
         scale = max(float(np.abs(u).max()), 1e-300)
-        worst = int(np.argmin(gap))
-        if gap[worst] < -COMPENETRATION * scale:
-            raise ConvergenceError(
-                f"step {step}: crack faces overlap by {-gap[worst]:.3g} m at "
-                f"{faces.points[worst].round(6).tolist()}; contact on closed crack faces is "
-                "not built yet", self.history, "compenetration")
+        if not self._contact_on and not (gap < -COMPENETRATION * scale).any():
+            return u, None
+        self._contact_on = True
+        fr = self.scene.fracture
+        pairs, normals = crack_pairs(faces, fr.crack_friction if fr else 0.6, model.fixed)
+        if not len(pairs):
+            return u, None
+        gap = gap[np.isin(faces.a, pairs.a)]
+        prob = CrackFaceProblem(model, pairs, normals, self.options, self.comm)
+        ps = self._pair_states(pairs, gap)
+        sol, _ = settle_step(prob, ps, step, factor, self.contact_history, self.options.tol,
+                             self.options.max_cycles, model.thickness)
+        self._states = (pairs.points.copy(), ps)
+        loads = model.loads(factor)
+        prescribed = model.prescribed(factor).copy()
+        prescribed[prob.P] = prob.to_global(sol.u)
+        return prob.solver.solve(loads, prescribed), step_record(ps, sol)
+
+    def _pair_states(self, pairs, gap: np.ndarray) -> PairStates:
+        """The crack pairs' states to start from: those of the last contact solve where a
+        pair is still there (same position), else closed where the open solve overlaps."""
+        ps = PairStates.at_rest(pairs)
+        ps.state[:] = np.where(gap < 0, STICK, OPEN)
+        if self._states is not None:
+            old_points, old = self._states
+            tol = 1e-9 * max(self.extent)
+            d = np.abs(pairs.points[:, None, :] - old_points[None, :, :]).max(axis=2)
+            j = d.argmin(axis=1)
+            same = d[np.arange(len(j)), j] <= tol
+            for name in ("state", "debonded", "offset_t", "friction_force", "slip_ref"):
+                getattr(ps, name)[same] = getattr(old, name)[j[same]]
+        return ps
 
 
 __all__ = ["CrackHistory", "CrackRun", "CrackStep", "CrackingAnalysis", "Increment", "Onset",

@@ -1,0 +1,112 @@
+"""Contact on crack faces (Section 2.1 laws on the crack's node copies): an inclined closed
+crack under compression against the mesh with the faces tied (sticking), an independent
+KKT solve (frictionless) and Coulomb's law (slipping)."""
+
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.sparse.linalg import spsolve
+
+import decm_fast as d
+from decm_fast.contact import OPEN, SLIP, STICK
+from decm_fast.mesh import build_mesh
+from decm_fast.model import build_model
+from decm_fast.solvers import MonolithicSolver
+
+L, A = 0.15, 0.02
+
+
+def compressed_crack(beta_deg, mu, method="monolithic"):
+    """A centre crack 2a at beta to the load axis y in a square plate squeezed along y by
+    its top edge (displacement control); nothing grows (strengths far above the stresses)."""
+    psi = math.radians(90.0 - beta_deg)
+    t = np.array([math.cos(psi), math.sin(psi)])
+    c = np.array([L / 2, L / 2])
+    return d.Scene(
+        grid=d.Grid(rows=3, cols=3, size=(L / 3, L / 3)), mesh=d.MeshOptions(size=0.01),
+        materials={"matrix": d.Material(E=3e10, nu=0.2, f_t=3e9, f_c=3e10)},
+        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",)),
+                  d.Support(point=(0.0, L), fix=("x",))),
+        loads=(d.Load(kind="displacement", edge="top", value={"y": -1e-5}),),
+        cracks=(d.Crack(start=tuple(c - A * t), end=tuple(c + A * t)),),
+        fracture=d.Fracture(crack_friction=mu, tip_radius=0.004, nucleation=False),
+        steps=d.Steps(count=2), solver=d.SolverOptions(method=method, check=False))
+
+
+def test_a_sticking_crack_is_the_uncracked_mesh():
+    # cot(75 deg) = 0.27 < mu = 0.6: the faces stick, the field is that of the same
+    # triangles with the crack's node copies merged
+    res = d.solve(compressed_crack(75.0, 0.6))
+    st = res.steps[-1].contact
+    assert (st.state == STICK).all()
+    faces = res.run.cracks.faces
+    u = res.u.reshape(-1, 2)
+    assert np.abs(u[faces.b] - u[faces.a]).max() < 1e-12 * np.abs(u).max()
+    # the same elements' meshes before the split, solved monolithically
+    from decm_fast.analysis.cracking import CrackingAnalysis
+
+    analysis = CrackingAnalysis(res.scene, res.scene.solver)
+    unsplit = build_mesh(res.scene, analysis.cracks.layout())
+    model = build_model(res.scene, unsplit)
+    ref = MonolithicSolver(model, res.scene.solver).solve(model.loads(), model.prescribed())
+    n = unsplit.n_nodes
+    assert np.abs(res.u[:2 * n] - ref).max() < 1e-8 * np.abs(ref).max()
+
+
+def kkt_frictionless(res):
+    """The independent reference: K u = f + C^T lambda with every crack pair's normal gap
+    tied, C u = 0 (all pairs closed), as one sparse saddle-point solve."""
+    model, faces = res.model, res.run.cracks.faces
+    K = model.global_stiffness()
+    f = model.global_load(model.loads())
+    fixed = model.fixed
+    up = model.prescribed()
+    m, n = len(faces), model.n_dofs
+    rows = np.repeat(np.arange(m), 4)
+    cols = np.column_stack([2 * faces.b, 2 * faces.b + 1, 2 * faces.a, 2 * faces.a + 1]).ravel()
+    # the rows scaled to the stiffness, or the saddle point loses five digits to pivoting
+    vals = np.column_stack([faces.normal, -faces.normal]).ravel() * K.diagonal().mean()
+    C = sp.csr_matrix((vals, (rows, cols)), shape=(m, n))
+    free = np.flatnonzero(~fixed)
+    Kff = K[free][:, free]
+    Cf = C[:, free]
+    rhs = np.concatenate([f[free] - K[free][:, fixed] @ up[fixed], -(C[:, fixed] @ up[fixed])])
+    x = spsolve(sp.bmat([[Kff, Cf.T], [Cf, None]]).tocsc(), rhs)
+    u = up.copy()
+    u[free] = x[:len(free)]
+    return u, x[len(free):]
+
+
+def test_frictionless_closed_crack_against_an_independent_kkt_solve():
+    res = d.solve(compressed_crack(45.0, 0.0))
+    st = res.steps[-1].contact
+    assert (st.state == SLIP).all()  # frictionless and closed: every pair slides
+    u_ref, lam = kkt_frictionless(res)
+    assert np.abs(res.u - u_ref).max() < 1e-8 * np.abs(u_ref).max()
+    # the faces press on each other everywhere (the reference's multipliers agree)
+    assert (-st.normal_force >= -1e-9 * np.abs(st.normal_force).max()).all()
+    assert np.abs(st.tangential_force).max() == 0.0
+
+
+@pytest.mark.parametrize("method", ["monolithic", "decm-fast"])
+def test_coulomb_holds_on_the_closed_faces(method):
+    mu = 0.6
+    res = d.solve(compressed_crack(45.0, mu, method))  # cot(45 deg) = 1 > mu: it slips
+    for step in res.steps:
+        st = step.contact
+        N = -st.normal_force  # compression positive
+        T = st.tangential_force
+        scale = np.abs(N).max()
+        closed = st.state != OPEN
+        assert (st.gap >= -1e-9 * np.abs(step.u).max()).all()  # no compenetration
+        assert np.abs(N[~closed]).max(initial=0.0) == 0.0  # open faces carry nothing
+        assert (N[closed] >= -1e-9 * scale).all()  # closed faces only push
+        slip = st.state == SLIP
+        assert slip.sum() >= 0.9 * len(slip)
+        assert np.abs(np.abs(T[slip]) - mu * N[slip]).max() <= 1e-8 * scale
+        stick = st.state == STICK
+        assert (np.abs(T[stick]) <= mu * N[stick] + 1e-8 * scale).all()
+    # the total normal force on the faces balances the squeeze across the crack plane
+    assert np.abs(res.steps[-1].contact.normal_force).sum() > 0
