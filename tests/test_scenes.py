@@ -77,6 +77,23 @@ def test_shipped_crack_scene(name):
     assert res.model.mesh.n_nodes == pytest.approx(nodes, rel=0.02)
     # every increment meshed again one element, or two where the change reached a side
     assert all(1 <= len(i.elements) <= 2 for i in cr.history.increments)
+    scene = res.scene
+    if name == "crack_plate_hole":
+        # the first crack starts at the hole's edge where the hoop stress peaks (Kirsch:
+        # level with the centre, on the sides across the load), within a contour edge
+        hole = scene.inclusions[0]
+        centre = np.array(hole.center) + scene.grid.origin(1, 1)
+        rel = first.point - centre
+        h = scene.mesh.inclusion_size
+        assert abs(abs(rel[0]) - hole.radius) < h and abs(rel[1]) < h
+    if name == "crack_paper_6x4_axial":
+        # in the matrix right above or below an inclusion (the paper's conclusions)
+        inc = scene.inclusions[0]
+        x0, y0 = first.point
+        cx = (x0 // 0.05) * 0.05 + inc.center[0]
+        cy = (y0 // 0.05) * 0.05 + inc.center[1]
+        h = scene.mesh.inclusion_size
+        assert abs(x0 - cx) < h and inc.radius < abs(y0 - cy) < inc.radius + 2 * h
 
 
 def test_notched_beam_cracks_at_the_toughness_of_its_fracture_energy():
