@@ -17,7 +17,6 @@ still shared by both elements.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -372,15 +371,3 @@ def _faces(gm, T_new, crack_edges, originals, copies, n_nodes) -> CrackFaces:
     pb = np.where(flip, originals, copies)
     return CrackFaces(pa.astype(np.int64), pb.astype(np.int64), n, length[originals],
                       P[originals].copy())
-
-
-def tip_size_for(radius: float) -> float:
-    """The edge length near a tip: a fifth of the tip radius (the polygon spans about five
-    triangles, whatever the mesh elsewhere)."""
-    return radius / 5.0
-
-
-def polygon(center: np.ndarray, direction: float, radius: float, sides: int) -> np.ndarray:
-    """Vertices of the regular tip polygon, the first straight ahead at angle ``direction``."""
-    phi = direction + 2 * math.pi * np.arange(sides) / sides
-    return np.asarray(center)[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
