@@ -10,7 +10,7 @@ it here). Both methods grow the same crack; the ratios are measured in one run:
   increment (meshing and the new model, update, solve, and the criterion on the new field);
 - the whole cracking run, set-up included.
 
-``bench/results/crack_increments.md`` gets the table.
+``bench/results/crack_increments_{n}.md`` gets the table.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 import pytest
-from conftest import RESULTS
+from conftest import RESULTS, max_size
 
 import decm_fast as d
 from decm_fast.scene.workloads import cracked_periodic
@@ -43,8 +43,10 @@ def phase(incs, name) -> float:
     return float(np.mean([getattr(i, name) for i in incs]))
 
 
-@pytest.mark.parametrize("n", [16])
+@pytest.mark.parametrize("n", [16, 32])
 def test_crack_increment_cost(benchmark, n):
+    if n > max_size():
+        pytest.skip(f"DECM_BENCH_MAX = {max_size()}")
     grow(4, "decm-fast", 2)  # compile and warm everything once
     runs = {m: grow(n, m, 12) for m in METHODS[:1]}
     runs["decm-fast"] = benchmark.pedantic(grow, args=(n, "decm-fast", 12), rounds=1,
@@ -67,7 +69,7 @@ def test_crack_increment_cost(benchmark, n):
               "whole_run": fast["run"] / ref["run"]}
     benchmark.extra_info.update({k: round(v, 4) for k, v in ratios.items()})
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "crack_increments.md").write_text(
+    (RESULTS / f"crack_increments_{n}.md").write_text(
         f"Crack increments on the {n} x {n} periodic grid, 12 increments, one run "
         "(seconds per increment, means over increments 2-12):\n\n"
         "| method | mesh + model | update | solve | criterion | increment | whole run | "

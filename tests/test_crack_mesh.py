@@ -135,3 +135,19 @@ def test_crack_opening_against_westergaard(beta):
         sign = np.sign(faces.normal[0] @ np.array([-t[1], t[0]]))
         slide = sign * faces.sliding(u)
         assert rel_max(slide[mid], 4 * sigma * Txy / E * root[mid]) < 0.06
+
+
+def test_face_normals_of_a_crack_turning_through_the_vertical():
+    # edges at about 63 and 93 degrees: each pair's normal is normal to the crack there,
+    # whichever way its edges point (signed tangents added at the bend would cancel)
+    scene = plate(n=3)
+    pts = np.array([[0.08, 0.08], [0.09, 0.1], [0.0895, 0.12]])
+    lay = CrackLayout(lines=(pts,), tips=pts[[0, -1]], tip_size=0.001, tip_zone=0.005,
+                      line_size=0.002)
+    gm0 = build_mesh(scene, lay)
+    gm, faces = split_crack_nodes(gm0, gm0.crack_edges)
+    t = np.diff(pts, axis=0)
+    t /= np.linalg.norm(t, axis=1)[:, None]
+    worst = np.abs(faces.normal @ t.T).min(axis=1)  # against the nearer of the two pieces
+    assert worst.max() < math.sin(math.radians(16.0))
+    assert np.allclose(np.linalg.norm(faces.normal, axis=1), 1.0)

@@ -346,17 +346,19 @@ def _faces(gm, T_new, crack_edges, originals, copies, n_nodes) -> CrackFaces:
     a, b = crack_edges[:, 0], crack_edges[:, 1]
     d = P[b] - P[a]
     L = np.linalg.norm(d, axis=1)
-    # tangents summed at the nodes, each edge's turned to point towards +x first, so that
-    # the two edges at a node add up instead of cancelling
+    # the crack's direction at a node: the principal axis of the summed t t^T of its edges,
+    # which does not depend on the edges' signs (adding signed tangents, each turned one
+    # way, cancels where a path turns through that way's boundary)
     t = d / L[:, None]
-    t *= np.where((t[:, 0] < 0) | ((t[:, 0] == 0) & (t[:, 1] < 0)), -1.0, 1.0)[:, None]
-    tang = np.zeros((n_nodes, 2))
+    txx, txy, tyy = t[:, 0] * t[:, 0], t[:, 0] * t[:, 1], t[:, 1] * t[:, 1]
+    acc = np.zeros((n_nodes, 3))
     length = np.zeros(n_nodes)
     for nodes in (a, b):
-        np.add.at(tang, nodes, t)
+        np.add.at(acc, nodes, np.column_stack([txx, txy, tyy]))
         np.add.at(length, nodes, 0.5 * L)
-    n = np.column_stack([-tang[originals, 1], tang[originals, 0]])
-    n /= np.maximum(np.linalg.norm(n, axis=1), 1e-300)[:, None]
+    m = acc[originals]
+    theta = 0.5 * np.arctan2(2 * m[:, 1], m[:, 0] - m[:, 2])
+    n = np.column_stack([-np.sin(theta), np.cos(theta)])
     # the side of the crack a copy's triangles lie on: their centroids along the normal
     row = np.full(len(P), -1)
     row[copies] = np.arange(len(copies))
