@@ -19,7 +19,7 @@ import decm_fast as d
 from decm_fast.analysis.cracking import tip_checks
 
 HERE = Path(__file__).parent
-sys.path.insert(0, str(HERE.parents[1] / "shared" / "tools"))
+sys.path.insert(0, str(HERE.parent / "tests"))  # the Westergaard oracle lives beside the tests
 import westergaard as W  # noqa: E402
 
 A, L, SIGMA, R_OVER_A = 0.01, 0.2, 1e6, 0.02

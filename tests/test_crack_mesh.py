@@ -2,8 +2,6 @@
 and the open crack against scikit-fem (same mesh) and Westergaard (exact field)."""
 
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +14,6 @@ from decm_fast.mesh import build_mesh
 from decm_fast.mesh.cracks import CrackLayout, clip_segments, split_crack_nodes
 from decm_fast.model import build_model
 from decm_fast.solvers import MonolithicSolver
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "shared" / "tools"))
 
 
 def plate(n=3, L=0.2, sigma=1e6, E=3e10, nu=0.2, size=0.01):

@@ -4,8 +4,6 @@ per increment through the solver protocol, and the errors a run must raise."""
 
 import math
 import re
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,8 +16,6 @@ from decm_fast.mesh import build_mesh
 from decm_fast.mesh.cracks import CrackLayout, split_crack_nodes
 from decm_fast.model import build_model
 from decm_fast.solvers import MonolithicSolver
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "shared" / "tools"))
 
 CONCRETE = d.Material(E=3e10, nu=0.2, f_t=3e6, f_c=30e6)
 
