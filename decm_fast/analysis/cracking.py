@@ -289,7 +289,8 @@ class CrackingAnalysis:
         return out
 
     def _nucleation(self, model: Model, stress: np.ndarray):
-        """The most critical triangle away from the cracks, or None: (d, point, direction).
+        """Where a crack would start away from the cracks, or None: (the smallest d, the
+        point, the direction).
 
         Among the triangles within ``TIE`` of the smallest d (relative to that circle's
         radius), the one nearest their common centroid is taken, so that a uniform field
@@ -299,27 +300,33 @@ class CrackingAnalysis:
             return None
         gm = model.mesh
         d = scan(stress, gm.tri_material, self.f_t, self.a)
-        cen = gm.points[gm.triangles].mean(axis=1)
+        failing = np.flatnonzero(d < 0)  # the few triangles past the strength, if any
+        if not len(failing):
+            return None
+        cen = gm.points[gm.triangles[failing]].mean(axis=1)
         lines = [ln for c in self.cracks.cracks for ln in c.lines()]
         if lines:
             seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
             near, _ = K.nearest_segment(np.ascontiguousarray(cen),
                                         np.ascontiguousarray(seg[:, 0]),
                                         np.ascontiguousarray(seg[:, 1]))
-            d = np.where(near <= NUCLEATION_CLEARANCE * self.radius, np.inf, d)
-        k0 = int(np.argmin(d))
-        if not d[k0] < 0:
-            return None
-        s = stress[k0]
+            away = near > NUCLEATION_CLEARANCE * self.radius
+            failing, cen = failing[away], cen[away]
+            if not len(failing):
+                return None
+        df = d[failing]
+        k0 = int(np.argmin(df))
+        s = stress[failing[k0]]
         R = math.hypot(0.5 * (s[0] - s[1]), s[2])
-        near_set = np.flatnonzero(d <= d[k0] + TIE * max(R, 1e-300))
+        near_set = np.flatnonzero(df <= df[k0] + TIE * max(R, 1e-300))
         mid = cen[near_set].mean(axis=0)
-        k = int(near_set[np.argmin(((cen[near_set] - mid) ** 2).sum(axis=1))])
-        dk, theta1, alpha = K.leon_planes(np.ascontiguousarray(stress[k:k + 1]),
-                                          self.f_t[gm.tri_material[k:k + 1]],
-                                          self.a[gm.tri_material[k:k + 1]])
+        j = int(near_set[np.argmin(((cen[near_set] - mid) ** 2).sum(axis=1))])
+        k, point = int(failing[j]), cen[j]
+        _, theta1, alpha = K.leon_planes(np.ascontiguousarray(stress[k:k + 1]),
+                                         self.f_t[gm.tri_material[k:k + 1]],
+                                         self.a[gm.tri_material[k:k + 1]])
         # the crack plane normal to the (tangency) plane normal: theta1 + alpha, + 90 deg
-        return float(dk[0]), cen[k], float(theta1[0] + alpha[0] + math.pi / 2)
+        return float(df[k0]), point, float(theta1[0] + alpha[0] + math.pi / 2)
 
     def _nucleate(self, model: Model, point, direction, step):
         """Start a crack of one increment centred on ``point``, both ends growing; or, when
