@@ -15,7 +15,9 @@ solved many times, and updated element by element when the model changes.
   and keeping every other element's factorization.
 
 The Dirichlet/Neumann pattern ``fixed`` (the model's supports and driven DOFs, plus any the
-caller prescribes, such as contact pair DOFs) is fixed for the life of the object.
+caller prescribes, such as contact pair DOFs) is fixed for the life of the object, or until
+a ``remesh``, which takes the new model's (and so only follows a solver built with the
+model's own).
 """
 
 from __future__ import annotations
