@@ -151,3 +151,37 @@ def test_pair_problem_recondenses_the_groups_of_the_changed_elements():
     S, F = np.asarray(prob.S), np.asarray(fresh.S)
     assert np.abs(S - F).max() < 1e-8 * np.abs(F).max()
     assert rel_max(prob.r0_full, fresh.r0_full) < 1e-8
+
+
+@pytest.mark.parametrize("method", ["decm-fast", "decm-direct", "monolithic"])
+def test_remesh_factorizes_the_remeshed_element_only(method):
+    """A crack cut into one interior element of a periodic 8 x 8 grid: the solver moves to
+    the new model (new mesh, new numbering), factorizing that element alone, and solves as a
+    fresh solver of the new model does."""
+    from decm_fast.mesh.cracks import CrackLayout, split_crack_nodes
+
+    scene = workloads.periodic(8)
+    model = model_of(scene)
+    opts = d.SolverOptions(method=method, tol=1e-12)
+    solver = make_solver(model, opts)
+    solver.solve(model.loads(), model.prescribed())
+    before = solver.factorizations
+    x0, y0 = scene.grid.origin(3, 4)
+    # inside the element, clear of its inclusion (R = 12.5 mm at the centre)
+    a, b = np.array([x0 + 0.004, y0 + 0.006]), np.array([x0 + 0.02, y0 + 0.008])
+    lay = CrackLayout(lines=(np.array([a, b]),), tips=np.array([a, b]), tip_size=0.0005,
+                      tip_zone=0.002, line_size=0.002)
+    unsplit = build_mesh(scene, lay, reuse=model.mesh)
+    changed = [e for e in range(model.n_elements)
+               if unsplit.elements[e].key != model.mesh.elements[e].key]
+    e = model.mesh.element_index(3, 4)
+    assert changed == [e]
+    cracked = build_model(scene, split_crack_nodes(unsplit, unsplit.crack_edges)[0])
+    assert cracked.n_dofs > model.n_dofs
+    done = solver.remesh(cracked, changed)
+    assert done.elements == (e,) and done.factorizations == 1
+    assert solver.factorizations == before + 1
+    if method != "monolithic":
+        assert done.global_factorizations == 1  # the coarse problem, the assembled interface
+    u = solver.solve(cracked.loads(), cracked.prescribed())
+    assert rel_max(u, solve_fresh(cracked, opts)) < 1e-10
