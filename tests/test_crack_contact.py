@@ -110,3 +110,39 @@ def test_coulomb_holds_on_the_closed_faces(method):
         assert (np.abs(T[stick]) <= mu * N[stick] + 1e-8 * scale).all()
     # the total normal force on the faces balances the squeeze across the crack plane
     assert np.abs(res.steps[-1].contact.normal_force).sum() > 0
+
+
+def test_a_piece_cut_free_is_held_by_its_closed_crack_faces():
+    """A crack right across a strip (both ends on the sides) cuts off its upper part, which
+    no support holds along x; squeezed, its faces close and stick, and the strip carries the
+    uniaxial compression it carries uncracked: sigma = E delta / H over the section."""
+    W, H, E, delta = 0.1, 0.2, 3e10, 1e-5
+    scene = d.Scene(
+        grid=d.Grid(rows=3, cols=2, size=(W / 2, H / 3)), mesh=d.MeshOptions(size=0.01),
+        materials={"matrix": d.Material(E=E, nu=0.2, f_t=3e9, f_c=3e10)},
+        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",))),
+        loads=(d.Load(kind="displacement", edge="top", value={"y": -delta}),),
+        cracks=(d.Crack(start=(0.0, 0.09), end=(W, 0.11)),),
+        fracture=d.Fracture(crack_friction=0.6, tip_radius=0.004, nucleation=False),
+        solver=d.SolverOptions(method="monolithic", check=False))
+    res = d.solve(scene)
+    st = res.steps[-1].contact
+    assert (st.state == STICK).all()
+    top = res.reaction_resultants()["top"][1]
+    assert top == pytest.approx(-E * delta / H * W, rel=1e-6)  # pushing down
+
+
+def test_a_piece_its_faces_cannot_hold_is_a_named_mechanism():
+    # the same strip pulled: the faces open, nothing holds the upper part along x
+    W, H = 0.1, 0.2
+    scene = d.Scene(
+        grid=d.Grid(rows=3, cols=2, size=(W / 2, H / 3)), mesh=d.MeshOptions(size=0.01),
+        materials={"matrix": d.Material(E=3e10, nu=0.2, f_t=3e9, f_c=3e10)},
+        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",))),
+        loads=(d.Load(kind="displacement", edge="top", value={"y": 1e-5}),),
+        cracks=(d.Crack(start=(0.0, 0.09), end=(W, 0.11)),),
+        fracture=d.Fracture(crack_friction=0.6, tip_radius=0.004, nucleation=False),
+        solver=d.SolverOptions(method="monolithic", check=False))
+    with pytest.raises(d.ConvergenceError, match="mechanism") as info:
+        d.solve(scene)
+    assert info.value.reason == "unrestrained" and "crack faces open" in str(info.value)

@@ -21,8 +21,9 @@ others' meshes), and the solver keeps every other element's factorization
 Crack faces are traction-free while they open. Once faces would overlap, every solve goes
 through the crack face pairs, with the Section 2.1 laws: closed faces stick or slip by
 Coulomb (``crack_friction``), open ones carry nothing (:mod:`decm_fast.contact.crack_faces`).
-A piece the cracks cut out must still be held by the supports: one that only closed crack
-faces would hold is reported as a mechanism (not yet solved through the pairs).
+A piece the cracks cut out that no support holds is solved through the pairs too: closed
+crack faces may hold it (a wedge in compression, sliding with friction); if they open, or
+no face touches it, it is reported as a mechanism, by name.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ from scipy.sparse.csgraph import connected_components
 from .. import kernels as K
 from ..contact import OPEN, STICK, ContactHistory, PairStates, settle_step, step_record
 from ..contact.crack_faces import CrackFaceProblem, crack_pairs
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, SingularMatrixError
 from ..fracture import NEVER_CRACKS, leon_a, scan
 from ..fracture.cracks import CrackSet, seed_crack
 from ..fracture.tips import TIE, TipCheck, check_tip
@@ -209,6 +210,8 @@ class CrackingAnalysis:
         self.history = CrackHistory(method=options.method)
         self.onsets: list = []
         self._surfaces = None  # cracks and stopped tips when the pieces were last checked
+        self._free: list = []  # the pieces no support holds (closed crack faces may)
+        self._pair_solver = None  # the crack pairs' solver, once faces are in contact
         self._contact_on = False  # crack faces have touched: solve through the pairs
         self._states = None  # the crack pairs' positions and states at the last contact solve
         self.contact_history = ContactHistory(method="crack contact", tol=options.tol)
@@ -229,13 +232,17 @@ class CrackingAnalysis:
         # there, a crack starting from one, a new crack
         surfaces = (len(self.cracks.cracks), sum(not b.active for b in self.cracks.branches))
         if surfaces != self._surfaces:
-            self._held(model)
+            self._free = self._free_pieces(model)
             self._surfaces = surfaces
+        if self._free:
+            if not len(faces):
+                raise self._mechanism("no support holds it")
+            self._contact_on = True  # only the crack faces can hold it
         return unsplit, model, faces, changed
 
-    def _held(self, model: Model) -> None:
-        """Every piece the cracks cut out must be held by the supports: a free one is a
-        mechanism, reported by name (its extent and elements) before any factorization."""
+    def _free_pieces(self, model: Model) -> list:
+        """The pieces the cracks cut out that no support holds, each described by its extent
+        and elements: closed crack faces may still hold them (:meth:`_crack_contact`)."""
         gm = model.mesh
         T = gm.triangles
         n = gm.n_nodes
@@ -244,9 +251,10 @@ class CrackingAnalysis:
         graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
         count, label = connected_components(graph, directed=False)
         if count == 1:
-            return
+            return []
         fixed = model.fixed.reshape(-1, 2)
-        for piece in range(count):
+        free = []
+        for piece in range(count):  # the few pieces
             nodes = np.flatnonzero(label == piece)
             p = gm.points[nodes]
             # the rigid motions (x, y, rotation) seen by the piece's fixed DOFs
@@ -256,13 +264,15 @@ class CrackingAnalysis:
             if len(A) and np.linalg.matrix_rank(A / max(np.abs(A).max(), 1e-300)) == 3:
                 continue
             elements = np.unique(gm.tri_element[np.isin(T[:, 0], nodes)])
-            raise ConvergenceError(
-                f"the cracks cut out a piece that nothing holds (a mechanism): x "
-                f"{p[:, 0].min():.6g}..{p[:, 0].max():.6g}, y {p[:, 1].min():.6g}.."
-                f"{p[:, 1].max():.6g} m, in elements "
-                f"{[list(divmod(int(e), gm.cols)) for e in elements]}: no support holds it "
-                "(a piece held only by closed crack faces is not solved yet)", self.history,
-                "unrestrained")
+            free.append(f"x {p[:, 0].min():.6g}..{p[:, 0].max():.6g}, y {p[:, 1].min():.6g}.."
+                        f"{p[:, 1].max():.6g} m, in elements "
+                        f"{[list(divmod(int(e), gm.cols)) for e in elements]}")
+        return free
+
+    def _mechanism(self, why: str, reason: str = "unrestrained", history=None):
+        return ConvergenceError(
+            f"the cracks cut out a piece that nothing holds (a mechanism): {self._free[0]}; "
+            f"{why}", self.history if history is None else history, reason)
 
     # ------------------------------------------------------------------ the criterion
     def _stress(self, model: Model, u: np.ndarray, loads) -> np.ndarray:
@@ -383,10 +393,13 @@ class CrackingAnalysis:
         scene = self.scene
         count = scene.steps.count
         unsplit, model, faces, _ = self._build()
-        solver = make_solver(model, self.options, comm=self.comm, progress=self.progress)
+        # a structure that stands only on its crack faces is solved through them from the start
+        solver = None if self._contact_on else make_solver(model, self.options, comm=self.comm,
+                                                           progress=self.progress)
         steps = []
         peak = None
-        u0 = solver.solve(model.loads(0.0), model.prescribed(0.0))
+        u0 = None if solver is None else solver.solve(model.loads(0.0), model.prescribed(0.0))
+        u0, _ = self._crack_contact(model, faces, u0, 0.0, 0)
         before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
         max_inc = scene.fracture.max_increments if scene.fracture is not None else 0
         t_remesh = t_solve = 0.0
@@ -397,7 +410,7 @@ class CrackingAnalysis:
             while True:
                 loads, prescribed = model.loads(factor), model.prescribed(factor)
                 ts = time.perf_counter()
-                u = solver.solve(loads, prescribed)
+                u = None if self._contact_on else solver.solve(loads, prescribed)
                 u, contact = self._crack_contact(model, faces, u, factor, k)
                 tc = time.perf_counter()
                 t_solve += tc - ts
@@ -438,12 +451,15 @@ class CrackingAnalysis:
                 inc = self._change(model, checks, nuc, k)
                 unsplit, model, faces, changed = self._build(unsplit)
                 t1 = time.perf_counter()
-                done = solver.remesh(model, changed)
+                # once faces are in contact every solve goes through the pairs' own solver;
+                # the free one follows only while the structure stands without them
+                done = None if self._contact_on or solver is None else \
+                    solver.remesh(model, changed)
                 t_remesh += time.perf_counter() - t0
                 updated.update(changed)
                 n_inc += 1
-                incs.append(Increment(k, *inc, changed, done.factorizations, t1 - t0,
-                                      done.seconds))
+                incs.append(Increment(k, *inc, changed, 0 if done is None else done.factorizations,
+                                      t1 - t0, 0.0 if done is None else done.seconds))
                 log.info("step %d, increment %d: crack %d branch %d, d = %.4g Pa, kink %.2f "
                          "deg; %d elements meshed again", k, n_inc, inc[0], inc[1], inc[2],
                          math.degrees(inc[4]), len(changed))
@@ -463,11 +479,13 @@ class CrackingAnalysis:
                 self.progress(k, 0.0)
         crack_run = CrackRun(self.cracks.cracks, self.radius, self.increment, self.rule,
                              self.history, faces, self.onsets, peak)
-        timings = dict(solver.timings)
+        # the counts of the solver that solved last: the run's own, or the crack pairs'
+        last = solver if solver is not None and not self._contact_on else self._pair_solver
+        timings = dict(last.timings)
         timings.update({"remesh": t_remesh, "solve": t_solve})
-        return Run(method=solver.name, backend=BACKEND, ranks=solver.comm.size,
-                   history=solver.history, steps=steps, factorizations=solver.factorizations,
-                   global_factorizations=solver.global_factorizations, timings=timings,
+        return Run(method=last.name, backend=BACKEND, ranks=last.comm.size,
+                   history=last.history, steps=steps, factorizations=last.factorizations,
+                   global_factorizations=last.global_factorizations, timings=timings,
                    cracks=crack_run)
 
     def _change(self, model: Model, checks: list, nuc, step: int) -> tuple:
@@ -492,20 +510,40 @@ class CrackingAnalysis:
         Once faces have touched, every later solve of the run goes through the pairs."""
         if not len(faces):
             return u, None
-        gap = faces.opening(u)
-        scale = max(float(np.abs(u).max()), 1e-300)
-        if not self._contact_on and not (gap < -COMPENETRATION * scale).any():
-            return u, None
+        if u is not None:
+            gap = faces.opening(u)
+            scale = max(float(np.abs(u).max()), 1e-300)
+            if not self._contact_on and not (gap < -COMPENETRATION * scale).any():
+                return u, None
         self._contact_on = True
         fr = self.scene.fracture
         pairs, normals = crack_pairs(faces, fr.crack_friction if fr else 0.6, model.fixed)
         if not len(pairs):
+            if self._free:
+                raise self._mechanism("no crack face pair touches it")
             return u, None
-        gap = gap[np.isin(faces.a, pairs.a)]
-        prob = CrackFaceProblem(model, pairs, normals, self.options, self.comm)
+        # the faces' gaps in the free solve, where there is one; else every pair starts closed
+        gap = np.full(len(pairs), -1.0) if u is None else gap[np.isin(faces.a, pairs.a)]
+        try:
+            prob = CrackFaceProblem(model, pairs, normals, self.options, self.comm)
+        except SingularMatrixError:
+            if self._free:
+                raise self._mechanism("its crack faces cannot hold it") from None
+            raise
+        self._pair_solver = prob.solver
         ps = self._pair_states(pairs, gap)
-        sol, _ = settle_step(prob, ps, step, factor, self.contact_history, self.options.tol,
-                             self.options.max_cycles, model.thickness)
+        try:
+            sol, _ = settle_step(prob, ps, step, factor, self.contact_history, self.options.tol,
+                                 self.options.max_cycles, model.thickness)
+        except ConvergenceError as err:
+            if self._free and err.reason == "unrestrained":
+                raise self._mechanism("its crack faces open: they cannot hold it",
+                                      history=err.history) from err
+            if self._free and err.reason in ("max_cycles", "chattering"):
+                raise self._mechanism("the contact on its crack faces does not settle (it "
+                                      "slides on): they do not hold it", err.reason,
+                                      err.history) from err
+            raise
         self._states = (pairs.points.copy(), ps)
         loads = model.loads(factor)
         prescribed = model.prescribed(factor).copy()

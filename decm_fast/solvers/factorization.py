@@ -86,11 +86,15 @@ def factorize(A: sp.spmatrix) -> Factor:
 
 def factorize_any(A):
     """:func:`factorize` for a sparse ``A``, dense Cholesky (LAPACK) for a dense one; either
-    raises :class:`SingularMatrixError`. Returns the solve function."""
+    raises :class:`SingularMatrixError`, also on a numerically singular ``A``. Returns the
+    solve function."""
     if sp.issparse(A):
         return factorize(A)
     try:
         c = sla.cho_factor(np.asarray(A))
     except np.linalg.LinAlgError as e:
         raise SingularMatrixError(str(e)) from None
+    # a rigid-body motion left free factorizes with a round-off pivot rather than failing
+    # (a piece the contact states no longer hold): the same pivot test as the sparse path
+    _check_pivots(np.diag(c[0]) ** 2)
     return lambda b: sla.cho_solve(c, b)
