@@ -146,3 +146,39 @@ def test_a_piece_its_faces_cannot_hold_is_a_named_mechanism():
     with pytest.raises(d.ConvergenceError, match="mechanism") as info:
         d.solve(scene)
     assert info.value.reason == "unrestrained" and "crack faces open" in str(info.value)
+
+
+def test_wing_cracks_grow_from_a_closed_crack_under_compression():
+    """The closed inclined crack squeezed harder, its tips free to crack: its faces slide
+    (Coulomb, mu = 0.3), and the tips kink into the tensile quadrant and turn parallel to
+    the compression (wing cracks), contact settled on the crack faces at every increment."""
+    import dataclasses
+
+    mu = 0.3
+    scene = dataclasses.replace(
+        compressed_crack(45.0, mu),
+        materials={"matrix": d.Material(E=3e10, nu=0.2, f_t=3e6, f_c=3e7)},
+        fracture=d.Fracture(crack_friction=mu, tip_radius=0.004, increment=0.004,
+                            direction="hoop", nucleation=False, max_increments=60),
+        supports=tuple(d.Support(point=p, fix=("x",)) for p in ((0.0, 0.0), (L, 0.0), (L, L),
+                                                                 (0.0, L)))
+        + (d.Support(edge="bottom", fix=("y",)),),
+        loads=(d.Load(kind="displacement", edge="top", value={"y": -6e-5}),),
+        steps=d.Steps(count=6))
+    res = d.solve(scene)
+    cr = res.run.cracks
+    incs = cr.history.increments
+    assert len(incs) >= 6 and all(1 <= len(i.elements) <= 2 for i in incs)
+    first = [math.degrees(i.kink) for i in incs[:2]]  # one per tip
+    assert all(40.0 < k < 70.0 for k in first)
+    for b in cr.cracks[0].branches:  # the wings end parallel to the load (y)
+        p = b.path()
+        t = p[-1] - p[-3]
+        assert abs(math.degrees(math.atan2(abs(t[0]), abs(t[1])))) < 15.0
+    st = res.steps[-1].contact
+    N, T = -st.normal_force, st.tangential_force
+    scale = np.abs(N).max()
+    assert (st.state == SLIP).sum() > 0 and (st.state == OPEN).sum() > 0
+    assert (st.gap >= -1e-9 * np.abs(res.u).max()).all()
+    slip = st.state == SLIP
+    assert np.abs(np.abs(T[slip]) - mu * N[slip]).max() <= 1e-8 * scale
