@@ -17,11 +17,13 @@ class ConvergenceError(RuntimeError):
     - ``"unrestrained"``: the contact states left a rigid-body motion free;
     - ``"chattering"``: a twin pair keeps changing state within a load step;
     - ``"max_increments"``: the cracks still grow after ``max_increments`` changes in one
-      load step.
+      load step;
+    - ``"unsupported"``: the run reached a state the code does not solve yet (a crack along
+      an element side).
     """
 
     REASONS = ("diverged", "stagnated", "non-finite", "max_cycles", "breakdown",
-               "unrestrained", "chattering", "max_increments")
+               "unrestrained", "chattering", "max_increments", "unsupported")
 
     def __init__(self, message: str, history, reason: str):
         if reason not in self.REASONS:  # pragma: no cover - a programming error

@@ -246,3 +246,21 @@ def test_pole_rule_matches_the_same_rule_on_the_exact_field(plate45):
     assert ref.critical[0] == chk.critical[0]
     assert abs(math.degrees(chk.kink - ref.kink)) < 4.0
     assert chk.kink < 0  # it turns the same way as MTS
+
+
+def test_a_crack_along_an_element_side_stops_by_name():
+    # the notch on the side between rows 0 and 1 of a 2 x 2 grid: that debonds twin nodes,
+    # which is not built yet; the run must say so, not run as if nothing were cracked
+    W, H = 0.1, 0.2
+    scene = d.Scene(
+        grid=d.Grid(rows=2, cols=2, size=(W / 2, H / 2)), mesh=d.MeshOptions(size=0.01),
+        materials={"concrete": CONCRETE}, elements=d.Elements(material="concrete"),
+        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",)),
+                  d.Support(point=(0.0, H), fix=("x",))),
+        loads=(d.Load(kind="displacement", edge="top", value={"y": 2e-5}),),
+        cracks=(d.Crack(start=(0.0, 0.1), end=(0.02, 0.1)),),
+        fracture=d.Fracture(tip_radius=0.005, nucleation=False),
+        solver=d.SolverOptions(method="monolithic", check=False))
+    with pytest.raises(d.ConvergenceError, match="along a side") as info:
+        d.solve(scene)
+    assert info.value.reason == "unsupported"

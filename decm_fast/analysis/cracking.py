@@ -228,6 +228,7 @@ class CrackingAnalysis:
             e for e, (m, p) in enumerate(zip(unsplit.elements, previous.elements))
             if m.key != p.key)
         model = Model(self.scene, mesh)
+        self._along_sides(unsplit)
         # a piece can only come free when a crack reaches a free surface: a tip stopping
         # there, a crack starting from one, a new crack
         surfaces = (len(self.cracks.cracks), sum(not b.active for b in self.cracks.branches))
@@ -239,6 +240,20 @@ class CrackingAnalysis:
                 raise self._mechanism("no support holds it")
             self._contact_on = True  # only the crack faces can hold it
         return unsplit, model, faces, changed
+
+    def _along_sides(self, unsplit) -> None:
+        """A crack along the side between two elements would debond their twin nodes there:
+        the mesh marks those side edges as crack edges, but the path's growth along a side,
+        and the substructured solvers' coarse space for an element whose twin nodes it
+        debonds, are not built yet. The run stops here, by name, rather than miss the crack
+        (which it did before the side edges were marked)."""
+        for e, m in enumerate(unsplit.elements):
+            if len(m.crack_edges) and (m.crack_edges < m.n_boundary).all(axis=1).any():
+                r, c = divmod(e, unsplit.cols)
+                raise ConvergenceError(
+                    f"a crack runs along a side of element [{r}, {c}] (a crack between two "
+                    "discrete elements debonds their twin nodes): not supported yet; move "
+                    "the crack off the element sides", self.history, "unsupported")
 
     def _free_pieces(self, model: Model) -> list:
         """The pieces the cracks cut out that no support holds, each described by its extent

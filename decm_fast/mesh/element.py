@@ -229,6 +229,16 @@ def _pin(verts, segs, marks, hard, tol):
     return verts, segs, marks, hard_idx
 
 
+def _side_edges_on(boundary: np.ndarray, pieces: np.ndarray, tol: float) -> np.ndarray:
+    """The side edges (consecutive side points) that lie on crack pieces along the sides."""
+    nb = len(boundary)
+    edges = np.column_stack([np.arange(nb), (np.arange(nb) + 1) % nb])
+    mid = np.ascontiguousarray(0.5 * (boundary[edges[:, 0]] + boundary[edges[:, 1]]))
+    d, _ = K.nearest_segment(mid, np.ascontiguousarray(pieces[:, 0]),
+                             np.ascontiguousarray(pieces[:, 1]))
+    return edges[d <= tol]
+
+
 def _triangulate(hfun, pslg: dict, mopt, n_bound: int, strict: bool = False):
     """Quality triangulation, then refinement until every triangle meets the sizing.
 
@@ -289,8 +299,15 @@ def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str,
     n_bound = len(boundary)
     marks = np.where(np.arange(len(segs)) < n_bound, 1, 2)
     hfun = geo.hfun
+    along = np.zeros((0, 2, 2))
     if crack is not None:
-        verts, segs, marks = _crack_segments(verts, segs, marks, crack.pieces, geo.tol)
+        # a piece along a side is that side's own segments (a crack between two elements
+        # debonds their twin nodes there); only the others enter the element as segments
+        on = on_side(crack.pieces.reshape(-1, 2), geo.w, geo.h, geo.tol).reshape(-1, 2)
+        side_piece = (on[:, 0] >= 0) & (on[:, 0] == on[:, 1])
+        along = crack.pieces[side_piece]
+        verts, segs, marks = _crack_segments(verts, segs, marks, crack.pieces[~side_piece],
+                                             geo.tol)
         hfun = crack.sizing(geo.hfun)
     verts, segs, marks, hard_idx = _pin(verts, segs, marks, hard, geo.tol)
     n_in = len(verts)
@@ -314,6 +331,8 @@ def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str,
         raise RuntimeError("an input vertex is not part of any triangle: "
                            f"{verts[~used[:n_in]].tolist()}")
     on_crack = out["segments"][out["segment_markers"].ravel() == CRACK_MARKER]
+    if len(along):
+        on_crack = np.concatenate([on_crack, _side_edges_on(boundary, along, geo.tol)])
     if not used.all():
         # Triangle may leave unused points (in holes); drop them, keeping the input order.
         keep = np.flatnonzero(used)
