@@ -264,3 +264,25 @@ def test_a_crack_along_an_element_side_stops_by_name():
     with pytest.raises(d.ConvergenceError, match="along a side") as info:
         d.solve(scene)
     assert info.value.reason == "unsupported"
+
+
+@pytest.mark.parametrize("material, stop", [("void", "surface"), ("stiff", "material")])
+def test_a_tip_ends_on_a_hole_and_stops_at_a_material_that_never_cracks(material, stop):
+    # the strip's notch line runs into a round inclusion (R = 8 mm, its contour at x = 67 mm)
+    import dataclasses
+
+    scene = strip("hoop", nucleation=False)
+    mats = {**scene.materials, "stiff": d.Material(E=3e11, nu=0.2)}  # no f_t: never cracks
+    inc = d.Inclusion(shape="circle", center=(0.025, 0.1 - 0.2 / 3), radius=0.008,
+                      material=material, elements=[(1, 1)])
+    scene = dataclasses.replace(scene, inclusions=(inc,), materials=mats,
+                                mesh=d.MeshOptions(size=0.01, inclusion_size=0.002))
+    res = d.solve(scene)
+    (branch,) = res.run.cracks.cracks[0].branches
+    assert branch.stopped == stop
+    dist = float(np.hypot(*(branch.tip - np.array([0.075, 0.1])))) - 0.008
+    h = res.run.cracks.radius / 10  # the tip mesh size
+    if stop == "surface":  # on the hole's (polygonal) contour: a crack mouth
+        assert abs(dist) < 0.002 * 0.1
+    else:  # short of the contour by about a tip mesh size, not inside the inclusion
+        assert 0.2 * h < dist < 2 * h

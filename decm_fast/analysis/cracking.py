@@ -43,7 +43,7 @@ from ..contact.crack_faces import CrackFaceProblem, crack_pairs
 from ..errors import ConvergenceError, SingularMatrixError
 from ..fracture import NEVER_CRACKS, leon_a, scan
 from ..fracture.cracks import CrackSet, seed_crack
-from ..fracture.tips import TIE, TipCheck, check_tip
+from ..fracture.tips import TIE, TipCheck, check_tip, locate, near_triangles
 from ..mesh import build_mesh
 from ..mesh.cracks import CrackFaces, split_crack_nodes
 from ..model import Model
@@ -297,6 +297,20 @@ class CrackingAnalysis:
         eps0 = model.imposed_strain(loads.delta_T)
         return K.triangle_stresses(gm.triangles, B, index, D, u, eps0)
 
+    def _material_at(self, model: Model, q: np.ndarray) -> np.ndarray:
+        """What lies at each point ``q`` (k, 2): 1 a material that cracks, 0 one that never
+        cracks, -1 none (a hole, or outside)."""
+        gm = model.mesh
+        lo, hi = q.min(axis=0), q.max(axis=0)
+        near = gm.triangles_near(lo, hi)
+        tri = locate(q, gm.points, gm.triangles, near_triangles(
+            0.5 * (lo + hi), float(0.5 * (hi - lo).max()) + 1e-12, gm.points, gm.triangles,
+            near))
+        out = np.full(len(q), -1, dtype=np.int64)
+        inside = tri >= 0
+        out[inside] = np.isfinite(self.f_t[gm.tri_material[tri[inside]]])
+        return out
+
     def _checks(self, model: Model, stress: np.ndarray) -> list:
         """(crack, branch index, branch, TipCheck) of every growing tip."""
         gm = model.mesh
@@ -508,7 +522,8 @@ class CrackingAnalysis:
         best = min(checks, key=lambda c: c[3].d) if checks else None
         if best is not None and (nuc is None or best[3].d <= nuc[0]):
             ci, bi, br, chk = best
-            self.cracks.grow(br, chk.direction, self.increment, self.lines_x, self.lines_y)
+            self.cracks.grow(br, chk.direction, self.increment, self.lines_x, self.lines_y,
+                             lambda q: self._material_at(model, q))
             return ci, bi, chk.d, chk.direction, chk.kink
         d, point, direction = nuc
         self._nucleate(model, point, direction, step)

@@ -143,11 +143,37 @@ class CrackSet:
         tips = np.array([b.tip for _, b in self.tips]).reshape(-1, 2)
         return CrackLayout(lines, tips, self.tip_size, self.tip_zone, self.line_size)
 
-    def grow(self, branch: Branch, direction: float, length: float, lines_x, lines_y) -> None:
-        """Extend a tip by ``length`` along ``direction``; at the domain boundary it stops."""
+    def grow(self, branch: Branch, direction: float, length: float, lines_x, lines_y,
+             material_at=None) -> None:
+        """Extend a tip by ``length`` along ``direction``; at the domain boundary it stops.
+
+        ``material_at(points)`` says what lies at each point: 1 a material that cracks, 0 one
+        that never cracks (an inclusion without ``f_t``), -1 none (a hole). A tip that would
+        run into a hole ends on its surface (``stopped = "surface"``); one that would run
+        into a material that never cracks stops a tip size before its contour
+        (``stopped = "material"``). The contour is found by bisection on the path."""
         p = branch.tip
         q = p + length * np.array([math.cos(direction), math.sin(direction)])
         q, cut = clip_to_domain(p, q, self.extent)
+        if material_at is not None:
+            s = np.linspace(0.0, 1.0, 9)[1:]
+            what = material_at(p[None, :] + s[:, None] * (q - p)[None, :])
+            if (what != 1).any():
+                lo, hi = 0.0, float(s[np.argmax(what != 1)])
+                for _ in range(30):  # to the contour within 1e-9 of the step
+                    mid = 0.5 * (lo + hi)
+                    if material_at((p + mid * (q - p))[None, :])[0] == 1:
+                        lo = mid
+                    else:
+                        hi = mid
+                if material_at((p + hi * (q - p))[None, :])[0] < 0:
+                    branch.points.append(p + lo * (q - p))
+                    branch.stopped = "surface"
+                else:
+                    back = min(1.0, self.tip_size / max(float(np.hypot(*(q - p))), 1e-300))
+                    branch.points.append(p + max(lo - back, 0.5 * lo) * (q - p))
+                    branch.stopped = "material"
+                return
         if cut:
             branch.points.append(q)
             branch.stopped = "boundary"
