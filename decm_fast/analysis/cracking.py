@@ -45,7 +45,7 @@ from ..fracture import NEVER_CRACKS, leon_a, scan
 from ..fracture.cracks import CrackSet, seed_crack
 from ..fracture.tips import TIE, TipCheck, check_tip, locate, near_triangles
 from ..mesh import build_mesh
-from ..mesh.cracks import CrackFaces, split_crack_nodes
+from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes
 from ..model import Model
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, make_solver
@@ -154,17 +154,6 @@ def tip_checks(scene: Scene, factor: float = 1.0, method: str | None = None) -> 
     u = solver.solve(loads, model.prescribed(factor))
     stress = analysis._stress(model, u, loads)
     return [(ci, bi, chk) for ci, bi, _, chk in analysis._checks(model, stress)]
-
-
-def free_surface_edges(triangles: np.ndarray) -> np.ndarray:
-    """(k, 2) the edges that belong to one triangle only: the domain's boundary, holes, crack
-    faces and relaxed sides."""
-    e = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]],
-                                triangles[:, [2, 0]]]), axis=1)
-    n = int(triangles.max()) + 1
-    uniq, count = np.unique(e[:, 0] * n + e[:, 1], return_counts=True)
-    single = uniq[count == 1]
-    return np.column_stack([single // n, single % n])
 
 
 class CrackingAnalysis:
@@ -597,4 +586,4 @@ class CrackingAnalysis:
 
 
 __all__ = ["CrackHistory", "CrackRun", "CrackStep", "CrackingAnalysis", "Increment", "Onset",
-           "TipCheck", "free_surface_edges", "tip_checks"]
+           "TipCheck", "tip_checks"]

@@ -373,3 +373,14 @@ def _faces(gm, T_new, crack_edges, originals, copies, n_nodes) -> CrackFaces:
     pb = np.where(flip, originals, copies)
     return CrackFaces(pa.astype(np.int64), pb.astype(np.int64), n, length[originals],
                       P[originals].copy())
+
+
+def free_surface_edges(triangles: np.ndarray) -> np.ndarray:
+    """(k, 2) the edges that belong to one triangle only: the domain's boundary, holes, crack
+    faces and relaxed sides."""
+    e = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]],
+                                triangles[:, [2, 0]]]), axis=1)
+    n = int(triangles.max()) + 1
+    uniq, count = np.unique(e[:, 0] * n + e[:, 1], return_counts=True)
+    single = uniq[count == 1]
+    return np.column_stack([single // n, single % n])

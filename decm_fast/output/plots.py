@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..contact import ContactHistory
+from ..mesh.cracks import free_surface_edges
 from ..solvers import History, KrylovHistory, StabilisationHistory
 from . import tables
 
@@ -178,6 +179,13 @@ def crack_pattern(result, path, levels: int | None = None) -> None:
         for p0, _ in _element_outlines(result, 0.0):
             ax.plot(p0[:, 0], p0[:, 1], color="k", lw=0.6)
         label += " = 0"
+    # the free surfaces inside the domain (holes) and the material contours, thin
+    P = result.points
+    for edges, colour in ((free_surface_edges(result.triangles), "k"),
+                          (_material_edges(result), "0.35")):
+        if len(edges):
+            seg = P[edges]
+            ax.plot(seg[:, :, 0].T, seg[:, :, 1].T, color=colour, lw=0.6)
     for rec in result.cracks:
         for line in (rec.seed, *rec.paths):
             ax.plot(line[:, 0], line[:, 1], color="k", lw=2.6, solid_capstyle="round")
