@@ -201,6 +201,8 @@ class CrackingAnalysis:
         self._surfaces = None  # cracks and stopped tips when the pieces were last checked
         self._free: list = []  # the pieces no support holds (closed crack faces may)
         self._pair_solver = None  # the crack pairs' solver, once faces are in contact
+        self._remeshed: tuple = ()  # the elements meshed again since the last contact solve
+        self._prob = None  # the crack pairs condensed, for the model they were condensed on
         self._contact_on = False  # crack faces have touched: solve through the pairs
         self._states = None  # the crack pairs' positions and states at the last contact solve
         self.contact_history = ContactHistory(method="crack contact", tol=options.tol)
@@ -468,6 +470,7 @@ class CrackingAnalysis:
                 t0 = time.perf_counter()
                 inc = self._change(model, checks, nuc, k)
                 unsplit, model, faces, changed = self._build(unsplit)
+                self._remeshed = changed
                 t1 = time.perf_counter()
                 # once faces are in contact every solve goes through the pairs' own solver;
                 # the free one follows only while the structure stands without them
@@ -543,8 +546,16 @@ class CrackingAnalysis:
             return u, None
         # the faces' gaps in the free solve, where there is one; else every pair starts closed
         gap = np.full(len(pairs), -1.0) if u is None else gap[np.isin(faces.a, pairs.a)]
+        # the same model as the last contact solve: the same condensed pairs (the next load
+        # step); a remeshed one: the last pairs' solver follows it, keeping the
+        # factorizations of the elements whose mesh and DOF pattern did not change
+        prob = self._prob if self._prob is not None and self._prob.model is model else None
+        remeshed = None if self._pair_solver is None else (self._pair_solver, self._remeshed)
         try:
-            prob = CrackFaceProblem(model, pairs, normals, self.options, self.comm)
+            if prob is None:
+                prob = CrackFaceProblem(model, pairs, normals, self.options, self.comm,
+                                        remeshed)
+                self._prob, self._remeshed = prob, ()
         except SingularMatrixError:
             if self._free:
                 raise self._mechanism("its crack faces cannot hold it") from None

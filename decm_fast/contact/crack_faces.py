@@ -37,10 +37,11 @@ def crack_pairs(faces: CrackFaces, friction: float, fixed: np.ndarray) -> tuple[
 class CrackFaceProblem(PairProblem):
     """The structure condensed onto the crack face pairs, in each pair's frame."""
 
-    def __init__(self, model, pairs: Pairs, normals: np.ndarray, options, comm=None):
+    def __init__(self, model, pairs: Pairs, normals: np.ndarray, options, comm=None,
+                 remeshed=None):
         self.normals = np.asarray(normals, dtype=float)
         self._frame = None
-        super().__init__(model, pairs, options, comm)
+        super().__init__(model, pairs, options, comm, remeshed)
 
     @property
     def frame(self) -> sp.csr_matrix:

@@ -49,7 +49,11 @@ class PairSolution:
 class PairProblem:
     """The contact problem condensed onto the pairs: ``S u + r0(factor) = contact forces``."""
 
-    def __init__(self, model: Model, pairs: Pairs, options: SolverOptions, comm=None):
+    def __init__(self, model: Model, pairs: Pairs, options: SolverOptions, comm=None,
+                 remeshed=None):
+        """``remeshed``: ``(solver, elements)``, the pair solver of an earlier model of the
+        same scene and the elements meshed again since; it moves to this model and keeps
+        every other element's factorization (:meth:`~decm_fast.solvers.Solver.remesh`)."""
         self.model = model
         self.pairs = pairs
         an, at, bn, bt = pairs.dofs()
@@ -64,7 +68,11 @@ class PairProblem:
         fixed = model.fixed.copy()
         fixed[self.P] = True  # pair DOFs prescribed in every structural solve
         t0 = time.perf_counter()
-        self.solver = make_solver(model, options, fixed=fixed, comm=comm)
+        if remeshed is None:
+            self.solver = make_solver(model, options, fixed=fixed, comm=comm)
+        else:
+            self.solver, elements = remeshed
+            self.solver.remesh(model, elements, fixed=fixed)
         t1 = time.perf_counter()
         # With the pair DOFs prescribed, the structure falls apart into its bonded groups of
         # elements, and a unit displacement moves only its own group: one solve condenses one

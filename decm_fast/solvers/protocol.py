@@ -16,8 +16,7 @@ solved many times, and updated element by element when the model changes.
 
 The Dirichlet/Neumann pattern ``fixed`` (the model's supports and driven DOFs, plus any the
 caller prescribes, such as contact pair DOFs) is fixed for the life of the object, or until
-a ``remesh``, which takes the new model's (and so only follows a solver built with the
-model's own).
+a ``remesh``, which takes the new model's (or the ones it is given).
 """
 
 from __future__ import annotations
@@ -110,16 +109,18 @@ class Solver(ABC):
     def _update(self, elements: tuple) -> None:
         """Redo what the named elements need, counting what it factorizes."""
 
-    def remesh(self, model: Model, elements) -> Update:
+    def remesh(self, model: Model, elements, fixed: np.ndarray | None = None) -> Update:
         """Move to ``model``, the same scene meshed again in ``elements`` only (its node
-        numbering may differ); the fixed DOFs become the new model's. See :class:`Update`."""
-        if not self._fixed_by_model:
-            raise ValueError(f"{self.name}: a solver built with its own fixed DOFs cannot "
-                             "follow a remeshed model")
+        numbering may differ); the fixed DOFs become the new model's, or ``fixed`` for a
+        solver built with its own (elements whose DOF pattern that changes are factorized
+        again too). See :class:`Update`."""
+        if fixed is None and not self._fixed_by_model:
+            raise ValueError(f"{self.name}: a solver built with its own fixed DOFs needs "
+                             "them again to follow a remeshed model")
         elements = tuple(sorted({int(e) for e in elements}))
         t0 = time.perf_counter()
         before = self.factorizations, self.global_factorizations
-        self.model, self.fixed = model, model.fixed
+        self.model, self.fixed = model, (model.fixed if fixed is None else fixed)
         self._remesh(elements)
         seconds = time.perf_counter() - t0
         self.timings["update"] = self.timings.get("update", 0.0) + seconds
