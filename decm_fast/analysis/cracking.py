@@ -410,104 +410,131 @@ class CrackingAnalysis:
 
     # ------------------------------------------------------------------ the run
     def run(self) -> Run:
-        scene = self.scene
-        count = scene.steps.count
-        unsplit, model, faces, _ = self._build()
+        """Every load step, each settled one crack change at a time (Fig. 32)."""
+        count = self.scene.steps.count
+        self.unsplit, self.model, self.faces, _ = self._build()
         # a structure that stands only on its crack faces is solved through them from the start
-        solver = None if self._contact_on else make_solver(model, self.options, comm=self.comm,
-                                                           progress=self.progress)
+        self.solver = None if self._contact_on else make_solver(
+            self.model, self.options, comm=self.comm, progress=self.progress)
+        self.peak = None
+        self.times = {"remesh": 0.0, "solve": 0.0}
+        model = self.model
+        u0, _ = self._solve(0.0, 0)
+        self.before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
         steps = []
-        peak = None
-        u0 = None if solver is None else solver.solve(model.loads(0.0), model.prescribed(0.0))
-        u0, _ = self._crack_contact(model, faces, u0, 0.0, 0)
-        before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
-        max_inc = scene.fracture.max_increments if scene.fracture is not None else 0
-        t_remesh = t_solve = 0.0
-        incs = self.history.increments
         for k in range(1, count + 1):
-            factor = k / count
-            n_inc, updated = 0, set()
-            while True:
-                loads, prescribed = model.loads(factor), model.prescribed(factor)
-                ts = time.perf_counter()
-                u = None if self._contact_on else solver.solve(loads, prescribed)
-                u, contact = self._crack_contact(model, faces, u, factor, k)
-                tc = time.perf_counter()
-                t_solve += tc - ts
-                if scene.fracture is None:
-                    smallest = math.inf
-                    break
-                stress = self._stress(model, u, loads)
-                checks = self._checks(model, stress)
-                nuc = self._nucleation(model, stress)
-                if n_inc:  # the solve and the criterion belong to the increment before
-                    incs[-1] = replace(incs[-1], solve_seconds=tc - ts,
-                                       check_seconds=time.perf_counter() - tc)
-                smallest = min([c[3].d for c in checks] + [nuc[0] if nuc else math.inf])
-                if not smallest < 0:
-                    break
-                if n_inc >= max_inc:
-                    self.history.steps.append(CrackStep(n_inc, len(checks), smallest,
-                                                        tuple(sorted(updated))))
-                    raise ConvergenceError(
-                        f"step {k}: the cracks still grow after max_increments = {max_inc} "
-                        f"increments (smallest d = {smallest:.4g} Pa); the history is in "
-                        ".history", self.history, "max_increments")
-                if n_inc == 0:  # the first change since the last step: where it began
-                    onset = self._onset(model, before, (factor, stress))
-                    tip = min(checks, key=lambda c: c[3].d) if checks else None
-                    first = ("tip", tip[2].tip.copy()) if tip is not None and (
-                        nuc is None or tip[3].d <= nuc[0]) else ("nucleation", nuc[1].copy())
-                    self.onsets.append(Onset(k, onset, before[2] + (onset - before[0]) / (
-                        factor - before[0]) * (u - before[2]), model, *first))
-                    if self.load_control:
-                        # under a load that does not fall as the cracks open, growth does
-                        # not stop: the onset is the peak, and the run ends there
-                        peak = self.onsets[-1]
-                        log.info("load control: the cracks start at load factor %.6g of step "
-                                 "%d; the run ends at this peak", peak.factor, k)
-                        break
-                t0 = time.perf_counter()
-                inc = self._change(model, checks, nuc, k)
-                unsplit, model, faces, changed = self._build(unsplit)
-                self._remeshed = changed
-                t1 = time.perf_counter()
-                # once faces are in contact every solve goes through the pairs' own solver;
-                # the free one follows only while the structure stands without them
-                done = None if self._contact_on or solver is None else \
-                    solver.remesh(model, changed)
-                t_remesh += time.perf_counter() - t0
-                updated.update(changed)
-                n_inc += 1
-                incs.append(Increment(k, *inc, changed, 0 if done is None else done.factorizations,
-                                      t1 - t0, 0.0 if done is None else done.seconds))
-                log.info("step %d, increment %d: crack %d branch %d, d = %.4g Pa, kink %.2f "
-                         "deg; %d elements meshed again", k, n_inc, inc[0], inc[1], inc[2],
-                         math.degrees(inc[4]), len(changed))
-            if peak is not None:  # the last step is the peak itself
-                self.history.steps.append(CrackStep(0, len(self.cracks.tips), 0.0, ()))
-                steps.append(LoadStep(k, peak.factor, model.loads(peak.factor),
-                                      model.prescribed(peak.factor), peak.u, 0, model.tables(),
-                                      model=model))
+            steps.append(self._step(k, k / count))
+            if self.peak is not None:  # load control: the run ends at its peak
                 break
-            self.history.steps.append(CrackStep(n_inc, len(self.cracks.tips), smallest,
-                                                tuple(sorted(updated))))
-            if scene.fracture is not None:
-                before = (factor, stress, u)
-            steps.append(LoadStep(k, factor, loads, prescribed, u, n_inc, model.tables(),
-                                  contact, model=model))
             if self.progress is not None:
                 self.progress(k, 0.0)
         crack_run = CrackRun(self.cracks.cracks, self.radius, self.increment, self.rule,
-                             self.history, faces, self.onsets, peak)
+                             self.history, self.faces, self.onsets, self.peak)
         # the counts of the solver that solved last: the run's own, or the crack pairs'
-        last = solver if solver is not None and not self._contact_on else self._pair_solver
-        timings = dict(last.timings)
-        timings.update({"remesh": t_remesh, "solve": t_solve})
+        last = self.solver if self.solver is not None and not self._contact_on \
+            else self._pair_solver
+        timings = {**last.timings, **self.times}
         return Run(method=last.name, backend=BACKEND, ranks=last.comm.size,
                    history=last.history, steps=steps, factorizations=last.factorizations,
                    global_factorizations=last.global_factorizations, timings=timings,
                    cracks=crack_run)
+
+    def _solve(self, factor: float, step: int):
+        """The field at ``factor`` on the current model: by the run's solver while the crack
+        faces are free, through the crack face pairs once they touch."""
+        t0 = time.perf_counter()
+        model = self.model
+        u = None if self._contact_on else self.solver.solve(model.loads(factor),
+                                                             model.prescribed(factor))
+        out = self._crack_contact(model, self.faces, u, factor, step)
+        self.times["solve"] += time.perf_counter() - t0
+        return out
+
+    def _step(self, k: int, factor: float) -> LoadStep:
+        """Load step ``k``: solve, check every tip and scan; while the smallest d < 0 change
+        one thing and solve again. Returns the step's record (under load control, at the
+        first onset, the record of the peak)."""
+        incs = self.history.increments
+        max_inc = self.scene.fracture.max_increments if self.scene.fracture is not None else 0
+        n_inc, updated = 0, set()
+        while True:
+            ts = time.perf_counter()
+            u, contact = self._solve(factor, k)
+            tc = time.perf_counter()
+            model = self.model
+            loads = model.loads(factor)
+            if self.scene.fracture is None:
+                smallest = math.inf
+                break
+            stress = self._stress(model, u, loads)
+            checks = self._checks(model, stress)
+            nuc = self._nucleation(model, stress)
+            if n_inc:  # the solve and the criterion belong to the increment before
+                incs[-1] = replace(incs[-1], solve_seconds=tc - ts,
+                                   check_seconds=time.perf_counter() - tc)
+            smallest = min([c[3].d for c in checks] + [nuc[0] if nuc else math.inf])
+            if not smallest < 0:
+                break
+            if n_inc >= max_inc:
+                self.history.steps.append(CrackStep(n_inc, len(checks), smallest,
+                                                    tuple(sorted(updated))))
+                raise ConvergenceError(
+                    f"step {k}: the cracks still grow after max_increments = {max_inc} "
+                    f"increments (smallest d = {smallest:.4g} Pa); the history is in "
+                    ".history", self.history, "max_increments")
+            if n_inc == 0:  # the first change since the last step: where it began
+                self._record_onset(k, factor, checks, nuc, stress, u)
+                if self.load_control:
+                    # under a load that does not fall as the cracks open, growth does not
+                    # stop: the onset is the peak, and the run ends there
+                    self.peak = self.onsets[-1]
+                    log.info("load control: the cracks start at load factor %.6g of step %d; "
+                             "the run ends at this peak", self.peak.factor, k)
+                    self.history.steps.append(CrackStep(0, len(self.cracks.tips), 0.0, ()))
+                    p = self.peak
+                    return LoadStep(k, p.factor, model.loads(p.factor),
+                                    model.prescribed(p.factor), p.u, 0, model.tables(),
+                                    model=model)
+            updated.update(self._grow(k, n_inc, checks, nuc))
+            n_inc += 1
+        self.history.steps.append(CrackStep(n_inc, len(self.cracks.tips), smallest,
+                                            tuple(sorted(updated))))
+        if self.scene.fracture is not None:
+            self.before = (factor, stress, u)
+        return LoadStep(k, factor, loads, model.prescribed(factor), u, n_inc, model.tables(),
+                        contact, model=model)
+
+    def _record_onset(self, k, factor, checks, nuc, stress, u) -> None:
+        """Where and at which load factor this step's first change began (:class:`Onset`)."""
+        f0, _, u_before = self.before
+        onset = self._onset(self.model, self.before, (factor, stress))
+        tip = min(checks, key=lambda c: c[3].d) if checks else None
+        first = ("tip", tip[2].tip.copy()) if tip is not None and (
+            nuc is None or tip[3].d <= nuc[0]) else ("nucleation", nuc[1].copy())
+        u_onset = u_before + (onset - f0) / (factor - f0) * (u - u_before)
+        self.onsets.append(Onset(k, onset, u_onset, self.model, *first))
+
+    def _grow(self, k: int, n_inc: int, checks: list, nuc) -> tuple:
+        """One change (grow the most critical tip, or start a crack), the elements it
+        reaches meshed again and the solver moved to the new model; returns those
+        elements."""
+        t0 = time.perf_counter()
+        inc = self._change(self.model, checks, nuc, k)
+        self.unsplit, self.model, self.faces, changed = self._build(self.unsplit)
+        self._remeshed = changed
+        t1 = time.perf_counter()
+        # once faces are in contact every solve goes through the pairs' own solver; the
+        # run's follows only while the structure stands without them
+        done = None if self._contact_on or self.solver is None else \
+            self.solver.remesh(self.model, changed)
+        self.times["remesh"] += time.perf_counter() - t0
+        self.history.increments.append(Increment(
+            k, *inc, changed, 0 if done is None else done.factorizations, t1 - t0,
+            0.0 if done is None else done.seconds))
+        log.info("step %d, increment %d: crack %d branch %d, d = %.4g Pa, kink %.2f deg; %d "
+                 "elements meshed again", k, n_inc + 1, inc[0], inc[1], inc[2],
+                 math.degrees(inc[4]), len(changed))
+        return changed
 
     def _change(self, model: Model, checks: list, nuc, step: int) -> tuple:
         """Grow the most critical tip, or start a crack where the scan found one."""
