@@ -103,3 +103,34 @@ def test_block_partition_is_balanced_and_contiguous():
         assert (grid[r.min():r.max() + 1, c.min():c.max() + 1] == q).all()
     with pytest.raises(ValueError, match="at most one rank per element"):
         block_partition(2, 2, 5)
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not installed (extra [mpi])")
+def test_a_cracking_run_on_two_ranks(tmp_path):
+    """The strip's notch grows on two ranks as on one: every rank meshes the same cracks and
+    the twin-node problem is shared; one result is written."""
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import sys, json\n"
+        f"sys.path.insert(0, {str(ROOT / 'tests')!r})\n"
+        "from test_cracking import strip\n"
+        "import decm_fast as d\n"
+        "from decm_fast.solvers import parallel\n"
+        "comm = parallel.world()\n"
+        "r = d.solve(strip('hoop', 'decm-fast', nucleation=False))\n"
+        "if comm.rank == 0:\n"
+        "    p = r.run.cracks.cracks[0].branches[0].path()\n"
+        "    json.dump({'ranks': r.ranks, 'path': p.tolist()}, "
+        f"open({str(tmp_path / 'o.json')!r}, 'w'))\n")
+    p = _mpiexec([str(script)])
+    assert p.returncode == 0, p.stderr[-2000:]
+    out = json.loads((tmp_path / "o.json").read_text())
+    from test_cracking import strip
+
+    ref = d.solve(strip("hoop", "decm-fast", nucleation=False))
+    path = np.array(out["path"])
+    p_ref = ref.run.cracks.cracks[0].branches[0].path()
+    assert out["ranks"] == 2 and len(path) == len(p_ref)
+    # the same path within a tenth of r (the meshes follow the paths, so the solvers'
+    # round-off moves the later vertices a little)
+    assert np.abs(path - p_ref).max() < 0.1 * ref.run.cracks.radius
