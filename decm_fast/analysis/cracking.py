@@ -38,7 +38,15 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .. import kernels as K
-from ..contact import OPEN, STICK, ContactHistory, PairStates, settle_step, step_record
+from ..contact import (
+    OPEN,
+    STICK,
+    ContactHistory,
+    ContactStep,
+    PairStates,
+    settle_step,
+    step_record,
+)
 from ..contact.crack_faces import CrackFaceProblem, crack_pairs
 from ..errors import ConvergenceError, SingularMatrixError
 from ..fracture import NEVER_CRACKS, leon_a, scan
@@ -202,8 +210,8 @@ class CrackingAnalysis:
         self._free: list = []  # the pieces no support holds (closed crack faces may)
         self._pair_solver = None  # the crack pairs' solver, once faces are in contact
         self._remeshed: tuple = ()  # the elements meshed again since the last contact solve
-        self._prob = None  # the crack pairs condensed, for the model they were condensed on
-        self._contact_on = False  # crack faces have touched: solve through the pairs
+        self._prob = None  # the crack pairs condensed, and for which model and pairs (key)
+        self._prob_key = None
         self._states = None  # the crack pairs' positions and states at the last contact solve
         self.contact_history = ContactHistory(method="crack contact", tol=options.tol)
 
@@ -226,10 +234,8 @@ class CrackingAnalysis:
         if surfaces != self._surfaces:
             self._free = self._free_pieces(model)
             self._surfaces = surfaces
-        if self._free:
-            if not len(faces):
-                raise self._mechanism("no support holds it")
-            self._contact_on = True  # only the crack faces can hold it
+        if self._free and not len(faces):
+            raise self._mechanism("no support holds it")
         return unsplit, model, faces, changed
 
     def _along_sides(self, unsplit) -> None:
@@ -414,7 +420,7 @@ class CrackingAnalysis:
         count = self.scene.steps.count
         self.unsplit, self.model, self.faces, _ = self._build()
         # a structure that stands only on its crack faces is solved through them from the start
-        self.solver = None if self._contact_on else make_solver(
+        self.solver = None if self._free else make_solver(
             self.model, self.options, comm=self.comm, progress=self.progress)
         self.peak = None
         self.times = {"remesh": 0.0, "solve": 0.0}
@@ -431,7 +437,7 @@ class CrackingAnalysis:
         crack_run = CrackRun(self.cracks.cracks, self.radius, self.increment, self.rule,
                              self.history, self.faces, self.onsets, self.peak)
         # the counts of the solver that solved last: the run's own, or the crack pairs'
-        last = self.solver if self.solver is not None and not self._contact_on \
+        last = self.solver if self.solver is not None and not self._free \
             else self._pair_solver
         timings = {**last.timings, **self.times}
         return Run(method=last.name, backend=BACKEND, ranks=last.comm.size,
@@ -444,8 +450,8 @@ class CrackingAnalysis:
         faces are free, through the crack face pairs once they touch."""
         t0 = time.perf_counter()
         model = self.model
-        u = None if self._contact_on else self.solver.solve(model.loads(factor),
-                                                             model.prescribed(factor))
+        u = None if self._free else self.solver.solve(model.loads(factor),
+                                                       model.prescribed(factor))
         out = self._crack_contact(model, self.faces, u, factor, step)
         self.times["solve"] += time.perf_counter() - t0
         return out
@@ -521,11 +527,11 @@ class CrackingAnalysis:
         t0 = time.perf_counter()
         inc = self._change(self.model, checks, nuc, k)
         self.unsplit, self.model, self.faces, changed = self._build(self.unsplit)
-        self._remeshed = changed
+        self._remeshed = tuple(sorted(set(self._remeshed) | set(changed)))
         t1 = time.perf_counter()
-        # once faces are in contact every solve goes through the pairs' own solver; the
-        # run's follows only while the structure stands without them
-        done = None if self._contact_on or self.solver is None else \
+        # the run's solver follows while the structure stands without its crack faces (a
+        # piece no support holds makes it singular: the pairs' solver alone carries on)
+        done = None if self._free or self.solver is None else \
             self.solver.remesh(self.model, changed)
         self.times["remesh"] += time.perf_counter() - t0
         self.history.increments.append(Increment(
@@ -548,47 +554,75 @@ class CrackingAnalysis:
         self._nucleate(model, point, direction, step)
         return len(self.cracks.cracks) - 1, -1, d, direction, 0.0
 
-    def _crack_contact(self, model: Model, faces: CrackFaces, u: np.ndarray, factor: float,
-                       step: int):
+    def _crack_contact(self, model: Model, faces: CrackFaces, u: np.ndarray | None,
+                       factor: float, step: int):
         """The field with contact on the crack faces (Section 2.1), and the pairs' record.
 
-        While every face stays open the free solve is the answer. Where faces would overlap,
-        the structure is condensed onto the crack face pairs (:mod:`~decm_fast.contact.
-        crack_faces`) and the pairs settled one change at a time, as the twin pairs are:
-        closed faces stick or slip by Coulomb (``crack_friction``), open ones carry nothing.
-        Once faces have touched, every later solve of the run goes through the pairs."""
+        While every face stays open the free solve ``u`` is the answer. Where faces would
+        overlap, the structure is condensed onto those crack face pairs (:mod:`~decm_fast.
+        contact.crack_faces`) and the pairs settled one change at a time, as the twin pairs
+        are: closed faces stick or slip by Coulomb (``crack_friction``), open ones carry
+        nothing. Only the pairs that close are condensed (4 solves each): those closed at
+        the last contact solve, those the free solve overlaps, and any the contact solve
+        then overlaps, added until none does. A piece no support holds (``u`` is None) is
+        held through all its pairs."""
         if not len(faces):
             return u, None
-        if u is not None:
-            gap = faces.opening(u)
-            scale = max(float(np.abs(u).max()), 1e-300)
-            if not self._contact_on and not (gap < -COMPENETRATION * scale).any():
-                return u, None
-        self._contact_on = True
         fr = self.scene.fracture
         pairs, normals = crack_pairs(faces, fr.crack_friction if fr else 0.6, model.fixed)
         if not len(pairs):
             if self._free:
                 raise self._mechanism("no crack face pair touches it")
             return u, None
-        # the faces' gaps in the free solve, where there is one; else every pair starts closed
-        gap = np.full(len(pairs), -1.0) if u is None else gap[np.isin(faces.a, pairs.a)]
-        # the same model as the last contact solve: the same condensed pairs (the next load
-        # step); a remeshed one: the last pairs' solver follows it, keeping the
+        kept = np.isin(faces.a, pairs.a)
+        if u is None:
+            managed = np.ones(len(pairs), dtype=bool)
+            gap = np.full(len(pairs), -1.0)
+        else:
+            gap = faces.opening(u)[kept]
+            managed = self._closed_before(pairs) | (gap < -COMPENETRATION * _scale(u))
+        if not managed.any():
+            return u, None
+        while True:
+            u_new, sol, ps, sub = self._settle_managed(model, pairs, normals, managed, gap,
+                                                       factor, step)
+            opening = faces.opening(u_new)[kept]
+            more = ~managed & (opening < -COMPENETRATION * _scale(u_new))
+            if not more.any():
+                break
+            managed |= more
+            gap = np.where(managed, np.minimum(gap, opening), gap)
+        self._states = (sub.points.copy(), ps)
+        return u_new, _full_record(len(pairs), managed, ps, sol, opening, faces, kept, u_new)
+
+    def _closed_before(self, pairs) -> np.ndarray:
+        """The pairs closed at the last contact solve (matched by position)."""
+        if self._states is None:
+            return np.zeros(len(pairs), dtype=bool)
+        old_points, old = self._states
+        j, same = _match(pairs.points, old_points, 1e-9 * max(self.extent))
+        return same & (old.state[j] != OPEN)
+
+    def _settle_managed(self, model, pairs, normals, managed, gap, factor, step):
+        """Condense and settle the managed pairs; the field with them, their solution and
+        states, and their Pairs."""
+        sub = _subset(pairs, managed)
+        key = (id(model), managed.tobytes())
+        prob = self._prob if self._prob is not None and self._prob_key == key else None
+        # the last pairs' solver follows the model and the pairs now managed, keeping the
         # factorizations of the elements whose mesh and DOF pattern did not change
-        prob = self._prob if self._prob is not None and self._prob.model is model else None
         remeshed = None if self._pair_solver is None else (self._pair_solver, self._remeshed)
         try:
             if prob is None:
-                prob = CrackFaceProblem(model, pairs, normals, self.options, self.comm,
+                prob = CrackFaceProblem(model, sub, normals[managed], self.options, self.comm,
                                         remeshed)
-                self._prob, self._remeshed = prob, ()
+                self._prob, self._prob_key, self._remeshed = prob, key, ()
         except SingularMatrixError:
             if self._free:
                 raise self._mechanism("its crack faces cannot hold it") from None
             raise
         self._pair_solver = prob.solver
-        ps = self._pair_states(pairs, gap)
+        ps = self._pair_states(sub, gap[managed])
         try:
             sol, _ = settle_step(prob, ps, step, factor, self.contact_history, self.options.tol,
                                  self.options.max_cycles, model.thickness)
@@ -601,11 +635,9 @@ class CrackingAnalysis:
                                       "slides on): they do not hold it", err.reason,
                                       err.history) from err
             raise
-        self._states = (pairs.points.copy(), ps)
-        loads = model.loads(factor)
         prescribed = model.prescribed(factor).copy()
         prescribed[prob.P] = prob.to_global(sol.u)
-        return prob.solver.solve(loads, prescribed), step_record(ps, sol)
+        return prob.solver.solve(model.loads(factor), prescribed), sol, ps, sub
 
     def _pair_states(self, pairs, gap: np.ndarray) -> PairStates:
         """The crack pairs' states to start from: those of the last contact solve where a
@@ -614,13 +646,45 @@ class CrackingAnalysis:
         ps.state[:] = np.where(gap < 0, STICK, OPEN)
         if self._states is not None:
             old_points, old = self._states
-            tol = 1e-9 * max(self.extent)
-            d = np.abs(pairs.points[:, None, :] - old_points[None, :, :]).max(axis=2)
-            j = d.argmin(axis=1)
-            same = d[np.arange(len(j)), j] <= tol
+            j, same = _match(pairs.points, old_points, 1e-9 * max(self.extent))
             for name in ("state", "debonded", "offset_t", "friction_force", "slip_ref"):
                 getattr(ps, name)[same] = getattr(old, name)[j[same]]
         return ps
+
+
+def _scale(u: np.ndarray) -> float:
+    return max(float(np.abs(u).max()), 1e-300)
+
+
+def _match(points: np.ndarray, old: np.ndarray, tol: float):
+    """For each point the nearest of ``old``, and whether it is the same point (within tol)."""
+    if not len(old):
+        return np.zeros(len(points), dtype=np.int64), np.zeros(len(points), dtype=bool)
+    d = np.abs(points[:, None, :] - old[None, :, :]).max(axis=2)
+    j = d.argmin(axis=1)
+    return j, d[np.arange(len(j)), j] <= tol
+
+
+def _subset(pairs, keep: np.ndarray):
+    """The pairs selected by ``keep``."""
+    return type(pairs)(a=pairs.a[keep], b=pairs.b[keep], axis=pairs.axis[keep],
+                       sign=pairs.sign[keep], length=pairs.length[keep],
+                       friction=pairs.friction[keep], tensile=pairs.tensile[keep],
+                       shear=pairs.shear[keep], cohesive=pairs.cohesive[keep],
+                       points=pairs.points[keep],
+                       sides=[s for s, k in zip(pairs.sides, keep) if k])
+
+
+def _full_record(n, managed, ps, sol, opening, faces, kept, u) -> ContactStep:
+    """The record of every crack face pair: the managed ones' states and forces, the others
+    open with their opening from the field, carrying nothing."""
+    rec = step_record(ps, sol)
+    slide = faces.sliding(u)[kept]
+    out = ContactStep(state=np.full(n, OPEN), debonded=np.zeros(n, dtype=bool), gap=opening,
+                      slip=slide, normal_force=np.zeros(n), tangential_force=np.zeros(n))
+    for name in ("state", "debonded", "gap", "slip", "normal_force", "tangential_force"):
+        getattr(out, name)[managed] = getattr(rec, name)
+    return out
 
 
 __all__ = ["CrackHistory", "CrackRun", "CrackStep", "CrackingAnalysis", "Increment", "Onset",
