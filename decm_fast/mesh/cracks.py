@@ -148,11 +148,19 @@ def element_cracks(layout: CrackLayout, origins: np.ndarray, sizes: np.ndarray) 
         return out
     smin, smax = segs.min(axis=1), segs.max(axis=1)
     reach = layout.tip_zone
-    for e in range(len(origins)):  # one bounding-box test per element and segment
+    lo_all, hi_all = origins, origins + sizes
+    # the elements a segment's box or a tip's zone meets, all at once; then those few one by
+    # one (their pieces and tips)
+    seg_hit = ((smax[None] >= lo_all[:, None] - 1e-12)
+               & (smin[None] <= hi_all[:, None] + 1e-12)).all(axis=2)
+    gap = tips[None] - np.clip(tips[None], lo_all[:, None], hi_all[:, None])
+    tip_hit = np.hypot(gap[..., 0], gap[..., 1]) <= reach
+    for e in np.flatnonzero(seg_hit.any(axis=1) | tip_hit.any(axis=1)):
+        e = int(e)
         lo, hi = origins[e], origins[e] + sizes[e]
-        near = ((smax >= lo - 1e-12) & (smin <= hi + 1e-12)).all(axis=1)
+        near = seg_hit[e]
         pieces = clip_segments(segs[near], lo, hi) if near.any() else np.zeros((0, 2, 2))
-        tip_near = tips[np.hypot(*(tips - np.clip(tips, lo, hi)).T) <= reach]
+        tip_near = tips[tip_hit[e]]
         if not len(pieces) and not len(tip_near):
             continue
         out[e] = ElementCrack(pieces - lo, tip_near - lo, layout.tip_size, layout.tip_zone,

@@ -91,12 +91,17 @@ class SubstructuredSolver(Solver):
         gm_old, gm_new = old.model.mesh, self.model.mesh
         if gm_old.n_elements != gm_new.n_elements:
             return None
-        keep = sorted(set(range(gm_new.n_elements)) - set(elements))
+        keep = np.ones(gm_new.n_elements, dtype=bool)
+        keep[list(elements)] = False
+        # the kept elements' DOFs, old and new, in the same local order
+        sizes_new = 2 * np.array([len(ids) for ids in gm_new.local_to_global])
+        sizes_old = 2 * np.array([len(ids) for ids in gm_old.local_to_global])
+        if not np.array_equal(sizes_new[keep], sizes_old[keep]):
+            return None  # a kept element gained node copies: start from zero
+        new = gm_new.all_element_dofs[np.repeat(keep, sizes_new)]
+        was = gm_old.all_element_dofs[np.repeat(keep, sizes_old)]
         u = np.zeros(self.model.n_dofs)
-        if keep:
-            new = np.concatenate([gm_new.element_dofs(e) for e in keep])
-            was = np.concatenate([gm_old.element_dofs(e) for e in keep])
-            u[new] = self._last[was]
+        u[new] = self._last[was]
         return u[self.sub.gamma_dofs[self.sub.local]]
 
     def _factor_interface(self):
