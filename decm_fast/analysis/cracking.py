@@ -606,7 +606,7 @@ class CrackingAnalysis:
     def _settle_managed(self, model, pairs, normals, managed, gap, factor, step):
         """Condense and settle the managed pairs; the field with them, their solution and
         states, and their Pairs."""
-        sub = _subset(pairs, managed)
+        sub = pairs.select(managed)
         key = (id(model), managed.tobytes())
         prob = self._prob if self._prob is not None and self._prob_key == key else None
         # the last pairs' solver follows the model and the pairs now managed, keeping the
@@ -663,16 +663,6 @@ def _match(points: np.ndarray, old: np.ndarray, tol: float):
     d = np.abs(points[:, None, :] - old[None, :, :]).max(axis=2)
     j = d.argmin(axis=1)
     return j, d[np.arange(len(j)), j] <= tol
-
-
-def _subset(pairs, keep: np.ndarray):
-    """The pairs selected by ``keep``."""
-    return type(pairs)(a=pairs.a[keep], b=pairs.b[keep], axis=pairs.axis[keep],
-                       sign=pairs.sign[keep], length=pairs.length[keep],
-                       friction=pairs.friction[keep], tensile=pairs.tensile[keep],
-                       shear=pairs.shear[keep], cohesive=pairs.cohesive[keep],
-                       points=pairs.points[keep],
-                       sides=[s for s, k in zip(pairs.sides, keep) if k])
 
 
 def _full_record(n, managed, ps, sol, opening, faces, kept, u) -> ContactStep:

@@ -12,7 +12,7 @@ the rows has two copies (upper and lower), and four when every side is relaxed.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -40,6 +40,12 @@ class Pairs:
 
     def __len__(self):
         return len(self.a)
+
+    def select(self, keep: np.ndarray) -> Pairs:
+        """The pairs selected by the bool mask ``keep``, every field alike."""
+        return Pairs(**{f.name: ([v for v, k in zip(getattr(self, f.name), keep) if k]
+                                 if f.name == "sides" else getattr(self, f.name)[keep])
+                        for f in fields(self)})
 
     def dofs(self):
         """Normal and tangential DOFs of copies a and b: four (n,) arrays."""
