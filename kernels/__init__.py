@@ -17,7 +17,7 @@ from .cell_method import (
     tributary_weights,
 )
 from .dense import cholesky_delete, strided_dot
-from .fracture import leon_circles, leon_planes, scan_triangles
+from .fracture import leon_circles, leon_planes, leon_tractions, scan_triangles
 from .geometry import nearest_segment
 from .sparse import split_blocks
 from .stabilisation import row_cycle, solve_condensed
@@ -33,6 +33,7 @@ __all__ = [
     "element_operators",
     "leon_circles",
     "leon_planes",
+    "leon_tractions",
     "nearest_segment",
     "nodal_average",
     "nodal_tributary_areas",

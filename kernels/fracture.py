@@ -95,3 +95,55 @@ def scan_triangles(stress, material, f_t, a):
         C, R = _mohr(stress[t, 0], stress[t, 1], stress[t, 2])
         d[t] = _circle(C, R, f_t[m], a[m])[0]
     return d
+
+
+@jit(float64(float64, float64, float64, float64))
+def _traction(sigma, tau, f_t, a):
+    """Signed distance of one traction point ``(sigma, |tau|)`` from Leon's parabola.
+
+    In units of ``a``, with ``u = (f_t - sigma) / a`` and ``v = |tau| / a``, the parabola is
+    ``(S^2, S)`` and the nearest point's ``S`` solves ``S^3 + (1/2 - u) S - v/2 = 0``; of its
+    real roots (Cardano, or the trigonometric form for three) the nearest is taken, then
+    polished by one Newton step."""
+    if not (f_t > 0.0 and f_t < np.inf):
+        return np.inf
+    u = (f_t - sigma) / a
+    v = abs(tau) / a
+    p = 0.5 - u
+    q = -0.5 * v
+    disc = 0.25 * q * q + p * p * p / 27.0
+    best = np.inf
+    if disc >= 0.0:
+        r = np.sqrt(disc)
+        roots = (np.cbrt(-0.5 * q + r) + np.cbrt(-0.5 * q - r), np.inf, np.inf)
+    else:
+        m = 2.0 * np.sqrt(-p / 3.0)
+        c = min(1.0, max(-1.0, 3.0 * q / (p * m)))
+        t = np.arccos(c) / 3.0
+        roots = (m * np.cos(t), m * np.cos(t - 2.0 * np.pi / 3.0),
+                 m * np.cos(t - 4.0 * np.pi / 3.0))
+    for S in roots:
+        if S == np.inf:
+            continue
+        g = S * S * S + p * S + q
+        dg = 3.0 * S * S + p
+        if dg != 0.0:
+            S = S - g / dg
+        e = (S * S - u) ** 2 + (S - v) ** 2
+        if e < best:
+            best = e
+    dist = a * np.sqrt(best)
+    return dist if v * v <= u else -dist
+
+
+@jit(f1(f1, f1, f1, f1), parallel=True)
+def leon_tractions(sigma, tau, f_t, a):
+    """Signed distance ``d`` of each traction point ``(sigma[i], |tau[i]|)`` on a given
+    plane (a bonded contour) from its Leon's domain ``(f_t[i], a[i])``: positive inside,
+    negative where the plane fails; ``inf`` where it never cracks. A Mohr circle's ``d``
+    is the smallest of these over the planes of its stress state."""
+    n = sigma.shape[0]
+    d = np.empty(n)
+    for i in prange(n):
+        d[i] = _traction(sigma[i], tau[i], f_t[i], a[i])
+    return d

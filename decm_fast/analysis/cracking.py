@@ -32,6 +32,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -50,8 +51,9 @@ from ..contact import (
 from ..contact.crack_faces import CrackFaceProblem, crack_pairs
 from ..errors import ConvergenceError, SingularMatrixError
 from ..fracture import NEVER_CRACKS, leon_a, scan
-from ..fracture.cracks import CrackSet, seed_crack
-from ..fracture.tips import TIE, TipCheck, check_tip, locate, near_triangles
+from ..fracture.contours import bond_tractions, contour_paths, first_crossing
+from ..fracture.cracks import Branch, CrackSet, seed_crack
+from ..fracture.tips import TIE, TipCheck, check_tip, locate, near_triangles, wrap_angle
 from ..mesh import build_mesh
 from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes
 from ..model import Model
@@ -65,6 +67,18 @@ COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacemen
 # no crack starts within this many tip radii of an existing crack line: the tip polygons
 # judge the material there, and a crack's own faces and mouth disturb the field around it
 NUCLEATION_CLEARANCE = 3.0
+
+
+class Nucleus(NamedTuple):
+    """Where a crack would start: its d (Pa), the point, the crack line's direction (rad),
+    and, for one on a bonded contour, that contour (-1: in a material) and the arc
+    parameter of the point on it."""
+
+    d: float
+    point: np.ndarray
+    direction: float
+    contour: int = -1
+    arc: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -190,6 +204,8 @@ class CrackingAnalysis:
             self.radius = min(scene.mesh.size, 0.2 * min(lengths)) if lengths else 0.0
             self.increment = 0.0
         self.rule = fr.direction if fr is not None else "pole"
+        # the bonded inclusion contours, along which a crack may detach an inclusion
+        self.contours = contour_paths(scene) if fr is not None else []
         self.sides = fr.polygon if fr is not None else 12
         g = scene.grid
         self.extent = g.extent
@@ -316,13 +332,47 @@ class CrackingAnalysis:
             for bi, br in enumerate(crack.branches):
                 if not br.active:
                     continue
-                reach = 1.01 * self.radius
+                reach = 1.1 * self.radius  # the polygon, and the bond a radius along a contour
                 near = gm.triangles_near(br.tip - reach, br.tip + reach)
                 chk = check_tip(br.tip, br.heading, self.radius, self.sides, self.rule,
                                 gm.points, gm.triangles, stress, gm.tri_material, self.f_t,
                                 self.a, near)
+                if br.contour >= 0:
+                    chk = self._on_contour(model, stress, br, chk, near)
                 out.append((ci, bi, br, chk))
         return out
+
+    def _on_contour(self, model: Model, stress: np.ndarray, br: Branch, chk: TipCheck,
+                    near: np.ndarray) -> TipCheck:
+        """The criterion at a tip on a bonded contour: the bond against the material.
+
+        The bond is judged a tip radius ahead along the contour, in the tip's sense, or in
+        both for a tip that has just arrived. When it is the more critical (its d the
+        smaller), the tip runs along the contour: the inclusion detaches. When both senses
+        are critical together (d within ``TIE`` of the bond's f_t), the tip branches both
+        ways. Otherwise the material's criterion stands, but a direction into an inclusion
+        that never cracks is taken along the contour, the sense nearer it."""
+        path = self.contours[br.contour]
+        gm = model.mesh
+        s0 = float(path.arc(br.tip[None, :])[0])
+        senses = np.array([br.sense] if br.sense else [1, -1])
+        db = bond_tractions(path, s0 + senses * self.radius, 0.5 * self.cracks.tip_size,
+                            gm.points, gm.triangles, stress, near)
+        ahead = np.array([math.atan2(*(sg * path.at(s0 + sg * 1e-9 * path.perimeter)[1])[::-1])
+                          for sg in senses])
+        k = int(np.argmin(db))
+        if db[k] < chk.d:
+            both = np.flatnonzero(db <= db[k] + TIE * path.f_t)
+            follows = tuple(int(senses[j]) for j in [k] + [j for j in both if j != k])
+            return replace(chk, d=float(db[k]), R=0.0, critical=(), direction=float(ahead[k]),
+                           kink=float(wrap_angle(ahead[k] - br.heading)), follows=follows)
+        step = br.tip + self.cracks.tip_size * np.array([math.cos(chk.direction),
+                                                         math.sin(chk.direction)])
+        if not path.inside_cracks and self._material_at(model, step[None, :])[0] == 0:
+            j = int(np.argmin(np.abs(wrap_angle(ahead - chk.direction))))
+            return replace(chk, direction=float(ahead[j]),
+                           kink=float(wrap_angle(ahead[j] - br.heading)), follows=(int(senses[j]),))
+        return chk
 
     def _nucleation(self, model: Model, stress: np.ndarray):
         """Where a crack would start away from the cracks, or None: (the smallest d, the
@@ -335,22 +385,19 @@ class CrackingAnalysis:
         if self.scene.fracture is None or not self.scene.fracture.nucleation:
             return None
         gm = model.mesh
+        on_bond = self._bond_nucleation(model, stress)
         d = scan(stress, gm.tri_material, self.f_t, self.a)
         failing = np.flatnonzero(d < 0)  # the few triangles past the strength, if any
         if not len(failing):
-            return None
+            return on_bond
         cen = gm.points[gm.triangles[failing]].mean(axis=1)
-        lines = [ln for c in self.cracks.cracks for ln in c.lines()]
-        if lines:
-            seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
-            near, _ = K.nearest_segment(np.ascontiguousarray(cen),
-                                        np.ascontiguousarray(seg[:, 0]),
-                                        np.ascontiguousarray(seg[:, 1]))
-            away = near > NUCLEATION_CLEARANCE * self.radius
-            failing, cen = failing[away], cen[away]
-            if not len(failing):
-                return None
+        away = self._away(cen)
+        failing, cen = failing[away], cen[away]
+        if not len(failing):
+            return on_bond
         df = d[failing]
+        if on_bond is not None and on_bond.d < df.min():
+            return on_bond
         k0 = int(np.argmin(df))
         s = stress[failing[k0]]
         R = math.hypot(0.5 * (s[0] - s[1]), s[2])
@@ -362,15 +409,63 @@ class CrackingAnalysis:
                                          self.f_t[gm.tri_material[k:k + 1]],
                                          self.a[gm.tri_material[k:k + 1]])
         # the crack plane normal to the (tangency) plane normal: theta1 + alpha, + 90 deg
-        return float(df[k0]), point, float(theta1[0] + alpha[0] + math.pi / 2)
+        return Nucleus(float(df[k0]), point, float(theta1[0] + alpha[0] + math.pi / 2))
 
-    def _nucleate(self, model: Model, point, direction, step):
-        """Start a crack of one increment centred on ``point``, both ends growing; or, when
-        the point lies within one increment of a free surface (the domain's boundary, a
-        hole), one growing inwards from the nearest point of that surface (a centred seed
-        could reach across a curved surface)."""
+    def _away(self, q: np.ndarray) -> np.ndarray:
+        """Which points ``q`` lie farther than the nucleation clearance from every crack."""
+        lines = [ln for c in self.cracks.cracks for ln in c.lines()]
+        if not lines or not len(q):
+            return np.ones(len(q), dtype=bool)
+        seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
+        near, _ = K.nearest_segment(np.ascontiguousarray(q), np.ascontiguousarray(seg[:, 0]),
+                                    np.ascontiguousarray(seg[:, 1]))
+        return near > NUCLEATION_CLEARANCE * self.radius
+
+    def _bond_nucleation(self, model: Model, stress: np.ndarray):
+        """Where a bonded contour fails first, away from the cracks, or None: the midpoint
+        of the contour segment whose traction (from the matrix triangle just outside it)
+        lies farthest outside the bond's domain. The crack then lies along that segment."""
+        gm = model.mesh
+        best = None
+        for ci, path in enumerate(self.contours):  # the few bonded contours
+            cum = path.cumulative
+            mid = 0.5 * (cum[:-1] + cum[1:])
+            lo, hi = path.points.min(axis=0), path.points.max(axis=0)
+            pad = self.cracks.tip_size
+            near = gm.triangles_near(lo - pad, hi + pad)
+            db = bond_tractions(path, mid, 0.5 * self.cracks.tip_size, gm.points,
+                                gm.triangles, stress, near)
+            db[~self._away(path.at(mid)[0])] = math.inf
+            k = int(np.argmin(db))
+            if db[k] < 0 and (best is None or db[k] < best.d):
+                p, t = path.at(mid[k])
+                best = Nucleus(float(db[k]), p, math.atan2(t[1], t[0]), ci, float(mid[k]))
+        return best
+
+    def _nucleate(self, model: Model, nucleus: Nucleus, step: int):
+        """Start a crack of one increment centred on the nucleus's point, both ends growing;
+        or, when the point lies within one increment of a free surface (the domain's
+        boundary, a hole), one growing inwards from the nearest point of that surface (a
+        centred seed could reach across a curved surface). One on a bonded contour lies
+        along it."""
+        point, direction = nucleus.point, nucleus.direction
         h = 0.5 * self.increment
         t = np.array([math.cos(direction), math.sin(direction)])
+        tol = 1e-9 * max(self.extent)
+        if nucleus.contour >= 0:
+            # along the contour segment it lies on, at most to the segment's ends, each end
+            # a tip running along the contour
+            path = self.contours[nucleus.contour]
+            cum = path.cumulative
+            k = min(int(np.searchsorted(cum, nucleus.arc, side="right")) - 1, len(cum) - 2)
+            half = min(h, nucleus.arc - cum[k], cum[k + 1] - nucleus.arc)
+            crack = seed_crack(path.at(nucleus.arc - half)[0], path.at(nucleus.arc + half)[0],
+                               "nucleation", step, self.extent, tol)
+            for br in crack.branches:
+                br.contour = nucleus.contour
+                br.sense = 1 if np.allclose(br.tip, crack.seed[1]) else -1
+            self.cracks.cracks.append(crack)
+            return
         a, b = point - h * t, point + h * t
         gm = model.mesh
         edges = free_surface_edges(gm.triangles)
@@ -387,7 +482,6 @@ class CrackingAnalysis:
                 on = p0 + s * e
                 inward = t if t @ (point - on) >= 0 else -t
                 a, b, mouth = on, on + self.increment * inward, True
-        tol = 1e-9 * max(self.extent)
         self.cracks.cracks.append(seed_crack(a, b, "nucleation", step, self.extent, tol,
                                              mouth_at_start=mouth))
 
@@ -547,12 +641,38 @@ class CrackingAnalysis:
         best = min(checks, key=lambda c: c[3].d) if checks else None
         if best is not None and (nuc is None or best[3].d <= nuc[0]):
             ci, bi, br, chk = best
-            self.cracks.grow(br, chk.direction, self.increment, self.lines_x, self.lines_y,
-                             lambda q: self._material_at(model, q))
+            if chk.follows:
+                self._follow(ci, br, chk.follows, step)
+            else:
+                self.cracks.grow(br, chk.direction, self.increment, self.lines_x,
+                                 self.lines_y, lambda q: self._material_at(model, q),
+                                 lambda p, q: first_crossing(self.contours, p, q))
             return ci, bi, chk.d, chk.direction, chk.kink
-        d, point, direction = nuc
-        self._nucleate(model, point, direction, step)
-        return len(self.cracks.cracks) - 1, -1, d, direction, 0.0
+        self._nucleate(model, nuc, step)
+        return len(self.cracks.cracks) - 1, -1, nuc.d, nuc.direction, 0.0
+
+    def _follow(self, ci: int, br: Branch, senses: tuple, step: int) -> None:
+        """Run the tip ``br`` of crack ``ci`` along its contour, one increment in each of
+        ``senses``: with two, a new branch starts at the tip for the second (a bifurcation).
+        A tip meeting another crack point on the contour stops there, as does a tip that
+        was waiting at that point."""
+        path = self.contours[br.contour]
+        tol = 1e-9 * max(self.extent)
+        crack = self.cracks.cracks[ci]
+        before, start = br.points[-2].copy(), br.tip.copy()
+        for j, sense in enumerate(senses):
+            b = br
+            if j:  # the new branch grows from the tip as it was, heading as it came
+                b = Branch([before, start], step, contour=br.contour)
+                crack.branches.append(b)
+            pts = np.concatenate([np.array(ln) for c in self.cracks.cracks for ln in c.lines()])
+            on = path.distance(pts)[0] <= tol
+            self.cracks.follow(b, path, br.contour, sense, self.increment, path.arc(pts[on]),
+                               self.lines_x, self.lines_y)
+            if b.stopped == "joined":
+                for other in self.cracks.branches:
+                    if other.active and np.abs(other.tip - b.tip).max() <= tol:
+                        other.stopped = "joined"
 
     def _crack_contact(self, model: Model, faces: CrackFaces, u: np.ndarray | None,
                        factor: float, step: int):

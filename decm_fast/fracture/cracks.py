@@ -25,6 +25,10 @@ class Branch:
     points: list
     born: int
     stopped: str = ""
+    # the bonded contour (an index of the run's contours) the tip lies on, -1 none, and the
+    # way it runs along it: +1 counter-clockwise, -1 clockwise, 0 not yet chosen (arrived)
+    contour: int = -1
+    sense: int = 0
 
     @property
     def tip(self) -> np.ndarray:
@@ -143,18 +147,47 @@ class CrackSet:
         tips = np.array([b.tip for _, b in self.tips]).reshape(-1, 2)
         return CrackLayout(lines, tips, self.tip_size, self.tip_zone, self.line_size)
 
+    def follow(self, branch: Branch, path, contour: int, sense: int, length: float,
+               stops: np.ndarray, lines_x, lines_y) -> None:
+        """Extend a tip by ``length`` along the bonded contour ``path`` (its index
+        ``contour``) in ``sense``: through the contour's vertices, so that the crack's faces
+        are the contour's segments. It stops where it meets another crack point on the
+        contour (``stops``, arc parameters: ``stopped = "joined"``), and at a contour vertex
+        on an element side (``"side"``: a crack along the side would follow there)."""
+        s0 = float(path.arc(branch.tip[None, :])[0])
+        points, joined = path.walk(s0, sense, length, stops)
+        tol = 1e-9 * max(self.extent)
+        for k, q in enumerate(points):
+            if np.abs(np.asarray(lines_x) - q[0]).min(initial=np.inf) <= tol or \
+                    np.abs(np.asarray(lines_y) - q[1]).min(initial=np.inf) <= tol:
+                points, joined = points[:k + 1], False
+                branch.stopped = "side"
+                break
+        branch.points.extend(np.array(q, dtype=float) for q in points)
+        branch.contour, branch.sense = contour, sense
+        if joined:
+            branch.stopped = "joined"
+
     def grow(self, branch: Branch, direction: float, length: float, lines_x, lines_y,
-             material_at=None) -> None:
+             material_at=None, contour_hit=None) -> None:
         """Extend a tip by ``length`` along ``direction``; at the domain boundary it stops.
 
         ``material_at(points)`` says what lies at each point: 1 a material that cracks, 0 one
         that never cracks (an inclusion without ``f_t``), -1 none (a hole). A tip that would
         run into a hole ends on its surface (``stopped = "surface"``); one that would run
         into a material that never cracks stops a tip size before its contour
-        (``stopped = "material"``). The contour is found by bisection on the path."""
+        (``stopped = "material"``). The contour is found by bisection on the path.
+        ``contour_hit(p, q)`` gives where the path first meets a bonded contour, ``(t,
+        index)`` or None: the tip ends there, on the contour, to be judged by the bond."""
         p = branch.tip
         q = p + length * np.array([math.cos(direction), math.sin(direction)])
         q, cut = clip_to_domain(p, q, self.extent)
+        branch.contour, branch.sense = -1, 0
+        hit = None if contour_hit is None else contour_hit(p, q)
+        if hit is not None:
+            branch.points.append(p + hit[0] * (q - p))
+            branch.contour = hit[1]
+            return
         if material_at is not None:
             s = np.linspace(0.0, 1.0, 9)[1:]
             what = material_at(p[None, :] + s[:, None] * (q - p)[None, :])

@@ -54,6 +54,9 @@ class TipCheck:
     kink: float
     vertices: np.ndarray  # (n, 2) the polygon
     vertex_d: np.ndarray  # (n,) d at each vertex (inf where skipped)
+    # on a bonded contour: the senses (+1 counter-clockwise, -1 clockwise) in which the tip
+    # runs along it, two when both are critical together (the tip branches); () off it
+    follows: tuple = ()
 
 
 def locate(q: np.ndarray, points: np.ndarray, triangles: np.ndarray,
@@ -83,7 +86,7 @@ def near_triangles(center: np.ndarray, radius: float, points: np.ndarray,
     return cand[((hi >= center - radius) & (lo <= center + radius)).all(axis=1)]
 
 
-def _wrap(angle):
+def wrap_angle(angle):
     """An angle brought to (-pi, pi]."""
     return (np.asarray(angle) + math.pi) % (2 * math.pi) - math.pi
 
@@ -106,7 +109,7 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     verts = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
     cand = near_triangles(tip, 1.01 * radius, points, triangles, candidates)
     tri = locate(verts, points, triangles, cand)
-    behind = np.abs(_wrap(phi - heading - math.pi)) < 1e-9
+    behind = np.abs(wrap_angle(phi - heading - math.pi)) < 1e-9
     use = (tri >= 0) & ~behind
     d = np.full(sides, np.inf)
     theta1 = np.zeros(sides)
@@ -129,7 +132,7 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     else:
         kink = _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading)
     return TipCheck(float(d[k0]), float(R[k0]), tuple(int(k) for k in tie),
-                    float(_wrap(heading + kink)), float(kink), verts, d)
+                    float(wrap_angle(heading + kink)), float(kink), verts, d)
 
 
 def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> float:
@@ -144,8 +147,8 @@ def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> float:
     for k in ok[w > 0]:  # the few vertices critical together
         normals = theta1[k] + np.array([alpha[k], -alpha[k]])
         rel = _line(normals + math.pi / 2 - heading)  # the crack line, from the heading
-        toward = _wrap(phi[k] - heading)
-        kinks.append(rel[np.argmin(np.abs(_wrap(rel - toward)))])
+        toward = wrap_angle(phi[k] - heading)
+        kinks.append(rel[np.argmin(np.abs(wrap_angle(rel - toward)))])
     w = w[w > 0]
     return float(np.dot(w, kinks) / w.sum())
 
@@ -168,8 +171,8 @@ def _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress) -> 
     otherwise move the maximum by several degrees, and keeps mode I symmetric.
     """
     m = HOOP_SAMPLES * sides
-    rel = _wrap(2 * math.pi * (np.arange(m) + 0.5) / m)
-    rel = rel[np.abs(_wrap(rel - math.pi)) > math.pi / sides]  # not on the crack faces
+    rel = wrap_angle(2 * math.pi * (np.arange(m) + 0.5) / m)
+    rel = rel[np.abs(wrap_angle(rel - math.pi)) > math.pi / sides]  # not on the crack faces
     phi = heading + rel
     q = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
     tri = locate(q, points, triangles, cand)

@@ -229,14 +229,26 @@ def _pin(verts, segs, marks, hard, tol):
     return verts, segs, marks, hard_idx
 
 
-def _side_edges_on(boundary: np.ndarray, pieces: np.ndarray, tol: float) -> np.ndarray:
-    """The side edges (consecutive side points) that lie on crack pieces along the sides."""
-    nb = len(boundary)
-    edges = np.column_stack([np.arange(nb), (np.arange(nb) + 1) % nb])
-    mid = np.ascontiguousarray(0.5 * (boundary[edges[:, 0]] + boundary[edges[:, 1]]))
+def _edges_on(points: np.ndarray, edges: np.ndarray, pieces: np.ndarray,
+              tol: float) -> np.ndarray:
+    """The ``edges`` (node pairs of ``points``) whose midpoints lie on the crack ``pieces``:
+    a side's or a contour's own segments where a crack runs along them."""
+    mid = np.ascontiguousarray(0.5 * (points[edges[:, 0]] + points[edges[:, 1]]))
     d, _ = K.nearest_segment(mid, np.ascontiguousarray(pieces[:, 0]),
                              np.ascontiguousarray(pieces[:, 1]))
     return edges[d <= tol]
+
+
+def _on_contours(geo: ElementGeometry, pieces: np.ndarray) -> np.ndarray:
+    """Which crack pieces run along an inclusion contour (both ends and the midpoint on
+    it): a crack detaching the inclusion, whose faces are the contour's own segments."""
+    if not geo.contours or not len(pieces):
+        return np.zeros(len(pieces), dtype=bool)
+    a = np.ascontiguousarray(np.concatenate(geo.contours))
+    b = np.ascontiguousarray(np.concatenate([np.roll(c, -1, axis=0) for c in geo.contours]))
+    q = np.concatenate([pieces[:, 0], pieces[:, 1], 0.5 * (pieces[:, 0] + pieces[:, 1])])
+    d, _ = K.nearest_segment(np.ascontiguousarray(q), a, b)
+    return (d.reshape(3, -1) <= geo.tol).all(axis=0)
 
 
 def _triangulate(hfun, pslg: dict, mopt, n_bound: int, strict: bool = False):
@@ -299,15 +311,23 @@ def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str,
     n_bound = len(boundary)
     marks = np.where(np.arange(len(segs)) < n_bound, 1, 2)
     hfun = geo.hfun
-    along = np.zeros((0, 2, 2))
+    along = on_contour = np.zeros((0, 2, 2))
     if crack is not None:
         # a piece along a side is that side's own segments (a crack between two elements
         # debonds their twin nodes there); only the others enter the element as segments
         on = on_side(crack.pieces.reshape(-1, 2), geo.w, geo.h, geo.tol).reshape(-1, 2)
         side_piece = (on[:, 0] >= 0) & (on[:, 0] == on[:, 1])
         along = crack.pieces[side_piece]
-        verts, segs, marks = _crack_segments(verts, segs, marks, crack.pieces[~side_piece],
+        # a piece along a contour is the contour's own segments too (its ends are pinned on
+        # them, splitting them where they fall between the contour's vertices)
+        rest = crack.pieces[~side_piece]
+        contour_piece = _on_contours(geo, rest)
+        on_contour = rest[contour_piece]
+        verts, segs, marks = _crack_segments(verts, segs, marks, rest[~contour_piece],
                                              geo.tol)
+        if len(on_contour):
+            verts, segs, marks, _ = _pin(verts, segs, marks, on_contour.reshape(-1, 2),
+                                         geo.tol)
         hfun = crack.sizing(geo.hfun)
     verts, segs, marks, hard_idx = _pin(verts, segs, marks, hard, geo.tol)
     n_in = len(verts)
@@ -332,7 +352,13 @@ def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str,
                            f"{verts[~used[:n_in]].tolist()}")
     on_crack = out["segments"][out["segment_markers"].ravel() == CRACK_MARKER]
     if len(along):
-        on_crack = np.concatenate([on_crack, _side_edges_on(boundary, along, geo.tol)])
+        nb = len(boundary)
+        side_edges = np.column_stack([np.arange(nb), (np.arange(nb) + 1) % nb])
+        on_crack = np.concatenate([on_crack, _edges_on(boundary, side_edges, along, geo.tol)])
+    if len(on_contour):
+        contour_edges = out["segments"][out["segment_markers"].ravel() == 2]
+        on_crack = np.concatenate([on_crack, _edges_on(P, contour_edges, on_contour,
+                                                       geo.tol)])
     if not used.all():
         # Triangle may leave unused points (in holes); drop them, keeping the input order.
         keep = np.flatnonzero(used)

@@ -63,6 +63,13 @@ class GridMesh:
         """The global DOFs of every element's local DOFs, elements one after the other."""
         return node_dofs(np.concatenate(self.local_to_global))
 
+    @cached_property
+    def dof_start(self) -> np.ndarray:
+        """(n_elements + 1,) where each element's DOFs begin in :attr:`all_element_dofs`."""
+        sizes = np.fromiter(map(len, self.local_to_global), dtype=np.int64,
+                            count=len(self.local_to_global))
+        return np.concatenate([[0], np.cumsum(2 * sizes)])
+
     # The merged triangle arrays are built on first use: the substructured solvers never
     # need them, and at 64 x 64 elements they are the largest arrays of a run.
     @cached_property

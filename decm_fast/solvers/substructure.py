@@ -25,7 +25,6 @@ import scipy.sparse as sp
 
 from .. import kernels as K
 from ..errors import SingularMatrixError
-from ..mesh import node_dofs
 from ..model import Loads, Model
 from ..model.loads import restricted
 from ..threads import map_threads
@@ -110,7 +109,10 @@ class Substructure:
             self.part = np.zeros(ne, dtype=np.int64)
             mine = np.arange(ne)
         n_nodes = gm.n_nodes
-        count = np.bincount(np.concatenate(gm.local_to_global), minlength=n_nodes)
+        # every element's global DOFs in its local order, the elements one after the other:
+        # the twin-node index below is read from it in whole-array operations
+        all_dofs = gm.all_element_dofs
+        count = np.bincount(all_dofs[::2] // 2, minlength=n_nodes)
         node_of = np.repeat(np.arange(n_nodes), 2)
         iface = (count[node_of] >= 2) & ~self.fixed
         corner = gm.is_grid_node[node_of]
@@ -124,15 +126,20 @@ class Substructure:
         self.n_gamma = len(self.gamma_dofs)
         self.n_primal = len(self.primal_dofs)
         self._local_interface(gm, iface)
-        # each element's DOF pattern, fixed for the life of the object
+        # each element's DOF pattern, fixed for the life of the object: the role of every
+        # global DOF, read at every element's DOFs at once; each element keeps views
+        code = np.full(model.n_dofs, INTERIOR, dtype=np.int8)
+        code[iface] = DUAL
+        code[primal] = PRIMAL
+        code[self.fixed] = FIXED
+        codes = code[all_dofs]
+        self._all_dofs, self._dof_start = all_dofs, gm.dof_start
+        start = gm.dof_start.tolist()
         self._mine = mine
         self._gdof, self._code = {}, {}
-        for e in mine:
-            gdof = node_dofs(gm.local_to_global[e])
-            self._gdof[int(e)] = gdof
-            self._code[int(e)] = np.where(
-                self.fixed[gdof], FIXED, np.where(primal[gdof], PRIMAL, np.where(
-                    iface[gdof], DUAL, INTERIOR))).astype(np.int8)
+        for e in mine.tolist():
+            self._gdof[e] = all_dofs[start[e]:start[e + 1]]
+            self._code[e] = codes[start[e]:start[e + 1]]
         # (element key, pattern) -> _Type, for the types in use; a remeshed model (``reuse``:
         # the substructure of the model before) keeps the types of its unchanged elements
         self._types: dict = {} if reuse is None else dict(reuse._types)
@@ -210,12 +217,9 @@ class Substructure:
             self.shared = {}
             return
         # (twin DOF, rank) pairs over all elements: the mesh is known on every rank
-        pairs = []
-        for e in range(gm.rows * gm.cols):
-            g = self.gamma_of[node_dofs(gm.local_to_global[e])]
-            g = g[g >= 0]
-            pairs.append(g * comm.size + self.part[e])
-        pairs = np.unique(np.concatenate(pairs))
+        g = self.gamma_of[gm.all_element_dofs]
+        rank_of = np.repeat(self.part, np.diff(gm.dof_start))
+        pairs = np.unique(g[g >= 0] * comm.size + rank_of[g >= 0])
         dof, rank = pairs // comm.size, pairs % comm.size
         self.local = np.unique(dof[rank == comm.rank])
         owner = np.full(self.n_gamma, comm.size, dtype=np.int64)
@@ -251,23 +255,32 @@ class Substructure:
         self.PhiT_flat, self.Phi_off = _flat([t.Phi.T for t in T])
         nb_e = self.nB[self.etype]
         self.off = np.concatenate([[0], np.cumsum(nb_e)[:-1]]).astype(np.int64)
-        gglobal = np.concatenate([self.gamma_of[g[T[t].B]] for g, t in zip(self.gdofs, self.etype)])
-        self.gidx = np.searchsorted(self.local, gglobal).astype(np.int64)  # local numbering
         np_e = self.nP[self.etype]
         self.poff = np.concatenate([[0], np.cumsum(np_e)[:-1]]).astype(np.int64)
-        self.pidx = np.concatenate([self.primal_of[g[T[t].B[:T[t].p]]]
-                                    for g, t in zip(self.gdofs, self.etype)]).astype(np.int64)
-        self.n_slots = len(self.gidx)
         # blocks of same-type elements: (type, first element, count)
         starts = np.flatnonzero(np.r_[True, self.etype[1:] != self.etype[:-1]])
         counts = np.diff(np.r_[starts, len(self.etype)])
         self.blocks = [(int(self.etype[b]), int(b), int(m)) for b, m in zip(starts, counts)]
+        # the slots' global DOFs, one gather per block: its elements' first DOFs in the
+        # element-ordered DOFs of the mesh plus the type's local twin-node DOFs
+        first = self._dof_start[self.elements]
+        gslots, pslots, diag = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)], [np.zeros(0)]
+        for t, b, m in self.blocks:
+            tp = T[t]
+            dofs = self._all_dofs[first[b:b + m, None] + tp.B[None, :]]
+            gslots.append(self.gamma_of[dofs].ravel())
+            pslots.append(self.primal_of[dofs[:, :tp.p]].ravel())
+            diag.append(np.tile(np.diag(tp.S), m))
+        gglobal = np.concatenate(gslots)
+        self.gidx = np.searchsorted(self.local, gglobal).astype(np.int64)  # local numbering
+        self.pidx = np.concatenate(pslots).astype(np.int64)
+        self.n_slots = len(self.gidx)
         big = [blk for blk in self.blocks if blk[2] >= GEMM_MIN]
         self.gemm_blocks = big
         small = [np.arange(b, b + m) for t, b, m in self.blocks if m < GEMM_MIN]
         self.small = np.concatenate(small).astype(np.int64) if small else np.zeros(0, np.int64)
         # stiffness scaling: each element's share of a twin DOF follows its diagonal of S
-        diag = np.concatenate([np.diag(T[t].S) for t in self.etype])
+        diag = np.concatenate(diag)
         total = self.assemble(self.sum_to_gamma(diag))
         self.weights = diag / total[self.gidx]
         self._coarse_factor = None
