@@ -50,12 +50,12 @@ def test_crack_records(run):
     assert rec.seed == pytest.approx(np.array([[0.0, 0.1], NOTCH_TIP]))
     (tip,) = rec.tips
     assert tip.state == "boundary" and tip.position == pytest.approx(res.crack_paths()[0][-1])
-    assert tip.increments == len(res.run.cracks.history.increments)
+    assert tip.vertices == len(res.run.cracks.history.increments)
     assert rec.length == pytest.approx(0.1, rel=0.01)
     # at a step before the growth, the tip still sits at the notch tip and grows
     (before,) = res.at_step(cut_step(res) - 1).cracks
     (tip,) = before.tips
-    assert tip.state == "growing" and tip.increments == 0
+    assert tip.state == "growing" and tip.vertices == 0
     assert tip.position == pytest.approx(NOTCH_TIP)
 
 

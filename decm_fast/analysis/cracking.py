@@ -349,8 +349,8 @@ class CrackingAnalysis:
         The bond is judged a tip radius ahead along the contour, in the tip's sense, or in
         both for a tip that has just arrived. When it is the more critical (its d the
         smaller), the tip runs along the contour: the inclusion detaches. When both senses
-        are critical together (d within ``TIE`` of the bond's f_t), the tip branches both
-        ways. Otherwise the material's criterion stands, but a direction into an inclusion
+        are critical together (d within ``TIE`` of the traction's size, about f_t + |d|),
+        the tip branches both ways. Otherwise the material's criterion stands, but a direction into an inclusion
         that never cracks is taken along the contour, the sense nearer it."""
         path = self.contours[br.contour]
         gm = model.mesh
@@ -361,8 +361,11 @@ class CrackingAnalysis:
         ahead = np.array([math.atan2(*(sg * path.at(s0 + sg * 1e-9 * path.perimeter)[1])[::-1])
                           for sg in senses])
         k = int(np.argmin(db))
+        log.debug("tip on contour %d at %s: bond d %s Pa (senses %s), material d %.4g Pa",
+                  br.contour, br.tip, db, senses, chk.d)
         if db[k] < chk.d:
-            both = np.flatnonzero(db <= db[k] + TIE * path.f_t)
+            # critical together: within TIE of the traction's size (about f_t + |d|)
+            both = np.flatnonzero(db <= db[k] + TIE * (path.f_t + abs(db[k])))
             follows = tuple(int(senses[j]) for j in [k] + [j for j in both if j != k])
             return replace(chk, d=float(db[k]), R=0.0, critical=(), direction=float(ahead[k]),
                            kink=float(wrap_angle(ahead[k] - br.heading)), follows=follows)
@@ -645,8 +648,9 @@ class CrackingAnalysis:
                 self._follow(ci, br, chk.follows, step)
             else:
                 self.cracks.grow(br, chk.direction, self.increment, self.lines_x,
-                                 self.lines_y, lambda q: self._material_at(model, q),
-                                 lambda p, q: first_crossing(self.contours, p, q))
+                                 self.lines_y, step, lambda q: self._material_at(model, q),
+                                 lambda p, q: first_crossing(self.contours, p, q,
+                                                             0.5 * self.cracks.tip_size))
             return ci, bi, chk.d, chk.direction, chk.kink
         self._nucleate(model, nuc, step)
         return len(self.cracks.cracks) - 1, -1, nuc.d, nuc.direction, 0.0
@@ -668,7 +672,7 @@ class CrackingAnalysis:
             pts = np.concatenate([np.array(ln) for c in self.cracks.cracks for ln in c.lines()])
             on = path.distance(pts)[0] <= tol
             self.cracks.follow(b, path, br.contour, sense, self.increment, path.arc(pts[on]),
-                               self.lines_x, self.lines_y)
+                               self.lines_x, self.lines_y, step)
             if b.stopped == "joined":
                 for other in self.cracks.branches:
                     if other.active and np.abs(other.tip - b.tip).max() <= tol:
@@ -689,12 +693,12 @@ class CrackingAnalysis:
         if not len(faces):
             return u, None
         fr = self.scene.fracture
-        pairs, normals = crack_pairs(faces, fr.crack_friction if fr else 0.6, model.fixed)
+        pairs, normals, kept = crack_pairs(faces, fr.crack_friction if fr else 0.6,
+                                           model.fixed)
         if not len(pairs):
             if self._free:
                 raise self._mechanism("no crack face pair touches it")
             return u, None
-        kept = np.isin(faces.a, pairs.a)
         if u is None:
             managed = np.ones(len(pairs), dtype=bool)
             gap = np.full(len(pairs), -1.0)

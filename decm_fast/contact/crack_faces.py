@@ -19,19 +19,29 @@ from ..mesh.cracks import CrackFaces
 from .problem import PairProblem
 
 
-def crack_pairs(faces: CrackFaces, friction: float, fixed: np.ndarray) -> tuple[Pairs, np.ndarray]:
-    """The crack face pairs as contact pairs (normal axis 0, each in its own frame), and
-    their normals. Pairs whose copies a support or a driven edge holds are left out: the
-    support takes their force."""
+def crack_pairs(faces: CrackFaces, friction: float,
+                fixed: np.ndarray) -> tuple[Pairs, np.ndarray, np.ndarray]:
+    """The crack face pairs as contact pairs (normal axis 0, each in its own frame), their
+    normals, and which of the faces' pairs they are (bool). Pairs whose copies a support or
+    a driven edge holds are left out: the support takes their force."""
     held = fixed.reshape(-1, 2)
     keep = ~(held[faces.a].any(axis=1) | held[faces.b].any(axis=1))
+    # where three faces meet (a crack's junction, a branching point) a copy faces two
+    # others across faces of different normals, and one frame per copy cannot serve both:
+    # a pair is kept when it is the first of both its copies, the others left out
+    idx = np.flatnonzero(keep)
+    first = np.full(int(max(faces.a.max(initial=-1), faces.b.max(initial=-1))) + 1,
+                    len(faces.a))
+    np.minimum.at(first, faces.a[idx], idx)
+    np.minimum.at(first, faces.b[idx], idx)
+    keep[idx] = (first[faces.a[idx]] == idx) & (first[faces.b[idx]] == idx)
     n = int(keep.sum())
     pairs = Pairs(a=faces.a[keep], b=faces.b[keep], axis=np.zeros(n, dtype=np.int64),
                   sign=np.ones(n), length=faces.length[keep], friction=np.full(n, friction),
                   tensile=np.full(n, np.nan), shear=np.full(n, np.nan),
                   cohesive=np.zeros(n, dtype=bool), points=faces.points[keep],
                   sides=[("crack", "crack")] * n)
-    return pairs, faces.normal[keep]
+    return pairs, faces.normal[keep], keep
 
 
 class CrackFaceProblem(PairProblem):

@@ -77,17 +77,23 @@ class ContourPath:
         t = (p1 - p0) / L
         return p0 + (x - cum[k])[..., None] * t, t
 
-    def walk(self, s0: float, sense: int, length: float, stops: np.ndarray) -> tuple:
+    def walk(self, s0: float, sense: int, length: float, stops: np.ndarray,
+             snap: float = 0.0) -> tuple:
         """The path from arc ``s0`` along ``sense`` (+1 counter-clockwise) for ``length``:
         the contour vertices passed and the end point, and whether it ended on one of the
-        ``stops`` (arc parameters of other crack points on this contour) instead."""
+        ``stops`` (arc parameters of other crack points on this contour) instead. An end
+        within ``snap`` of a vertex is moved onto it (no sliver in the mesh)."""
         per = self.perimeter
         ahead = ((np.asarray(stops, dtype=float) - s0) * sense) % per
         ahead = ahead[ahead > 1e-9 * per]
-        joined = len(ahead) and ahead.min() <= length
+        joined = len(ahead) and ahead.min() <= length + snap
         run = float(ahead.min()) if joined else length
         cum = self.cumulative[:-1]
         passed = ((cum - s0) * sense) % per
+        if not joined:
+            gap = np.abs(passed - run)
+            if gap.min() <= snap:
+                run = float(passed[np.argmin(gap)])
         order = np.argsort(passed)
         inner = order[(passed[order] > 1e-9 * per) & (passed[order] < run - 1e-9 * per)]
         points = [self.points[k] for k in inner]  # the few vertices of one increment
@@ -95,10 +101,11 @@ class ContourPath:
         return points, bool(joined)
 
 
-def first_crossing(paths: list, p: np.ndarray, q: np.ndarray):
-    """Where the segment p -> q first meets one of the contours ``paths``: ``(t, index)``
-    with ``t`` in (0, 1] the fraction of the segment, or None. A start on a contour (a tip
-    leaving it) is not a crossing."""
+def first_crossing(paths: list, p: np.ndarray, q: np.ndarray, snap: float = 0.0):
+    """Where the segment p -> q first meets one of the contours ``paths``: ``(point,
+    index)``, or None. A start on a contour (a tip leaving it) is not a crossing. A point
+    within ``snap`` of a contour vertex that the segment sees is moved onto it: the mesh
+    would otherwise need a sliver there."""
     if not paths:
         return None
     a = np.concatenate([c.points for c in paths])
@@ -115,7 +122,13 @@ def first_crossing(paths: list, p: np.ndarray, q: np.ndarray):
     if not ok.any():
         return None
     k = np.flatnonzero(ok)[np.argmin(t[ok])]
-    return float(min(t[k], 1.0)), int(owner[k])
+    x = p + min(t[k], 1.0) * d
+    for v in (a[k], b[k]):
+        if 0 < np.hypot(*(v - x)) <= snap:
+            seen = first_crossing([paths[owner[k]]], p, p + (v - p) * (1 - 1e-6))
+            if seen is None:
+                return v.copy(), int(owner[k])
+    return x, int(owner[k])
 
 
 def contour_paths(scene: Scene) -> list:

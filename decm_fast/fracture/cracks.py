@@ -29,6 +29,14 @@ class Branch:
     # way it runs along it: +1 counter-clockwise, -1 clockwise, 0 not yet chosen (arrived)
     contour: int = -1
     sense: int = 0
+    # the load step each vertex after the first two was added in (an increment adds one,
+    # or several along a contour)
+    steps: list = field(default_factory=list)
+
+    def add(self, q: np.ndarray, step: int) -> None:
+        """Append the vertex ``q``, added in load step ``step``."""
+        self.points.append(np.asarray(q, dtype=float))
+        self.steps.append(step)
 
     @property
     def tip(self) -> np.ndarray:
@@ -148,14 +156,14 @@ class CrackSet:
         return CrackLayout(lines, tips, self.tip_size, self.tip_zone, self.line_size)
 
     def follow(self, branch: Branch, path, contour: int, sense: int, length: float,
-               stops: np.ndarray, lines_x, lines_y) -> None:
+               stops: np.ndarray, lines_x, lines_y, step: int) -> None:
         """Extend a tip by ``length`` along the bonded contour ``path`` (its index
         ``contour``) in ``sense``: through the contour's vertices, so that the crack's faces
         are the contour's segments. It stops where it meets another crack point on the
         contour (``stops``, arc parameters: ``stopped = "joined"``), and at a contour vertex
         on an element side (``"side"``: a crack along the side would follow there)."""
         s0 = float(path.arc(branch.tip[None, :])[0])
-        points, joined = path.walk(s0, sense, length, stops)
+        points, joined = path.walk(s0, sense, length, stops, 0.5 * self.tip_size)
         tol = 1e-9 * max(self.extent)
         for k, q in enumerate(points):
             if np.abs(np.asarray(lines_x) - q[0]).min(initial=np.inf) <= tol or \
@@ -163,21 +171,24 @@ class CrackSet:
                 points, joined = points[:k + 1], False
                 branch.stopped = "side"
                 break
-        branch.points.extend(np.array(q, dtype=float) for q in points)
+        for q in points:  # the few vertices of one increment
+            if np.abs(q - branch.tip).max() > tol:  # the walk may start on a vertex
+                branch.add(q, step)
         branch.contour, branch.sense = contour, sense
         if joined:
             branch.stopped = "joined"
 
     def grow(self, branch: Branch, direction: float, length: float, lines_x, lines_y,
-             material_at=None, contour_hit=None) -> None:
-        """Extend a tip by ``length`` along ``direction``; at the domain boundary it stops.
+             step: int, material_at=None, contour_hit=None) -> None:
+        """Extend a tip by ``length`` along ``direction`` in load step ``step``; at the
+        domain boundary it stops.
 
         ``material_at(points)`` says what lies at each point: 1 a material that cracks, 0 one
         that never cracks (an inclusion without ``f_t``), -1 none (a hole). A tip that would
         run into a hole ends on its surface (``stopped = "surface"``); one that would run
         into a material that never cracks stops a tip size before its contour
         (``stopped = "material"``). The contour is found by bisection on the path.
-        ``contour_hit(p, q)`` gives where the path first meets a bonded contour, ``(t,
+        ``contour_hit(p, q)`` gives where the path first meets a bonded contour, ``(point,
         index)`` or None: the tip ends there, on the contour, to be judged by the bond."""
         p = branch.tip
         q = p + length * np.array([math.cos(direction), math.sin(direction)])
@@ -185,7 +196,7 @@ class CrackSet:
         branch.contour, branch.sense = -1, 0
         hit = None if contour_hit is None else contour_hit(p, q)
         if hit is not None:
-            branch.points.append(p + hit[0] * (q - p))
+            branch.add(hit[0], step)
             branch.contour = hit[1]
             return
         if material_at is not None:
@@ -200,15 +211,15 @@ class CrackSet:
                     else:
                         hi = mid
                 if material_at((p + hi * (q - p))[None, :])[0] < 0:
-                    branch.points.append(p + lo * (q - p))
+                    branch.add(p + lo * (q - p), step)
                     branch.stopped = "surface"
                 else:
                     back = min(1.0, self.tip_size / max(float(np.hypot(*(q - p))), 1e-300))
-                    branch.points.append(p + max(lo - back, 0.5 * lo) * (q - p))
+                    branch.add(p + max(lo - back, 0.5 * lo) * (q - p), step)
                     branch.stopped = "material"
                 return
         if cut:
-            branch.points.append(q)
+            branch.add(q, step)
             branch.stopped = "boundary"
             return
-        branch.points.append(avoid_lines(p, q, lines_x, lines_y, 0.5 * self.tip_size))
+        branch.add(avoid_lines(p, q, lines_x, lines_y, 0.5 * self.tip_size), step)

@@ -15,7 +15,9 @@ Two rules give the direction:
   how we read the paper's "constraint conditions".
 - ``hoop``: the generalised maximum tangential stress on the same circle: the hoop stress
   sampled along it, fitted with the first five terms of Williams' expansion, and the fit's
-  maximum.
+  maximum ahead of the faces. Where the circle meets a second material the expansion does
+  not hold, and where no hoop stress is tensile there is no maximum to follow: there the
+  pole rule decides.
 
 The pole rule's vertices are 360/n degrees apart, and the critical one can pass from a vertex
 to the next with a small change of the field: the directions of the vertices critical
@@ -127,9 +129,9 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
         return TipCheck(math.inf, 0.0, (), heading, 0.0, verts, d)
     k0 = int(np.argmin(d))
     tie = np.flatnonzero(d <= d[k0] + TIE * max(R[k0], 1e-300))
-    if rule == "hoop":
-        kink = _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress)
-    else:
+    kink = _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress,
+                      material) if rule == "hoop" else None
+    if kink is None:
         kink = _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading)
     return TipCheck(float(d[k0]), float(R[k0]), tuple(int(k) for k in tie),
                     float(wrap_angle(heading + kink)), float(kink), verts, d)
@@ -162,13 +164,19 @@ def williams_hoop(theta: np.ndarray) -> np.ndarray:
                             np.cos(h) - np.cos(5 * h) / 5, np.sin(h) - np.sin(5 * h)])
 
 
-def _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress) -> float:
-    """Where the hoop stress peaks on the circle (rad, from the heading).
+def _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress,
+               material) -> float | None:
+    """Where the hoop stress peaks on the circle (rad, from the heading), or None where the
+    circle meets more than one material.
 
     The triangle stresses are sampled along the circle and the hoop stress fitted by least
     squares with :func:`williams_hoop`; the fit's maximum is the direction. The fit averages
     the scatter of the constant-stress triangles, which at five triangles per radius would
-    otherwise move the maximum by several degrees, and keeps mode I symmetric.
+    otherwise move the maximum by several degrees, and keeps mode I symmetric. Williams'
+    expansion holds in one material round the tip: on a circle across a contour (a tip
+    near or on an inclusion) the pole rule, each vertex in its own material, decides; and
+    so it does where no hoop stress ahead is tensile (a tip failing in compression-shear,
+    which the maximum tangential stress does not describe).
     """
     m = HOOP_SAMPLES * sides
     rel = wrap_angle(2 * math.pi * (np.arange(m) + 0.5) / m)
@@ -177,13 +185,20 @@ def _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress) -> 
     q = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
     tri = locate(q, points, triangles, cand)
     ok = tri >= 0
+    if len(np.unique(material[tri[ok]])) > 1:
+        return None
     rel, phi, s = rel[ok], phi[ok], stress[tri[ok]]
     c, sn = np.cos(phi), np.sin(phi)
     hoop = s[:, 0] * sn * sn + s[:, 1] * c * c - 2 * s[:, 2] * sn * c
     coef = np.linalg.lstsq(williams_hoop(rel), hoop, rcond=None)[0]
+    # the maximum ahead of the faces: a fit across a bimaterial contour (where the expansion
+    # does not hold) can peak on the faces themselves, and a crack never turns back
     grid = np.linspace(-math.pi, math.pi, 3601)[1:-1]
+    grid = grid[np.abs(grid) <= math.pi - 2 * math.pi / sides]
     fit = williams_hoop(grid) @ coef
     j = int(np.argmax(fit))
+    if not fit[j] > 0:  # no tension ahead (a tip failing in compression-shear): no MTS
+        return None
     if 0 < j < len(grid) - 1:  # a parabola through the best three grid points
         y0, y1, y2 = fit[j - 1], fit[j], fit[j + 1]
         den = y0 - 2 * y1 + y2

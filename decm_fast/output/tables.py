@@ -171,8 +171,9 @@ class CrackTip:
         return self.path[-1]
 
     @property
-    def increments(self) -> int:
-        """The increments the branch has grown by."""
+    def vertices(self) -> int:
+        """The vertices the branch has grown by: one per increment, or several for an
+        increment along a contour."""
         return len(self.path) - 1
 
 
@@ -197,7 +198,7 @@ class CrackRecord:
     @property
     def paths(self) -> tuple:
         """The paths of the branches that grew, (K, 2) each, from the seed end on."""
-        return tuple(t.path for t in self.tips if t.increments)
+        return tuple(t.path for t in self.tips if t.vertices)
 
     @property
     def birth(self) -> np.ndarray:
@@ -209,20 +210,19 @@ class CrackRecord:
         return {"index": self.index, "origin": self.origin, "born": self.born,
                 "seed": self.seed.tolist(), "branches": self.branches, "length": self.length,
                 "tips": [{"branch": t.branch, "position": t.position.tolist(), "state": t.state,
-                          "increments": t.increments} for t in self.tips]}
+                          "vertices": t.vertices} for t in self.tips]}
 
 
 def vertex_steps(cracks) -> tuple[list, dict]:
-    """The load step of every crack vertex, from the history of increments: per crack the
-    step its seed appeared in (0 for an initial crack), and per (crack, branch) the step of
-    each vertex a growth added (``Branch.points[2:]``: each increment of a branch adds one)."""
+    """The load step of every crack vertex: per crack the step its seed appeared in (0 for
+    an initial crack, from the history of increments), and per (crack, branch) the step of
+    each vertex a growth added (``Branch.points[2:]``, as the branch recorded them)."""
     seed = [0] * len(cracks.cracks)
-    grown = {(ci, bi): [] for ci, c in enumerate(cracks.cracks) for bi in range(len(c.branches))}
     for inc in cracks.history.increments:
         if inc.branch < 0:  # the nucleation that created the crack
             seed[inc.crack] = inc.step
-        else:
-            grown[inc.crack, inc.branch].append(inc.step)
+    grown = {(ci, bi): list(br.steps) for ci, c in enumerate(cracks.cracks)
+             for bi, br in enumerate(c.branches)}
     return seed, grown
 
 
@@ -322,7 +322,7 @@ def write_crack_csv(records: list, path: Path) -> None:
     out = ["crack,branch,vertex,x,y,step"]
     for rec in records:
         lines = [(-1, rec.seed, (rec.born, rec.born))]
-        lines += [(t.branch, t.path, t.steps) for t in rec.tips if t.increments]
+        lines += [(t.branch, t.path, t.steps) for t in rec.tips if t.vertices]
         for branch, pts, steps in lines:
             for v, (p, s) in enumerate(zip(pts, steps)):
                 out.append(f"{rec.index},{branch},{v},{p[0]:.10g},{p[1]:.10g},{s}")
