@@ -16,7 +16,6 @@ from decm_fast.contact.crack_faces import crack_pairs
 from decm_fast.fracture import leon_a
 from decm_fast.fracture.contours import contour_paths
 
-
 SCENES = Path(__file__).parent.parent / "scenes"
 
 

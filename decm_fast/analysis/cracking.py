@@ -350,8 +350,9 @@ class CrackingAnalysis:
         both for a tip that has just arrived. When it is the more critical (its d the
         smaller), the tip runs along the contour: the inclusion detaches. When both senses
         are critical together (d within ``TIE`` of the traction's size, about f_t + |d|),
-        the tip branches both ways. Otherwise the material's criterion stands, but a direction into an inclusion
-        that never cracks is taken along the contour, the sense nearer it."""
+        the tip branches both ways. Otherwise the material's criterion stands, but a
+        direction into an inclusion that never cracks is taken along the contour, the sense
+        nearer it."""
         path = self.contours[br.contour]
         gm = model.mesh
         s0 = float(path.arc(br.tip[None, :])[0])
