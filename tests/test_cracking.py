@@ -286,3 +286,27 @@ def test_a_tip_ends_on_a_hole_and_stops_at_a_material_that_never_cracks(material
         assert abs(dist) < 0.002 * 0.1
     else:  # short of the contour by about a tip mesh size, not inside the inclusion
         assert 0.2 * h < dist < 2 * h
+
+
+def test_a_tip_that_meets_a_crack_stops_on_it_and_the_other_crack_carries_on():
+    # the notch runs into a crack across its path (x = 60 mm, 20 mm long, along the load):
+    # it stops on it, and the crossed crack's lower end carries on to the far side
+    import dataclasses
+
+    scene = strip("hoop", nucleation=False)
+    scene = dataclasses.replace(scene, cracks=scene.cracks + (
+        d.Crack(start=(0.06, 0.09), end=(0.06, 0.11)),))
+    res = d.solve(scene)
+    notch, across = res.run.cracks.cracks
+    (branch,) = notch.branches
+    assert branch.stopped == "joined"
+    assert branch.tip[0] == pytest.approx(0.06, abs=1e-12)  # on the crossed crack's line
+    assert branch.tip[1] == pytest.approx(0.1, abs=1e-4)
+    ends = {b.stopped for b in across.branches}
+    assert "boundary" in ends
+    lower = next(b for b in across.branches if b.stopped == "boundary")
+    assert lower.path()[1] == pytest.approx([0.06, 0.09]) and lower.tip[0] == pytest.approx(0.1)
+    # the meeting point is split into its three faces' copies
+    gm = res.model.mesh
+    at = np.flatnonzero(np.abs(gm.points - branch.tip).max(axis=1) < 1e-9)
+    assert len(at) == 3

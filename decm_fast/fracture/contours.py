@@ -101,6 +101,21 @@ class ContourPath:
         return points, bool(joined)
 
 
+def segment_crossings(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray):
+    """Where the segment p -> q meets the segments a -> b ((k, 2) each): the fractions
+    ``t`` along p -> q, and which segments it meets beyond its start (``t`` in (0, 1],
+    within round-off of their ends)."""
+    d, e = q - p, b - a
+    den = d[0] * e[:, 1] - d[1] * e[:, 0]
+    w = a - p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / den
+        u = (w[:, 0] * d[1] - w[:, 1] * d[0]) / den
+    eps = 1e-9
+    ok = (np.abs(den) > 0) & (t > 1e-6) & (t <= 1 + eps) & (u >= -eps) & (u <= 1 + eps)
+    return np.minimum(t, 1.0), ok
+
+
 def first_crossing(paths: list, p: np.ndarray, q: np.ndarray, snap: float = 0.0):
     """Where the segment p -> q first meets one of the contours ``paths``: ``(point,
     index)``, or None. A start on a contour (a tip leaving it) is not a crossing. A point
@@ -111,18 +126,11 @@ def first_crossing(paths: list, p: np.ndarray, q: np.ndarray, snap: float = 0.0)
     a = np.concatenate([c.points for c in paths])
     b = np.concatenate([np.roll(c.points, -1, axis=0) for c in paths])
     owner = np.repeat(np.arange(len(paths)), [len(c.points) for c in paths])
-    d, e = q - p, b - a
-    den = d[0] * e[:, 1] - d[1] * e[:, 0]
-    w = a - p
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / den
-        u = (w[:, 0] * d[1] - w[:, 1] * d[0]) / den
-    eps = 1e-9
-    ok = (np.abs(den) > 0) & (t > 1e-6) & (t <= 1 + eps) & (u >= -eps) & (u <= 1 + eps)
+    t, ok = segment_crossings(p, q, a, b)
     if not ok.any():
         return None
     k = np.flatnonzero(ok)[np.argmin(t[ok])]
-    x = p + min(t[k], 1.0) * d
+    x = p + t[k] * (q - p)
     for v in (a[k], b[k]):
         if 0 < np.hypot(*(v - x)) <= snap:
             seen = first_crossing([paths[owner[k]]], p, p + (v - p) * (1 - 1e-6))
@@ -185,4 +193,5 @@ def bond_tractions(path: ContourPath, s: np.ndarray, offset: float, points: np.n
     return d
 
 
-__all__ = ["BOND_F_C_RATIO", "ContourPath", "bond_tractions", "contour_paths", "first_crossing"]
+__all__ = ["BOND_F_C_RATIO", "ContourPath", "bond_tractions", "contour_paths", "first_crossing",
+           "segment_crossings"]

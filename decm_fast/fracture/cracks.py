@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..mesh.cracks import CrackLayout
+from .contours import segment_crossings
 
 
 @dataclass
@@ -181,7 +182,7 @@ class CrackSet:
     def grow(self, branch: Branch, direction: float, length: float, lines_x, lines_y,
              step: int, material_at=None, contour_hit=None) -> None:
         """Extend a tip by ``length`` along ``direction`` in load step ``step``; at the
-        domain boundary it stops.
+        domain boundary it stops (reaching it from within 1.5 ``length``).
 
         ``material_at(points)`` says what lies at each point: 1 a material that cracks, 0 one
         that never cracks (an inclusion without ``f_t``), -1 none (a hole). A tip that would
@@ -189,12 +190,27 @@ class CrackSet:
         into a material that never cracks stops a tip size before its contour
         (``stopped = "material"``). The contour is found by bisection on the path.
         ``contour_hit(p, q)`` gives where the path first meets a bonded contour, ``(point,
-        index)`` or None: the tip ends there, on the contour, to be judged by the bond."""
+        index)`` or None: the tip ends there, on the contour, to be judged by the bond. A
+        tip that would cross a crack ends on it (``stopped = "joined"``)."""
         p = branch.tip
-        q = p + length * np.array([math.cos(direction), math.sin(direction)])
-        q, cut = clip_to_domain(p, q, self.extent)
+        u = np.array([math.cos(direction), math.sin(direction)])
+        # a ligament to the boundary shorter than half an increment breaks with this one:
+        # a tip left closer would judge a polygon mostly outside the material
+        q, cut = clip_to_domain(p, p + 1.5 * length * u, self.extent)
+        if not cut:
+            q = p + length * u
         branch.contour, branch.sense = -1, 0
+        # a tip that meets a crack stops on it: the crack is joined (a piece may come free)
+        lines = [ln for c in self.cracks for ln in c.lines()]
+        seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
+        t, met = segment_crossings(p, q, seg[:, 0], seg[:, 1])
         hit = None if contour_hit is None else contour_hit(p, q)
+        if met.any():
+            x = p + float(t[met].min()) * (q - p)
+            if hit is None or np.hypot(*(x - p)) < np.hypot(*(hit[0] - p)):
+                branch.add(x, step)
+                branch.stopped = "joined"
+                return
         if hit is not None:
             branch.add(hit[0], step)
             branch.contour = hit[1]

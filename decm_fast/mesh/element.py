@@ -199,10 +199,32 @@ def _crack_segments(verts, segs, marks, pieces, tol):
     crosses, a contour vertex) reuses it, one on a contour edge (a crack from a hole's
     surface) splits that edge."""
     verts, segs, marks, idx = _pin(verts, segs, marks, pieces.reshape(-1, 2), tol)
-    seg = idx.reshape(-1, 2)
+    seg = _split_at_ends(verts, idx.reshape(-1, 2), tol)
     seg = seg[seg[:, 0] != seg[:, 1]]
     return (verts, np.concatenate([segs, seg]),
             np.concatenate([marks, np.full(len(seg), CRACK_MARKER)]))
+
+
+def _split_at_ends(verts: np.ndarray, seg: np.ndarray, tol: float) -> np.ndarray:
+    """The crack segments split where another piece's end lies inside them (a crack that
+    stopped on another one): Triangle must not get a vertex on a segment."""
+    ends = np.unique(seg)
+    a, b = verts[seg[:, 0]], verts[seg[:, 1]]
+    e = b - a
+    L2 = (e * e).sum(axis=1)
+    w = verts[ends][None, :, :] - a[:, None, :]  # (segments, ends, 2)
+    t = (w * e[:, None, :]).sum(axis=2) / L2[:, None]
+    off = np.abs(w[..., 0] * e[:, None, 1] - w[..., 1] * e[:, None, 0]) / np.sqrt(L2)[:, None]
+    inside = (off <= tol) & (t > 0) & (t < 1) & (ends[None, :] != seg[:, :1]) & \
+        (ends[None, :] != seg[:, 1:])
+    if not inside.any():
+        return seg
+    out = []
+    for k in range(len(seg)):  # the few crack pieces of one element
+        on = np.flatnonzero(inside[k])
+        chain = [seg[k, 0]] + list(ends[on[np.argsort(t[k, on])]]) + [seg[k, 1]]
+        out.extend(zip(chain[:-1], chain[1:]))
+    return np.array(out, dtype=np.int64).reshape(-1, 2)
 
 
 def _pin(verts, segs, marks, hard, tol):
