@@ -26,7 +26,7 @@ A, L, SIGMA, R_OVER_A = 0.01, 0.2, 1e6, 0.02
 CONCRETE = d.Material(E=3e10, nu=0.2, f_t=3e6, f_c=30e6)
 
 
-def plate(beta: float, rule: str) -> d.Scene:
+def plate(beta: float, rule: str, vertex: str = "triangle") -> d.Scene:
     psi = math.radians(90.0 - beta)
     t = np.array([math.cos(psi), math.sin(psi)])
     c = np.array([L / 2, L / 2])
@@ -38,7 +38,8 @@ def plate(beta: float, rule: str) -> d.Scene:
         loads=(d.Load(kind="traction", edge="top", value=(0.0, SIGMA)),
                d.Load(kind="traction", edge="bottom", value=(0.0, -SIGMA))),
         cracks=(d.Crack(start=tuple(c - A * t), end=tuple(c + A * t)),),
-        fracture=d.Fracture(direction=rule, tip_radius=R_OVER_A * A, nucleation=False),
+        fracture=d.Fracture(direction=rule, tip_radius=R_OVER_A * A, nucleation=False,
+                            vertex_stress=vertex),
         solver=d.SolverOptions(method="monolithic", check=False))
 
 
@@ -89,17 +90,18 @@ def main() -> None:
     for beta in (30.0, 45.0, 60.0, 75.0, 90.0):
         mts, pole_exact, hoop_exact = exact(beta)
         chk = {rule: right_tip(tip_checks(plate(beta, rule)), beta) for rule in ("hoop", "pole")}
+        nodal = right_tip(tip_checks(plate(beta, "pole", "nodal")), beta)
         got = {rule: math.degrees(c.kink) for rule, c in chk.items()}
         rows.append(f"| {beta:g} | {mts:.1f} | {got['hoop']:.1f} | {hoop_exact:.1f} | "
-                    f"{got['pole']:.1f} | {pole_on_exact_polygon(beta, chk['pole']):.1f} | "
-                    f"{pole_exact:.1f} |")
+                    f"{got['pole']:.1f} | {math.degrees(nodal.kink):.1f} | "
+                    f"{pole_on_exact_polygon(beta, chk['pole']):.1f} | {pole_exact:.1f} |")
     text = (
         f"First kink (deg, negative clockwise) of an inclined centre crack, r/a = {R_OVER_A}, "
         "plate 20a, uniaxial tension; measured here with the 12-sided polygon, and the same "
         "rules on the exact field (Westergaard, continuous circle):\n\n"
         "| beta | MTS | hoop (ours) | hoop on the exact field | pole (ours) | "
-        "pole on the exact field, same 12-gon | largest sigma_1 on the exact field (continuous) "
-        "|\n|---|---|---|---|---|---|---|\n"
+        "pole, nodal vertex stress (ours) | pole on the exact field, same 12-gon | "
+        "largest sigma_1 on the exact field (continuous) |\n|---|---|---|---|---|---|---|---|\n"
         + "\n".join(rows) + f"\n\n({time.perf_counter() - t0:.0f} s)\n")
     (HERE / "results").mkdir(exist_ok=True)
     (HERE / "results" / "kink_table.md").write_text(text)

@@ -66,11 +66,12 @@ def rotate_back(q):
     return np.stack([q[..., 1], H - q[..., 0]], axis=-1)
 
 
-def plate(rule, rotated=False):
+def plate(rule, rotated=False, vertex="triangle"):
     """The plate pulled along y by its top edge, or its image under :func:`rotate`."""
     common = dict(mesh=d.MeshOptions(size=MESH), materials={"concrete": CONCRETE},
                   elements=d.Elements(material="concrete"), steps=d.Steps(count=8),
-                  fracture=d.Fracture(direction=rule, tip_radius=0.005, nucleation=False),
+                  fracture=d.Fracture(direction=rule, tip_radius=0.005, nucleation=False,
+                                      vertex_stress=vertex),
                   solver=d.SolverOptions(method="monolithic", check=False))
     if not rotated:
         return d.Scene(
@@ -99,9 +100,9 @@ def distance_to_polyline(points, line):
 
 
 @cache
-def grown(rule, rotated=False):
+def grown(rule, rotated=False, vertex="triangle"):
     """The one branch's path (rotated back), the increments and the load steps of a run."""
-    res = d.solve(plate(rule, rotated))
+    res = d.solve(plate(rule, rotated, vertex))
     (crack,) = res.run.cracks.cracks
     (branch,) = crack.branches
     assert branch.stopped == "boundary"
@@ -109,13 +110,15 @@ def grown(rule, rotated=False):
     return path, res.run.cracks.history.increments, res.run.steps
 
 
-@pytest.mark.parametrize("rule", [
-    "hoop",
-    pytest.param("pole", marks=pytest.mark.xfail(raises=AssertionError, reason=POLE_SCATTER)),
+@pytest.mark.parametrize("rule, vertex", [
+    ("hoop", "triangle"),
+    ("pole", "nodal"),
+    pytest.param("pole", "triangle",
+                 marks=pytest.mark.xfail(raises=AssertionError, reason=POLE_SCATTER)),
 ])
-def test_rotated_scene_gives_the_rotated_path(rule):
-    path, incs, _ = grown(rule)
-    back, turned_incs, _ = grown(rule, rotated=True)
+def test_rotated_scene_gives_the_rotated_path(rule, vertex):
+    path, incs, _ = grown(rule, vertex=vertex)
+    back, turned_incs, _ = grown(rule, rotated=True, vertex=vertex)
     # the same crack, from the same seed: the paths start together
     assert np.abs(back[:2] - path[:2]).max() < 1e-12
     # the first increment kinks (mixed mode), and by the same angle: the kink is measured

@@ -199,6 +199,9 @@ class CrackingAnalysis:
         if fr is not None and crackable:
             self.radius = min(fr.radius(m) for m in crackable)
             self.increment = fr.step(self.radius)
+        elif fr is not None:  # only inclusion bonds crack: the scene gives r
+            self.radius = fr.tip_radius
+            self.increment = fr.step(self.radius)
         else:  # initial cracks only: the faces are meshed, nothing grows
             lengths = [c.length for c in scene.cracks]
             self.radius = min(scene.mesh.size, 0.2 * min(lengths)) if lengths else 0.0
@@ -207,6 +210,7 @@ class CrackingAnalysis:
         # the bonded inclusion contours, along which a crack may detach an inclusion
         self.contours = contour_paths(scene) if fr is not None else []
         self.sides = fr.polygon if fr is not None else 12
+        self.vertex_stress = fr.vertex_stress if fr is not None else "triangle"
         g = scene.grid
         self.extent = g.extent
         self.lines_x = g.x_lines()[1:-1]
@@ -336,7 +340,7 @@ class CrackingAnalysis:
                 near = gm.triangles_near(br.tip - reach, br.tip + reach)
                 chk = check_tip(br.tip, br.heading, self.radius, self.sides, self.rule,
                                 gm.points, gm.triangles, stress, gm.tri_material, self.f_t,
-                                self.a, near)
+                                self.a, near, self.vertex_stress)
                 if br.contour >= 0:
                     chk = self._on_contour(model, stress, br, chk, near)
                 out.append((ci, bi, br, chk))
@@ -629,8 +633,14 @@ class CrackingAnalysis:
         t1 = time.perf_counter()
         # the run's solver follows while the structure stands without its crack faces (a
         # piece no support holds makes it singular: the pairs' solver alone carries on)
-        done = None if self._free or self.solver is None else \
-            self.solver.remesh(self.model, changed)
+        try:
+            done = None if self._free or self.solver is None else \
+                self.solver.remesh(self.model, changed)
+        except SingularMatrixError as err:
+            raise ConvergenceError(
+                f"step {k}: after the increment the structure is not held ({err}); the "
+                "cracks may have cut out a piece that nothing holds", self.history,
+                "unrestrained") from err
         self.times["remesh"] += time.perf_counter() - t0
         self.history.increments.append(Increment(
             k, *inc, changed, 0 if done is None else done.factorizations, t1 - t0,

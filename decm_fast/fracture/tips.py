@@ -88,6 +88,39 @@ def near_triangles(center: np.ndarray, radius: float, points: np.ndarray,
     return cand[((hi >= center - radius) & (lo <= center + radius)).all(axis=1)]
 
 
+def vertex_stress(q: np.ndarray, tri: np.ndarray, points: np.ndarray, triangles: np.ndarray,
+                  stress: np.ndarray, material: np.ndarray, cand: np.ndarray) -> np.ndarray:
+    """The stress at the points ``q`` (k, 2) inside the triangles ``tri``: interpolated
+    linearly from the nodal stresses of each triangle's nodes, a nodal stress being the
+    area-weighted mean of the stresses of the triangles (of ``cand``) of the same material
+    around the node, as the Cell Method's dual cells average it. The crack faces' node
+    copies keep the two faces apart, and a contour keeps the materials apart."""
+    T = triangles[cand]
+    p = points[T]
+    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    nodes, local = np.unique(T, return_inverse=True)
+    local = local.reshape(T.shape)
+    mats = np.unique(material[tri])
+    nodal = np.zeros((len(mats), len(nodes), 3))
+    for m, mat in enumerate(mats):  # the one or two materials at the polygon
+        w = np.where(material[cand] == mat, area, 0.0)
+        wsum = np.bincount(local.ravel(), np.repeat(w, 3), len(nodes))
+        for c in range(3):
+            nodal[m, :, c] = np.bincount(local.ravel(), np.repeat(w * stress[cand, c], 3),
+                                         len(nodes)) / np.maximum(wsum, 1e-300)
+    vt = points[triangles[tri]]  # (k, 3, 2)
+    e1, e2 = vt[:, 1] - vt[:, 0], vt[:, 2] - vt[:, 0]
+    r = q - vt[:, 0]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    l1 = (r[:, 0] * e2[:, 1] - r[:, 1] * e2[:, 0]) / det
+    l2 = (e1[:, 0] * r[:, 1] - e1[:, 1] * r[:, 0]) / det
+    lam = np.column_stack([1 - l1 - l2, l1, l2])
+    m = np.searchsorted(mats, material[tri])
+    at = np.searchsorted(nodes, triangles[tri])  # (k, 3): the nodes are among cand's
+    return (lam[:, :, None] * nodal[m[:, None], at]).sum(axis=1)
+
+
 def wrap_angle(angle):
     """An angle brought to (-pi, pi]."""
     return (np.asarray(angle) + math.pi) % (2 * math.pi) - math.pi
@@ -101,12 +134,14 @@ def _line(angle):
 def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: str,
               points: np.ndarray, triangles: np.ndarray, stress: np.ndarray,
               material: np.ndarray, f_t: np.ndarray, a: np.ndarray,
-              candidates: np.ndarray | None = None) -> TipCheck:
+              candidates: np.ndarray | None = None, vertex: str = "triangle") -> TipCheck:
     """The criterion at the tip ``tip`` growing along ``heading`` (rad), from the triangle
     stresses ``stress`` (M, 3) of the mesh (``points``, ``triangles``), the triangles'
     ``material`` and the strength tables ``f_t``, ``a`` per material (``f_t = inf``: never
     cracks). ``candidates`` narrows the search for the polygon's triangles (those of the
-    discrete elements near the tip, say)."""
+    discrete elements near the tip, say). ``vertex``: the stress at a vertex, the
+    triangle's (``"triangle"``) or interpolated from nodal stresses (``"nodal"``,
+    :func:`vertex_stress`)."""
     phi = heading + 2 * math.pi * np.arange(sides) / sides
     verts = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
     cand = near_triangles(tip, 1.01 * radius, points, triangles, candidates)
@@ -119,7 +154,8 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     R = np.zeros(sides)
     if use.any():
         t = tri[use]
-        s = np.ascontiguousarray(stress[t])
+        s = np.ascontiguousarray(stress[t] if vertex == "triangle" else vertex_stress(
+            verts[use], t, points, triangles, stress, material, cand))
         mat = material[t]
         dv, th, al = K.leon_planes(s, np.ascontiguousarray(f_t[mat]),
                                    np.ascontiguousarray(a[mat]))

@@ -337,6 +337,9 @@ def check_fracture(s) -> None:
     if not crackable and all(inc.bond is None for inc in s.inclusions):
         raise SceneError("fracture", plain(f), "nothing can crack: no material has f_t and "
                          "no inclusion has a bond")
+    if f.tip_radius is None and not crackable:
+        raise SceneError("fracture.tip_radius", MISSING_VALUE, "give it: only inclusion bonds "
+                         "can crack here, and r is a material length")
     if f.tip_radius is None:
         for name, m in crackable.items():
             if m.G_F is None:

@@ -233,6 +233,7 @@ class Bond:
 
 
 DIRECTIONS = ("pole", "hoop")
+VERTEX_STRESSES = ("triangle", "nodal")
 # Ratio g of the largest sigma_1 on a circle of radius r around a mode I tip to K / sqrt(2 pi r).
 # The onset check is the same for both direction rules (the polygon's most critical Mohr
 # circle, in pure tension the largest sigma_1), and that sigma_1 sits at theta = +-60 deg, where
@@ -255,7 +256,12 @@ class Fracture:
     advance per growth, at most r (default r / 2, :meth:`step`). ``max_increments``: growths
     per load step (default 50). ``crack_friction``: Coulomb friction coefficient of closed
     crack faces (default 0.6). ``nucleation``: whether new cracks may start away from the
-    existing ones (default true; false: only the ``[[cracks]]`` grow).
+    existing ones (default true; false: only the ``[[cracks]]`` grow). ``vertex_stress``:
+    the stress of the Mohr circle at each polygon vertex, ``"triangle"`` (the constant stress
+    of the triangle holding it, default) or ``"nodal"`` (interpolated from the nodal
+    stresses of that triangle, each the area-weighted mean over the triangles of its
+    material around the node, as the Cell Method's dual cells average it: the pole rule's
+    direction then scatters four times less from mesh to mesh).
     """
 
     direction: str = "pole"
@@ -265,9 +271,11 @@ class Fracture:
     max_increments: int = 50
     crack_friction: float = 0.6
     nucleation: bool = True
+    vertex_stress: str = "triangle"
 
     def __post_init__(self):
         choice("direction", self.direction, DIRECTIONS)
+        choice("vertex_stress", self.vertex_stress, VERTEX_STRESSES)
         for name in ("tip_radius", "increment"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, number(name, getattr(self, name), positive=True))
