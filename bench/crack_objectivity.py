@@ -46,6 +46,9 @@ PATH_TARGET, PEAK_TARGET = 2.0, 3.0  # %, at fixed r
 
 
 def panel(h: float, r: float, rule: str, min_angle: float = 30.0) -> d.Scene:
+    """The panel; ``rule`` is a direction rule, ``"pole-nodal"`` the pole rule with
+    ``vertex_stress = "nodal"``."""
+    direction, _, vertex = rule.partition("-")
     return d.Scene(
         grid=d.Grid(rows=3, cols=2, size=(W / 2, L / 3)),
         mesh=d.MeshOptions(size=h, min_angle=min_angle),
@@ -53,8 +56,8 @@ def panel(h: float, r: float, rule: str, min_angle: float = 30.0) -> d.Scene:
         supports=(d.Support(edge="bottom", fix=("x", "y")),),
         loads=(d.Load(kind="displacement", edge="top", value=(PULL, PULL)),),
         steps=d.Steps(count=STEPS),
-        fracture=d.Fracture(direction=rule, tip_radius=r, nucleation=False,
-                            max_increments=200),
+        fracture=d.Fracture(direction=direction, tip_radius=r, nucleation=False,
+                            max_increments=200, vertex_stress=vertex or "triangle"),
         cracks=(d.Crack(start=NOTCH[0], end=NOTCH[1]),),
         solver=d.SolverOptions(method="decm-fast", check=False))
 
@@ -129,14 +132,14 @@ def table(rows: list) -> str:
     return "\n".join(lines)
 
 
-def scatter(cache: dict) -> list:
+def scatter(cache: dict, rule: str = "hoop") -> list:
     """The peak and the path at fixed r on other meshes of the same size: Triangle's
-    quality bound ``min_angle`` varied, nothing else (hoop rule)."""
+    quality bound ``min_angle`` varied, nothing else."""
     rows, worst = [], 0.0
-    ref = cache[(H0 / LEVELS[-1], R_FIXED, "hoop")]
+    ref = cache[(H0 / LEVELS[-1], R_FIXED, rule)]
     for level in LEVELS:
         h = H0 / level
-        runs = [cache[(h, R_FIXED, "hoop")] if a == 30.0 else run(h, R_FIXED, "hoop", a)
+        runs = [cache[(h, R_FIXED, rule)] if a == 30.0 else run(h, R_FIXED, rule, a)
                 for a in ANGLES]
         peaks = np.array([x["peak"] for x in runs])
         paths = [100.0 * deviation(x["path"], ref["path"]) / W for x in runs]
@@ -178,10 +181,11 @@ def main() -> None:
     warm = time.perf_counter() - t0
     cache: dict = {}
     rows = []
-    for rule in ("hoop", "pole"):
+    for rule in ("hoop", "pole", "pole-nodal"):
         rows += series("fixed r", rule, lambda h: R_FIXED, cache)
         rows += series(f"r = {TIED:g} h", rule, lambda h: TIED * h, cache)
     spread = scatter(cache)
+    spread_nodal = scatter(cache, "pole-nodal")
     total = time.perf_counter() - t0
     text = "\n".join([
         "# Crack path and peak load under mesh refinement",
@@ -202,6 +206,11 @@ def main() -> None:
         "the finest run above, min_angle 30).",
         "",
         *spread,
+        "",
+        "The same with the pole rule and `vertex_stress = \"nodal\"` (the onset, and so the "
+        "peak, reads the nodal stresses at the polygon's vertices):",
+        "",
+        *spread_nodal,
         "",
         f"Whole script {total:.0f} s (warm-up {warm:.1f} s) on {platform.machine()} with "
         f"{os.cpu_count()} cores; the fixed-r and tied series share the run "
