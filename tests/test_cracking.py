@@ -310,3 +310,39 @@ def test_a_tip_that_meets_a_crack_stops_on_it_and_the_other_crack_carries_on():
     gm = res.model.mesh
     at = np.flatnonzero(np.abs(gm.points - branch.tip).max(axis=1) < 1e-9)
     assert len(at) == 3
+
+
+def test_both_tangency_planes_critical_branch_the_tip():
+    # the strip squeezed along its notch to f_c: the field at the tip is uniform uniaxial
+    # compression, every vertex of the polygon critical at once and in Leon's tangency
+    # regime. Vertices above the notch line take one mirror plane, those below the other:
+    # both planes are critical, and the tip branches along both, at +-alpha from the
+    # compression axis. The growth after that (closed faces sliding in a field critical
+    # everywhere) is not judged here: one increment is made.
+    import dataclasses
+
+    from decm_fast.analysis import CrackingAnalysis
+
+    scene = strip("pole", nucleation=False, max_increments=1)
+    scene = dataclasses.replace(
+        scene, supports=(d.Support(edge="left", fix=("x",)),
+                         d.Support(point=(0.0, 0.0), fix=("y",))),
+        loads=(d.Load(kind="displacement", edge="right", value={"x": -2e-4}),))
+    run = CrackingAnalysis(scene, scene.solver)
+    with pytest.raises(d.ConvergenceError) as info:
+        run.run()
+    assert info.value.reason == "max_increments"
+    (crack,) = run.cracks.cracks
+    first, second = crack.branches
+    tip = np.array([0.02, 0.1])
+    assert np.abs(first.points[1] - tip).max() < 1e-12 and \
+        np.abs(second.points[1] - tip).max() < 1e-12
+    angles = sorted(math.degrees(math.atan2(*(b.points[2] - tip)[::-1])) for b in (first, second))
+    # Leon's tangency with the uniaxial compression circle at f_c (the strain at step 4 of 8
+    # is f_c / E): the crack normal at alpha = atan2(tau*, a/2) / 2 from sigma_1
+    f_t, f_c = CONCRETE.f_t, CONCRETE.f_c
+    a = leon_a(f_t, f_c)
+    C = -f_c / 2
+    alpha = 0.5 * math.degrees(math.atan2(math.sqrt(a * (f_t - C - a / 2)), a / 2))
+    assert angles == pytest.approx([-alpha, alpha], abs=0.05)
+    assert not first.may_fork and not second.may_fork  # once per lineage

@@ -657,11 +657,20 @@ class CrackingAnalysis:
             ci, bi, br, chk = best
             if chk.follows:
                 self._follow(ci, br, chk.follows, step)
-            else:
-                self.cracks.grow(br, chk.direction, self.increment, self.lines_x,
-                                 self.lines_y, step, lambda q: self._material_at(model, q),
+                return ci, bi, chk.d, chk.direction, chk.kink
+            forked = []
+            if chk.fork is not None and br.may_fork:  # a bifurcation: both planes grow
+                br.may_fork = False
+                forked = [Branch([br.points[-2].copy(), br.tip.copy()], step, may_fork=False)]
+                log.info("step %d: crack %d branch %d bifurcates at %s (%.2f and %.2f deg)",
+                         step, ci, bi, br.tip, math.degrees(chk.direction),
+                         math.degrees(chk.fork))
+            for b, direction in zip([br] + forked, (chk.direction, chk.fork)):
+                self.cracks.grow(b, direction, self.increment, self.lines_x, self.lines_y,
+                                 step, lambda q: self._material_at(model, q),
                                  lambda p, q: first_crossing(self.contours, p, q,
                                                              0.5 * self.cracks.tip_size))
+            self.cracks.cracks[ci].branches.extend(forked)
             return ci, bi, chk.d, chk.direction, chk.kink
         self._nucleate(model, nuc, step)
         return len(self.cracks.cracks) - 1, -1, nuc.d, nuc.direction, 0.0

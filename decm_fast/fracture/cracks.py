@@ -33,6 +33,9 @@ class Branch:
     # the load step each vertex after the first two was added in (an increment adds one,
     # or several along a contour)
     steps: list = field(default_factory=list)
+    # whether the tip may branch in the material: once per lineage (the two branches of a
+    # bifurcation grow on without branching again)
+    may_fork: bool = True
 
     def add(self, q: np.ndarray, step: int) -> None:
         """Append the vertex ``q``, added in load step ``step``."""

@@ -40,6 +40,7 @@ from .. import kernels as K
 
 TIE = 0.05  # d within 5% of the critical circle's radius: critical together
 HOOP_SAMPLES = 16  # hoop-stress samples per polygon side
+BRANCH_SHARE = 1 / 3  # the least weight each of two planes needs for the tip to branch
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,8 @@ class TipCheck:
     # on a bonded contour: the senses (+1 counter-clockwise, -1 clockwise) in which the tip
     # runs along it, two when both are critical together (the tip branches); () off it
     follows: tuple = ()
+    # a bifurcation: the direction (rad, from the x axis) of a second branch, None without
+    fork: float | None = None
 
 
 def locate(q: np.ndarray, points: np.ndarray, triangles: np.ndarray,
@@ -167,28 +170,52 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     tie = np.flatnonzero(d <= d[k0] + TIE * max(R[k0], 1e-300))
     kink = _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress,
                       material) if rule == "hoop" else None
+    fork = None
     if kink is None:
-        kink = _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading)
+        kink, fork = _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading)
     return TipCheck(float(d[k0]), float(R[k0]), tuple(int(k) for k in tie),
-                    float(wrap_angle(heading + kink)), float(kink), verts, d)
+                    float(wrap_angle(heading + kink)), float(kink), verts, d,
+                    fork=None if fork is None else float(wrap_angle(heading + fork)))
 
 
-def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> float:
-    """The pole rule's direction (rad, from the heading): the mean of the directions at the
-    vertices critical together, weighted from 1 (the smallest d) down to 0 (d larger by
-    ``TIE`` of the critical circle's radius). The direction then follows the field
-    continuously as the critical circle passes from one vertex to the next, and a mode I
-    tip, whose two mirror maxima differ only by the mesh's scatter, goes straight."""
+def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> tuple:
+    """The pole rule's direction (rad, from the heading), and a second one where both
+    tangency planes are critical (a bifurcation; else None).
+
+    The direction is the mean of the directions at the vertices critical together, weighted
+    from 1 (the smallest d) down to 0 (d larger by ``TIE`` of the critical circle's
+    radius). It then follows the field continuously as the critical circle passes from one
+    vertex to the next, and a mode I tip, whose two mirror maxima differ only by the mesh's
+    scatter, goes straight (in the vertex regime each vertex has one plane).
+
+    In the tangency regime each vertex has two mirror planes and takes the one nearer it.
+    When the vertices critical together take both planes, each carrying at least
+    ``BRANCH_SHARE`` of the weight, and the two mean directions lie more than a vertex
+    spacing apart, both planes are critical: the heavier (the counter-clockwise one on a
+    tie) is the direction, the other the fork."""
     ok = np.flatnonzero(np.isfinite(d))
     w = np.maximum(0.0, 1.0 - (d[ok] - d[k0]) / (TIE * max(R[k0], 1e-300)))
-    kinks = []
+    kinks, which = [], []
     for k in ok[w > 0]:  # the few vertices critical together
         normals = theta1[k] + np.array([alpha[k], -alpha[k]])
         rel = _line(normals + math.pi / 2 - heading)  # the crack line, from the heading
         toward = wrap_angle(phi[k] - heading)
-        kinks.append(rel[np.argmin(np.abs(wrap_angle(rel - toward)))])
+        j = int(np.argmin(np.abs(wrap_angle(rel - toward))))
+        kinks.append(rel[j])
+        which.append(j if alpha[k] > 0 else -1)
     w = w[w > 0]
-    return float(np.dot(w, kinks) / w.sum())
+    kinks, which = np.array(kinks), np.array(which)
+    mean = float(np.dot(w, kinks) / w.sum())
+    if alpha[k0] > 0:
+        share = np.array([w[which == j].sum() for j in (0, 1)]) / w.sum()
+        if (share >= BRANCH_SHARE).all():
+            two = [float(np.dot(w[which == j], kinks[which == j]) / w[which == j].sum())
+                   for j in (0, 1)]
+            if abs(two[0] - two[1]) > 2 * math.pi / sides:
+                first = 0 if share[0] > share[1] or (share[0] == share[1] and
+                                                      two[0] >= two[1]) else 1
+                return two[first], two[1 - first]
+    return mean, None
 
 
 def williams_hoop(theta: np.ndarray) -> np.ndarray:
