@@ -248,11 +248,10 @@ def test_pole_rule_matches_the_same_rule_on_the_exact_field(plate45):
     assert chk.kink < 0  # it turns the same way as MTS
 
 
-def test_a_crack_along_an_element_side_stops_by_name():
-    # the notch on the side between rows 0 and 1 of a 2 x 2 grid: that debonds twin nodes,
-    # which is not built yet; the run must say so, not run as if nothing were cracked
+def side_notched(method):
+    """A strip on a 2 x 2 grid whose notch lies on the side between its two rows."""
     W, H = 0.1, 0.2
-    scene = d.Scene(
+    return d.Scene(
         grid=d.Grid(rows=2, cols=2, size=(W / 2, H / 2)), mesh=d.MeshOptions(size=0.01),
         materials={"concrete": CONCRETE}, elements=d.Elements(material="concrete"),
         supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",)),
@@ -260,9 +259,37 @@ def test_a_crack_along_an_element_side_stops_by_name():
         loads=(d.Load(kind="displacement", edge="top", value={"y": 2e-5}),),
         cracks=(d.Crack(start=(0.0, 0.1), end=(0.02, 0.1)),),
         fracture=d.Fracture(tip_radius=0.005, nucleation=False),
-        solver=d.SolverOptions(method="monolithic", check=False))
+        solver=d.SolverOptions(method=method, check=False))
+
+
+def test_a_crack_along_an_element_side_debonds_its_twin_nodes():
+    # the notch on the side between the rows: mode I runs it along that side, through the
+    # cross point, to the far edge; the twin nodes it passes are split, and the strip comes
+    # apart in two (the top edge's reaction falls to nothing)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    res = d.solve(side_notched("monolithic"))
+    (branch,) = res.run.cracks.cracks[0].branches
+    path = branch.path()
+    assert branch.stopped == "boundary" and path[-1, 0] == pytest.approx(0.1)
+    assert np.abs(path[:, 1] - 0.1).max() < 1e-12  # on the side, not a sliver beside it
+    gm = res.model.mesh
+    T = gm.triangles
+    i, j = np.concatenate([T[:, 0], T[:, 1]]), np.concatenate([T[:, 1], T[:, 2]])
+    n, label = connected_components(coo_matrix((np.ones(len(i)), (i, j)),
+                                               shape=(gm.n_nodes,) * 2), directed=False)
+    assert n == 2
+    assert {float(gm.points[label == k, 1].min()) for k in range(2)} == {0.0, 0.1}
+    ry = res.reaction_resultants()["top"][1]
+    assert abs(ry) < 1e-6 * 3e10 * 1e-4 * 0.1  # of the uncracked strip's E eps W
+
+
+def test_substructured_methods_stop_by_name_on_a_crack_along_a_side():
+    # their coarse space for an element whose twin nodes a crack debonds is not built: the
+    # run must say so, not run as if nothing were cracked
     with pytest.raises(d.ConvergenceError, match="along a side") as info:
-        d.solve(scene)
+        d.solve(side_notched("decm-fast"))
     assert info.value.reason == "unsupported"
 
 

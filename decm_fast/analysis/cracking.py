@@ -259,18 +259,21 @@ class CrackingAnalysis:
         return unsplit, model, faces, changed
 
     def _along_sides(self, unsplit) -> None:
-        """A crack along the side between two elements would debond their twin nodes there:
-        the mesh marks those side edges as crack edges, but the path's growth along a side,
-        and the substructured solvers' coarse space for an element whose twin nodes it
-        debonds, are not built yet. The run stops here, by name, rather than miss the crack
-        (which it did before the side edges were marked)."""
+        """A crack along the side between two elements debonds their twin nodes there: the
+        mesh marks those side edges as crack edges and the split separates them, which is
+        all the monolithic solver needs. The substructured solvers' coarse space for an
+        element whose twin nodes a crack debonds is not built yet: for them the run stops
+        here, by name."""
+        if self.options.method == "monolithic":  # one matrix: the split is all it needs
+            return
         for e, m in enumerate(unsplit.elements):
             if len(m.crack_edges) and (m.crack_edges < m.n_boundary).all(axis=1).any():
                 r, c = divmod(e, unsplit.cols)
                 raise ConvergenceError(
                     f"a crack runs along a side of element [{r}, {c}] (a crack between two "
-                    "discrete elements debonds their twin nodes): not supported yet; move "
-                    "the crack off the element sides", self.history, "unsupported")
+                    "discrete elements debonds their twin nodes): not supported yet by "
+                    f"{self.options.method!r}; use method = 'monolithic', or move the crack "
+                    "off the element sides", self.history, "unsupported")
 
     def _free_pieces(self, model: Model) -> list:
         """The pieces the cracks cut out that no support holds, each described by its extent

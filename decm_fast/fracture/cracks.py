@@ -135,6 +135,28 @@ def avoid_lines(p: np.ndarray, q: np.ndarray, lines_x, lines_y, margin: float) -
     return p + s * u
 
 
+ALONG = math.radians(5.0)  # a path within this of an element side, and near it, runs on it
+
+
+def snap_to_lines(p: np.ndarray, q: np.ndarray, lines_x, lines_y, margin: float):
+    """The new tip ``q`` (reached from ``p``) moved onto an element side when the path runs
+    within ``ALONG`` of the side's direction and starts within ``margin`` of it (on it, say):
+    the crack then runs along the side, debonding its twin nodes, instead of a sliver's
+    width beside it. None when no side is so near."""
+    d = q - p
+    u = d / float(np.hypot(*d))
+    for axis, lines in ((1, lines_y), (0, lines_x)):  # horizontal lines fix y, vertical x
+        if abs(u[axis]) > math.sin(ALONG) or not len(lines):
+            continue
+        line = np.asarray(lines, dtype=float)
+        k = int(np.argmin(np.abs(line - p[axis])))
+        if abs(line[k] - p[axis]) <= margin:
+            out = q.copy()
+            out[axis] = line[k]
+            return out
+    return None
+
+
 @dataclass
 class CrackSet:
     """All cracks of a run, and the layout the mesher needs."""
@@ -238,7 +260,10 @@ class CrackSet:
                     branch.stopped = "material"
                 return
         if cut:
-            branch.add(q, step)
+            snapped = snap_to_lines(p, q, lines_x, lines_y, 0.5 * self.tip_size)
+            branch.add(q if snapped is None else snapped, step)
             branch.stopped = "boundary"
             return
-        branch.add(avoid_lines(p, q, lines_x, lines_y, 0.5 * self.tip_size), step)
+        snapped = snap_to_lines(p, q, lines_x, lines_y, 0.5 * self.tip_size)
+        branch.add(snapped if snapped is not None else
+                   avoid_lines(p, q, lines_x, lines_y, 0.5 * self.tip_size), step)

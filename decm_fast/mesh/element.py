@@ -74,6 +74,14 @@ def on_side(pts, w, h, tol):
     return side
 
 
+def along_a_side(pieces: np.ndarray, w: float, h: float, tol: float) -> np.ndarray:
+    """Which segments (k, 2, 2) lie along a side of the element [0, w] x [0, h], both ends
+    on the same side line (a corner lies on two: :func:`on_side` gives it one)."""
+    x, y = pieces[..., 0], pieces[..., 1]
+    return ((np.abs(y) <= tol).all(axis=1) | (np.abs(y - h) <= tol).all(axis=1)
+            | (np.abs(x) <= tol).all(axis=1) | (np.abs(x - w) <= tol).all(axis=1))
+
+
 def triangle_areas(P, T):
     """Signed areas of the triangles T of the points P (positive counter-clockwise)."""
     p = P[T]
@@ -337,8 +345,7 @@ def mesh_element(geo: ElementGeometry, params: dict, hard, mopt, key: str,
     if crack is not None:
         # a piece along a side is that side's own segments (a crack between two elements
         # debonds their twin nodes there); only the others enter the element as segments
-        on = on_side(crack.pieces.reshape(-1, 2), geo.w, geo.h, geo.tol).reshape(-1, 2)
-        side_piece = (on[:, 0] >= 0) & (on[:, 0] == on[:, 1])
+        side_piece = along_a_side(crack.pieces, geo.w, geo.h, geo.tol)
         along = crack.pieces[side_piece]
         # a piece along a contour is the contour's own segments too (its ends are pinned on
         # them, splitting them where they fall between the contour's vertices)
