@@ -51,7 +51,13 @@ from ..contact import (
 from ..contact.crack_faces import CrackFaceProblem, crack_pairs
 from ..errors import ConvergenceError, SingularMatrixError
 from ..fracture import NEVER_CRACKS, leon_a, scan
-from ..fracture.contours import bond_tractions, contour_paths, first_crossing
+from ..fracture.contours import (
+    BondSites,
+    bond_sites,
+    bond_tractions,
+    contour_paths,
+    first_crossing,
+)
 from ..fracture.cracks import Branch, CrackSet, seed_crack
 from ..fracture.tips import TIE, TipCheck, check_tip, locate, near_triangles, wrap_angle
 from ..mesh import build_mesh
@@ -209,6 +215,7 @@ class CrackingAnalysis:
         self.rule = fr.direction if fr is not None else "pole"
         # the bonded inclusion contours, along which a crack may detach an inclusion
         self.contours = contour_paths(scene) if fr is not None else []
+        self._site_cache: dict = {}  # contour -> its bond sites, for one mesh of its element
         self.sides = fr.polygon if fr is not None else 12
         self.vertex_stress = fr.vertex_stress if fr is not None else "triangle"
         g = scene.grid
@@ -436,22 +443,49 @@ class CrackingAnalysis:
         """Where a bonded contour fails first, away from the cracks, or None: the midpoint
         of the contour segment whose traction (from the matrix triangle just outside it)
         lies farthest outside the bond's domain. The crack then lies along that segment."""
+        if not self.contours:
+            return None
+        sites, owner, arc = self._bond_sites(model)
+        db = sites.distance(stress)
+        failing = np.flatnonzero(db < 0)  # the few sites past the bond's strength, if any
+        failing = failing[self._away(sites.point[failing])]
+        if not len(failing):
+            return None
+        k = int(failing[np.argmin(db[failing])])
+        t = sites.tangent[k]
+        return Nucleus(float(db[k]), sites.point[k].copy(), math.atan2(t[1], t[0]),
+                       int(owner[k]), float(arc[k]))
+
+    def _bond_sites(self, model: Model):
+        """Every bonded contour segment's midpoint as a bond site (:class:`BondSites`), with
+        its contour and arc parameter. The sites' triangles depend on the mesh only: each
+        contour's are found again only when its element was meshed again (they are kept
+        as the element's own triangle numbers)."""
         gm = model.mesh
-        best = None
-        for ci, path in enumerate(self.contours):  # the few bonded contours
-            cum = path.cumulative
-            mid = 0.5 * (cum[:-1] + cum[1:])
-            lo, hi = path.points.min(axis=0), path.points.max(axis=0)
-            pad = self.cracks.tip_size
-            near = gm.triangles_near(lo - pad, hi + pad)
-            db = bond_tractions(path, mid, 0.5 * self.cracks.tip_size, gm.points,
-                                gm.triangles, stress, near)
-            db[~self._away(path.at(mid)[0])] = math.inf
-            k = int(np.argmin(db))
-            if db[k] < 0 and (best is None or db[k] < best.d):
-                p, t = path.at(mid[k])
-                best = Nucleus(float(db[k]), p, math.atan2(t[1], t[0]), ci, float(mid[k]))
-        return best
+        start = gm.tri_start
+        parts = []
+        for ci, path in enumerate(self.contours):  # the bonded contours, one array op each
+            m = gm.elements[path.element]
+            kept = self._site_cache.get(ci)
+            if kept is None or kept[0] != m.key:
+                cum = path.cumulative
+                mid = 0.5 * (cum[:-1] + cum[1:])
+                own = np.arange(start[path.element], start[path.element + 1])
+                site = bond_sites(path, mid, 0.5 * self.cracks.tip_size, gm.points,
+                                  gm.triangles, own)
+                local = np.where(site.triangle >= 0, site.triangle - start[path.element], -1)
+                kept = (m.key, site, local, mid)
+                self._site_cache[ci] = kept
+            _, site, local, mid = kept
+            parts.append((site, np.where(local >= 0, local + start[path.element], -1), mid,
+                          ci))
+        sites = BondSites(np.concatenate([p[0].point for p in parts]),
+                          np.concatenate([p[0].tangent for p in parts]),
+                          np.concatenate([p[1] for p in parts]),
+                          np.concatenate([p[0].f_t for p in parts]),
+                          np.concatenate([p[0].a for p in parts]))
+        owner = np.concatenate([np.full(len(p[2]), p[3]) for p in parts])
+        return sites, owner, np.concatenate([p[2] for p in parts])
 
     def _nucleate(self, model: Model, nucleus: Nucleus, step: int):
         """Start a crack of one increment centred on the nucleus's point, both ends growing;

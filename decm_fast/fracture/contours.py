@@ -170,28 +170,54 @@ def contour_paths(scene: Scene) -> list:
     return out
 
 
+@dataclass(frozen=True)
+class BondSites:
+    """Points of bonded contours where the bond is judged: the point, the contour's unit
+    tangent there (counter-clockwise) and the matrix triangle just outside (-1: none), with
+    the bond's Leon domain ``(f_t, a)`` of each."""
+
+    point: np.ndarray  # (k, 2)
+    tangent: np.ndarray  # (k, 2)
+    triangle: np.ndarray  # (k,)
+    f_t: np.ndarray
+    a: np.ndarray
+
+    def distance(self, stress: np.ndarray) -> np.ndarray:
+        """(k,) the bond's signed distance at each site under the triangle stresses
+        ``stress``: from the traction on the contour's plane; ``inf`` where no triangle."""
+        d = np.full(len(self.triangle), math.inf)
+        ok = self.triangle >= 0
+        if ok.any():
+            sg = stress[self.triangle[ok]]
+            t = self.tangent[ok]
+            nx, ny = t[:, 1], -t[:, 0]  # outward: the polygon is counter-clockwise
+            tx, ty = sg[:, 0] * nx + sg[:, 2] * ny, sg[:, 2] * nx + sg[:, 1] * ny
+            d[ok] = K.leon_tractions(np.ascontiguousarray(tx * nx + ty * ny),
+                                     np.ascontiguousarray(tx * t[:, 0] + ty * t[:, 1]),
+                                     np.ascontiguousarray(self.f_t[ok]),
+                                     np.ascontiguousarray(self.a[ok]))
+        return d
+
+
+def bond_sites(path: ContourPath, s: np.ndarray, offset: float, points: np.ndarray,
+               triangles: np.ndarray, candidates: np.ndarray) -> BondSites:
+    """The sites at arc parameters ``s`` of ``path``, each judged from the triangle (of
+    ``candidates``) holding the point ``offset`` outside the contour."""
+    p, t = path.at(np.atleast_1d(s))
+    n = np.column_stack([t[:, 1], -t[:, 0]])
+    tri = locate(p + offset * n, points, triangles, candidates)
+    k = len(p)
+    return BondSites(p, t, tri, np.full(k, path.f_t), np.full(k, path.a))
+
+
 def bond_tractions(path: ContourPath, s: np.ndarray, offset: float, points: np.ndarray,
                    triangles: np.ndarray, stress: np.ndarray,
                    candidates: np.ndarray) -> np.ndarray:
     """The signed distance of the bond at arc parameters ``s``: from the traction on the
     contour of the stress of the matrix triangle ``offset`` outside it (``inf`` where no
     triangle is found there)."""
-    p, t = path.at(np.atleast_1d(s))
-    n = np.column_stack([t[:, 1], -t[:, 0]])  # outward: the polygon is counter-clockwise
-    tri = locate(p + offset * n, points, triangles, candidates)
-    d = np.full(len(p), math.inf)
-    ok = tri >= 0
-    if ok.any():
-        sg = stress[tri[ok]]
-        nx, ny = n[ok, 0], n[ok, 1]
-        tx, ty = sg[:, 0] * nx + sg[:, 2] * ny, sg[:, 2] * nx + sg[:, 1] * ny
-        sigma_n = tx * nx + ty * ny
-        tau = tx * t[ok, 0] + ty * t[ok, 1]
-        k = int(ok.sum())
-        d[ok] = K.leon_tractions(np.ascontiguousarray(sigma_n), np.ascontiguousarray(tau),
-                                 np.full(k, path.f_t), np.full(k, path.a))
-    return d
+    return bond_sites(path, s, offset, points, triangles, candidates).distance(stress)
 
 
-__all__ = ["BOND_F_C_RATIO", "ContourPath", "bond_tractions", "contour_paths", "first_crossing",
-           "segment_crossings"]
+__all__ = ["BOND_F_C_RATIO", "BondSites", "ContourPath", "bond_sites", "bond_tractions",
+           "contour_paths", "first_crossing", "segment_crossings"]
