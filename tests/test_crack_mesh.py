@@ -147,3 +147,32 @@ def test_face_normals_of_a_crack_turning_through_the_vertical():
     worst = np.abs(faces.normal @ t.T).min(axis=1)  # against the nearer of the two pieces
     assert worst.max() < math.sin(math.radians(16.0))
     assert np.allclose(np.linalg.norm(faces.normal, axis=1), 1.0)
+
+
+def test_a_piece_an_element_loses_to_a_crack_gets_coarse_anchors():
+    # a crack across the top-left corner of the middle element (tips in its neighbours):
+    # the corner piece it cuts off holds one cross point only and hangs on the neighbours
+    # through twin nodes; its own stiffness has rigid modes that the cross points miss
+    from decm_fast.mesh.cracks import floating_anchors
+
+    L = 0.2
+    h = L / 3
+    a, b = np.array([h - 0.006, 2 * h - 0.016]), np.array([h + 0.016, 2 * h + 0.006])
+    scene = plate(L=L)
+    gm, gs, faces = cracked(scene, CrackLayout(lines=(np.array([a, b]),), tips=np.array([a, b]),
+                                               tip_size=0.001, tip_zone=0.005,
+                                               line_size=0.002))
+    all_dofs = gs.all_element_dofs
+    count = np.bincount(all_dofs[::2] // 2, minlength=gs.n_nodes)
+    shared = count >= 2
+    anchored = gs.is_grid_node & shared
+    extra = floating_anchors(gs, shared, anchored)
+    # two anchors, twin nodes, on the corner piece: above the crack line, in the element
+    assert extra.sum() == 2 and shared[extra].all()
+    p = gs.points[extra]
+    t = (b - a) / np.linalg.norm(b - a)
+    above = (p - a) @ np.array([-t[1], t[0]])
+    assert (above > 0).all()
+    assert ((p >= [h - 1e-12, h]) & (p <= [2 * h, 2 * h + 1e-12])).all()
+    # no anchors on an element the crack does not cut
+    assert not extra[gs.local_to_global[gs.element_index(2, 2)]].any()

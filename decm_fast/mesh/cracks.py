@@ -392,3 +392,40 @@ def free_surface_edges(triangles: np.ndarray) -> np.ndarray:
     uniq, count = np.unique(e[:, 0] * n + e[:, 1], return_counts=True)
     single = uniq[count == 1]
     return np.column_stack([single // n, single % n])
+
+
+def floating_anchors(gm, shared: np.ndarray, anchored: np.ndarray) -> np.ndarray:
+    """Nodes to add to a substructured solver's coarse space where cracks cut an element
+    into pieces: (N,) bool.
+
+    A piece of an element that the cracks have cut off from the rest of it still hangs on
+    its neighbours through twin nodes, but its own stiffness then has rigid modes that the
+    element's cross points do not hold. Each piece of a cracked element (its connected
+    triangles) that holds fewer than two ``anchored`` nodes (coarse nodes, or nodes a
+    support holds) gets the two of its ``shared`` nodes (twin nodes) farthest apart.
+    Elements without crack edges are left as they are."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    out = np.zeros(gm.n_nodes, dtype=bool)
+    for e, m in enumerate(gm.elements):  # the cracked elements, a few
+        if not len(m.crack_edges):
+            continue
+        T = m.triangles
+        n = m.n_nodes
+        i, j = np.concatenate([T[:, 0], T[:, 1]]), np.concatenate([T[:, 1], T[:, 2]])
+        count, label = connected_components(coo_matrix((np.ones(len(i)), (i, j)),
+                                                       shape=(n, n)), directed=False)
+        g = gm.local_to_global[e]
+        for piece in range(count):
+            nodes = g[label == piece]
+            if np.unique(nodes[anchored[nodes]]).size >= 2:
+                continue
+            cand = nodes[shared[nodes]]
+            if len(cand) < 2:
+                continue  # held by one twin node at most: a hinge the solver will refuse
+            p = gm.points[cand]
+            d2 = ((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=2)
+            a, b = np.unravel_index(int(np.argmax(d2)), d2.shape)
+            out[cand[[a, b]]] = True
+    return out
