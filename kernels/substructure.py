@@ -6,7 +6,8 @@ Every element owns a contiguous slot of its interface values in "packed" arrays:
 offsets. The kernels handle the elements listed in ``elems`` (those whose type has too few
 members for a matrix-matrix product), each in one ``prange`` iteration that writes only its
 own slot; sums over twin nodes are done afterwards by a serial scatter, so results do not
-depend on the number of threads.
+depend on the number of threads. The ``_serial`` variants run the same per-element code in
+the calling thread, for lists too small to repay starting the threads.
 
 The inner products are split over four accumulators: without ``fastmath`` (kept off for
 reproducibility) a single accumulator is bound by the latency of the additions.
@@ -15,27 +16,65 @@ reproducibility) a single accumulator is bound by the latency of the additions.
 import numpy as np
 from numba import float64, int64, types
 
-from ._jit import f1, i1, jit, prange
+from ._jit import f1, f2, i1, jit, prange
 from .dense import strided_dot
 
 
-@jit(types.void(i1, f1, i1, i1, i1, f1, i1, i1, f1), parallel=True)
+# One element's part of each kernel; the kernels run it over their list of elements, in
+# parallel threads (``prange``) or, for a list too small to repay starting them, in the
+# calling thread (the ``_serial`` kernels): the same arithmetic, the same bits.
+@jit(types.void(int64, f1, i1, i1, i1, f1, i1, i1, f1))
+def _schur_element(e, x, gidx, off, etype, S, S_off, nB, out):
+    t = etype[e]
+    n = nB[t]
+    o = off[e]
+    xe = np.empty(n)
+    for j in range(n):
+        xe[j] = x[gidx[o + j]]
+    for i in range(n):
+        out[o + i] = strided_dot(S, S_off[t] + i * n, xe, n)
+
+
+SCHUR_APPLY = types.void(i1, f1, i1, i1, i1, f1, i1, i1, f1)
+
+
+@jit(SCHUR_APPLY, parallel=True)
 def schur_apply(elems, x, gidx, off, etype, S, S_off, nB, out):
     """``out[slot e] = S_type(e) @ x[gidx[slot e]]`` for the listed elements."""
     for k in prange(elems.shape[0]):
-        e = elems[k]
-        t = etype[e]
-        n = nB[t]
-        o = off[e]
-        xe = np.empty(n)
-        for j in range(n):
-            xe[j] = x[gidx[o + j]]
-        for i in range(n):
-            out[o + i] = strided_dot(S, S_off[t] + i * n, xe, n)
+        _schur_element(elems[k], x, gidx, off, etype, S, S_off, nB, out)
 
 
-@jit(types.void(i1, f1, i1, i1, i1, f1, i1, i1, f1, i1, f1, i1, i1, f1, f1),
-     parallel=True)
+@jit(SCHUR_APPLY)
+def schur_apply_serial(elems, x, gidx, off, etype, S, S_off, nB, out):
+    """:func:`schur_apply` in the calling thread."""
+    for k in range(elems.shape[0]):
+        _schur_element(elems[k], x, gidx, off, etype, S, S_off, nB, out)
+
+
+@jit(types.void(int64, f1, i1, i1, i1, f1, i1, i1, f1, i1, f1, i1, i1, f1, f1))
+def _bddc_local_element(e, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Phi_off,
+                        poff, coarse, out):
+    t = etype[e]
+    n = nB[t]
+    p = nP[t]
+    nd = n - p
+    o = off[e]
+    re = np.empty(n)
+    for j in range(n):
+        re[j] = w[o + j] * r[gidx[o + j]]
+    for i in range(p):
+        coarse[poff[e] + i] = strided_dot(PhiT, Phi_off[t] + i * n, re, n)
+        out[o + i] = 0.0
+    rd = re[p:].copy()
+    for i in range(nd):
+        out[o + p + i] = strided_dot(Sdd_inv, Sdd_off[t] + i * nd, rd, nd)
+
+
+BDDC_LOCAL = types.void(i1, f1, i1, i1, i1, f1, i1, i1, f1, i1, f1, i1, i1, f1, f1)
+
+
+@jit(BDDC_LOCAL, parallel=True)
 def bddc_local(elems, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Phi_off, poff,
                coarse, out):
     """First half of the BDDC preconditioner for the listed elements.
@@ -45,39 +84,51 @@ def bddc_local(elems, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Ph
     ``PhiT`` holds Phi transposed (p rows of length n_B).
     """
     for k in prange(elems.shape[0]):
-        e = elems[k]
-        t = etype[e]
-        n = nB[t]
-        p = nP[t]
-        nd = n - p
-        o = off[e]
-        re = np.empty(n)
-        for j in range(n):
-            re[j] = w[o + j] * r[gidx[o + j]]
-        for i in range(p):
-            coarse[poff[e] + i] = strided_dot(PhiT, Phi_off[t] + i * n, re, n)
-            out[o + i] = 0.0
-        rd = re[p:].copy()
-        for i in range(nd):
-            out[o + p + i] = strided_dot(Sdd_inv, Sdd_off[t] + i * nd, rd, nd)
+        _bddc_local_element(elems[k], r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT,
+                            Phi_off, poff, coarse, out)
 
 
-@jit(types.void(i1, f1, i1, i1, i1, i1, f1, i1, i1, f1, i1, f1), parallel=True)
+@jit(BDDC_LOCAL)
+def bddc_local_serial(elems, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Phi_off,
+                      poff, coarse, out):
+    """:func:`bddc_local` in the calling thread."""
+    for k in range(elems.shape[0]):
+        _bddc_local_element(elems[k], r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT,
+                            Phi_off, poff, coarse, out)
+
+
+@jit(types.void(int64, f1, i1, i1, i1, i1, f1, i1, i1, f1, i1, f1))
+def _bddc_finish_element(e, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off, out):
+    t = etype[e]
+    n = nB[t]
+    p = nP[t]
+    o = off[e]
+    q = poff[e]
+    f0 = Phi_off[t]
+    for i in range(n):
+        acc = out[o + i]
+        for j in range(p):
+            acc += PhiT[f0 + j * n + i] * uP[pidx[q + j]]
+        out[o + i] = w[o + i] * acc
+
+
+BDDC_FINISH = types.void(i1, f1, i1, i1, i1, i1, f1, i1, i1, f1, i1, f1)
+
+
+@jit(BDDC_FINISH, parallel=True)
 def bddc_finish(elems, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off, out):
     """Second half: ``out[slot] = w * (out[slot] + Phi uP[pidx])`` for the listed elements."""
     for k in prange(elems.shape[0]):
-        e = elems[k]
-        t = etype[e]
-        n = nB[t]
-        p = nP[t]
-        o = off[e]
-        q = poff[e]
-        f0 = Phi_off[t]
-        for i in range(n):
-            acc = out[o + i]
-            for j in range(p):
-                acc += PhiT[f0 + j * n + i] * uP[pidx[q + j]]
-            out[o + i] = w[o + i] * acc
+        _bddc_finish_element(elems[k], uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off,
+                             out)
+
+
+@jit(BDDC_FINISH)
+def bddc_finish_serial(elems, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off, out):
+    """:func:`bddc_finish` in the calling thread."""
+    for k in range(elems.shape[0]):
+        _bddc_finish_element(elems[k], uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off,
+                             out)
 
 
 @jit(types.Tuple((float64[:, ::1], float64[:, ::1], float64[:, ::1]))(float64[:, ::1], int64))
@@ -106,3 +157,27 @@ def element_operators(S, p):
     Sc = np.ascontiguousarray(Phi.T) @ (S @ Phi)
     Sc = 0.5 * (Sc + Sc.T)
     return np.ascontiguousarray(Sdd_inv), Phi, np.ascontiguousarray(Sc)
+
+
+@jit(types.Tuple((i1, i1, f1))(f2))
+def dense_to_csr(A):
+    """CSR ``(indptr, indices, data)`` of the nonzero entries of ``A``, row by row with the
+    columns in order: what scipy builds from a dense matrix, in one pass per row."""
+    m, n = A.shape
+    ptr = np.zeros(m + 1, dtype=np.int64)
+    for i in range(m):
+        c = 0
+        for j in range(n):
+            if A[i, j] != 0.0:
+                c += 1
+        ptr[i + 1] = ptr[i] + c
+    idx = np.empty(ptr[m], dtype=np.int64)
+    val = np.empty(ptr[m])
+    k = 0
+    for i in range(m):
+        for j in range(n):
+            if A[i, j] != 0.0:
+                idx[k] = j
+                val[k] = A[i, j]
+                k += 1
+    return ptr, idx, val

@@ -45,6 +45,7 @@ class GridMesh:
     obtuse: int = 0
     copy_of: np.ndarray = None  # node -> the merged node it copies (relaxed twin nodes)
     meshes: dict = None  # content key -> element mesh before any split, reused by a remesh
+    sides: dict = None  # side key -> the points along a global side, reused by a remesh
 
     @property
     def n_nodes(self) -> int:
@@ -262,36 +263,47 @@ def _fixed_side_points(scene: Scene, geo, gkey):
     return hfix, vfix, pinned, located
 
 
-def _side_points(scene: Scene, geo, gkey, hfix, vfix, cracks: dict):
+def _side_points(scene: Scene, geo, gkey, hfix, vfix, cracks: dict, known: dict):
     """The points of every global side, each distinct side computed once: they depend only
-    on its length, its fixed points and the sizing of its neighbours (refined near cracks)."""
+    on its length, its fixed points and the sizing of its neighbours (refined near cracks).
+    Those in ``known`` (side key -> points, from an earlier mesh of the scene: a remesh) are
+    not computed again. Returns the points of the horizontal and the vertical sides, and
+    the side keys used."""
     g = scene.grid
     R, C = g.rows, g.cols
-    cache: dict = {}
+    used: dict = {}
+    options = repr(scene.mesh)
+
+    def neighbour(r, c, name):
+        # what a neighbour's sizing along the side depends on
+        crack = cracks.get(r * C + c)
+        return gkey[r][c], name, None if crack is None else crack.key()
 
     def sizing(r, c, name):
         crack = cracks.get(r * C + c)
         gk = gkey[r][c]
         if crack is None:
-            return gk, name, None, geo[gk].side_sizing(name)
-        return gk, name, crack.key(), geo[gk].side_sizing(name, crack.side_sizing(geo[gk].hfun))
+            return geo[gk].side_sizing(name)
+        return geo[gk].side_sizing(name, crack.side_sizing(geo[gk].hfun))
 
-    def side(length, fixed, adjacent):
-        key = (length, tuple(sorted(set(fixed))), tuple(a[:3] for a in adjacent))
-        if key not in cache:
-            cache[key] = side_params(length, fixed, [a[3] for a in adjacent])
-        return cache[key]
+    def side(length, fixed, cells):
+        key = (options, length, tuple(sorted(set(fixed))),
+               tuple(neighbour(*cell) for cell in cells))
+        if key not in used:
+            used[key] = known[key] if key in known else side_params(
+                length, fixed, [sizing(*cell) for cell in cells])
+        return used[key]
 
     hpar, vpar = {}, {}
     for (k, c), fixed in hfix.items():
-        adj = (sizing(k - 1, c, "bottom"),) if k >= 1 else ()
-        adj += (sizing(k, c, "top"),) if k < R else ()
-        hpar[(k, c)] = side(g.widths[c], fixed, adj)
+        cells = ((k - 1, c, "bottom"),) if k >= 1 else ()
+        cells += ((k, c, "top"),) if k < R else ()
+        hpar[(k, c)] = side(g.widths[c], fixed, cells)
     for (r, k), fixed in vfix.items():
-        adj = (sizing(r, k - 1, "right"),) if k >= 1 else ()
-        adj += (sizing(r, k, "left"),) if k < C else ()
-        vpar[(r, k)] = side(g.heights[r], fixed, adj)
-    return hpar, vpar
+        cells = ((r, k - 1, "right"),) if k >= 1 else ()
+        cells += ((r, k, "left"),) if k < C else ()
+        vpar[(r, k)] = side(g.heights[r], fixed, cells)
+    return hpar, vpar, used
 
 
 def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned, cracks: dict,
@@ -328,18 +340,34 @@ def _numbering(scene: Scene, elements, hpar, vpar):
     corner_id = np.arange((R + 1) * (C + 1)).reshape(R + 1, C + 1)
     pts = [np.column_stack([np.tile(xl, R + 1), np.repeat(yl, C + 1)])]
     nid = corner_id.size
-    hid, vid = {}, {}
-    for (k, c), p in hpar.items():
-        inner = np.arange(nid, nid + len(p) - 2)
-        nid += len(inner)
-        hid[(k, c)] = np.concatenate([[corner_id[k, c]], inner, [corner_id[k, c + 1]]])
-        pts.append(np.column_stack([xl[c] + p[1:-1], np.full(len(inner), yl[k])]))
-    for (r, k), p in vpar.items():
-        inner = np.arange(nid, nid + len(p) - 2)
-        nid += len(inner)
-        # ordered by increasing y: from the bottom corner (line r + 1) to the top (line r)
-        vid[(r, k)] = np.concatenate([[corner_id[r + 1, k]], inner, [corner_id[r, k]]])
-        pts.append(np.column_stack([np.full(len(inner), xl[k]), yl[r + 1] + p[1:-1]]))
+    # every side's ids in one array: its two corners around its inner points, numbered
+    # side after side (horizontal, then vertical); each side gets a view
+    keys = list(hpar) + list(vpar)
+    params = list(hpar.values()) + list(vpar.values())
+    n_h = len(hpar)
+    inner = np.array([len(p) - 2 for p in params], dtype=np.int64)
+    start = np.concatenate([[0], np.cumsum(inner + 2)])
+    ends = np.array([(corner_id[k, c], corner_id[k, c + 1]) for k, c in keys[:n_h]]
+                    # vertical sides run by increasing y: from line r + 1 up to line r
+                    + [(corner_id[r + 1, k], corner_id[r, k]) for r, k in keys[n_h:]],
+                    dtype=np.int64).reshape(-1, 2)
+    ids = np.empty(start[-1], dtype=np.int64)
+    ids[start[:-1]] = ends[:, 0]
+    ids[start[1:] - 1] = ends[:, 1]
+    is_inner = np.ones(start[-1], dtype=bool)
+    is_inner[start[:-1]] = is_inner[start[1:] - 1] = False
+    ids[is_inner] = nid + np.arange(int(inner.sum()))
+    nid += int(inner.sum())
+    side_ids = [ids[a:b] for a, b in zip(start[:-1].tolist(), start[1:].tolist())]
+    hid, vid = dict(zip(keys[:n_h], side_ids[:n_h])), dict(zip(keys[n_h:], side_ids[n_h:]))
+    s = np.concatenate([p[1:-1] for p in params]) if params else np.zeros(0)
+    line = np.repeat([yl[k] for k, _ in keys[:n_h]] + [xl[k] for _, k in keys[n_h:]], inner)
+    offset = np.repeat([xl[c] for _, c in keys[:n_h]] + [yl[r + 1] for r, _ in keys[n_h:]],
+                       inner)
+    along = offset + s
+    h = int(inner[:n_h].sum())
+    pts.append(np.column_stack([along[:h], line[:h]]))
+    pts.append(np.column_stack([line[h:], along[h:]]))
     origins = np.array([[xl[c], yl[r + 1]] for r in range(R) for c in range(C)])
     l2g = []
     for r in range(R):
@@ -376,7 +404,8 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
     sizes = np.array([[g.widths[c], g.heights[r]] for r in range(R) for c in range(C)])
     in_elements = {} if cracks is None else element_cracks(cracks, origins, sizes)
     _crack_side_points(scene, geo, gkey, in_elements, hfix, vfix)
-    hpar, vpar = _side_points(scene, geo, gkey, hfix, vfix, in_elements)
+    hpar, vpar, sides = _side_points(scene, geo, gkey, hfix, vfix, in_elements,
+                                     reuse.sides if reuse is not None and reuse.sides else {})
     elements, n_distinct, meshes = _element_meshes(
         scene, geo, gkey, hpar, vpar, pinned, in_elements,
         reuse.meshes if reuse is not None and reuse.meshes else {})
@@ -406,7 +435,7 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
             hard_nodes[p] = int(l2g[e][elements[e].hard[at.index]])
     gm = GridMesh(elements=elements, origins=origins, local_to_global=l2g, points=points,
                   edge_nodes=edge_nodes, hard_nodes=hard_nodes, rows=R, cols=C,
-                  n_distinct=n_distinct, meshes=meshes)
+                  n_distinct=n_distinct, meshes=meshes, sides=sides)
     if scene.mesh.dual == "voronoi":
         gm.obtuse = sum(count_obtuse(m.points, m.triangles) for m in elements)
         if gm.obtuse:

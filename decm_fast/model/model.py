@@ -152,11 +152,14 @@ class Model:
         treats every fixed DOF as zero gets the right free unknowns)."""
         if not prescribed.any():
             return list(loads.element_f)
-        out = []
-        Ks = self.element_stiffnesses()
-        for e, f in enumerate(loads.element_f):
-            ub = prescribed[self.mesh.element_dofs(e)]
-            out.append(f - Ks[e] @ ub if ub.any() else f)
+        out = list(loads.element_f)
+        gm = self.mesh
+        # only the elements that hold a prescribed value change
+        held = np.logical_or.reduceat((prescribed != 0)[gm.all_element_dofs],
+                                      gm.dof_start[:-1])
+        touched = np.flatnonzero(held).tolist()
+        for e, K in zip(touched, self.element_stiffnesses(touched)):
+            out[e] = out[e] - K @ prescribed[gm.element_dofs(e)]
         return out
 
     # ------------------------------------------------------------------ stiffness
@@ -179,6 +182,17 @@ class Model:
                                min_items=8)
             self._stiffness.update(zip(missing, mats))
         return [self._stiffness[k] for k in keys]
+
+    def reuse_stiffnesses(self, other: Model) -> None:
+        """Take the element stiffnesses that ``other``, a model of the same scene (the one
+        before a remesh), has computed for element keys this model has too: a remeshed
+        model then computes only those of its new elements."""
+        if other.scene is not self.scene:
+            return
+        keys = set(self._keys)
+        for key, K in other._stiffness.items():
+            if key in keys:
+                self._stiffness.setdefault(key, K)
 
     def _stiffness_of(self, e: int, tables: tuple | None) -> sp.csr_matrix:
         m = self.mesh.elements[e]

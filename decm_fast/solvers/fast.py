@@ -36,7 +36,9 @@ class SubstructuredSolver(Solver):
         super().__init__(model, options, fixed, comm, progress)
         self._interface_factorizations = 0
         self._last = None  # the last solve's displacements, carried over a remesh
+        self._last_mesh = None  # the mesh they are on
         self._guess = None
+        self._remeshed: tuple = ()  # the elements remeshed since the last solve
         t0 = time.perf_counter()
         with threadpool_limits(limits=1, user_api="blas"):
             self.sub = Substructure(model, fixed=self.fixed, comm=self.comm)
@@ -59,7 +61,8 @@ class SubstructuredSolver(Solver):
             x = self.interface_solve(g)
             t2 = time.perf_counter()
             u = sub.recover(x)
-        self._last, self._guess = u, None
+        self._last, self._last_mesh = u, self.model.mesh
+        self._guess, self._remeshed = None, ()
         t3 = time.perf_counter()
         for name, dt in (("condense", t1 - t0), ("iterate", t2 - t1), ("recover", t3 - t2),
                          ("solve", t3 - t0)):
@@ -80,29 +83,23 @@ class SubstructuredSolver(Solver):
             self.sub = Substructure(self.model, fixed=self.fixed, comm=self.comm, reuse=old)
             self._factor_interface()
         self._count()
-        self._guess = self._carried(old, elements)
+        self._remeshed = tuple(sorted(set(self._remeshed) | set(elements)))
+        self._guess = self._carried()
 
-    def _carried(self, old: Substructure, elements) -> np.ndarray | None:
+    def _carried(self) -> np.ndarray | None:
         """The last solve's twin-node displacements carried to the new numbering: every
-        element that was not remeshed keeps its nodes (its local order is the same), and a
+        element not remeshed since keeps its nodes (its local order is the same), and a
         twin node only a remeshed element knows starts from zero."""
         if self._last is None:
             return None
-        gm_old, gm_new = old.model.mesh, self.model.mesh
+        gm_old, gm_new = self._last_mesh, self.model.mesh
         if gm_old.n_elements != gm_new.n_elements:
             return None
         keep = np.ones(gm_new.n_elements, dtype=bool)
-        keep[list(elements)] = False
-        # the kept elements' DOFs, old and new, in the same local order
-        sizes_new = 2 * np.array([len(ids) for ids in gm_new.local_to_global])
-        sizes_old = 2 * np.array([len(ids) for ids in gm_old.local_to_global])
-        if not np.array_equal(sizes_new[keep], sizes_old[keep]):
+        keep[list(self._remeshed)] = False
+        if not np.array_equal(np.diff(gm_new.dof_start)[keep], np.diff(gm_old.dof_start)[keep]):
             return None  # a kept element gained node copies: start from zero
-        new = gm_new.all_element_dofs[np.repeat(keep, sizes_new)]
-        was = gm_old.all_element_dofs[np.repeat(keep, sizes_old)]
-        u = np.zeros(self.model.n_dofs)
-        u[new] = self._last[was]
-        return u[self.sub.gamma_dofs[self.sub.local]]
+        return self.sub.carried(self._last, gm_old, keep)
 
     def _factor_interface(self):
         """Factorize what the interface solve needs, once per set of element operators."""

@@ -13,6 +13,11 @@ Elements with the same stiffness (mesh and material table) and the same DOF patt
 of dense operators; a periodic grid has at most 9 types. The operators of distinct types
 are built in parallel threads. When the model changes some elements, only they get new
 types (:meth:`Substructure.update`).
+
+After a remesh (a new model, a new numbering) the substructure is built again, but only
+the remeshed elements are factorized and condensed again: the twin-node index is read from
+the mesh's element-ordered DOFs in whole-array operations, the types of the other elements
+are kept, and so are their condensed loads while their loads stay the same.
 """
 
 from __future__ import annotations
@@ -25,6 +30,12 @@ import scipy.sparse as sp
 
 from .. import kernels as K
 from ..errors import SingularMatrixError
+from ..kernels.substructure import (
+    bddc_finish_serial,
+    bddc_local_serial,
+    dense_to_csr,
+    schur_apply_serial,
+)
 from ..model import Loads, Model
 from ..model.loads import restricted
 from ..threads import map_threads
@@ -37,8 +48,13 @@ INTERIOR, DUAL, PRIMAL, FIXED = 0, 1, 2, 3
 # A type with at least this many elements is applied as one matrix-matrix product (BLAS);
 # the others go through the Numba kernels element by element.
 GEMM_MIN = 8
-# Elements handled together when condensing loads and recovering interiors.
+# Elements solved together (one block of right-hand sides) when condensing loads and
+# recovering interiors.
 CHUNK = 128
+# Below this many multiply-adds (sum of n_B^2 over the elements the Numba kernels take) a
+# kernel runs in the calling thread: starting the threads costs more (measured on the 16 x 16
+# crack workload, 13 such elements and 66k: 36 ms per PCG solve in threads, 18 ms without).
+THREADED_WORK = 1 << 19
 
 
 class _Type:
@@ -75,8 +91,10 @@ class _Type:
         except np.linalg.LinAlgError:
             raise SingularMatrixError(f"{label}: with its cross points held, the element's "
                                       "twin-node stiffness is singular") from None
-        # only a ring of interior DOFs touches the twin nodes: keep K_IB sparse
-        self.K_IB = sp.csr_matrix(self.K_IB)
+        # only a ring of interior DOFs touches the twin nodes: keep K_IB sparse (the same
+        # CSR as scipy's from the dense block, in one pass)
+        ptr, idx, val = dense_to_csr(self.K_IB)
+        self.K_IB = sp.csr_matrix((val, idx, ptr), shape=self.K_IB.shape)
 
     def interior_solve(self, F: np.ndarray) -> np.ndarray:
         """``K_II^-1 F`` for a block of right-hand sides (one column per element)."""
@@ -98,6 +116,8 @@ class Substructure:
                  reuse: Substructure | None = None):
         t0 = time.perf_counter()
         self.model = model
+        if reuse is not None:
+            model.reuse_stiffnesses(reuse.model)
         self.fixed = model.fixed if fixed is None else fixed
         self.comm = comm or SerialComm()
         gm = model.mesh
@@ -133,7 +153,7 @@ class Substructure:
         code[primal] = PRIMAL
         code[self.fixed] = FIXED
         codes = code[all_dofs]
-        self._all_dofs, self._dof_start = all_dofs, gm.dof_start
+        self._all_dofs, self._all_codes, self._dof_start = all_dofs, codes, gm.dof_start
         start = gm.dof_start.tolist()
         self._mine = mine
         self._gdof, self._code = {}, {}
@@ -146,6 +166,11 @@ class Substructure:
         # element factorizations computed (K_II of new types), and coarse ones: cumulative
         self.factorizations = 0 if reuse is None else reuse.factorizations
         self.coarse_factorizations = 0 if reuse is None else reuse.coarse_factorizations
+        # the last condensed loads, per element: (type, its lifted loads, its packed values);
+        # an element whose type and loads are the same at the next solve keeps them, and a
+        # remeshed model's substructure starts from those of the one before
+        self._condensed: dict = {} if reuse is None else reuse._condensed
+        self.recondensed = 0  # elements condensed at the last solve (the others were kept)
         t1 = time.perf_counter()
         self._build_types(mine)
         t2 = time.perf_counter()
@@ -172,12 +197,14 @@ class Substructure:
         if not new:
             return 0
         reps = list(new.values())
-        Ks = self.model.element_stiffnesses(reps)
+        # a few new types (a remesh): each thread assembles its own element's stiffness
+        Ks = self.model.element_stiffnesses(reps) if len(reps) >= 8 else None
 
         def build(k):
             e = reps[k]
             r, c = divmod(e, gm.cols)
-            return _Type(Ks[k], self._code[e], f"element [{r}, {c}]")
+            Kl = Ks[k] if Ks is not None else self.model.element_stiffnesses([e])[0]
+            return _Type(Kl, self._code[e], f"element [{r}, {c}]")
 
         built = map_threads(build, range(len(reps)))
         self._types.update(zip(new, built))
@@ -272,18 +299,33 @@ class Substructure:
             pslots.append(self.primal_of[dofs[:, :tp.p]].ravel())
             diag.append(np.tile(np.diag(tp.S), m))
         gglobal = np.concatenate(gslots)
-        self.gidx = np.searchsorted(self.local, gglobal).astype(np.int64)  # local numbering
+        # this rank's numbering (on one process, the global one)
+        self.gidx = gglobal if self.comm.size == 1 else \
+            np.searchsorted(self.local, gglobal).astype(np.int64)
         self.pidx = np.concatenate(pslots).astype(np.int64)
         self.n_slots = len(self.gidx)
         big = [blk for blk in self.blocks if blk[2] >= GEMM_MIN]
         self.gemm_blocks = big
         small = [np.arange(b, b + m) for t, b, m in self.blocks if m < GEMM_MIN]
         self.small = np.concatenate(small).astype(np.int64) if small else np.zeros(0, np.int64)
+        threads = int((self.nB[self.etype[self.small]] ** 2).sum()) >= THREADED_WORK
+        self._schur_apply, self._bddc_local, self._bddc_finish = \
+            (K.schur_apply, K.bddc_local, K.bddc_finish) if threads else \
+            (schur_apply_serial, bddc_local_serial, bddc_finish_serial)
         # stiffness scaling: each element's share of a twin DOF follows its diagonal of S
         diag = np.concatenate(diag)
         total = self.assemble(self.sum_to_gamma(diag))
         self.weights = diag / total[self.gidx]
         self._coarse_factor = None
+        # each BLAS block's operators and (m, n_B) views, found once rather than at every
+        # iteration: (type, p, twin DOFs, weights, primal DOFs, its slots, its coarse slots)
+        self._gemm = []
+        for t, b, m in self.gemm_blocks:
+            n, p, o, q = int(self.nB[t]), int(self.nP[t]), int(self.off[b]), int(self.poff[b])
+            self._gemm.append((T[t], p, self.gidx[o:o + m * n].reshape(m, n),
+                               self.weights[o:o + m * n].reshape(m, n),
+                               self.pidx[q:q + m * p].reshape(m, p), slice(o, o + m * n),
+                               slice(q, q + m * p)))
 
     def _block(self, arr, t, b, m, width=None):
         """View of the packed slots of elements b .. b + m (all of type t) as (m, n_B)."""
@@ -294,18 +336,18 @@ class Substructure:
     def sum_to_gamma(self, packed: np.ndarray) -> np.ndarray:
         """Sum packed per-element values onto this rank's twin DOFs (before assembly)."""
         # (an empty interface makes bincount return integers)
-        return np.bincount(self.gidx, weights=packed, minlength=len(self.local)).astype(float)
+        return np.bincount(self.gidx, weights=packed,
+                           minlength=len(self.local)).astype(float, copy=False)
 
     # ---------------------------------------------------------------- operators
     def apply(self, x: np.ndarray) -> np.ndarray:
         """``sum_e R_e^T S_e R_e x``: the twin-node stiffness applied to ``x``."""
         out = np.empty(self.n_slots)
-        for t, b, m in self.gemm_blocks:
-            np.matmul(x[self._block(self.gidx, t, b, m)], self.types[t].S,
-                      out=self._block(out, t, b, m))
+        for T, _, G, _, _, slots, _ in self._gemm:
+            np.matmul(x[G], T.S, out=out[slots].reshape(G.shape))
         if len(self.small):
-            K.schur_apply(self.small, x, self.gidx, self.off, self.etype, self.S_flat,
-                          self.S_off, self.nB, out)
+            self._schur_apply(self.small, x, self.gidx, self.off, self.etype, self.S_flat,
+                              self.S_off, self.nB, out)
         return self.assemble(self.sum_to_gamma(out))
 
     def coarse_matrix(self) -> sp.csr_matrix:
@@ -334,28 +376,40 @@ class Substructure:
         solve = self._coarse_factor
         out = np.empty(self.n_slots)
         coarse = np.empty(len(self.pidx))
-        for t, b, m in self.gemm_blocks:
-            T, p = self.types[t], self.nP[t]
-            RE = self._block(self.weights, t, b, m) * r[self._block(self.gidx, t, b, m)]
-            np.matmul(RE, T.Phi, out=self._block(coarse, t, b, m, width=p))
-            Y = self._block(out, t, b, m)
+        for T, p, G, W, _, slots, cslots in self._gemm:
+            RE = W * r[G]
+            np.matmul(RE, T.Phi, out=coarse[cslots].reshape(len(G), p))
+            Y = out[slots].reshape(G.shape)
             Y[:, :p] = 0.0
             Y[:, p:] = RE[:, p:] @ T.Sdd_inv
         if len(self.small):
-            K.bddc_local(self.small, r, self.gidx, self.off, self.etype, self.weights, self.nB,
-                         self.nP, self.Sdd_flat, self.Sdd_off, self.PhiT_flat, self.Phi_off,
-                         self.poff, coarse, out)
+            self._bddc_local(self.small, r, self.gidx, self.off, self.etype, self.weights,
+                             self.nB, self.nP, self.Sdd_flat, self.Sdd_off, self.PhiT_flat,
+                             self.Phi_off, self.poff, coarse, out)
         rP = self.comm.allreduce(np.bincount(self.pidx, weights=coarse, minlength=self.n_primal))
         uP = solve(rP)
-        for t, b, m in self.gemm_blocks:
-            T, p = self.types[t], self.nP[t]
-            Y = self._block(out, t, b, m)
-            Y += uP[self._block(self.pidx, t, b, m, width=p)] @ T.Phi.T
-            Y *= self._block(self.weights, t, b, m)
+        for T, _, G, W, P, slots, _ in self._gemm:
+            Y = out[slots].reshape(G.shape)
+            Y += uP[P] @ T.Phi.T
+            Y *= W
         if len(self.small):
-            K.bddc_finish(self.small, uP, self.off, self.pidx, self.poff, self.etype,
-                          self.weights, self.nB, self.nP, self.PhiT_flat, self.Phi_off, out)
+            self._bddc_finish(self.small, uP, self.off, self.pidx, self.poff, self.etype,
+                              self.weights, self.nB, self.nP, self.PhiT_flat, self.Phi_off, out)
         return self.assemble(self.sum_to_gamma(out))
+
+    def carried(self, u: np.ndarray, mesh, kept: np.ndarray) -> np.ndarray:
+        """Twin-node values (this rank's numbering) from ``u``, a field on ``mesh``: an
+        earlier mesh of the model in which the ``kept`` elements (bool per element) had the
+        same nodes in the same local order. A twin DOF of a kept element takes its value
+        there, the others start from zero."""
+        start = self._dof_start
+        twin = (self._all_codes == DUAL) | (self._all_codes == PRIMAL)
+        pos = np.flatnonzero(twin & np.repeat(kept, np.diff(start)))
+        e = np.searchsorted(start, pos, side="right") - 1
+        was = mesh.all_element_dofs[mesh.dof_start[e] + (pos - start[e])]
+        x = np.zeros(self.n_gamma)
+        x[self.gamma_of[self._all_dofs[pos]]] = u[was]
+        return x[self.local]
 
     # ---------------------------------------------------------------- loads and recovery
     def set_loads(self, loads: Loads, prescribed: np.ndarray):
@@ -363,40 +417,107 @@ class Substructure:
         right-hand side."""
         self._values = restricted(prescribed, self.fixed)
         self._ef = self.model.lifted_loads(loads, self._values)
+        # every element's loads in one array, laid out as the mesh's element-ordered DOFs:
+        # one gather per piece of elements, and a copy the next solve's loads are checked
+        # against (the caller's arrays may change)
+        self._ef_flat = np.concatenate(self._ef) if self._ef else np.zeros(0)
         self._pf = loads.point_f
 
-    def _interior_loads(self, t: int, ks: range) -> np.ndarray:
+    def _element_dofs(self, ks, local: np.ndarray) -> np.ndarray:
+        """Global DOFs (len(ks), len(local)) at the local DOFs ``local`` of elements ks (of
+        one type): one gather from the element-ordered DOFs of the mesh."""
+        return self._all_dofs[self._dof_start[self.elements[ks]][:, None] + local[None, :]]
+
+    def _element_loads(self, ks, local: np.ndarray) -> np.ndarray:
+        """Loads (len(ks), len(local)) of elements ks at their local DOFs ``local``."""
+        return self._ef_flat[self._dof_start[self.elements[ks]][:, None] + local[None, :]]
+
+    def _interior_loads(self, t: int, ks) -> np.ndarray:
         """Interior load vectors (n_I, len(ks)) of elements ks (all of type t), point loads on
         interior DOFs included (each such DOF lies in one element only)."""
         T = self.types[t]
-        F = np.empty((len(T.I), len(ks)))
-        for j, k in enumerate(ks):
-            g = self.gdofs[k][T.I]
-            F[:, j] = self._ef[self.elements[k]][T.I] + self._pf[g]
-        return F
+        at = self._dof_start[self.elements[ks]][:, None] + T.I[None, :]
+        return (self._ef_flat[at] + self._pf[self._all_dofs[at]]).T
 
-    def _chunks(self):
-        """(type, elements) pieces of at most CHUNK elements: bounded temporaries."""
+    def _chunks(self, todo: np.ndarray | None = None):
+        """(type, elements) pieces of at most CHUNK elements, each solved as one block of
+        right-hand sides. With ``todo`` (bool per element slot), only those elements, as
+        index arrays."""
         for t, b, m in self.blocks:
-            for s in range(b, b + m, CHUNK):
-                yield t, range(s, min(s + CHUNK, b + m))
+            if todo is None:
+                for s in range(b, b + m, CHUNK):
+                    yield t, range(s, min(s + CHUNK, b + m))
+                continue
+            ks = b + np.flatnonzero(todo[b:b + m])
+            for s in range(0, len(ks), CHUNK):
+                yield t, ks[s:s + CHUNK]
+
+    def _interior_solves(self, pieces: list, rhs: list) -> list:
+        """``K_II^-1`` of each piece's type applied to its right-hand sides, the pieces in
+        parallel threads, the largest first. Only the solves go to the threads (they release
+        the GIL): the small numpy operations around them would make the threads wait on each
+        other."""
+        order = sorted(range(len(pieces)), key=lambda k: -rhs[k].size)
+        solved = map_threads(lambda k: self.types[pieces[k][0]].interior_solve(rhs[k]), order)
+        out = [None] * len(pieces)
+        for k, x in zip(order, solved):
+            out[k] = x
+        return out
+
+    def _inner_point_loads(self) -> np.ndarray:
+        """Per element: whether a point load acts on one of its interior DOFs."""
+        if not self._pf.any():
+            return np.zeros(len(self._dof_start) - 1, dtype=bool)
+        at = (self._pf[self._all_dofs] != 0) & (self._all_codes == INTERIOR)
+        return np.logical_or.reduceat(at, self._dof_start[:-1])
+
+    def _reuse_condensed(self, packed: np.ndarray, inner: np.ndarray) -> np.ndarray:
+        """Copy into ``packed`` the condensed loads of the last solve for the elements whose
+        type and lifted loads are still the same (no interior point loads, ``inner``);
+        returns which element slots are left to condense."""
+        todo = np.ones(len(self.elements), dtype=bool)
+        cache = self._condensed
+        if not cache:
+            return todo
+        start = self._dof_start.tolist()
+        for k, (e, t, o) in enumerate(zip(self.elements.tolist(), self.etype.tolist(),
+                                          self.off.tolist())):
+            hit = cache.get(e)
+            if hit is not None and hit[0] is self.types[t] and not inner[e] \
+                    and np.array_equal(hit[1], self._ef_flat[start[e]:start[e + 1]]):
+                packed[o:o + len(hit[2])] = hit[2]
+                todo[k] = False
+        return todo
+
+    def _keep_condensed(self, packed: np.ndarray, inner: np.ndarray) -> None:
+        """Keep this solve's condensed loads of every element, with the lifted loads they
+        came from (views of this solve's copy of them)."""
+        flat, start, nB = self._ef_flat, self._dof_start.tolist(), self.nB.tolist()
+        self._condensed = {e: (self.types[t], flat[start[e]:start[e + 1]], packed[o:o + nB[t]])
+                           for e, t, o in zip(self.elements.tolist(), self.etype.tolist(),
+                                              self.off.tolist()) if not inner[e]}
 
     def condensed_rhs(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:
         """``g = sum_e R_e^T (f_B - K_BI K_II^-1 f_I)`` plus the point loads on twin nodes.
 
-        :meth:`recover` then uses the same loads.
+        Only the elements whose type or loads changed since the last solve (of this object,
+        or of the one it was remeshed from) are condensed again. :meth:`recover` then uses
+        the same loads.
         """
         self.set_loads(loads, prescribed)
         packed = np.empty(self.n_slots)
+        inner = self._inner_point_loads()
+        todo = self._reuse_condensed(packed, inner)
 
-        def work(piece):
-            t, ks = piece
+        pieces = list(self._chunks(todo))
+        solved = self._interior_solves(pieces, [self._interior_loads(t, ks) for t, ks in pieces])
+        for (t, ks), X in zip(pieces, solved):
             T = self.types[t]
-            X = T.interior_solve(self._interior_loads(t, ks))
-            fB = np.stack([self._ef[self.elements[k]][T.B] for k in ks])
-            self._block(packed, t, ks.start, len(ks))[:] = fB - (T.K_IB.T @ X).T
-
-        map_threads(work, self._chunks())
+            fB = self._element_loads(ks, T.B)
+            slots = (self.off[ks][:, None] + np.arange(self.nB[t])).ravel()
+            packed[slots] = (fB - (T.K_IB.T @ X).T).ravel()
+        self.recondensed = int(todo.sum())  # how many elements this solve condensed
+        self._keep_condensed(packed, inner)
         g = self.sum_to_gamma(packed)
         point = self._pf[self.gamma_dofs[self.local]]
         g += point if self.owned is None else np.where(self.owned, point, 0.0)
@@ -413,15 +534,12 @@ class Substructure:
         fixed = self.fixed
         u[fixed] = self._values[fixed]
 
-        def work(piece):
-            t, ks = piece
-            T = self.types[t]
-            UB = x[self._block(self.gidx, t, ks.start, len(ks))]
-            UI = T.interior_solve(self._interior_loads(t, ks) - T.K_IB @ UB.T)
-            for j, k in enumerate(ks):
-                u[self.gdofs[k][T.I]] = UI[:, j]  # interior DOFs of distinct elements
-
-        map_threads(work, self._chunks())
+        pieces = list(self._chunks())
+        rhs = [self._interior_loads(t, ks)
+               - self.types[t].K_IB @ x[self._block(self.gidx, t, ks.start, len(ks))].T
+               for t, ks in pieces]
+        for (t, ks), UI in zip(pieces, self._interior_solves(pieces, rhs)):
+            u[self._element_dofs(ks, self.types[t].I)] = UI.T  # distinct elements' DOFs
         if self.comm.size > 1:
             mine = np.concatenate([self.gamma_dofs[self.local[self.owned]]]
                                   + [g[self.types[t].I] for g, t in zip(self.gdofs, self.etype)])

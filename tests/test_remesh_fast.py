@@ -1,0 +1,176 @@
+"""decm-fast after a remesh: what it keeps of the model before (the element types, the
+condensed loads of the elements not meshed again) and what it rebuilds in whole-array
+operations (the twin-node index) equal what a fresh solver of the new model builds."""
+
+import numpy as np
+import scipy.sparse as sp
+from conftest import grid_scene, rel_max
+
+import decm_fast as d
+from decm_fast import kernels
+from decm_fast.mesh import build_mesh
+from decm_fast.mesh.cracks import CrackLayout, split_crack_nodes
+from decm_fast.model import build_model
+from decm_fast.scene import workloads
+from decm_fast.solvers import make_solver, substructure
+
+OPTS = d.SolverOptions(method="decm-fast", tol=1e-12)
+INDEX = ("elements", "etype", "gamma_dofs", "primal_dofs", "gamma_of", "primal_of", "gidx",
+         "pidx", "off", "poff", "nB", "nP", "small", "local")
+
+
+def model_of(scene):
+    return build_model(scene, build_mesh(scene))
+
+
+def cracked(scene, model, cracks):
+    """The model with the crack lines ``cracks`` ((a, b) pairs) meshed in, and the elements
+    meshed again."""
+    lines = tuple(np.array([a, b]) for a, b in cracks)
+    tips = np.array([p for ab in cracks for p in ab])
+    lay = CrackLayout(lines=lines, tips=tips, tip_size=0.0005, tip_zone=0.002,
+                      line_size=0.002)
+    unsplit = build_mesh(scene, lay, reuse=model.mesh)
+    changed = [e for e in range(model.n_elements)
+               if unsplit.elements[e].key != model.mesh.elements[e].key]
+    return build_model(scene, split_crack_nodes(unsplit, unsplit.crack_edges)[0]), changed
+
+
+def assert_same_index(sub, fresh):
+    for name in INDEX:
+        a, b = getattr(sub, name), getattr(fresh, name)
+        assert a.dtype == b.dtype and np.array_equal(a, b), name
+    assert sub.blocks == fresh.blocks and sub.gemm_blocks == fresh.gemm_blocks
+    assert sub.n_slots == fresh.n_slots and sub.n_gamma == fresh.n_gamma
+    assert all(np.array_equal(a, b) for a, b in zip(sub.gdofs, fresh.gdofs, strict=True))
+    assert np.abs(sub.weights - fresh.weights).max() < 1e-14
+
+
+def crack_in(scene, row, col, dx=(0.004, 0.02), dy=(0.006, 0.008)):
+    """A crack inside element (row, col), clear of its inclusion (R = 12.5 mm at the
+    centre)."""
+    x0, y0 = scene.grid.origin(row, col)
+    return np.array([x0 + dx[0], y0 + dy[0]]), np.array([x0 + dx[1], y0 + dy[1]])
+
+
+def test_remeshed_twin_node_index_and_condensed_loads_equal_a_fresh_solvers():
+    """Two crack increments on a periodic 6 x 6 grid: after each, the twin-node index equals
+    a fresh one exactly, only the remeshed elements are condensed again, and the solution
+    equals the fresh solver's."""
+    scene = workloads.periodic(6)
+    model = model_of(scene)
+    solver = make_solver(model, OPTS)
+    u = solver.solve(model.loads(), model.prescribed())
+    assert solver.sub.recondensed == model.n_elements
+    a, b = crack_in(scene, 2, 3)
+    steps = [[(a, b)], [(a, b + np.array([0.012, 0.0]))]]  # the crack, then it grows
+    for cracks in steps:
+        before = model
+        model, changed = cracked(scene, model, cracks)
+        assert changed
+        solver.remesh(model, changed)
+        fresh = make_solver(model, OPTS)
+        assert_same_index(solver.sub, fresh.sub)
+        # the first guess: the last field on the twin DOFs of the elements kept
+        kept = np.ones(model.n_elements, dtype=bool)
+        kept[changed] = False
+        # the kept elements' stiffnesses taken over from the model before, not computed again
+        e = int(np.flatnonzero(kept)[0])
+        assert model.element_stiffnesses([e])[0] is before.element_stiffnesses([e])[0]
+        assert np.array_equal(solver.sub.carried(u, before.mesh, kept),
+                              full_field_guess(u, before, model, kept, fresh.sub))
+        loads, prescribed = model.loads(), model.prescribed()
+        g = solver.sub.condensed_rhs(loads, prescribed)
+        assert solver.sub.recondensed == len(changed)
+        assert rel_max(g, fresh.sub.condensed_rhs(loads, prescribed)) < 1e-12
+        assert fresh.sub.recondensed == model.n_elements
+        u = solver.solve(loads, prescribed)
+        assert rel_max(u, fresh.solve(loads, prescribed)) < 1e-10
+
+
+def full_field_guess(u, before, after, kept, sub):
+    """The guess as the whole field carried element by element, read on the twin DOFs."""
+    out = np.zeros(after.n_dofs)
+    for e in np.flatnonzero(kept):
+        out[after.mesh.element_dofs(e)] = u[before.mesh.element_dofs(e)]
+    return out[sub.gamma_dofs]
+
+
+def test_two_remeshes_before_a_solve():
+    """The guess then comes from the last solve's mesh, the elements remeshed by either
+    remesh starting from zero."""
+    scene = workloads.periodic(6)
+    model = model_of(scene)
+    solver = make_solver(model, OPTS)
+    solver.solve(model.loads(), model.prescribed())
+    for cracks in ([crack_in(scene, 2, 3)], [crack_in(scene, 2, 3), crack_in(scene, 4, 1)]):
+        model, changed = cracked(scene, model, cracks)
+        solver.remesh(model, changed)
+    u = solver.solve(model.loads(), model.prescribed())
+    assert rel_max(u, make_solver(model, OPTS).solve(model.loads(), model.prescribed())) < 1e-10
+
+
+def test_kept_condensed_loads_follow_a_change_of_the_loads():
+    """Solves at other load factors and a changed element on one solver: the elements whose
+    loads (or type) changed are condensed again, and every solve equals a fresh one. A point
+    load inside an element is condensed at every solve."""
+    loads = [d.Load(kind="traction", edge="top", value=(1.0e3, -2.0e3)),
+             d.Load(kind="point", at=(0.061, 0.071), force=(0.0, 30.0))]  # an interior
+    scene = grid_scene(3, 3, mesh=0.008, radius=0.012, inclusion_size=0.004, loads=loads)
+    model = model_of(scene)
+    solver = make_solver(model, OPTS)
+    for factor, kept in ((1.0, 0), (1.0, 8), (0.5, 5)):
+        u = solver.solve(model.loads(factor), model.prescribed(factor))
+        # the first solve condenses all; the same loads again keep all but the element with
+        # the point load; half the loads keep the elements without any (the middle row)
+        assert solver.sub.recondensed == model.n_elements - kept
+        assert rel_max(u, make_solver(model, OPTS).solve(model.loads(factor),
+                                                         model.prescribed(factor))) < 1e-10
+    changed = model.set_material([0], "matrix", d.Material(E=2.0e6, nu=0.3))
+    solver.update(changed)
+    u = solver.solve(model.loads(0.5), model.prescribed(0.5))
+    assert solver.sub.recondensed == 2  # the changed element, and the one with the point load
+    assert rel_max(u, make_solver(model, OPTS).solve(model.loads(0.5),
+                                                     model.prescribed(0.5))) < 1e-10
+
+
+def test_lifted_loads_equal_the_element_by_element_sum():
+    scene = workloads.cracked_periodic(4)  # the top driven in displacement
+    model = model_of(scene)
+    loads, prescribed = model.loads(0.7), model.prescribed(0.7)
+    Ks = model.element_stiffnesses()
+    ref = [f - Ks[e] @ prescribed[model.mesh.element_dofs(e)]
+           if prescribed[model.mesh.element_dofs(e)].any() else f
+           for e, f in enumerate(loads.element_f)]
+    out = model.lifted_loads(loads, prescribed)
+    assert sum(o is not f for o, f in zip(out, loads.element_f, strict=True)) == 4
+    assert all(np.array_equal(o, r) for o, r in zip(out, ref, strict=True))
+
+
+def test_small_element_kernels_in_threads_or_not_give_the_same_bits(monkeypatch):
+    """The Numba kernels of the elements too few for a matrix product run in the calling
+    thread below THREADED_WORK: the same arithmetic as in threads, the same displacements."""
+    scene = workloads.random(3, seed=2)  # no two elements alike: all through the kernels
+    runs = {}
+    for work in (0, 10**12):
+        monkeypatch.setattr(substructure, "THREADED_WORK", work)
+        model = model_of(scene)
+        solver = make_solver(model, OPTS)
+        assert len(solver.sub.small) == model.n_elements
+        runs[work] = solver.solve(model.loads(), model.prescribed()), solver.history.iterations
+    assert runs[0][1] == runs[10**12][1]
+    assert np.array_equal(runs[0][0], runs[10**12][0])
+
+
+def test_dense_to_csr_equals_scipy():
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((40, 17))
+    A[rng.random(A.shape) < 0.8] = 0.0
+    A[0] = 0.0
+    A[3, 4] = -0.0
+    ref = sp.csr_matrix(A)
+    ptr, idx, val = kernels.substructure.dense_to_csr(A)
+    assert np.array_equal(ptr, ref.indptr) and np.array_equal(idx, ref.indices)
+    assert np.array_equal(val, ref.data)
+    ptr, idx, val = kernels.substructure.dense_to_csr(np.zeros((0, 3)))
+    assert list(ptr) == [0] and len(idx) == len(val) == 0
