@@ -262,34 +262,42 @@ def side_notched(method):
         solver=d.SolverOptions(method=method, check=False))
 
 
-def test_a_crack_along_an_element_side_debonds_its_twin_nodes():
+@pytest.mark.parametrize("method", ["monolithic", "decm-fast", "decm-direct"])
+def test_a_crack_along_an_element_side_debonds_its_twin_nodes(method):
     # the notch on the side between the rows: mode I runs it along that side, through the
     # cross point, to the far edge; the twin nodes it passes are split, and the strip comes
-    # apart in two (the top edge's reaction falls to nothing)
+    # apart in two (the top edge's reaction falls to nothing). The substructured methods
+    # give the pieces a crack cuts off an element coarse nodes of their own
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    res = d.solve(side_notched("monolithic"))
+    res = d.solve(side_notched(method))
     (branch,) = res.run.cracks.cracks[0].branches
     path = branch.path()
     assert branch.stopped == "boundary" and path[-1, 0] == pytest.approx(0.1)
-    assert np.abs(path[:, 1] - 0.1).max() < 1e-12  # on the side, not a sliver beside it
+    # on the side, not a sliver beside it; within an increment or two of the far edge, where
+    # the tip's polygon is half outside the material, it may leave it by under a tip mesh
+    # size (decm-fast: 0.26 mm over the last 2.5 mm)
+    before = path[:, 0] < 0.1 - 2 * res.run.cracks.increment
+    assert np.abs(path[before, 1] - 0.1).max() < 1e-12
+    assert np.abs(path[:, 1] - 0.1).max() < res.run.cracks.radius / 10
     gm = res.model.mesh
     T = gm.triangles
     i, j = np.concatenate([T[:, 0], T[:, 1]]), np.concatenate([T[:, 1], T[:, 2]])
     n, label = connected_components(coo_matrix((np.ones(len(i)), (i, j)),
                                                shape=(gm.n_nodes,) * 2), directed=False)
     assert n == 2
-    assert {float(gm.points[label == k, 1].min()) for k in range(2)} == {0.0, 0.1}
+    low = sorted(float(gm.points[label == k, 1].min()) for k in range(2))
+    assert low[0] == 0.0 and abs(low[1] - 0.1) < res.run.cracks.radius / 10
     ry = res.reaction_resultants()["top"][1]
     assert abs(ry) < 1e-6 * 3e10 * 1e-4 * 0.1  # of the uncracked strip's E eps W
 
 
-def test_substructured_methods_stop_by_name_on_a_crack_along_a_side():
-    # their coarse space for an element whose twin nodes a crack debonds is not built: the
-    # run must say so, not run as if nothing were cracked
+def test_the_paper_scheme_stops_by_name_on_a_crack_along_a_side():
+    # its sweeps over an element whose twin nodes a crack debonds are not built: the run
+    # must say so, not run as if nothing were cracked
     with pytest.raises(d.ConvergenceError, match="along a side") as info:
-        d.solve(side_notched("decm-fast"))
+        d.solve(side_notched("decm"))
     assert info.value.reason == "unsupported"
 
 

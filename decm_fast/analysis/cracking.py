@@ -271,8 +271,8 @@ class CrackingAnalysis:
         all the monolithic solver needs. The substructured solvers' coarse space for an
         element whose twin nodes a crack debonds is not built yet: for them the run stops
         here, by name."""
-        if self.options.method == "monolithic":  # one matrix: the split is all it needs
-            return
+        if self.options.method != "decm":  # the split is all they need (decm-fast and
+            return  # decm-direct give the pieces it cuts off coarse nodes)
         for e, m in enumerate(unsplit.elements):
             if len(m.crack_edges) and (m.crack_edges < m.n_boundary).all(axis=1).any():
                 r, c = divmod(e, unsplit.cols)

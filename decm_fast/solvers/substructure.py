@@ -36,6 +36,7 @@ from ..kernels.substructure import (
     dense_to_csr,
     schur_apply_serial,
 )
+from ..mesh.cracks import floating_anchors
 from ..model import Loads, Model
 from ..model.loads import restricted
 from ..threads import map_threads
@@ -136,7 +137,12 @@ class Substructure:
         node_of = np.repeat(np.arange(n_nodes), 2)
         iface = (count[node_of] >= 2) & ~self.fixed
         corner = gm.is_grid_node[node_of]
-        primal = iface & (corner | stiff_contact(model)[node_of])
+        # a piece that cracks cut off an element hangs on its neighbours by twin nodes only:
+        # two of them join the coarse space, or its local problem keeps its rigid modes
+        shared = count >= 2
+        anchored = (shared & gm.is_grid_node) | self.fixed.reshape(-1, 2).any(axis=1)
+        pieces = floating_anchors(gm, shared, anchored)
+        primal = iface & (corner | stiff_contact(model)[node_of] | pieces[node_of])
         self.gamma_of = np.full(model.n_dofs, -1, dtype=np.int64)
         self.gamma_dofs = np.flatnonzero(iface)
         self.gamma_of[self.gamma_dofs] = np.arange(len(self.gamma_dofs))
