@@ -64,7 +64,7 @@ from ..mesh import build_mesh
 from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes
 from ..model import Model
 from ..scene import Scene, SceneError, SolverOptions
-from ..solvers import BACKEND, make_solver
+from ..solvers import BACKEND, SOLVERS, make_solver
 from .records import LoadStep, Run
 
 log = logging.getLogger(__name__)
@@ -268,11 +268,11 @@ class CrackingAnalysis:
     def _along_sides(self, unsplit) -> None:
         """A crack along the side between two elements debonds their twin nodes there: the
         mesh marks those side edges as crack edges and the split separates them, which is
-        all the monolithic solver needs. The substructured solvers' coarse space for an
-        element whose twin nodes a crack debonds is not built yet: for them the run stops
-        here, by name."""
-        if self.options.method != "decm":  # the split is all they need (decm-fast and
-            return  # decm-direct give the pieces it cuts off coarse nodes)
+        all a solver needs that says so (``Solver.debonded_sides``: monolithic, and decm-fast
+        and decm-direct, which give the pieces a crack cuts off an element coarse nodes).
+        For the others (the paper's sweeps) the run stops here, by name."""
+        if SOLVERS[self.options.method].debonded_sides:
+            return
         for e, m in enumerate(unsplit.elements):
             if len(m.crack_edges) and (m.crack_edges < m.n_boundary).all(axis=1).any():
                 r, c = divmod(e, unsplit.cols)

@@ -61,6 +61,8 @@ class Solver(ABC):
 
     name: str = ""
     distributed = False  # whether it runs over several MPI ranks
+    # whether it solves a mesh whose twin nodes a crack along an element side has split
+    debonded_sides = True
     description = ""
 
     def __init__(self, model: Model, options: SolverOptions, fixed: np.ndarray | None = None,

@@ -635,6 +635,7 @@ class DecmSolver(Solver):
 
     name = "decm"
     description = "the paper's stabilisation cycles, exactly as in Section 3.1"
+    debonded_sides = False  # its sweeps assume every side's twin nodes shared
 
     def __init__(self, model, options, fixed=None, comm=None, progress=None):
         super().__init__(model, options, fixed, comm, progress)
