@@ -24,6 +24,12 @@ Coulomb (``crack_friction``), open ones carry nothing (:mod:`decm_fast.contact.c
 A piece the cracks cut out that no support holds is solved through the pairs too: closed
 crack faces may hold it (a wedge in compression, sliding with friction); if they open, or
 no face touches it, it is reported as a mechanism, by name.
+
+Bonded inclusion contours (:mod:`decm_fast.fracture.contours`) take part in both checks:
+the scan judges every contour segment by its bond, and a tip that lands on a contour runs
+along it while the bond is the more critical (detachment). A tip branches where both of
+its ways are critical together: both tangency planes of the pole rule in the material, or
+both ways along a contour it has just reached. A tip that meets another crack stops on it.
 """
 
 from __future__ import annotations
