@@ -292,3 +292,20 @@ def test_import_from_a_checkout_that_was_never_installed(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr[-2000:]
     assert p.stdout.split()[1] == "paper_1x3.toml"
+
+
+def test_a_cracking_run_that_fails_reports_its_increments(tmp_path, capsys):
+    # the plate with a hole, allowed one increment per step: max_increments is reached, the
+    # CLI says so with the last increments, and writes nothing
+    text = _edit((ROOT / "scenes" / "crack_plate_hole.toml").read_text(),
+                 "max_increments = 100", "max_increments = 1")
+    scene = tmp_path / "hole.toml"
+    scene.write_text(text)
+    out = tmp_path / "out"
+    rc = main(["run", str(scene), "--out", str(out), "-q"])
+    captured = capsys.readouterr()
+    assert rc == 3
+    assert "ConvergenceError" in captured.err and "max_increments = 1" in captured.err
+    assert "last increments:" in captured.err and "nothing was written" in captured.err
+    assert "Traceback" not in captured.err
+    assert not out.exists()

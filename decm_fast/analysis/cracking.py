@@ -145,6 +145,11 @@ class CrackHistory:
                          f"kink {math.degrees(i.kink):.2f} deg, elements {list(i.elements)}"
                          for i in self.increments)
 
+    def failure_report(self) -> list:
+        """The last increments, as the CLI shows a failed run (the history protocol)."""
+        lines = self.report().splitlines()[-6:]
+        return ["  last increments:"] + [f"    {line}" for line in lines] if lines else []
+
 
 @dataclass(frozen=True)
 class Onset:
