@@ -268,8 +268,7 @@ def test_a_crack_along_an_element_side_debonds_its_twin_nodes(method):
     # cross point, to the far edge; the twin nodes it passes are split, and the strip comes
     # apart in two (the top edge's reaction falls to nothing). The substructured methods
     # give the pieces a crack cuts off an element coarse nodes of their own
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    from decm_fast.mesh.cracks import triangle_pieces
 
     res = d.solve(side_notched(method))
     (branch,) = res.run.cracks.cracks[0].branches
@@ -282,10 +281,7 @@ def test_a_crack_along_an_element_side_debonds_its_twin_nodes(method):
     assert np.abs(path[before, 1] - 0.1).max() < 1e-12
     assert np.abs(path[:, 1] - 0.1).max() < res.run.cracks.radius / 10
     gm = res.model.mesh
-    T = gm.triangles
-    i, j = np.concatenate([T[:, 0], T[:, 1]]), np.concatenate([T[:, 1], T[:, 2]])
-    n, label = connected_components(coo_matrix((np.ones(len(i)), (i, j)),
-                                               shape=(gm.n_nodes,) * 2), directed=False)
+    n, label = triangle_pieces(gm.triangles, gm.n_nodes)
     assert n == 2
     low = sorted(float(gm.points[label == k, 1].min()) for k in range(2))
     assert low[0] == 0.0 and abs(low[1] - 0.1) < res.run.cracks.radius / 10

@@ -41,8 +41,6 @@ from dataclasses import dataclass, field, replace
 from typing import NamedTuple
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from .. import kernels as K
 from ..contact import (
@@ -67,7 +65,7 @@ from ..fracture.contours import (
 from ..fracture.cracks import Branch, CrackSet, seed_crack
 from ..fracture.tips import TIE, TipCheck, check_tip, locate, near_triangles, wrap_angle
 from ..mesh import build_mesh
-from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes
+from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes, triangle_pieces
 from ..model import Model
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, SOLVERS, make_solver
@@ -298,11 +296,7 @@ class CrackingAnalysis:
         and elements: closed crack faces may still hold them (:meth:`_crack_contact`)."""
         gm = model.mesh
         T = gm.triangles
-        n = gm.n_nodes
-        i = np.concatenate([T[:, 0], T[:, 1]])
-        j = np.concatenate([T[:, 1], T[:, 2]])
-        graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
-        count, label = connected_components(graph, directed=False)
+        count, label = triangle_pieces(T, gm.n_nodes)
         if count == 1:
             return []
         fixed = model.fixed.reshape(-1, 2)

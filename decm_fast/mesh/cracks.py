@@ -394,6 +394,15 @@ def free_surface_edges(triangles: np.ndarray) -> np.ndarray:
     return np.column_stack([single // n, single % n])
 
 
+def triangle_pieces(triangles: np.ndarray, n_nodes: int) -> tuple[int, np.ndarray]:
+    """The pieces of a triangulation (triangles joined by a node): their count, and the
+    piece of each node."""
+    T = triangles
+    i, j = np.concatenate([T[:, 0], T[:, 1]]), np.concatenate([T[:, 1], T[:, 2]])
+    graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n_nodes, n_nodes))
+    return connected_components(graph, directed=False)
+
+
 def floating_anchors(gm, shared: np.ndarray, anchored: np.ndarray) -> np.ndarray:
     """Nodes to add to a substructured solver's coarse space where cracks cut an element
     into pieces: (N,) bool.
@@ -404,18 +413,11 @@ def floating_anchors(gm, shared: np.ndarray, anchored: np.ndarray) -> np.ndarray
     triangles) that holds fewer than two ``anchored`` nodes (coarse nodes, or nodes a
     support holds) gets the two of its ``shared`` nodes (twin nodes) farthest apart.
     Elements without crack edges are left as they are."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
     out = np.zeros(gm.n_nodes, dtype=bool)
     for e, m in enumerate(gm.elements):  # the cracked elements, a few
         if not len(m.crack_edges):
             continue
-        T = m.triangles
-        n = m.n_nodes
-        i, j = np.concatenate([T[:, 0], T[:, 1]]), np.concatenate([T[:, 1], T[:, 2]])
-        count, label = connected_components(coo_matrix((np.ones(len(i)), (i, j)),
-                                                       shape=(n, n)), directed=False)
+        count, label = triangle_pieces(m.triangles, m.n_nodes)
         g = gm.local_to_global[e]
         for piece in range(count):
             nodes = g[label == piece]
