@@ -225,6 +225,7 @@ class CrackingAnalysis:
         # the bonded inclusion contours, along which a crack may detach an inclusion
         self.contours = contour_paths(scene) if fr is not None else []
         self._site_cache: dict = {}  # contour -> its bond sites, for one mesh of its element
+        self._sites_of = None  # (model, every bond site of its mesh)
         self.sides = fr.polygon if fr is not None else 12
         self.vertex_stress = fr.vertex_stress if fr is not None else "triangle"
         g = scene.grid
@@ -466,6 +467,8 @@ class CrackingAnalysis:
         its contour and arc parameter. The sites' triangles depend on the mesh only: each
         contour's are found again only when its element was meshed again (they are kept
         as the element's own triangle numbers)."""
+        if self._sites_of is not None and self._sites_of[0] is model:
+            return self._sites_of[1]  # the checks and the onset's bisection share one mesh
         gm = model.mesh
         start = gm.tri_start
         parts = []
@@ -490,7 +493,8 @@ class CrackingAnalysis:
                           np.concatenate([p[0].f_t for p in parts]),
                           np.concatenate([p[0].a for p in parts]))
         owner = np.concatenate([np.full(len(p[2]), p[3]) for p in parts])
-        return sites, owner, np.concatenate([p[2] for p in parts])
+        self._sites_of = (model, (sites, owner, np.concatenate([p[2] for p in parts])))
+        return self._sites_of[1]
 
     def _nucleate(self, model: Model, nucleus: Nucleus, step: int):
         """Start a crack of one increment centred on the nucleus's point, both ends growing;
