@@ -13,6 +13,7 @@ from .cell_method import (
     principal_stresses,
     thermal_load,
     triangle_operators,
+    triangle_operators_serial,
     triangle_stresses,
     tributary_weights,
 )
@@ -46,6 +47,7 @@ __all__ = [
     "strided_dot",
     "thermal_load",
     "triangle_operators",
+    "triangle_operators_serial",
     "triangle_stresses",
     "tributary_weights",
 ]

@@ -37,6 +37,32 @@ def constitutive_matrices(E, nu, plane_strain):
     return D
 
 
+@jit(types.void(int64, f2, i2, f1, f3))
+def _triangle_operator(t, points, triangles, area, B):
+    """Signed area and strain-displacement operator of triangle ``t``, into its slots."""
+    i, j, k = triangles[t, 0], triangles[t, 1], triangles[t, 2]
+    xi, yi = points[i, 0], points[i, 1]
+    xj, yj = points[j, 0], points[j, 1]
+    xk, yk = points[k, 0], points[k, 1]
+    two_a = (xj - xi) * (yk - yi) - (xk - xi) * (yj - yi)
+    area[t] = 0.5 * two_a
+    b0, b1, b2 = yj - yk, yk - yi, yi - yj
+    c0, c1, c2 = xk - xj, xi - xk, xj - xi
+    inv = 1.0 / two_a
+    B[t, 0, 0] = b0 * inv
+    B[t, 0, 2] = b1 * inv
+    B[t, 0, 4] = b2 * inv
+    B[t, 1, 1] = c0 * inv
+    B[t, 1, 3] = c1 * inv
+    B[t, 1, 5] = c2 * inv
+    B[t, 2, 0] = c0 * inv
+    B[t, 2, 1] = b0 * inv
+    B[t, 2, 2] = c1 * inv
+    B[t, 2, 3] = b1 * inv
+    B[t, 2, 4] = c2 * inv
+    B[t, 2, 5] = b2 * inv
+
+
 @jit(types.Tuple((f1, f3))(f2, i2), parallel=True)
 def triangle_operators(points, triangles):
     """Signed areas and strain-displacement operators ``B`` (M, 3, 6) of the triangles."""
@@ -44,27 +70,20 @@ def triangle_operators(points, triangles):
     area = np.empty(M)
     B = np.zeros((M, 3, 6))
     for t in prange(M):
-        i, j, k = triangles[t, 0], triangles[t, 1], triangles[t, 2]
-        xi, yi = points[i, 0], points[i, 1]
-        xj, yj = points[j, 0], points[j, 1]
-        xk, yk = points[k, 0], points[k, 1]
-        two_a = (xj - xi) * (yk - yi) - (xk - xi) * (yj - yi)
-        area[t] = 0.5 * two_a
-        b0, b1, b2 = yj - yk, yk - yi, yi - yj
-        c0, c1, c2 = xk - xj, xi - xk, xj - xi
-        inv = 1.0 / two_a
-        B[t, 0, 0] = b0 * inv
-        B[t, 0, 2] = b1 * inv
-        B[t, 0, 4] = b2 * inv
-        B[t, 1, 1] = c0 * inv
-        B[t, 1, 3] = c1 * inv
-        B[t, 1, 5] = c2 * inv
-        B[t, 2, 0] = c0 * inv
-        B[t, 2, 1] = b0 * inv
-        B[t, 2, 2] = c1 * inv
-        B[t, 2, 3] = b1 * inv
-        B[t, 2, 4] = c2 * inv
-        B[t, 2, 5] = b2 * inv
+        _triangle_operator(t, points, triangles, area, B)
+    return area, B
+
+
+@jit(types.Tuple((f1, f3))(f2, i2))
+def triangle_operators_serial(points, triangles):
+    """:func:`triangle_operators` in the calling thread, for element matrices built in a
+    thread pool (a parallel kernel called from several threads at once oversubscribes the
+    cores: measured up to 13 ms for one 1,600-node element, against 1 ms)."""
+    M = triangles.shape[0]
+    area = np.empty(M)
+    B = np.zeros((M, 3, 6))
+    for t in range(M):
+        _triangle_operator(t, points, triangles, area, B)
     return area, B
 
 

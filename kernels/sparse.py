@@ -11,11 +11,13 @@ def split_blocks(indptr, indices, data, pos, nI, nB):
     """Blocks of a CSR matrix after renumbering ``pos`` (-1: drop the row/column).
 
     New indices below ``nI`` are "interior", the next ``nB`` "boundary". Returns ``K_II`` as
-    CSR (indptr, indices, data; columns sorted) and dense ``K_IB`` (nI, nB), ``K_BB`` (nB, nB).
+    CSR (indptr, indices, data; columns sorted) and dense ``K_BI`` (nB, nI), ``K_BB`` (nB, nB).
+    ``K_BI`` comes as the transpose of ``K_IB``: its C order is ``K_IB``'s column order, which
+    is what a block solve with ``K_II`` reads, so it goes to the factorization uncopied.
     """
     n = indptr.shape[0] - 1
     count = np.zeros(nI + 1, dtype=np.int64)
-    KIB = np.zeros((nI, nB))
+    KBI = np.zeros((nB, nI))
     KBB = np.zeros((nB, nB))
     for r in range(n):
         a = pos[r]
@@ -29,7 +31,7 @@ def split_blocks(indptr, indices, data, pos, nI, nB):
                 if b < nI:
                     count[a + 1] += 1
                 else:
-                    KIB[a, b - nI] += data[k]
+                    KBI[b - nI, a] += data[k]
             elif b >= nI:
                 KBB[a - nI, b - nI] += data[k]
     ptr = np.cumsum(count)
@@ -57,4 +59,5 @@ def split_blocks(indptr, indices, data, pos, nI, nB):
                 j -= 1
             cols[j + 1] = c
             vals[j + 1] = v
-    return ptr, cols, vals, KIB, KBB
+    return ptr, cols, vals, KBI, KBB
+

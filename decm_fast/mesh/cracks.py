@@ -403,7 +403,8 @@ def triangle_pieces(triangles: np.ndarray, n_nodes: int) -> tuple[int, np.ndarra
     return connected_components(graph, directed=False)
 
 
-def floating_anchors(gm, shared: np.ndarray, anchored: np.ndarray) -> np.ndarray:
+def floating_anchors(gm, shared: np.ndarray, anchored: np.ndarray,
+                     cache: dict | None = None) -> np.ndarray:
     """Nodes to add to a substructured solver's coarse space where cracks cut an element
     into pieces: (N,) bool.
 
@@ -412,12 +413,18 @@ def floating_anchors(gm, shared: np.ndarray, anchored: np.ndarray) -> np.ndarray
     element's cross points do not hold. Each piece of a cracked element (its connected
     triangles) that holds fewer than two ``anchored`` nodes (coarse nodes, or nodes a
     support holds) gets the two of its ``shared`` nodes (twin nodes) farthest apart.
-    Elements without crack edges are left as they are."""
+    Elements without crack edges are left as they are.
+
+    ``cache`` (element mesh key -> its pieces) keeps the pieces of the element meshes met
+    before: a remesh changes one or two of the cracked elements."""
     out = np.zeros(gm.n_nodes, dtype=bool)
+    cache = {} if cache is None else cache
     for e, m in enumerate(gm.elements):  # the cracked elements, a few
         if not len(m.crack_edges):
             continue
-        count, label = triangle_pieces(m.triangles, m.n_nodes)
+        if m.key not in cache:
+            cache[m.key] = triangle_pieces(m.triangles, m.n_nodes)
+        count, label = cache[m.key]
         g = gm.local_to_global[e]
         for piece in range(count):
             nodes = g[label == piece]

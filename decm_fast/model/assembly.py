@@ -15,7 +15,8 @@ def stiffness(points, triangles, material, D, thickness, parallel=True) -> sp.cs
     thread pool: the kernel releases the GIL).
     """
     n = len(points)
-    area, B = K.triangle_operators(points, triangles)
+    operators = K.triangle_operators if parallel else K.triangle_operators_serial
+    area, B = operators(points, triangles)
     kernel = K.assemble_csr if parallel else K.assemble_csr_serial
     indptr, indices, data = kernel(n, triangles, area, B, material, D, float(thickness))
     return sp.csr_matrix((data, indices, indptr), shape=(2 * n, 2 * n))

@@ -144,7 +144,9 @@ class Factor:
         if not X:
             raise MemoryError("CHOLMOD could not solve")
         ptr = C.cast(X.contents.x, C.POINTER(C.c_double))
-        out = np.ctypeslib.as_array(ptr, shape=(ncol, self.n)).T.copy()
+        # CHOLMOD's result is in column order: a plain copy of it, returned as its transpose
+        # (a column-ordered array), costs a third of a copy into row order
+        out = np.ctypeslib.as_array(ptr, shape=(ncol, self.n)).copy().T
         _lib.cholmod_free_dense(C.byref(X), common)
         return out[:, 0] if vec else out
 
@@ -160,3 +162,4 @@ class Factor:
     def __del__(self):
         if _lib is not None:
             self.free()
+

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import logging
 import time
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -58,6 +59,22 @@ CHUNK = 128
 THREADED_WORK = 1 << 19
 
 
+class CondensedLoads(NamedTuple):
+    """The condensed loads of one solve, which the next reuses where nothing changed."""
+
+    types: list  # per element (grid index): its type then, None where it was not kept
+    loads: np.ndarray  # the lifted loads, laid out as the element-ordered DOFs of the mesh
+    start: np.ndarray  # (n_elements + 1,) where each element's loads begin in ``loads``
+    packed: np.ndarray  # the condensed loads, per element slot
+    off: np.ndarray  # per element: where its slots begin in ``packed``
+
+
+def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """The index ranges ``starts[i] .. starts[i] + lengths[i]``, one after the other."""
+    return np.repeat(starts - (np.cumsum(lengths) - lengths), lengths) \
+        + np.arange(int(lengths.sum()))
+
+
 class _Type:
     """Dense operators of one element type (all local orders: primal first, then dual)."""
 
@@ -71,10 +88,16 @@ class _Type:
         pos = np.full(Kl.shape[0], -1, dtype=np.int64)
         pos[self.I] = np.arange(nI)
         pos[self.B] = nI + np.arange(nB)
-        ptr, cols, vals, self.K_IB, K_BB = K.split_blocks(
+        ptr, cols, vals, K_BI, K_BB = K.split_blocks(
             Kl.indptr.astype(np.int32, copy=False), Kl.indices.astype(np.int32, copy=False),
             Kl.data, pos, nI, nB)
         K_II = sp.csr_matrix((vals, cols, ptr), shape=(nI, nI))
+        # only a ring of interior DOFs touches the twin nodes: K_BI is kept sparse (the same
+        # CSR as scipy's from the dense block, in one pass), and the Schur product is a
+        # sparse one (a dense one cost as much as the factorization of a tip element)
+        bptr, bidx, bval = dense_to_csr(K_BI)
+        self.K_BI = sp.csr_matrix((bval, bidx, bptr), shape=K_BI.shape)
+        self.K_IB = self.K_BI.T.tocsr()
         if nI:
             try:
                 # the ctypes binding releases the GIL: distinct types factorize in parallel
@@ -82,7 +105,8 @@ class _Type:
             except SingularMatrixError as err:
                 raise SingularMatrixError(f"{label}: the element-interior stiffness is singular "
                                           f"({err})") from None
-            S = K_BB - self.K_IB.T @ self.factor(self.K_IB) if nB else K_BB
+            # K_BI.T is K_IB in column order: the block solve reads it without a copy
+            S = K_BB - self.K_BI @ self.factor(K_BI.T) if nB else K_BB
         else:
             self.factor = None
             S = K_BB
@@ -92,10 +116,6 @@ class _Type:
         except np.linalg.LinAlgError:
             raise SingularMatrixError(f"{label}: with its cross points held, the element's "
                                       "twin-node stiffness is singular") from None
-        # only a ring of interior DOFs touches the twin nodes: keep K_IB sparse (the same
-        # CSR as scipy's from the dense block, in one pass)
-        ptr, idx, val = dense_to_csr(self.K_IB)
-        self.K_IB = sp.csr_matrix((val, idx, ptr), shape=self.K_IB.shape)
 
     def interior_solve(self, F: np.ndarray) -> np.ndarray:
         """``K_II^-1 F`` for a block of right-hand sides (one column per element)."""
@@ -140,8 +160,12 @@ class Substructure:
         # a piece that cracks cut off an element hangs on its neighbours by twin nodes only:
         # two of them join the coarse space, or its local problem keeps its rigid modes
         shared = count >= 2
-        anchored = (shared & gm.is_grid_node) | self.fixed.reshape(-1, 2).any(axis=1)
-        pieces = floating_anchors(gm, shared, anchored)
+        anchored = (shared & gm.is_grid_node) | self.fixed[0::2] | self.fixed[1::2]
+        # the pieces of the cracked element meshes, kept over remeshes (of those still used)
+        keys = {m.key for m in gm.elements if len(m.crack_edges)}
+        self._pieces = {} if reuse is None else \
+            {k: v for k, v in reuse._pieces.items() if k in keys}
+        pieces = floating_anchors(gm, shared, anchored, self._pieces)
         primal = iface & (corner | stiff_contact(model)[node_of] | pieces[node_of])
         self.gamma_of = np.full(model.n_dofs, -1, dtype=np.int64)
         self.gamma_dofs = np.flatnonzero(iface)
@@ -175,7 +199,7 @@ class Substructure:
         # the last condensed loads, per element: (type, its lifted loads, its packed values);
         # an element whose type and loads are the same at the next solve keeps them, and a
         # remeshed model's substructure starts from those of the one before
-        self._condensed: dict = {} if reuse is None else reuse._condensed
+        self._condensed: CondensedLoads | None = None if reuse is None else reuse._condensed
         self.recondensed = 0  # elements condensed at the last solve (the others were kept)
         t1 = time.perf_counter()
         self._build_types(mine)
@@ -202,7 +226,8 @@ class Substructure:
                 new.setdefault(key, e)
         if not new:
             return 0
-        reps = list(new.values())
+        # the largest first: it is the one the others wait for, so it starts at once
+        reps = sorted(new.values(), key=lambda e: -gm.elements[e].n_nodes)
         # a few new types (a remesh): each thread assembles its own element's stiffness
         Ks = self.model.element_stiffnesses(reps) if len(reps) >= 8 else None
 
@@ -213,7 +238,7 @@ class Substructure:
             return _Type(Kl, self._code[e], f"element [{r}, {c}]")
 
         built = map_threads(build, range(len(reps)))
-        self._types.update(zip(new, built))
+        self._types.update(zip((self._type_key(e) for e in reps), built))
         n = sum(t.factor is not None for t in built)
         self.factorizations += n
         return n
@@ -480,28 +505,41 @@ class Substructure:
     def _reuse_condensed(self, packed: np.ndarray, inner: np.ndarray) -> np.ndarray:
         """Copy into ``packed`` the condensed loads of the last solve for the elements whose
         type and lifted loads are still the same (no interior point loads, ``inner``);
-        returns which element slots are left to condense."""
+        returns which element slots are left to condense. The loads are compared in whole-
+        array operations: the loop over the elements cost a tenth of a solve."""
         todo = np.ones(len(self.elements), dtype=bool)
-        cache = self._condensed
-        if not cache:
+        prev = self._condensed
+        if prev is None:
             return todo
-        start = self._dof_start.tolist()
-        for k, (e, t, o) in enumerate(zip(self.elements.tolist(), self.etype.tolist(),
-                                          self.off.tolist())):
-            hit = cache.get(e)
-            if hit is not None and hit[0] is self.types[t] and not inner[e] \
-                    and np.array_equal(hit[1], self._ef_flat[start[e]:start[e + 1]]):
-                packed[o:o + len(hit[2])] = hit[2]
-                todo[k] = False
+        el = self.elements
+        same = np.fromiter((prev.types[e] is self.types[t]
+                            for e, t in zip(el.tolist(), self.etype.tolist())),
+                           dtype=bool, count=len(el)) & ~inner[el]
+        k = np.flatnonzero(same)
+        if not len(k):
+            return todo
+        e = el[k]
+        n = np.diff(self._dof_start)[e]  # one type, one mesh: as many DOFs as before
+        differs = self._ef_flat[_ranges(self._dof_start[e], n)] \
+            != prev.loads[_ranges(prev.start[e], n)]
+        changed = np.add.reduceat(differs, np.cumsum(n) - n) > 0
+        hit = k[~changed]
+        nb = self.nB[self.etype[hit]]
+        packed[_ranges(self.off[hit], nb)] = prev.packed[_ranges(prev.off[el[hit]], nb)]
+        todo[hit] = False
         return todo
 
     def _keep_condensed(self, packed: np.ndarray, inner: np.ndarray) -> None:
         """Keep this solve's condensed loads of every element, with the lifted loads they
-        came from (views of this solve's copy of them)."""
-        flat, start, nB = self._ef_flat, self._dof_start.tolist(), self.nB.tolist()
-        self._condensed = {e: (self.types[t], flat[start[e]:start[e + 1]], packed[o:o + nB[t]])
-                           for e, t, o in zip(self.elements.tolist(), self.etype.tolist(),
-                                              self.off.tolist()) if not inner[e]}
+        came from (this solve's copy of them)."""
+        ne = len(self._dof_start) - 1
+        types: list = [None] * ne
+        for e, t in zip(self.elements.tolist(), self.etype.tolist()):
+            if not inner[e]:
+                types[e] = self.types[t]
+        off = np.zeros(ne, dtype=np.int64)
+        off[self.elements] = self.off
+        self._condensed = CondensedLoads(types, self._ef_flat, self._dof_start, packed, off)
 
     def condensed_rhs(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:
         """``g = sum_e R_e^T (f_B - K_BI K_II^-1 f_I)`` plus the point loads on twin nodes.
@@ -521,7 +559,7 @@ class Substructure:
             T = self.types[t]
             fB = self._element_loads(ks, T.B)
             slots = (self.off[ks][:, None] + np.arange(self.nB[t])).ravel()
-            packed[slots] = (fB - (T.K_IB.T @ X).T).ravel()
+            packed[slots] = (fB - (T.K_BI @ X).T).ravel()
         self.recondensed = int(todo.sum())  # how many elements this solve condensed
         self._keep_condensed(packed, inner)
         g = self.sum_to_gamma(packed)
