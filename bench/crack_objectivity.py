@@ -46,8 +46,8 @@ PATH_TARGET, PEAK_TARGET = 2.0, 3.0  # %, at fixed r
 
 
 def panel(h: float, r: float, rule: str, min_angle: float = 30.0) -> d.Scene:
-    """The panel; ``rule`` is a direction rule, ``"pole-nodal"`` the pole rule with
-    ``vertex_stress = "nodal"``."""
+    """The panel; ``rule`` is a direction rule, ``"pole-nodal"`` / ``"pole-split"`` the pole
+    rule with ``vertex_stress = "nodal"`` / ``"split"``; the others read ``"triangle"``."""
     direction, _, vertex = rule.partition("-")
     return d.Scene(
         grid=d.Grid(rows=3, cols=2, size=(W / 2, L / 3)),
@@ -181,11 +181,12 @@ def main() -> None:
     warm = time.perf_counter() - t0
     cache: dict = {}
     rows = []
-    for rule in ("hoop", "pole", "pole-nodal"):
+    for rule in ("hoop", "pole", "pole-nodal", "pole-split"):
         rows += series("fixed r", rule, lambda h: R_FIXED, cache)
         rows += series(f"r = {TIED:g} h", rule, lambda h: TIED * h, cache)
     spread = scatter(cache)
     spread_nodal = scatter(cache, "pole-nodal")
+    spread_split = scatter(cache, "pole-split")
     total = time.perf_counter() - t0
     text = "\n".join([
         "# Crack path and peak load under mesh refinement",
@@ -211,6 +212,11 @@ def main() -> None:
         "peak, reads the nodal stresses at the polygon's vertices):",
         "",
         *spread_nodal,
+        "",
+        "The same with the pole rule and `vertex_stress = \"split\"`, the default (the onset "
+        "reads the triangles' stresses, the direction the nodal ones):",
+        "",
+        *spread_split,
         "",
         f"Whole script {total:.0f} s (warm-up {warm:.1f} s) on {platform.machine()} with "
         f"{os.cpu_count()} cores; the fixed-r and tied series share the run "

@@ -27,6 +27,7 @@ CONCRETE = d.Material(E=3e10, nu=0.2, f_t=3e6, f_c=30e6)
 
 
 def plate(beta: float, rule: str, vertex: str = "triangle") -> d.Scene:
+    """The plate; ``vertex`` is the vertex stress, named in every column of the table."""
     psi = math.radians(90.0 - beta)
     t = np.array([math.cos(psi), math.sin(psi)])
     c = np.array([L / 2, L / 2])
@@ -91,17 +92,20 @@ def main() -> None:
         mts, pole_exact, hoop_exact = exact(beta)
         chk = {rule: right_tip(tip_checks(plate(beta, rule)), beta) for rule in ("hoop", "pole")}
         nodal = right_tip(tip_checks(plate(beta, "pole", "nodal")), beta)
+        split = right_tip(tip_checks(plate(beta, "pole", "split")), beta)
         got = {rule: math.degrees(c.kink) for rule, c in chk.items()}
         rows.append(f"| {beta:g} | {mts:.1f} | {got['hoop']:.1f} | {hoop_exact:.1f} | "
                     f"{got['pole']:.1f} | {math.degrees(nodal.kink):.1f} | "
+                    f"{math.degrees(split.kink):.1f} | "
                     f"{pole_on_exact_polygon(beta, chk['pole']):.1f} | {pole_exact:.1f} |")
     text = (
         f"First kink (deg, negative clockwise) of an inclined centre crack, r/a = {R_OVER_A}, "
         "plate 20a, uniaxial tension; measured here with the 12-sided polygon, and the same "
         "rules on the exact field (Westergaard, continuous circle):\n\n"
-        "| beta | MTS | hoop (ours) | hoop on the exact field | pole (ours) | "
-        "pole, nodal vertex stress (ours) | pole on the exact field, same 12-gon | "
-        "largest sigma_1 on the exact field (continuous) |\n|---|---|---|---|---|---|---|---|\n"
+        "| beta | MTS | hoop (ours) | hoop on the exact field | pole, triangle vertex stress "
+        "(ours) | pole, nodal (ours) | pole, split: the default (ours) | pole on the exact "
+        "field, same 12-gon | largest sigma_1 on the exact field (continuous) |\n"
+        "|---|---|---|---|---|---|---|---|---|\n"
         + "\n".join(rows) + f"\n\n({time.perf_counter() - t0:.0f} s)\n")
     (HERE / "results").mkdir(exist_ok=True)
     (HERE / "results" / "kink_table.md").write_text(text)

@@ -15,7 +15,9 @@ Measured (this scene; the rotated run's paths rotated back):
 | rule | first kink, scene / rotated (deg) | difference | largest vertex distance |
 |------|-----------------------------------|------------|-------------------------|
 | hoop | -29.997 / -30.158                 | 0.16 deg   | 0.04 mm                 |
-| pole | -29.504 / -28.050                 | 1.45 deg   | 0.31 mm                 |
+| pole, "split" (the default) | -29.318 / -29.176 | 0.14 deg | 0.40 mm             |
+| pole, "nodal" | -29.318 / -29.176        | 0.14 deg   | 0.40 mm                 |
+| pole, "triangle" | -29.504 / -28.050     | 1.45 deg   | 0.31 mm                 |
 
 Both paths have 35 vertices and reach the right side; a run takes 3-5 s. The rotated path
 runs near the vertical, where the crack faces' normals were once summed from signed edge
@@ -27,8 +29,10 @@ and no crack face pair closes in either run (the second test).
   scene (mesh.size 8/10/12 mm, min_angle 26-32 deg) the first kink has a standard deviation
   of 0.65 deg and a range of 2.6 deg (hoop: 0.08 deg and 0.3 deg). The rotated scene is not
   meshed as the rotated mesh (Triangle meshes it afresh: 9% of the nodes coincide), so its
-  1.45 deg is within that scatter: the 1 deg bound on the pole rule fails by the mesh, not
-  by the rotation.
+  1.45 deg is within that scatter: the 1 deg bound on the pole rule with the triangle's
+  stress fails by the mesh, not by the rotation. The nodal stress (the direction of "split",
+  the default, and all of "nodal") scatters four times less and meets it; "split" grows at
+  the same steps here, so its path is the nodal one.
 """
 
 import math
@@ -112,6 +116,7 @@ def grown(rule, rotated=False, vertex="triangle"):
 
 @pytest.mark.parametrize("rule, vertex", [
     ("hoop", "triangle"),
+    ("pole", "split"),
     ("pole", "nodal"),
     pytest.param("pole", "triangle",
                  marks=pytest.mark.xfail(raises=AssertionError, reason=POLE_SCATTER)),

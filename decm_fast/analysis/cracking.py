@@ -227,7 +227,7 @@ class CrackingAnalysis:
         self._site_cache: dict = {}  # contour -> its bond sites, for one mesh of its element
         self._sites_of = None  # (model, every bond site of its mesh)
         self.sides = fr.polygon if fr is not None else 12
-        self.vertex_stress = fr.vertex_stress if fr is not None else "triangle"
+        self.vertex_stress = fr.vertex_stress if fr is not None else "split"
         g = scene.grid
         self.extent = g.extent
         self.lines_x = g.x_lines()[1:-1]

@@ -64,6 +64,15 @@ class TipCheck:
     fork: float | None = None
 
 
+# vertex_stress -> (the reading of the onset, the reading of the direction). The onset is a
+# strength check at r, whose toughness (g of the notes, derived for the stress at r itself)
+# the triangle's stress keeps: the nodal mean smooths the peak and starts a notched beam 2%
+# later. The direction is the pole construction on the critical circle, which the nodal
+# reading makes four times less dependent on the mesh (see the README's measurements).
+READINGS = {"triangle": ("triangle", "triangle"), "nodal": ("nodal", "nodal"),
+            "split": ("triangle", "nodal")}
+
+
 def locate(q: np.ndarray, points: np.ndarray, triangles: np.ndarray,
            candidates: np.ndarray) -> np.ndarray:
     """The triangle (among ``candidates``) holding each point of ``q``, -1 where none does;
@@ -144,35 +153,43 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     cracks). ``candidates`` narrows the search for the polygon's triangles (those of the
     discrete elements near the tip, say). ``vertex``: the stress at a vertex, the
     triangle's (``"triangle"``) or interpolated from nodal stresses (``"nodal"``,
-    :func:`vertex_stress`)."""
+    :func:`vertex_stress`), or the triangle's for the onset and the nodal one for the
+    direction (``"split"``, :data:`READINGS`). ``d``, ``R`` and ``vertex_d`` are the onset
+    reading's; the direction, the fork and the vertices critical together the direction
+    reading's."""
     phi = heading + 2 * math.pi * np.arange(sides) / sides
     verts = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
     cand = near_triangles(tip, 1.01 * radius, points, triangles, candidates)
     tri = locate(verts, points, triangles, cand)
     behind = np.abs(wrap_angle(phi - heading - math.pi)) < 1e-9
     use = (tri >= 0) & ~behind
-    d = np.full(sides, np.inf)
-    theta1 = np.zeros(sides)
-    alpha = np.zeros(sides)
-    R = np.zeros(sides)
-    if use.any():
-        t = tri[use]
-        s = np.ascontiguousarray(stress[t] if vertex == "triangle" else vertex_stress(
-            verts[use], t, points, triangles, stress, material, cand))
-        mat = material[t]
-        dv, th, al = K.leon_planes(s, np.ascontiguousarray(f_t[mat]),
-                                   np.ascontiguousarray(a[mat]))
-        d[use], theta1[use], alpha[use] = dv, th, al
-        R[use] = np.hypot(0.5 * (s[:, 0] - s[:, 1]), s[:, 2])
+    onset_reading, direction_reading = READINGS[vertex]
+    circles = {}
+    for reading in {onset_reading, direction_reading}:
+        d = np.full(sides, np.inf)
+        theta1, alpha, R = np.zeros(sides), np.zeros(sides), np.zeros(sides)
+        if use.any():
+            t = tri[use]
+            s = np.ascontiguousarray(stress[t] if reading == "triangle" else vertex_stress(
+                verts[use], t, points, triangles, stress, material, cand))
+            mat = material[t]
+            dv, th, al = K.leon_planes(s, np.ascontiguousarray(f_t[mat]),
+                                       np.ascontiguousarray(a[mat]))
+            d[use], theta1[use], alpha[use] = dv, th, al
+            R[use] = np.hypot(0.5 * (s[:, 0] - s[:, 1]), s[:, 2])
+        circles[reading] = (d, theta1, alpha, R)
+    d, _, _, R = circles[onset_reading]
     if not np.isfinite(d).any():
         return TipCheck(math.inf, 0.0, (), heading, 0.0, verts, d)
     k0 = int(np.argmin(d))
-    tie = np.flatnonzero(d <= d[k0] + TIE * max(R[k0], 1e-300))
+    dd, theta1, alpha, Rd = circles[direction_reading]
+    j0 = int(np.argmin(dd))
+    tie = np.flatnonzero(dd <= dd[j0] + TIE * max(Rd[j0], 1e-300))
     kink = _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress,
                       material) if rule == "hoop" else None
     fork = None
     if kink is None:
-        kink, fork = _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading)
+        kink, fork = _pole_kink(j0, sides, dd, theta1, alpha, Rd, phi, heading)
     return TipCheck(float(d[k0]), float(R[k0]), tuple(int(k) for k in tie),
                     float(wrap_angle(heading + kink)), float(kink), verts, d,
                     fork=None if fork is None else float(wrap_angle(heading + fork)))

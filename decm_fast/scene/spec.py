@@ -233,7 +233,7 @@ class Bond:
 
 
 DIRECTIONS = ("pole", "hoop")
-VERTEX_STRESSES = ("triangle", "nodal")
+VERTEX_STRESSES = ("triangle", "nodal", "split")
 # Ratio g of the largest sigma_1 on a circle of radius r around a mode I tip to K / sqrt(2 pi r).
 # The onset check is the same for both direction rules (the polygon's most critical Mohr
 # circle, in pure tension the largest sigma_1), and that sigma_1 sits at theta = +-60 deg, where
@@ -258,10 +258,12 @@ class Fracture:
     crack faces (default 0.6). ``nucleation``: whether new cracks may start away from the
     existing ones (default true; false: only the ``[[cracks]]`` grow). ``vertex_stress``:
     the stress of the Mohr circle at each polygon vertex, ``"triangle"`` (the constant stress
-    of the triangle holding it, default) or ``"nodal"`` (interpolated from the nodal
-    stresses of that triangle, each the area-weighted mean over the triangles of its
-    material around the node, as the Cell Method's dual cells average it: the pole rule's
-    direction then scatters four times less from mesh to mesh).
+    of the triangle holding it), ``"nodal"`` (interpolated from the nodal stresses of that
+    triangle, each the area-weighted mean over the triangles of its material around the
+    node, as the Cell Method's dual cells average it: the pole rule's direction then
+    scatters four times less from mesh to mesh) or ``"split"`` (default: the triangle's for
+    the onset, whose toughness g is derived for the stress at r, and the nodal one for the
+    direction).
     """
 
     direction: str = "pole"
@@ -271,7 +273,7 @@ class Fracture:
     max_increments: int = 50
     crack_friction: float = 0.6
     nucleation: bool = True
-    vertex_stress: str = "triangle"
+    vertex_stress: str = "split"
 
     def __post_init__(self):
         choice("direction", self.direction, DIRECTIONS)
