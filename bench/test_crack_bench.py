@@ -5,6 +5,8 @@ it (:func:`decm_fast.scene.workloads.cracked_periodic`), grown for a fixed numbe
 increments in one load step (the run then stops at ``max_increments``, which is what ends
 it here). Both methods grow the same crack; the ratios are measured in one run:
 
+- the methods run in turns, three rounds (``DECM_CRACK_ROUNDS``), each keeping its best
+  round by the solver's part;
 - per increment, the solver's part (``Solver.remesh``: the refactorization of the elements
   meshed again, or of the monolithic matrix; and the solve after it), and the whole
   increment (meshing and the new model, update, solve, and the criterion on the new field);
@@ -15,6 +17,7 @@ it here). Both methods grow the same crack; the ratios are measured in one run:
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -25,6 +28,7 @@ import decm_fast as d
 from decm_fast.scene.workloads import cracked_periodic
 
 METHODS = ("monolithic", "decm-fast")
+ROUNDS = int(os.environ.get("DECM_CRACK_ROUNDS", "3"))
 
 
 def grow(n: int, method: str, increments: int) -> dict:
@@ -43,18 +47,29 @@ def phase(incs, name) -> float:
     return float(np.mean([getattr(i, name) for i in incs]))
 
 
+def solver_part(run: dict) -> float:
+    """Seconds per increment of the solver's part, over increments 2-12 of a run."""
+    incs = run["increments"][1:]  # the first carries the compilation of the update path
+    return phase(incs, "update_seconds") + phase(incs, "solve_seconds")
+
+
 @pytest.mark.parametrize("n", [16, 32])
 def test_crack_increment_cost(benchmark, n):
     if n > max_size():
         pytest.skip(f"DECM_BENCH_MAX = {max_size()}")
     grow(4, "decm-fast", 2)  # compile and warm everything once
-    runs = {m: grow(n, m, 12) for m in METHODS[:1]}
-    runs["decm-fast"] = benchmark.pedantic(grow, args=(n, "decm-fast", 12), rounds=1,
-                                           iterations=1)
+    # the methods in turns, ROUNDS times, each keeping its best round: a busy machine's
+    # drift over the minute this takes then biases neither
+    tries: dict = {m: [] for m in METHODS}
+    for k in range(ROUNDS):
+        tries["monolithic"].append(grow(n, "monolithic", 12))
+        tries["decm-fast"].append(grow(n, "decm-fast", 12) if k else benchmark.pedantic(
+            grow, args=(n, "decm-fast", 12), rounds=1, iterations=1))
+    runs = {m: min(t, key=solver_part) for m, t in tries.items()}
     rows, out = [], {}
     for m, run in runs.items():
         incs = run["increments"][1:]  # the first carries the compilation of the update path
-        solver = phase(incs, "update_seconds") + phase(incs, "solve_seconds")
+        solver = solver_part(run)
         out[m] = {"solver": solver, "increment": phase(incs, "seconds"), "run": run["seconds"],
                   "elements": [len(i.elements) for i in run["increments"]],
                   "factorizations": [i.factorizations for i in run["increments"]]}
@@ -70,8 +85,9 @@ def test_crack_increment_cost(benchmark, n):
     benchmark.extra_info.update({k: round(v, 4) for k, v in ratios.items()})
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"crack_increments_{n}.md").write_text(
-        f"Crack increments on the {n} x {n} periodic grid, 12 increments, one run "
-        "(seconds per increment, means over increments 2-12):\n\n"
+        f"Crack increments on the {n} x {n} periodic grid, 12 increments; each method run "
+        f"{ROUNDS} times in turns in one session, its best run shown (seconds per increment, "
+        "means over increments 2-12):\n\n"
         "| method | mesh + model | update | solve | criterion | increment | whole run | "
         "elements per increment (max) | factorizations per increment (max) |\n"
         "|---|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"

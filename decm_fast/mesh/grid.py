@@ -129,6 +129,32 @@ class GridMesh:
             return np.zeros(0, dtype=np.int64)
         return np.concatenate([np.arange(start[e], start[e + 1]) for e in hit])
 
+    def side_values(self, u: np.ndarray, q: np.ndarray, elements) -> np.ndarray:
+        """The field ``u`` (2 per node) of this mesh at the points ``q`` (k, 2) on the sides
+        of ``elements``, interpolated in their triangles that touch a side; NaN where none
+        holds the point. (A first guess for the twin nodes of a remeshed element.)"""
+        out = np.full((len(q), 2), np.nan)
+        tris = [ids[m.triangles[(m.triangles < m.n_boundary).any(axis=1)]]
+                for ids, m in ((self.local_to_global[e], self.elements[e]) for e in elements)]
+        if not len(q) or not tris:
+            return out
+        T = np.concatenate(tris)
+        p = self.points[T]  # (c, 3, 2)
+        v0, v1 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+        det = v0[:, 0] * v1[:, 1] - v0[:, 1] * v1[:, 0]
+        w = q[:, None, :] - p[None, :, 0, :]
+        l1 = (w[..., 0] * v1[None, :, 1] - w[..., 1] * v1[None, :, 0]) / det[None, :]
+        l2 = (v0[None, :, 0] * w[..., 1] - v0[None, :, 1] * w[..., 0]) / det[None, :]
+        eps = 1e-9
+        inside = (l1 >= -eps) & (l2 >= -eps) & (l1 + l2 <= 1 + eps)
+        found = inside.any(axis=1)
+        k = inside.argmax(axis=1)[found]
+        rows = np.flatnonzero(found)
+        lam = np.column_stack([1 - l1[rows, k] - l2[rows, k], l1[rows, k], l2[rows, k]])
+        U = u.reshape(-1, 2)[T[k]]  # (f, 3, 2)
+        out[rows] = (lam[:, :, None] * U).sum(axis=1)
+        return out
+
     @property
     def crack_edges(self) -> np.ndarray:
         """(k, 2) global node pairs of the mesh edges along crack lines."""

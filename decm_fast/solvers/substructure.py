@@ -432,14 +432,26 @@ class Substructure:
         """Twin-node values (this rank's numbering) from ``u``, a field on ``mesh``: an
         earlier mesh of the model in which the ``kept`` elements (bool per element) had the
         same nodes in the same local order. A twin DOF of a kept element takes its value
-        there, the others start from zero."""
+        there; the others, new twin nodes on the sides between remeshed elements, take ``u``
+        interpolated at their place in the earlier mesh (from zero, the increments whose tip
+        zone reached a side took a fifth more iterations), or zero where it has none."""
         start = self._dof_start
         twin = (self._all_codes == DUAL) | (self._all_codes == PRIMAL)
         pos = np.flatnonzero(twin & np.repeat(kept, np.diff(start)))
         e = np.searchsorted(start, pos, side="right") - 1
         was = mesh.all_element_dofs[mesh.dof_start[e] + (pos - start[e])]
         x = np.zeros(self.n_gamma)
-        x[self.gamma_of[self._all_dofs[pos]]] = u[was]
+        set_ = np.zeros(self.n_gamma, dtype=bool)
+        g = self.gamma_of[self._all_dofs[pos]]
+        x[g] = u[was]
+        set_[g] = True
+        new = self.gamma_dofs[~set_]
+        nodes = np.unique(new // 2)
+        if len(nodes):
+            at = mesh.side_values(u, self.model.mesh.points[nodes], np.flatnonzero(~kept))
+            row = np.searchsorted(nodes, new // 2)
+            val = at[row, new % 2]
+            x[np.flatnonzero(~set_)] = np.where(np.isfinite(val), val, 0.0)
         return x[self.local]
 
     # ---------------------------------------------------------------- loads and recovery
