@@ -13,6 +13,7 @@ import threading
 from concurrent.futures import ThreadPoolExecutor
 
 _POOL: ThreadPoolExecutor | None = None
+_CONTROLLER = None  # threadpoolctl's view of the BLAS libraries, found once
 _POOL_SIZE = 0
 _PREFIX = "decm_fast"
 _share: int | None = None  # threads per MPI rank, once ranks share a node's cores
@@ -59,3 +60,15 @@ def map_threads(func, items, min_items: int = 2) -> list:
         _POOL_SIZE = cpu_count()
         _POOL = ThreadPoolExecutor(_POOL_SIZE, thread_name_prefix=_PREFIX)
     return list(_POOL.map(func, items))
+
+
+def one_blas_thread():
+    """A context in which BLAS runs single-threaded (the substructured solvers' many small
+    products). threadpoolctl finds the loaded libraries once, at the first call: finding
+    them at every call cost 1.5 ms, a twentieth of a crack increment's solve."""
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER.limit(limits=1, user_api="blas")

@@ -1,7 +1,7 @@
 """Sparse-matrix helpers used while setting up elements (serial kernels)."""
 
 import numpy as np
-from numba import int64, types
+from numba import float64, int64, types
 
 from ._jit import f1, f2, i1, i4, jit
 
@@ -61,3 +61,59 @@ def split_blocks(indptr, indices, data, pos, nI, nB):
             vals[j + 1] = v
     return ptr, cols, vals, KBI, KBB
 
+
+
+@jit(types.Tuple((i1, i1, f1, f1))(i4, i4, f1, i4))
+def ldl_lower(p, i, x, nz):
+    """A simplicial LDL' factor as CHOLMOD holds it (column ``j``: ``nz[j]`` entries from
+    ``p[j]`` in ``i``/``x``, the diagonal first and holding D) as arrays: the strictly lower
+    part of L as CSC (ptr, rows, values) and D."""
+    n = nz.shape[0]
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    for j in range(n):
+        ptr[j + 1] = ptr[j] + nz[j] - 1
+    rows = np.empty(ptr[n], dtype=np.int64)
+    vals = np.empty(ptr[n])
+    d = np.empty(n)
+    for j in range(n):
+        d[j] = x[p[j]]
+        q = ptr[j]
+        for k in range(p[j] + 1, p[j] + nz[j]):
+            rows[q] = i[k]
+            vals[q] = x[k]
+            q += 1
+    return ptr, rows, vals, d
+
+
+@jit(f2(i1, i1, f1, f1, i1, float64[:, :]))
+def ldl_solve(ptr, rows, vals, d, perm, b):
+    """``A^-1 b`` for a block of right-hand sides ``b`` (n, m), in any layout, from
+    ``P A P' = L D L'`` (``L`` strictly lower as CSC: ptr, rows, vals; ``D`` in ``d``;
+    ``perm[k]`` the row of ``A`` that is row k of ``P A P'``). All the right-hand sides move
+    through each column of L together, which is what makes a block of them fast."""
+    n, m = b.shape
+    y = np.empty((n, m))
+    for k in range(n):
+        for c in range(m):
+            y[k, c] = b[perm[k], c]
+    for j in range(n):
+        for q in range(ptr[j], ptr[j + 1]):
+            r = rows[q]
+            v = vals[q]
+            for c in range(m):
+                y[r, c] -= v * y[j, c]
+    for j in range(n):
+        inv = 1.0 / d[j]
+        for c in range(m):
+            y[j, c] *= inv
+    for j in range(n - 1, -1, -1):
+        for q in range(ptr[j], ptr[j + 1]):
+            r = rows[q]
+            v = vals[q]
+            for c in range(m):
+                y[j, c] -= v * y[r, c]
+    out = np.empty((n, m))
+    for k in range(n):
+        for c in range(m):
+            out[perm[k], c] = y[k, c]
+    return out

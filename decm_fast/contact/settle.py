@@ -25,9 +25,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ..errors import ConvergenceError
+from ..threads import one_blas_thread
 from . import laws
 from .laws import BONDED, OPEN, SLIP, STATE_NAMES, STICK, ContactHistory, PairChange
 from .problem import PairProblem, PairSolution
@@ -88,7 +88,7 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
     last = (-1, -1, -1)  # the previous change: pair, from, to
     # the iterations work on small dense and sparse systems, where BLAS threads cost more in
     # waking up than they save (a 6 x 6 wall: 23.6 s with two, 9.0 s with one)
-    with threadpool_limits(limits=1, user_api="blas"):
+    with one_blas_thread():
         while True:
             it += 1
             sol = prob.solve(ps.state, ps.offset_t, ps.friction_force, r0, held)

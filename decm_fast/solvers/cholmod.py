@@ -24,6 +24,7 @@ import threading
 import numpy as np
 import scipy.sparse as sp
 
+from .. import kernels as K
 from ..errors import SingularMatrixError
 
 # A factor whose pivots span more than this (CHOLMOD's rcond: the squared ratio of the smallest
@@ -31,6 +32,16 @@ from ..errors import SingularMatrixError
 # matrix. Measured: a floating element's stiffness 3.6e-16; the 1e6-contrast scene's
 # monolithic matrix 7.4e-8, its element interiors 2.9e-7; the other shipped scenes above 1e-5.
 RCOND_MIN = 1e-13
+
+# A block of at least this many right-hand sides is solved by the Numba kernel from a copy of
+# the factor's arrays (measured on a 2,946-DOF element interior: 256 columns 8.2 ms against
+# CHOLMOD's 21.6 ms, 8 columns 0.48 against 0.36 ms, one column 0.38 against 0.13 ms).
+BLOCK_MIN = 16
+# Offsets of cholmod_factor's fields in CHOLMOD 3.0 on LP64 (from its header), for that copy:
+# Perm, p, i, x, nz, is_ll, is_super; and of cholmod_common's ``supernodal``. Used only when
+# the library says it is 3.0 and ``supernodal`` reads its default there.
+_F_PERM, _F_P, _F_I, _F_X, _F_NZ, _F_IS_LL, _F_IS_SUPER = 16, 48, 56, 64, 80, 180, 184
+_C_SUPERNODAL, _SIMPLICIAL, _AUTO = 48, 0, 1
 
 _COMMON_BYTES = 16384  # sizeof(cholmod_common) is 2664 in CHOLMOD 3.0; leave ample room
 _CHOLMOD_A = 0  # solve A x = b
@@ -75,6 +86,7 @@ def _load():
         lib.cholmod_free_dense.argtypes = [C.POINTER(C.POINTER(_Dense)), C.c_void_p]
         lib.cholmod_free_factor.argtypes = [C.POINTER(C.c_void_p), C.c_void_p]
         lib.cholmod_start.argtypes = [C.c_void_p]
+        lib.cholmod_version.argtypes = [C.c_void_p]
         try:
             config = C.CDLL(ctypes.util.find_library("suitesparseconfig")
                             or "libsuitesparseconfig.so.5")
@@ -101,10 +113,48 @@ def _common():
     return c
 
 
+def _layout() -> bool:
+    """Whether the factor's fields are where :data:`_F_PERM` and the others say (3.0.x)."""
+    if _lib is None:
+        return False
+    version = (C.c_int * 3)()
+    _lib.cholmod_version(version)
+    return tuple(version)[:2] == (3, 0) and \
+        C.c_int.from_buffer(_common(), _C_SUPERNODAL).value == _AUTO
+
+
+_LAYOUT = _layout()
+
+
+def _field(L: C.c_void_p, offset: int, ctype, count: int) -> np.ndarray:
+    ptr = C.c_void_p.from_address(L.value + offset).value
+    return np.ctypeslib.as_array(C.cast(ptr, C.POINTER(ctype)), shape=(count,))
+
+
+def _ldl_arrays(L: C.c_void_p, n: int) -> tuple | None:
+    """A copy of a simplicial LDL' factor as the arrays of :func:`kernels.ldl_solve`
+    (ptr, rows, values, D, permutation), or None for another kind of factor (supernodal or
+    LL', which CHOLMOD picks for itself on larger matrices)."""
+    if C.c_int.from_address(L.value + _F_IS_SUPER).value \
+            or C.c_int.from_address(L.value + _F_IS_LL).value:
+        return None
+    p = _field(L, _F_P, C.c_int, n + 1)
+    nz = _field(L, _F_NZ, C.c_int, n)
+    size = int((p[:n] + nz).max(initial=0))  # the end of the last column in i and x
+    ptr, rows, vals, d = K.ldl_lower(p, _field(L, _F_I, C.c_int, size),
+                                     _field(L, _F_X, C.c_double, size), nz)
+    perm = _field(L, _F_PERM, C.c_int, n).astype(np.int64)
+    return ptr, rows, vals, d, perm
+
+
 class Factor:
     """CHOLMOD factorization of a symmetric positive definite sparse matrix (GIL-free)."""
 
-    def __init__(self, A: sp.spmatrix):
+    def __init__(self, A: sp.spmatrix, simplicial: bool = False):
+        """``simplicial``: a simplicial factor whatever its size (an element's interior).
+        CHOLMOD's own choice, supernodal from some 2,000 DOFs, took twice as long to
+        factorize and to solve for a block on single-threaded BLAS (measured on crack-tip
+        elements of 2,700-3,400 DOFs: 5-7 ms against 10-15 ms each)."""
         A = sp.csr_matrix(A)
         A.sort_indices()
         # CSR of a symmetric matrix is the CSC of its transpose; CHOLMOD reads only the
@@ -117,7 +167,14 @@ class Factor:
         S = _Sparse(self.n, self.n, len(x), p.ctypes.data, i.ctypes.data, None, x.ctypes.data,
                     None, -1, _INT, _REAL, _DOUBLE, 1, 1)
         common = _common()
-        self._L = C.c_void_p(_lib.cholmod_analyze(C.byref(S), common))
+        mode = C.c_int.from_buffer(common, _C_SUPERNODAL)
+        auto = mode.value
+        if simplicial and _LAYOUT:
+            mode.value = _SIMPLICIAL
+        try:
+            self._L = C.c_void_p(_lib.cholmod_analyze(C.byref(S), common))
+        finally:
+            mode.value = auto
         if not self._L.value:
             raise MemoryError("CHOLMOD could not analyse the matrix")
         _lib.cholmod_factorize(C.byref(S), self._L, common)
@@ -132,6 +189,7 @@ class Factor:
             raise SingularMatrixError(f"the matrix is numerically singular (pivot ratio "
                                       f"{self.rcond:.1e} < {RCOND_MIN:g})")
         self._keep = None  # CHOLMOD holds its own copy of the factor
+        self._ldl = _ldl_arrays(self._L, self.n) if _LAYOUT else None
 
     def _solve(self, system: int, b: np.ndarray) -> np.ndarray:
         b = np.asarray(b, dtype=np.float64)
@@ -152,6 +210,8 @@ class Factor:
 
     def __call__(self, b: np.ndarray) -> np.ndarray:
         """``A^-1 b`` for a vector or a block of columns."""
+        if self._ldl is not None and b.ndim == 2 and b.shape[1] >= BLOCK_MIN:
+            return K.ldl_solve(*self._ldl, np.asarray(b, dtype=np.float64))
         return self._solve(_CHOLMOD_A, b)
 
     def free(self):

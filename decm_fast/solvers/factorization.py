@@ -34,11 +34,11 @@ class Factor:
     """A factorization of a symmetric positive definite sparse matrix; ``factor(b)`` solves
     for a vector or a block of columns."""
 
-    def __init__(self, A: sp.spmatrix):
+    def __init__(self, A: sp.spmatrix, simplicial: bool = False):
         global _warned
         self.n = A.shape[0]
         if BACKEND == "cholmod" and cholmod.AVAILABLE:
-            self._f = cholmod.Factor(A)
+            self._f = cholmod.Factor(A, simplicial)
             self._solve = self._f
         elif BACKEND == "cholmod":  # pragma: no cover - scikit-sparse without libcholmod.so.3
             try:
@@ -75,13 +75,15 @@ def _check_pivots(d: np.ndarray) -> None:
                                   f"{d.min() / d.max():.1e} < {cholmod.RCOND_MIN:g})")
 
 
-def factorize(A: sp.spmatrix) -> Factor:
+def factorize(A: sp.spmatrix, simplicial: bool = False) -> Factor:
     """Factorize the sparse SPD matrix ``A`` once; the result solves for any right-hand side.
+    ``simplicial`` (an element's interior) asks the CHOLMOD binding for a simplicial factor
+    at any size (:class:`.cholmod.Factor`).
 
     Raises :class:`~decm_fast.errors.SingularMatrixError` when ``A`` is not positive
     definite, or numerically singular: a stiffness with a rigid-body motion left free
     factorizes with round-off pivots, which the pivot ratio shows."""
-    return Factor(A)
+    return Factor(A, simplicial)
 
 
 def factorize_any(A):

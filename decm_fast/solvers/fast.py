@@ -17,8 +17,8 @@ import logging
 import time
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
+from ..threads import one_blas_thread
 from .factorization import factorize
 from .history import DirectHistory, backward_error, max_row_sum
 from .krylov import KrylovHistory, pcg
@@ -40,7 +40,7 @@ class SubstructuredSolver(Solver):
         self._guess = None
         self._remeshed: tuple = ()  # the elements remeshed since the last solve
         t0 = time.perf_counter()
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_blas_thread():
             self.sub = Substructure(model, fixed=self.fixed, comm=self.comm)
             self._factor_interface()
         self._count()
@@ -55,7 +55,7 @@ class SubstructuredSolver(Solver):
     def solve(self, loads, prescribed):
         t0 = time.perf_counter()
         sub = self.sub
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_blas_thread():
             g = sub.condensed_rhs(loads, prescribed)
             t1 = time.perf_counter()
             x = self.interface_solve(g)
@@ -70,7 +70,7 @@ class SubstructuredSolver(Solver):
         return u
 
     def _update(self, elements):
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_blas_thread():
             self.sub.update(elements)
             self._factor_interface()
         self._count()
@@ -79,7 +79,7 @@ class SubstructuredSolver(Solver):
         # the new substructure takes over the old one's element types: only the remeshed
         # elements (new keys) are factorized
         old = self.sub
-        with threadpool_limits(limits=1, user_api="blas"):
+        with one_blas_thread():
             self.sub = Substructure(self.model, fixed=self.fixed, comm=self.comm, reuse=old)
             self._factor_interface()
         self._count()

@@ -306,7 +306,7 @@ class Stabilisation:
             row, col = self._where[k]
             K_ff = Ks[k][free][:, free]
             try:
-                return factorize(K_ff)
+                return factorize(K_ff, simplicial=True)
             except SingularMatrixError as err:
                 raise SweepPatternError(f"element [{row}, {col}]: its free stiffness is "
                                         f"singular under the sweep pattern ({err})") from None

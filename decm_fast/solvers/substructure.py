@@ -101,7 +101,7 @@ class _Type:
         if nI:
             try:
                 # the ctypes binding releases the GIL: distinct types factorize in parallel
-                self.factor = factorize(K_II)
+                self.factor = factorize(K_II, simplicial=True)
             except SingularMatrixError as err:
                 raise SingularMatrixError(f"{label}: the element-interior stiffness is singular "
                                           f"({err})") from None
@@ -465,6 +465,7 @@ class Substructure:
         # against (the caller's arrays may change)
         self._ef_flat = np.concatenate(self._ef) if self._ef else np.zeros(0)
         self._pf = loads.point_f
+        self._point_loads = bool(self._pf.any())
 
     def _element_dofs(self, ks, local: np.ndarray) -> np.ndarray:
         """Global DOFs (len(ks), len(local)) at the local DOFs ``local`` of elements ks (of
@@ -480,6 +481,8 @@ class Substructure:
         interior DOFs included (each such DOF lies in one element only)."""
         T = self.types[t]
         at = self._dof_start[self.elements[ks]][:, None] + T.I[None, :]
+        if not self._point_loads:
+            return self._ef_flat[at].T
         return (self._ef_flat[at] + self._pf[self._all_dofs[at]]).T
 
     def _chunks(self, todo: np.ndarray | None = None):
@@ -509,7 +512,7 @@ class Substructure:
 
     def _inner_point_loads(self) -> np.ndarray:
         """Per element: whether a point load acts on one of its interior DOFs."""
-        if not self._pf.any():
+        if not self._point_loads:
             return np.zeros(len(self._dof_start) - 1, dtype=bool)
         at = (self._pf[self._all_dofs] != 0) & (self._all_codes == INTERIOR)
         return np.logical_or.reduceat(at, self._dof_start[:-1])
@@ -530,12 +533,19 @@ class Substructure:
         k = np.flatnonzero(same)
         if not len(k):
             return todo
-        e = el[k]
-        n = np.diff(self._dof_start)[e]  # one type, one mesh: as many DOFs as before
-        differs = self._ef_flat[_ranges(self._dof_start[e], n)] \
-            != prev.loads[_ranges(prev.start[e], n)]
-        changed = np.add.reduceat(differs, np.cumsum(n) - n) > 0
-        hit = k[~changed]
+        # the candidates' loads, compared run by run: consecutive candidates (one type, one
+        # mesh each, so as many DOFs as before) are one slice of the loads, then and now
+        start, ne = self._dof_start, len(self._dof_start) - 1
+        cand = np.zeros(ne + 2, dtype=np.int8)
+        cand[1 + el[k]] = 1
+        edges = np.flatnonzero(np.diff(cand))
+        changed = np.zeros(ne, dtype=bool)
+        for a, b in zip(edges[0::2].tolist(), edges[1::2].tolist()):  # runs [a, b), a few
+            lo, hi, old = start[a], start[b], prev.start[a]
+            differs = self._ef_flat[lo:hi] != prev.loads[old:old + hi - lo]
+            if differs.any():
+                changed[a:b] = np.logical_or.reduceat(differs, start[a:b] - lo)
+        hit = k[~changed[el[k]]]
         nb = self.nB[self.etype[hit]]
         packed[_ranges(self.off[hit], nb)] = prev.packed[_ranges(prev.off[el[hit]], nb)]
         todo[hit] = False
