@@ -77,6 +77,33 @@ def test_cholmod_binding_refuses_singular_matrices():
     assert f.rcond > 1e-8
 
 
+def test_element_factor_blocks_against_cholmod_and_a_dense_solve():
+    """An element interior's factor (``simplicial``): a block of right-hand sides goes to the
+    Numba LDL' kernel on the factor's arrays, fewer to CHOLMOD; both agree with a dense
+    solve. On a 3,000-DOF element CHOLMOD left to itself picks a supernodal factor (whose
+    arrays the kernel does not read), and the element factor is simplicial all the same."""
+    scene = grid_scene(1, 1, mesh=0.0012)
+    K = build_model(scene, build_mesh(scene)).element_stiffnesses()[0]
+    keep = np.setdiff1d(np.arange(K.shape[0]), [0, 1, 3])  # as above: restrained
+    A = K[keep][:, keep].tocsr()
+    assert A.shape[0] > 2000
+    auto, element = cholmod.Factor(A), cholmod.Factor(A, simplicial=True)
+    assert cholmod.LAYOUT  # CHOLMOD 3.0, as the set-up installs it
+    assert not auto.block_kernel and element.block_kernel
+    rng = np.random.default_rng(7)
+    B = rng.normal(size=(A.shape[0], cholmod.BLOCK_MIN))
+    few = B[:, :3]
+    dense = np.linalg.solve(A.toarray(), B)
+    for f in (auto, element):
+        X = f(B)
+        assert np.abs(X - dense).max() < 1e-9 * np.abs(dense).max()
+        assert np.abs(f(few) - dense[:, :3]).max() < 1e-9 * np.abs(dense).max()
+    # the kernel and CHOLMOD's own solve of the same factor: the same numbers but round-off
+    assert np.abs(element(B) - element.cholmod_solve(B)).max() < 1e-13 * np.abs(dense).max()
+    # any layout of the block
+    assert np.array_equal(element(np.asfortranarray(B)), element(np.ascontiguousarray(B)))
+
+
 @pytest.mark.parametrize("backend", ["cholmod", "superlu"])
 def test_every_backend_refuses_a_floating_element(backend, monkeypatch):
     monkeypatch.setattr(factor, "BACKEND", backend)

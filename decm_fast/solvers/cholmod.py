@@ -123,7 +123,7 @@ def _layout() -> bool:
         C.c_int.from_buffer(_common(), _C_SUPERNODAL).value == _AUTO
 
 
-_LAYOUT = _layout()
+LAYOUT = _layout()  # the factor fields are read (block solves) and the kind can be set
 
 
 def _field(L: C.c_void_p, offset: int, ctype, count: int) -> np.ndarray:
@@ -169,7 +169,7 @@ class Factor:
         common = _common()
         mode = C.c_int.from_buffer(common, _C_SUPERNODAL)
         auto = mode.value
-        if simplicial and _LAYOUT:
+        if simplicial and LAYOUT:
             mode.value = _SIMPLICIAL
         try:
             self._L = C.c_void_p(_lib.cholmod_analyze(C.byref(S), common))
@@ -189,7 +189,7 @@ class Factor:
             raise SingularMatrixError(f"the matrix is numerically singular (pivot ratio "
                                       f"{self.rcond:.1e} < {RCOND_MIN:g})")
         self._keep = None  # CHOLMOD holds its own copy of the factor
-        self._ldl = _ldl_arrays(self._L, self.n) if _LAYOUT else None
+        self._ldl = _ldl_arrays(self._L, self.n) if LAYOUT else None
 
     def _solve(self, system: int, b: np.ndarray) -> np.ndarray:
         b = np.asarray(b, dtype=np.float64)
@@ -207,6 +207,16 @@ class Factor:
         out = np.ctypeslib.as_array(ptr, shape=(ncol, self.n)).copy().T
         _lib.cholmod_free_dense(C.byref(X), common)
         return out[:, 0] if vec else out
+
+    @property
+    def block_kernel(self) -> bool:
+        """Whether blocks of :data:`BLOCK_MIN` or more columns go to the Numba kernel (a
+        simplicial LDL' factor, its arrays copied)."""
+        return self._ldl is not None
+
+    def cholmod_solve(self, b: np.ndarray) -> np.ndarray:
+        """``A^-1 b`` by CHOLMOD itself, whatever the number of columns."""
+        return self._solve(_CHOLMOD_A, b)
 
     def __call__(self, b: np.ndarray) -> np.ndarray:
         """``A^-1 b`` for a vector or a block of columns."""
