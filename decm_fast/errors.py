@@ -14,16 +14,19 @@ class ConvergenceError(RuntimeError):
     - ``"max_cycles"``: the cycle, iteration or contact-iteration limit was reached;
     - ``"breakdown"``: conjugate gradients met a direction of non-positive curvature (the
       twin-node operator is not positive definite);
-    - ``"unrestrained"``: the contact states left a rigid-body motion free;
+    - ``"unrestrained"``: the contact states left a rigid-body motion free, or a returned
+      field moves by more than the domain's size (a rigid-body mode nearly free);
     - ``"chattering"``: a twin pair keeps changing state within a load step;
     - ``"max_increments"``: the cracks still grow after ``max_increments`` changes in one
       load step;
     - ``"unsupported"``: the run reached a state the code does not solve yet (a crack along
-      an element side).
+      an element side);
+    - ``"inaccurate"``: a returned field fails its equilibrium check
+      (:mod:`decm_fast.analysis.equilibrium`), and no rigid-body mode explains it.
     """
 
     REASONS = ("diverged", "stagnated", "non-finite", "max_cycles", "breakdown",
-               "unrestrained", "chattering", "max_increments", "unsupported")
+               "unrestrained", "chattering", "max_increments", "unsupported", "inaccurate")
 
     def __init__(self, message: str, history, reason: str):
         if reason not in self.REASONS:  # pragma: no cover - a programming error

@@ -69,6 +69,7 @@ from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes, tri
 from ..model import Model
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, SOLVERS, make_solver
+from .equilibrium import verified
 from .records import LoadStep, Run
 
 log = logging.getLogger(__name__)
@@ -646,17 +647,19 @@ class CrackingAnalysis:
                              "the run ends at this peak", self.peak.factor, k)
                     self.history.steps.append(CrackStep(0, len(self.cracks.tips), 0.0, ()))
                     p = self.peak
-                    return LoadStep(k, p.factor, model.loads(p.factor),
-                                    model.prescribed(p.factor), p.u, 0, model.tables(),
-                                    model=model)
+                    return verified(LoadStep(k, p.factor, model.loads(p.factor),
+                                             model.prescribed(p.factor), p.u, 0,
+                                             model.tables(), model=model),
+                                    model, self.options, self.history)
             updated.update(self._grow(k, n_inc, checks, nuc))
             n_inc += 1
         self.history.steps.append(CrackStep(n_inc, len(self.cracks.tips), smallest,
                                             tuple(sorted(updated))))
         if self.scene.fracture is not None:
             self.before = (factor, stress, u)
-        return LoadStep(k, factor, loads, model.prescribed(factor), u, n_inc, model.tables(),
-                        contact, model=model)
+        return verified(LoadStep(k, factor, loads, model.prescribed(factor), u, n_inc,
+                                 model.tables(), contact, model=model),
+                        model, self.options, self.history)
 
     def _record_onset(self, k, factor, checks, nuc, stress, u) -> None:
         """Where and at which load factor this step's first change began (:class:`Onset`)."""

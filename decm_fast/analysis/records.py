@@ -20,7 +20,8 @@ class LoadStep:
     the contact iterations with relaxed twin nodes). ``tables`` is the model's material
     state then (:meth:`~decm_fast.model.Model.tables`), which the step's stresses and
     reactions use; ``contact`` holds the pairs at the end of the step. A run that remeshes
-    (cracks) keeps each step's ``model``, since the mesh and its numbering change."""
+    (cracks) keeps each step's ``model``, since the mesh and its numbering change.
+    ``equilibrium`` is the field's equilibrium check (every step of every run has one)."""
 
     step: int
     factor: float
@@ -31,6 +32,8 @@ class LoadStep:
     tables: tuple
     contact: ContactStep | None = None
     model: Any = None
+    # the field's equilibrium check (decm_fast.analysis.equilibrium.Equilibrium)
+    equilibrium: Any = None
 
 
 @dataclass(frozen=True)

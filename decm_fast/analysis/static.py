@@ -23,6 +23,7 @@ from ..scene import Scene, SolverOptions
 from ..solvers import BACKEND, make_solver
 from ..solvers.parallel import SerialComm, world
 from .cracking import CrackingAnalysis
+from .equilibrium import verified
 from .records import ContactRun, LoadStep, Run
 
 log = logging.getLogger(__name__)
@@ -54,8 +55,9 @@ class StaticAnalysis:
         for k, factor in enumerate(self.factors(), start=1):
             loads, prescribed = model.loads(factor), model.prescribed(factor)
             u = solver.solve(loads, prescribed)
-            steps.append(LoadStep(k, factor, loads, prescribed, u, solver.history.iterations,
-                                  model.tables()))
+            steps.append(verified(LoadStep(k, factor, loads, prescribed, u,
+                                           solver.history.iterations, model.tables()),
+                                  model, self.options, solver.history))
         return Run(method=solver.name, backend=BACKEND, ranks=solver.comm.size,
                    history=solver.history, steps=steps, factorizations=solver.factorizations,
                    global_factorizations=solver.global_factorizations,
@@ -84,7 +86,8 @@ class StaticAnalysis:
             t_contact += tf - tc
             t_field += time.perf_counter() - tf
             record = step_record(ps, sol)
-            steps.append(LoadStep(k, factor, loads, prescribed, u, it, model.tables(), record))
+            steps.append(verified(LoadStep(k, factor, loads, prescribed, u, it, model.tables(),
+                                           record), model, opts, history))
             if self.progress is not None:
                 self.progress(k, 0.0)
             log.info("step %d/%d (factor %.3g): %d iterations; %s", k, len(factors), factor, it,

@@ -234,24 +234,42 @@ class Model:
         """``K u - f`` on the global DOFs, assembled element by element (stiffnesses of the
         snapshot ``tables``, default now); ``u`` may hold one field or a block of columns.
         With ``dofs``, only those entries (and only the elements touching them are
-        evaluated)."""
+        evaluated). Elements of one stiffness go through one sparse product."""
         gm = self.mesh
-        r = np.zeros(u.shape)
-        want = None
+        cols = 1 if u.ndim == 1 else u.shape[1]
+        U = u.reshape(len(u), cols)
+        wanted = np.arange(self.n_elements)
         if dofs is not None:
             want = np.zeros(self.n_dofs, dtype=bool)
             want[dofs] = True
-        Ks = self.element_stiffnesses(tables=tables)
-        for e in range(self.n_elements):
-            d = gm.element_dofs(e)
-            if want is not None and not want[d].any():
-                continue
-            r[d] += Ks[e] @ u[d]
+            wanted = np.flatnonzero(np.logical_or.reduceat(want[gm.all_element_dofs],
+                                                           gm.dof_start[:-1]))
+        if tables is None:
+            keys = [self._keys[e] for e in wanted.tolist()]
+        else:
+            table_keys = _table_keys(tables)
+            keys = [f"{gm.elements[e].key}/{table_keys[e]}" for e in wanted.tolist()]
+        groups: dict = {}
+        for e, k in zip(wanted.tolist(), keys):
+            groups.setdefault(k, []).append(e)
+        Ks = dict(zip(groups, self.element_stiffnesses([g[0] for g in groups.values()],
+                                                       tables)))
+        r = np.zeros((len(u), cols))
+        start, all_dofs = gm.dof_start, gm.all_element_dofs
+        for k, members in groups.items():
+            es = np.asarray(members)
+            n = int(start[es[0] + 1] - start[es[0]])
+            D = all_dofs[start[es][:, None] + np.arange(n)[None, :]]  # (m, n)
+            KU = Ks[k] @ U[D.T].reshape(n, -1)  # (n, m * cols)
             if loads is not None:
-                f = loads.element_f[e]
-                r[d] -= f if u.ndim == 1 else f[:, None]
+                KU -= np.repeat(np.stack([loads.element_f[e] for e in members], axis=1),
+                                cols, axis=1)
+            for c in range(cols):
+                r[:, c] += np.bincount(D.T.ravel(), KU.reshape(n, len(es), cols)[:, :, c]
+                                       .ravel(), minlength=len(u))
         if loads is not None:
-            r -= loads.point_f if u.ndim == 1 else loads.point_f[:, None]
+            r -= loads.point_f[:, None]
+        r = r[:, 0] if u.ndim == 1 else r
         return r if dofs is None else r[dofs]
 
     # ------------------------------------------------------------------ supports

@@ -236,6 +236,16 @@ class Result:
         """How well the contact laws hold at a step: compenetration, complementarity, Coulomb."""
         return tables.contact_quality(self, step)
 
+    def equilibrium(self) -> dict:
+        """The equilibrium check of the run's fields (every load step's): the largest
+        residual, relative to the force scale of its step, and the bound it was held to."""
+        checks = [st.equilibrium for st in self.steps if st.equilibrium is not None]
+        if not checks:
+            return {"residual": None, "bound": None}
+        worst = max(checks, key=lambda e: e.residual)
+        return {"residual": worst.residual, "bound": worst.bound,
+                "force_scale": worst.scale}
+
     def summary(self) -> dict:
         """The run in numbers, as written to ``summary.json``."""
         gm = self.model.mesh
@@ -261,6 +271,7 @@ class Result:
             "reaction_resultants": self.reaction_resultants(),
             "timings": {k: float(v) for k, v in self.timings.items()},
             "history": run.history.as_dict(),
+            "equilibrium": self.equilibrium(),
         }
         if self.method != "monolithic":
             out["reference"] = {"method": "monolithic", "relative_error": self.reference_error}

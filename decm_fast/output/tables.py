@@ -94,13 +94,15 @@ def step_table(result) -> list:
     """Per load step: step, factor, iterations, pairs in each state (with contact), the
     cracks (a cracking run: ``increments`` made in the step, growing ``tips``, the
     ``smallest_d`` left in Pa, None where nothing was checked, and the count of
-    ``elements_updated``), reaction resultants, the imposed displacement and the largest
-    displacement."""
+    ``elements_updated``), reaction resultants, the imposed displacement, the largest
+    displacement, and the equilibrium ``residual`` of the step's field
+    (:mod:`decm_fast.analysis.equilibrium`)."""
     cracks = result.run.cracks
     rows = []
     for k, st in enumerate(result.steps):
         res = result.at_step(k)
-        row = {"step": st.step, "factor": st.factor, "iterations": st.iterations}
+        row = {"step": st.step, "factor": st.factor, "iterations": st.iterations,
+               "residual": None if st.equilibrium is None else st.equilibrium.residual}
         if st.contact is not None:
             row["counts"] = st.contact.counts
         if cracks is not None:
@@ -119,11 +121,11 @@ def write_step_csv(rows: list, path: Path) -> None:
     edges = list(rows[0]["reactions"]) if rows else []
     states = list(rows[0].get("counts", {})) if rows else []
     cracks = [c for c in CRACK_COLUMNS if rows and c in rows[0]]
-    head = ["step", "factor", "imposed_displacement", "umax", "iterations"]
+    head = ["step", "factor", "imposed_displacement", "umax", "iterations", "residual"]
     head += [f"R{c}_{e}" for e in edges for c in "xy"] + [f"n_{s}" for s in states] + cracks
     out = [",".join(head)]
     for r in rows:
-        vals = [r["step"], r["factor"], r["driven"], r["umax"], r["iterations"]]
+        vals = [r["step"], r["factor"], r["driven"], r["umax"], r["iterations"], r["residual"]]
         vals += [r["reactions"][e][c] for e in edges for c in (0, 1)]
         vals += [r["counts"][s] for s in states] + [r[c] for c in cracks]
         out.append(",".join(_csv(v) for v in vals))

@@ -63,6 +63,9 @@ class Solver(ABC):
     distributed = False  # whether it runs over several MPI ranks
     # whether it solves a mesh whose twin nodes a crack along an element side has split
     debonded_sides = True
+    # the equilibrium residual a field of this method may have, in units of its tol
+    # (decm_fast.analysis.equilibrium): what its stopping test leaves, with a margin
+    residual_factor = 1000.0
     description = ""
 
     def __init__(self, model: Model, options: SolverOptions, fixed: np.ndarray | None = None,

@@ -636,6 +636,9 @@ class DecmSolver(Solver):
     name = "decm"
     description = "the paper's stabilisation cycles, exactly as in Section 3.1"
     debonded_sides = False  # its sweeps assume every side's twin nodes shared
+    # its test is the gap of the twin displacements; the forces at the twin nodes lag
+    # behind: a 12-row column within 1e-7 of the monolithic field has a residual of 2,900 tol
+    residual_factor = 20000.0
 
     def __init__(self, model, options, fixed=None, comm=None, progress=None):
         super().__init__(model, options, fixed, comm, progress)
