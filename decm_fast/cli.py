@@ -22,6 +22,8 @@ from . import (
     shipped_scene,
     solve,
 )
+from .analysis import compare_with_monolithic
+from .scene.spec import CHECK_DOFS
 from .solvers import parallel
 
 DEMO_SCENE = "paper_3x3_inclusions"
@@ -37,8 +39,12 @@ def _parser() -> argparse.ArgumentParser:
                         + "; ".join(f"{n}: {c.description}" for n, c in SOLVERS.items()))
         sp.add_argument("--tol", type=float, help="override [solver] tol")
         sp.add_argument("--max-cycles", type=int, help="override [solver] max_cycles")
-        sp.add_argument("--no-check", action="store_true",
-                        help="skip the monolithic check of a decm solve")
+        which = sp.add_mutually_exclusive_group()
+        which.add_argument("--check", action="store_true",
+                           help="compare a decm solve with the monolithic one on the same mesh "
+                                f"(by default only below {CHECK_DOFS:,} DOFs)")
+        which.add_argument("--no-check", action="store_true",
+                           help="never compare with the monolithic solve")
         sp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
         sp.add_argument("--quiet", "-q", action="store_true", help="no progress, no log lines")
         sp.add_argument("--verbose", "-v", action="store_true", help="debug log lines")
@@ -129,7 +135,7 @@ def main(argv=None) -> int:
         scene = load_scene(path)
         # the overrides are validated here, before any work starts
         scene = scene.with_solver(method=args.method, tol=args.tol, max_cycles=args.max_cycles,
-                                  check=False if args.no_check else None)
+                                  check=True if args.check else False if args.no_check else None)
         out = Path(args.out)
         bar = _Progress(not args.quiet, scene.solver.max_cycles, scene.solver.tol)
         t0 = time.perf_counter()
@@ -137,6 +143,8 @@ def main(argv=None) -> int:
             result = solve(scene, progress=bar, comm=comm)
         finally:
             bar.close()
+        if scene.solver.check is None and result.dofs <= CHECK_DOFS and comm.size == 1:
+            compare_with_monolithic(result)  # small enough to show the reference too
         if root:  # one result, written once
             result.write(out, figures=False if args.no_figures else None)
         comm.barrier()

@@ -309,3 +309,28 @@ def test_a_cracking_run_that_fails_reports_its_increments(tmp_path, capsys):
     assert "last increments:" in captured.err and "nothing was written" in captured.err
     assert "Traceback" not in captured.err
     assert not out.exists()
+
+
+def test_no_hidden_monolithic_solve(tmp_path, monkeypatch):
+    """The library never solves monolithically unless asked; ``decm run`` compares below
+    CHECK_DOFS DOFs (and with ``--check``), and every summary carries the equilibrium
+    residual of its fields."""
+    import decm_fast as d
+    from decm_fast import cli
+
+    scene = coarse_scene(tmp_path)
+    res = d.solve(d.load_scene(scene), method="decm-fast")
+    assert res.reference_error is None and "check" not in res.timings
+    assert res.summary()["equilibrium"]["residual"] <= res.summary()["equilibrium"]["bound"]
+    out = tmp_path / "small"
+    assert main(["run", str(scene), "--out", str(out), "--no-figures", "-q"]) == 0
+    s = read_summary(out)
+    assert s["dofs"] <= cli.CHECK_DOFS and s["reference"]["relative_error"] < 10 * s["tol"]
+    assert 0 <= s["equilibrium"]["residual"] <= s["equilibrium"]["bound"]
+    monkeypatch.setattr(cli, "CHECK_DOFS", 10)  # as if the scene were large
+    out = tmp_path / "large"
+    assert main(["run", str(scene), "--out", str(out), "--no-figures", "-q"]) == 0
+    assert read_summary(out)["reference"]["relative_error"] is None
+    out = tmp_path / "asked"
+    assert main(["run", str(scene), "--out", str(out), "--no-figures", "--check", "-q"]) == 0
+    assert read_summary(out)["reference"]["relative_error"] < 1e-6

@@ -3,7 +3,7 @@ that grows cracks in them (secant iterations and explicit dynamics will join the
 
 from .cracking import CrackingAnalysis, CrackRun, tip_checks
 from .records import ContactRun, LoadStep, Run
-from .static import StaticAnalysis, solve
+from .static import StaticAnalysis, compare_with_monolithic, solve
 
 __all__ = ["ContactRun", "CrackRun", "CrackingAnalysis", "LoadStep", "Run", "StaticAnalysis",
-           "solve", "tip_checks"]
+           "compare_with_monolithic", "solve", "tip_checks"]

@@ -115,9 +115,10 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     scene
         The model, from :func:`decm_fast.load_scene` or built in Python.
     method, tol, max_cycles, check
-        Override the scene's ``[solver]`` options. ``check`` (every method but
+        Override the scene's ``[solver]`` options. ``check = True`` (every method but
         ``monolithic``) also solves monolithically on the same mesh and stores the relative
-        difference.
+        difference (:func:`compare_with_monolithic`); by default it does not. Every step's
+        field is verified in any case (:mod:`.equilibrium`).
     progress
         Optional callable ``progress(iteration, gap)``, called after every outer cycle or CG
         iteration (bonded scenes) or every load step (contact).
@@ -153,15 +154,30 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     # the monolithic solver assembles its global matrix: that counts as assembly
     assemble = t2 - t1 + solver_timings.pop("assemble", 0.0)
     run.timings = {"mesh": t1 - t0, "assemble": assemble, **solver_timings, "total": total}
-    if opts.check and opts.method != "monolithic":
-        tc = time.perf_counter()
-        ref = StaticAnalysis(model, replace(opts, method="monolithic"), pairs).run()
-        u, u_ref = run.last.u, ref.last.u
-        run.reference_error = float(np.abs(u - u_ref).max() / max(np.abs(u_ref).max(), 1e-300))
-        run.timings["check"] = time.perf_counter() - tc
-        log.info("%s vs monolithic on the same mesh: relative difference %.3e", opts.method,
-                 run.reference_error)
-    return Result(scene=scene, model=model, run=run)
+    result = Result(scene=scene, model=model, run=run)
+    if opts.check:
+        compare_with_monolithic(result)
+    return result
+
+
+def compare_with_monolithic(result: Result) -> float | None:
+    """Solve ``result``'s model monolithically on the same mesh and store the largest
+    difference of the last step's displacements, relative to the reference's largest
+    (``Result.reference_error``, and ``timings["check"]``). Returns it; None for a
+    monolithic or cracking run, which it leaves alone."""
+    run = result.run
+    if run.method == "monolithic" or run.cracks is not None:
+        return None
+    tc = time.perf_counter()
+    pairs = None if run.contact is None else run.contact.pairs
+    ref = StaticAnalysis(result.model, replace(result.scene.solver, method="monolithic"),
+                         pairs).run()
+    u, u_ref = run.last.u, ref.last.u
+    run.reference_error = float(np.abs(u - u_ref).max() / max(np.abs(u_ref).max(), 1e-300))
+    run.timings["check"] = time.perf_counter() - tc
+    log.info("%s vs monolithic on the same mesh: relative difference %.3e", run.method,
+             run.reference_error)
+    return run.reference_error
 
 
 def _cracking(scene: Scene, opts: SolverOptions, comm, progress) -> Result:

@@ -704,6 +704,13 @@ class Steps:
             raise SceneError("count", n, "is more than 100,000 steps")
 
 
+# Below this many DOFs ``decm run`` compares a decm solve with the monolithic one on the same
+# mesh when the scene does not say (``[solver] check``): there the reference costs well under
+# a second (the demo: 3,800 DOFs, 0.03 s). Above it the comparison would cost more than the
+# solve it checks (at 32 x 32 elements the monolithic solve is slower than decm-fast's).
+CHECK_DOFS = 50_000
+
+
 @dataclass(frozen=True)
 class SolverOptions:
     """How to solve: ``method`` ``"decm"`` (the paper's stabilisation), ``"decm-fast"`` (the
@@ -713,8 +720,10 @@ class SolverOptions:
     ``tol`` is the relative twin-node displacement gap that ends the outer (row-level)
     loop, ``inner_tol`` the one that ends each row stabilisation (default ``tol / 10``: the
     inner loops must be tighter than the outer one, or their residue becomes a floor the
-    outer gap cannot get under). ``max_cycles`` bounds each loop. ``check`` also solves
-    monolithically and reports the difference (only for the decm methods). For
+    outer gap cannot get under). ``max_cycles`` bounds each loop. ``check = true`` also
+    solves monolithically and reports the difference (only for the decm methods); unset, the
+    library does not, and ``decm run`` does below :data:`CHECK_DOFS` DOFs. Every field is
+    verified in any case, by its equilibrium residual. For
     ``decm-fast``, ``tol`` bounds the relative preconditioned residual and ``max_cycles`` the
     iterations.
     """
@@ -722,7 +731,7 @@ class SolverOptions:
     method: str = "decm"
     tol: float = 1e-8
     max_cycles: int = 1000
-    check: bool = True
+    check: bool | None = None
     inner_tol: float | None = None
 
     def __post_init__(self):
@@ -738,7 +747,8 @@ class SolverOptions:
             object.__setattr__(self, "inner_tol", inner)
         object.__setattr__(self, "max_cycles", integer("max_cycles", self.max_cycles,
                                                         positive=True))
-        flag("check", self.check)
+        if self.check is not None:
+            flag("check", self.check)
 
     @property
     def inner_tolerance(self) -> float:
