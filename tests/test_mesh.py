@@ -151,3 +151,69 @@ def test_pinned_point_on_an_inclusion_contour(where):
     n = gm.hard_nodes[p]
     assert np.abs(gm.points[n] - p).max() < 1e-12
     assert tri_area(gm.points, gm.triangles).sum() == pytest.approx(2 * 0.05**2, rel=1e-12)
+
+
+def _touching_scene(case):
+    import math
+
+    import decm_fast as d
+
+    mat = {"m": d.Material(E=2e7, nu=0.3), "s": d.Material(E=2e10, nu=0.3)}
+
+    def rect(x0, y0, x1, y1, m="s"):
+        return d.Inclusion(shape="polygon", vertices=((x0, y0), (x1, y0), (x1, y1), (x0, y1)),
+                           material=m)
+
+    c1, r, a = (0.015, 0.025), 0.008, 0.3
+    incs = {
+        # tangent circles, touching at a vertex of both polygons, and off the vertices
+        "circles at a vertex": (d.Inclusion(shape="circle", center=c1, radius=r, material="s"),
+                                d.Inclusion(shape="circle", center=(0.031, 0.025), radius=r,
+                                            material="s")),
+        "circles between vertices": (
+            d.Inclusion(shape="circle", center=c1, radius=r, material="s"),
+            d.Inclusion(shape="circle", center=(c1[0] + 2 * r * math.cos(a),
+                                                c1[1] + 2 * r * math.sin(a)), radius=r,
+                        material="s")),
+        "rectangles sharing an edge": (rect(0.01, 0.02, 0.02, 0.03), rect(0.02, 0.02, 0.03, 0.03)),
+        "rectangles sharing part of an edge": (rect(0.01, 0.02, 0.02, 0.03),
+                                               rect(0.02, 0.025, 0.03, 0.035)),
+        "a stiff rectangle against a void one": (rect(0.01, 0.02, 0.02, 0.03),
+                                                 rect(0.02, 0.02, 0.03, 0.03, "void")),
+    }[case]
+    return d.Scene(grid=d.Grid(1, 1, size=(0.05, 0.05)),
+                   mesh=d.MeshOptions(size=0.01, inclusion_size=0.003), materials=mat,
+                   elements=d.Elements(material="m"), inclusions=incs,
+                   supports=(d.Support(edge="bottom"),),
+                   loads=(d.Load(kind="traction", edge="top", value=(0.0, 1e4)),))
+
+
+@pytest.mark.parametrize("case", ["circles at a vertex", "circles between vertices",
+                                  "rectangles sharing an edge",
+                                  "rectangles sharing part of an edge",
+                                  "a stiff rectangle against a void one"])
+def test_touching_inclusions_are_meshed(case):
+    """Inclusions touching at a point or along (part of) an edge are legitimate geometry:
+    the shared vertices are one, a vertex on another contour's edge splits it, a shared edge
+    is one segment. Before, Triangle crashed (segmentation fault) or dropped the vertices
+    ("an input vertex is not part of any triangle")."""
+    import decm_fast as d
+
+    scene = _touching_scene(case)
+    res = d.solve(scene, method="monolithic")
+    assert res.steps[-1].equilibrium.residual < 1e-9
+    gm = res.model.mesh
+    m = gm.elements[0]
+    area = np.abs(tri_area(m.points, m.triangles))
+    names = list(scene.material_names)
+    stiff = area[m.material == names.index("s")].sum()
+    expected = sum(abs(_polygon_area(inc.contour(scene.mesh.inclusion_size)))
+                   for inc in scene.inclusions if inc.material == "s")
+    assert stiff == pytest.approx(expected, rel=1e-9)
+    fast = d.solve(scene, method="decm-fast")
+    assert np.abs(fast.u - res.u).max() < 1e-6 * np.abs(res.u).max()
+
+
+def _polygon_area(p):
+    x, y = p[:, 0], p[:, 1]
+    return 0.5 * (x * np.roll(y, -1) - np.roll(x, -1) * y).sum()

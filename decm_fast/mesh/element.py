@@ -185,6 +185,14 @@ def _contours(geo: ElementGeometry, boundary: np.ndarray):
             if (d[np.arange(len(j)), j] > geo.tol).any():  # pragma: no cover - construction
                 raise RuntimeError("a contour vertex on a side has no boundary twin")
             idx[on] = j
+        # a vertex that an earlier contour has too (inclusions touching at a point or along
+        # an edge) is that vertex: Triangle drops duplicates, or crashes on them
+        known = np.concatenate(vertices)
+        for k in np.flatnonzero(~on):  # the contour's own vertices
+            dv = np.abs(known[nb:] - poly[k]).max(axis=1) if len(known) > nb else np.zeros(0)
+            if len(dv) and dv.min() <= geo.tol:
+                idx[k] = nb + int(dv.argmin())
+                on[k] = True  # not a new vertex
         n_new = int((~on).sum())
         idx[~on] = n_vert + np.arange(n_new)
         vertices.append(poly[~on])
@@ -198,7 +206,16 @@ def _contours(geo: ElementGeometry, boundary: np.ndarray):
             holes.append(inner)
         else:
             regions.append([inner[0], inner[1], mat + 1, 0.0])
-    return np.concatenate(vertices), np.concatenate(segments), regions, holes
+    verts = np.concatenate(vertices)
+    contour = np.concatenate(segments[1:]) if len(segments) > 1 else np.zeros((0, 2), int)
+    if len(geo.contours) > 1 and len(contour):
+        # touching contours: a vertex of one on an edge of another splits that edge, and an
+        # edge the two share is one segment
+        contour = _split_at_ends(verts, contour, geo.tol)
+        contour = contour[contour[:, 0] != contour[:, 1]]
+        _, first = np.unique(np.sort(contour, axis=1), axis=0, return_index=True)
+        contour = contour[np.sort(first)]
+    return verts, np.concatenate([segments[0], contour]), regions, holes
 
 
 def _crack_segments(verts, segs, marks, pieces, tol):
@@ -214,8 +231,9 @@ def _crack_segments(verts, segs, marks, pieces, tol):
 
 
 def _split_at_ends(verts: np.ndarray, seg: np.ndarray, tol: float) -> np.ndarray:
-    """The crack segments split where another piece's end lies inside them (a crack that
-    stopped on another one): Triangle must not get a vertex on a segment."""
+    """The segments ``seg`` split where an end of another lies inside them (a crack that
+    stopped on another one; a contour touching another): Triangle must not get a vertex on
+    a segment."""
     ends = np.unique(seg)
     a, b = verts[seg[:, 0]], verts[seg[:, 1]]
     e = b - a
