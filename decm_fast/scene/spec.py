@@ -20,9 +20,18 @@ import numpy as np
 from . import checks
 from .geometry import interior_point, self_intersects, signed_area
 from .values import (
+    COORDINATE,
+    DISPLACEMENT,
     EDGES,
+    ENERGY,
+    EXPANSION,
+    FRICTION,
+    LENGTH,
+    LOAD,
     METHODS,
     MISSING_VALUE,
+    MODULUS,
+    TEMPERATURE,
     SceneError,
     choice,
     flag,
@@ -50,7 +59,8 @@ class Analysis:
 
     def __post_init__(self):
         choice("type", self.type, ("plane_stress", "plane_strain"))
-        object.__setattr__(self, "thickness", number("thickness", self.thickness, positive=True))
+        object.__setattr__(self, "thickness", number("thickness", self.thickness, positive=True,
+                                                          span=LENGTH, unit=" m"))
 
     @property
     def plane_strain(self) -> bool:
@@ -84,15 +94,15 @@ class Grid:
         if self.size is not None:
             if self.widths is not None or self.heights is not None:
                 raise SceneError("size", self.size, "give either size or widths/heights, not both")
-            w, h = vector("size", self.size, positive=True)
+            w, h = vector("size", self.size, positive=True, span=LENGTH, unit=" m")
             widths, heights = (w,) * cols, (h,) * rows
             size = (w, h)
         else:
             if self.widths is None or self.heights is None:
                 missing = "widths" if self.widths is None else "heights"
                 raise SceneError(missing, MISSING_VALUE, "give size, or both widths and heights")
-            widths = positive_list("widths", self.widths)
-            heights = positive_list("heights", self.heights)
+            widths = positive_list("widths", self.widths, LENGTH, " m")
+            heights = positive_list("heights", self.heights, LENGTH, " m")
             if len(widths) != cols:
                 raise SceneError("widths", list(widths), f"must have cols = {cols} entries")
             if len(heights) != rows:
@@ -140,9 +150,9 @@ class MeshOptions:
     min_angle: float = 30.0
 
     def __post_init__(self):
-        size = number("size", self.size, positive=True)
+        size = number("size", self.size, positive=True, span=LENGTH, unit=" m")
         inc = size if self.inclusion_size is None else number(
-            "inclusion_size", self.inclusion_size, positive=True)
+            "inclusion_size", self.inclusion_size, positive=True, span=LENGTH, unit=" m")
         if inc > size:
             raise SceneError("inclusion_size", self.inclusion_size,
                              f"must not exceed size = {size} (it is the refined size)")
@@ -160,8 +170,9 @@ class MeshOptions:
 def strengths(f_t, f_c, G_F, *, need_f_c: bool) -> tuple:
     """Validated ``(f_t, f_c, G_F)``: each given one positive; f_c and G_F need f_t, and
     f_t needs f_c when ``need_f_c`` (Leon's parabola)."""
-    out = tuple(None if v is None else number(k, v, positive=True)
-                for k, v in (("f_t", f_t), ("f_c", f_c), ("G_F", G_F)))
+    out = tuple(None if v is None else number(k, v, positive=True, span=span, unit=unit)
+                for k, v, span, unit in (("f_t", f_t, MODULUS, " Pa"), ("f_c", f_c, MODULUS, " Pa"),
+                                         ("G_F", G_F, ENERGY, " N/m")))
     if out[0] is None:
         for k, v in (("f_c", out[1]), ("G_F", out[2])):
             if v is not None:
@@ -191,9 +202,11 @@ class Material:
     G_F: float | None = None
 
     def __post_init__(self):
-        object.__setattr__(self, "E", number("E", self.E, positive=True))
+        object.__setattr__(self, "E", number("E", self.E, positive=True, span=MODULUS,
+                                                  unit=" Pa"))
         object.__setattr__(self, "nu", number("nu", self.nu, lo=-1.0, hi=0.5))
-        object.__setattr__(self, "alpha", number("alpha", self.alpha))
+        object.__setattr__(self, "alpha", number("alpha", self.alpha, span=EXPANSION,
+                                                      unit=" 1/K"))
         for name, value in zip(("f_t", "f_c", "G_F"),
                                strengths(self.f_t, self.f_c, self.G_F, need_f_c=True)):
             object.__setattr__(self, name, value)
@@ -280,7 +293,8 @@ class Fracture:
         choice("vertex_stress", self.vertex_stress, VERTEX_STRESSES)
         for name in ("tip_radius", "increment"):
             if getattr(self, name) is not None:
-                object.__setattr__(self, name, number(name, getattr(self, name), positive=True))
+                object.__setattr__(self, name, number(name, getattr(self, name), positive=True,
+                                                      span=LENGTH, unit=" m"))
         n = integer("polygon", self.polygon)
         if not 6 <= n <= 72:
             raise SceneError("polygon", self.polygon, "must be between 6 and 72 (sides of the "
@@ -288,7 +302,7 @@ class Fracture:
         object.__setattr__(self, "max_increments", integer("max_increments",
                                                             self.max_increments, positive=True))
         object.__setattr__(self, "crack_friction", number("crack_friction", self.crack_friction,
-                                                           nonnegative=True))
+                                                           nonnegative=True, span=FRICTION))
         flag("nucleation", self.nucleation)
 
     @property
@@ -327,7 +341,8 @@ class Crack:
 
     def __post_init__(self):
         for name in ("start", "end"):
-            object.__setattr__(self, name, vector(name, getattr(self, name)))
+            object.__setattr__(self, name, vector(name, getattr(self, name), span=COORDINATE,
+                                                  unit=" m"))
 
     @property
     def length(self) -> float:
@@ -397,16 +412,19 @@ class Inclusion:
         if self.shape in ("circle", "ellipse"):
             if self.center is None:
                 raise SceneError("center", MISSING_VALUE, f"is required for shape = {self.shape!r}")
-            object.__setattr__(self, "center", vector("center", self.center))
+            object.__setattr__(self, "center", vector("center", self.center, span=COORDINATE,
+                                                      unit=" m"))
         if self.shape == "circle":
             if self.radius is None:
                 raise SceneError("radius", MISSING_VALUE, "is required for shape = 'circle'")
-            object.__setattr__(self, "radius", number("radius", self.radius, positive=True))
+            object.__setattr__(self, "radius", number("radius", self.radius, positive=True,
+                                                          span=LENGTH, unit=" m"))
         elif self.shape == "ellipse":
             if self.semi_axes is None:
                 raise SceneError("semi_axes", MISSING_VALUE, "is required for shape = 'ellipse'")
             object.__setattr__(self, "semi_axes",
-                               vector("semi_axes", self.semi_axes, positive=True))
+                               vector("semi_axes", self.semi_axes, positive=True,
+                                      span=LENGTH, unit=" m"))
             object.__setattr__(self, "angle", number("angle", self.angle))
         else:
             v = self.vertices
@@ -414,7 +432,7 @@ class Inclusion:
                 raise SceneError("vertices", MISSING_VALUE, "is required for shape = 'polygon'")
             if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) < 3:
                 raise SceneError("vertices", v, "must be a list of at least 3 [x, y] points")
-            pts = tuple(vector("vertices", p) for p in v)
+            pts = tuple(vector("vertices", p, span=COORDINATE, unit=" m") for p in v)
             arr = np.asarray(pts)
             ext = float(np.ptp(arr, axis=0).max())
             for a in range(len(arr)):
@@ -536,7 +554,8 @@ class Support:
         if self.edge is not None:
             choice("edge", self.edge, EDGES)
         else:
-            object.__setattr__(self, "point", vector("point", self.point))
+            object.__setattr__(self, "point", vector("point", self.point, span=COORDINATE,
+                                                    unit=" m"))
         fix = self.fix
         if isinstance(fix, str) or not hasattr(fix, "__len__") or len(fix) == 0:
             raise SceneError("fix", fix, "must be a non-empty list of 'x' and/or 'y'")
@@ -592,14 +611,16 @@ class Load:
             if name not in used and v is not None:
                 raise SceneError(name, v, f"is not used by kind = {self.kind!r}")
         if self.kind == "point":
-            object.__setattr__(self, "at", vector("at", self.at))
-            object.__setattr__(self, "force", vector("force", self.force))
+            object.__setattr__(self, "at", vector("at", self.at, span=COORDINATE, unit=" m"))
+            object.__setattr__(self, "force", vector("force", self.force, span=LOAD, unit=" N"))
         elif self.kind == "traction":
             choice("edge", self.edge, EDGES)
-            object.__setattr__(self, "value", vector("value", self.value))
+            object.__setattr__(self, "value", vector("value", self.value, span=LOAD,
+                                                     unit=" Pa"))
         elif self.kind == "body":
             if not callable(self.value):
-                object.__setattr__(self, "value", vector("value", self.value))
+                object.__setattr__(self, "value", vector("value", self.value, span=LOAD,
+                                                         unit=" N/m^3"))
         elif self.kind == "displacement":
             choice("edge", self.edge, EDGES)
             v = self.value
@@ -608,13 +629,14 @@ class Load:
                 if bad or not v:
                     raise SceneError("value", v, "a table of displacement components must have "
                                      "keys 'x' and/or 'y'")
-                comps = tuple(number(f"value.{k}", v[k]) if k in v else None
-                              for k in ("x", "y"))
+                comps = tuple(number(f"value.{k}", v[k], span=DISPLACEMENT, unit=" m")
+                              if k in v else None for k in ("x", "y"))
             else:
-                comps = vector("value", v)
+                comps = vector("value", v, span=DISPLACEMENT, unit=" m")
             object.__setattr__(self, "value", comps)
         else:
-            object.__setattr__(self, "delta", number("delta", self.delta))
+            object.__setattr__(self, "delta", number("delta", self.delta, span=TEMPERATURE,
+                                                     unit=" K"))
 
     @property
     def components(self) -> tuple[int, ...]:
@@ -679,7 +701,7 @@ class Interface:
         for name in ("rows", "cols"):
             object.__setattr__(self, name, indices(name, getattr(self, name)))
         object.__setattr__(self, "friction", number("friction", self.friction,
-                                                     nonnegative=True))
+                                                     nonnegative=True, span=FRICTION))
         for name in ("tensile_strength", "shear_strength"):
             v = getattr(self, name)
             if v is None:
@@ -687,7 +709,8 @@ class Interface:
             if self.kind != "cohesive":
                 raise SceneError(name, v, f"applies to kind = 'cohesive' only, not "
                                  f"{self.kind!r}")
-            object.__setattr__(self, name, number(name, v, nonnegative=True))
+            object.__setattr__(self, name, number(name, v, nonnegative=True, span=LOAD,
+                                                  unit=" Pa"))
         if self.kind == "bonded" and self.friction != 0.0:
             raise SceneError("friction", self.friction, "does nothing on a bonded interface")
 

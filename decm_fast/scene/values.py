@@ -67,8 +67,26 @@ def show(value: Any) -> str:
     return text if len(text) <= 160 else text[:157] + "..."
 
 
-def number(key, value, *, positive=False, nonnegative=False, lo=None, hi=None) -> float:
-    """A finite real number, optionally bounded."""
+# Physical ranges of the scene's quantities (|value| within [least, most], or 0 where zero
+# is allowed). Outside them the arithmetic under- or overflows somewhere downstream (Triangle
+# crashed on a 1e-160 m element; E, loads or thickness at 1e308 gave inf and NaN), and no
+# model of a continuum lives there: lengths from a nanometre to a thousand kilometres,
+# moduli and strengths from a millipascal to 1e15 Pa, forces and tractions up to 1e15.
+LENGTH = (1e-9, 1e6)  # m: sizes
+COORDINATE = (0.0, 1e6)  # m: positions (zero allowed)
+MODULUS = (1e-3, 1e15)  # Pa: E, strengths
+LOAD = (0.0, 1e15)  # N, Pa, N/m^3: forces, tractions, body forces
+DISPLACEMENT = (0.0, 1e3)  # m, imposed
+TEMPERATURE = (0.0, 1e5)  # K, a change
+FRICTION = (0.0, 1e3)
+ENERGY = (1e-9, 1e9)  # N/m, G_F
+EXPANSION = (0.0, 1.0)  # 1/K
+
+
+def number(key, value, *, positive=False, nonnegative=False, lo=None, hi=None,
+           span=None, unit="") -> float:
+    """A finite real number, optionally bounded; ``span = (least, most)``: its magnitude
+    within those (zero allowed where it is not ``positive`` and least is 0 or not)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise SceneError(key, value, "must be a number")
     x = float(value)
@@ -82,6 +100,13 @@ def number(key, value, *, positive=False, nonnegative=False, lo=None, hi=None) -
         raise SceneError(key, value, f"must be greater than {lo}")
     if hi is not None and not x < hi:
         raise SceneError(key, value, f"must be less than {hi}")
+    if span is not None:
+        least, most = span
+        if abs(x) > most or (x != 0 or positive) and abs(x) < least:
+            where = f"between {least:g} and {most:g}{unit}" if least else \
+                f"at most {most:g}{unit} in magnitude"
+            raise SceneError(key, value, f"must be {where} (the physical range of the "
+                             "quantity: outside it the arithmetic fails)")
     return x
 
 
@@ -100,7 +125,9 @@ def vector(key, value, n=2, **kw) -> tuple[float, ...]:
         raise SceneError(key, value, f"must be a list of {n} numbers")
     try:
         return tuple(number(key, v, **kw) for v in value)
-    except SceneError:
+    except SceneError as e:
+        if "physical range" in e.message:  # the range, not the kind, is what is wrong
+            raise SceneError(key, value, e.message) from None
         raise SceneError(key, value, f"must be a list of {n} finite numbers"
                          + (" > 0" if kw.get("positive") else "")) from None
 
@@ -126,15 +153,17 @@ def flag(key, value) -> bool:
     return value
 
 
-def positive_list(key, value) -> tuple[float, ...]:
-    """A non-empty list of positive numbers."""
+def positive_list(key, value, span=None, unit="") -> tuple[float, ...]:
+    """A non-empty list of positive numbers (each within ``span``, as :func:`number`)."""
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) == 0:
         raise SceneError(key, value, "must be a non-empty list of positive numbers")
     out = []
     for v in value:
         try:
-            out.append(number(key, v, positive=True))
-        except SceneError:
+            out.append(number(key, v, positive=True, span=span, unit=unit))
+        except SceneError as e:
+            if "physical range" in e.message:
+                raise SceneError(key, value, e.message) from None
             raise SceneError(key, value, "must be a non-empty list of positive numbers") from None
     return tuple(out)
 
