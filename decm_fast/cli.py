@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import time
 from pathlib import Path
@@ -131,6 +132,11 @@ def main(argv=None) -> int:
             print(f"{args.scene}: valid ({scene.grid.rows} x {scene.grid.cols} elements, "
                   f"{len(scene.materials)} materials, {len(scene.loads)} loads)")
             return 0
+        problem = output_problem(Path(args.out))
+        if problem:  # before any work: a solve that cannot be written is not started
+            if root:
+                print(f"decm: error: --out {args.out}: {problem}", file=sys.stderr)
+            return EXIT_SCENE
         path = shipped_scene(DEMO_SCENE) if args.command == "demo" else args.scene
         scene = load_scene(path)
         # the overrides are validated here, before any work starts
@@ -160,6 +166,23 @@ def main(argv=None) -> int:
         return _failed(root, e, e.history.failure_report())
     except (SweepPatternError, SingularMatrixError) as e:
         return _failed(root, e, [])
+
+
+def output_problem(out: Path) -> str | None:
+    """Why the output folder ``out`` cannot be written, or None: it is a file (or a device),
+    a path under a file, or under a folder that cannot be written."""
+    if out.exists() and not out.is_dir():
+        return "exists and is not a folder"
+    parent = out
+    while not parent.exists():
+        if parent.parent == parent:
+            break
+        parent = parent.parent
+    if parent.exists() and not parent.is_dir():
+        return f"lies under {parent}, which is a file, not a folder"
+    if parent.exists() and not os.access(parent, os.W_OK | os.X_OK):
+        return f"cannot be written ({parent} is not writable)"
+    return None
 
 
 def _failed(root: bool, error: Exception, lines: list) -> int:

@@ -334,3 +334,42 @@ def test_no_hidden_monolithic_solve(tmp_path, monkeypatch):
     out = tmp_path / "asked"
     assert main(["run", str(scene), "--out", str(out), "--no-figures", "--check", "-q"]) == 0
     assert read_summary(out)["reference"]["relative_error"] < 1e-6
+
+
+def test_an_output_that_cannot_be_written_is_refused_before_the_solve(tmp_path, capsys):
+    """``--out`` naming a file, a path under a file, or a device: exit 2 at once, with the
+    reason, and nothing written (before, the whole solve ran and then FileExistsError)."""
+    scene = coarse_scene(tmp_path)
+    a_file = tmp_path / "a_file"
+    a_file.write_text("kept")
+    for out, why in ((a_file, "is not a folder"), (a_file / "sub", "which is a file"),
+                     (Path("/dev/null"), "is not a folder")):
+        assert main(["run", str(scene), "--out", str(out), "-q"]) == 2
+        err = capsys.readouterr().err
+        assert why in err and "Traceback" not in err
+    assert a_file.read_text() == "kept"
+
+
+def test_summary_is_strict_json(tmp_path):
+    """A 1 x 1 grid (no twin nodes: no CG iteration, no condition estimate) and a scene
+    without loads: every number in summary.json is finite or null."""
+    from conftest import grid_scene
+
+    import decm_fast as d
+
+    def refuse(token):
+        raise ValueError(f"not strict JSON: {token}")
+
+    for scene in (grid_scene(1, 1, mesh=0.01),
+                  replace_loads(grid_scene(2, 2, mesh=0.01), ())):
+        res = d.solve(scene, method="decm-fast")
+        out = tmp_path / scene.name
+        res.write(out, figures=False, vtu=False)
+        s = json.loads((out / "summary.json").read_text(), parse_constant=refuse)
+        assert s["equilibrium"]["residual"] is not None
+
+
+def replace_loads(scene, loads):
+    from dataclasses import replace
+
+    return replace(scene, loads=loads, name=scene.name + "_unloaded")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import shutil
 import tempfile
@@ -315,8 +316,8 @@ class Result:
         parent.mkdir(parents=True, exist_ok=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=parent))
         try:
-            (tmp / "summary.json").write_text(json.dumps(self.summary(), indent=2,
-                                                         default=_json_default) + "\n")
+            (tmp / "summary.json").write_text(json.dumps(strict(self.summary()), indent=2,
+                                                         allow_nan=False) + "\n")
             if vtu:
                 self.write_vtu(tmp / "result.vtu")
                 if series:
@@ -346,9 +347,20 @@ class Result:
         write_vtu(self, path)
 
 
-def _json_default(obj):
-    if isinstance(obj, np.generic):
-        return obj.item()
+def strict(obj):
+    """``obj`` (the summary) as strict JSON values: NumPy scalars and arrays as plain ones,
+    and a number that is not finite (a condition estimate of no iteration, a residual of no
+    load) as null, so that every JSON reader takes the file."""
+    if isinstance(obj, dict):
+        return {str(k): strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [strict(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return obj.tolist()
+        return strict(obj.tolist())
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        return obj
     raise TypeError(f"cannot serialise {type(obj).__name__}")
