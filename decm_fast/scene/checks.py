@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import point_in_polygon, points_in_polygon, polygons_overlap
+from .geometry import point_in_polygon, points_in_polygon, polygons_overlap, signed_area
 from .values import MISSING_VALUE, VOID, SceneError, indices, plain
 
 # A scene that would create more nodes than this is refused before meshing.
@@ -137,6 +137,18 @@ def check_inclusions(s) -> None:
                                  f"(size {w:g} x {h:g}; coordinates are element-local)")
             per_element.setdefault((r, c), []).append(i)
     for (r, c), idx in per_element.items():
+        # a discrete element is a rectangle of material: voids that leave none of it make
+        # an element with no triangles (Triangle's output lacked them: a KeyError)
+        voids = [i for i in idx if s.inclusions[i].material == VOID]
+        if voids:
+            area = sum(abs(signed_area(s.inclusions[i].contour(s.mesh.inclusion_size)))
+                       for i in voids)
+            if area >= (1 - 1e-9) * g.widths[c] * g.heights[r]:
+                i = voids[-1]
+                raise SceneError(f"inclusions[{i}]", s.inclusions[i].summary(),
+                                 f"leaves no material in element [{r}, {c}]: an element must "
+                                 "hold some (a hole the size of the element is a hole in the "
+                                 "grid, which the DECM's rectangles do not model)")
         for a in range(len(idx)):
             for b in range(a + 1, len(idx)):
                 ia, ib = s.inclusions[idx[a]], s.inclusions[idx[b]]

@@ -107,7 +107,14 @@ def load_scene(path: str | Path) -> spec.Scene:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise SceneError("<file>", str(path), f"is not valid TOML ({e})") from None
-    return scene_from_dict(data, name=path.stem)
+    except RecursionError:  # the parser recurses once per level of nesting
+        raise SceneError("<file>", str(path), "nests arrays or tables too deeply to be a "
+                         "scene") from None
+    try:
+        return scene_from_dict(data, name=path.stem)
+    except RecursionError:
+        raise SceneError("<file>", str(path), "nests arrays or tables too deeply to be a "
+                         "scene") from None
 
 
 def scene_to_dict(scene: spec.Scene) -> dict:
