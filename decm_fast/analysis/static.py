@@ -19,7 +19,7 @@ from ..contact import ContactHistory, PairProblem, PairStates, settle_step, step
 from ..mesh import Pairs, build_mesh, split_twins
 from ..model import Model, build_model
 from ..output.result import Result
-from ..scene import Scene, SolverOptions
+from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, make_solver
 from ..solvers.parallel import SerialComm, world
 from .cracking import CrackingAnalysis
@@ -135,6 +135,9 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     SweepPatternError
         When an element would be unrestrained under the sweep pattern.
     """
+    if not isinstance(scene, Scene):
+        raise SceneError("scene", scene, "must be a Scene (from decm_fast.load_scene, or built "
+                         "from decm_fast.Scene)")
     scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
     comm = world() if comm is None else comm

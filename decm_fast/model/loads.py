@@ -14,6 +14,8 @@ import numpy as np
 
 from .. import kernels as K
 from ..mesh import ElementMesh, GridMesh, node_dofs
+from ..scene import SceneError
+from ..scene.values import LOAD
 from .materials import imposed_strain
 
 
@@ -106,11 +108,32 @@ def _body_load(scene, ld, mesh: GridMesh, e: int, m: ElementMesh) -> np.ndarray:
     weights = K.nodal_tributary_areas(n, m.triangles, w)
     if callable(ld.value):
         x = m.points + mesh.origins[e]
-        fx, fy = ld.value(x[:, 0], x[:, 1])
-        val = np.column_stack([np.broadcast_to(fx, n), np.broadcast_to(fy, n)])
+        val = body_force_values(ld.value, x, scene.loads.index(ld))
     else:
         val = np.broadcast_to(np.asarray(ld.value), (n, 2))
     return (weights[:, None] * val).ravel()
+
+
+def body_force_values(func, x: np.ndarray, index: int) -> np.ndarray:
+    """(n, 2) the body force ``func(x, y) -> (f_x, f_y)`` at the points ``x`` (n, 2); each
+    component an array of n or a number. Anything else is a :class:`SceneError` naming
+    ``loads[index].value``, not a traceback from inside the assembly."""
+    n = len(x)
+    key = f"loads[{index}].value"
+    try:
+        out = func(x[:, 0], x[:, 1])
+        fx, fy = out
+        val = np.column_stack([np.broadcast_to(np.asarray(fx, dtype=float), n),
+                               np.broadcast_to(np.asarray(fy, dtype=float), n)])
+    except SceneError:
+        raise
+    except Exception as err:
+        raise SceneError(key, func, f"must return (f_x, f_y), each an array shaped like x or "
+                         f"a number ({type(err).__name__}: {err})") from None
+    if not np.isfinite(val).all() or np.abs(val).max(initial=0.0) > LOAD[1]:
+        raise SceneError(key, func, f"returned body forces that are not finite or beyond "
+                         f"{LOAD[1]:g} N/m^3")
+    return val
 
 
 def point_loads(loads, mesh: GridMesh) -> np.ndarray:

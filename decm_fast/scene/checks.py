@@ -37,8 +37,11 @@ def check_types(scene, expected: dict, optional=()) -> None:
 def check_scene(s) -> None:
     """All cross-checks between sections, sizes first (the geometric checks build contours)."""
     check_materials(s)
+    # where each inclusion goes first: an inclusion far larger than its element is its own
+    # fault (its radius, say), not the mesh size's, whose point count it would blow up
+    per_element = check_containment(s)
     check_size(s)
-    check_inclusions(s)
+    check_inclusions(s, per_element)
     check_supports(s)
     check_interfaces(s)
     check_loads(s)
@@ -107,8 +110,9 @@ def check_size(s) -> None:
                              f"(limit {MAX_CONTOUR:,}); use a larger size")
 
 
-def check_inclusions(s) -> None:
-    """Every inclusion lies inside each element it applies to, and none overlap."""
+def check_containment(s) -> dict:
+    """Every inclusion lies inside each element it applies to (its bounding box: no contour
+    is built yet). Returns the inclusions of each element, ``(row, col) -> [index]``."""
     g = s.grid
     per_element: dict[tuple[int, int], list[int]] = {}
     for i, inc in enumerate(s.inclusions):
@@ -136,6 +140,13 @@ def check_inclusions(s) -> None:
                                  f"the inclusion leaves element [{r}, {c}] "
                                  f"(size {w:g} x {h:g}; coordinates are element-local)")
             per_element.setdefault((r, c), []).append(i)
+    return per_element
+
+
+def check_inclusions(s, per_element: dict) -> None:
+    """The inclusions of each element (:func:`check_containment`) do not overlap, and its
+    voids leave it some material."""
+    g = s.grid
     for (r, c), idx in per_element.items():
         # a discrete element is a rectangle of material: voids that leave none of it make
         # an element with no triangles (Triangle's output lacked them: a KeyError)

@@ -89,7 +89,8 @@ class Grid:
             if n > MAX_ELEMENTS:
                 raise SceneError(name, n, f"is more than {MAX_ELEMENTS:,} elements")
         if rows * cols > MAX_ELEMENTS:
-            raise SceneError("rows", rows, f"rows x cols = {rows * cols:,} elements is more than "
+            name, n = ("rows", rows) if rows >= cols else ("cols", cols)  # the larger one
+            raise SceneError(name, n, f"rows x cols = {rows * cols:,} elements is more than "
                              f"{MAX_ELEMENTS:,}")
         if self.size is not None:
             if self.widths is not None or self.heights is not None:
@@ -826,7 +827,15 @@ class Scene:
 
     def __post_init__(self):
         for name in ("supports", "loads", "inclusions", "interfaces", "cracks"):
-            object.__setattr__(self, name, tuple(getattr(self, name)))
+            value = getattr(self, name)
+            # a list of entries: one entry alone, None or a string is not one
+            if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
+                raise SceneError(name, value, "must be a list (or tuple) of entries, one per "
+                                 "[[" + name + "]] table")
+            object.__setattr__(self, name, tuple(value))
+        if not isinstance(self.materials, dict):
+            raise SceneError("materials", self.materials, "must be a table (a dict) of name -> "
+                             "Material")
         object.__setattr__(self, "materials", dict(self.materials))
         checks.check_types(self, {"grid": Grid, "mesh": MeshOptions, "elements": Elements,
                                   "analysis": Analysis, "solver": SolverOptions, "output": Output,

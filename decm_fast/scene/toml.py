@@ -96,6 +96,8 @@ def scene_from_dict(data: dict, name: str = "scene") -> spec.Scene:
 
 def load_scene(path: str | Path) -> spec.Scene:
     """Read and validate a TOML scene file."""
+    if not isinstance(path, (str, Path)):
+        raise SceneError("<file>", path, "must be a path (str or pathlib.Path) to a TOML file")
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")

@@ -55,6 +55,8 @@ def plain(value: Any) -> Any:
         return {k: plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [plain(v) for v in value.tolist()] if value.ndim else value.item()
     if isinstance(value, np.generic):
         return value.item()
     return value
@@ -63,7 +65,7 @@ def plain(value: Any) -> Any:
 def show(value: Any) -> str:
     """A value as an error message quotes it: TOML-like, at most 160 characters."""
     shown = plain(value)
-    text = shown if shown == "<function>" else repr(shown)
+    text = shown if isinstance(shown, str) and shown == "<function>" else repr(shown)
     return text if len(text) <= 160 else text[:157] + "..."
 
 
