@@ -13,6 +13,9 @@ from .values import MISSING_VALUE, VOID, SceneError, indices, plain
 MAX_NODES = 20_000_000
 # Contour vertices per inclusion; more means inclusion_size is far too small for the shape.
 MAX_CONTOUR = 200_000
+# load steps times nodes: a bonded step costs about a microsecond per node (decm-fast), a
+# contact or cracking one more; beyond this a run takes hours
+MAX_NODE_STEPS = 2e9
 
 
 def check_types(scene, expected: dict, optional=()) -> None:
@@ -102,6 +105,12 @@ def check_size(s) -> None:
         raise SceneError(f"mesh.{key}", getattr(s.mesh, key), f"would create about "
                          f"{matrix_nodes + contour_nodes:.3g} nodes (limit {MAX_NODES:.0e}); "
                          "use a larger size")
+    steps = s.steps.count * (matrix_nodes + contour_nodes)
+    if steps > MAX_NODE_STEPS:
+        raise SceneError("steps.count", s.steps.count, f"with about "
+                         f"{matrix_nodes + contour_nodes:.3g} nodes would solve "
+                         f"{steps:.3g} node-steps (limit {MAX_NODE_STEPS:.0e}, hours on one "
+                         "machine); use fewer steps or a coarser mesh")
     for i, inc in enumerate(s.inclusions):
         n = inc.perimeter() / s.mesh.inclusion_size
         if n > MAX_CONTOUR:
@@ -143,10 +152,28 @@ def check_containment(s) -> dict:
     return per_element
 
 
+# An inclusion thinner than this fraction of ``mesh.inclusion_size`` (its thickness
+# 4 area / perimeter: the diameter of a circle, twice the width of a thin strip) is not
+# meshed: an ellipse 0.02 m x 1e-9 m made Triangle fail ("invalid geometry").
+THINNEST = 0.1
+
+
 def check_inclusions(s, per_element: dict) -> None:
-    """The inclusions of each element (:func:`check_containment`) do not overlap, and its
-    voids leave it some material."""
+    """Each inclusion can be meshed (not thinner than :data:`THINNEST` of the inclusion
+    size), the inclusions of each element (:func:`check_containment`) do not overlap, and
+    its voids leave it some material."""
     g = s.grid
+    for i, inc in enumerate(s.inclusions):
+        p = inc.contour(s.mesh.inclusion_size)
+        perimeter = float(np.linalg.norm(np.diff(p, axis=0, append=p[:1]), axis=1).sum())
+        thickness = 4 * abs(signed_area(p)) / perimeter if perimeter > 0 else 0.0
+        if not thickness >= THINNEST * s.mesh.inclusion_size:
+            what = {"circle": "radius", "ellipse": "semi_axes", "polygon": "vertices"}[inc.shape]
+            raise SceneError(f"inclusions[{i}].{what}", getattr(inc, what),
+                             f"is too thin to mesh: its thickness (4 area / perimeter) "
+                             f"{thickness:.3g} m is under {THINNEST:g} of mesh.inclusion_size "
+                             f"= {s.mesh.inclusion_size:g} m; make it thicker, or give a "
+                             "smaller inclusion_size")
     for (r, c), idx in per_element.items():
         # a discrete element is a rectangle of material: voids that leave none of it make
         # an element with no triangles (Triangle's output lacked them: a KeyError)

@@ -48,6 +48,7 @@ __all__ = ["Analysis", "Bond", "Crack", "ElementOverride", "Elements", "Fracture
            "SolverOptions", "Steps", "Support"]
 
 MAX_ELEMENTS = 1_000_000
+MAX_STEPS = 10_000
 
 
 @dataclass(frozen=True)
@@ -724,8 +725,9 @@ class Steps:
 
     def __post_init__(self):
         n = integer("count", self.count, positive=True)
-        if n > 100_000:
-            raise SceneError("count", n, "is more than 100,000 steps")
+        if n > MAX_STEPS:
+            raise SceneError("count", n, f"is more than {MAX_STEPS:,} steps (each writes its own "
+                             "VTU file; a finer ramp than that follows no load path better)")
 
 
 # Below this many DOFs ``decm run`` compares a decm solve with the monolithic one on the same
