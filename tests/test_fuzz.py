@@ -1,0 +1,155 @@
+"""Fuzzed scenes: seeded mutations of the shipped scenes, as a new user's typos and extremes
+would make them. Each must be refused with a SceneError naming a key, or run to the end
+with finite outputs, or end in one of the library's own errors (ConvergenceError,
+SingularMatrixError, SweepPatternError: the CLI's exit 3). Nothing else: no other exception,
+no crash of the process, no NaN written.
+
+The mutations (``mutate``): a key deleted; a value replaced by another type (a string, a
+list, a table, a boolean), by an extreme number (NaN, +-inf, 1e308, 1e-308, -0.0, 0, -1,
+10**9) or by a degenerate one (a list with one element more or less, an empty list); a
+number scaled by 10^-12 to 10^12; an entry of an array of tables (a support, a load, an
+inclusion) repeated. The
+cases are the same at every run (``DECM_FUZZ_SEED``, default 0; ``DECM_FUZZ_CASES``,
+default 300). The scenes that validate are solved in one child process, so that a crash
+(a segmentation fault in a C library) fails this test instead of the suite; only those of
+at most ``SOLVE_NODES`` estimated nodes and without cracks are solved, to keep the suite
+short. A crash found goes into ``tests/malformed/`` as its own case.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import pickle
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+import decm_fast as d
+from decm_fast.scene.checks import node_estimate
+
+SCENES = sorted((Path(__file__).parent.parent / "scenes").glob("*.toml"))
+SEED = int(os.environ.get("DECM_FUZZ_SEED", "0"))
+CASES = int(os.environ.get("DECM_FUZZ_CASES", "300"))
+SOLVE_NODES = 20000
+EXTREMES = [math.nan, math.inf, -math.inf, 1e308, 1e-308, -0.0, 0, -1, 10**9, 0.5]
+OTHERS = ["x", [], {}, True, [1.0], [1.0, 2.0, 3.0], None]
+
+
+def leaves(data, path=()):
+    """Every (path, value) of a TOML document, tables and arrays included."""
+    yield path, data
+    if isinstance(data, dict):
+        for k, v in data.items():
+            yield from leaves(v, (*path, k))
+    elif isinstance(data, list):
+        for i, v in enumerate(data):
+            yield from leaves(v, (*path, i))
+
+
+def mutate(data: dict, rng) -> tuple[dict, str]:
+    """One mutation of the document ``data``: (the mutated copy, what was done)."""
+    out = copy.deepcopy(data)
+    spots = [p for p, _ in leaves(out) if p]
+    path = spots[rng.integers(len(spots))]
+    parent = out
+    for k in path[:-1]:
+        parent = parent[k]
+    key, old = path[-1], parent[path[-1]]
+    kind = rng.integers(6)
+    if kind == 0 and isinstance(parent, dict):
+        del parent[key]
+        return out, f"deleted {path}"
+    if kind == 4 and isinstance(old, (int, float)) and not isinstance(old, bool):
+        new = old * 10.0 ** int(rng.integers(-12, 13))  # a unit slip, or worse
+        parent[key] = new
+        return out, f"{path} = {new!r} (scaled)"
+    if kind == 5 and isinstance(parent, list) and isinstance(old, dict):
+        parent.append(copy.deepcopy(old))  # the same entry twice
+        return out, f"{path} repeated"
+    if kind == 1 or not isinstance(old, (int, float, list)):
+        new = OTHERS[rng.integers(len(OTHERS))]
+        if new is None:
+            new = EXTREMES[rng.integers(len(EXTREMES))]
+    elif isinstance(old, list):
+        new = old[:-1] if old and rng.integers(2) else [*old, old[0] if old else 1.0]
+    else:
+        new = EXTREMES[rng.integers(len(EXTREMES))]
+    parent[key] = copy.deepcopy(new)
+    return out, f"{path} = {new!r}"
+
+
+def cases() -> list:
+    rng = np.random.default_rng(SEED)
+    docs = [(p.stem, tomllib.loads(p.read_text())) for p in SCENES]
+    out = []
+    for _ in range(CASES):
+        name, doc = docs[rng.integers(len(docs))]
+        mutated, what = mutate(doc, rng)
+        out.append((name, what, mutated))
+    return out
+
+
+DRIVER = r"""
+import math, pickle, sys, json
+import numpy as np
+import decm_fast as d
+from decm_fast.output.result import strict
+
+LIBRARY = (d.ConvergenceError, d.SingularMatrixError, d.SweepPatternError, d.SceneError)
+todo = pickle.load(open(sys.argv[1], "rb"))
+for k, (label, scene) in enumerate(todo):
+    print("start", k, flush=True)
+    try:
+        res = d.solve(scene)
+        summary = json.dumps(strict(res.summary()), allow_nan=False)
+        ok = np.isfinite(res.u).all() and np.isfinite(res.stress).all()
+        print("done", k, "ok" if ok else "BUG: non-finite field", flush=True)
+    except LIBRARY as e:
+        print("done", k, "refused", type(e).__name__, flush=True)
+    except Exception as e:
+        print("done", k, "BUG:", type(e).__name__, str(e)[:200].replace("\n", " "), flush=True)
+"""
+
+
+def test_fuzzed_scenes_are_refused_or_run(tmp_path):
+    outcomes = {"refused": 0, "valid": 0}
+    bugs, to_solve = [], []
+    for name, what, doc in cases():
+        label = f"{name}: {what}"
+        try:
+            scene = d.scene_from_dict(doc, name=name)
+        except d.SceneError as e:
+            outcomes["refused"] += 1
+            assert " = " in str(e), f"{label}: the error names no key: {e}"
+            continue
+        except Exception as e:  # anything else is a bug of the validation
+            bugs.append(f"{label}: {type(e).__name__}: {e}")
+            continue
+        outcomes["valid"] += 1
+        if scene.fracture is None and not scene.cracks and sum(node_estimate(scene)) \
+                <= SOLVE_NODES:
+            to_solve.append((label, scene))
+    assert not bugs, "\n".join(bugs)
+    todo = tmp_path / "todo.pkl"
+    todo.write_bytes(pickle.dumps(to_solve))
+    script = tmp_path / "driver.py"
+    script.write_text(DRIVER)
+    p = subprocess.run([sys.executable, "-X", "faulthandler", str(script), str(todo)],
+                       capture_output=True, text=True, timeout=400)
+    lines = p.stdout.splitlines()
+    started = [int(x.split()[1]) for x in lines if x.startswith("start")]
+    if p.returncode != 0:
+        k = started[-1] if started else None
+        raise AssertionError(f"the child died (exit {p.returncode}) on "
+                             f"{to_solve[k][0] if k is not None else '?'}:\n{p.stderr[-2000:]}")
+    done = [x for x in lines if x.startswith("done")]
+    assert len(done) == len(to_solve)
+    bugs = [f"{to_solve[int(x.split()[1])][0]}: {x}" for x in done if "BUG" in x]
+    assert not bugs, "\n".join(bugs)
+    # the mix is what it was meant to be: most cases refused, some valid, some solved
+    assert outcomes["refused"] > CASES // 3 and outcomes["valid"] > 10 and len(to_solve) > 5
