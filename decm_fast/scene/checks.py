@@ -187,6 +187,25 @@ def check_inclusions(s, per_element: dict) -> None:
                                  f"leaves no material in element [{r}, {c}]: an element must "
                                  "hold some (a hole the size of the element is a hole in the "
                                  "grid, which the DECM's rectangles do not model)")
+        w, h = g.widths[c], g.heights[r]
+        tol = 1e-9 * max(w, h)
+        for i in idx:
+            inc = s.inclusions[i]
+            if inc.material != VOID:
+                continue
+            p = inc.contour(s.mesh.inclusion_size)
+            q = np.roll(p, -1, axis=0)
+            along = ((np.abs(p[:, 0]) <= tol) & (np.abs(q[:, 0]) <= tol)) \
+                | ((np.abs(p[:, 0] - w) <= tol) & (np.abs(q[:, 0] - w) <= tol)) \
+                | ((np.abs(p[:, 1]) <= tol) & (np.abs(q[:, 1]) <= tol)) \
+                | ((np.abs(p[:, 1] - h) <= tol) & (np.abs(q[:, 1] - h) <= tol))
+            if along.any():
+                raise SceneError(
+                    f"inclusions[{i}]", inc.summary(),
+                    f"is a void with an edge along a side of element [{r}, {c}]: the side's "
+                    "points there would face nothing (and a support or a load there would "
+                    "hold nothing); keep the void off the side by a mesh size, or let it "
+                    "touch the side at points only (not supported yet along an edge)")
         for a in range(len(idx)):
             for b in range(a + 1, len(idx)):
                 ia, ib = s.inclusions[idx[a]], s.inclusions[idx[b]]
