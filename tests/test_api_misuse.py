@@ -41,6 +41,12 @@ CASES = {
                                               radius=12500.0, material="s"),)),
         "inclusions[0].radius = 12500.0"),
     "too many columns": (lambda: d.Grid(10, 200_000, size=(1.0, 1.0)), "cols = 200000"),
+    # the checks of a polygon are quadratic in its vertices: 20,000 took 6 GB before
+    "a polygon of 20,000 vertices": (
+        lambda: d.Inclusion(shape="polygon", material="s", vertices=[
+            (0.025 + 0.01 * np.cos(t), 0.025 + 0.01 * np.sin(t))
+            for t in np.linspace(0, 2 * np.pi, 20_000, endpoint=False)]),
+        "vertices = '<20,000 points>'"),
 }
 
 

@@ -24,13 +24,17 @@ import os
 import pickle
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 import decm_fast as d
 from decm_fast.scene.checks import node_estimate
+
+try:  # Python 3.11 on
+    import tomllib
+except ImportError:  # pragma: no cover - older Pythons, as decm_fast.scene.toml does
+    import tomli as tomllib
 
 SCENES = sorted((Path(__file__).parent.parent / "scenes").glob("*.toml"))
 SEED = int(os.environ.get("DECM_FUZZ_SEED", "0"))

@@ -25,15 +25,44 @@ def segments_cross(a0, a1, b0, b1) -> np.ndarray:
     return (d1 * d2 < 0) & (d3 * d4 < 0)
 
 
-def self_intersects(p: np.ndarray) -> bool:
-    """Whether two non-neighbouring edges of the polygon p cross."""
+def self_intersects(p: np.ndarray, overlaps: bool = True) -> bool:
+    """Whether two non-neighbouring edges of the polygon p cross, or (``overlaps``) two edges
+    overlap along a line (collinear and sharing more than a point, which crashed Triangle).
+    Edges are compared in blocks: memory stays at a few million pairs for any polygon."""
     n = len(p)
     a0, a1 = p, np.roll(p, -1, axis=0)
-    X = segments_cross(a0, a1, a0, a1)
     idx = np.arange(n)
-    step = np.abs(idx[:, None] - idx[None, :])
-    near = (step <= 1) | (step == n - 1)  # neighbouring edges share a vertex
-    return bool((X & ~near).any())
+    scale = float(np.ptp(p, axis=0).max()) if n else 1.0
+    tol = 1e-12 * scale * scale
+    block = max(1, 2_000_000 // max(n, 1))
+
+    def orient(q, r, t):
+        return ((r[..., 0] - q[..., 0]) * (t[..., 1] - q[..., 1])
+                - (r[..., 1] - q[..., 1]) * (t[..., 0] - q[..., 0]))
+
+    B0, B1 = a0[None, :, :], a1[None, :, :]
+    for s in range(0, n, block):
+        rows = idx[s:s + block]
+        A0, A1 = a0[rows][:, None, :], a1[rows][:, None, :]
+        d1, d2 = orient(A0, A1, B0), orient(A0, A1, B1)
+        d3, d4 = orient(B0, B1, A0), orient(B0, B1, A1)
+        step = np.abs(rows[:, None] - idx[None, :])
+        near = (step <= 1) | (step == n - 1)  # neighbouring edges share a vertex
+        if ((d1 * d2 < 0) & (d3 * d4 < 0) & ~near).any():
+            return True
+        line = (np.abs(d1) <= tol) & (np.abs(d2) <= tol) & (step != 0)
+        if overlaps and line.any():
+            i, j = np.nonzero(line)
+            i = rows[i]
+            e = a1[i] - a0[i]
+            L2 = (e * e).sum(axis=1)
+            t0 = ((a0[j] - a0[i]) * e).sum(axis=1) / L2
+            t1 = ((a1[j] - a0[i]) * e).sum(axis=1) / L2
+            # the stretch the two share on their line, longer than a point
+            shared = np.minimum(1.0, np.maximum(t0, t1)) - np.maximum(0.0, np.minimum(t0, t1))
+            if (shared > 1e-9).any():
+                return True
+    return False
 
 
 def distance_to_contour(q: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -82,3 +111,4 @@ def interior_point(poly: np.ndarray) -> np.ndarray:
     area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
                         - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
     return p[np.argmax(area)].mean(axis=0)
+

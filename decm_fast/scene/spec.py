@@ -49,6 +49,7 @@ __all__ = ["Analysis", "Bond", "Crack", "ElementOverride", "Elements", "Fracture
 
 MAX_ELEMENTS = 1_000_000
 MAX_STEPS = 10_000
+MAX_POLYGON = 5_000  # vertices of a polygon inclusion (its checks are quadratic)
 
 
 @dataclass(frozen=True)
@@ -434,6 +435,10 @@ class Inclusion:
                 raise SceneError("vertices", MISSING_VALUE, "is required for shape = 'polygon'")
             if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) < 3:
                 raise SceneError("vertices", v, "must be a list of at least 3 [x, y] points")
+            if len(v) > MAX_POLYGON:
+                raise SceneError("vertices", f"<{len(v):,} points>", f"has more than "
+                                 f"{MAX_POLYGON:,} vertices; give a coarser outline (the mesh "
+                                 "follows inclusion_size along it in any case)")
             pts = tuple(vector("vertices", p, span=COORDINATE, unit=" m") for p in v)
             arr = np.asarray(pts)
             ext = float(np.ptp(arr, axis=0).max())
@@ -442,10 +447,13 @@ class Inclusion:
                 if len(close):
                     raise SceneError("vertices", pts, f"vertex {list(pts[a])} is repeated "
                                      f"(positions {a} and {a + 1 + int(close[0])})")
-            if self_intersects(arr):
+            if self_intersects(arr, overlaps=False):
                 raise SceneError("vertices", pts, "polygon intersects itself")
             if abs(signed_area(arr)) <= 1e-12 * ext**2:
                 raise SceneError("vertices", pts, "polygon has zero area")
+            if self_intersects(arr):
+                raise SceneError("vertices", pts, "polygon intersects itself (two of its edges "
+                                 "overlap along a line)")
             object.__setattr__(self, "vertices", pts)
         e = self.elements
         if isinstance(e, str):
