@@ -24,6 +24,7 @@ from . import (
     solve,
 )
 from .analysis import compare_with_monolithic
+from .analysis.checkpoint import Checkpoint
 from .scene.spec import CHECK_DOFS
 from .solvers import parallel
 
@@ -46,6 +47,9 @@ def _parser() -> argparse.ArgumentParser:
                                 f"(by default only below {CHECK_DOFS:,} DOFs)")
         which.add_argument("--no-check", action="store_true",
                            help="never compare with the monolithic solve")
+        sp.add_argument("--resume", action="store_true",
+                        help="continue a run stopped mid-way from DIR/.checkpoint (every load "
+                             "step of a run with several is checkpointed there)")
         sp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
         sp.add_argument("--quiet", "-q", action="store_true", help="no progress, no log lines")
         sp.add_argument("--verbose", "-v", action="store_true", help="debug log lines")
@@ -146,13 +150,18 @@ def main(argv=None) -> int:
         bar = _Progress(not args.quiet, scene.solver.max_cycles, scene.solver.tol)
         t0 = time.perf_counter()
         try:
-            result = solve(scene, progress=bar, comm=comm)
+            checkpoint = Checkpoint(out, scene) if scene.steps.count > 1 or \
+                scene.relaxed_sides() or args.resume else None
+            result = solve(scene, progress=bar, comm=comm, checkpoint=checkpoint,
+                           resume=args.resume)
         finally:
             bar.close()
         if scene.solver.check is None and result.dofs <= CHECK_DOFS and comm.size == 1:
             compare_with_monolithic(result)  # small enough to show the reference too
         if root:  # one result, written once
             result.write(out, figures=False if args.no_figures else None)
+            if checkpoint is not None:
+                checkpoint.clear()  # the run is whole: nothing to resume
         comm.barrier()
         if not args.quiet:
             print(f"decm {args.command}: done in {time.perf_counter() - t0:.2f} s")

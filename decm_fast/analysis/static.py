@@ -22,6 +22,7 @@ from ..output.result import Result
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, make_solver
 from ..solvers.parallel import SerialComm, world
+from .checkpoint import Checkpoint, Saved
 from .cracking import CrackingAnalysis
 from .equilibrium import verified
 from .records import ContactRun, LoadStep, Run
@@ -33,12 +34,21 @@ class StaticAnalysis:
     """The load steps of a model, bonded or with contact at the twin ``pairs``."""
 
     def __init__(self, model: Model, options: SolverOptions, pairs: Pairs | None = None,
-                 comm=None, progress=None):
+                 comm=None, progress=None, checkpoint: Checkpoint | None = None,
+                 resume: Saved | None = None):
+        """``checkpoint`` keeps the state after every step; ``resume`` (a state it saved)
+        continues after its last step."""
         self.model = model
         self.options = options
         self.pairs = pairs if pairs is not None and len(pairs) else None
         self.comm = comm or SerialComm()
         self.progress = progress
+        self.checkpoint = checkpoint
+        self.resume = resume
+
+    def _save(self, steps, carry=None) -> None:
+        if self.checkpoint is not None and self.comm.rank == 0:
+            self.checkpoint.save(steps, carry)
 
     def factors(self) -> list:
         """The load factors of the steps."""
@@ -51,13 +61,16 @@ class StaticAnalysis:
     def _bonded(self) -> Run:
         model = self.model
         solver = make_solver(model, self.options, comm=self.comm, progress=self.progress)
-        steps = []
+        steps = [] if self.resume is None else list(self.resume.steps)
         for k, factor in enumerate(self.factors(), start=1):
+            if k <= len(steps):  # done before the run was stopped
+                continue
             loads, prescribed = model.loads(factor), model.prescribed(factor)
             u = solver.solve(loads, prescribed)
             steps.append(verified(LoadStep(k, factor, loads, prescribed, u,
                                            solver.history.iterations, model.tables()),
                                   model, self.options, solver.history))
+            self._save(steps)
         return Run(method=solver.name, backend=BACKEND, ranks=solver.comm.size,
                    history=solver.history, steps=steps, factorizations=solver.factorizations,
                    global_factorizations=solver.global_factorizations,
@@ -71,9 +84,14 @@ class StaticAnalysis:
         ps = PairStates.at_rest(self.pairs)
         history = ContactHistory(method="contact", tol=opts.tol)
         steps = []
+        if self.resume is not None:  # the pairs as the last step saved left them
+            steps = list(self.resume.steps)
+            ps, history = self.resume.carry
         t_contact = t_field = 0.0
         factors = self.factors()
         for k, factor in enumerate(factors, start=1):
+            if k <= len(steps):  # done before the run was stopped
+                continue
             tc = time.perf_counter()
             sol, it = settle_step(prob, ps, k, factor, history, opts.tol, opts.max_cycles,
                              model.thickness)
@@ -88,6 +106,7 @@ class StaticAnalysis:
             record = step_record(ps, sol)
             steps.append(verified(LoadStep(k, factor, loads, prescribed, u, it, model.tables(),
                                            record), model, opts, history))
+            self._save(steps, (ps, history))
             if self.progress is not None:
                 self.progress(k, 0.0)
             log.info("step %d/%d (factor %.3g): %d iterations; %s", k, len(factors), factor, it,
@@ -107,7 +126,7 @@ class StaticAnalysis:
 
 def solve(scene: Scene, method: str | None = None, tol: float | None = None,
           max_cycles: int | None = None, check: bool | None = None, progress=None,
-          comm=None) -> Result:
+          comm=None, checkpoint: Checkpoint | None = None, resume: bool = False) -> Result:
     """Solve a scene.
 
     Parameters
@@ -125,6 +144,9 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     comm
         Communicator for ``decm-fast`` on several processes; by default MPI's world when
         started by ``mpiexec``, else one process. Every rank returns the whole result.
+    checkpoint, resume
+        A :class:`~.checkpoint.Checkpoint` keeps the state after every load step;
+        ``resume`` continues from the one it holds (which must be of this scene).
 
     Raises
     ------
@@ -142,7 +164,11 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     opts = scene.solver
     comm = world() if comm is None else comm
     if scene.fracture is not None or scene.cracks:
+        if resume:
+            raise SceneError("--resume", scene.name, "a cracking run cannot resume yet (it "
+                             "is not checkpointed): run it again without --resume")
         return _cracking(scene, opts, comm, progress)
+    saved = checkpoint.load() if resume and checkpoint is not None else None
     t0 = time.perf_counter()
     mesh = build_mesh(scene)
     pairs = None
@@ -151,7 +177,7 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     t1 = time.perf_counter()
     model = build_model(scene, mesh)
     t2 = time.perf_counter()
-    run = StaticAnalysis(model, opts, pairs, comm, progress).run()
+    run = StaticAnalysis(model, opts, pairs, comm, progress, checkpoint, saved).run()
     total = time.perf_counter() - t0
     solver_timings = dict(run.timings)
     # the monolithic solver assembles its global matrix: that counts as assembly

@@ -1,0 +1,89 @@
+"""Checkpoints of a run's load steps, so that a long run killed mid-step resumes.
+
+After every load step the run's state goes into ``DIR/.checkpoint/state.pkl``: the steps so
+far (each with its field) and what the next step starts from (the contact pairs' states and
+history). The file is written to a temporary name and renamed, so a run killed while writing
+leaves the previous checkpoint whole. ``decm run SCENE --out DIR --resume`` continues after
+the last step saved; every step is then computed exactly as the uninterrupted run computes
+it (a bonded step from the loads alone; a contact step from the pair states before it), so
+the result is the same.
+
+A checkpoint carries a key of the scene (its full definition) and of the package version;
+one from another scene or version is refused with a clear error. The runs that remesh
+(cracks) are not checkpointed yet: their state is the whole crack set and its meshes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import pickle
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..scene import Scene, SceneError, scene_to_dict
+
+NAME = ".checkpoint"
+
+
+def scene_key(scene: Scene) -> str:
+    """What a checkpoint must match: the scene's definition and the package version."""
+    from .. import __version__
+
+    text = json.dumps(scene_to_dict(scene), sort_keys=True, default=repr)
+    return hashlib.sha1(f"{__version__}\n{text}".encode()).hexdigest()
+
+
+@dataclass
+class Saved:
+    """A checkpoint's content: the steps done, and what the next step starts from."""
+
+    key: str
+    steps: list
+    carry: Any = None
+
+
+class Checkpoint:
+    """The checkpoint of a run of ``scene`` writing into ``directory``."""
+
+    def __init__(self, directory: str | Path, scene: Scene):
+        self.folder = Path(directory) / NAME
+        self.path = self.folder / "state.pkl"
+        self.key = scene_key(scene)
+
+    def save(self, steps: list, carry=None) -> None:
+        """Keep the steps done so far and what the next one starts from (atomically)."""
+        self.folder.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_suffix(".tmp")
+        with open(tmp, "wb") as f:
+            pickle.dump(Saved(self.key, list(steps), carry), f,
+                        protocol=pickle.HIGHEST_PROTOCOL)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.path)
+
+    def load(self) -> Saved:
+        """The saved state, or :class:`SceneError` naming ``--resume`` when there is none or
+        it belongs to another scene or version."""
+        if not self.path.is_file():
+            raise SceneError("--resume", str(self.folder.parent), "holds no checkpoint "
+                             f"({NAME}/state.pkl) to resume from")
+        try:
+            with open(self.path, "rb") as f:
+                saved = pickle.load(f)
+        except Exception as err:
+            raise SceneError("--resume", str(self.path), f"cannot be read ({err})") from None
+        if not isinstance(saved, Saved) or saved.key != self.key:
+            raise SceneError("--resume", str(self.folder.parent), "holds the checkpoint of "
+                             "another scene or version of decm_fast: run without --resume")
+        return saved
+
+    def clear(self) -> None:
+        """Remove the checkpoint (the run has finished and written its results)."""
+        for p in (self.path, self.path.with_suffix(".tmp")):
+            if p.exists():
+                p.unlink()
+        if self.folder.exists() and not any(self.folder.iterdir()):
+            self.folder.rmdir()

@@ -1,0 +1,82 @@
+"""Long runs resume (decm_fast.analysis.checkpoint): a run killed with SIGKILL in the middle
+of a load step, resumed with ``decm run --resume``, gives the uninterrupted run's result;
+a checkpoint of another scene is refused."""
+
+import json
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+SCENES = Path(__file__).parent.parent / "scenes"
+
+KILLED = textwrap.dedent("""
+    import os, signal, sys
+    import decm_fast.analysis.static as static
+    from decm_fast.cli import main
+
+    real = static.settle_step
+    def settle(prob, ps, k, *args, **kw):
+        if k == int(sys.argv[1]):  # the checkpoint of step k - 1 is on disk: die mid-step
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(prob, ps, k, *args, **kw)
+    static.settle_step = settle
+    sys.exit(main(sys.argv[2:]))
+""")
+
+
+def run(args, code=None, check=True):
+    cmd = [sys.executable, "-c", code, *args] if code else \
+        [sys.executable, "-m", "decm_fast.cli", *args]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if check:
+        assert p.returncode == 0, p.stderr[-2000:]
+    return p
+
+
+def fields(out: Path) -> dict:
+    mesh = meshio.read(out / "result.vtu")
+    return {"u": mesh.point_data["displacement"], "stress": mesh.cell_data["stress"][0],
+            "summary": json.loads((out / "summary.json").read_text())}
+
+
+def test_a_killed_contact_run_resumes_to_the_same_result(tmp_path):
+    scene = SCENES / "contact_friction_blocks.toml"  # 15 load steps of contact
+    whole, broken = tmp_path / "whole", tmp_path / "broken"
+    run(["run", str(scene), "--out", str(whole), "--no-figures", "-q"])
+    p = run(["6", "run", str(scene), "--out", str(broken), "--no-figures", "-q"],
+            code=KILLED, check=False)
+    assert p.returncode == -9  # SIGKILL, in step 6
+    assert (broken / ".checkpoint" / "state.pkl").is_file()
+    assert not (broken / "summary.json").exists()  # nothing else was written
+    run(["run", str(scene), "--out", str(broken), "--no-figures", "-q", "--resume"])
+    a, b = fields(whole), fields(broken)
+    assert np.abs(a["u"] - b["u"]).max() <= 1e-14 * np.abs(a["u"]).max()
+    assert np.abs(a["stress"] - b["stress"]).max() <= 1e-14 * np.abs(a["stress"]).max()
+    sa, sb = a["summary"], b["summary"]
+    assert sa["iterations"] == sb["iterations"] and sa["umax"] == pytest.approx(sb["umax"],
+                                                                                 rel=1e-14)
+    assert [s["counts"] for s in sa["steps"]] == [s["counts"] for s in sb["steps"]]
+    assert not (broken / ".checkpoint").exists()  # a finished run leaves no checkpoint
+
+
+def test_a_checkpoint_of_another_scene_is_refused(tmp_path):
+    scene = SCENES / "contact_friction_blocks.toml"
+    out = tmp_path / "out"
+    p = run(["4", "run", str(scene), "--out", str(out), "--no-figures", "-q"],
+            code=KILLED, check=False)
+    assert p.returncode == -9
+    other = tmp_path / "other.toml"
+    shutil.copy(scene, other)
+    other.write_text(other.read_text().replace("count = 15", "count = 14"))
+    p = run(["run", str(other), "--out", str(out), "-q", "--resume"], check=False)
+    assert p.returncode == 2 and "another scene or version" in p.stderr
+    assert "Traceback" not in p.stderr
+    p = run(["run", str(scene), "--out", str(tmp_path / "none"), "-q", "--resume"],
+            check=False)
+    assert p.returncode == 2 and "holds no checkpoint" in p.stderr
