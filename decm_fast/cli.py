@@ -47,16 +47,17 @@ def _parser() -> argparse.ArgumentParser:
                                 f"(by default only below {CHECK_DOFS:,} DOFs)")
         which.add_argument("--no-check", action="store_true",
                            help="never compare with the monolithic solve")
-        sp.add_argument("--resume", action="store_true",
+        sp.add_argument("--resume", nargs="?", const="", default=None, metavar="DIR",
                         help="continue a run stopped mid-way from DIR/.checkpoint (every load "
-                             "step of a run with several is checkpointed there)")
+                             "step of a run with several is checkpointed there): with DIR "
+                             "alone the scene is the one saved there")
         sp.add_argument("--no-figures", action="store_true", help="write no PNG figures")
         sp.add_argument("--quiet", "-q", action="store_true", help="no progress, no log lines")
         sp.add_argument("--verbose", "-v", action="store_true", help="debug log lines")
 
     r = sub.add_parser("run", help="solve a scene file and write the results")
-    r.add_argument("scene", help="TOML scene file")
-    r.add_argument("--out", required=True, help="output folder")
+    r.add_argument("scene", nargs="?", help="TOML scene file (not with --resume DIR)")
+    r.add_argument("--out", help="output folder (required but with --resume DIR)")
     common(r)
     d = sub.add_parser("demo", help="the paper's 3x3 array with round stiff inclusions, "
                        "under the shear point load (Section 3.2)")
@@ -136,13 +137,25 @@ def main(argv=None) -> int:
             print(f"{args.scene}: valid ({scene.grid.rows} x {scene.grid.cols} elements, "
                   f"{len(scene.materials)} materials, {len(scene.loads)} loads)")
             return 0
+        by_dir = args.command == "run" and bool(args.resume)  # decm run --resume DIR
+        if args.command == "run" and not by_dir and (args.scene is None or args.out is None):
+            if root:
+                print("decm: error: decm run needs SCENE and --out DIR (or --resume DIR)",
+                      file=sys.stderr)
+            return EXIT_SCENE
+        if by_dir:
+            args.out = args.resume
+        resume = args.resume is not None
         problem = output_problem(Path(args.out))
         if problem:  # before any work: a solve that cannot be written is not started
             if root:
                 print(f"decm: error: --out {args.out}: {problem}", file=sys.stderr)
             return EXIT_SCENE
-        path = shipped_scene(DEMO_SCENE) if args.command == "demo" else args.scene
-        scene = load_scene(path)
+        if by_dir:
+            scene = Checkpoint.saved_scene(args.out)
+        else:
+            path = shipped_scene(DEMO_SCENE) if args.command == "demo" else args.scene
+            scene = load_scene(path)
         # the overrides are validated here, before any work starts
         scene = scene.with_solver(method=args.method, tol=args.tol, max_cycles=args.max_cycles,
                                   check=True if args.check else False if args.no_check else None)
@@ -151,9 +164,9 @@ def main(argv=None) -> int:
         t0 = time.perf_counter()
         try:
             checkpoint = Checkpoint(out, scene) if scene.steps.count > 1 or \
-                scene.relaxed_sides() or args.resume else None
+                scene.relaxed_sides() or resume else None
             result = solve(scene, progress=bar, comm=comm, checkpoint=checkpoint,
-                           resume=args.resume)
+                           resume=resume)
         finally:
             bar.close()
         if scene.solver.check is None and result.dofs <= CHECK_DOFS and comm.size == 1:

@@ -80,3 +80,19 @@ def test_a_checkpoint_of_another_scene_is_refused(tmp_path):
     p = run(["run", str(scene), "--out", str(tmp_path / "none"), "-q", "--resume"],
             check=False)
     assert p.returncode == 2 and "holds no checkpoint" in p.stderr
+
+
+def test_resume_by_the_folder_alone(tmp_path):
+    """``decm run --resume DIR``: the scene is the one the checkpoint saved."""
+    scene = SCENES / "contact_friction_blocks.toml"
+    whole, broken = tmp_path / "whole", tmp_path / "broken"
+    run(["run", str(scene), "--out", str(whole), "--no-figures", "-q"])
+    p = run(["9", "run", str(scene), "--out", str(broken), "--no-figures", "-q"],
+            code=KILLED, check=False)
+    assert p.returncode == -9
+    run(["run", "--resume", str(broken), "--no-figures", "-q"])
+    a, b = fields(whole), fields(broken)
+    assert np.abs(a["u"] - b["u"]).max() <= 1e-14 * np.abs(a["u"]).max()
+    assert a["summary"]["scene"] == b["summary"]["scene"]
+    p = run(["run", "-q"], check=False)  # neither a scene nor a folder to resume
+    assert p.returncode == 2 and "needs SCENE and --out" in p.stderr

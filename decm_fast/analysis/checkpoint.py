@@ -43,6 +43,7 @@ class Saved:
     key: str
     steps: list
     carry: Any = None
+    scene: dict | None = None  # the scene's definition (``scene_to_dict``), to resume by DIR
 
 
 class Checkpoint:
@@ -52,17 +53,36 @@ class Checkpoint:
         self.folder = Path(directory) / NAME
         self.path = self.folder / "state.pkl"
         self.key = scene_key(scene)
+        self.scene = scene
 
     def save(self, steps: list, carry=None) -> None:
         """Keep the steps done so far and what the next one starts from (atomically)."""
         self.folder.mkdir(parents=True, exist_ok=True)
         tmp = self.path.with_suffix(".tmp")
         with open(tmp, "wb") as f:
-            pickle.dump(Saved(self.key, list(steps), carry), f,
+            pickle.dump(Saved(self.key, list(steps), carry, scene_to_dict(self.scene)), f,
                         protocol=pickle.HIGHEST_PROTOCOL)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, self.path)
+
+    @staticmethod
+    def saved_scene(directory: str | Path) -> Scene:
+        """The scene whose checkpoint ``directory`` holds (``decm run --resume DIR``)."""
+        from ..scene import scene_from_dict
+
+        path = Path(directory) / NAME / "state.pkl"
+        if not path.is_file():
+            raise SceneError("--resume", str(directory), f"holds no checkpoint ({NAME}/"
+                             "state.pkl) to resume from")
+        try:
+            with open(path, "rb") as f:
+                saved = pickle.load(f)
+            return scene_from_dict(saved.scene, name=saved.scene.get("name", "scene"))
+        except SceneError:
+            raise
+        except Exception as err:
+            raise SceneError("--resume", str(path), f"cannot be read ({err})") from None
 
     def load(self) -> Saved:
         """The saved state, or :class:`SceneError` naming ``--resume`` when there is none or
