@@ -77,7 +77,7 @@ def equilibrium(model, loads, u: np.ndarray, supports: np.ndarray, tables, tol: 
         return np.abs(np.bincount(group, weights=v, minlength=n)[~held])
 
     r = folded(model.reactions(u, loads, tables=tables))
-    applied = folded(model.reactions(np.zeros_like(u), loads, tables=tables))
+    applied = folded(model.global_load(loads))
     driven = folded(model.reactions(np.where(fixed, supports, 0.0), None, tables=tables))
     scale = float(max(applied.max(initial=0.0), driven.max(initial=0.0)))
     worst = float(r.max(initial=0.0))
