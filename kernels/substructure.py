@@ -131,19 +131,29 @@ def bddc_finish_serial(elems, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_o
                              out)
 
 
-@jit(types.Tuple((float64[:, ::1], float64[:, ::1], float64[:, ::1]))(float64[:, ::1], int64))
+@jit(types.Tuple((float64[:, ::1], float64[:, ::1], float64[:, ::1], float64))(
+    float64[:, ::1], int64))
 def element_operators(S, p):
     """BDDC pieces of one element from its Schur complement ``S`` (primal DOFs first).
 
-    Returns ``Sdd^-1`` (the dual block inverted), the coarse basis ``Phi = [I; -Sdd^-1 Sdp]``
-    and the coarse matrix ``Phi^T S Phi``. Raises ``LinAlgError`` when ``Sdd`` is not positive
-    definite (an element that its cross points do not hold).
+    Returns ``Sdd^-1`` (the dual block inverted), the coarse basis ``Phi = [I; -Sdd^-1 Sdp]``,
+    the coarse matrix ``Phi^T S Phi`` and the pivot ratio of ``Sdd``'s Cholesky factor (the
+    smallest squared pivot over the largest; 1 without dual DOFs), for the caller's rank
+    test. Raises ``LinAlgError`` when ``Sdd`` is not positive definite (an element that its
+    cross points do not hold).
     """
     n = S.shape[0]
     nd = n - p
     Sdd = np.ascontiguousarray(S[p:, p:])
+    ratio = 1.0
     if nd > 0:
-        np.linalg.cholesky(Sdd)  # raises if not positive definite
+        L = np.linalg.cholesky(Sdd)  # raises if not positive definite
+        lo, hi = L[0, 0] * L[0, 0], L[0, 0] * L[0, 0]
+        for i in range(1, nd):
+            d = L[i, i] * L[i, i]
+            lo = min(lo, d)
+            hi = max(hi, d)
+        ratio = lo / hi
         inv = np.linalg.inv(Sdd)
         Sdd_inv = 0.5 * (inv + inv.T)
     else:
@@ -156,7 +166,7 @@ def element_operators(S, p):
         Phi[p:, :] = -(Sdd_inv @ Sdp)
     Sc = np.ascontiguousarray(Phi.T) @ (S @ Phi)
     Sc = 0.5 * (Sc + Sc.T)
-    return np.ascontiguousarray(Sdd_inv), Phi, np.ascontiguousarray(Sc)
+    return np.ascontiguousarray(Sdd_inv), Phi, np.ascontiguousarray(Sc), ratio
 
 
 @jit(types.Tuple((i1, i1, f1))(f2))

@@ -194,3 +194,24 @@ def test_kernels_identical_for_one_and_two_threads(tmp_path):
 def test_cholmod_is_the_backend():
     # the tests must exercise CHOLMOD, not the SuperLU fallback
     assert d.FACTORIZATION_BACKEND == "cholmod"
+
+
+def test_element_operators_report_the_pivot_ratio_of_their_dual_block():
+    """The rank test of the dense Sdd (decm_fast.solvers.substructure refuses a ratio below
+    RCOND_MIN, as every sparse factorization does)."""
+    from decm_fast.kernels.substructure import element_operators
+
+    rng = np.random.default_rng(3)
+    Q, _ = np.linalg.qr(rng.normal(size=(4, 4)))
+    for smallest in (1.0, 1e-15):
+        S = np.eye(6)
+        S[2:, 2:] = Q @ np.diag([4.0, 3.0, 2.0, smallest]) @ Q.T  # the dual block
+        S = np.ascontiguousarray(0.5 * (S + S.T))
+        Sdd = S[2:, 2:]
+        L = np.linalg.cholesky(Sdd)
+        expected = (np.diag(L) ** 2).min() / (np.diag(L) ** 2).max()
+        *_, ratio = element_operators(S, 2)
+        assert ratio == pytest.approx(expected, rel=1e-9)
+        assert (ratio < 1e-13) == (smallest < 1e-13)
+    *_, ratio = element_operators(np.eye(3), 3)  # no dual DOFs
+    assert ratio == 1.0

@@ -41,6 +41,7 @@ from ..mesh.cracks import floating_anchors
 from ..model import Loads, Model
 from ..model.loads import restricted
 from ..threads import map_threads
+from .cholmod import RCOND_MIN
 from .factorization import factorize
 from .parallel import SerialComm, block_partition
 
@@ -112,10 +113,14 @@ class _Type:
             S = K_BB
         self.S = np.ascontiguousarray(0.5 * (S + S.T))
         try:
-            self.Sdd_inv, self.Phi, self.S_coarse = K.element_operators(self.S, self.p)
+            self.Sdd_inv, self.Phi, self.S_coarse, ratio = K.element_operators(self.S, self.p)
         except np.linalg.LinAlgError:
             raise SingularMatrixError(f"{label}: with its cross points held, the element's "
                                       "twin-node stiffness is singular") from None
+        if not ratio >= RCOND_MIN:  # the same rank test as every sparse factorization's
+            raise SingularMatrixError(f"{label}: with its cross points held, the element's "
+                                      f"twin-node stiffness is numerically singular (pivot "
+                                      f"ratio {ratio:.1e} < {RCOND_MIN:g})")
 
     def interior_solve(self, F: np.ndarray) -> np.ndarray:
         """``K_II^-1 F`` for a block of right-hand sides (one column per element)."""
