@@ -74,11 +74,15 @@ def equilibrium(model, loads, u: np.ndarray, supports: np.ndarray, tables, tol: 
     held = np.bincount(group, weights=fixed.astype(float), minlength=n) > 0
 
     def folded(v):
+        if gm.copy_of is None:  # no node has copies: nothing to sum
+            return np.abs(v[~fixed])
         return np.abs(np.bincount(group, weights=v, minlength=n)[~held])
 
     r = folded(model.reactions(u, loads, tables=tables))
     applied = folded(model.global_load(loads))
-    driven = folded(model.reactions(np.where(fixed, supports, 0.0), None, tables=tables))
+    held_values = np.where(fixed, supports, 0.0)
+    driven = folded(model.reactions(held_values, None, tables=tables)) if held_values.any() \
+        else np.zeros(0)
     scale = float(max(applied.max(initial=0.0), driven.max(initial=0.0)))
     worst = float(r.max(initial=0.0))
     if scale > 0:

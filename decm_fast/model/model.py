@@ -256,6 +256,7 @@ class Model:
                                                        tables)))
         r = np.zeros((len(u), cols))
         start, all_dofs = gm.dof_start, gm.all_element_dofs
+        where, what = [], []  # every group's contributions, summed once at the end
         for k, members in groups.items():
             es = np.asarray(members)
             n = int(start[es[0] + 1] - start[es[0]])
@@ -264,9 +265,12 @@ class Model:
             if loads is not None:
                 KU -= np.repeat(np.stack([loads.element_f[e] for e in members], axis=1),
                                 cols, axis=1)
+            where.append(D.T.ravel())
+            what.append(KU.reshape(n * len(es), cols))
+        if where:
+            idx, val = np.concatenate(where), np.concatenate(what)
             for c in range(cols):
-                r[:, c] += np.bincount(D.T.ravel(), KU.reshape(n, len(es), cols)[:, :, c]
-                                       .ravel(), minlength=len(u))
+                r[:, c] = np.bincount(idx, val[:, c], minlength=len(u))
         if loads is not None:
             r -= loads.point_f[:, None]
         r = r[:, 0] if u.ndim == 1 else r

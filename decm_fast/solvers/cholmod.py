@@ -131,13 +131,9 @@ def _field(L: C.c_void_p, offset: int, ctype, count: int) -> np.ndarray:
     return np.ctypeslib.as_array(C.cast(ptr, C.POINTER(ctype)), shape=(count,))
 
 
-def _ldl_arrays(L: C.c_void_p, n: int) -> tuple | None:
+def _ldl_arrays(L: C.c_void_p, n: int) -> tuple:
     """A copy of a simplicial LDL' factor as the arrays of :func:`kernels.ldl_solve`
-    (ptr, rows, values, D, permutation), or None for another kind of factor (supernodal or
-    LL', which CHOLMOD picks for itself on larger matrices)."""
-    if C.c_int.from_address(L.value + _F_IS_SUPER).value \
-            or C.c_int.from_address(L.value + _F_IS_LL).value:
-        return None
+    (ptr, rows, values, D, permutation)."""
     p = _field(L, _F_P, C.c_int, n + 1)
     nz = _field(L, _F_NZ, C.c_int, n)
     size = int((p[:n] + nz).max(initial=0))  # the end of the last column in i and x
@@ -189,7 +185,13 @@ class Factor:
             raise SingularMatrixError(f"the matrix is numerically singular (pivot ratio "
                                       f"{self.rcond:.1e} < {RCOND_MIN:g})")
         self._keep = None  # CHOLMOD holds its own copy of the factor
-        self._ldl = _ldl_arrays(self._L, self.n) if LAYOUT else None
+        # the copy of the factor's arrays for block solves: made at the first block, and
+        # released by an owner that solves no more blocks (:meth:`release_block_copy`), so a
+        # grid of distinct elements does not hold every factor twice
+        self._ldl = None
+        self._block_ready = LAYOUT and not (
+            C.c_int.from_address(self._L.value + _F_IS_SUPER).value
+            or C.c_int.from_address(self._L.value + _F_IS_LL).value)
 
     def _solve(self, system: int, b: np.ndarray) -> np.ndarray:
         b = np.asarray(b, dtype=np.float64)
@@ -211,8 +213,12 @@ class Factor:
     @property
     def block_kernel(self) -> bool:
         """Whether blocks of :data:`BLOCK_MIN` or more columns go to the Numba kernel (a
-        simplicial LDL' factor, its arrays copied)."""
-        return self._ldl is not None
+        simplicial LDL' factor, whose arrays it copies)."""
+        return self._block_ready
+
+    def release_block_copy(self) -> None:
+        """Drop the copy of the factor's arrays (made again if a block comes)."""
+        self._ldl = None
 
     def cholmod_solve(self, b: np.ndarray) -> np.ndarray:
         """``A^-1 b`` by CHOLMOD itself, whatever the number of columns."""
@@ -220,7 +226,9 @@ class Factor:
 
     def __call__(self, b: np.ndarray) -> np.ndarray:
         """``A^-1 b`` for a vector or a block of columns."""
-        if self._ldl is not None and b.ndim == 2 and b.shape[1] >= BLOCK_MIN:
+        if self._block_ready and b.ndim == 2 and b.shape[1] >= BLOCK_MIN:
+            if self._ldl is None:
+                self._ldl = _ldl_arrays(self._L, self.n)
             return K.ldl_solve(*self._ldl, np.asarray(b, dtype=np.float64))
         return self._solve(_CHOLMOD_A, b)
 
@@ -232,4 +240,3 @@ class Factor:
     def __del__(self):
         if _lib is not None:
             self.free()
-

@@ -67,6 +67,13 @@ class Factor:
     def __call__(self, b: np.ndarray) -> np.ndarray:
         return self._solve(b)
 
+    def release_block_copy(self) -> None:
+        """Drop what the factor keeps for blocks of right-hand sides, if anything (the
+        CHOLMOD binding's copy of its arrays); it is made again at the next block."""
+        release = getattr(self._f, "release_block_copy", None)
+        if release is not None:
+            release()
+
 
 def _check_pivots(d: np.ndarray) -> None:
     """The same test of numerical singularity as the CHOLMOD binding's, on the pivots."""

@@ -108,6 +108,9 @@ class _Type:
                                           f"({err})") from None
             # K_BI.T is K_IB in column order: the block solve reads it without a copy
             S = K_BB - self.K_BI @ self.factor(K_BI.T) if nB else K_BB
+            # a type of many elements makes the copy again at its first block of interior
+            # solves; one of a few (a grid of distinct elements) never does
+            self.factor.release_block_copy()
         else:
             self.factor = None
             S = K_BB
