@@ -3,7 +3,7 @@
 import numpy as np
 from numba import float64, int64, types
 
-from ._jit import f1, f2, i1, i4, jit
+from ._jit import f1, f2, i1, i2, i4, jit
 
 
 @jit(types.Tuple((i1, i1, f1, f2, f2))(i4, i4, f1, i1, int64, int64))
@@ -117,3 +117,20 @@ def ldl_solve(ptr, rows, vals, d, perm, b):
         for c in range(m):
             out[perm[k], c] = y[k, c]
     return out
+
+
+@jit(types.void(i4, i4, f1, i2, f2, f2))
+def element_products(indptr, indices, data, dofs, u, out):
+    """``out[D] += K u[D]`` for every row D of ``dofs`` (m, n): the elements of one stiffness
+    ``K`` (CSR, n x n), ``u`` and ``out`` (N, c) with c columns. Serial: elements share
+    DOFs, so the sums are made in a fixed order (the same for any number of threads)."""
+    m, n = dofs.shape
+    c = u.shape[1]
+    for e in range(m):
+        for a in range(n):
+            row = dofs[e, a]
+            for k in range(indptr[a], indptr[a + 1]):
+                col = dofs[e, indices[k]]
+                v = data[k]
+                for j in range(c):
+                    out[row, j] += v * u[col, j]

@@ -215,3 +215,19 @@ def test_element_operators_report_the_pivot_ratio_of_their_dual_block():
         assert (ratio < 1e-13) == (smallest < 1e-13)
     *_, ratio = element_operators(np.eye(3), 3)  # no dual DOFs
     assert ratio == 1.0
+
+
+def test_reactions_element_by_element_equal_the_global_product():
+    """Model.reactions (the element_products kernel, one stiffness per group of elements)
+    against the assembled matrix: one field, two columns, and a few DOFs."""
+    scene = grid_scene(3, 3, mesh=0.01, radius=0.012, inclusion_size=0.004)
+    m = build_model(scene, build_mesh(scene))
+    u = np.random.default_rng(0).standard_normal(m.n_dofs)
+    K, loads = m.global_stiffness(), m.loads(1.0)
+    f = m.global_load(loads)
+    scale = np.abs(K @ u).max()
+    assert np.abs(m.reactions(u, loads) - (K @ u - f)).max() < 1e-13 * scale
+    two = m.reactions(np.column_stack([u, 2 * u]), None)
+    assert np.abs(two[:, 1] - 2 * (K @ u)).max() < 1e-13 * scale
+    dofs = np.arange(0, m.n_dofs, 97)
+    assert np.abs(m.reactions(u, loads, dofs) - (K @ u - f)[dofs]).max() < 1e-13 * scale

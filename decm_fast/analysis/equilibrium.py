@@ -68,21 +68,26 @@ def equilibrium(model, loads, u: np.ndarray, supports: np.ndarray, tables, tol: 
     ``tables`` the material state of the step."""
     fixed = model.fixed
     gm = model.mesh
-    node = np.arange(gm.n_nodes) if gm.copy_of is None else gm.copy_of
-    group = (2 * node[:, None] + np.arange(2)[None, :]).ravel()  # per DOF: its node's DOF
-    n = 2 * (int(node.max()) + 1 if len(node) else 0)
-    held = np.bincount(group, weights=fixed.astype(float), minlength=n) > 0
+    if gm.copy_of is not None:  # copies of a node: their forces are summed
+        group = (2 * gm.copy_of[:, None] + np.arange(2)[None, :]).ravel()
+        n = 2 * (int(gm.copy_of.max()) + 1 if len(gm.copy_of) else 0)
+        held = np.bincount(group, weights=fixed.astype(float), minlength=n) > 0
 
     def folded(v):
         if gm.copy_of is None:  # no node has copies: nothing to sum
             return np.abs(v[~fixed])
         return np.abs(np.bincount(group, weights=v, minlength=n)[~held])
 
-    r = folded(model.reactions(u, loads, tables=tables))
-    applied = folded(model.global_load(loads))
+    # the field, and the prescribed values where there are any, in one pass over the
+    # elements: K [u, u_p]
     held_values = np.where(fixed, supports, 0.0)
-    driven = folded(model.reactions(held_values, None, tables=tables)) if held_values.any() \
-        else np.zeros(0)
+    driving = bool(held_values.any())
+    Ku = model.reactions(np.column_stack([u, held_values]) if driving else u, None,
+                         tables=tables)
+    f = model.global_load(loads)
+    r = folded((Ku[:, 0] if driving else Ku) - f)
+    applied = folded(f)
+    driven = folded(Ku[:, 1]) if driving else np.zeros(0)
     scale = float(max(applied.max(initial=0.0), driven.max(initial=0.0)))
     worst = float(r.max(initial=0.0))
     if scale > 0:

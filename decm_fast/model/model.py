@@ -14,6 +14,7 @@ import logging
 import numpy as np
 import scipy.sparse as sp
 
+from .. import kernels
 from ..mesh import GridMesh
 from ..scene import Material, Scene, SceneError
 from ..threads import map_threads
@@ -256,21 +257,18 @@ class Model:
                                                        tables)))
         r = np.zeros((len(u), cols))
         start, all_dofs = gm.dof_start, gm.all_element_dofs
-        where, what = [], []  # every group's contributions, summed once at the end
+        Uc = np.ascontiguousarray(U, dtype=float)
         for k, members in groups.items():
             es = np.asarray(members)
             n = int(start[es[0] + 1] - start[es[0]])
-            D = all_dofs[start[es][:, None] + np.arange(n)[None, :]]  # (m, n)
-            KU = Ks[k] @ U[D.T].reshape(n, -1)  # (n, m * cols)
+            D = np.ascontiguousarray(all_dofs[start[es][:, None] + np.arange(n)[None, :]])
+            Kk = Ks[k]
+            kernels.element_products(Kk.indptr.astype(np.int32, copy=False),
+                               Kk.indices.astype(np.int32, copy=False), Kk.data, D, Uc, r)
             if loads is not None:
-                KU -= np.repeat(np.stack([loads.element_f[e] for e in members], axis=1),
-                                cols, axis=1)
-            where.append(D.T.ravel())
-            what.append(KU.reshape(n * len(es), cols))
-        if where:
-            idx, val = np.concatenate(where), np.concatenate(what)
-            for c in range(cols):
-                r[:, c] = np.bincount(idx, val[:, c], minlength=len(u))
+                np.subtract.at(r, D.ravel(), np.repeat(
+                    np.concatenate([loads.element_f[e] for e in members])[:, None], cols,
+                    axis=1))
         if loads is not None:
             r -= loads.point_f[:, None]
         r = r[:, 0] if u.ndim == 1 else r
