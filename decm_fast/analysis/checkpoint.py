@@ -71,31 +71,20 @@ class Checkpoint:
         """The scene whose checkpoint ``directory`` holds (``decm run --resume DIR``)."""
         from ..scene import scene_from_dict
 
-        path = Path(directory) / NAME / "state.pkl"
-        if not path.is_file():
-            raise SceneError("--resume", str(directory), f"holds no checkpoint ({NAME}/"
-                             "state.pkl) to resume from")
+        saved = _read(Path(directory))
         try:
-            with open(path, "rb") as f:
-                saved = pickle.load(f)
             return scene_from_dict(saved.scene, name=saved.scene.get("name", "scene"))
         except SceneError:
             raise
-        except Exception as err:
-            raise SceneError("--resume", str(path), f"cannot be read ({err})") from None
+        except Exception as err:  # a state saved by another version
+            raise SceneError("--resume", str(directory), f"holds a scene that cannot be read "
+                             f"({err})") from None
 
     def load(self) -> Saved:
         """The saved state, or :class:`SceneError` naming ``--resume`` when there is none or
         it belongs to another scene or version."""
-        if not self.path.is_file():
-            raise SceneError("--resume", str(self.folder.parent), "holds no checkpoint "
-                             f"({NAME}/state.pkl) to resume from")
-        try:
-            with open(self.path, "rb") as f:
-                saved = pickle.load(f)
-        except Exception as err:
-            raise SceneError("--resume", str(self.path), f"cannot be read ({err})") from None
-        if not isinstance(saved, Saved) or saved.key != self.key:
+        saved = _read(self.folder.parent)
+        if saved.key != self.key:
             raise SceneError("--resume", str(self.folder.parent), "holds the checkpoint of "
                              "another scene or version of decm_fast: run without --resume")
         return saved
@@ -107,3 +96,20 @@ class Checkpoint:
                 p.unlink()
         if self.folder.exists() and not any(self.folder.iterdir()):
             self.folder.rmdir()
+
+
+def _read(directory: Path) -> Saved:
+    """The state saved in ``directory``, or :class:`SceneError` naming ``--resume``."""
+    path = directory / NAME / "state.pkl"
+    if not path.is_file():
+        raise SceneError("--resume", str(directory), f"holds no checkpoint ({NAME}/state.pkl) "
+                         "to resume from")
+    try:
+        with open(path, "rb") as f:
+            saved = pickle.load(f)
+    except Exception as err:
+        raise SceneError("--resume", str(path), f"cannot be read ({err})") from None
+    if not isinstance(saved, Saved):
+        raise SceneError("--resume", str(directory), "holds the checkpoint of another "
+                         "version of decm_fast: run without --resume")
+    return saved
