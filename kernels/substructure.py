@@ -52,8 +52,8 @@ def schur_apply_serial(elems, x, gidx, off, etype, S, S_off, nB, out):
         _schur_element(elems[k], x, gidx, off, etype, S, S_off, nB, out)
 
 
-@jit(types.void(int64, f1, i1, i1, i1, f1, i1, i1, f1, i1, f1, i1, i1, f1, f1))
-def _bddc_local_element(e, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Phi_off,
+@jit(types.void(int64, f1, i1, i1, i1, f1, i1, i1, i1, f1, i1, f1, i1, i1, f1, f1))
+def _bddc_local_element(e, r, gidx, off, etype, w, nB, nP, nC, Z, Z_off, PhiT, Phi_off,
                         poff, coarse, out):
     t = etype[e]
     n = nB[t]
@@ -63,45 +63,48 @@ def _bddc_local_element(e, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, Phi
     re = np.empty(n)
     for j in range(n):
         re[j] = w[o + j] * r[gidx[o + j]]
-    for i in range(p):
+    for i in range(nC[t]):
         coarse[poff[e] + i] = strided_dot(PhiT, Phi_off[t] + i * n, re, n)
+    for i in range(p):
         out[o + i] = 0.0
     rd = re[p:].copy()
     for i in range(nd):
-        out[o + p + i] = strided_dot(Sdd_inv, Sdd_off[t] + i * nd, rd, nd)
+        out[o + p + i] = strided_dot(Z, Z_off[t] + i * nd, rd, nd)
 
 
-BDDC_LOCAL = types.void(i1, f1, i1, i1, i1, f1, i1, i1, f1, i1, f1, i1, i1, f1, f1)
+BDDC_LOCAL = types.void(i1, f1, i1, i1, i1, f1, i1, i1, i1, f1, i1, f1, i1, i1, f1, f1)
 
 
 @jit(BDDC_LOCAL, parallel=True)
-def bddc_local(elems, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Phi_off, poff,
+def bddc_local(elems, r, gidx, off, etype, w, nB, nP, nC, Z, Z_off, PhiT, Phi_off, poff,
                coarse, out):
     """First half of the BDDC preconditioner for the listed elements.
 
-    With ``re = w * r[slot]`` (primal DOFs first): the coarse right-hand side ``Phi^T re`` goes
-    to ``coarse[poff[e]..]``, the local correction ``[0; Sdd^-1 re_dual]`` to ``out[slot]``.
-    ``PhiT`` holds Phi transposed (p rows of length n_B).
+    With ``re = w * r[slot]`` (the ``nP`` primal DOFs first): the coarse right-hand side
+    ``Phi^T re`` (``nC`` values: the primal DOFs, then the edge averages) goes to
+    ``coarse[poff[e]..]``, the local correction ``[0; Z re_dual]`` to ``out[slot]``, where
+    ``Z`` is the dual block's inverse under the edge constraints. ``PhiT`` holds Phi
+    transposed (nC rows of length n_B).
     """
     for k in prange(elems.shape[0]):
-        _bddc_local_element(elems[k], r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT,
+        _bddc_local_element(elems[k], r, gidx, off, etype, w, nB, nP, nC, Z, Z_off, PhiT,
                             Phi_off, poff, coarse, out)
 
 
 @jit(BDDC_LOCAL)
-def bddc_local_serial(elems, r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT, Phi_off,
+def bddc_local_serial(elems, r, gidx, off, etype, w, nB, nP, nC, Z, Z_off, PhiT, Phi_off,
                       poff, coarse, out):
     """:func:`bddc_local` in the calling thread."""
     for k in range(elems.shape[0]):
-        _bddc_local_element(elems[k], r, gidx, off, etype, w, nB, nP, Sdd_inv, Sdd_off, PhiT,
+        _bddc_local_element(elems[k], r, gidx, off, etype, w, nB, nP, nC, Z, Z_off, PhiT,
                             Phi_off, poff, coarse, out)
 
 
 @jit(types.void(int64, f1, i1, i1, i1, i1, f1, i1, i1, f1, i1, f1))
-def _bddc_finish_element(e, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off, out):
+def _bddc_finish_element(e, uP, off, pidx, poff, etype, w, nB, nC, PhiT, Phi_off, out):
     t = etype[e]
     n = nB[t]
-    p = nP[t]
+    p = nC[t]
     o = off[e]
     q = poff[e]
     f0 = Phi_off[t]
@@ -116,34 +119,46 @@ BDDC_FINISH = types.void(i1, f1, i1, i1, i1, i1, f1, i1, i1, f1, i1, f1)
 
 
 @jit(BDDC_FINISH, parallel=True)
-def bddc_finish(elems, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off, out):
-    """Second half: ``out[slot] = w * (out[slot] + Phi uP[pidx])`` for the listed elements."""
+def bddc_finish(elems, uP, off, pidx, poff, etype, w, nB, nC, PhiT, Phi_off, out):
+    """Second half: ``out[slot] = w * (out[slot] + Phi uP[pidx])`` for the listed elements
+    (``nC`` coarse DOFs each)."""
     for k in prange(elems.shape[0]):
-        _bddc_finish_element(elems[k], uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off,
+        _bddc_finish_element(elems[k], uP, off, pidx, poff, etype, w, nB, nC, PhiT, Phi_off,
                              out)
 
 
 @jit(BDDC_FINISH)
-def bddc_finish_serial(elems, uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off, out):
+def bddc_finish_serial(elems, uP, off, pidx, poff, etype, w, nB, nC, PhiT, Phi_off, out):
     """:func:`bddc_finish` in the calling thread."""
     for k in range(elems.shape[0]):
-        _bddc_finish_element(elems[k], uP, off, pidx, poff, etype, w, nB, nP, PhiT, Phi_off,
+        _bddc_finish_element(elems[k], uP, off, pidx, poff, etype, w, nB, nC, PhiT, Phi_off,
                              out)
 
 
 @jit(types.Tuple((float64[:, ::1], float64[:, ::1], float64[:, ::1], float64))(
-    float64[:, ::1], int64))
-def element_operators(S, p):
+    float64[:, ::1], int64, f2))
+def element_operators(S, p, C):
     """BDDC pieces of one element from its Schur complement ``S`` (primal DOFs first).
 
-    Returns ``Sdd^-1`` (the dual block inverted), the coarse basis ``Phi = [I; -Sdd^-1 Sdp]``,
-    the coarse matrix ``Phi^T S Phi`` and the pivot ratio of ``Sdd``'s Cholesky factor (the
-    smallest squared pivot over the largest; 1 without dual DOFs), for the caller's rank
-    test. Raises ``LinAlgError`` when ``Sdd`` is not positive definite (an element that its
-    cross points do not hold).
+    The coarse space holds the ``p`` primal DOFs and the rows of ``C`` (q x n_d): linear
+    functionals of the dual DOFs, the edge averages. The local problem is the dual block
+    held by them: ``[Sdd C^T; C 0]``. Returns
+
+    - ``Z``: its inverse on the dual DOFs, ``Sdd^-1 - G H^-1 G^T`` with ``G = Sdd^-1 C^T``
+      and ``H = C G`` (``Sdd^-1`` itself without edges);
+    - the coarse basis ``Phi`` (n x (p + q)): the energy-minimal extension of each coarse
+      DOF set to one and the others to zero, ``[I; -Z Sdp]`` for the primal DOFs and
+      ``[0; G H^-1]`` for the edges;
+    - the coarse matrix ``Phi^T S Phi``;
+    - the pivot ratio of ``Sdd``'s Cholesky factor (the smallest squared pivot over the
+      largest; 1 without dual DOFs), for the caller's rank test.
+
+    Raises ``LinAlgError`` when ``Sdd`` is not positive definite (an element that its cross
+    points do not hold).
     """
     n = S.shape[0]
     nd = n - p
+    q = C.shape[0]
     Sdd = np.ascontiguousarray(S[p:, p:])
     ratio = 1.0
     if nd > 0:
@@ -155,18 +170,25 @@ def element_operators(S, p):
             hi = max(hi, d)
         ratio = lo / hi
         inv = np.linalg.inv(Sdd)
-        Sdd_inv = 0.5 * (inv + inv.T)
+        Z = 0.5 * (inv + inv.T)
     else:
-        Sdd_inv = np.zeros((0, 0))
-    Phi = np.zeros((n, p))
+        Z = np.zeros((0, 0))
+    Phi = np.zeros((n, p + q))
     for i in range(p):
         Phi[i, i] = 1.0
+    if q > 0:
+        G = Z @ np.ascontiguousarray(C.T)
+        H = C @ G
+        GH = np.ascontiguousarray(np.linalg.solve(0.5 * (H + H.T), np.ascontiguousarray(G.T)).T)
+        Z = Z - GH @ np.ascontiguousarray(G.T)
+        Z = 0.5 * (Z + Z.T)
+        Phi[p:, p:] = GH
     if nd > 0 and p > 0:
         Sdp = np.ascontiguousarray(S[p:, :p])
-        Phi[p:, :] = -(Sdd_inv @ Sdp)
+        Phi[p:, :p] = -(Z @ Sdp)
     Sc = np.ascontiguousarray(Phi.T) @ (S @ Phi)
     Sc = 0.5 * (Sc + Sc.T)
-    return np.ascontiguousarray(Sdd_inv), Phi, np.ascontiguousarray(Sc), ratio
+    return np.ascontiguousarray(Z), Phi, np.ascontiguousarray(Sc), ratio
 
 
 @jit(types.Tuple((i1, i1, f1))(f2))

@@ -175,3 +175,53 @@ def test_identical_for_numba_num_threads_1_and_2_in_separate_processes(tmp_path)
     one, two = (in_numba_threads(code, n, tmp_path) for n in (1, 2))
     for m in ("decm-fast", "decm"):
         assert np.array_equal(one[m], two[m]), m
+
+
+def test_edge_averages_keep_the_iterations_flat():
+    # vertices alone: 18, 22 and 24 iterations at 4x4, 8x8 and 16x16; with the side
+    # averages 10, 11 and 12 (condition ~2.6), the count PETSc's PCBDDC needs in its norm
+    its = {}
+    for coarse in ("edges", "vertices"):
+        for n in (4, 8, 16):
+            scene = workloads.periodic(n).with_solver(coarse=coarse)
+            res = d.solve(scene, method="decm-fast", tol=TOL, check=False)
+            its[coarse, n] = res.iterations
+            assert res.history.gaps[-1] < TOL
+    edges = [its["edges", n] for n in (4, 8, 16)]
+    assert max(edges) <= 12 and max(edges) - min(edges) <= 2, its
+    assert all(its["vertices", n] >= 1.5 * its["edges", n] for n in (4, 8, 16)), its
+
+
+def test_edge_averages_equal_monolithic_on_random_grid():
+    scene = workloads.random(4, seed=3)
+    res, err = agree(scene, "decm-fast")
+    assert err < 10 * TOL and res.history.condition < 5
+
+
+def test_edge_averages_are_the_shared_sides():
+    scene = workloads.periodic(5)
+    model = build_model(scene, build_mesh(scene))
+    sub = substructure.Substructure(model)
+    # 2 x 5 x 4 sides inside the grid, two components each
+    assert sub.n_edges == 2 * 2 * 5 * 4
+    assert sub.n_coarse == sub.n_primal + sub.n_edges
+    assert len(sub.types) == 9  # translated copies keep one type
+    # both elements of a side see the same average of any twin-node field
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal(sub.n_gamma)
+    seen: dict = {}
+    for k, e in enumerate(sub.elements.tolist()):
+        T = sub.types[sub.etype[k]]
+        local = x[sub.gidx[sub.off[k]:sub.off[k] + len(T.B)]]
+        C = substructure.edge_constraints(
+            sub.edge_index[model.mesh.dof_start[e] + T.B[T.p:]], T.c - T.p)
+        ids = sub.pidx[sub.poff[k] + T.p:sub.poff[k] + T.c]
+        for i, v in zip(ids.tolist(), C @ local[T.p:]):
+            seen.setdefault(i, []).append(v)
+    assert len(seen) == sub.n_edges
+    assert all(len(v) == 2 and abs(v[0] - v[1]) < 1e-14 for v in seen.values())
+
+
+def test_unknown_coarse_space_is_refused():
+    with pytest.raises(d.SceneError, match="solver.coarse"):
+        workloads.periodic(2).with_solver(coarse="faces")

@@ -210,10 +210,10 @@ def test_element_operators_report_the_pivot_ratio_of_their_dual_block():
         Sdd = S[2:, 2:]
         L = np.linalg.cholesky(Sdd)
         expected = (np.diag(L) ** 2).min() / (np.diag(L) ** 2).max()
-        *_, ratio = element_operators(S, 2)
+        *_, ratio = element_operators(S, 2, np.zeros((0, len(S) - 2)))
         assert ratio == pytest.approx(expected, rel=1e-9)
         assert (ratio < 1e-13) == (smallest < 1e-13)
-    *_, ratio = element_operators(np.eye(3), 3)  # no dual DOFs
+    *_, ratio = element_operators(np.eye(3), 3, np.zeros((0, 0)))  # no dual DOFs
     assert ratio == 1.0
 
 

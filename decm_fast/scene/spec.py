@@ -738,6 +738,9 @@ class Steps:
                              "VTU file; a finer ramp than that follows no load path better)")
 
 
+# The coarse spaces of decm-fast's BDDC preconditioner.
+COARSE_SPACES = ("edges", "vertices")
+
 # Below this many DOFs ``decm run`` compares a decm solve with the monolithic one on the same
 # mesh when the scene does not say (``[solver] check``): there the reference costs well under
 # a second (the demo: 3,800 DOFs, 0.03 s). Above it the comparison would cost more than the
@@ -759,7 +762,10 @@ class SolverOptions:
     library does not, and ``decm run`` does below :data:`CHECK_DOFS` DOFs. Every field is
     verified in any case, by its equilibrium residual. For
     ``decm-fast``, ``tol`` bounds the relative preconditioned residual and ``max_cycles`` the
-    iterations.
+    iterations, and ``coarse`` chooses its BDDC coarse space: ``"edges"`` (the default: the
+    cross points, the twin nodes where stiff inclusions reach a side, and the average of each
+    side's displacements) or ``"vertices"`` (the same without the side averages: more
+    iterations, each a little cheaper).
     """
 
     method: str = "decm"
@@ -767,9 +773,11 @@ class SolverOptions:
     max_cycles: int = 1000
     check: bool | None = None
     inner_tol: float | None = None
+    coarse: str = "edges"
 
     def __post_init__(self):
         choice("method", self.method, METHODS)
+        choice("coarse", self.coarse, COARSE_SPACES)
         tol = number("tol", self.tol, positive=True)
         if tol >= 1.0:
             raise SceneError("tol", self.tol, "must be less than 1 (it is a relative gap)")

@@ -32,6 +32,8 @@ class SubstructuredSolver(Solver):
     """Elements condensed onto their twin nodes once; each solve condenses the loads, solves
     the twin-node problem (:meth:`interface_solve`) and recovers the interiors."""
 
+    edges = False  # whether the substructure's coarse space holds the side averages
+
     def __init__(self, model, options, fixed=None, comm=None, progress=None):
         super().__init__(model, options, fixed, comm, progress)
         self._interface_factorizations = 0
@@ -41,7 +43,8 @@ class SubstructuredSolver(Solver):
         self._remeshed: tuple = ()  # the elements remeshed since the last solve
         t0 = time.perf_counter()
         with one_blas_thread():
-            self.sub = Substructure(model, fixed=self.fixed, comm=self.comm)
+            self.sub = Substructure(model, fixed=self.fixed, comm=self.comm,
+                                    edges=self.edges)
             self._factor_interface()
         self._count()
         self.timings["factor"] += time.perf_counter() - t0
@@ -80,7 +83,8 @@ class SubstructuredSolver(Solver):
         # elements (new keys) are factorized
         old = self.sub
         with one_blas_thread():
-            self.sub = Substructure(self.model, fixed=self.fixed, comm=self.comm, reuse=old)
+            self.sub = Substructure(self.model, fixed=self.fixed, comm=self.comm, reuse=old,
+                                    edges=self.edges)
             self._factor_interface()
         self._count()
         self._remeshed = tuple(sorted(set(self._remeshed) | set(elements)))
@@ -116,6 +120,10 @@ class DecmFastSolver(SubstructuredSolver):
     name = "decm-fast"
     distributed = True
     description = "the same twin-node problem by conjugate gradients with a BDDC preconditioner"
+
+    @property
+    def edges(self):
+        return self.options.coarse == "edges"
 
     def _factor_interface(self):
         if self.sub.n_gamma:

@@ -77,12 +77,18 @@ def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
 
 
 class _Type:
-    """Dense operators of one element type (all local orders: primal first, then dual)."""
+    """Dense operators of one element type (all local orders: primal first, then dual).
 
-    def __init__(self, Kl: sp.csr_matrix, code: np.ndarray, label: str):
+    ``glob`` gives, per local DOF, the element's edge (its local index) whose average that
+    DOF enters, or -1: the edges' averages are coarse DOFs after the ``p`` primal ones."""
+
+    def __init__(self, Kl: sp.csr_matrix, code: np.ndarray, glob: np.ndarray, label: str):
         self.I = np.flatnonzero(code == INTERIOR)
-        self.B = np.concatenate([np.flatnonzero(code == PRIMAL), np.flatnonzero(code == DUAL)])
+        dual = np.flatnonzero(code == DUAL)
+        self.B = np.concatenate([np.flatnonzero(code == PRIMAL), dual])
         self.p = int((code == PRIMAL).sum())
+        self.c = self.p + int(glob.max(initial=-1)) + 1  # coarse DOFs
+        C = edge_constraints(glob[dual], self.c - self.p)
         # one pass over the element's CSR gives the three blocks (scipy's fancy indexing
         # cost as much as the factorization)
         nI, nB = len(self.I), len(self.B)
@@ -116,7 +122,7 @@ class _Type:
             S = K_BB
         self.S = np.ascontiguousarray(0.5 * (S + S.T))
         try:
-            self.Sdd_inv, self.Phi, self.S_coarse, ratio = K.element_operators(self.S, self.p)
+            self.Z, self.Phi, self.S_coarse, ratio = K.element_operators(self.S, self.p, C)
         except np.linalg.LinAlgError:
             raise SingularMatrixError(f"{label}: with its cross points held, the element's "
                                       "twin-node stiffness is singular") from None
@@ -137,12 +143,15 @@ class Substructure:
 
     ``fixed`` is the Dirichlet pattern (default: the model's supports and driven DOFs). On
     several MPI ranks (``comm``) each rank works on its own block of elements; the
-    numbering of the interface is global in any case. The coarse (primal) DOFs are chosen
-    once, when the object is built, and stay for its life.
+    numbering of the interface is global in any case. The coarse DOFs are chosen once, when
+    the object is built, and stay for its life: the primal DOFs (cross points, stiff-contact
+    and piece anchors) and, with ``edges``, the averages of both displacement components over
+    the dual DOFs of every side two elements share (Dohrmann's edge constraints: with them
+    the iterations stay flat where vertices alone let them grow with contrast and grid).
     """
 
     def __init__(self, model: Model, fixed: np.ndarray | None = None, comm=None,
-                 reuse: Substructure | None = None):
+                 reuse: Substructure | None = None, edges: bool = True):
         t0 = time.perf_counter()
         self.model = model
         if reuse is not None:
@@ -191,13 +200,20 @@ class Substructure:
         code[primal] = PRIMAL
         code[self.fixed] = FIXED
         codes = code[all_dofs]
+        # per entry of the element-ordered DOFs: its edge's index in the element, or -1
+        self.edge_index, self._edge_ids, self._edge_start, self.n_edges = \
+            edge_averages(all_dofs, codes, gm.dof_start, count == 2) if edges else \
+            (np.full(len(all_dofs), -1, dtype=np.int64), np.zeros(0, np.int64),
+             np.zeros(ne + 1, np.int64), 0)
+        self.n_coarse = self.n_primal + self.n_edges
         self._all_dofs, self._all_codes, self._dof_start = all_dofs, codes, gm.dof_start
         start = gm.dof_start.tolist()
         self._mine = mine
-        self._gdof, self._code = {}, {}
+        self._gdof, self._code, self._glob = {}, {}, {}
         for e in mine.tolist():
             self._gdof[e] = all_dofs[start[e]:start[e + 1]]
             self._code[e] = codes[start[e]:start[e + 1]]
+            self._glob[e] = self.edge_index[start[e]:start[e + 1]]
         # (element key, pattern) -> _Type, for the types in use; a remeshed model (``reuse``:
         # the substructure of the model before) keeps the types of its unchanged elements
         self._types: dict = {} if reuse is None else dict(reuse._types)
@@ -216,12 +232,12 @@ class Substructure:
         self.timings = {"classify": t1 - t0, "stiffness_and_factor": t2 - t1,
                         "pack": time.perf_counter() - t2}
         log.info("substructure (rank %d of %d): %d elements, %d types, %d twin-node DOFs, "
-                 "%d coarse DOFs", self.comm.rank, self.comm.size, len(self.elements),
-                 len(self.types), self.n_gamma, self.n_primal)
+                 "%d coarse DOFs (%d of them edge averages)", self.comm.rank, self.comm.size,
+                 len(self.elements), len(self.types), self.n_gamma, self.n_coarse, self.n_edges)
 
     def _type_key(self, e: int) -> tuple:
-        # same stiffness and same DOF pattern: same type
-        return self.model.element_key(e), self._code[e].tobytes()
+        # same stiffness, same DOF pattern and same edges: same type
+        return self.model.element_key(e), self._code[e].tobytes(), self._glob[e].tobytes()
 
     def _build_types(self, elements) -> int:
         """Build the types of ``elements`` not met before, in parallel threads (CHOLMOD and
@@ -243,7 +259,7 @@ class Substructure:
             e = reps[k]
             r, c = divmod(e, gm.cols)
             Kl = Ks[k] if Ks is not None else self.model.element_stiffnesses([e])[0]
-            return _Type(Kl, self._code[e], f"element [{r}, {c}]")
+            return _Type(Kl, self._code[e], self._glob[e], f"element [{r}, {c}]")
 
         built = map_threads(build, range(len(reps)))
         self._types.update(zip((self._type_key(e) for e in reps), built))
@@ -316,13 +332,14 @@ class Substructure:
         T = self.types
         self.nB = np.array([len(t.B) for t in T], dtype=np.int64)
         self.nP = np.array([t.p for t in T], dtype=np.int64)
+        self.nC = np.array([t.c for t in T], dtype=np.int64)
         self.S_flat, self.S_off = _flat([t.S for t in T])
-        self.Sdd_flat, self.Sdd_off = _flat([t.Sdd_inv for t in T])
+        self.Z_flat, self.Z_off = _flat([t.Z for t in T])
         self.PhiT_flat, self.Phi_off = _flat([t.Phi.T for t in T])
         nb_e = self.nB[self.etype]
         self.off = np.concatenate([[0], np.cumsum(nb_e)[:-1]]).astype(np.int64)
-        np_e = self.nP[self.etype]
-        self.poff = np.concatenate([[0], np.cumsum(np_e)[:-1]]).astype(np.int64)
+        nc_e = self.nC[self.etype]
+        self.poff = np.concatenate([[0], np.cumsum(nc_e)[:-1]]).astype(np.int64)
         # blocks of same-type elements: (type, first element, count)
         starts = np.flatnonzero(np.r_[True, self.etype[1:] != self.etype[:-1]])
         counts = np.diff(np.r_[starts, len(self.etype)])
@@ -335,7 +352,11 @@ class Substructure:
             tp = T[t]
             dofs = self._all_dofs[first[b:b + m, None] + tp.B[None, :]]
             gslots.append(self.gamma_of[dofs].ravel())
-            pslots.append(self.primal_of[dofs[:, :tp.p]].ravel())
+            # the coarse DOFs: the primal ones, then the element's edges in their local order
+            el = self.elements[b:b + m, None]
+            edges = self.n_primal + self._edge_ids[self._edge_start[el]
+                                                   + np.arange(tp.c - tp.p)[None, :]]
+            pslots.append(np.hstack([self.primal_of[dofs[:, :tp.p]], edges]).ravel())
             diag.append(np.tile(np.diag(tp.S), m))
         gglobal = np.concatenate(gslots)
         # this rank's numbering (on one process, the global one)
@@ -357,14 +378,14 @@ class Substructure:
         self.weights = diag / total[self.gidx]
         self._coarse_factor = None
         # each BLAS block's operators and (m, n_B) views, found once rather than at every
-        # iteration: (type, p, twin DOFs, weights, primal DOFs, its slots, its coarse slots)
+        # iteration: (type, twin DOFs, weights, coarse DOFs, its slots, its coarse slots)
         self._gemm = []
         for t, b, m in self.gemm_blocks:
-            n, p, o, q = int(self.nB[t]), int(self.nP[t]), int(self.off[b]), int(self.poff[b])
-            self._gemm.append((T[t], p, self.gidx[o:o + m * n].reshape(m, n),
+            n, c, o, q = int(self.nB[t]), int(self.nC[t]), int(self.off[b]), int(self.poff[b])
+            self._gemm.append((T[t], self.gidx[o:o + m * n].reshape(m, n),
                                self.weights[o:o + m * n].reshape(m, n),
-                               self.pidx[q:q + m * p].reshape(m, p), slice(o, o + m * n),
-                               slice(q, q + m * p)))
+                               self.pidx[q:q + m * c].reshape(m, c), slice(o, o + m * n),
+                               slice(q, q + m * c)))
 
     def _block(self, arr, t, b, m, width=None):
         """View of the packed slots of elements b .. b + m (all of type t) as (m, n_B)."""
@@ -382,7 +403,7 @@ class Substructure:
     def apply(self, x: np.ndarray) -> np.ndarray:
         """``sum_e R_e^T S_e R_e x``: the twin-node stiffness applied to ``x``."""
         out = np.empty(self.n_slots)
-        for T, _, G, _, _, slots, _ in self._gemm:
+        for T, G, _, _, slots, _ in self._gemm:
             np.matmul(x[G], T.S, out=out[slots].reshape(G.shape))
         if len(self.small):
             self._schur_apply(self.small, x, self.gidx, self.off, self.etype, self.S_flat,
@@ -392,12 +413,12 @@ class Substructure:
     def coarse_matrix(self) -> sp.csr_matrix:
         rows, cols, vals = [], [], []
         for t, b, m in self.blocks:
-            p = self.nP[t]
-            P = self._block(self.pidx, t, b, m, width=p)
-            rows.append(np.repeat(P, p, axis=1).ravel())
-            cols.append(np.tile(P, (1, p)).ravel())
+            c = self.nC[t]
+            P = self._block(self.pidx, t, b, m, width=c)
+            rows.append(np.repeat(P, c, axis=1).ravel())
+            cols.append(np.tile(P, (1, c)).ravel())
             vals.append(np.tile(self.types[t].S_coarse.ravel(), m))
-        n = self.n_primal
+        n = self.n_coarse
         parts = self.comm.allgather((np.concatenate(rows), np.concatenate(cols),
                                      np.concatenate(vals)))
         rows, cols, vals = (np.concatenate([p[k] for p in parts]) for k in range(3))
@@ -415,25 +436,25 @@ class Substructure:
         solve = self._coarse_factor
         out = np.empty(self.n_slots)
         coarse = np.empty(len(self.pidx))
-        for T, p, G, W, _, slots, cslots in self._gemm:
+        for T, G, W, _, slots, cslots in self._gemm:
             RE = W * r[G]
-            np.matmul(RE, T.Phi, out=coarse[cslots].reshape(len(G), p))
+            np.matmul(RE, T.Phi, out=coarse[cslots].reshape(len(G), T.c))
             Y = out[slots].reshape(G.shape)
-            Y[:, :p] = 0.0
-            Y[:, p:] = RE[:, p:] @ T.Sdd_inv
+            Y[:, :T.p] = 0.0
+            Y[:, T.p:] = RE[:, T.p:] @ T.Z
         if len(self.small):
             self._bddc_local(self.small, r, self.gidx, self.off, self.etype, self.weights,
-                             self.nB, self.nP, self.Sdd_flat, self.Sdd_off, self.PhiT_flat,
+                             self.nB, self.nP, self.nC, self.Z_flat, self.Z_off, self.PhiT_flat,
                              self.Phi_off, self.poff, coarse, out)
-        rP = self.comm.allreduce(np.bincount(self.pidx, weights=coarse, minlength=self.n_primal))
+        rP = self.comm.allreduce(np.bincount(self.pidx, weights=coarse, minlength=self.n_coarse))
         uP = solve(rP)
-        for T, _, G, W, P, slots, _ in self._gemm:
+        for T, G, W, P, slots, _ in self._gemm:
             Y = out[slots].reshape(G.shape)
             Y += uP[P] @ T.Phi.T
             Y *= W
         if len(self.small):
             self._bddc_finish(self.small, uP, self.off, self.pidx, self.poff, self.etype,
-                              self.weights, self.nB, self.nP, self.PhiT_flat, self.Phi_off, out)
+                              self.weights, self.nB, self.nC, self.PhiT_flat, self.Phi_off, out)
         return self.assemble(self.sum_to_gamma(out))
 
     def carried(self, u: np.ndarray, mesh, kept: np.ndarray) -> np.ndarray:
@@ -637,6 +658,52 @@ class Substructure:
         n = self.n_gamma
         return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                              shape=(n, n)).tocsr()
+
+
+def edge_constraints(glob: np.ndarray, q: int) -> np.ndarray:
+    """The edge averages as rows (q, len(glob)): row j averages the DOFs with ``glob == j``."""
+    C = np.zeros((q, len(glob)))
+    on = np.flatnonzero(glob >= 0)
+    C[glob[on], on] = 1.0
+    size = C.sum(axis=1, keepdims=True)
+    return np.ascontiguousarray(C / np.where(size > 0, size, 1.0))
+
+
+def edge_averages(all_dofs: np.ndarray, codes: np.ndarray, start: np.ndarray,
+                  twice: np.ndarray) -> tuple:
+    """The edges of the coarse space: every set of dual DOFs that the same two elements share,
+    one per displacement component (the inner nodes of a side, less its primal nodes).
+
+    ``all_dofs`` and ``codes`` are every element's global DOFs and roles in its local order,
+    the elements one after the other from ``start``; ``twice`` says per node whether exactly
+    two elements hold it. Returns, per entry of ``all_dofs``, the local index of its edge in
+    its element (-1 off the edges); the edges' global ids, element after element, each
+    element's in its local order; where each element's begin there (n_elements + 1); and
+    the number of edges. An element's edges are in the order of their global ids, which
+    sort by the neighbour's index: the same order for every element with the same
+    neighbours, so translated copies keep one type.
+    """
+    ne = len(start) - 1
+    elem = np.repeat(np.arange(ne, dtype=np.int64), np.diff(start))
+    pos = np.flatnonzero((codes == DUAL) & twice[all_dofs // 2])
+    glob = np.full(len(all_dofs), -1, dtype=np.int64)
+    if not len(pos):
+        return glob, np.zeros(0, np.int64), np.zeros(ne + 1, np.int64), 0
+    d = all_dofs[pos]
+    # each DOF twice, from two elements: consecutive once sorted, the lower element first
+    order = np.argsort(d, kind="stable")
+    a, b = order[0::2], order[1::2]
+    key = (elem[pos[a]] * ne + elem[pos[b]]) * 2 + d[a] % 2
+    uniq, gid = np.unique(key, return_inverse=True)
+    n_edges = len(uniq)
+    g = np.empty(len(pos), dtype=np.int64)
+    g[a], g[b] = gid, gid
+    # per element, its edges in the order of their ids
+    pair, local_of = np.unique(elem[pos] * n_edges + g, return_inverse=True)
+    pair_elem = pair // n_edges
+    first = np.searchsorted(pair_elem, pair_elem)
+    glob[pos] = (np.arange(len(pair)) - first)[local_of]
+    return glob, pair % n_edges, np.searchsorted(pair_elem, np.arange(ne + 1)), n_edges
 
 
 # A twin node touching material this many times stiffer than its element's own material
