@@ -8,6 +8,7 @@ from conftest import MATS, grid_scene, tri_area
 
 import decm_fast as d
 from decm_fast.mesh import build_mesh
+from decm_fast.scene import workloads
 
 
 def edge_lengths(points, triangles):
@@ -217,3 +218,37 @@ def test_touching_inclusions_are_meshed(case):
 def _polygon_area(p):
     x, y = p[:, 0], p[:, 1]
     return 0.5 * (x * np.roll(y, -1) - np.roll(x, -1) * y).sum()
+
+
+def test_meshing_in_processes_gives_the_serial_meshes(monkeypatch):
+    from decm_fast.mesh import pool
+
+    scene = workloads.random(6, seed=1)  # 36 distinct elements and 84 sides
+    monkeypatch.setattr(pool, "MIN_TASKS", 10**9)  # one process
+    serial = build_mesh(scene)
+    monkeypatch.setattr(pool, "MIN_TASKS", 8)
+    if pool.processes_for(36) < 2:
+        pytest.skip("one usable core: nothing runs in processes")
+    forked = build_mesh(scene)
+    assert forked.n_distinct == serial.n_distinct == 36
+    assert np.array_equal(forked.points, serial.points)
+    for a, b in zip(forked.elements, serial.elements):
+        assert a.key == b.key and np.array_equal(a.triangles, b.triangles)
+        assert np.array_equal(a.points, b.points)
+
+
+def test_an_error_in_a_meshing_process_reaches_the_caller(monkeypatch):
+    from decm_fast.mesh import pool
+
+    monkeypatch.setattr(pool, "MIN_TASKS", 1)
+    if pool.processes_for(4) < 2:
+        pytest.skip("one usable core: nothing runs in processes")
+
+    def work(i):
+        if i == 3:
+            raise d.SceneError("mesh.size", 1e-9, "too fine")
+        return i
+
+    assert pool.map_tasks(lambda i: i * i, 4) == [0, 1, 4, 9]
+    with pytest.raises(d.SceneError, match="mesh.size"):
+        pool.map_tasks(work, 4)

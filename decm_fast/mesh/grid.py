@@ -20,6 +20,7 @@ import numpy as np
 from ..scene import Scene
 from .cracks import CrackLayout, element_cracks, side_crossings
 from .element import SIDES, ElementGeometry, content_key, count_obtuse, mesh_element
+from .pool import map_tasks
 
 log = logging.getLogger(__name__)
 
@@ -312,24 +313,36 @@ def _side_points(scene: Scene, geo, gkey, hfix, vfix, cracks: dict, known: dict)
             return geo[gk].side_sizing(name)
         return geo[gk].side_sizing(name, crack.side_sizing(geo[gk].hfun))
 
+    todo: dict = {}  # side key -> (length, fixed points, cells), for the sides not known
+
     def side(length, fixed, cells):
         key = (options, length, tuple(sorted(set(fixed))),
                tuple(neighbour(*cell) for cell in cells))
-        if key not in used:
-            used[key] = known[key] if key in known else side_params(
-                length, fixed, [sizing(*cell) for cell in cells])
-        return used[key]
+        if key not in used and key not in todo:
+            if key in known:
+                used[key] = known[key]
+            elif any(r * C + c in cracks for r, c, _ in cells):
+                # a crack's sizing runs threaded kernels, which a forked process must not
+                # start: the few sides of cracked elements are placed here
+                used[key] = side_params(length, fixed, [sizing(*cell) for cell in cells])
+            else:
+                todo[key] = (length, fixed, cells)
+        return key
 
-    hpar, vpar = {}, {}
+    hkey, vkey = {}, {}
     for (k, c), fixed in hfix.items():
         cells = ((k - 1, c, "bottom"),) if k >= 1 else ()
         cells += ((k, c, "top"),) if k < R else ()
-        hpar[(k, c)] = side(g.widths[c], fixed, cells)
+        hkey[(k, c)] = side(g.widths[c], fixed, cells)
     for (r, k), fixed in vfix.items():
         cells = ((r, k - 1, "right"),) if k >= 1 else ()
         cells += ((r, k, "left"),) if k < C else ()
-        vpar[(r, k)] = side(g.heights[r], fixed, cells)
-    return hpar, vpar, used
+        vkey[(r, k)] = side(g.heights[r], fixed, cells)
+    jobs = list(todo.values())
+    used.update(zip(todo, map_tasks(
+        lambda i: side_params(jobs[i][0], jobs[i][1], [sizing(*cell) for cell in jobs[i][2]]),
+        len(jobs))))
+    return {s: used[k] for s, k in hkey.items()}, {s: used[k] for s, k in vkey.items()}, used
 
 
 def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned, cracks: dict,
@@ -338,7 +351,8 @@ def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned, cracks: dict,
     one found in ``reuse`` (content key -> mesh, from an earlier mesh) is not meshed again."""
     g = scene.grid
     cache: dict = {}
-    elements = []
+    todo: dict = {}  # content -> the arguments of mesh_element, for the meshes not known
+    contents = []
     for r in range(g.rows):
         for c in range(g.cols):
             params = {"bottom": hpar[(r + 1, c)], "top": hpar[(r, c)],
@@ -348,11 +362,21 @@ def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned, cracks: dict,
             # the side points themselves (not how they were made) decide the mesh
             ck = (gkey[r][c], *(params[s].tobytes() for s in SIDES), pins, scene.mesh,
                   None if crack is None else crack.key())
-            if ck not in cache:
+            contents.append(ck)
+            if ck not in cache and ck not in todo:
                 key = content_key(ck)
-                cache[ck] = reuse[key] if key in reuse else mesh_element(
-                    geo[gkey[r][c]], params, pins, scene.mesh, key, crack)
-            elements.append(cache[ck])
+                if key in reuse:
+                    cache[ck] = reuse[key]
+                else:
+                    todo[ck] = (geo[gkey[r][c]], params, pins, scene.mesh, key, crack)
+    # the uncracked elements in processes; the cracked ones (a few, after an increment)
+    # here, as their sizing runs threaded kernels, which a forked process must not start
+    plain = [ck for ck, args in todo.items() if args[5] is None]
+    cache.update(zip(plain, map_tasks(lambda i: mesh_element(*todo[plain[i]]), len(plain))))
+    for ck, args in todo.items():
+        if args[5] is not None:
+            cache[ck] = mesh_element(*args)
+    elements = [cache[ck] for ck in contents]
     return elements, len(cache), {m.key: m for m in cache.values()}
 
 

@@ -27,6 +27,10 @@ class SceneError(ValueError):
         self.message = message
         super().__init__(f"{key} = {show(value)}: {message}")
 
+    def __reduce__(self):
+        # rebuilt from its three parts (a meshing process sends it back to the caller)
+        return type(self), (self.key, self.value, self.message)
+
     def under(self, prefix: str) -> SceneError:
         """The same error with ``prefix`` put in front of the key."""
         key = f"{prefix}.{self.key}" if self.key and not self.key.startswith("[") else (
