@@ -67,11 +67,11 @@ def test_a_mohr_circle_is_its_most_critical_plane():
         assert dp.min() == pytest.approx(dc, abs=1e-5 * 30e6)
 
 
-def debond_strip(bond_f_t, inclusion_f_t=None, method="monolithic"):
+def debond_strip(bond_f_t, inclusion_f_t=None, method="monolithic", notch=0.02):
     """The strip of the crack tests whose notch line runs head-on into a stiff round
     inclusion (R = 8 mm, contour from x = 67 mm), bonded with strength ``bond_f_t``;
-    ``inclusion_f_t`` makes the inclusion crackable."""
-    scene = strip("hoop", method=method, nucleation=False)
+    ``inclusion_f_t`` makes the inclusion crackable. The notch reaches ``notch`` (m)."""
+    scene = strip("hoop", method=method, nucleation=False, notch=notch)
     stiff = d.Material(E=3e11, nu=0.2, f_t=inclusion_f_t,
                        f_c=None if inclusion_f_t is None else 10 * inclusion_f_t)
     inc = d.Inclusion(shape="circle", center=(0.025, 0.1 - 0.2 / 3), radius=0.008,
@@ -86,7 +86,11 @@ def on_contour(path, points, tol=1e-9):
 
 
 def test_a_crack_meeting_a_weak_bond_head_on_detaches_the_inclusion_both_ways():
-    res = d.solve(debond_strip(0.5e6))
+    # the notch ends 2 mm before the contour, so the first increment meets it head-on
+    # (kink -0.4 deg: 0.01 mm off the vertex, which it snaps to within 0.25 mm). From the
+    # notch at 20 mm the path wandered by 0.4 mm over 47 mm on some CPUs (kinks of +-0.2
+    # deg, growing near the stiff inclusion) and met the contour off its axis: one way only
+    res = d.solve(debond_strip(0.5e6, notch=0.065))
     (path,) = contour_paths(res.scene)
     (crack,) = res.run.cracks.cracks
     first, second = crack.branches

@@ -66,6 +66,14 @@ def test_every_shipped_scene_is_pinned():
                                                                    | PINNED_CRACK)
 
 
+def on_polyline(points, q) -> float:
+    """The distance from the point ``q`` to the polyline through ``points``."""
+    a, b = np.asarray(points[:-1]), np.asarray(points[1:])
+    ab = b - a
+    t = np.clip(((q - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-300), 0, 1)
+    return float(np.hypot(*(a + t[:, None] * ab - q).T).min())
+
+
 @pytest.mark.parametrize("name", sorted(PINNED_CRACK))
 def test_shipped_crack_scene(name):
     n_cracks, n_inc, onset, kind, where, tips, kink, nodes = PINNED_CRACK[name]
@@ -76,8 +84,16 @@ def test_shipped_crack_scene(name):
     first = cr.onsets[0]
     assert first.factor == pytest.approx(onset, rel=1e-8)
     assert first.kind == kind and np.allclose(first.point, where, rtol=0, atol=1e-6)
-    got = np.reshape([b.tip for c in cr.cracks for b in c.branches], (-1, 2))
-    assert np.allclose(got, np.reshape(tips, (-1, 2)), rtol=0, atol=r / 2)
+    branches = [b for c in cr.cracks for b in c.branches]
+    pinned = np.reshape(tips, (-1, 2))
+    assert len(branches) == len(pinned)
+    for b, tip in zip(branches, pinned):
+        # the pinned tip lies on the path within r / 2, and the path ends within one
+        # increment (r) more of it: a last increment whose d is within a few per cent of
+        # zero grows on one CPU and not on another (crack_wing_compression: d = -32 kPa,
+        # 12 increments on an AMD EPYC, 11 where it was pinned)
+        assert on_polyline(b.points, tip) <= r / 2, (b.tip, tip)
+        assert np.hypot(*(b.tip - tip)) <= 1.5 * r, (b.tip, tip)
     if kink is not None:
         assert np.degrees(cr.history.increments[0].kink) == pytest.approx(kink, abs=1e-3)
     assert res.model.mesh.n_nodes == pytest.approx(nodes, rel=0.02)
