@@ -96,3 +96,39 @@ def test_resume_by_the_folder_alone(tmp_path):
     assert a["summary"]["scene"] == b["summary"]["scene"]
     p = run(["run", "-q"], check=False)  # neither a scene nor a folder to resume
     assert p.returncode == 2 and "needs SCENE and --out" in p.stderr
+
+
+KILLED_CRACKING = textwrap.dedent("""
+    import os, signal, sys
+    from decm_fast.analysis.cracking import CrackingAnalysis
+    from decm_fast.cli import main
+
+    real = CrackingAnalysis._grow
+    def grow(self, k, *args, **kw):
+        if k == int(sys.argv[1]):  # the first increment of step k: die mid-step, mid-remesh
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(self, k, *args, **kw)
+    CrackingAnalysis._grow = grow
+    sys.exit(main(sys.argv[2:]))
+""")
+
+
+def test_a_killed_cracking_run_resumes_to_the_same_result(tmp_path):
+    # the wing crack grows in steps 4, 5 and 6 (12 increments): killed in the middle of
+    # step 5, it resumes from the cracks, field and pair states that step 4 left
+    scene = SCENES / "crack_wing_compression.toml"
+    whole, broken = tmp_path / "whole", tmp_path / "broken"
+    run(["run", str(scene), "--out", str(whole), "--no-figures", "-q"])
+    p = run(["5", "run", str(scene), "--out", str(broken), "--no-figures", "-q"],
+            code=KILLED_CRACKING, check=False)
+    assert p.returncode == -9
+    assert (broken / ".checkpoint" / "state.pkl").is_file()
+    assert not (broken / "summary.json").exists()
+    run(["run", str(scene), "--out", str(broken), "--no-figures", "-q", "--resume"])
+    a, b = fields(whole), fields(broken)
+    assert a["u"].shape == b["u"].shape  # the same mesh at the end
+    assert np.abs(a["u"] - b["u"]).max() <= 1e-14 * np.abs(a["u"]).max()
+    assert np.abs(a["stress"] - b["stress"]).max() <= 1e-14 * np.abs(a["stress"]).max()
+    sa, sb = a["summary"], b["summary"]
+    assert sa["cracks"] == sb["cracks"]
+    assert not (broken / ".checkpoint").exists()

@@ -8,9 +8,14 @@ the last step saved; every step is then computed exactly as the uninterrupted ru
 it (a bonded step from the loads alone; a contact step from the pair states before it), so
 the result is the same.
 
+A cracking run saves its steps and :class:`~.cracking.CrackState`: the cracks, their
+history, the last field and the crack face pairs' states. It rebuilds its meshes, model and
+solver from the cracks on resuming (meshing is content-addressed: the same meshes), and
+its next step is then the one the uninterrupted run makes. A killed step's increments are
+made again from the step's start.
+
 A checkpoint carries a key of the scene (its full definition) and of the package version;
-one from another scene or version is refused with a clear error. The runs that remesh
-(cracks) are not checkpointed yet: their state is the whole crack set and its meshes.
+one from another scene or version is refused with a clear error.
 """
 
 from __future__ import annotations

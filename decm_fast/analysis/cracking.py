@@ -69,6 +69,7 @@ from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes, tri
 from ..model import Model
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, SOLVERS, make_solver
+from .checkpoint import Checkpoint, Saved
 from .equilibrium import verified
 from .records import LoadStep, Run
 
@@ -166,6 +167,26 @@ class Onset:
 
 
 @dataclass
+class CrackState:
+    """What the next load step of a cracking run starts from, as a checkpoint keeps it: the
+    cracks, their history and onsets, the field of the last step (load factor, stresses,
+    displacements), the crack face pairs' positions and states at the last contact solve,
+    and the pieces no support holds (with the surfaces they were found for). The meshes,
+    the model and the solvers are rebuilt from the cracks: meshing is content-addressed,
+    so the rebuilt ones are those the run had."""
+
+    cracks: CrackSet
+    history: CrackHistory
+    onsets: list
+    before: tuple
+    pair_states: tuple | None
+    contact_history: ContactHistory
+    free: list
+    surfaces: tuple | None
+    times: dict
+
+
+@dataclass
 class CrackRun:
     """The cracks of a run: the crack records, the tip radius r, the increment length, the
     direction rule, every increment, the crack faces of the last mesh, the onset of every
@@ -197,7 +218,10 @@ def tip_checks(scene: Scene, factor: float = 1.0, method: str | None = None) -> 
 class CrackingAnalysis:
     """The load steps of a scene with ``[fracture]`` or ``[[cracks]]``."""
 
-    def __init__(self, scene: Scene, options: SolverOptions, comm=None, progress=None):
+    def __init__(self, scene: Scene, options: SolverOptions, comm=None, progress=None,
+                 checkpoint: Checkpoint | None = None, resume: Saved | None = None):
+        """``checkpoint`` keeps the state after every load step (:class:`CrackState`);
+        ``resume`` (a state it saved) continues after the last step saved."""
         if scene.relaxed_sides():
             raise SceneError("interfaces", [i.kind for i in scene.interfaces],
                              "cracks together with contact or cohesive interfaces are not "
@@ -206,6 +230,8 @@ class CrackingAnalysis:
         self.options = options
         self.comm = comm
         self.progress = progress
+        self.checkpoint = checkpoint
+        self.resume = resume
         fr = scene.fracture
         self.f_t = np.array([m.f_t if m.crackable and fr is not None else NEVER_CRACKS
                              for m in scene.material_table])
@@ -567,20 +593,26 @@ class CrackingAnalysis:
     def run(self) -> Run:
         """Every load step, each settled one crack change at a time (Fig. 32)."""
         count = self.scene.steps.count
+        steps = []
+        self.times = {"remesh": 0.0, "solve": 0.0}
+        if self.resume is not None:
+            steps = list(self.resume.steps)
+            self._restore(self.resume.carry)
         self.unsplit, self.model, self.faces, _ = self._build()
         # a structure that stands only on its crack faces is solved through them from the start
         self.solver = None if self._free else make_solver(
             self.model, self.options, comm=self.comm, progress=self.progress)
         self.peak = None
-        self.times = {"remesh": 0.0, "solve": 0.0}
         model = self.model
-        u0, _ = self._solve(0.0, 0)
-        self.before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
-        steps = []
-        for k in range(1, count + 1):
+        if self.resume is None:
+            u0, _ = self._solve(0.0, 0)
+            self.before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
+        for k in range(len(steps) + 1, count + 1):
             steps.append(self._step(k, k / count))
             if self.peak is not None:  # load control: the run ends at its peak
                 break
+            if self.checkpoint is not None and (self.comm is None or self.comm.rank == 0):
+                self.checkpoint.save(steps, self._state())
             if self.progress is not None:
                 self.progress(k, 0.0)
         crack_run = CrackRun(self.cracks.cracks, self.radius, self.increment, self.rule,
@@ -593,6 +625,21 @@ class CrackingAnalysis:
                    history=last.history, steps=steps, factorizations=last.factorizations,
                    global_factorizations=last.global_factorizations, timings=timings,
                    cracks=crack_run)
+
+    def _state(self) -> CrackState:
+        """What the next step starts from (for the checkpoint)."""
+        return CrackState(self.cracks, self.history, self.onsets, self.before, self._states,
+                          self.contact_history, self._free, self._surfaces, dict(self.times))
+
+    def _restore(self, state: CrackState) -> None:
+        """Continue from a saved :class:`CrackState` (before the model is built)."""
+        if not isinstance(state, CrackState):
+            raise SceneError("--resume", self.scene.name, "holds the checkpoint of a run "
+                             "without cracks: run without --resume")
+        self.cracks, self.history, self.onsets = state.cracks, state.history, state.onsets
+        self.before, self._states = state.before, state.pair_states
+        self.contact_history, self._free = state.contact_history, state.free
+        self._surfaces, self.times = state.surfaces, dict(state.times)
 
     def _solve(self, factor: float, step: int):
         """The field at ``factor`` on the current model: by the run's solver while the crack

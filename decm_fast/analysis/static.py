@@ -163,12 +163,9 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
     comm = world() if comm is None else comm
-    if scene.fracture is not None or scene.cracks:
-        if resume:
-            raise SceneError("--resume", scene.name, "a cracking run cannot resume yet (it "
-                             "is not checkpointed): run it again without --resume")
-        return _cracking(scene, opts, comm, progress)
     saved = checkpoint.load() if resume and checkpoint is not None else None
+    if scene.fracture is not None or scene.cracks:
+        return _cracking(scene, opts, comm, progress, checkpoint, saved)
     t0 = time.perf_counter()
     mesh = build_mesh(scene)
     pairs = None
@@ -209,10 +206,11 @@ def compare_with_monolithic(result: Result) -> float | None:
     return run.reference_error
 
 
-def _cracking(scene: Scene, opts: SolverOptions, comm, progress) -> Result:
+def _cracking(scene: Scene, opts: SolverOptions, comm, progress, checkpoint=None,
+              saved=None) -> Result:
     """A scene with cracks: the loop of Fig. 32 (:mod:`.cracking`). ``check`` does not
     apply: the tests compare the methods' crack paths run by run."""
     t0 = time.perf_counter()
-    run = CrackingAnalysis(scene, opts, comm, progress).run()
+    run = CrackingAnalysis(scene, opts, comm, progress, checkpoint, saved).run()
     run.timings["total"] = time.perf_counter() - t0
     return Result(scene=scene, model=run.last.model, run=run)

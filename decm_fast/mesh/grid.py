@@ -48,6 +48,12 @@ class GridMesh:
     meshes: dict = None  # content key -> element mesh before any split, reused by a remesh
     sides: dict = None  # side key -> the points along a global side, reused by a remesh
 
+    def __getstate__(self):
+        # the derived arrays (cached properties) are computed again on first use, not kept
+        # in a checkpoint: they were half of a cracked mesh's pickle
+        derived = {k for k, v in type(self).__dict__.items() if isinstance(v, cached_property)}
+        return {k: v for k, v in self.__dict__.items() if k not in derived}
+
     @property
     def n_nodes(self) -> int:
         return len(self.points)

@@ -51,6 +51,13 @@ class Model:
         for s in self._load_sets():
             s.element_f = [self._element_load(e, s) for e in range(mesh.n_elements)]
 
+    def __getstate__(self):
+        # a checkpoint keeps the model without its element stiffnesses: they are computed
+        # again on first use (they were most of a cracking run's checkpoint)
+        state = self.__dict__.copy()
+        state["_stiffness"] = {}
+        return state
+
     # ------------------------------------------------------------------ sizes and keys
     @property
     def n_dofs(self) -> int:
