@@ -162,11 +162,20 @@ def main(argv=None) -> int:
         out = Path(args.out)
         bar = _Progress(not args.quiet, scene.solver.max_cycles, scene.solver.tol)
         t0 = time.perf_counter()
+        existed = out.exists()
+        checkpoint = Checkpoint(out, scene) if scene.steps.count > 1 or \
+            scene.relaxed_sides() or resume else None
         try:
-            checkpoint = Checkpoint(out, scene) if scene.steps.count > 1 or \
-                scene.relaxed_sides() or resume else None
             result = solve(scene, progress=bar, comm=comm, checkpoint=checkpoint,
                            resume=resume)
+        except (ConvergenceError, SweepPatternError, SingularMatrixError):
+            # a failure that a resumed run would meet again: its checkpoint is no use
+            # (and a folder made only for it goes too); only a killed run leaves one
+            if root and checkpoint is not None:
+                checkpoint.clear()
+                if not existed and out.is_dir() and not any(out.iterdir()):
+                    out.rmdir()
+            raise
         finally:
             bar.close()
         if scene.solver.check is None and result.dofs <= CHECK_DOFS and comm.size == 1:

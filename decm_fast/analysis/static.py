@@ -23,6 +23,7 @@ from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, make_solver
 from ..solvers.parallel import SerialComm, world
 from .checkpoint import Checkpoint, Saved
+from .resources import check_memory
 from .cracking import CrackingAnalysis
 from .equilibrium import verified
 from .records import ContactRun, LoadStep, Run
@@ -163,6 +164,7 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
     comm = world() if comm is None else comm
+    check_memory(scene)
     saved = checkpoint.load() if resume and checkpoint is not None else None
     if scene.fracture is not None or scene.cracks:
         return _cracking(scene, opts, comm, progress, checkpoint, saved)
