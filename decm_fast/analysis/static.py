@@ -23,10 +23,10 @@ from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, make_solver
 from ..solvers.parallel import SerialComm, world
 from .checkpoint import Checkpoint, Saved
-from .resources import check_memory
 from .cracking import CrackingAnalysis
 from .equilibrium import verified
 from .records import ContactRun, LoadStep, Run
+from .resources import check_memory
 
 log = logging.getLogger(__name__)
 
