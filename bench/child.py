@@ -1,6 +1,6 @@
 """One solve in a fresh process, for an honest peak memory: prints a JSON line.
 
-    python bench/child.py WORKLOAD N METHOD [TOL]
+    python bench/child.py WORKLOAD N METHOD [TOL [COARSE]]
 """
 
 import json
@@ -24,15 +24,17 @@ def peak_mb() -> float:
 def main():
     wl, n, method = sys.argv[1], int(sys.argv[2]), sys.argv[3]
     tol = float(sys.argv[4]) if len(sys.argv) > 4 else 1e-8
+    coarse = sys.argv[5] if len(sys.argv) > 5 else None
     d.solve(WORKLOADS["periodic"](2), method=method, check=False)  # kernels loaded
     base = peak_mb()
     t = time.perf_counter()
-    r = d.solve(WORKLOADS[wl](n), method=method, tol=tol, check=False)
+    r = d.solve(WORKLOADS[wl](n).with_solver(coarse=coarse), method=method, tol=tol,
+                check=False)
     wall = time.perf_counter() - t
     peak = peak_mb()
     print(json.dumps({"workload": wl, "n": n, "method": method, "dofs": r.dofs, "wall": wall,
                       "total": r.timings["total"], "peak_mb": peak, "base_mb": base,
-                      "iterations": r.iterations}))
+                      "iterations": r.iterations, "timings": r.timings}))
 
 
 if __name__ == "__main__":
