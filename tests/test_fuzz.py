@@ -8,8 +8,9 @@ The mutations (``mutate``): a key deleted; a value replaced by another type (a s
 list, a table, a boolean), by an extreme number (NaN, +-inf, 1e308, 1e-308, -0.0, 0, -1,
 10**9) or by a degenerate one (a list with one element more or less, an empty list); a
 number scaled by 10^-12 to 10^12; an entry of an array of tables (a support, a load, an
-inclusion) repeated. The
-cases are the same at every run (``DECM_FUZZ_SEED``, default 0; ``DECM_FUZZ_CASES``,
+inclusion) repeated; an inclusion moved or reshaped to a geometric edge case
+(``degenerate``: tangent to a side or to a copy of itself, a repeated or collinear vertex,
+a bow-tie, a flattened polygon, a needle ellipse). The cases are the same at every run (``DECM_FUZZ_SEED``, default 0; ``DECM_FUZZ_CASES``,
 default 300). The scenes that validate are solved in one child process, so that a crash
 (a segmentation fault in a C library) fails this test instead of the suite; only those of
 at most ``SOLVE_NODES`` estimated nodes and without cracks are solved, to keep the suite
@@ -64,7 +65,13 @@ def mutate(data: dict, rng) -> tuple[dict, str]:
     for k in path[:-1]:
         parent = parent[k]
     key, old = path[-1], parent[path[-1]]
-    kind = rng.integers(6)
+    kind = rng.integers(7)
+    if kind == 6:
+        geometric = [(p, v) for p, v in leaves(out) if isinstance(v, dict)
+                     and ("radius" in v or "vertices" in v or "semi_axes" in v)]
+        if geometric:
+            where, inc = geometric[rng.integers(len(geometric))]
+            return out, f"{where}: " + degenerate(inc, out, where, rng)
     if kind == 0 and isinstance(parent, dict):
         del parent[key]
         return out, f"deleted {path}"
@@ -85,6 +92,60 @@ def mutate(data: dict, rng) -> tuple[dict, str]:
         new = EXTREMES[rng.integers(len(EXTREMES))]
     parent[key] = copy.deepcopy(new)
     return out, f"{path} = {new!r}"
+
+
+def degenerate(inc: dict, doc: dict, where: tuple, rng) -> str:
+    """Move or reshape the inclusion ``inc`` (in place) to a geometric edge case: tangent
+    to a side or to a copy of itself, centred on a side, a vertex repeated or on a
+    neighbour's edge, a bow-tie, a polygon flattened to a line, an axis a millionth of the
+    other. Returns what was done."""
+    k = int(rng.integers(4))
+    if "radius" in inc and isinstance(inc.get("center"), list) and len(inc["center"]) == 2:
+        (x, y), r = inc["center"], inc["radius"]
+        if not all(isinstance(v, (int, float)) for v in (x, y, r)):
+            return "left as it was"
+        if k == 0:
+            inc["radius"] = x  # tangent to the left side
+            return f"radius = {x!r} (tangent to the left side)"
+        if k == 1:
+            inc["center"] = [0.0, y]  # centred on the side
+            return "centre on the left side"
+        if k == 2:
+            inc["radius"] = min(x, y)
+            return f"radius = {min(x, y)!r} (tangent to the nearer side)"
+        twin = copy.deepcopy(inc)
+        twin["center"], twin["radius"] = [x + 1.5 * r, y], r / 2  # a half copy touching it
+        parent = doc
+        for key in where[:-1]:
+            parent = parent[key]
+        if isinstance(parent, list):
+            parent.append(twin)
+        return "a tangent half-size copy beside it"
+    if "vertices" in inc and isinstance(inc["vertices"], list) and len(inc["vertices"]) >= 3:
+        v = inc["vertices"]
+        if not all(isinstance(p, list) and len(p) == 2 for p in v):
+            return "left as it was"
+        if k == 0:
+            v.insert(1, list(v[0]))  # a vertex twice
+            return "a vertex repeated"
+        if k == 1:
+            a, b = v[0], v[1]
+            if all(isinstance(c, (int, float)) for c in (*a, *b)):
+                v.insert(1, [(a[0] + b[0]) / 2, (a[1] + b[1]) / 2])  # collinear
+            return "a vertex mid-edge"
+        if k == 2:
+            v[0], v[1] = v[1], v[0]  # crossing edges
+            return "two vertices swapped (a bow-tie)"
+        y0 = v[0][1]
+        for p in v:
+            p[1] = y0
+        return "flattened to a line"
+    if "semi_axes" in inc and isinstance(inc["semi_axes"], list) and len(inc["semi_axes"]) == 2:
+        a = inc["semi_axes"][0]
+        if isinstance(a, (int, float)):
+            inc["semi_axes"][1] = a * 1e-6
+        return "one axis a millionth of the other"
+    return "left as it was"
 
 
 def cases() -> list:
@@ -155,5 +216,9 @@ def test_fuzzed_scenes_are_refused_or_run(tmp_path):
     assert len(done) == len(to_solve)
     bugs = [f"{to_solve[int(x.split()[1])][0]}: {x}" for x in done if "BUG" in x]
     assert not bugs, "\n".join(bugs)
+    ran = sum("refused" not in x for x in done)
+    print(f"fuzz seed {SEED}: {CASES} cases, {outcomes['refused']} refused, "
+          f"{outcomes['valid']} valid, {len(to_solve)} solved in the child ({ran} to the end, "
+          f"{len(done) - ran} refused by the run), no bug")
     # the mix is what it was meant to be: most cases refused, some valid, some solved
     assert outcomes["refused"] > CASES // 3 and outcomes["valid"] > 10 and len(to_solve) > 5

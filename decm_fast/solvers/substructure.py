@@ -104,7 +104,6 @@ class _Type:
         # sparse one (a dense one cost as much as the factorization of a tip element)
         bptr, bidx, bval = dense_to_csr(K_BI)
         self.K_BI = sp.csr_matrix((bval, bidx, bptr), shape=K_BI.shape)
-        self.K_IB = self.K_BI.T.tocsr()
         if nI:
             try:
                 # the ctypes binding releases the GIL: distinct types factorize in parallel
@@ -631,7 +630,8 @@ class Substructure:
 
         pieces = list(self._chunks())
         rhs = [self._interior_loads(t, ks)
-               - self.types[t].K_IB @ x[self._block(self.gidx, t, ks.start, len(ks))].T
+               # K_BI.T is K_IB as a CSC view: no copy of it is kept per type
+               - self.types[t].K_BI.T @ x[self._block(self.gidx, t, ks.start, len(ks))].T
                for t, ks in pieces]
         for (t, ks), UI in zip(pieces, self._interior_solves(pieces, rhs)):
             u[self._element_dofs(ks, self.types[t].I)] = UI.T  # distinct elements' DOFs
