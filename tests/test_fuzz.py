@@ -11,7 +11,8 @@ number scaled by 10^-12 to 10^12; an entry of an array of tables (a support, a l
 inclusion) repeated; an inclusion moved or reshaped to a geometric edge case
 (``degenerate``: tangent to a side or to a half copy of itself, a repeated or collinear
 vertex, a bow-tie, a flattened polygon, a needle ellipse). The cases are the same at every
-run (``DECM_FUZZ_SEED``, default 0; ``DECM_FUZZ_CASES``, default 300). The scenes that validate are solved in one child process, so that a crash
+run (``DECM_FUZZ_SEED``, default 0; ``DECM_FUZZ_CASES``, default 300). The scenes that
+validate are solved in one child process, so that a crash
 (a segmentation fault in a C library) fails this test instead of the suite; only those of
 at most ``SOLVE_NODES`` estimated nodes and without cracks are solved, to keep the suite
 short. A crash found goes into ``tests/malformed/`` as its own case.
