@@ -37,30 +37,88 @@ def constitutive_matrices(E, nu, plane_strain):
     return D
 
 
-@jit(types.void(int64, f2, i2, f1, f3))
-def _triangle_operator(t, points, triangles, area, B):
-    """Signed area and strain-displacement operator of triangle ``t``, into its slots."""
+@jit(float64(int64, f2, i2, f2))
+def _operator_into(t, points, triangles, B):
+    """The strain-displacement operator of triangle ``t`` into ``B`` (3, 6, zero where it
+    has no entries); returns the triangle's signed area."""
     i, j, k = triangles[t, 0], triangles[t, 1], triangles[t, 2]
     xi, yi = points[i, 0], points[i, 1]
     xj, yj = points[j, 0], points[j, 1]
     xk, yk = points[k, 0], points[k, 1]
     two_a = (xj - xi) * (yk - yi) - (xk - xi) * (yj - yi)
-    area[t] = 0.5 * two_a
     b0, b1, b2 = yj - yk, yk - yi, yi - yj
     c0, c1, c2 = xk - xj, xi - xk, xj - xi
     inv = 1.0 / two_a
-    B[t, 0, 0] = b0 * inv
-    B[t, 0, 2] = b1 * inv
-    B[t, 0, 4] = b2 * inv
-    B[t, 1, 1] = c0 * inv
-    B[t, 1, 3] = c1 * inv
-    B[t, 1, 5] = c2 * inv
-    B[t, 2, 0] = c0 * inv
-    B[t, 2, 1] = b0 * inv
-    B[t, 2, 2] = c1 * inv
-    B[t, 2, 3] = b1 * inv
-    B[t, 2, 4] = c2 * inv
-    B[t, 2, 5] = b2 * inv
+    B[0, 0] = b0 * inv
+    B[0, 2] = b1 * inv
+    B[0, 4] = b2 * inv
+    B[1, 1] = c0 * inv
+    B[1, 3] = c1 * inv
+    B[1, 5] = c2 * inv
+    B[2, 0] = c0 * inv
+    B[2, 1] = b0 * inv
+    B[2, 2] = c1 * inv
+    B[2, 3] = b1 * inv
+    B[2, 4] = c2 * inv
+    B[2, 5] = b2 * inv
+    return 0.5 * two_a
+
+
+@jit(types.void(int64, f2, i2, f1, f3))
+def _triangle_operator(t, points, triangles, area, B):
+    """Signed area and strain-displacement operator of triangle ``t``, into its slots."""
+    area[t] = _operator_into(t, points, triangles, B[t])
+
+
+# Triangles per parallel iteration of triangle_forces: each iteration allocates its small
+# work arrays once (an allocation per triangle tripled the kernel's time).
+FORCE_BLOCK = 256
+
+
+@jit(f3(f2, i2, i1, f3, float64, f2, int64, int64), parallel=True)
+def triangle_forces(points, triangles, index, D, thickness, u, lo, hi):
+    """The nodal forces ``thickness A B^T D B u_t`` (hi - lo, 6, c) of triangles lo .. hi,
+    for the c columns of ``u`` (2N, c), with no stiffness stored: the matrix-free product
+    of the equilibrium check. Triangle t's constitutive matrix is ``D[index[t]]``."""
+    c = u.shape[1]
+    m = hi - lo
+    out = np.empty((m, 6, c))
+    for blk in prange((m + FORCE_BLOCK - 1) // FORCE_BLOCK):
+        B = np.zeros((3, 6))
+        ue = np.empty(6)
+        for q in range(blk * FORCE_BLOCK, min(m, (blk + 1) * FORCE_BLOCK)):
+            t = lo + q
+            w = thickness * _operator_into(t, points, triangles, B)  # signed, as assembled
+            Dt = D[index[t]]
+            for col in range(c):
+                for v in range(3):
+                    n = triangles[t, v]
+                    ue[2 * v] = u[2 * n, col]
+                    ue[2 * v + 1] = u[2 * n + 1, col]
+                e0 = B[0, 0] * ue[0] + B[0, 2] * ue[2] + B[0, 4] * ue[4]
+                e1 = B[1, 1] * ue[1] + B[1, 3] * ue[3] + B[1, 5] * ue[5]
+                e2 = (B[2, 0] * ue[0] + B[2, 1] * ue[1] + B[2, 2] * ue[2] + B[2, 3] * ue[3]
+                      + B[2, 4] * ue[4] + B[2, 5] * ue[5])
+                s0 = w * (Dt[0, 0] * e0 + Dt[0, 1] * e1 + Dt[0, 2] * e2)
+                s1 = w * (Dt[1, 0] * e0 + Dt[1, 1] * e1 + Dt[1, 2] * e2)
+                s2 = w * (Dt[2, 0] * e0 + Dt[2, 1] * e1 + Dt[2, 2] * e2)
+                for j in range(6):
+                    out[q, j, col] = B[0, j] * s0 + B[1, j] * s1 + B[2, j] * s2
+    return out
+
+
+@jit(types.void(i2, int64, f3, f2))
+def scatter_forces(triangles, lo, F, out):
+    """``out[dof] += F`` for the triangle forces ``F`` of triangles lo .. (serial: nodes are
+    shared, so the sums are made in one fixed order, the same for any number of threads)."""
+    m, _, c = F.shape
+    for q in range(m):
+        t = lo + q
+        for v in range(3):
+            n = triangles[t, v]
+            for col in range(c):
+                out[2 * n, col] += F[q, 2 * v, col]
+                out[2 * n + 1, col] += F[q, 2 * v + 1, col]
 
 
 @jit(types.Tuple((f1, f3))(f2, i2), parallel=True)

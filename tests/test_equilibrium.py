@@ -124,3 +124,22 @@ def test_the_cli_writes_nothing_for_an_unrestrained_field(tmp_path):
     assert p.returncode == 3
     assert "rigid-body mode" in p.stderr and "nothing was written" in p.stderr
     assert "Traceback" not in p.stderr and not out.exists()
+
+
+def test_matrix_free_reactions_equal_the_stored_products(monkeypatch):
+    from decm_fast.model import model as model_module
+    from decm_fast.scene import workloads
+
+    scene = workloads.random(3, seed=2)
+    res = d.solve(scene, method="monolithic")
+    model = res.model
+    rng = np.random.default_rng(1)
+    U = rng.standard_normal((model.n_dofs, 3))
+    loads = model.loads(1.0)
+    dofs = np.flatnonzero(model.fixed)
+    monkeypatch.setattr(model_module, "SHARED_PRODUCTS", 1)  # through the stiffnesses
+    stored = model.reactions(U, loads), model.reactions(U[:, 0], None, dofs=dofs)
+    monkeypatch.setattr(model_module, "SHARED_PRODUCTS", 10**9)  # triangle by triangle
+    free = model.reactions(U, loads), model.reactions(U[:, 0], None, dofs=dofs)
+    for a, b in zip(stored, free):
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(a).max()

@@ -25,6 +25,14 @@ from .materials import constitutive, imposed_strain, table_key
 
 log = logging.getLogger(__name__)
 
+# Triangles whose nodal forces one call of the matrix-free product computes (in parallel
+# threads) before they are summed on the nodes: bounds its buffer to 6 MB per column.
+FORCE_CHUNK = 1 << 17
+# Products through stored element stiffnesses while there are at most one distinct
+# stiffness per this many elements; matrix-free beyond (measured at 2.6M DOFs, two columns:
+# 0.1-0.2 s through the 9 stiffnesses of a periodic grid, 0.4 s matrix-free).
+SHARED_PRODUCTS = 4
+
 
 class Model:
     """Everything the solvers need, in a state a run may change element by element.
@@ -171,10 +179,12 @@ class Model:
         return out
 
     # ------------------------------------------------------------------ stiffness
-    def element_stiffnesses(self, elements=None, tables: tuple | None = None) -> list:
+    def element_stiffnesses(self, elements=None, tables: tuple | None = None,
+                            keep: bool = True) -> list:
         """CSR stiffness of each element listed (default all), in the snapshot ``tables``
         (default now), computed once per distinct key and on first use (the monolithic solve
-        never needs them)."""
+        never needs them). ``keep = False`` returns those not kept yet without keeping them
+        (a solver that condenses each distinct element once)."""
         elements = range(self.n_elements) if elements is None else elements
         if tables is None:
             keys = [self._keys[e] for e in elements]
@@ -188,6 +198,9 @@ class Model:
         if missing:
             mats = map_threads(lambda e: self._stiffness_of(e, tables), list(missing.values()),
                                min_items=8)
+            if not keep:
+                found = dict(zip(missing, mats))
+                return [self._stiffness[k] if k in self._stiffness else found[k] for k in keys]
             self._stiffness.update(zip(missing, mats))
         return [self._stiffness[k] for k in keys]
 
@@ -239,13 +252,18 @@ class Model:
 
     def reactions(self, u: np.ndarray, loads: Loads | None = None, dofs=None,
                   tables: tuple | None = None) -> np.ndarray:
-        """``K u - f`` on the global DOFs, assembled element by element (stiffnesses of the
-        snapshot ``tables``, default now); ``u`` may hold one field or a block of columns.
-        With ``dofs``, only those entries (and only the elements touching them are
-        evaluated). Elements of one stiffness go through one sparse product."""
+        """``K u - f`` on the global DOFs, element by element (material state of the snapshot
+        ``tables``, default now); ``u`` may hold one field or a block of columns. With
+        ``dofs``, only those entries (and only the elements touching them are evaluated).
+
+        Where the elements share few stiffnesses (a periodic grid: 9 for any size), the
+        elements of one stiffness go through one product with it. Where most are distinct,
+        the product is matrix-free, triangle by triangle: their stiffnesses would have to be
+        kept for the life of the model (400 MB on a 64 x 64 grid of distinct elements), and
+        the solvers do not keep them."""
         gm = self.mesh
         cols = 1 if u.ndim == 1 else u.shape[1]
-        U = u.reshape(len(u), cols)
+        U = np.ascontiguousarray(u.reshape(len(u), cols), dtype=float)
         wanted = np.arange(self.n_elements)
         if dofs is not None:
             want = np.zeros(self.n_dofs, dtype=bool)
@@ -260,26 +278,42 @@ class Model:
         groups: dict = {}
         for e, k in zip(wanted.tolist(), keys):
             groups.setdefault(k, []).append(e)
-        Ks = dict(zip(groups, self.element_stiffnesses([g[0] for g in groups.values()],
-                                                       tables)))
         r = np.zeros((len(u), cols))
-        start, all_dofs = gm.dof_start, gm.all_element_dofs
-        Uc = np.ascontiguousarray(U, dtype=float)
-        for k, members in groups.items():
-            es = np.asarray(members)
-            n = int(start[es[0] + 1] - start[es[0]])
-            D = np.ascontiguousarray(all_dofs[start[es][:, None] + np.arange(n)[None, :]])
-            Kk = Ks[k]
-            kernels.element_products(Kk.indptr.astype(np.int32, copy=False),
-                               Kk.indices.astype(np.int32, copy=False), Kk.data, D, Uc, r)
-            if loads is not None:
-                np.subtract.at(r, D.ravel(), np.repeat(
-                    np.concatenate([loads.element_f[e] for e in members])[:, None], cols,
-                    axis=1))
+        if len(groups) * SHARED_PRODUCTS <= max(len(wanted), SHARED_PRODUCTS):
+            Ks = dict(zip(groups, self.element_stiffnesses([g[0] for g in groups.values()],
+                                                           tables)))
+            start, all_dofs = gm.dof_start, gm.all_element_dofs
+            for k, members in groups.items():
+                es = np.asarray(members)
+                n = int(start[es[0] + 1] - start[es[0]])
+                D = np.ascontiguousarray(all_dofs[start[es][:, None] + np.arange(n)[None, :]])
+                Kk = Ks[k]
+                kernels.element_products(Kk.indptr.astype(np.int32, copy=False),
+                                         Kk.indices.astype(np.int32, copy=False), Kk.data, D,
+                                         U, r)
+        else:
+            self._triangle_products(U, wanted, tables, r)
         if loads is not None:
-            r -= loads.point_f[:, None]
+            r -= self.global_load(loads)[:, None]
         r = r[:, 0] if u.ndim == 1 else r
         return r if dofs is None else r[dofs]
+
+    def _triangle_products(self, U: np.ndarray, elements: np.ndarray, tables, out) -> None:
+        """``out += K U`` over the triangles of ``elements``, matrix-free."""
+        gm = self.mesh
+        index, D = self.triangle_constitutive(tables)
+        triangles = gm.triangles
+        if len(elements) < self.n_elements:
+            first, count = gm.tri_start[elements], np.diff(gm.tri_start)[elements]
+            pick = np.repeat(first - (np.cumsum(count) - count), count) \
+                + np.arange(int(count.sum()))
+            triangles, index = np.ascontiguousarray(triangles[pick]), \
+                np.ascontiguousarray(index[pick])
+        for lo in range(0, len(triangles), FORCE_CHUNK):
+            hi = min(lo + FORCE_CHUNK, len(triangles))
+            F = kernels.triangle_forces(gm.points, triangles, index, D, float(self.thickness),
+                                        U, lo, hi)
+            kernels.scatter_forces(triangles, lo, F, out)
 
     # ------------------------------------------------------------------ supports
     def _fixed_dofs(self) -> np.ndarray:

@@ -40,6 +40,7 @@ from ..kernels.substructure import (
 from ..mesh.cracks import floating_anchors
 from ..model import Loads, Model
 from ..model.loads import restricted
+from ..model.model import SHARED_PRODUCTS
 from ..threads import map_threads
 from .cholmod import RCOND_MIN
 from .factorization import factorize
@@ -251,13 +252,14 @@ class Substructure:
             return 0
         # the largest first: it is the one the others wait for, so it starts at once
         reps = sorted(new.values(), key=lambda e: -gm.elements[e].n_nodes)
-        # a few new types (a remesh): each thread assembles its own element's stiffness
-        Ks = self.model.element_stiffnesses(reps) if len(reps) >= 8 else None
+        # each thread assembles its own element's stiffness, which goes once condensed when
+        # the elements are mostly distinct (the model's reactions are then matrix-free)
+        keep = len(reps) * SHARED_PRODUCTS <= gm.n_elements
 
         def build(k):
             e = reps[k]
             r, c = divmod(e, gm.cols)
-            Kl = Ks[k] if Ks is not None else self.model.element_stiffnesses([e])[0]
+            Kl = self.model.element_stiffnesses([e], keep=keep)[0]
             return _Type(Kl, self._code[e], self._glob[e], f"element [{r}, {c}]")
 
         built = map_threads(build, range(len(reps)))
@@ -335,6 +337,13 @@ class Substructure:
         self.S_flat, self.S_off = _flat([t.S for t in T])
         self.Z_flat, self.Z_off = _flat([t.Z for t in T])
         self.PhiT_flat, self.Phi_off = _flat([t.Phi.T for t in T])
+        # every type's operators become views of the packed arrays, and their own copies go:
+        # a grid of distinct elements held both (330 MB at 64 x 64 random)
+        for k, tp in enumerate(T):
+            n, p, c = len(tp.B), tp.p, tp.c
+            tp.S = self.S_flat[self.S_off[k]:self.S_off[k] + n * n].reshape(n, n)
+            tp.Z = self.Z_flat[self.Z_off[k]:self.Z_off[k] + (n - p) ** 2].reshape(n - p, n - p)
+            tp.Phi = self.PhiT_flat[self.Phi_off[k]:self.Phi_off[k] + c * n].reshape(c, n).T
         nb_e = self.nB[self.etype]
         self.off = np.concatenate([[0], np.cumsum(nb_e)[:-1]]).astype(np.int64)
         nc_e = self.nC[self.etype]
