@@ -10,7 +10,7 @@ the peak resident set is the solve's own), the configurations in turns for
 - random 64 x 64 (every element distinct): decm-fast against monolithic, time and peak
   memory (both runs above their import baseline, and whole).
 
-``bench/results/coarse.md`` gets the tables.
+``bench/results/coarse.md`` and ``bench/results/random64.md`` get the tables.
 """
 
 from __future__ import annotations
@@ -94,5 +94,5 @@ def test_random_64_against_monolithic(benchmark):
         + "; " + ", ".join(f"monolithic {k} {v:.2f}" for k, v in m["timings"].items()
                             if k in ("mesh", "factor", "solve")),
     ]
-    with open(RESULTS / "coarse.md", "a") as fh:
-        fh.write("\n" + "\n".join(lines) + "\n")
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "random64.md").write_text("\n".join(lines) + "\n")
