@@ -45,15 +45,22 @@ def fields(out: Path) -> dict:
             "summary": json.loads((out / "summary.json").read_text())}
 
 
-def test_a_killed_contact_run_resumes_to_the_same_result(tmp_path):
-    scene = SCENES / "contact_friction_blocks.toml"  # 15 load steps of contact
+def whole_and_killed(tmp_path, scene: Path, step: int, code: str) -> tuple:
+    """The folders of an uninterrupted run of ``scene`` and of one that ``code`` killed with
+    SIGKILL in load step ``step``, leaving its checkpoint and nothing else."""
     whole, broken = tmp_path / "whole", tmp_path / "broken"
     run(["run", str(scene), "--out", str(whole), "--no-figures", "-q"])
-    p = run(["6", "run", str(scene), "--out", str(broken), "--no-figures", "-q"],
-            code=KILLED, check=False)
-    assert p.returncode == -9  # SIGKILL, in step 6
+    p = run([str(step), "run", str(scene), "--out", str(broken), "--no-figures", "-q"],
+            code=code, check=False)
+    assert p.returncode == -9  # SIGKILL
     assert (broken / ".checkpoint" / "state.pkl").is_file()
     assert not (broken / "summary.json").exists()  # nothing else was written
+    return whole, broken
+
+
+def test_a_killed_contact_run_resumes_to_the_same_result(tmp_path):
+    scene = SCENES / "contact_friction_blocks.toml"  # 15 load steps of contact
+    whole, broken = whole_and_killed(tmp_path, scene, 6, KILLED)
     run(["run", str(scene), "--out", str(broken), "--no-figures", "-q", "--resume"])
     a, b = fields(whole), fields(broken)
     assert np.abs(a["u"] - b["u"]).max() <= 1e-14 * np.abs(a["u"]).max()
@@ -85,11 +92,7 @@ def test_a_checkpoint_of_another_scene_is_refused(tmp_path):
 def test_resume_by_the_folder_alone(tmp_path):
     """``decm run --resume DIR``: the scene is the one the checkpoint saved."""
     scene = SCENES / "contact_friction_blocks.toml"
-    whole, broken = tmp_path / "whole", tmp_path / "broken"
-    run(["run", str(scene), "--out", str(whole), "--no-figures", "-q"])
-    p = run(["9", "run", str(scene), "--out", str(broken), "--no-figures", "-q"],
-            code=KILLED, check=False)
-    assert p.returncode == -9
+    whole, broken = whole_and_killed(tmp_path, scene, 9, KILLED)
     run(["run", "--resume", str(broken), "--no-figures", "-q"])
     a, b = fields(whole), fields(broken)
     assert np.abs(a["u"] - b["u"]).max() <= 1e-14 * np.abs(a["u"]).max()
@@ -117,13 +120,7 @@ def test_a_killed_cracking_run_resumes_to_the_same_result(tmp_path):
     # the wing crack grows in steps 4, 5 and 6 (12 increments): killed in the middle of
     # step 5, it resumes from the cracks, field and pair states that step 4 left
     scene = SCENES / "crack_wing_compression.toml"
-    whole, broken = tmp_path / "whole", tmp_path / "broken"
-    run(["run", str(scene), "--out", str(whole), "--no-figures", "-q"])
-    p = run(["5", "run", str(scene), "--out", str(broken), "--no-figures", "-q"],
-            code=KILLED_CRACKING, check=False)
-    assert p.returncode == -9
-    assert (broken / ".checkpoint" / "state.pkl").is_file()
-    assert not (broken / "summary.json").exists()
+    whole, broken = whole_and_killed(tmp_path, scene, 5, KILLED_CRACKING)
     run(["run", str(scene), "--out", str(broken), "--no-figures", "-q", "--resume"])
     a, b = fields(whole), fields(broken)
     assert a["u"].shape == b["u"].shape  # the same mesh at the end
