@@ -5,8 +5,9 @@ neighbour, and element-interior DOFs ``I`` (which include free domain-boundary D
 Eliminating ``I`` gives the element's Schur complement ``S = K_BB - K_BI K_II^-1 K_IB``,
 a dense matrix on its twin nodes. The twin-node problem ``sum_e S_e u_B = g`` is what the
 paper's stabilisation solves iteratively; here it is solved by conjugate gradients with a
-BDDC preconditioner (Dohrmann 2003) whose coarse space lives on the grid's cross points and
-on the twin nodes where stiff inclusions reach an element side.
+BDDC preconditioner (Dohrmann 2003) whose coarse space lives on the grid's cross points, on
+the twin nodes where stiff inclusions reach an element side and (by default) on the average
+of each side's twin-node displacements (:func:`edge_averages`).
 
 Elements with the same stiffness (mesh and material table) and the same DOF pattern
 (interior, dual, primal, supported) form one *type* and share one factorization and one set
