@@ -293,8 +293,16 @@ class Model:
                                          U, r)
         else:
             self._triangle_products(U, wanted, tables, r)
-        if loads is not None:
+        if loads is not None and dofs is None:
             r -= self.global_load(loads)[:, None]
+        elif loads is not None:  # only the loads of the elements evaluated (a contact step's)
+            start, all_dofs = gm.dof_start, gm.all_element_dofs
+            at = np.concatenate([all_dofs[start[e]:start[e + 1]] for e in wanted.tolist()]) \
+                if len(wanted) else np.zeros(0, np.int64)
+            f = np.concatenate([loads.element_f[e] for e in wanted.tolist()]) \
+                if len(wanted) else np.zeros(0)
+            r -= np.bincount(at, weights=f, minlength=len(u))[:, None]
+            r -= loads.point_f[:, None]
         r = r[:, 0] if u.ndim == 1 else r
         return r if dofs is None else r[dofs]
 
