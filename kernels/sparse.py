@@ -6,7 +6,7 @@ from numba import float64, int64, types
 from ._jit import f1, f2, i1, i2, i4, jit
 
 
-@jit(types.Tuple((i1, i1, f1, f2, f2))(i4, i4, f1, i1, int64, int64))
+@jit(types.Tuple((i1, i1, f1, f2, f2))(i1, i1, f1, i1, int64, int64))
 def split_blocks(indptr, indices, data, pos, nI, nB):
     """Blocks of a CSR matrix after renumbering ``pos`` (-1: drop the row/column).
 
@@ -63,59 +63,79 @@ def split_blocks(indptr, indices, data, pos, nI, nB):
 
 
 
-@jit(types.Tuple((i1, i1, f1, f1))(i4, i4, f1, i4))
-def ldl_lower(p, i, x, nz):
-    """A simplicial LDL' factor as CHOLMOD holds it (column ``j``: ``nz[j]`` entries from
-    ``p[j]`` in ``i``/``x``, the diagonal first and holding D) as arrays: the strictly lower
-    part of L as CSC (ptr, rows, values) and D."""
-    n = nz.shape[0]
-    ptr = np.zeros(n + 1, dtype=np.int64)
-    for j in range(n):
-        ptr[j + 1] = ptr[j] + nz[j] - 1
-    rows = np.empty(ptr[n], dtype=np.int64)
-    vals = np.empty(ptr[n])
-    d = np.empty(n)
-    for j in range(n):
-        d[j] = x[p[j]]
-        q = ptr[j]
-        for k in range(p[j] + 1, p[j] + nz[j]):
-            rows[q] = i[k]
-            vals[q] = x[k]
-            q += 1
-    return ptr, rows, vals, d
-
-
-@jit(f2(i1, i1, f1, f1, i1, float64[:, :]))
-def ldl_solve(ptr, rows, vals, d, perm, b):
-    """``A^-1 b`` for a block of right-hand sides ``b`` (n, m), in any layout, from
-    ``P A P' = L D L'`` (``L`` strictly lower as CSC: ptr, rows, vals; ``D`` in ``d``;
-    ``perm[k]`` the row of ``A`` that is row k of ``P A P'``). All the right-hand sides move
-    through each column of L together, which is what makes a block of them fast."""
+@jit(f2(i4, i4, f1, i4, i4, float64[:, :]))
+def ldl_solve(p, i, x, nz, perm, b):
+    """``A^-1 b`` for a block of right-hand sides ``b`` (n, m), in any layout, from a
+    simplicial ``P A P' = L D L'`` as CHOLMOD holds it: column ``j`` of L has ``nz[j]``
+    entries from ``p[j]`` in ``i`` (rows) and ``x`` (values), the diagonal first and holding
+    ``D``; ``perm[k]`` is the row of ``A`` that is row k of ``P A P'``. The arrays are read in
+    place, not copied. All the right-hand sides move through each column of L together,
+    which is what makes a block of them fast."""
     n, m = b.shape
     y = np.empty((n, m))
     for k in range(n):
         for c in range(m):
             y[k, c] = b[perm[k], c]
     for j in range(n):
-        for q in range(ptr[j], ptr[j + 1]):
-            r = rows[q]
-            v = vals[q]
+        for q in range(p[j] + 1, p[j] + nz[j]):
+            r = i[q]
+            v = x[q]
             for c in range(m):
                 y[r, c] -= v * y[j, c]
     for j in range(n):
-        inv = 1.0 / d[j]
+        inv = 1.0 / x[p[j]]
         for c in range(m):
             y[j, c] *= inv
     for j in range(n - 1, -1, -1):
-        for q in range(ptr[j], ptr[j + 1]):
-            r = rows[q]
-            v = vals[q]
+        for q in range(p[j] + 1, p[j] + nz[j]):
+            r = i[q]
+            v = x[q]
             for c in range(m):
                 y[j, c] -= v * y[r, c]
     out = np.empty((n, m))
     for k in range(n):
         for c in range(m):
             out[perm[k], c] = y[k, c]
+    return out
+
+
+@jit(f2(i4, i4, f1, i4, i4, float64[:, :]))
+def ldl_half_solve(p, i, x, nz, perm, b):
+    """The nonzero rows of ``D^-1/2 L^-1 P b`` for a block ``b`` (n, m), in any layout, from
+    the factor that :func:`ldl_solve` reads (D positive). With ``W`` this of ``K_IB``, the
+    Schur complement's correction ``K_BI K_II^-1 K_IB`` is ``W' W``: half the solve, and one
+    product. ``K_IB`` is nonzero on a ring of interior DOFs only, and the rows that stay
+    zero (two fifths of an element's) are skipped and left out."""
+    n, m = b.shape
+    y = np.empty((n, m))
+    for k in range(n):
+        for c in range(m):
+            y[k, c] = b[perm[k], c]
+    nonzero = np.zeros(n, dtype=np.bool_)
+    for j in range(n):
+        for c in range(m):
+            if y[j, c] != 0.0:
+                nonzero[j] = True
+                break
+        if not nonzero[j]:
+            continue
+        for q in range(p[j] + 1, p[j] + nz[j]):
+            r = i[q]
+            v = x[q]
+            for c in range(m):
+                y[r, c] -= v * y[j, c]
+    count = 0
+    for j in range(n):
+        if nonzero[j]:
+            count += 1
+    out = np.empty((count, m))
+    k = 0
+    for j in range(n):
+        if nonzero[j]:
+            scale = 1.0 / np.sqrt(x[p[j]])
+            for c in range(m):
+                out[k, c] = y[j, c] * scale
+            k += 1
     return out
 
 

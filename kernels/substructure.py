@@ -16,7 +16,7 @@ reproducibility) a single accumulator is bound by the latency of the additions.
 import numpy as np
 from numba import float64, int64, types
 
-from ._jit import f1, f2, i1, jit, prange
+from ._jit import f1, f2, i1, i4, jit, prange
 from .dense import strided_dot
 
 
@@ -191,19 +191,21 @@ def element_operators(S, p, C):
     return np.ascontiguousarray(Z), Phi, np.ascontiguousarray(Sc), ratio
 
 
-@jit(types.Tuple((i1, i1, f1))(f2))
+@jit(types.Tuple((i4, i4, f1))(f2))
 def dense_to_csr(A):
     """CSR ``(indptr, indices, data)`` of the nonzero entries of ``A``, row by row with the
-    columns in order: what scipy builds from a dense matrix, in one pass per row."""
+    columns in order: what scipy builds from a dense matrix, in one pass per row. The
+    indices are int32, which scipy takes without scanning them (an element's blocks are far
+    below 2^31 entries)."""
     m, n = A.shape
-    ptr = np.zeros(m + 1, dtype=np.int64)
+    ptr = np.zeros(m + 1, dtype=np.int32)
     for i in range(m):
         c = 0
         for j in range(n):
             if A[i, j] != 0.0:
                 c += 1
         ptr[i + 1] = ptr[i] + c
-    idx = np.empty(ptr[m], dtype=np.int64)
+    idx = np.empty(ptr[m], dtype=np.int32)
     val = np.empty(ptr[m])
     k = 0
     for i in range(m):

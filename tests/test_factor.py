@@ -105,6 +105,24 @@ def test_element_factor_blocks_against_cholmod_and_a_dense_solve():
 
 
 @pytest.mark.parametrize("backend", ["cholmod", "superlu"])
+def test_inverse_form_against_a_dense_solve(backend, monkeypatch):
+    """``b' A^-1 b`` of a block with zero rows, as an element's ``K_IB`` has: from half a
+    solve on the CHOLMOD binding's simplicial factor (the rows that stay zero left out), from
+    a whole solve elsewhere; the same numbers but round-off."""
+    monkeypatch.setattr(factor, "BACKEND", backend)
+    monkeypatch.setattr(factor, "_warned", True)
+    A = spd(120, seed=3).tocsr()
+    rng = np.random.default_rng(9)
+    B = np.zeros((120, 20))
+    B[rng.choice(120, 25, replace=False)] = rng.normal(size=(25, 20))
+    ref = B.T @ np.linalg.solve(A.toarray(), B)
+    f = factor.factorize((A.indptr, A.indices, A.data), simplicial=True)
+    G = f.inverse_form(np.asfortranarray(B))
+    assert G.shape == (20, 20)
+    assert np.abs(G - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+@pytest.mark.parametrize("backend", ["cholmod", "superlu"])
 def test_every_backend_refuses_a_floating_element(backend, monkeypatch):
     monkeypatch.setattr(factor, "BACKEND", backend)
     monkeypatch.setattr(factor, "_warned", True)

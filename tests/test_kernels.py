@@ -74,6 +74,17 @@ def test_element_stiffness_equals_skfem_p1(parallel):
     assert ours.has_sorted_indices and ours.nnz == ref.nnz
 
 
+def test_serial_and_parallel_assembly_agree_bit_for_bit():
+    # the serial kernel sums every entry over its triangles in the same order as the
+    # parallel one, so an element's stiffness does not depend on which one built it
+    scene = grid_scene(1, 1, mesh=0.004, radius=0.0125, inclusion_size=0.002)
+    m = build_mesh(scene).elements[0]
+    par = stiffness(m.points, m.triangles, m.material, scene_D(scene), 1.0, parallel=True)
+    ser = stiffness(m.points, m.triangles, m.material, scene_D(scene), 1.0, parallel=False)
+    assert np.array_equal(par.indptr, ser.indptr) and np.array_equal(par.indices, ser.indices)
+    assert np.array_equal(par.data, ser.data)
+
+
 def rigid_modes(points):
     x, y = points[:, 0], points[:, 1]
     n = len(points)

@@ -14,9 +14,18 @@ def stiffness(points, triangles, material, D, thickness, parallel=True) -> sp.cs
     ``parallel=False`` runs it in the calling thread only (for element matrices built by a
     thread pool: the kernel releases the GIL).
     """
-    n = len(points)
-    operators = K.triangle_operators if parallel else K.triangle_operators_serial
-    area, B = operators(points, triangles)
-    kernel = K.assemble_csr if parallel else K.assemble_csr_serial
-    indptr, indices, data = kernel(n, triangles, area, B, material, D, float(thickness))
-    return sp.csr_matrix((data, indices, indptr), shape=(2 * n, 2 * n))
+    if not parallel:
+        indptr, indices, data = stiffness_arrays(points, triangles, material, D, thickness)
+    else:
+        area, B = K.triangle_operators(points, triangles)
+        indptr, indices, data = K.assemble_csr(len(points), triangles, area, B, material, D,
+                                               float(thickness))
+    n = 2 * len(points)
+    return sp.csr_matrix((data, indices, indptr), shape=(n, n))
+
+
+def stiffness_arrays(points, triangles, material, D, thickness) -> tuple:
+    """:func:`stiffness` in the calling thread, as the CSR arrays ``(indptr, indices, data)``
+    (sorted columns, int64 indices) without the scipy matrix."""
+    area, B = K.triangle_operators_serial(points, triangles)
+    return K.assemble_csr_serial(len(points), triangles, area, B, material, D, float(thickness))

@@ -18,7 +18,7 @@ from .. import kernels
 from ..mesh import GridMesh
 from ..scene import Material, Scene, SceneError
 from ..threads import map_threads
-from .assembly import stiffness
+from .assembly import stiffness, stiffness_arrays
 from .loads import Loads, element_load, global_load, point_loads, prescribed_values
 from .loads import temperature_change as loads_temperature
 from .materials import constitutive, imposed_strain, table_key
@@ -203,6 +203,24 @@ class Model:
                 return [self._stiffness[k] if k in self._stiffness else found[k] for k in keys]
             self._stiffness.update(zip(missing, mats))
         return [self._stiffness[k] for k in keys]
+
+    def element_stiffness_arrays(self, e: int, keep: bool = True) -> tuple:
+        """Element ``e``'s stiffness now as the arrays ``(indptr, indices, data)`` of a CSR with
+        sorted columns and int64 indices: what :meth:`element_stiffnesses` holds, without
+        the scipy matrix around it (whose checks cost a fifth of a distinct element's
+        set-up). ``keep`` as there."""
+        key = self._keys[e]
+        K = self._stiffness.get(key)
+        if K is None:
+            m = self.mesh.elements[e]
+            arrays = stiffness_arrays(m.points, m.triangles, m.material, self.constitutive(e),
+                                      self.thickness)
+            if not keep:
+                return arrays
+            n = len(arrays[0]) - 1
+            K = self._stiffness[key] = sp.csr_matrix(arrays[::-1], shape=(n, n))
+        return (K.indptr.astype(np.int64, copy=False), K.indices.astype(np.int64, copy=False),
+                K.data)
 
     def reuse_stiffnesses(self, other: Model) -> None:
         """Take the element stiffnesses that ``other``, a model of the same scene (the one

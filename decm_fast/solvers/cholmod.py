@@ -33,11 +33,11 @@ from ..errors import SingularMatrixError
 # monolithic matrix 7.4e-8, its element interiors 2.9e-7; the other shipped scenes above 1e-5.
 RCOND_MIN = 1e-13
 
-# A block of at least this many right-hand sides is solved by the Numba kernel from a copy of
-# the factor's arrays (measured on a 2,946-DOF element interior: 256 columns 8.2 ms against
+# A block of at least this many right-hand sides is solved by the Numba kernel, which reads
+# the factor's arrays in place (measured on a 2,946-DOF element interior: 256 columns 8.2 ms against
 # CHOLMOD's 21.6 ms, 8 columns 0.48 against 0.36 ms, one column 0.38 against 0.13 ms).
 BLOCK_MIN = 16
-# Offsets of cholmod_factor's fields in CHOLMOD 3.0 on LP64 (from its header), for that copy:
+# Offsets of cholmod_factor's fields in CHOLMOD 3.0 on LP64 (from its header), for that kernel:
 # Perm, p, i, x, nz, is_ll, is_super; and of cholmod_common's ``supernodal``. Used only when
 # the library says it is 3.0 and ``supernodal`` reads its default there.
 _F_PERM, _F_P, _F_I, _F_X, _F_NZ, _F_IS_LL, _F_IS_SUPER = 16, 48, 56, 64, 80, 180, 184
@@ -126,40 +126,57 @@ def _layout() -> bool:
 LAYOUT = _layout()  # the factor fields are read (block solves) and the kind can be set
 
 
-def _field(L: C.c_void_p, offset: int, ctype, count: int) -> np.ndarray:
+class _Memory:
+    """A NumPy view of memory CHOLMOD owns: its array interface, without ctypes' array
+    types (``np.ctypeslib.as_array`` made a new one per call, a tenth of an element's
+    set-up)."""
+
+    __slots__ = ("__array_interface__",)
+
+    def __init__(self, address: int, count: int, typestr: str):
+        self.__array_interface__ = {"data": (address, False), "shape": (count,),
+                                    "typestr": typestr, "version": 3}
+
+
+def _field(L: C.c_void_p, offset: int, typestr: str, count: int) -> np.ndarray:
     ptr = C.c_void_p.from_address(L.value + offset).value
-    return np.ctypeslib.as_array(C.cast(ptr, C.POINTER(ctype)), shape=(count,))
+    return np.asarray(_Memory(ptr, count, typestr))
 
 
 def _ldl_arrays(L: C.c_void_p, n: int) -> tuple:
-    """A copy of a simplicial LDL' factor as the arrays of :func:`kernels.ldl_solve`
-    (ptr, rows, values, D, permutation)."""
-    p = _field(L, _F_P, C.c_int, n + 1)
-    nz = _field(L, _F_NZ, C.c_int, n)
+    """A simplicial LDL' factor's arrays, as :func:`kernels.ldl_solve` reads them in place
+    (column pointers, rows, values, column counts, permutation): views (the kernel reads
+    them only), valid while the factor lives."""
+    p = _field(L, _F_P, "<i4", n + 1)
+    nz = _field(L, _F_NZ, "<i4", n)
     size = int((p[:n] + nz).max(initial=0))  # the end of the last column in i and x
-    ptr, rows, vals, d = K.ldl_lower(p, _field(L, _F_I, C.c_int, size),
-                                     _field(L, _F_X, C.c_double, size), nz)
-    perm = _field(L, _F_PERM, C.c_int, n).astype(np.int64)
-    return ptr, rows, vals, d, perm
+    return p, _field(L, _F_I, "<i4", size), _field(L, _F_X, "<f8", size), nz, \
+        _field(L, _F_PERM, "<i4", n)
 
 
 class Factor:
     """CHOLMOD factorization of a symmetric positive definite sparse matrix (GIL-free)."""
 
-    def __init__(self, A: sp.spmatrix, simplicial: bool = False):
-        """``simplicial``: a simplicial factor whatever its size (an element's interior).
+    def __init__(self, A, simplicial: bool = False):
+        """``A``: a scipy sparse matrix, or the arrays ``(indptr, indices, data)`` of a CSR
+        with sorted columns (an element's interior, built by a kernel: scipy's checks of
+        them cost as much as a small factorization).
+
+        ``simplicial``: a simplicial factor whatever its size (an element's interior).
         CHOLMOD's own choice, supernodal from some 2,000 DOFs, took twice as long to
         factorize and to solve for a block on single-threaded BLAS (measured on crack-tip
         elements of 2,700-3,400 DOFs: 5-7 ms against 10-15 ms each)."""
-        A = sp.csr_matrix(A)
-        A.sort_indices()
+        if sp.issparse(A):
+            A = sp.csr_matrix(A)
+            A.sort_indices()
+            A = (A.indptr, A.indices, A.data)
         # CSR of a symmetric matrix is the CSC of its transpose; CHOLMOD reads only the
         # lower triangle (stype = -1), so the full matrix can be passed as it is.
-        self._keep = (np.ascontiguousarray(A.indptr, dtype=np.int32),
-                      np.ascontiguousarray(A.indices, dtype=np.int32),
-                      np.ascontiguousarray(A.data, dtype=np.float64))
+        self._keep = (np.ascontiguousarray(A[0], dtype=np.int32),
+                      np.ascontiguousarray(A[1], dtype=np.int32),
+                      np.ascontiguousarray(A[2], dtype=np.float64))
         p, i, x = self._keep
-        self.n = A.shape[0]
+        self.n = len(p) - 1
         S = _Sparse(self.n, self.n, len(x), p.ctypes.data, i.ctypes.data, None, x.ctypes.data,
                     None, -1, _INT, _REAL, _DOUBLE, 1, 1)
         common = _common()
@@ -185,10 +202,6 @@ class Factor:
             raise SingularMatrixError(f"the matrix is numerically singular (pivot ratio "
                                       f"{self.rcond:.1e} < {RCOND_MIN:g})")
         self._keep = None  # CHOLMOD holds its own copy of the factor
-        # the copy of the factor's arrays for block solves: made at the first block, and
-        # released by an owner that solves no more blocks (:meth:`release_block_copy`), so a
-        # grid of distinct elements does not hold every factor twice
-        self._ldl = None
         self._block_ready = LAYOUT and not (
             C.c_int.from_address(self._L.value + _F_IS_SUPER).value
             or C.c_int.from_address(self._L.value + _F_IS_LL).value)
@@ -213,12 +226,8 @@ class Factor:
     @property
     def block_kernel(self) -> bool:
         """Whether blocks of :data:`BLOCK_MIN` or more columns go to the Numba kernel (a
-        simplicial LDL' factor, whose arrays it copies)."""
+        simplicial LDL' factor, whose arrays it reads in place)."""
         return self._block_ready
-
-    def release_block_copy(self) -> None:
-        """Drop the copy of the factor's arrays (made again if a block comes)."""
-        self._ldl = None
 
     def cholmod_solve(self, b: np.ndarray) -> np.ndarray:
         """``A^-1 b`` by CHOLMOD itself, whatever the number of columns."""
@@ -227,10 +236,13 @@ class Factor:
     def __call__(self, b: np.ndarray) -> np.ndarray:
         """``A^-1 b`` for a vector or a block of columns."""
         if self._block_ready and b.ndim == 2 and b.shape[1] >= BLOCK_MIN:
-            if self._ldl is None:
-                self._ldl = _ldl_arrays(self._L, self.n)
-            return K.ldl_solve(*self._ldl, np.asarray(b, dtype=np.float64))
+            return K.ldl_solve(*_ldl_arrays(self._L, self.n), np.asarray(b, dtype=np.float64))
         return self._solve(_CHOLMOD_A, b)
+
+    def half_solve(self, b: np.ndarray) -> np.ndarray:
+        """``D^-1/2 L^-1 P b`` for a block of columns (a :attr:`block_kernel` factor only):
+        ``W' W`` of it is ``b' A^-1 b``."""
+        return K.ldl_half_solve(*_ldl_arrays(self._L, self.n), np.asarray(b, dtype=np.float64))
 
     def free(self):
         if getattr(self, "_L", None) is not None and self._L.value:

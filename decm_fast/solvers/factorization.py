@@ -34,9 +34,15 @@ class Factor:
     """A factorization of a symmetric positive definite sparse matrix; ``factor(b)`` solves
     for a vector or a block of columns."""
 
-    def __init__(self, A: sp.spmatrix, simplicial: bool = False):
+    def __init__(self, A, simplicial: bool = False):
         global _warned
-        self.n = A.shape[0]
+        if not sp.issparse(A):  # the arrays (indptr, indices, data) of a sorted CSR
+            n = len(A[0]) - 1
+            if not (BACKEND == "cholmod" and cholmod.AVAILABLE):
+                A = sp.csr_matrix((A[2], A[1], A[0]), shape=(n, n))
+        else:
+            n = A.shape[0]
+        self.n = n
         if BACKEND == "cholmod" and cholmod.AVAILABLE:
             self._f = cholmod.Factor(A, simplicial)
             self._solve = self._f
@@ -67,12 +73,15 @@ class Factor:
     def __call__(self, b: np.ndarray) -> np.ndarray:
         return self._solve(b)
 
-    def release_block_copy(self) -> None:
-        """Drop what the factor keeps for blocks of right-hand sides, if anything (the
-        CHOLMOD binding's copy of its arrays); it is made again at the next block."""
-        release = getattr(self._f, "release_block_copy", None)
-        if release is not None:
-            release()
+    def inverse_form(self, b: np.ndarray) -> np.ndarray:
+        """``b' A^-1 b`` for a block of columns ``b`` (n, m): from half a solve where the
+        factor allows it (the CHOLMOD binding's simplicial LDL', as ``W' W`` with ``W =
+        D^-1/2 L^-1 P b``), which cost two thirds of a full solve and its product on an
+        element's twin-node block."""
+        if isinstance(self._f, cholmod.Factor) and self._f.block_kernel:
+            W = self._f.half_solve(b)
+            return W.T @ W
+        return np.asarray(b.T @ self._solve(b))
 
 
 def _check_pivots(d: np.ndarray) -> None:
@@ -82,8 +91,10 @@ def _check_pivots(d: np.ndarray) -> None:
                                   f"{d.min() / d.max():.1e} < {cholmod.RCOND_MIN:g})")
 
 
-def factorize(A: sp.spmatrix, simplicial: bool = False) -> Factor:
+def factorize(A, simplicial: bool = False) -> Factor:
     """Factorize the sparse SPD matrix ``A`` once; the result solves for any right-hand side.
+    ``A`` is a scipy sparse matrix, or the arrays ``(indptr, indices, data)`` of a CSR with
+    sorted columns (which the CHOLMOD binding takes without scipy's checks).
     ``simplicial`` (an element's interior) asks the CHOLMOD binding for a simplicial factor
     at any size (:class:`.cholmod.Factor`).
 

@@ -84,40 +84,35 @@ class _Type:
     ``glob`` gives, per local DOF, the element's edge (its local index) whose average that
     DOF enters, or -1: the edges' averages are coarse DOFs after the ``p`` primal ones."""
 
-    def __init__(self, Kl: sp.csr_matrix, code: np.ndarray, glob: np.ndarray, label: str):
+    def __init__(self, Kl: tuple, code: np.ndarray, glob: np.ndarray, label: str):
+        """``Kl``: the element's stiffness as CSR arrays (indptr, indices, data), int64."""
         self.I = np.flatnonzero(code == INTERIOR)
         dual = np.flatnonzero(code == DUAL)
         self.B = np.concatenate([np.flatnonzero(code == PRIMAL), dual])
-        self.p = int((code == PRIMAL).sum())
+        self.p = len(self.B) - len(dual)
         self.c = self.p + int(glob.max(initial=-1)) + 1  # coarse DOFs
         C = edge_constraints(glob[dual], self.c - self.p)
         # one pass over the element's CSR gives the three blocks (scipy's fancy indexing
         # cost as much as the factorization)
         nI, nB = len(self.I), len(self.B)
-        pos = np.full(Kl.shape[0], -1, dtype=np.int64)
+        pos = np.full(len(code), -1, dtype=np.int64)
         pos[self.I] = np.arange(nI)
         pos[self.B] = nI + np.arange(nB)
-        ptr, cols, vals, K_BI, K_BB = K.split_blocks(
-            Kl.indptr.astype(np.int32, copy=False), Kl.indices.astype(np.int32, copy=False),
-            Kl.data, pos, nI, nB)
-        K_II = sp.csr_matrix((vals, cols, ptr), shape=(nI, nI))
+        ptr, cols, vals, K_BI, K_BB = K.split_blocks(*Kl, pos, nI, nB)
         # only a ring of interior DOFs touches the twin nodes: K_BI is kept sparse (the same
-        # CSR as scipy's from the dense block, in one pass), and the Schur product is a
-        # sparse one (a dense one cost as much as the factorization of a tip element)
+        # CSR as scipy's from the dense block, in one pass) for the condensed loads and the
+        # interior recovery
         bptr, bidx, bval = dense_to_csr(K_BI)
         self.K_BI = sp.csr_matrix((bval, bidx, bptr), shape=K_BI.shape)
         if nI:
             try:
                 # the ctypes binding releases the GIL: distinct types factorize in parallel
-                self.factor = factorize(K_II, simplicial=True)
+                self.factor = factorize((ptr, cols, vals), simplicial=True)
             except SingularMatrixError as err:
                 raise SingularMatrixError(f"{label}: the element-interior stiffness is singular "
                                           f"({err})") from None
-            # K_BI.T is K_IB in column order: the block solve reads it without a copy
-            S = K_BB - self.K_BI @ self.factor(K_BI.T) if nB else K_BB
-            # a type of many elements makes the copy again at its first block of interior
-            # solves; one of a few (a grid of distinct elements) never does
-            self.factor.release_block_copy()
+            # K_BI.T is K_IB in column order: the half solve reads it without a copy
+            S = K_BB - self.factor.inverse_form(K_BI.T) if nB else K_BB
         else:
             self.factor = None
             S = K_BB
@@ -260,7 +255,7 @@ class Substructure:
         def build(k):
             e = reps[k]
             r, c = divmod(e, gm.cols)
-            Kl = self.model.element_stiffnesses([e], keep=keep)[0]
+            Kl = self.model.element_stiffness_arrays(e, keep=keep)
             return _Type(Kl, self._code[e], self._glob[e], f"element [{r}, {c}]")
 
         built = map_threads(build, range(len(reps)))
