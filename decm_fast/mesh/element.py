@@ -17,6 +17,7 @@ import triangle as tr
 
 from .. import kernels as K
 from ..scene import VOID, Scene
+from ..scene.geometry import next_vertices
 
 SIDES = ("bottom", "right", "top", "left")
 CRACK_MARKER = 3  # Triangle segment marker of crack segments (1: the sides, 2: contours)
@@ -55,7 +56,7 @@ def sizing(contours, size, inc_size, grading):
     if not contours:
         return lambda q: np.full(len(q), size)
     a = np.ascontiguousarray(np.concatenate(contours))
-    b = np.ascontiguousarray(np.concatenate([np.roll(c, -1, axis=0) for c in contours]))
+    b = np.ascontiguousarray(np.concatenate([next_vertices(c) for c in contours]))
 
     def h(q):
         d, _ = K.nearest_segment(np.ascontiguousarray(q, dtype=float), a, b)
@@ -197,9 +198,10 @@ def _contours(geo: ElementGeometry, boundary: np.ndarray):
         idx[~on] = n_vert + np.arange(n_new)
         vertices.append(poly[~on])
         n_vert += n_new
-        seg = np.column_stack([idx, np.roll(idx, -1)])
+        seg = np.column_stack([idx, next_vertices(idx)])
         # a contour edge along a side duplicates boundary segments: drop it
-        s0, s1 = np.where(on, side, -1), np.roll(np.where(on, side, -1), -1)
+        s0 = np.where(on, side, -1)
+        s1 = next_vertices(s0)
         along = (s0 >= 0) & (s0 == s1)
         segments.append(seg[~along])
         if mat < 0:
@@ -293,7 +295,7 @@ def _on_contours(geo: ElementGeometry, pieces: np.ndarray) -> np.ndarray:
     if not geo.contours or not len(pieces):
         return np.zeros(len(pieces), dtype=bool)
     a = np.ascontiguousarray(np.concatenate(geo.contours))
-    b = np.ascontiguousarray(np.concatenate([np.roll(c, -1, axis=0) for c in geo.contours]))
+    b = np.ascontiguousarray(np.concatenate([next_vertices(c) for c in geo.contours]))
     q = np.concatenate([pieces[:, 0], pieces[:, 1], 0.5 * (pieces[:, 0] + pieces[:, 1])])
     d, _ = K.nearest_segment(np.ascontiguousarray(q), a, b)
     return (d.reshape(3, -1) <= geo.tol).all(axis=0)
@@ -317,7 +319,8 @@ def _triangulate(hfun, pslg: dict, mopt, n_bound: int, strict: bool = False):
     for _ in range(12):
         P = out["vertices"]
         T = out["triangles"]
-        c = P[T].mean(axis=1)
+        # the centroids, as P[T].mean(axis=1) sums and divides them, without its (n, 3, 2) copy
+        c = (P[T[:, 0]] + P[T[:, 1]] + P[T[:, 2]]) / 3.0
         target = math.sqrt(3) / 4 * hfun(c) ** 2
         if strict:
             target = np.maximum(target, floor_factor * _side_edge2(P, T, n_bound))

@@ -6,7 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import point_in_polygon, points_in_polygon, polygons_overlap, signed_area
+from .geometry import (
+    next_vertices,
+    point_in_polygon,
+    points_in_polygon,
+    polygons_overlap,
+    signed_area,
+)
 from .values import MISSING_VALUE, VOID, SceneError, indices, plain
 
 # A scene that would create more nodes than this is refused before meshing.
@@ -194,7 +200,7 @@ def check_inclusions(s, per_element: dict) -> None:
             if inc.material != VOID:
                 continue
             p = inc.contour(s.mesh.inclusion_size)
-            q = np.roll(p, -1, axis=0)
+            q = next_vertices(p)
             along = ((np.abs(p[:, 0]) <= tol) & (np.abs(q[:, 0]) <= tol)) \
                 | ((np.abs(p[:, 0] - w) <= tol) & (np.abs(q[:, 0] - w) <= tol)) \
                 | ((np.abs(p[:, 1]) <= tol) & (np.abs(q[:, 1]) <= tol)) \

@@ -7,10 +7,16 @@ import numpy as np
 from .. import kernels as K
 
 
+def next_vertices(p: np.ndarray) -> np.ndarray:
+    """Each vertex's successor around the polygon p (n, ...): ``np.roll(p, -1, axis=0)``
+    without its overhead (a tenth of the checks of a scene of thousands of inclusions)."""
+    return np.concatenate((p[1:], p[:1]))
+
+
 def signed_area(p: np.ndarray) -> float:
     """Area of the polygon p (n, 2), positive when counter-clockwise."""
     x, y = p[:, 0], p[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    return 0.5 * float(np.dot(x, next_vertices(y)) - np.dot(next_vertices(x), y))
 
 
 def segments_cross(a0, a1, b0, b1) -> np.ndarray:
@@ -30,7 +36,7 @@ def self_intersects(p: np.ndarray, overlaps: bool = True) -> bool:
     overlap along a line (collinear and sharing more than a point, which crashed Triangle).
     Edges are compared in blocks: memory stays at a few million pairs for any polygon."""
     n = len(p)
-    a0, a1 = p, np.roll(p, -1, axis=0)
+    a0, a1 = p, next_vertices(p)
     idx = np.arange(n)
     scale = float(np.ptp(p, axis=0).max()) if n else 1.0
     tol = 1e-12 * scale * scale
@@ -69,7 +75,7 @@ def distance_to_contour(q: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Distance from each point q (n, 2) to the contour of the polygon p."""
     return K.nearest_segment(np.ascontiguousarray(q, dtype=float),
                              np.ascontiguousarray(p, dtype=float),
-                             np.ascontiguousarray(np.roll(p, -1, axis=0), dtype=float))[0]
+                             np.ascontiguousarray(next_vertices(p), dtype=float))[0]
 
 
 def points_in_polygon(q: np.ndarray, p: np.ndarray, strict=False) -> np.ndarray:
@@ -94,7 +100,7 @@ def point_in_polygon(q: np.ndarray, p: np.ndarray, strict=False) -> bool:
 
 def polygons_overlap(pa: np.ndarray, pb: np.ndarray) -> bool:
     """Whether two polygons share area through crossing edges or vertices strictly inside."""
-    if segments_cross(pa, np.roll(pa, -1, axis=0), pb, np.roll(pb, -1, axis=0)).any():
+    if segments_cross(pa, next_vertices(pa), pb, next_vertices(pb)).any():
         return True
     return bool(points_in_polygon(pa, pb, strict=True).any()
                 or points_in_polygon(pb, pa, strict=True).any())

@@ -11,6 +11,7 @@ Row 0 is the top row, as in the paper.
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -18,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import checks
-from .geometry import interior_point, self_intersects, signed_area
+from .geometry import interior_point, next_vertices, self_intersects, signed_area
 from .values import (
     COORDINATE,
     DISPLACEMENT,
@@ -480,7 +481,7 @@ class Inclusion:
         """Length of the contour (Ramanujan's approximation for ellipses; exact for circles)."""
         if self.shape == "polygon":
             p = np.asarray(self.vertices, dtype=float)
-            return float(np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1).sum())
+            return float(np.linalg.norm(next_vertices(p) - p, axis=1).sum())
         a, b = (self.radius, self.radius) if self.shape == "circle" else self.semi_axes
         h = ((a - b) / (a + b)) ** 2
         return math.pi * (a + b) * (1 + 3 * h / (10 + math.sqrt(4 - 3 * h)))
@@ -496,7 +497,7 @@ class Inclusion:
             if signed_area(pts) < 0:
                 pts = pts[::-1]
             out = []
-            for a, b in zip(pts, np.roll(pts, -1, axis=0)):
+            for a, b in zip(pts, next_vertices(pts)):
                 n = max(1, int(math.ceil(np.linalg.norm(b - a) / target - 1e-9)))
                 s = np.arange(n)[:, None] / n
                 out.append(a + s * (b - a))
@@ -890,9 +891,14 @@ class Scene:
         if not changes:
             return self
         try:
-            return replace(self, solver=replace(self.solver, **changes))
+            solver = replace(self.solver, **changes)
         except SceneError as e:
             raise e.under("solver") from None
+        # no cross-check of the scene reads the solver options: the rest stays checked
+        # (checking it again cost a second per solve of a 64 x 64 grid of inclusions)
+        out = copy.copy(self)
+        object.__setattr__(out, "solver", solver)
+        return out
 
     def relaxed_sides(self) -> dict:
         """The relaxed sides: ``(element a, element b) -> Interface`` for every side whose
