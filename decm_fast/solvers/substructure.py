@@ -78,19 +78,53 @@ def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
         + np.arange(int(lengths.sum()))
 
 
+class OperatorStore:
+    """The dense operators (S, Z and Phi transposed) of a batch of types, each kind in one
+    flat array, every type's a view of its slot.
+
+    The types of a batch write their operators straight into it: a grid of distinct elements
+    built them apart and packed them afterwards, which held them twice and left the first
+    copies as freed heap that the process never gave back (330 MB at 64 x 64 random).
+    """
+
+    def __init__(self, nB: np.ndarray, nP: np.ndarray, nC: np.ndarray):
+        nD = nB - nP
+        self.S_off = _starts(nB * nB)
+        self.Z_off = _starts(nD * nD)
+        self.Phi_off = _starts(nC * nB)
+        self.S = np.empty(int((nB * nB).sum()))
+        self.Z = np.empty(int((nD * nD).sum()))
+        self.PhiT = np.empty(int((nC * nB).sum()))
+        self._shapes = np.column_stack([nB, nD, nC])
+
+    def views(self, k: int) -> tuple:
+        """Slot k's S (n_B, n_B), Z (n_D, n_D) and Phi transposed (n_C, n_B)."""
+        n, d, c = (int(v) for v in self._shapes[k])
+        s, z, f = int(self.S_off[k]), int(self.Z_off[k]), int(self.Phi_off[k])
+        return (self.S[s:s + n * n].reshape(n, n), self.Z[z:z + d * d].reshape(d, d),
+                self.PhiT[f:f + c * n].reshape(c, n))
+
+
+def _starts(sizes: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+
+
 class _Type:
     """Dense operators of one element type (all local orders: primal first, then dual).
 
     ``glob`` gives, per local DOF, the element's edge (its local index) whose average that
     DOF enters, or -1: the edges' averages are coarse DOFs after the ``p`` primal ones."""
 
-    def __init__(self, Kl: tuple, code: np.ndarray, glob: np.ndarray, label: str):
-        """``Kl``: the element's stiffness as CSR arrays (indptr, indices, data), int64."""
+    def __init__(self, Kl: tuple, code: np.ndarray, glob: np.ndarray, label: str,
+                 store: OperatorStore, slot: int):
+        """``Kl``: the element's stiffness as CSR arrays (indptr, indices, data), int64. The
+        dense operators are written into slot ``slot`` of ``store`` and kept as its views."""
         self.I = np.flatnonzero(code == INTERIOR)
         dual = np.flatnonzero(code == DUAL)
         self.B = np.concatenate([np.flatnonzero(code == PRIMAL), dual])
         self.p = len(self.B) - len(dual)
         self.c = self.p + int(glob.max(initial=-1)) + 1  # coarse DOFs
+        self.store, self.slot = store, slot
         C = edge_constraints(glob[dual], self.c - self.p)
         # one pass over the element's CSR gives the three blocks (scipy's fancy indexing
         # cost as much as the factorization)
@@ -116,9 +150,10 @@ class _Type:
         else:
             self.factor = None
             S = K_BB
-        self.S = np.ascontiguousarray(0.5 * (S + S.T))
+        self.S, self.Z, PhiT = store.views(slot)
+        np.multiply(0.5, S + S.T, out=self.S)
         try:
-            self.Z, self.Phi, self.S_coarse, ratio = K.element_operators(self.S, self.p, C)
+            Z, Phi, self.S_coarse, ratio = K.element_operators(self.S, self.p, C)
         except np.linalg.LinAlgError:
             raise SingularMatrixError(f"{label}: with its cross points held, the element's "
                                       "twin-node stiffness is singular") from None
@@ -126,6 +161,9 @@ class _Type:
             raise SingularMatrixError(f"{label}: with its cross points held, the element's "
                                       f"twin-node stiffness is numerically singular (pivot "
                                       f"ratio {ratio:.1e} < {RCOND_MIN:g})")
+        self.Z[...] = Z
+        PhiT[...] = Phi.T
+        self.Phi = PhiT.T
 
     def interior_solve(self, F: np.ndarray) -> np.ndarray:
         """``K_II^-1 F`` for a block of right-hand sides (one column per element)."""
@@ -252,11 +290,19 @@ class Substructure:
         # the elements are mostly distinct (the model's reactions are then matrix-free)
         keep = len(reps) * SHARED_PRODUCTS <= gm.n_elements
 
+        # the operators' sizes are known from the DOF patterns: one store for the batch
+        code = [self._code[e] for e in reps]
+        nP = np.array([int((c == PRIMAL).sum()) for c in code], dtype=np.int64)
+        nB = nP + np.array([int((c == DUAL).sum()) for c in code], dtype=np.int64)
+        nC = nP + np.array([int(self._glob[e].max(initial=-1)) + 1 for e in reps],
+                           dtype=np.int64)
+        store = OperatorStore(nB, nP, nC)
+
         def build(k):
             e = reps[k]
             r, c = divmod(e, gm.cols)
             Kl = self.model.element_stiffness_arrays(e, keep=keep)
-            return _Type(Kl, self._code[e], self._glob[e], f"element [{r}, {c}]")
+            return _Type(Kl, self._code[e], self._glob[e], f"element [{r}, {c}]", store, k)
 
         built = map_threads(build, range(len(reps)))
         self._types.update(zip((self._type_key(e) for e in reps), built))
@@ -330,16 +376,20 @@ class Substructure:
         self.nB = np.array([len(t.B) for t in T], dtype=np.int64)
         self.nP = np.array([t.p for t in T], dtype=np.int64)
         self.nC = np.array([t.c for t in T], dtype=np.int64)
-        self.S_flat, self.S_off = _flat([t.S for t in T])
-        self.Z_flat, self.Z_off = _flat([t.Z for t in T])
-        self.PhiT_flat, self.Phi_off = _flat([t.Phi.T for t in T])
-        # every type's operators become views of the packed arrays, and their own copies go:
-        # a grid of distinct elements held both (330 MB at 64 x 64 random)
-        for k, tp in enumerate(T):
-            n, p, c = len(tp.B), tp.p, tp.c
-            tp.S = self.S_flat[self.S_off[k]:self.S_off[k] + n * n].reshape(n, n)
-            tp.Z = self.Z_flat[self.Z_off[k]:self.Z_off[k] + (n - p) ** 2].reshape(n - p, n - p)
-            tp.Phi = self.PhiT_flat[self.Phi_off[k]:self.Phi_off[k] + c * n].reshape(c, n).T
+        stores = {id(t.store): t.store for t in T}
+        if len(stores) > 1:
+            # types from several batches (a model that changed): one store of them all,
+            # whose views they take, and the old stores go once no type uses them
+            store = OperatorStore(self.nB, self.nP, self.nC)
+            for k, tp in enumerate(T):
+                S, Z, PhiT = store.views(k)
+                S[...], Z[...], PhiT[...] = tp.S, tp.Z, tp.Phi.T
+                tp.S, tp.Z, tp.Phi, tp.store, tp.slot = S, Z, PhiT.T, store, k
+        store = T[0].store if T else OperatorStore(*(np.zeros(0, np.int64),) * 3)
+        slot = np.array([t.slot for t in T], dtype=np.int64)
+        self.S_flat, self.Z_flat, self.PhiT_flat = store.S, store.Z, store.PhiT
+        self.S_off, self.Z_off, self.Phi_off = \
+            store.S_off[slot], store.Z_off[slot], store.Phi_off[slot]
         nb_e = self.nB[self.etype]
         self.off = np.concatenate([[0], np.cumsum(nb_e)[:-1]]).astype(np.int64)
         nc_e = self.nC[self.etype]
@@ -738,11 +788,3 @@ def stiff_contact(model) -> np.ndarray:
             seen[key] = np.flatnonzero(local)
         out[ids[seen[key]]] = True
     return out
-
-
-def _flat(mats):
-    sizes = [m.size for m in mats]
-    off = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-    flat = np.concatenate([np.ascontiguousarray(m, dtype=float).ravel() for m in mats]) \
-        if mats else np.zeros(0)
-    return np.ascontiguousarray(flat), off
