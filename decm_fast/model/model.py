@@ -49,7 +49,10 @@ class Model:
         self.plane_strain = scene.analysis.plane_strain
         base = scene.material_table
         self._tables = [base] * mesh.n_elements  # per element: its material table
-        self._keys = [f"{m.key}/{table_key(base)}" for m in mesh.elements]
+        # and its key (the repr of a table of thousands of materials, made at every call,
+        # held the GIL for a third of a distinct element's set-up)
+        self._table_keys = [table_key(base)] * mesh.n_elements
+        self._keys = [f"{m.key}/{self._table_keys[0]}" for m in mesh.elements]
         self._D: dict = {}  # material table key -> constitutive matrices
         self._stiffness: dict = {}  # element key -> CSR stiffness, shared by equal elements
         self.fixed = self._fixed_dofs()
@@ -87,7 +90,7 @@ class Model:
         """Constitutive matrices (n_materials, 3, 3) of element ``e``'s material table (in
         the snapshot ``tables``, by default now)."""
         table = (self._tables if tables is None else tables)[e]
-        key = table_key(table)
+        key = self._table_keys[e] if tables is None else table_key(table)
         if key not in self._D:
             self._D[key] = constitutive(table, self.plane_strain)
         return self._D[key]
@@ -118,10 +121,12 @@ class Model:
                 raise SceneError("elements", e, f"is outside 0..{self.n_elements - 1}")
             old = self._tables[e]
             new = old[:k] + (material,) + old[k + 1:]
-            if table_key(new) == table_key(old):
+            key = table_key(new)
+            if key == self._table_keys[e]:
                 continue
             self._tables[e] = new
-            self._keys[e] = f"{self.mesh.elements[e].key}/{table_key(new)}"
+            self._table_keys[e] = key
+            self._keys[e] = f"{self.mesh.elements[e].key}/{key}"
             for s in self._load_sets():
                 s.element_f[e] = self._element_load(e, s)
             changed.append(e)
