@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import decm_fast as d
+from decm_fast.mesh import build_mesh
 from decm_fast.scene import workloads
 from decm_fast.solvers import parallel
 from decm_fast.solvers.parallel import block_partition
@@ -62,6 +63,35 @@ def test_library_on_two_ranks_non_periodic(tmp_path):
     ref = d.solve(workloads.random(5, seed=2), method="decm-fast", check=False)
     u = np.load(tmp_path / "u.npy")
     assert np.abs(u - ref.u).max() <= 1e-10 * np.abs(ref.u).max()
+
+
+@pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not installed (extra [mpi])")
+def test_each_rank_meshes_its_own_block(tmp_path):
+    # every element distinct: each rank meshes its 3 x 6 block (and the sides it touches),
+    # and both end with the whole mesh, the one that one process builds
+    script = tmp_path / "run.py"
+    script.write_text(
+        "import numpy as np\n"
+        "from decm_fast.analysis.static import mesh_share\n"
+        "from decm_fast.mesh import build_mesh\n"
+        "from decm_fast.scene import workloads\n"
+        "from decm_fast.solvers import parallel\n"
+        "comm = parallel.world()\n"
+        "sc = workloads.random(6, seed=3)\n"
+        "gm = build_mesh(sc, share=mesh_share(sc, comm))\n"
+        "counts = comm.allgather(gm.meshed_here)\n"
+        "same = comm.allgather(gm.points.tobytes() + gm.triangles.tobytes())\n"
+        "if comm.rank == 0:\n"
+        f"    np.savez({str(tmp_path / 'mesh.npz')!r}, points=gm.points, triangles=gm.triangles,"
+        " counts=counts, same=same[0] == same[1])\n")
+    p = _mpiexec([str(script)])
+    assert p.returncode == 0, p.stderr[-2000:]
+    out = np.load(tmp_path / "mesh.npz")
+    assert list(out["counts"]) == [18, 18] and bool(out["same"])
+    serial = build_mesh(workloads.random(6, seed=3))
+    assert serial.meshed_here == 36
+    assert np.array_equal(out["points"], serial.points)
+    assert np.array_equal(out["triangles"], serial.triangles)
 
 
 @pytest.mark.skipif(MPIEXEC is None, reason="mpiexec not installed (extra [mpi])")

@@ -16,12 +16,12 @@ from dataclasses import replace
 import numpy as np
 
 from ..contact import ContactHistory, PairProblem, PairStates, settle_step, step_record
-from ..mesh import Pairs, build_mesh, split_twins
+from ..mesh import Pairs, Share, build_mesh, split_twins
 from ..model import Model, build_model
 from ..output.result import Result
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, make_solver
-from ..solvers.parallel import SerialComm, world
+from ..solvers.parallel import SerialComm, block_partition, world
 from .checkpoint import Checkpoint, Saved
 from .cracking import CrackingAnalysis
 from .equilibrium import verified
@@ -169,7 +169,7 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     if scene.fracture is not None or scene.cracks:
         return _cracking(scene, opts, comm, progress, checkpoint, saved)
     t0 = time.perf_counter()
-    mesh = build_mesh(scene)
+    mesh = build_mesh(scene, share=mesh_share(scene, comm))
     pairs = None
     if scene.relaxed_sides():
         mesh, pairs = split_twins(mesh, scene)
@@ -186,6 +186,19 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     if opts.check:
         compare_with_monolithic(result)
     return result
+
+
+def mesh_share(scene: Scene, comm) -> Share | None:
+    """On several ranks, the elements this one meshes: its block of the partition the
+    solver uses (None on one process, or where the grid has too few elements for the ranks,
+    which the solver then reports)."""
+    if comm.size < 2:
+        return None
+    try:
+        part = block_partition(scene.grid.rows, scene.grid.cols, comm.size)
+    except ValueError:
+        return None
+    return Share(part == comm.rank, comm)
 
 
 def compare_with_monolithic(result: Result) -> float | None:

@@ -1,8 +1,8 @@
 """The discrete elements meshed one by one, and the twin nodes that join them."""
 
 from .element import SIDES, ElementMesh, count_obtuse
-from .grid import GridMesh, build_mesh, node_dofs
+from .grid import GridMesh, Share, build_mesh, node_dofs
 from .twins import Pairs, split_twins
 
-__all__ = ["SIDES", "ElementMesh", "GridMesh", "Pairs", "build_mesh", "count_obtuse",
+__all__ = ["SIDES", "ElementMesh", "GridMesh", "Pairs", "Share", "build_mesh", "count_obtuse",
            "node_dofs", "split_twins"]

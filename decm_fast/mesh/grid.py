@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -47,6 +48,7 @@ class GridMesh:
     copy_of: np.ndarray = None  # node -> the merged node it copies (relaxed twin nodes)
     meshes: dict = None  # content key -> element mesh before any split, reused by a remesh
     sides: dict = None  # side key -> the points along a global side, reused by a remesh
+    meshed_here: int = 0  # element meshes this process made (the others came from others)
 
     def __getstate__(self):
         # the derived arrays (cached properties) are computed again on first use, not kept
@@ -296,12 +298,14 @@ def _fixed_side_points(scene: Scene, geo, gkey):
     return hfix, vfix, pinned, located
 
 
-def _side_points(scene: Scene, geo, gkey, hfix, vfix, cracks: dict, known: dict):
+def _side_points(scene: Scene, geo, gkey, hfix, vfix, cracks: dict, known: dict,
+                 share: Share | None = None):
     """The points of every global side, each distinct side computed once: they depend only
     on its length, its fixed points and the sizing of its neighbours (refined near cracks).
     Those in ``known`` (side key -> points, from an earlier mesh of the scene: a remesh) are
-    not computed again. Returns the points of the horizontal and the vertical sides, and
-    the side keys used."""
+    not computed again. With ``share``, this process computes only the sides of its own
+    elements, and the processes exchange them. Returns the points of the horizontal and the
+    vertical sides, and the side keys used."""
     g = scene.grid
     R, C = g.rows, g.cols
     used: dict = {}
@@ -344,17 +348,29 @@ def _side_points(scene: Scene, geo, gkey, hfix, vfix, cracks: dict, known: dict)
         cells = ((r, k - 1, "right"),) if k >= 1 else ()
         cells += ((r, k, "left"),) if k < C else ()
         vkey[(r, k)] = side(g.heights[r], fixed, cells)
-    jobs = list(todo.values())
-    used.update(zip(todo, map_tasks(
+    keys = list(todo)
+    if share is not None:  # the sides of this process's elements (a side between two
+        # processes' elements is computed by both, the same way)
+        keys = [k for k in keys if any(share.mine[r * C + c] for r, c, _ in todo[k][2])]
+    jobs = [todo[k] for k in keys]
+    found = dict(zip(keys, map_tasks(
         lambda i: side_params(jobs[i][0], jobs[i][1], [sizing(*cell) for cell in jobs[i][2]]),
         len(jobs))))
+    if share is not None:
+        for part in share.comm.allgather(found):
+            used.update(part)
+    else:
+        used.update(found)
     return {s: used[k] for s, k in hkey.items()}, {s: used[k] for s, k in vkey.items()}, used
 
 
 def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned, cracks: dict,
-                    reuse: dict):
+                    reuse: dict, share: Share | None = None):
     """Every element's mesh; elements equal up to translation share one mesh object, and
-    one found in ``reuse`` (content key -> mesh, from an earlier mesh) is not meshed again."""
+    one found in ``reuse`` (content key -> mesh, from an earlier mesh) is not meshed again.
+    With ``share``, this process meshes only its own elements, and the processes exchange
+    the meshes. Returns the meshes per element, the number of distinct ones, the meshes by
+    content key and how many this process meshed."""
     g = scene.grid
     cache: dict = {}
     todo: dict = {}  # content -> the arguments of mesh_element, for the meshes not known
@@ -378,12 +394,21 @@ def _element_meshes(scene: Scene, geo, gkey, hpar, vpar, pinned, cracks: dict,
     # the uncracked elements in processes; the cracked ones (a few, after an increment)
     # here, as their sizing runs threaded kernels, which a forked process must not start
     plain = [ck for ck, args in todo.items() if args[5] is None]
-    cache.update(zip(plain, map_tasks(lambda i: mesh_element(*todo[plain[i]]), len(plain))))
+    if share is not None:
+        own = {ck for ck, here in zip(contents, share.mine) if here}
+        plain = [ck for ck in plain if ck in own]
+    found = dict(zip(plain, map_tasks(lambda i: mesh_element(*todo[plain[i]]), len(plain))))
+    meshed = len(found)
+    if share is not None:
+        for part in share.comm.allgather(found):
+            found.update(part)
+    cache.update(found)
     for ck, args in todo.items():
         if args[5] is not None:
             cache[ck] = mesh_element(*args)
+            meshed += 1
     elements = [cache[ck] for ck in contents]
-    return elements, len(cache), {m.key: m for m in cache.values()}
+    return elements, len(cache), {m.key: m for m in cache.values()}, meshed
 
 
 def _numbering(scene: Scene, elements, hpar, vpar):
@@ -442,14 +467,28 @@ def _numbering(scene: Scene, elements, hpar, vpar):
     return hid, vid, l2g, np.ascontiguousarray(np.concatenate(pts)), origins, corner_id
 
 
+class Share(NamedTuple):
+    """The meshing work of one of several processes: ``mine`` says per element (flat
+    index) whether this process meshes it; ``comm`` gathers what the others meshed (any
+    object with ``allgather``, as :mod:`decm_fast.solvers.parallel` has)."""
+
+    mine: np.ndarray
+    comm: object
+
+
 def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
-               reuse: GridMesh | None = None) -> GridMesh:
+               reuse: GridMesh | None = None, share: Share | None = None) -> GridMesh:
     """Mesh every discrete element of ``scene`` and number the nodes globally.
 
     With ``cracks``, the crack lines are constrained segments of the elements they cross
     (their faces are split by :func:`~.cracks.split_crack_nodes`). The element meshes of
     ``reuse`` (an earlier mesh of the same scene) that did not change are kept, objects and
     keys: a remesh after a crack increment meshes only the cracked elements again.
+
+    With ``share`` (several MPI ranks), each process meshes only its own elements and the
+    sides they touch, and the processes exchange the results: every one returns the whole
+    mesh, the same as one process alone would build. ``GridMesh.meshed_here`` counts the
+    element meshes this process made.
     """
     g = scene.grid
     R, C = g.rows, g.cols
@@ -461,10 +500,11 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
     in_elements = {} if cracks is None else element_cracks(cracks, origins, sizes)
     _crack_side_points(scene, geo, gkey, in_elements, hfix, vfix)
     hpar, vpar, sides = _side_points(scene, geo, gkey, hfix, vfix, in_elements,
-                                     reuse.sides if reuse is not None and reuse.sides else {})
-    elements, n_distinct, meshes = _element_meshes(
+                                     reuse.sides if reuse is not None and reuse.sides else {},
+                                     share)
+    elements, n_distinct, meshes, meshed = _element_meshes(
         scene, geo, gkey, hpar, vpar, pinned, in_elements,
-        reuse.meshes if reuse is not None and reuse.meshes else {})
+        reuse.meshes if reuse is not None and reuse.meshes else {}, share)
     hid, vid, l2g, points, origins, corner_id = _numbering(scene, elements, hpar, vpar)
 
     def join(chains):
@@ -491,7 +531,7 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
             hard_nodes[p] = int(l2g[e][elements[e].hard[at.index]])
     gm = GridMesh(elements=elements, origins=origins, local_to_global=l2g, points=points,
                   edge_nodes=edge_nodes, hard_nodes=hard_nodes, rows=R, cols=C,
-                  n_distinct=n_distinct, meshes=meshes, sides=sides)
+                  n_distinct=n_distinct, meshes=meshes, sides=sides, meshed_here=meshed)
     if scene.mesh.dual == "voronoi":
         gm.obtuse = sum(count_obtuse(m.points, m.triangles) for m in elements)
         if gm.obtuse:
@@ -499,6 +539,6 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
                         "outside them and give negative tributary areas, which weigh the body "
                         "forces (use dual = 'barycentric' with body forces)",
                         gm.obtuse, gm.n_triangles)
-    log.info("mesh: %d elements (%d distinct meshes), %d nodes, %d triangles",
-             R * C, gm.n_distinct, gm.n_nodes, gm.n_triangles)
+    log.info("mesh: %d elements (%d distinct meshes, %d meshed by this process), %d nodes, "
+             "%d triangles", R * C, gm.n_distinct, meshed, gm.n_nodes, gm.n_triangles)
     return gm
