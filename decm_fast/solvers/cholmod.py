@@ -34,8 +34,9 @@ from ..errors import SingularMatrixError
 RCOND_MIN = 1e-13
 
 # A block of at least this many right-hand sides is solved by the Numba kernel, which reads
-# the factor's arrays in place (measured on a 2,946-DOF element interior: 256 columns 8.2 ms against
-# CHOLMOD's 21.6 ms, 8 columns 0.48 against 0.36 ms, one column 0.38 against 0.13 ms).
+# the factor's arrays in place (measured on a 2,946-DOF element interior: 256 columns 8.2 ms
+# against CHOLMOD's 21.6 ms, 8 columns 0.48 against 0.36 ms, one column 0.38 against 0.13 ms;
+# a one-column kernel of its own, on a 458-DOF interior, matched CHOLMOD's 50 us, no better).
 BLOCK_MIN = 16
 # Offsets of cholmod_factor's fields in CHOLMOD 3.0 on LP64 (from its header), for that kernel:
 # Perm, p, i, x, nz, is_ll, is_super; and of cholmod_common's ``supernodal``. Used only when
@@ -202,6 +203,7 @@ class Factor:
             raise SingularMatrixError(f"the matrix is numerically singular (pivot ratio "
                                       f"{self.rcond:.1e} < {RCOND_MIN:g})")
         self._keep = None  # CHOLMOD holds its own copy of the factor
+        self._views = None  # the factor's arrays for the kernels, found at their first use
         self._block_ready = LAYOUT and not (
             C.c_int.from_address(self._L.value + _F_IS_SUPER).value
             or C.c_int.from_address(self._L.value + _F_IS_LL).value)
@@ -219,7 +221,8 @@ class Factor:
         ptr = C.cast(X.contents.x, C.POINTER(C.c_double))
         # CHOLMOD's result is in column order: a plain copy of it, returned as its transpose
         # (a column-ordered array), costs a third of a copy into row order
-        out = np.ctypeslib.as_array(ptr, shape=(ncol, self.n)).copy().T
+        out = np.asarray(_Memory(C.cast(ptr, C.c_void_p).value, ncol * self.n, "<f8")) \
+            .reshape(ncol, self.n).copy().T
         _lib.cholmod_free_dense(C.byref(X), common)
         return out[:, 0] if vec else out
 
@@ -236,15 +239,22 @@ class Factor:
     def __call__(self, b: np.ndarray) -> np.ndarray:
         """``A^-1 b`` for a vector or a block of columns."""
         if self._block_ready and b.ndim == 2 and b.shape[1] >= BLOCK_MIN:
-            return K.ldl_solve(*_ldl_arrays(self._L, self.n), np.asarray(b, dtype=np.float64))
+            return K.ldl_solve(*self._arrays(), np.asarray(b, dtype=np.float64))
         return self._solve(_CHOLMOD_A, b)
+
+    def _arrays(self) -> tuple:
+        # views of memory that stays where it is while the factor lives, found once
+        if self._views is None:
+            self._views = _ldl_arrays(self._L, self.n)
+        return self._views
 
     def half_solve(self, b: np.ndarray) -> np.ndarray:
         """``D^-1/2 L^-1 P b`` for a block of columns (a :attr:`block_kernel` factor only):
         ``W' W`` of it is ``b' A^-1 b``."""
-        return K.ldl_half_solve(*_ldl_arrays(self._L, self.n), np.asarray(b, dtype=np.float64))
+        return K.ldl_half_solve(*self._arrays(), np.asarray(b, dtype=np.float64))
 
     def free(self):
+        self._views = None
         if getattr(self, "_L", None) is not None and self._L.value:
             _lib.cholmod_free_factor(C.byref(self._L), _common())
             self._L = None
