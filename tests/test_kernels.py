@@ -242,3 +242,33 @@ def test_reactions_element_by_element_equal_the_global_product():
     assert np.abs(two[:, 1] - 2 * (K @ u)).max() < 1e-13 * scale
     dofs = np.arange(0, m.n_dofs, 97)
     assert np.abs(m.reactions(u, loads, dofs) - (K @ u - f)[dofs]).max() < 1e-13 * scale
+
+
+def test_nearest_segment_equals_the_search_over_every_pair():
+    # the bounding-box test skips segments without changing a bit of the answer: points
+    # far and near, on segments and at their ends, and equal distances (the first wins)
+    rng = np.random.default_rng(11)
+    t = np.linspace(0.0, 2 * np.pi, 97)[:-1]
+    a = np.column_stack([0.02 + 0.01 * np.cos(t), 0.03 + 0.01 * np.sin(t)])
+    b = np.roll(a, -1, axis=0)
+    q = np.concatenate([rng.uniform(0.0, 0.06, size=(400, 2)), a, 0.5 * (a + b),
+                        [[0.02, 0.03]]])  # the centre: every vertex at one distance
+    dist, index = K.nearest_segment(np.ascontiguousarray(q), a, np.ascontiguousarray(b))
+    d = b - a
+    p = q[:, None, :] - a[None, :, :]
+    L2 = (d * d).sum(axis=1)
+    s = np.clip((p * d).sum(axis=2) / L2, 0.0, 1.0)
+    e = p - s[:, :, None] * d
+    d2 = e[:, :, 0] * e[:, :, 0] + e[:, :, 1] * e[:, :, 1]
+    assert np.array_equal(index, d2.argmin(axis=1))
+    assert np.array_equal(dist, np.sqrt(d2.min(axis=1)))
+
+
+def test_triangle_areas_kernel_equals_the_numpy_formula():
+    rng = np.random.default_rng(12)
+    P = rng.uniform(size=(50, 2))
+    T = rng.integers(0, 50, size=(80, 3))
+    p = P[T]
+    ref = 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                 - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    assert np.array_equal(K.triangle_areas(P, T), ref)

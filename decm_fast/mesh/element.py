@@ -85,9 +85,8 @@ def along_a_side(pieces: np.ndarray, w: float, h: float, tol: float) -> np.ndarr
 
 def triangle_areas(P, T):
     """Signed areas of the triangles T of the points P (positive counter-clockwise)."""
-    p = P[T]
-    return 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                  - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    return K.triangle_areas(np.ascontiguousarray(P, dtype=float),
+                            np.ascontiguousarray(T, dtype=np.int64))
 
 
 def count_obtuse(points: np.ndarray, triangles: np.ndarray) -> int:
@@ -138,13 +137,17 @@ class ElementGeometry:
         """The wanted edge length along one of the element's sides, as a function of s
         (by the element's sizing, or ``hfun``)."""
         hfun = self.hfun if hfun is None else hfun
-        if name == "bottom":
-            return lambda s: hfun(np.column_stack([s, 0 * s]))
-        if name == "top":
-            return lambda s: hfun(np.column_stack([s, 0 * s + self.h]))
-        if name == "left":
-            return lambda s: hfun(np.column_stack([0 * s, s]))
-        return lambda s: hfun(np.column_stack([0 * s + self.w, s]))
+        # (s, 0), (s, h), (0, s) or (w, s): the side's line held, s along it
+        along, line = {"bottom": (0, 0.0), "top": (0, self.h), "left": (1, 0.0)}.get(
+            name, (1, self.w))
+
+        def on_line(s):
+            q = np.empty((len(s), 2))
+            q[:, along] = s
+            q[:, 1 - along] = line
+            return hfun(q)
+
+        return on_line
 
 
 def _boundary(geo: ElementGeometry, params: dict):
@@ -189,7 +192,7 @@ def _contours(geo: ElementGeometry, boundary: np.ndarray):
         # a vertex that an earlier contour has too (inclusions touching at a point or along
         # an edge) is that vertex: Triangle drops duplicates, or crashes on them
         known = np.concatenate(vertices)
-        for k in np.flatnonzero(~on):  # the contour's own vertices
+        for k in np.flatnonzero(~on) if len(known) > nb else ():  # the contour's own vertices
             dv = np.abs(known[nb:] - poly[k]).max(axis=1) if len(known) > nb else np.zeros(0)
             if len(dv) and dv.min() <= geo.tol:
                 idx[k] = nb + int(dv.argmin())

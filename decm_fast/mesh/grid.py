@@ -182,24 +182,52 @@ def side_params(length, fixed, hfun_list, n_sample=64):
     ``hfun_list`` holds functions of the side parameter s giving the wanted edge length; the
     side takes the smallest. The count in each interval is the integral of 1/h.
     """
-    knots = np.unique(np.concatenate([[0.0, length], np.asarray(fixed, dtype=float)]))
-    # the two neighbours of a side may hand in the same point within round-off
-    knots = knots[np.r_[True, np.diff(knots) > 1e-9 * length]]
-    knots[-1] = length
-    out = [np.array([0.0])]
-    for a, b in zip(knots[:-1], knots[1:]):
-        s = np.linspace(a, b, n_sample)
-        h = np.min([f(s) for f in hfun_list], axis=0)
-        # Round to 9 digits: the two neighbours of a side compute their sizes from their own
-        # contours, and round-off must not make translated copies of an element differ.
-        h = _round_significant(h, 9)
-        inv = 1.0 / h
-        cum = np.concatenate([[0.0], np.cumsum(0.5 * (inv[1:] + inv[:-1]) * np.diff(s))])
-        n = max(1, int(round(cum[-1])))
-        inner = np.interp(cum[-1] * np.arange(1, n) / n, cum, s)
-        out.append(inner)
-        out.append(np.array([b]))
-    return np.concatenate(out)
+    return many_side_params([(length, fixed, hfun_list)], n_sample)[0]
+
+
+def many_side_params(sides, n_sample=64) -> list:
+    """:func:`side_params` of each ``(length, fixed, hfun_list)`` in ``sides``, the same
+    points: the intervals of all of them are sampled, sized and integrated in whole-array
+    operations (one side at a time, its two dozen small NumPy calls cost more than the
+    integration itself)."""
+    spans, owner = [], []
+    for k, (length, fixed, _) in enumerate(sides):
+        if len(fixed):
+            knots = np.unique(np.concatenate([[0.0, length], np.asarray(fixed, dtype=float)]))
+            # the two neighbours of a side may hand in the same point within round-off
+            knots = knots[np.concatenate([[True], np.diff(knots) > 1e-9 * length])]
+            knots[-1] = length
+        else:  # most sides: their two ends only
+            knots = np.array([0.0, float(length)])
+        spans.append(knots)
+        owner.append(np.full(len(knots) - 1, k))
+    a = np.concatenate([kn[:-1] for kn in spans])
+    b = np.concatenate([kn[1:] for kn in spans])
+    owner = np.concatenate(owner)
+    # each row is np.linspace(a, b, n_sample) of its interval, value for value
+    s = np.linspace(a, b, n_sample, axis=1)
+    h = np.empty_like(s)
+    first = np.searchsorted(owner, np.arange(len(sides) + 1))
+    for k, (_, _, hfun_list) in enumerate(sides):
+        rows = s[first[k]:first[k + 1]].ravel()
+        h[first[k]:first[k + 1]] = np.min([f(rows) for f in hfun_list],
+                                          axis=0).reshape(-1, n_sample)
+    # Round to 9 digits: the two neighbours of a side compute their sizes from their own
+    # contours, and round-off must not make translated copies of an element differ.
+    h = _round_significant(h, 9)
+    inv = 1.0 / h
+    cum = np.zeros_like(s)
+    cum[:, 1:] = np.cumsum(0.5 * (inv[:, 1:] + inv[:, :-1]) * np.diff(s, axis=1), axis=1)
+    total = cum[:, -1]
+    out = []
+    for k in range(len(sides)):
+        parts = [np.array([0.0])]
+        for i in range(first[k], first[k + 1]):
+            n = max(1, int(round(total[i])))
+            parts.append(np.interp(total[i] * np.arange(1, n) / n, cum[i], s[i]))
+            parts.append(b[i:i + 1])
+        out.append(np.concatenate(parts))
+    return out
 
 
 def _round_significant(x, digits):
@@ -298,6 +326,12 @@ def _fixed_side_points(scene: Scene, geo, gkey):
     return hfix, vfix, pinned, located
 
 
+# Sides whose points one task computes together (:func:`many_side_params`): enough to
+# share the whole-array work, few enough that a grid of a few hundred sides still has
+# tasks for every process.
+SIDE_CHUNK = 8
+
+
 def _side_points(scene: Scene, geo, gkey, hfix, vfix, cracks: dict, known: dict,
                  share: Share | None = None):
     """The points of every global side, each distinct side computed once: they depend only
@@ -353,9 +387,11 @@ def _side_points(scene: Scene, geo, gkey, hfix, vfix, cracks: dict, known: dict,
         # processes' elements is computed by both, the same way)
         keys = [k for k in keys if any(share.mine[r * C + c] for r, c, _ in todo[k][2])]
     jobs = [todo[k] for k in keys]
-    found = dict(zip(keys, map_tasks(
-        lambda i: side_params(jobs[i][0], jobs[i][1], [sizing(*cell) for cell in jobs[i][2]]),
-        len(jobs))))
+    chunks = [jobs[i:i + SIDE_CHUNK] for i in range(0, len(jobs), SIDE_CHUNK)]
+    done = map_tasks(lambda i: many_side_params(
+        [(length, fixed, [sizing(*cell) for cell in cells]) for length, fixed, cells in
+         chunks[i]]), len(chunks))
+    found = dict(zip(keys, (points for chunk in done for points in chunk)))
     if share is not None:
         for part in share.comm.allgather(found):
             used.update(part)
