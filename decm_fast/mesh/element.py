@@ -51,18 +51,27 @@ class ElementMesh:
         return len(self.points)
 
 
-def sizing(contours, size, inc_size, grading):
+class Sizing:
+    """Target edge length at element-local points: ``size``, refined along the contours to
+    ``inc_size`` and growing away from them by ``grading`` (a plain object, not a closure,
+    so that the geometries made in other processes come back)."""
+
+    def __init__(self, contours, size, inc_size, grading):
+        self.size, self.inc_size, self.grading = size, inc_size, grading
+        self.a = np.ascontiguousarray(np.concatenate(contours)) if contours else None
+        self.b = np.ascontiguousarray(np.concatenate([next_vertices(c) for c in contours])) \
+            if contours else None
+
+    def __call__(self, q):
+        if self.a is None:
+            return np.full(len(q), self.size)
+        d, _ = K.nearest_segment(np.ascontiguousarray(q, dtype=float), self.a, self.b)
+        return np.minimum(self.size, self.inc_size + self.grading * d)
+
+
+def sizing(contours, size, inc_size, grading) -> Sizing:
     """Target edge length as a function of element-local points: refined along contours."""
-    if not contours:
-        return lambda q: np.full(len(q), size)
-    a = np.ascontiguousarray(np.concatenate(contours))
-    b = np.ascontiguousarray(np.concatenate([next_vertices(c) for c in contours]))
-
-    def h(q):
-        d, _ = K.nearest_segment(np.ascontiguousarray(q, dtype=float), a, b)
-        return np.minimum(size, inc_size + grading * d)
-
-    return h
+    return Sizing(contours, size, inc_size, grading)
 
 
 def on_side(pts, w, h, tol):

@@ -261,14 +261,16 @@ def _geometries(scene: Scene):
     for i, inc in enumerate(scene.inclusions):
         for rc in (applies if inc.elements == "all" else inc.elements):
             applies[rc].append(i)
-    geo: dict = {}
     gkey = [[None] * C for _ in range(R)]
+    keys: dict = {}
     for r in range(R):
         for c in range(C):
             key = (g.widths[c], g.heights[r], scene.element_material(r, c), tuple(applies[r, c]))
-            if key not in geo:
-                geo[key] = ElementGeometry(scene, *key)
+            keys.setdefault(key, None)
             gkey[r][c] = key
+    keys = list(keys)
+    # in processes where there are many (a grid of distinct elements: 0.2 ms each)
+    geo = dict(zip(keys, map_tasks(lambda i: ElementGeometry(scene, *keys[i]), len(keys))))
     return geo, gkey
 
 
