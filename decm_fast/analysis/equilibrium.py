@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import ConvergenceError
+from ..model.loads import restricted
 from ..solvers import SOLVERS
 
 # The bound on the residual is the method's ``residual_factor`` times its tol
@@ -73,30 +74,42 @@ def equilibrium(model, loads, u: np.ndarray, supports: np.ndarray, tables, tol: 
         n = 2 * (int(gm.copy_of.max()) + 1 if len(gm.copy_of) else 0)
         held = np.bincount(group, weights=fixed.astype(float), minlength=n) > 0
 
-    def folded(v):
+    def largest(v):
+        """The largest |v| off the supports (summed over the copies of each node). ``v`` is
+        this check's own array, overwritten: the check runs while the solver still holds
+        its factors, and its temporaries made the peak memory of a 64 x 64 run."""
         if gm.copy_of is None:  # no node has copies: nothing to sum
-            return np.abs(v[~fixed])
-        return np.abs(np.bincount(group, weights=v, minlength=n)[~held])
+            return float(np.abs(v, out=v).max(where=~fixed, initial=0.0))
+        return float(np.abs(np.bincount(group, weights=v, minlength=n)[~held])
+                     .max(initial=0.0))
 
     # the field, and the prescribed values where there are any, in one pass over the
     # elements: K [u, u_p]
-    held_values = np.where(fixed, supports, 0.0)
+    held_values = restricted(supports, fixed)  # (no copy where it is so already)
     driving = bool(held_values.any())
     Ku = model.reactions(np.column_stack([u, held_values]) if driving else u, None,
                          tables=tables)
+    del held_values
     f = model.global_load(loads)
-    r = folded((Ku[:, 0] if driving else Ku) - f)
-    applied = folded(f)
-    driven = folded(Ku[:, 1]) if driving else np.zeros(0)
-    scale = float(max(applied.max(initial=0.0), driven.max(initial=0.0)))
-    worst = float(r.max(initial=0.0))
+    if driving:
+        r, driven = Ku[:, 0], largest(Ku[:, 1])
+    else:
+        r, driven = Ku, 0.0
+    r -= f
+    worst = largest(r)
+    applied = largest(f)
+    scale = max(applied, driven)
     if scale > 0:
         residual = worst / scale
     else:  # nothing loads the model: only the zero field is in equilibrium
         residual = 0.0 if worst == 0 else float("inf")
-    if not np.isfinite(u).all():
+    del Ku, r, f
+    finite = bool(np.isfinite(u).all())
+    if not finite:
         residual = float("inf")
-    umax = float(np.abs(u).max(initial=0.0)) if np.isfinite(u).all() else float("inf")
+    # the largest |u| without an array of |u|
+    umax = max(float(u.max(initial=0.0)), -float(u.min(initial=0.0))) if finite \
+        else float("inf")
     return Equilibrium(residual, scale, bound(tol, factor), umax)
 
 
@@ -105,8 +118,10 @@ def verified(step, model, options, history):
     solver ``options``) with its :class:`Equilibrium`, or :class:`ConvergenceError` (with
     ``history``) when its residual is above the bound."""
     factor = SOLVERS[options.method].residual_factor
-    eq = equilibrium(model, step.loads, step.u, model.prescribed(step.factor), step.tables,
-                     options.tol, factor)
+    # the step's prescribed values: the model's at the supports (a contact step's hold the
+    # pairs' displacements too, off the supports, which the check leaves out)
+    eq = equilibrium(model, step.loads, step.u, step.prescribed, step.tables, options.tol,
+                     factor)
     size = float(max(model.scene.grid.extent))
     if eq.holds(size):
         return replace(step, equilibrium=eq)

@@ -247,6 +247,13 @@ class Model:
         """(M,) index of each merged triangle into a table of constitutive matrices, and
         that table: the scene's materials first, then those of elements that changed."""
         gm = self.mesh
+        per_element, D = self._constitutive_slots(tables)
+        index = gm.tri_material + np.repeat(per_element, np.diff(gm.tri_start))
+        return np.ascontiguousarray(index), D
+
+    def _constitutive_slots(self, tables: tuple | None) -> tuple:
+        """Per element, where its material table begins in a table of constitutive
+        matrices, and that table (the distinct material tables one after the other)."""
         tables = self.tables() if tables is None else tables
         keys = _table_keys(tables)
         first = {}
@@ -256,8 +263,7 @@ class Model:
         offset = np.cumsum([0] + [len(D) for D in Ds])[:-1]
         slot = dict(zip(first, offset))
         per_element = np.array([slot[k] for k in keys], dtype=np.int64)
-        index = gm.tri_material + np.repeat(per_element, np.diff(gm.tri_start))
-        return np.ascontiguousarray(index), np.ascontiguousarray(np.concatenate(Ds))
+        return per_element, np.ascontiguousarray(np.concatenate(Ds))
 
     def global_stiffness(self) -> sp.csr_matrix:
         """The assembled stiffness of the merged mesh (twin nodes merged)."""
@@ -330,21 +336,34 @@ class Model:
         return r if dofs is None else r[dofs]
 
     def _triangle_products(self, U: np.ndarray, elements: np.ndarray, tables, out) -> None:
-        """``out += K U`` over the triangles of ``elements``, matrix-free."""
+        """``out += K U`` over the triangles of ``elements``, matrix-free.
+
+        The global triangles are made a chunk of elements at a time: the merged arrays of
+        the whole mesh (its triangles and their materials) were the largest arrays of the
+        check, 110 MB at 64 x 64 while the solver's factors are still held. The forces are
+        summed in triangle order all the same."""
         gm = self.mesh
-        index, D = self.triangle_constitutive(tables)
-        triangles = gm.triangles
-        if len(elements) < self.n_elements:
-            first, count = gm.tri_start[elements], np.diff(gm.tri_start)[elements]
-            pick = np.repeat(first - (np.cumsum(count) - count), count) \
-                + np.arange(int(count.sum()))
-            triangles, index = np.ascontiguousarray(triangles[pick]), \
-                np.ascontiguousarray(index[pick])
-        for lo in range(0, len(triangles), FORCE_CHUNK):
-            hi = min(lo + FORCE_CHUNK, len(triangles))
-            F = kernels.triangle_forces(gm.points, triangles, index, D, float(self.thickness),
-                                        U, lo, hi)
-            kernels.scatter_forces(triangles, lo, F, out)
+        slot, D = self._constitutive_slots(tables)
+        l2g, meshes = gm.local_to_global, gm.elements
+        chunk: list = []
+        count = 0
+
+        def flush():
+            tri = np.ascontiguousarray(np.concatenate([l2g[e][meshes[e].triangles]
+                                                       for e in chunk]))
+            index = np.concatenate([meshes[e].material + slot[e] for e in chunk])
+            F = kernels.triangle_forces(gm.points, tri, index, D, float(self.thickness), U,
+                                        0, len(tri))
+            kernels.scatter_forces(tri, 0, F, out)
+
+        for e in elements.tolist():
+            chunk.append(e)
+            count += len(meshes[e].triangles)
+            if count >= FORCE_CHUNK:
+                flush()
+                chunk, count = [], 0
+        if chunk:
+            flush()
 
     # ------------------------------------------------------------------ supports
     def _fixed_dofs(self) -> np.ndarray:

@@ -218,10 +218,13 @@ class Substructure:
             {k: v for k, v in reuse._pieces.items() if k in keys}
         pieces = floating_anchors(gm, shared, anchored, self._pieces)
         primal = iface & (corner | stiff_contact(model)[node_of] | pieces[node_of])
-        self.gamma_of = np.full(model.n_dofs, -1, dtype=np.int64)
+        # per global DOF: its twin-node index, its primal index (-1: none); int32, as the
+        # edge index below (a grid's DOFs are far below 2^31), halves the largest index
+        # arrays a substructure keeps (56 MB at 64 x 64)
+        self.gamma_of = np.full(model.n_dofs, -1, dtype=np.int32)
         self.gamma_dofs = np.flatnonzero(iface)
         self.gamma_of[self.gamma_dofs] = np.arange(len(self.gamma_dofs))
-        self.primal_of = np.full(model.n_dofs, -1, dtype=np.int64)
+        self.primal_of = np.full(model.n_dofs, -1, dtype=np.int32)
         self.primal_dofs = np.flatnonzero(primal)
         self.primal_of[self.primal_dofs] = np.arange(len(self.primal_dofs))
         self.n_gamma = len(self.gamma_dofs)
@@ -237,7 +240,7 @@ class Substructure:
         # per entry of the element-ordered DOFs: its edge's index in the element, or -1
         self.edge_index, self._edge_ids, self._edge_start, self.n_edges = \
             edge_averages(all_dofs, codes, gm.dof_start, count == 2) if edges else \
-            (np.full(len(all_dofs), -1, dtype=np.int64), np.zeros(0, np.int64),
+            (np.full(len(all_dofs), -1, dtype=np.int32), np.zeros(0, np.int64),
              np.zeros(ne + 1, np.int64), 0)
         self.n_coarse = self.n_primal + self.n_edges
         self._all_dofs, self._all_codes, self._dof_start = all_dofs, codes, gm.dof_start
@@ -542,11 +545,11 @@ class Substructure:
         """The loads of the next solves, with ``prescribed`` on the fixed DOFs moved to the
         right-hand side."""
         self._values = restricted(prescribed, self.fixed)
-        self._ef = self.model.lifted_loads(loads, self._values)
+        lifted = self.model.lifted_loads(loads, self._values)
         # every element's loads in one array, laid out as the mesh's element-ordered DOFs:
         # one gather per piece of elements, and a copy the next solve's loads are checked
-        # against (the caller's arrays may change)
-        self._ef_flat = np.concatenate(self._ef) if self._ef else np.zeros(0)
+        # against (the caller's arrays may change); the per-element arrays are not kept
+        self._ef_flat = np.concatenate(lifted) if lifted else np.zeros(0)
         self._pf = loads.point_f
         self._point_loads = bool(self._pf.any())
 
@@ -731,8 +734,8 @@ def edge_averages(all_dofs: np.ndarray, codes: np.ndarray, start: np.ndarray,
 
     ``all_dofs`` and ``codes`` are every element's global DOFs and roles in its local order,
     the elements one after the other from ``start``; ``twice`` says per node whether exactly
-    two elements hold it. Returns, per entry of ``all_dofs``, the local index of its edge in
-    its element (-1 off the edges); the edges' global ids, element after element, each
+    two elements hold it. Returns, per entry of ``all_dofs``, the local index (int32) of its
+    edge in its element (-1 off the edges); the edges' global ids, element after element, each
     element's in its local order; where each element's begin there (n_elements + 1); and
     the number of edges. An element's edges are in the order of their global ids, which
     sort by the neighbour's index: the same order for every element with the same
@@ -741,7 +744,7 @@ def edge_averages(all_dofs: np.ndarray, codes: np.ndarray, start: np.ndarray,
     ne = len(start) - 1
     elem = np.repeat(np.arange(ne, dtype=np.int64), np.diff(start))
     pos = np.flatnonzero((codes == DUAL) & twice[all_dofs // 2])
-    glob = np.full(len(all_dofs), -1, dtype=np.int64)
+    glob = np.full(len(all_dofs), -1, dtype=np.int32)
     if not len(pos):
         return glob, np.zeros(0, np.int64), np.zeros(ne + 1, np.int64), 0
     d = all_dofs[pos]
