@@ -99,6 +99,30 @@ def ldl_solve(p, i, x, nz, perm, b):
     return out
 
 
+@jit(f1(i4, i4, f1, i4, i4, float64[:]))
+def ldl_solve_vector(p, i, x, nz, perm, b):
+    """:func:`ldl_solve` for one right-hand side (a vector, in any layout)."""
+    n = b.shape[0]
+    y = np.empty(n)
+    for k in range(n):
+        y[k] = b[perm[k]]
+    for j in range(n):
+        yj = y[j]
+        for q in range(p[j] + 1, p[j] + nz[j]):
+            y[i[q]] -= x[q] * yj
+    for j in range(n):
+        y[j] /= x[p[j]]
+    for j in range(n - 1, -1, -1):
+        s = y[j]
+        for q in range(p[j] + 1, p[j] + nz[j]):
+            s -= x[q] * y[i[q]]
+        y[j] = s
+    out = np.empty(n)
+    for k in range(n):
+        out[perm[k]] = y[k]
+    return out
+
+
 @jit(f2(i4, i4, f1, i4, i4, float64[:, :]))
 def ldl_half_solve(p, i, x, nz, perm, b):
     """The nonzero rows of ``D^-1/2 L^-1 P b`` for a block ``b`` (n, m), in any layout, from

@@ -104,6 +104,24 @@ def test_element_factor_blocks_against_cholmod_and_a_dense_solve():
     assert np.array_equal(element(np.asfortranarray(B)), element(np.ascontiguousarray(B)))
 
 
+def test_a_factor_kept_as_arrays_solves_as_before():
+    # an element interior's factor, once CHOLMOD's own is freed (keep_arrays): one column,
+    # a few and a block go through the kernels, with CHOLMOD's answers but round-off
+    A = spd(150, seed=8).tocsr()
+    f = cholmod.Factor(A, simplicial=True)
+    rng = np.random.default_rng(10)
+    b, few, block = rng.normal(size=150), rng.normal(size=(150, 3)), \
+        rng.normal(size=(150, cholmod.BLOCK_MIN))
+    before = [f(b), f(b[:, None]), f(few), f(block)]
+    f.keep_arrays()
+    after = [f(b), f(b[:, None]), f(few), f(block)]
+    for x, y in zip(before, after):
+        assert x.shape == y.shape
+        assert np.abs(x - y).max() < 1e-13 * np.abs(x).max()
+    with pytest.raises(RuntimeError, match="freed"):
+        f.cholmod_solve(b)
+
+
 @pytest.mark.parametrize("backend", ["cholmod", "superlu"])
 def test_inverse_form_against_a_dense_solve(backend, monkeypatch):
     """``b' A^-1 b`` of a block with zero rows, as an element's ``K_IB`` has: from half a

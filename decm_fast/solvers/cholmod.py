@@ -209,6 +209,9 @@ class Factor:
             or C.c_int.from_address(self._L.value + _F_IS_LL).value)
 
     def _solve(self, system: int, b: np.ndarray) -> np.ndarray:
+        if self._L is None:
+            raise RuntimeError("CHOLMOD's factor was freed (keep_arrays): solve with the "
+                               "kernels")
         b = np.asarray(b, dtype=np.float64)
         vec = b.ndim == 1
         B = np.asfortranarray(b.reshape(self.n, -1))
@@ -238,9 +241,27 @@ class Factor:
 
     def __call__(self, b: np.ndarray) -> np.ndarray:
         """``A^-1 b`` for a vector or a block of columns."""
+        if self._L is None:  # the arrays only (:meth:`keep_arrays`): the kernels solve
+            b = np.asarray(b, dtype=np.float64)
+            if b.ndim == 1:
+                return K.ldl_solve_vector(*self._views, b)
+            if b.shape[1] == 1:
+                return K.ldl_solve_vector(*self._views, b[:, 0])[:, None]
+            return K.ldl_solve(*self._views, b)
         if self._block_ready and b.ndim == 2 and b.shape[1] >= BLOCK_MIN:
             return K.ldl_solve(*self._arrays(), np.asarray(b, dtype=np.float64))
         return self._solve(_CHOLMOD_A, b)
+
+    def keep_arrays(self) -> None:
+        """Keep a copy of the factor's arrays (L, D and the permutation) and free CHOLMOD's
+        factor, whose symbolic arrays and allocation add a tenth (30 MB of a 64 x 64 grid of
+        distinct elements); every solve then runs in the kernels, the one-column ones as
+        fast as CHOLMOD's (50 us on a 458-DOF interior). A :attr:`block_kernel` factor only."""
+        if self._L is None or not self._block_ready:
+            return
+        self._views = tuple(np.array(a) for a in self._arrays())
+        _lib.cholmod_free_factor(C.byref(self._L), _common())
+        self._L = None
 
     def _arrays(self) -> tuple:
         # views of memory that stays where it is while the factor lives, found once
@@ -254,8 +275,8 @@ class Factor:
         return K.ldl_half_solve(*self._arrays(), np.asarray(b, dtype=np.float64))
 
     def free(self):
-        self._views = None
         if getattr(self, "_L", None) is not None and self._L.value:
+            self._views = None
             _lib.cholmod_free_factor(C.byref(self._L), _common())
             self._L = None
 

@@ -73,6 +73,13 @@ class Factor:
     def __call__(self, b: np.ndarray) -> np.ndarray:
         return self._solve(b)
 
+    def keep_arrays(self) -> None:
+        """Hold the factor as plain arrays where the backend allows it (the CHOLMOD
+        binding's simplicial LDL': :meth:`.cholmod.Factor.keep_arrays`), the least memory
+        for a factor that only solves from now on."""
+        if isinstance(self._f, cholmod.Factor):
+            self._f.keep_arrays()
+
     def inverse_form(self, b: np.ndarray) -> np.ndarray:
         """``b' A^-1 b`` for a block of columns ``b`` (n, m): from half a solve where the
         factor allows it (the CHOLMOD binding's simplicial LDL', as ``W' W`` with ``W =

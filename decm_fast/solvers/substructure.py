@@ -119,9 +119,11 @@ class _Type:
                  store: OperatorStore, slot: int):
         """``Kl``: the element's stiffness as CSR arrays (indptr, indices, data), int64. The
         dense operators are written into slot ``slot`` of ``store`` and kept as its views."""
-        self.I = np.flatnonzero(code == INTERIOR)
+        # the local interior and twin-node DOFs (int32: kept per type, and a grid of
+        # distinct elements has thousands of types)
+        self.I = np.flatnonzero(code == INTERIOR).astype(np.int32)
         dual = np.flatnonzero(code == DUAL)
-        self.B = np.concatenate([np.flatnonzero(code == PRIMAL), dual])
+        self.B = np.concatenate([np.flatnonzero(code == PRIMAL), dual]).astype(np.int32)
         self.p = len(self.B) - len(dual)
         self.c = self.p + int(glob.max(initial=-1)) + 1  # coarse DOFs
         self.store, self.slot = store, slot
@@ -147,6 +149,7 @@ class _Type:
                                           f"({err})") from None
             # K_BI.T is K_IB in column order: the half solve reads it without a copy
             S = K_BB - self.factor.inverse_form(K_BI.T) if nB else K_BB
+            self.factor.keep_arrays()
         else:
             self.factor = None
             S = K_BB
