@@ -7,6 +7,7 @@ import pytest
 from conftest import MATS, grid_scene, tri_area
 
 import decm_fast as d
+from decm_fast import kernels as K
 from decm_fast.mesh import build_mesh
 from decm_fast.scene import workloads
 
@@ -252,3 +253,19 @@ def test_an_error_in_a_meshing_process_reaches_the_caller(monkeypatch):
     assert pool.map_tasks(lambda i: i * i, 4) == [0, 1, 4, 9]
     with pytest.raises(d.SceneError, match="mesh.size"):
         pool.map_tasks(work, 4)
+
+
+def test_sizing_away_from_the_contours_is_the_full_search():
+    # points far from every contour take the element size without a distance search: the
+    # same values, bit for bit, as the search over every contour segment gives
+    from decm_fast.mesh.element import Sizing
+    from decm_fast.scene.geometry import next_vertices
+
+    t = np.linspace(0.0, 2 * np.pi, 65)[:-1]
+    contours = [np.column_stack([0.02 + 0.006 * np.cos(t), 0.025 + 0.004 * np.sin(t)])]
+    h = Sizing(contours, 0.004, 0.0008, 0.3)
+    q = np.random.default_rng(4).uniform(0.0, 0.05, size=(3000, 2))
+    a = np.concatenate(contours)
+    d, _ = K.nearest_segment(q, a, np.ascontiguousarray(next_vertices(a)))
+    assert np.array_equal(h(q), np.minimum(0.004, 0.0008 + 0.3 * d))
+    assert (h(q) == 0.004).mean() > 0.3  # the shortcut is taken for many of them

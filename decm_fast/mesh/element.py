@@ -61,12 +61,25 @@ class Sizing:
         self.a = np.ascontiguousarray(np.concatenate(contours)) if contours else None
         self.b = np.ascontiguousarray(np.concatenate([next_vertices(c) for c in contours])) \
             if contours else None
+        if contours:
+            self.lo, self.hi = self.a.min(axis=0), self.a.max(axis=0)
 
     def __call__(self, q):
+        q = np.ascontiguousarray(q, dtype=float)
+        out = np.full(len(q), self.size)
         if self.a is None:
-            return np.full(len(q), self.size)
-        d, _ = K.nearest_segment(np.ascontiguousarray(q, dtype=float), self.a, self.b)
-        return np.minimum(self.size, self.inc_size + self.grading * d)
+            return out
+        # a point whose distance to the contours' bounding box already gives more than
+        # ``size`` gets ``size``: the size grows with the distance, so the true distance
+        # would give it too, the same value (the margin is far above the round-off of either
+        # distance; most of an element lies that far out)
+        gap = np.maximum(np.maximum(self.lo - q, q - self.hi), 0.0)
+        near = np.flatnonzero(
+            self.inc_size + self.grading * np.sqrt(gap[:, 0] ** 2 + gap[:, 1] ** 2)
+            <= self.size * (1.0 + 1e-9))
+        d, _ = K.nearest_segment(np.ascontiguousarray(q[near]), self.a, self.b)
+        out[near] = np.minimum(self.size, self.inc_size + self.grading * d)
+        return out
 
 
 def sizing(contours, size, inc_size, grading) -> Sizing:
