@@ -9,8 +9,9 @@ resident set above the import baseline, each in a fresh process):
 
 - monolithic: 1,240 bytes per DOF (random 2,878 MB, periodic 3,270 MB), growing with the
   logarithm of the size as the factor's fill does;
-- the decm methods: 70 bytes per DOF where every element shares its type (periodic, 192
-  MB), 960 where every element is distinct (random, 2,235 MB), in proportion between.
+- the decm methods: 125 bytes per DOF where every element shares its type (periodic, 324
+  MB), 560 where every element is distinct (random, 1,292 MB), in proportion between
+  (measured 2026-12-18, with the edge averages in the coarse space).
 
 A run whose estimate exceeds the memory the machine has available is refused with a
 :class:`~decm_fast.scene.SceneError` naming the mesh size.
@@ -25,8 +26,8 @@ from ..scene import Scene, SceneError
 from ..scene.checks import node_estimate
 
 MONOLITHIC_BYTES = 1240.0  # per DOF, at the calibration size
-SHARED_BYTES = 70.0  # per DOF, decm methods, every element of one type
-DISTINCT_BYTES = 960.0  # per DOF, decm methods, every element distinct
+SHARED_BYTES = 125.0  # per DOF, decm methods, every element of one type
+DISTINCT_BYTES = 560.0  # per DOF, decm methods, every element distinct
 CALIBRATION_DOFS = 2.3e6
 
 
