@@ -440,9 +440,10 @@ def assemble_csr_serial(n_nodes, triangles, area, B, material, D, thickness):
     """:func:`assemble_csr` in one thread, for element matrices built in a thread pool.
 
     The same entries, summed in the same order (each one over its triangles in triangle
-    order), so the result is bit for bit the parallel kernel's. It is written as one loop
-    body: the per-node helpers, called with a dozen array arguments each, cost two thirds
-    of the time (measured 0.41 ms for a 262-node element, against 0.06 ms here)."""
+    order), so the result is bit for bit the parallel kernel's. The values are computed
+    triangle by triangle in this loop body rather than by the per-node helper, called with
+    a dozen array arguments per node: on a 262-node element, in turns, 0.32-0.38 ms here
+    against 0.55-0.64 ms through the helpers."""
     M = triangles.shape[0]
     inc_ptr, inc_tri, inc_loc = node_triangles(n_nodes, triangles)
     # every node's sorted distinct neighbours (itself included), in slots of 2k + 1
@@ -450,22 +451,7 @@ def assemble_csr_serial(n_nodes, triangles, area, B, material, D, thickness):
     wide = np.empty(wide_ptr[n_nodes], dtype=np.int64)
     deg = np.zeros(n_nodes, dtype=np.int64)
     for n in range(n_nodes):
-        base = wide_ptr[n]
-        k = 0
-        for q in range(inc_ptr[n], inc_ptr[n + 1]):
-            t = inc_tri[q]
-            for a in range(3):
-                m = triangles[t, a]
-                j = k - 1
-                while j >= 0 and wide[base + j] > m:
-                    j -= 1
-                if j >= 0 and wide[base + j] == m:
-                    continue
-                for i in range(k, j + 1, -1):
-                    wide[base + i] = wide[base + i - 1]
-                wide[base + j + 1] = m
-                k += 1
-        deg[n] = k
+        deg[n] = _neighbours(n, triangles, inc_ptr, inc_tri, wide[wide_ptr[n]:wide_ptr[n + 1]])
     indptr = np.zeros(2 * n_nodes + 1, dtype=np.int64)
     for n in range(n_nodes):
         indptr[2 * n + 1] = indptr[2 * n] + 2 * deg[n]
