@@ -28,7 +28,7 @@ def nearest_segment(q, a, b):
     without its projection. The margin on that test (1e-10 of the squared coordinate scale
     above the best) is far above the round-off of either distance, so a skipped segment
     could not have been chosen: the result is the one of the plain search over every pair
-    (which took a third of an element's meshing)."""
+    (a tenth of an element's meshing)."""
     n, m = q.shape[0], a.shape[0]
     dist = np.empty(n)
     index = np.full(n, -1, dtype=np.int64)

@@ -66,7 +66,7 @@ def global_load(mesh: GridMesh, loads: Loads) -> np.ndarray:
 
     The sums run element by element in order (the same numbers as one ``bincount`` of all
     the vectors), a chunk of elements at a time: the vectors of a whole 64 x 64 grid joined
-    in one array, with the sum and its copy, made 56 MB of the equilibrium check's peak."""
+    in one array, with the sum and its copy, are 56 MB of temporaries."""
     out = np.zeros(2 * mesh.n_nodes)
     start, dofs, f = mesh.dof_start, mesh.all_element_dofs, loads.element_f
     for a in range(0, len(f), LOAD_CHUNK):

@@ -49,8 +49,8 @@ class Model:
         self.plane_strain = scene.analysis.plane_strain
         base = scene.material_table
         self._tables = [base] * mesh.n_elements  # per element: its material table
-        # and its key (the repr of a table of thousands of materials, made at every call,
-        # held the GIL for a third of a distinct element's set-up)
+        # and its key: made at every lookup, its repr was an eighth of the time the set-up
+        # threads of a grid of distinct elements held the GIL (py-spy)
         self._table_keys = [table_key(base)] * mesh.n_elements
         self._keys = [f"{m.key}/{self._table_keys[0]}" for m in mesh.elements]
         self._D: dict = {}  # material table key -> constitutive matrices
@@ -212,7 +212,7 @@ class Model:
     def element_stiffness_arrays(self, e: int, keep: bool = True) -> tuple:
         """Element ``e``'s stiffness now as the arrays ``(indptr, indices, data)`` of a CSR with
         sorted columns and int64 indices: what :meth:`element_stiffnesses` holds, without
-        the scipy matrix around it (whose checks cost a fifth of a distinct element's
+        the scipy matrix around it (whose checks cost a tenth of a distinct element's
         set-up). ``keep`` as there."""
         key = self._keys[e]
         K = self._stiffness.get(key)
@@ -339,8 +339,8 @@ class Model:
         """``out += K U`` over the triangles of ``elements``, matrix-free.
 
         The global triangles are made a chunk of elements at a time: the merged arrays of
-        the whole mesh (its triangles and their materials) were the largest arrays of the
-        check, 110 MB at 64 x 64 while the solver's factors are still held. The forces are
+        the whole mesh (its triangles and their material indices) were the largest arrays of
+        the check, 90 MB at 64 x 64 while the solver's factors are still held. The forces are
         summed in triangle order all the same."""
         gm = self.mesh
         slot, D = self._constitutive_slots(tables)

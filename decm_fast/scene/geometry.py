@@ -9,7 +9,7 @@ from .. import kernels as K
 
 def next_vertices(p: np.ndarray) -> np.ndarray:
     """Each vertex's successor around the polygon p (n, ...): ``np.roll(p, -1, axis=0)``
-    without its overhead (a tenth of the checks of a scene of thousands of inclusions)."""
+    without its overhead (a quarter of the checks of a scene of thousands of inclusions)."""
     return np.concatenate((p[1:], p[:1]))
 
 

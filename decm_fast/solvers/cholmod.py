@@ -129,8 +129,8 @@ LAYOUT = _layout()  # the factor fields are read (block solves) and the kind can
 
 class _Memory:
     """A NumPy view of memory CHOLMOD owns: its array interface, without ctypes' array
-    types (``np.ctypeslib.as_array`` made a new one per call, a tenth of an element's
-    set-up)."""
+    types (``np.ctypeslib.as_array`` made a new one per call, with the GIL held, a
+    twentieth of a distinct element's set-up)."""
 
     __slots__ = ("__array_interface__",)
 

@@ -84,7 +84,8 @@ class OperatorStore:
 
     The types of a batch write their operators straight into it: a grid of distinct elements
     built them apart and packed them afterwards, which held them twice and left the first
-    copies as freed heap that the process never gave back (330 MB at 64 x 64 random).
+    copies as freed heap that the process never gave back (the peak of a 64 x 64 random
+    run fell by 306 MB).
     """
 
     def __init__(self, nB: np.ndarray, nP: np.ndarray, nC: np.ndarray):
