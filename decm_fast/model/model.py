@@ -217,9 +217,7 @@ class Model:
         key = self._keys[e]
         K = self._stiffness.get(key)
         if K is None:
-            m = self.mesh.elements[e]
-            arrays = stiffness_arrays(m.points, m.triangles, m.material, self.constitutive(e),
-                                      self.thickness)
+            arrays = self._stiffness_arrays_of(e, None)
             if not keep:
                 return arrays
             n = len(arrays[0]) - 1
@@ -239,9 +237,13 @@ class Model:
                 self._stiffness.setdefault(key, K)
 
     def _stiffness_of(self, e: int, tables: tuple | None) -> sp.csr_matrix:
+        indptr, indices, data = self._stiffness_arrays_of(e, tables)
+        return sp.csr_matrix((data, indices, indptr), shape=(len(indptr) - 1,) * 2)
+
+    def _stiffness_arrays_of(self, e: int, tables: tuple | None) -> tuple:
         m = self.mesh.elements[e]
-        return stiffness(m.points, m.triangles, m.material, self.constitutive(e, tables),
-                         self.thickness, parallel=False)
+        return stiffness_arrays(m.points, m.triangles, m.material,
+                                self.constitutive(e, tables), self.thickness)
 
     def triangle_constitutive(self, tables: tuple | None = None) -> tuple:
         """(M,) index of each merged triangle into a table of constitutive matrices, and

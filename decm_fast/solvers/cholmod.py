@@ -35,8 +35,9 @@ RCOND_MIN = 1e-13
 
 # A block of at least this many right-hand sides is solved by the Numba kernel, which reads
 # the factor's arrays in place (measured on a 2,946-DOF element interior: 256 columns 8.2 ms
-# against CHOLMOD's 21.6 ms, 8 columns 0.48 against 0.36 ms, one column 0.38 against 0.13 ms;
-# a one-column kernel of its own, on a 458-DOF interior, matched CHOLMOD's 50 us, no better).
+# against CHOLMOD's 21.6 ms, 8 columns 0.48 against 0.36 ms, one column 0.38 against 0.13 ms).
+# A factor kept as arrays (:meth:`Factor.keep_arrays`) solves everything in the kernels; its
+# one-column kernel matched CHOLMOD's 50 us on a 458-DOF interior.
 BLOCK_MIN = 16
 # Offsets of cholmod_factor's fields in CHOLMOD 3.0 on LP64 (from its header), for that kernel:
 # Perm, p, i, x, nz, is_ll, is_super; and of cholmod_common's ``supernodal``. Used only when

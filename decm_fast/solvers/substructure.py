@@ -110,6 +110,13 @@ def _starts(sizes: np.ndarray) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
 
 
+def pattern_sizes(code: np.ndarray, glob: np.ndarray) -> tuple[int, int, int]:
+    """An element's twin-node DOFs, primal DOFs and coarse DOFs (the primal ones and its
+    edges' averages), from its DOF roles ``code`` and its edge index ``glob``."""
+    p = int((code == PRIMAL).sum())
+    return p + int((code == DUAL).sum()), p, p + int(glob.max(initial=-1)) + 1
+
+
 class _Type:
     """Dense operators of one element type (all local orders: primal first, then dual).
 
@@ -125,8 +132,7 @@ class _Type:
         self.I = np.flatnonzero(code == INTERIOR).astype(np.int32)
         dual = np.flatnonzero(code == DUAL)
         self.B = np.concatenate([np.flatnonzero(code == PRIMAL), dual]).astype(np.int32)
-        self.p = len(self.B) - len(dual)
-        self.c = self.p + int(glob.max(initial=-1)) + 1  # coarse DOFs
+        _, self.p, self.c = pattern_sizes(code, glob)  # primal and coarse DOFs
         self.store, self.slot = store, slot
         C = edge_constraints(glob[dual], self.c - self.p)
         # one pass over the element's CSR gives the three blocks (scipy's fancy indexing
@@ -298,12 +304,9 @@ class Substructure:
         keep = len(reps) * SHARED_PRODUCTS <= gm.n_elements
 
         # the operators' sizes are known from the DOF patterns: one store for the batch
-        code = [self._code[e] for e in reps]
-        nP = np.array([int((c == PRIMAL).sum()) for c in code], dtype=np.int64)
-        nB = nP + np.array([int((c == DUAL).sum()) for c in code], dtype=np.int64)
-        nC = nP + np.array([int(self._glob[e].max(initial=-1)) + 1 for e in reps],
-                           dtype=np.int64)
-        store = OperatorStore(nB, nP, nC)
+        sizes = np.array([pattern_sizes(self._code[e], self._glob[e]) for e in reps],
+                         dtype=np.int64).reshape(-1, 3)
+        store = OperatorStore(sizes[:, 0], sizes[:, 1], sizes[:, 2])
 
         def build(k):
             e = reps[k]
@@ -398,9 +401,9 @@ class Substructure:
         self.S_off, self.Z_off, self.Phi_off = \
             store.S_off[slot], store.Z_off[slot], store.Phi_off[slot]
         nb_e = self.nB[self.etype]
-        self.off = np.concatenate([[0], np.cumsum(nb_e)[:-1]]).astype(np.int64)
+        self.off = _starts(nb_e)
         nc_e = self.nC[self.etype]
-        self.poff = np.concatenate([[0], np.cumsum(nc_e)[:-1]]).astype(np.int64)
+        self.poff = _starts(nc_e)
         # blocks of same-type elements: (type, first element, count)
         starts = np.flatnonzero(np.r_[True, self.etype[1:] != self.etype[:-1]])
         counts = np.diff(np.r_[starts, len(self.etype)])
