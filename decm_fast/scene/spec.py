@@ -45,7 +45,7 @@ from .values import (
 )
 
 __all__ = ["Analysis", "Bond", "Crack", "ElementOverride", "Elements", "Fracture", "Grid",
-           "Inclusion", "Interface", "Load", "Material", "MeshOptions", "Output", "Scene",
+           "Inclusion", "Interface", "Law", "Load", "Material", "MeshOptions", "Output", "Scene",
            "SolverOptions", "Steps", "Support"]
 
 MAX_ELEMENTS = 1_000_000
@@ -187,12 +187,110 @@ def strengths(f_t, f_c, G_F, *, need_f_c: bool) -> tuple:
     return out
 
 
+# The kinds of material law: linear elastic, or the paper's effective law (Section 2.3).
+LAW_KINDS = ("linear", "effective")
+MAX_LAW_POINTS = 10_000
+STRAIN = (1e-12, 1.0)  # a compressive strain of a law (beyond 1 no continuum is left)
+# how closely a law's first segment must follow E (its slope at the origin)
+LAW_SLOPE_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Law:
+    """A material's uniaxial compression law: ``kind = "linear"`` (the default: linear
+    elastic) or ``"effective"``, the paper's monotone effective law (Section 2.3).
+
+    An effective law is a list of points ``(strain[i], stress[i])`` of compressive strain and
+    effective stress, both positive numbers (Pa), from ``(0, 0)``; between them it is
+    piecewise linear, beyond the last it goes on with the last segment's slope. Its first
+    segment's slope is the material's ``E``. It must be strictly nondecreasing (the stress
+    rises at every point) and its secant modulus ``stress / strain`` must not grow from one
+    point to the next: the secant iterations converge for such laws (their stiffness never
+    exceeds the one they start from), and every effective law identified from a compression
+    test is one (``decm identify`` says where data is not).
+    """
+
+    kind: str = "linear"
+    strain: tuple | None = None
+    stress: tuple | None = None
+
+    def __post_init__(self):
+        choice("kind", self.kind, LAW_KINDS)
+        if self.kind == "linear":
+            for name in ("strain", "stress"):
+                if getattr(self, name) is not None:
+                    raise SceneError(name, getattr(self, name), "is not used by kind = 'linear'")
+            return
+        points = {}
+        for name, span, unit in (("strain", STRAIN, ""), ("stress", MODULUS, " Pa")):
+            value = getattr(self, name)
+            if value is None:
+                raise SceneError(name, MISSING_VALUE, "is required for kind = 'effective'")
+            if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__"):
+                raise SceneError(name, value, "must be a list of numbers")
+            if not 2 <= len(value) <= MAX_LAW_POINTS:
+                raise SceneError(name, value, f"must hold 2 to {MAX_LAW_POINTS:,} points")
+            out = [number(f"{name}[0]", value[0], lo=-1.0, hi=1.0) if name == "strain" else
+                   number(f"{name}[0]", value[0], span=MODULUS, unit=unit)]
+            out += [number(f"{name}[{i}]", v, positive=True, span=span, unit=unit)
+                    for i, v in enumerate(value[1:], start=1)]
+            if out[0] != 0.0:
+                raise SceneError(f"{name}[0]", value[0], "must be 0: a law starts at (0, 0)")
+            points[name] = tuple(out)
+        eps, sig = points["strain"], points["stress"]
+        if len(eps) != len(sig):
+            raise SceneError("stress", list(sig), f"has {len(sig)} points, strain has "
+                             f"{len(eps)}")
+        for i in range(1, len(eps)):
+            if not eps[i] > eps[i - 1]:
+                raise SceneError(f"strain[{i}]", eps[i], f"must exceed strain[{i - 1}] = "
+                                 f"{eps[i - 1]:g}: a law's strains increase")
+            if not sig[i] > sig[i - 1]:
+                raise SceneError(f"stress[{i}]", sig[i], f"is not above stress[{i - 1}] = "
+                                 f"{sig[i - 1]:g} (at strain {eps[i]:g}): the law is not "
+                                 "strictly nondecreasing there")
+            if i > 1 and sig[i] * eps[i - 1] > sig[i - 1] * eps[i] * (1 + 1e-12):
+                raise SceneError(f"stress[{i}]", sig[i], f"gives the secant modulus "
+                                 f"{sig[i] / eps[i]:g} Pa at strain {eps[i]:g}, above "
+                                 f"{sig[i - 1] / eps[i - 1]:g} Pa at strain {eps[i - 1]:g}: "
+                                 "a law's secant modulus must not grow (the secant "
+                                 "iterations would not converge)")
+        object.__setattr__(self, "strain", eps)
+        object.__setattr__(self, "stress", sig)
+
+    @property
+    def effective(self) -> bool:
+        return self.kind == "effective"
+
+    @property
+    def slope(self) -> float:
+        """The slope at the origin (the material's E)."""
+        return self.stress[1] / self.strain[1]
+
+    def __call__(self, strain) -> np.ndarray:
+        """The stress (Pa) at compressive ``strain`` (array; 0 and below give 0 and the
+        slope at the origin: the law is read in compression only)."""
+        eps = np.asarray(strain, dtype=float)
+        if not self.effective:
+            raise ValueError("a linear law has no points: its stress is E times the strain")
+        x, y = np.asarray(self.strain), np.asarray(self.stress)
+        out = np.interp(eps, x, y)
+        last = (y[-1] - y[-2]) / (x[-1] - x[-2])
+        beyond = eps > x[-1]
+        out[beyond] = y[-1] + last * (eps[beyond] - x[-1])
+        below = eps < 0
+        out[below] = self.slope * eps[below]
+        return out
+
+
 @dataclass(frozen=True)
 class Material:
     """Linear elastic isotropic material, with optional strengths for crack propagation.
 
     ``E`` Young's modulus (Pa), ``nu`` Poisson's ratio, ``alpha`` thermal expansion (1/K).
-    ``f_t`` and ``f_c`` are the uniaxial tensile and compressive strengths (Pa, both
+    ``law`` (a :class:`Law`) makes it follow an effective law in compression; without it
+    the material is linear. ``f_t`` and ``f_c`` are the uniaxial tensile and compressive
+    strengths (Pa, both
     positive) that fit Leon's parabola ``tau^2 = a (f_t - sigma)``; ``G_F`` is the fracture
     energy (N/m), which sets the tip radius (see :meth:`Fracture.radius`). A material
     without ``f_t`` never cracks; ``f_t`` needs ``f_c``, and ``f_c`` and ``G_F`` need ``f_t``.
@@ -204,10 +302,19 @@ class Material:
     f_t: float | None = None
     f_c: float | None = None
     G_F: float | None = None
+    law: Law | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "E", number("E", self.E, positive=True, span=MODULUS,
                                                   unit=" Pa"))
+        if self.law is not None and not isinstance(self.law, Law):
+            raise SceneError("law", self.law, "must be a Law (in TOML an inline table "
+                             "law = { kind = \"effective\", strain = [...], stress = [...] })")
+        if self.law is not None and self.law.effective and \
+                abs(self.law.slope - self.E) > LAW_SLOPE_TOL * self.E:
+            raise SceneError("law.stress[1]", self.law.stress[1],
+                             f"makes the law's first slope {self.law.slope:.6g} Pa, not E = "
+                             f"{self.E:.6g} Pa: an effective law starts at (0, 0) with slope E")
         object.__setattr__(self, "nu", number("nu", self.nu, lo=-1.0, hi=0.5))
         object.__setattr__(self, "alpha", number("alpha", self.alpha, span=EXPANSION,
                                                       unit=" 1/K"))
@@ -219,6 +326,11 @@ class Material:
     def crackable(self) -> bool:
         """Whether the material can crack (it has a tensile strength ``f_t``)."""
         return self.f_t is not None
+
+    @property
+    def nonlinear(self) -> bool:
+        """Whether the material follows an effective law (a secant modulus per triangle)."""
+        return self.law is not None and self.law.effective
 
     @property
     def characteristic_length(self) -> float | None:

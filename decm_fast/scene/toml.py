@@ -52,6 +52,12 @@ def build(cls, data, key):
             raise SceneError(f"{key}.bond", bond, "must be an inline table "
                              "bond = { f_t = ..., f_c = ..., G_F = ... }")
         kwargs["bond"] = build(spec.Bond, bond, f"{key}.bond")
+    if cls is spec.Material and "law" in kwargs:
+        law = kwargs["law"]
+        if not isinstance(law, dict):
+            raise SceneError(f"{key}.law", law, "must be an inline table law = { kind = "
+                             "\"effective\", strain = [...], stress = [...] }")
+        kwargs["law"] = build(spec.Law, law, f"{key}.law")
     required = [f.name for f in fields(cls)
                 if f.default is MISSING and f.default_factory is MISSING]
     for r in required:
