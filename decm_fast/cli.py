@@ -1,4 +1,5 @@
-"""Command line: ``decm run SCENE.toml --out DIR``, ``decm demo``, ``decm check SCENE.toml``.
+"""Command line: ``decm run SCENE.toml --out DIR``, ``decm demo``, ``decm check SCENE.toml``,
+``decm identify TEST.csv --out LAW.toml``.
 
 The CLI owns the terminal: it configures logging, shows progress on a TTY, and prints the
 final table. The library itself only logs.
@@ -10,6 +11,7 @@ import argparse
 import logging
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -25,6 +27,7 @@ from . import (
 )
 from .analysis import compare_with_monolithic
 from .analysis.checkpoint import Checkpoint
+from .scene.identify import RULE, identify
 from .scene.spec import CHECK_DOFS
 from .solvers import parallel
 
@@ -65,6 +68,11 @@ def _parser() -> argparse.ArgumentParser:
     common(d)
     c = sub.add_parser("check", help="validate a scene file without solving")
     c.add_argument("scene")
+    i = sub.add_parser("identify", help="identify an effective law from a uniaxial compression "
+                       "test (CSV columns sigma_bar, strain, V/V0; Section 2.3)")
+    i.add_argument("test", help="CSV file of the test")
+    i.add_argument("--out", required=True, help="TOML file to write (a [materials.NAME] table)")
+    i.add_argument("--name", help="the material's name (default: the CSV's name)")
     return p
 
 
@@ -123,6 +131,8 @@ def _table(result, out: Path) -> str:
 
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "identify":
+        return identify_command(args.test, Path(args.out), args.name)
     comm = parallel.world()
     root = comm.rank == 0
     if not root:  # the other MPI ranks work silently; rank 0 reports and writes
@@ -197,6 +207,63 @@ def main(argv=None) -> int:
         return _failed(root, e, e.history.failure_report())
     except (SweepPatternError, SingularMatrixError) as e:
         return _failed(root, e, [])
+
+
+def identify_command(test: str, out: Path, name: str | None) -> int:
+    """``decm identify``: print the identification, write its TOML only when the law is whole."""
+    if name is None:
+        name = "".join(c if c.isascii() and (c.isalnum() or c in "_-") else "_"
+                       for c in Path(test).stem) or "material"
+    try:
+        ident = identify(test)
+        flaws = ident.flaws
+        peak, at = ident.peak_average
+        top, top_at = ident.peak_effective
+        rows = [("test", f"{test} ({int(ident.row[-1])} rows)"), ("rule", RULE),
+                ("E", f"{ident.E:.6g} Pa (first segment)"),
+                ("average peak", f"{peak / 1e6:.4g} MPa at strain {at:.4g}"),
+                ("D", f"{ident.damage.min():.4g} to {ident.damage.max():.4g}"),
+                ("sigma_eff", f"{ident.sigma_eff[1] / 1e6:.4g} to {top / 1e6:.4g} MPa (at "
+                              f"strain {top_at:.4g})"),
+                ("monotone", "yes" if not flaws else
+                 f"no, at {len(flaws)} row{'s' if len(flaws) > 1 else ''}: " + ", ".join(
+                     f"row {f.row} ({f.problem})" for f in flaws[:5])
+                 + (", ..." if len(flaws) > 5 else ""))]
+        w = max(len(k) for k, _ in rows)
+        print("\n".join(f"  {k:<{w}}  {v}" for k, v in rows))
+        text = ident.to_toml(name)  # raises on a law that is not monotone
+    except SceneError as e:
+        print(f"decm: error: {e}", file=sys.stderr)
+        print("  nothing was written", file=sys.stderr)
+        return EXIT_SCENE
+    try:
+        write_atomic(out, text)
+    except OSError as e:
+        print(f"decm: error: --out {out}: {e.strerror or e}", file=sys.stderr)
+        print("  nothing was written", file=sys.stderr)
+        return EXIT_SCENE
+    print(f"  {'written':<{w}}  {out} ([materials.{name}]: E and law; nu is yours to add)")
+    return 0
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all: a temporary file beside it, renamed."""
+    if path.is_dir():
+        raise IsADirectoryError(21, "is a folder", str(path))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        os.fchmod(fd, 0o666 & ~umask)  # as an ordinary new file (mkstemp makes it 0600)
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def output_problem(out: Path) -> str | None:
