@@ -22,6 +22,7 @@ from .cell_method import (
 from .dense import cholesky_delete, strided_dot
 from .fracture import leon_circles, leon_planes, leon_tractions, scan_triangles
 from .geometry import nearest_segment, triangle_areas
+from .laws import secant_ratios
 from .sparse import element_products, ldl_half_solve, ldl_solve, ldl_solve_vector, split_blocks
 from .stabilisation import row_cycle, solve_condensed
 from .substructure import bddc_finish, bddc_local, element_operators, schur_apply
@@ -49,6 +50,7 @@ __all__ = [
     "principal_stresses",
     "row_cycle",
     "scan_triangles",
+    "secant_ratios",
     "schur_apply",
     "solve_condensed",
     "split_blocks",

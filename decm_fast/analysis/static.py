@@ -22,6 +22,7 @@ from ..output.result import Result
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, make_solver
 from ..solvers.parallel import SerialComm, block_partition, world
+from ..solvers.secant import SecantIteration
 from .checkpoint import Checkpoint, Saved
 from .cracking import CrackingAnalysis
 from .equilibrium import verified
@@ -61,19 +62,29 @@ class StaticAnalysis:
 
     def _bonded(self) -> Run:
         model = self.model
-        solver = make_solver(model, self.options, comm=self.comm, progress=self.progress)
+        opts = self.options
         steps = [] if self.resume is None else list(self.resume.steps)
+        if steps and model.nonlinear:  # the secant state the last step saved left
+            model.restore_tables(steps[-1].tables)
+        solver = make_solver(model, opts, comm=self.comm, progress=self.progress)
+        secant = SecantIteration(solver, opts.secant, opts.tol, opts.max_secant,
+                                 self.progress) if model.nonlinear else None
         for k, factor in enumerate(self.factors(), start=1):
             if k <= len(steps):  # done before the run was stopped
                 continue
             loads, prescribed = model.loads(factor), model.prescribed(factor)
-            u = solver.solve(loads, prescribed)
+            if secant is None:
+                u = solver.solve(loads, prescribed)
+                history = solver.history
+            else:  # from the previous step's field and secant state
+                u = secant.solve(loads, prescribed, steps[-1].u if steps else None)
+                history = secant.history
             steps.append(verified(LoadStep(k, factor, loads, prescribed, u,
-                                           solver.history.iterations, model.tables()),
-                                  model, self.options, solver.history))
+                                           history.iterations, model.tables()),
+                                  model, opts, history))
             self._save(steps)
         return Run(method=solver.name, backend=BACKEND, ranks=solver.comm.size,
-                   history=solver.history, steps=steps, factorizations=solver.factorizations,
+                   history=history, steps=steps, factorizations=solver.factorizations,
                    global_factorizations=solver.global_factorizations,
                    timings=dict(solver.timings))
 
@@ -211,8 +222,15 @@ def compare_with_monolithic(result: Result) -> float | None:
         return None
     tc = time.perf_counter()
     pairs = None if run.contact is None else run.contact.pairs
-    ref = StaticAnalysis(result.model, replace(result.scene.solver, method="monolithic"),
-                         pairs).run()
+    model = result.model
+    state = model.tables()
+    if model.nonlinear:  # the reference's secant iterations start where the run's did
+        model.restore_tables((result.scene.material_table,) * model.n_elements)
+    try:
+        ref = StaticAnalysis(model, replace(result.scene.solver, method="monolithic"),
+                             pairs).run()
+    finally:
+        model.restore_tables(state)
     u, u_ref = run.last.u, ref.last.u
     run.reference_error = float(np.abs(u - u_ref).max() / max(np.abs(u_ref).max(), 1e-300))
     run.timings["check"] = time.perf_counter() - tc

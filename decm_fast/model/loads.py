@@ -81,9 +81,11 @@ def temperature_change(loads) -> float:
     return sum(ld.delta for ld in loads if ld.kind == "temperature")
 
 
-def element_load(scene, loads, mesh: GridMesh, e: int, table: tuple, D: np.ndarray) -> np.ndarray:
+def element_load(scene, loads, mesh: GridMesh, e: int, table: tuple, D: np.ndarray,
+                 index: np.ndarray) -> np.ndarray:
     """The distributed loads ``loads`` (scene loads) on element ``e`` with material table
-    ``table`` (constitutive matrices ``D``), in its local DOFs."""
+    ``table`` (constitutive matrices ``D``, where its triangles' ``index`` points), in its
+    local DOFs."""
     m: ElementMesh = mesh.elements[e]
     t = scene.analysis.thickness
     n = m.n_nodes
@@ -109,7 +111,7 @@ def element_load(scene, loads, mesh: GridMesh, e: int, table: tuple, D: np.ndarr
                           temperature_change(loads))
     if eps0.any():
         area, B = K.triangle_operators(m.points, m.triangles)
-        f += K.thermal_load(n, m.triangles, area, B, m.material, D, eps0, float(t))
+        f += K.thermal_load(n, m.triangles, area, B, index, D, eps0, float(t))
     return f
 
 

@@ -8,9 +8,32 @@ touching the others.
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from .. import kernels as K
+
+
+class SecantTable(tuple):
+    """An element's material table in a secant state of its effective laws: the same
+    materials, and ``ratio[t] = E_s / E`` of each of its triangles (1 where linear), which
+    scales the triangle's constitutive matrix. Its triangles then each have a constitutive
+    matrix of their own: :meth:`Model.material_index` numbers them 0 .. n - 1."""
+
+    ratio: np.ndarray
+
+    def __new__(cls, table: tuple, ratio: np.ndarray | None = None):
+        out = super().__new__(cls, table)
+        if ratio is not None:  # (unpickling sets the attributes itself)
+            out.ratio = np.array(ratio, dtype=float)
+            out.ratio.flags.writeable = False
+        return out
+
+    def constitutive(self, base: np.ndarray, material: np.ndarray) -> np.ndarray:
+        """(n, 3, 3) the triangles' secant matrices, from the base table's ``base`` and the
+        triangles' ``material`` indices."""
+        return np.ascontiguousarray(base[material] * self.ratio[:, None, None])
 
 
 def constitutive(table: tuple, plane_strain: bool) -> np.ndarray:
@@ -36,5 +59,9 @@ def imposed_strain(table: tuple, plane_strain: bool, material: np.ndarray,
 
 
 def table_key(table: tuple) -> str:
-    """What the stiffness and the loads of an element depend on in its material table."""
-    return repr([(m.E, m.nu, m.alpha) for m in table])
+    """What the stiffness and the loads of an element depend on in its material table (and
+    in its secant state, by a digest of its ratios)."""
+    key = repr([(m.E, m.nu, m.alpha) for m in table])
+    if isinstance(table, SecantTable):
+        key += "|secant:" + hashlib.blake2b(table.ratio.tobytes(), digest_size=16).hexdigest()
+    return key

@@ -20,8 +20,9 @@ from ..scene import Material, Scene, SceneError
 from ..threads import map_threads
 from .assembly import stiffness, stiffness_arrays
 from .loads import Loads, element_load, global_load, point_loads, prescribed_values
+from .laws import LawTable
 from .loads import temperature_change as loads_temperature
-from .materials import constitutive, imposed_strain, table_key
+from .materials import SecantTable, constitutive, imposed_strain, table_key
 
 log = logging.getLogger(__name__)
 
@@ -54,6 +55,7 @@ class Model:
         self._table_keys = [table_key(base)] * mesh.n_elements
         self._keys = [f"{m.key}/{self._table_keys[0]}" for m in mesh.elements]
         self._D: dict = {}  # material table key -> constitutive matrices
+        self.laws = LawTable.of(base)  # the effective laws, for the secant moduli
         self._stiffness: dict = {}  # element key -> CSR stiffness, shared by equal elements
         self.fixed = self._fixed_dofs()
         self._ramped = _LoadSet(scene.loads, mesh)
@@ -87,13 +89,36 @@ class Model:
         return tuple(self._tables)
 
     def constitutive(self, e: int, tables: tuple | None = None) -> np.ndarray:
-        """Constitutive matrices (n_materials, 3, 3) of element ``e``'s material table (in
-        the snapshot ``tables``, by default now)."""
+        """Constitutive matrices of element ``e``'s material table (in the snapshot
+        ``tables``, by default now), indexed by :meth:`material_index`: (n_materials, 3, 3),
+        or in a secant state one per triangle (not cached: each state is used a few
+        times)."""
         table = (self._tables if tables is None else tables)[e]
-        key = self._table_keys[e] if tables is None else table_key(table)
+        if isinstance(table, SecantTable):
+            base = tuple(table)
+            key = table_key(base)
+        else:
+            base = table
+            key = self._table_keys[e] if tables is None else table_key(table)
         if key not in self._D:
-            self._D[key] = constitutive(table, self.plane_strain)
+            self._D[key] = constitutive(base, self.plane_strain)
+        if isinstance(table, SecantTable):
+            return table.constitutive(self._D[key], self.mesh.elements[e].material)
         return self._D[key]
+
+    def material_index(self, e: int, table: tuple | None = None) -> np.ndarray:
+        """Where each triangle of element ``e`` finds its constitutive matrix in
+        :meth:`constitutive`: its material index, or in a secant state its own number."""
+        table = self._tables[e] if table is None else table
+        m = self.mesh.elements[e]
+        if isinstance(table, SecantTable):
+            return np.arange(len(m.triangles), dtype=np.int64)
+        return m.material
+
+    @property
+    def nonlinear(self) -> bool:
+        """Whether some material follows an effective law (the secant iterations solve it)."""
+        return self.laws.any
 
     def element_key(self, e: int) -> str:
         """What element ``e``'s stiffness depends on: equal keys, equal stiffness."""
@@ -134,6 +159,70 @@ class Model:
             log.debug("%d elements take a new %r", len(changed), name)
         return changed
 
+    def restore_tables(self, tables: tuple) -> list[int]:
+        """Go back to the material state ``tables`` (a snapshot of :meth:`tables`, say a
+        resumed run's last step); returns the elements that changed."""
+        if len(tables) != self.n_elements:
+            raise ValueError(f"{len(tables)} tables for {self.n_elements} elements")
+        changed = []
+        for e, (table, key) in enumerate(zip(tables, _table_keys(tables))):
+            if key == self._table_keys[e]:
+                continue
+            self._tables[e], self._table_keys[e] = table, key
+            self._keys[e] = f"{self.mesh.elements[e].key}/{key}"
+            for s in self._load_sets():
+                s.element_f[e] = self._element_load(e, s)
+            changed.append(e)
+        return changed
+
+    def secant_ratio(self, e: int) -> np.ndarray:
+        """``E_s / E`` of each triangle of element ``e`` now (ones where linear)."""
+        table = self._tables[e]
+        if isinstance(table, SecantTable):
+            return table.ratio
+        return np.ones(len(self.mesh.elements[e].triangles))
+
+    def secant_moduli(self, u: np.ndarray, delta_T: float = 0.0) -> np.ndarray:
+        """(M, 2) each merged triangle's equivalent strain and the ``E_s / E`` its material's
+        effective law gives there, for the field ``u`` (:mod:`.laws`)."""
+        gm = self.mesh
+        _, B = kernels.triangle_operators(gm.points, gm.triangles)
+        eps0 = np.ascontiguousarray(self.imposed_strain(delta_T))
+        law = np.ascontiguousarray(self.laws.index[gm.tri_material])
+        return kernels.secant_ratios(gm.triangles, B, np.ascontiguousarray(u, dtype=float), eps0,
+                                     law, self.laws.start, self.laws.strain, self.laws.stress)
+
+    def set_secant(self, ratio: np.ndarray, threshold: float = 0.0) -> list[int]:
+        """Give every element the secant state ``ratio`` (M,) (``E_s / E`` per merged
+        triangle) where it differs from its state now by more than ``threshold`` in some
+        triangle; an element back at ratio 1 everywhere gets its plain table again (and
+        shares its stiffness again). Returns the elements that changed, for the solver's
+        ``update``. Stiffnesses no element uses any more are dropped."""
+        start = self.mesh.tri_start
+        changed = []
+        rebuilt = bool(self.scene.loads and any(s.delta_T for s in self._load_sets()))
+        for e in range(self.n_elements):
+            new = ratio[start[e]:start[e + 1]]
+            if np.abs(new - self.secant_ratio(e)).max(initial=0.0) <= threshold:
+                continue
+            base = tuple(self._tables[e])
+            table = base if (new == 1.0).all() else SecantTable(base, new)
+            key = table_key(table)
+            if key == self._table_keys[e]:
+                continue
+            self._tables[e] = table
+            self._table_keys[e] = key
+            self._keys[e] = f"{self.mesh.elements[e].key}/{key}"
+            if rebuilt:  # the thermal loads follow the stiffness
+                for s in self._load_sets():
+                    s.element_f[e] = self._element_load(e, s)
+            changed.append(e)
+        if changed:
+            used = set(self._keys)
+            for key in [k for k in self._stiffness if k not in used]:
+                del self._stiffness[key]
+        return changed
+
     # ------------------------------------------------------------------ loads
     def loads(self, factor: float = 1.0) -> Loads:
         """The loads at a load factor: ramped ones times ``factor``, constant ones in full."""
@@ -161,7 +250,7 @@ class Model:
 
     def _element_load(self, e: int, load_set: _LoadSet) -> np.ndarray:
         return element_load(self.scene, load_set.scene_loads, self.mesh, e, self._tables[e],
-                            self.constitutive(e))
+                            self.constitutive(e), self.material_index(e))
 
     def global_load(self, loads: Loads) -> np.ndarray:
         """Element vectors summed on the global DOFs, plus the point loads."""
@@ -242,7 +331,8 @@ class Model:
 
     def _stiffness_arrays_of(self, e: int, tables: tuple | None) -> tuple:
         m = self.mesh.elements[e]
-        return stiffness_arrays(m.points, m.triangles, m.material,
+        table = None if tables is None else tables[e]
+        return stiffness_arrays(m.points, m.triangles, self.material_index(e, table),
                                 self.constitutive(e, tables), self.thickness)
 
     def triangle_constitutive(self, tables: tuple | None = None) -> tuple:
@@ -250,7 +340,15 @@ class Model:
         that table: the scene's materials first, then those of elements that changed."""
         gm = self.mesh
         per_element, D = self._constitutive_slots(tables)
-        index = gm.tri_material + np.repeat(per_element, np.diff(gm.tri_start))
+        local = gm.tri_material
+        tables = self.tables() if tables is None else tables
+        secant = [e for e, t in enumerate(tables) if isinstance(t, SecantTable)]
+        if secant:  # those elements' triangles each have their own matrix
+            local = local.copy()
+            start = gm.tri_start
+            for e in secant:
+                local[start[e]:start[e + 1]] = np.arange(start[e + 1] - start[e])
+        index = local + np.repeat(per_element, np.diff(gm.tri_start))
         return np.ascontiguousarray(index), D
 
     def _constitutive_slots(self, tables: tuple | None) -> tuple:
@@ -345,6 +443,7 @@ class Model:
         the check, 90 MB at 64 x 64 while the solver's factors are still held. The forces are
         summed in triangle order all the same."""
         gm = self.mesh
+        tables = self.tables() if tables is None else tables
         slot, D = self._constitutive_slots(tables)
         l2g, meshes = gm.local_to_global, gm.elements
         chunk: list = []
@@ -353,7 +452,8 @@ class Model:
         def flush():
             tri = np.ascontiguousarray(np.concatenate([l2g[e][meshes[e].triangles]
                                                        for e in chunk]))
-            index = np.concatenate([meshes[e].material + slot[e] for e in chunk])
+            index = np.concatenate([self.material_index(e, tables[e]) + slot[e]
+                                    for e in chunk])
             F = kernels.triangle_forces(gm.points, tri, index, D, float(self.thickness), U,
                                         0, len(tri))
             kernels.scatter_forces(tri, 0, F, out)

@@ -853,6 +853,9 @@ class Steps:
 
 # The coarse spaces of decm-fast's BDDC preconditioner.
 COARSE_SPACES = ("edges", "vertices")
+# How the secant iterations of effective laws solve each iteration's linear problem
+# (decm_fast.solvers.secant).
+SECANT_OPTIONS = ("refactorize", "initial", "frozen")
 
 # Below this many DOFs ``decm run`` compares a decm solve with the monolithic one on the same
 # mesh when the scene does not say (``[solver] check``): there the reference costs well under
@@ -879,6 +882,15 @@ class SolverOptions:
     cross points, the twin nodes where stiff inclusions reach a side, and the average of each
     side's displacements) or ``"vertices"`` (the same without the side averages: more
     iterations, each a little cheaper).
+
+    Materials with an effective law are solved by secant iterations
+    (:mod:`decm_fast.solvers.secant`), at most ``max_secant`` per load step, to ``tol``;
+    ``secant`` chooses how each solves its linear problem: ``"refactorize"`` (the default:
+    the elements whose secant moduli changed are factorized again, through the solver's
+    ``update``), ``"initial"`` (initial-stiffness iterations: every factorization is kept)
+    or ``"frozen"`` (conjugate gradients on the secant operator, preconditioned by the
+    factorized elastic model, refreshed when the iterations grow by half; not with
+    ``decm``, which has no preconditioner to give).
     """
 
     method: str = "decm"
@@ -887,10 +899,19 @@ class SolverOptions:
     check: bool | None = None
     inner_tol: float | None = None
     coarse: str = "edges"
+    secant: str = "refactorize"
+    max_secant: int = 200
 
     def __post_init__(self):
         choice("method", self.method, METHODS)
         choice("coarse", self.coarse, COARSE_SPACES)
+        choice("secant", self.secant, SECANT_OPTIONS)
+        if self.secant == "frozen" and self.method == "decm":
+            raise SceneError("secant", self.secant, "needs a method that gives a "
+                             "preconditioner (decm-fast, decm-direct or monolithic); decm's "
+                             "stabilisation cycles give none")
+        object.__setattr__(self, "max_secant", integer("max_secant", self.max_secant,
+                                                        positive=True))
         tol = number("tol", self.tol, positive=True)
         if tol >= 1.0:
             raise SceneError("tol", self.tol, "must be less than 1 (it is a relative gap)")

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -41,6 +42,7 @@ class SubstructuredSolver(Solver):
         self._last_mesh = None  # the mesh they are on
         self._guess = None
         self._remeshed: tuple = ()  # the elements remeshed since the last solve
+        self._zero = None  # no loads, the layout :meth:`precondition` fills
         t0 = time.perf_counter()
         with one_blas_thread():
             self.sub = Substructure(model, fixed=self.fixed, comm=self.comm,
@@ -72,6 +74,27 @@ class SubstructuredSolver(Solver):
             self.timings[name] = self.timings.get(name, 0.0) + dt
         return u
 
+    preconditions = True
+
+    def precondition(self, r):
+        """The interior solves and the interface solve of the factorized elements on ``r``
+        taken as point loads: ``u_I = K_II^-1 (r_I - K_IB u_B)`` with ``u_B`` the interface
+        operator's (approximate) inverse on ``r_B - K_BI K_II^-1 r_I``. For decm-fast that
+        inverse is one BDDC application (:meth:`interface_precondition`): a fixed symmetric
+        positive definite operator, as cheap as one CG iteration; for decm-direct the
+        factorized interface, which makes it the exact inverse."""
+        sub = self.sub
+        if self._zero is None or len(self._zero.point_f) != len(r):
+            self._zero = self.model.loads().zero()
+        with one_blas_thread():
+            g = sub.condensed_rhs(replace(self._zero, point_f=r), self._zero.point_f)
+            x = self.interface_precondition(g) if sub.n_gamma else g
+            return sub.recover(x)
+
+    def interface_precondition(self, g: np.ndarray) -> np.ndarray:
+        """An approximate inverse of the twin-node operator on ``g``."""
+        raise NotImplementedError
+
     def _update(self, elements):
         with one_blas_thread():
             self.sub.update(elements)
@@ -82,6 +105,7 @@ class SubstructuredSolver(Solver):
         # the new substructure takes over the old one's element types: only the remeshed
         # elements (new keys) are factorized
         old = self.sub
+        self._zero = None
         with one_blas_thread():
             self.sub = Substructure(self.model, fixed=self.fixed, comm=self.comm, reuse=old,
                                     edges=self.edges)
@@ -129,6 +153,9 @@ class DecmFastSolver(SubstructuredSolver):
         if self.sub.n_gamma:
             self.sub.factor_coarse()
 
+    def interface_precondition(self, g):
+        return self.sub.precondition(g)
+
     def interface_solve(self, g):
         sub = self.sub
         self.history = KrylovHistory(method=self.name, tol=self.options.tol)
@@ -156,6 +183,9 @@ class DecmDirectSolver(SubstructuredSolver):
             self.factor = factorize(S)
             self._S, self._norm = S, max_row_sum(S)
             self._interface_factorizations += 1
+
+    def interface_precondition(self, g):
+        return g if self.factor is None else self.factor(g)
 
     def interface_solve(self, g):
         x = g if self.factor is None else self.factor(g)

@@ -62,6 +62,14 @@ class MonolithicSolver(Solver):
         self.timings["solve"] += time.perf_counter() - t0
         return u
 
+    preconditions = True
+
+    def precondition(self, r):
+        """The factorized stiffness's exact inverse on the free DOFs."""
+        z = np.zeros_like(r)
+        z[self.free] = self.factor(r[self.free])
+        return z
+
     def solve_many(self, columns):
         """All columns in one multi-right-hand-side solve."""
         t0 = time.perf_counter()

@@ -106,9 +106,19 @@ class Solver(ABC):
         self.timings["update"] = self.timings.get("update", 0.0) + seconds
         done = Update(elements, self.factorizations - before[0],
                       self.global_factorizations - before[1], seconds)
-        log.info("%s: updated %d elements (%d factorizations, %d global) in %.3f s", self.name,
+        log.debug("%s: updated %d elements (%d factorizations, %d global) in %.3f s", self.name,
                  len(elements), done.factorizations, done.global_factorizations, seconds)
         return done
+
+    # whether :meth:`precondition` applies an approximate inverse of the factorized model
+    preconditions = False
+
+    def precondition(self, r: np.ndarray) -> np.ndarray:
+        """An approximate inverse of the stiffness this object factorized, applied to
+        ``r`` (n_dofs,) on the free DOFs (zero on the fixed ones in and out): a fixed,
+        symmetric positive definite operator, for conjugate gradients on a nearby model (the
+        secant one of an effective law). Only for solvers with ``preconditions``."""
+        raise NotImplementedError(f"{self.name} gives no preconditioner")
 
     @abstractmethod
     def _update(self, elements: tuple) -> None:

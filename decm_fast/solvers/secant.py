@@ -1,0 +1,285 @@
+"""Secant iterations for materials with an effective law (Section 2.3).
+
+Each triangle of such a material has the secant modulus ``E_s = sigma(eps_eq) / eps_eq`` of
+its equivalent strain (:mod:`decm_fast.model.laws`). The secant iterations solve
+``K(E_s(u)) u = f``: from ``u_k``, the moduli ``E_s(u_k)`` give the secant stiffness, its
+residual ``r_k = f - K(E_s(u_k)) u_k`` (the law's internal forces against the loads) and a
+correction ``d_k``, ``u_{k+1} = u_k + d_k``. How the correction is found is the option:
+
+- ``refactorize``: ``d_k = K(E_s(u_k))^-1 r_k``, the elements whose moduli changed by more
+  than ``tol`` factorized again through the solver's ``update`` (the others keep theirs);
+- ``initial``: ``d_k = K_0^-1 r_k`` with the stiffness first factorized (initial-stiffness
+  iterations: no factorization at all; more iterations, each one solve);
+- ``frozen``: ``d_k`` from conjugate gradients on ``K(E_s(u_k))`` itself, matrix-free,
+  preconditioned by the first factorized model (for decm-fast one BDDC application,
+  :meth:`~decm_fast.solvers.Solver.precondition`). The preconditioner is factorized again
+  at the state then (a refresh) only once the CG iterations per decade of residual have
+  grown by half over those right after the last factorization.
+
+Every iteration is converged to ``tol`` on three measures: the largest change of ``E_s / E``
+in a triangle, the residual relative to the internal forces, and the displacement error
+estimated from the last correction and the contraction the corrections show
+(``|d_k| rho / (1 - rho)``, ``rho = |d_k| / |d_{k-1}|``: a linearly converging iteration's
+distance to its limit). The history keeps all three per iteration, with the linear solver's
+iterations and the elements factorized.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ConvergenceError
+from ..model import Loads
+from .history import History
+from .krylov import KrylovHistory, pcg
+from .protocol import Solver
+
+log = logging.getLogger(__name__)
+
+# the largest contraction factor the error estimate assumes (a slower iteration than this
+# still stops on its corrections, ten times too late at worst)
+MAX_CONTRACTION = 0.9
+# the corrections Anderson's acceleration combines (0: plain secant iterations)
+ANDERSON_DEPTH = 5
+# a residual that grows by this factor restarts the acceleration from a plain step
+RESTART_GROWTH = 2.0
+# the frozen preconditioner is refreshed when CG needs this many times the iterations per
+# decade it needed right after the last factorization
+REFRESH_GROWTH = 1.5
+
+
+@dataclass
+class SecantHistory(History):
+    """Secant iterations of one load step: ``gaps`` the estimated relative displacement
+    error after each iteration, ``residuals`` the relative residual ``|f - K(E_s) u| /
+    |K(E_s) u|`` (2-norms, free DOFs over all) and ``changes`` the largest change of
+    ``E_s / E`` measured at the start of each; ``linear`` the linear solver's iterations
+    for each correction (CG's, or the stabilisation cycles; 0 for a direct solve);
+    ``factorized`` the elements factorized again before it; ``refreshes`` the frozen
+    preconditioner's refactorizations."""
+
+    option: str = ""
+    residuals: list = field(default_factory=list)
+    changes: list = field(default_factory=list)
+    linear: list = field(default_factory=list)
+    factorized: list = field(default_factory=list)
+    refreshes: int = 0
+    seconds: float = 0.0
+
+    measure = "estimated relative displacement error (secant iterations)"
+
+    @property
+    def converged(self) -> bool:
+        return bool(self.gaps) and self.final_gap <= self.tol and \
+            self.residuals[-1] <= self.tol and self.changes[-1] <= self.tol
+
+    def as_dict(self) -> dict:
+        return {**super().as_dict(), "option": self.option, "residuals": list(self.residuals),
+                "changes": list(self.changes), "linear_iterations": list(self.linear),
+                "factorized": list(self.factorized), "refreshes": self.refreshes}
+
+    def report(self) -> list:
+        return [("secant iterations", f"{self.iterations} ({self.option}; "
+                 f"{sum(self.linear)} linear iterations, {sum(self.factorized)} element "
+                 f"factorizations, {self.refreshes} refreshes)"),
+                ("final secant error", f"{self.final_gap:.2e}, residual "
+                 f"{self.residuals[-1] if self.residuals else 0.0:.2e} (tol {self.tol:g})")]
+
+    def failure_report(self) -> list:
+        rows = super().failure_report()
+        if self.residuals:
+            rows.append("  last residuals: " + ", ".join(f"{g:.2e}" for g in self.residuals[-8:]))
+            rows.append("  last E_s changes: " + ", ".join(f"{g:.2e}" for g in self.changes[-8:]))
+        return rows
+
+
+class SecantIteration:
+    """The secant iterations of a model's effective laws, on one solver kept for the run.
+
+    The model's secant state (:meth:`~decm_fast.model.Model.set_secant`) is where the last
+    step left it: a load step starts from the previous one's secant state and field."""
+
+    def __init__(self, solver: Solver, option: str, tol: float, max_iterations: int,
+                 progress=None):
+        if option == "frozen" and not solver.preconditions:
+            raise ValueError(f"secant = 'frozen' needs a preconditioner; {solver.name} gives "
+                             "none")
+        self.solver = solver
+        self.option = option
+        self.tol = tol
+        self.max_iterations = max_iterations
+        self.progress = progress
+        self.history: SecantHistory | None = None
+        self._factored = self._keys()  # the element states the solver factorized
+        self._per_decade: float | None = None  # CG iterations per decade after a refresh
+        self._secant = None  # the secant stiffness (frozen: CG's operator)
+
+    def _keys(self) -> list:
+        model = self.solver.model
+        return [model.element_key(e) for e in range(model.n_elements)]
+
+    def _behind(self) -> list:
+        """The elements whose state the solver has not factorized."""
+        return [e for e, (a, b) in enumerate(zip(self._keys(), self._factored)) if a != b]
+
+    def _refactorize(self) -> int:
+        behind = self._behind()
+        done = self.solver.update(behind) if behind else None
+        self._factored = self._keys()
+        return 0 if done is None else len(done.elements)
+
+    def solve(self, loads: Loads, prescribed: np.ndarray, u0: np.ndarray | None = None
+              ) -> np.ndarray:
+        """The field of ``loads`` with ``prescribed`` on the fixed DOFs, from ``u0`` (the
+        previous step's field; zero by default)."""
+        solver, model = self.solver, self.solver.model
+        t0 = time.perf_counter()
+        h = self.history = SecantHistory(method=f"secant/{solver.name}", tol=self.tol,
+                                         option=self.option)
+        fixed = solver.fixed
+        u = np.zeros(model.n_dofs) if u0 is None else np.array(u0, dtype=float)
+        u[fixed] = prescribed[fixed]
+        f = model.global_load(loads)
+        zero = loads.zero()
+        previous = None  # |d| of the last correction
+        threshold = self.tol if self.option == "refactorize" else 0.0
+        mixer = Anderson(ANDERSON_DEPTH)
+        for k in range(1, self.max_iterations + 1):
+            moduli = model.secant_moduli(u, loads.delta_T)[:, 1]
+            state = np.concatenate([model.secant_ratio(e) for e in range(model.n_elements)])
+            change = float(np.abs(moduli - state).max(initial=0.0))
+            factorized = 0
+            # the first correction keeps the state the step starts from: the moduli of a
+            # field with only the new prescribed values (the strain all at the driven edge)
+            # would start it far from the answer
+            if k > 1:
+                model.set_secant(moduli, threshold)
+                if self.option == "refactorize":
+                    factorized = self._refactorize()
+            if self.option == "frozen":
+                # CG's products, assembled once per state: a matrix-free product of a grid
+                # of distinct secant elements costs ten sparse products
+                self._secant = model.global_stiffness()
+                ku = self._secant @ u
+            else:
+                ku = model.reactions(u, None)
+            r = f - ku
+            r[fixed] = 0.0
+            scale = max(float(np.linalg.norm(ku)), float(np.linalg.norm(f)), 1e-300)
+            residual = float(np.linalg.norm(r)) / scale
+            if not (math.isfinite(residual) and math.isfinite(change)):
+                raise ConvergenceError(f"secant iterations: a non-finite residual at iteration "
+                                       f"{k}", h, "non-finite")
+            if k > 1 and h.gaps[-1] <= self.tol and residual <= self.tol and \
+                    change <= self.tol:
+                h.residuals[-1], h.changes[-1] = residual, change
+                break
+            if h.residuals and residual > RESTART_GROWTH * min(h.residuals):
+                mixer.restart()
+            d, linear, refreshed = self._correction(r, zero, residual)
+            factorized += refreshed
+            umax = max(float(np.abs(u + d).max()), 1e-300)
+            size = float(np.abs(d).max()) / umax
+            rho = MAX_CONTRACTION if previous is None or previous == 0.0 else \
+                min(size / previous, MAX_CONTRACTION)
+            # the first correction has no contraction to go by: it counts in full
+            estimate = size if previous is None else size * rho / (1.0 - rho)
+            previous = size
+            u = mixer.next(u, d)
+            h.gaps.append(estimate)
+            h.residuals.append(residual)
+            h.changes.append(change)
+            h.linear.append(linear)
+            h.factorized.append(factorized)
+            if self.progress is not None:
+                self.progress(k, estimate)
+            log.debug("secant %d: residual %.2e, E_s change %.2e, correction %.2e (%d linear "
+                      "iterations, %d factorized)", k, residual, change, size, linear,
+                      factorized)
+        else:
+            h.seconds = time.perf_counter() - t0
+            raise ConvergenceError(f"secant iterations did not reach tol = {self.tol:g} in "
+                                   f"{self.max_iterations} iterations (error "
+                                   f"{h.final_gap:.3g}, residual {h.residuals[-1]:.3g})", h,
+                                   "max_cycles")
+        h.seconds = time.perf_counter() - t0
+        log.info("secant (%s, %s): %d iterations, %d linear, %d element factorizations, "
+                 "residual %.2e", self.option, solver.name, h.iterations, sum(h.linear),
+                 sum(h.factorized), h.residuals[-1] if h.residuals else 0.0)
+        return u
+
+    def _correction(self, r: np.ndarray, zero: Loads, residual: float) -> tuple:
+        """The correction for the residual ``r`` (zero on the fixed DOFs), the linear
+        iterations it took and the elements a refresh factorized after it."""
+        solver = self.solver
+        if self.option != "frozen":
+            d = solver.solve(Loads(zero.element_f, r, 0.0), zero.point_f)
+            hist = solver.history
+            return d, (0 if hist is None else hist.iterations), 0
+        fixed = solver.fixed
+
+        K = self._secant
+
+        def apply(v):
+            out = K @ v
+            out[fixed] = 0.0
+            return out
+
+        # each correction needs only as many digits as the residual it corrects has left
+        # to lose: the iterations' own tolerance is what bounds the final field
+        eta = min(0.1, max(self.tol / 10, 0.01 * residual))
+        hist = KrylovHistory(method=f"frozen/{solver.name}", tol=eta)
+        d = pcg(apply, solver.precondition, r, eta, solver.options.max_cycles, hist, dot=np.dot)
+        d[fixed] = 0.0
+        n = hist.iterations
+        decades = -math.log10(max(hist.final_gap, 1e-300)) if n else 0.0
+        refactorized = 0
+        if decades > 0.5:
+            per_decade = n / decades
+            if self._per_decade is None:
+                self._per_decade = per_decade
+            elif per_decade > REFRESH_GROWTH * self._per_decade:
+                refactorized = self._refactorize()
+                self.history.refreshes += 1
+                self._per_decade = None
+                log.info("secant: the frozen preconditioner refreshed (%d elements; %.1f "
+                         "CG iterations per decade)", refactorized, per_decade)
+        return d, n, refactorized
+
+
+class Anderson:
+    """Anderson's acceleration of a fixed-point iteration ``x <- x + d(x)``: the next
+    iterate combines the last ``depth`` ones so that their corrections cancel as far as
+    they can, in the least-squares sense (type II, Walker and Ni 2011). Plain secant
+    iterations contract by 0.6-0.7 per iteration where the moduli fall to a fifth of E;
+    the combination takes the same iterate and correction, nothing else."""
+
+    def __init__(self, depth: int):
+        self.depth = depth
+        self.restart()
+
+    def restart(self) -> None:
+        """Forget the iterates: the next step is a plain one."""
+        self._dx: list = []
+        self._dd: list = []
+        self._last = None
+
+    def next(self, x: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """The iterate after ``x``, whose correction is ``d``."""
+        if self._last is not None:
+            x0, d0 = self._last
+            self._dx.append(x - x0)
+            self._dd.append(d - d0)
+            if len(self._dx) > self.depth:
+                del self._dx[0], self._dd[0]
+        self._last = (x.copy(), d.copy())
+        if not self._dd or self.depth == 0:
+            return x + d
+        DD = np.column_stack(self._dd)
+        gamma = np.linalg.lstsq(DD, d, rcond=None)[0]
+        return x + d - (np.column_stack(self._dx) + DD) @ gamma
