@@ -61,9 +61,30 @@ PINNED_CRACK = {
 }
 
 
+# scenes with effective laws, solved by their own method: DOFs, umax at the last step (m),
+# secant iterations per step, the smallest E_s / E, the base reaction [Rx, Ry] (N/m)
+PINNED_LAW = {
+    "law_3x3_compression": (5882, 4.50111097397076e-04, [13, 17, 19], 0.220915012891148,
+                            [-21267.3527, 6303741.736]),
+}
+
+
 def test_every_shipped_scene_is_pinned():
     assert sorted(p.stem for p in SCENES.glob("*.toml")) == sorted(PINNED | PINNED_CONTACT
-                                                                   | PINNED_CRACK)
+                                                                   | PINNED_CRACK | PINNED_LAW)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED_LAW))
+def test_shipped_law_scene(name):
+    dofs, umax, iterations, least, base = PINNED_LAW[name]
+    res = d.solve(d.load_scene(SCENES / f"{name}.toml"))
+    model = res.model
+    assert model.n_dofs == dofs and res.umax == pytest.approx(umax, rel=1e-9)
+    # the iteration counts may move by one where a stopping test lands on its tolerance
+    assert np.abs(np.subtract([s.iterations for s in res.steps], iterations)).max() <= 1
+    assert min(model.secant_ratio(e).min() for e in range(model.n_elements)) == \
+        pytest.approx(least, rel=1e-6)
+    assert res.reaction_resultants()["bottom"] == pytest.approx(base, rel=1e-8)
 
 
 def on_polyline(points, q) -> float:

@@ -77,7 +77,9 @@ class StaticAnalysis:
                 u = solver.solve(loads, prescribed)
                 history = solver.history
             else:  # from the previous step's field and secant state
-                u = secant.solve(loads, prescribed, steps[-1].u if steps else None)
+                u = secant.solve(lambda f=factor: model.loads(f), prescribed,
+                                 steps[-1].u if steps else None)
+                loads = model.loads(factor)  # thermal ones in the final secant state
                 history = secant.history
             steps.append(verified(LoadStep(k, factor, loads, prescribed, u,
                                            history.iterations, model.tables()),

@@ -37,8 +37,10 @@ class LawTable:
                 strains.append(np.asarray(mat.law.strain, dtype=float))
                 stresses.append(np.asarray(mat.law.stress, dtype=float))
         start = np.concatenate([[0], np.cumsum([len(s) for s in strains])]).astype(np.int64)
-        cat = (lambda a: np.concatenate(a) if a else np.zeros(0))
-        return cls(index, start, cat(strains), cat(stresses))
+        def joined(parts):
+            return np.concatenate(parts) if parts else np.zeros(0)
+
+        return cls(index, start, joined(strains), joined(stresses))
 
     @property
     def any(self) -> bool:

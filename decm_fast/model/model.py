@@ -19,8 +19,8 @@ from ..mesh import GridMesh
 from ..scene import Material, Scene, SceneError
 from ..threads import map_threads
 from .assembly import stiffness, stiffness_arrays
-from .loads import Loads, element_load, global_load, point_loads, prescribed_values
 from .laws import LawTable
+from .loads import Loads, element_load, global_load, point_loads, prescribed_values
 from .loads import temperature_change as loads_temperature
 from .materials import SecantTable, constitutive, imposed_strain, table_key
 

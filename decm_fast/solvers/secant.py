@@ -133,10 +133,14 @@ class SecantIteration:
         self._factored = self._keys()
         return 0 if done is None else len(done.elements)
 
-    def solve(self, loads: Loads, prescribed: np.ndarray, u0: np.ndarray | None = None
+    def solve(self, loads, prescribed: np.ndarray, u0: np.ndarray | None = None
               ) -> np.ndarray:
         """The field of ``loads`` with ``prescribed`` on the fixed DOFs, from ``u0`` (the
-        previous step's field; zero by default)."""
+        previous step's field; zero by default). ``loads`` is a :class:`Loads`, or a
+        callable that gives the loads in the model's state now: thermal loads follow the
+        secant stiffness (``B' D_s eps_0``), so they are read again after every change."""
+        loads_now = loads if callable(loads) else (lambda: loads)
+        loads = loads_now()
         solver, model = self.solver, self.solver.model
         t0 = time.perf_counter()
         h = self.history = SecantHistory(method=f"secant/{solver.name}", tol=self.tol,
@@ -158,7 +162,9 @@ class SecantIteration:
             # field with only the new prescribed values (the strain all at the driven edge)
             # would start it far from the answer
             if k > 1:
-                model.set_secant(moduli, threshold)
+                if model.set_secant(moduli, threshold) and loads.delta_T:
+                    loads = loads_now()
+                    f = model.global_load(loads)
                 if self.option == "refactorize":
                     factorized = self._refactorize()
             if self.option == "frozen":
