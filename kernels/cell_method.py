@@ -121,6 +121,22 @@ def scatter_forces(triangles, lo, F, out):
                 out[2 * n + 1, col] += F[q, 2 * v + 1, col]
 
 
+@jit(types.void(i1, i1, i1, f3, f2), parallel=True)
+def gather_forces(inc_ptr, inc_tri, inc_loc, F, out):
+    """``out[dof] += F`` for the forces ``F`` of all triangles, node by node in parallel:
+    each node sums its triangles' forces in triangle order (the incidence of
+    :func:`node_triangles`), so the sums are :func:`scatter_forces`' bit for bit, for any
+    number of threads."""
+    c = F.shape[2]
+    for n in prange(inc_ptr.shape[0] - 1):
+        for q in range(inc_ptr[n], inc_ptr[n + 1]):
+            t = inc_tri[q]
+            a = inc_loc[q]
+            for col in range(c):
+                out[2 * n, col] += F[t, 2 * a, col]
+                out[2 * n + 1, col] += F[t, 2 * a + 1, col]
+
+
 @jit(types.Tuple((f1, f3))(f2, i2), parallel=True)
 def triangle_operators(points, triangles):
     """Signed areas and strain-displacement operators ``B`` (M, 3, 6) of the triangles."""

@@ -196,6 +196,15 @@ def test_kernels_identical_for_one_and_two_threads(tmp_path):
     out["stress"] = K.triangle_stresses(gm.triangles, B, gm.tri_material, D, u,
                                         np.zeros((len(gm.triangles), 3)))
     out["principal"] = K.principal_stresses(out["stress"])
+    U = u[:, None].copy()
+    F = K.triangle_forces(gm.points, gm.triangles, gm.tri_material, D, 1.0, U, 0,
+                          len(gm.triangles))
+    out["forces"] = np.zeros_like(U)
+    K.gather_forces(*K.node_triangles(gm.n_nodes, gm.triangles), F, out["forces"])
+    law = np.zeros(len(gm.triangles), dtype=np.int64)
+    out["secant"] = K.secant_ratios(gm.triangles, B, 1e-2 * u, np.zeros((len(gm.triangles), 3)),
+                                    law, np.array([0, 4]), np.array([0.0, 1e-4, 1e-3, 2e-3]),
+                                    np.array([0.0, 2e6, 1e7, 1.5e7]))
     """
     one, two = (in_numba_threads(code, n, tmp_path) for n in (1, 2))
     for key in one:
@@ -272,3 +281,16 @@ def test_triangle_areas_kernel_equals_the_numpy_formula():
     ref = 0.5 * ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
                  - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
     assert np.array_equal(K.triangle_areas(P, T), ref)
+
+
+def test_forces_gathered_node_by_node_equal_the_serial_scatter_bit_for_bit():
+    scene = grid_scene(2, 2, mesh=0.006, radius=0.0125, inclusion_size=0.003)
+    gm = build_mesh(scene)
+    D = constitutive(scene.material_table, False)
+    U = np.random.default_rng(2).normal(size=(2 * gm.n_nodes, 2))
+    F = K.triangle_forces(gm.points, gm.triangles, gm.tri_material, D, 1.0, U, 0,
+                          len(gm.triangles))
+    a, b = np.zeros_like(U), np.zeros_like(U)
+    K.scatter_forces(gm.triangles, 0, F, a)
+    K.gather_forces(*K.node_triangles(gm.n_nodes, gm.triangles), F, b)
+    assert np.array_equal(a, b) and np.abs(a).max() > 0

@@ -22,12 +22,17 @@ class SecantTable(tuple):
     matrix of their own: :meth:`Model.material_index` numbers them 0 .. n - 1."""
 
     ratio: np.ndarray
+    base_key: str  # the key of the table without its secant state
+    key: str  # table_key of this one, made once (a run keys every table many times)
 
     def __new__(cls, table: tuple, ratio: np.ndarray | None = None):
         out = super().__new__(cls, table)
         if ratio is not None:  # (unpickling sets the attributes itself)
             out.ratio = np.array(ratio, dtype=float)
             out.ratio.flags.writeable = False
+            out.base_key = table_key(tuple(table))
+            out.key = out.base_key + "|secant:" + hashlib.blake2b(
+                out.ratio.tobytes(), digest_size=16).hexdigest()
         return out
 
     def constitutive(self, base: np.ndarray, material: np.ndarray) -> np.ndarray:
@@ -61,7 +66,6 @@ def imposed_strain(table: tuple, plane_strain: bool, material: np.ndarray,
 def table_key(table: tuple) -> str:
     """What the stiffness and the loads of an element depend on in its material table (and
     in its secant state, by a digest of its ratios)."""
-    key = repr([(m.E, m.nu, m.alpha) for m in table])
     if isinstance(table, SecantTable):
-        key += "|secant:" + hashlib.blake2b(table.ratio.tobytes(), digest_size=16).hexdigest()
-    return key
+        return table.key
+    return repr([(m.E, m.nu, m.alpha) for m in table])

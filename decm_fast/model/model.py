@@ -56,6 +56,7 @@ class Model:
         self._keys = [f"{m.key}/{self._table_keys[0]}" for m in mesh.elements]
         self._D: dict = {}  # material table key -> constitutive matrices
         self.laws = LawTable.of(base)  # the effective laws, for the secant moduli
+        self._incidence = None  # the merged nodes' triangles, for stiffness_product
         self._stiffness: dict = {}  # element key -> CSR stiffness, shared by equal elements
         self.fixed = self._fixed_dofs()
         self._ramped = _LoadSet(scene.loads, mesh)
@@ -69,6 +70,7 @@ class Model:
         # again on first use (they were most of a cracking run's checkpoint)
         state = self.__dict__.copy()
         state["_stiffness"] = {}
+        state["_incidence"] = None
         return state
 
     # ------------------------------------------------------------------ sizes and keys
@@ -95,8 +97,7 @@ class Model:
         times)."""
         table = (self._tables if tables is None else tables)[e]
         if isinstance(table, SecantTable):
-            base = tuple(table)
-            key = table_key(base)
+            base, key = tuple(table), table.base_key
         else:
             base = table
             key = self._table_keys[e] if tables is None else table_key(table)
@@ -182,11 +183,14 @@ class Model:
             return table.ratio
         return np.ones(len(self.mesh.elements[e].triangles))
 
-    def secant_moduli(self, u: np.ndarray, delta_T: float = 0.0) -> np.ndarray:
+    def secant_moduli(self, u: np.ndarray, delta_T: float = 0.0,
+                      B: np.ndarray | None = None) -> np.ndarray:
         """(M, 2) each merged triangle's equivalent strain and the ``E_s / E`` its material's
-        effective law gives there, for the field ``u`` (:mod:`.laws`)."""
+        effective law gives there, for the field ``u`` (:mod:`.laws`); ``B`` the merged
+        triangles' strain operators, when the caller keeps them."""
         gm = self.mesh
-        _, B = kernels.triangle_operators(gm.points, gm.triangles)
+        if B is None:
+            _, B = kernels.triangle_operators(gm.points, gm.triangles)
         eps0 = np.ascontiguousarray(self.imposed_strain(delta_T))
         law = np.ascontiguousarray(self.laws.index[gm.tri_material])
         return kernels.secant_ratios(gm.triangles, B, np.ascontiguousarray(u, dtype=float), eps0,
@@ -364,6 +368,21 @@ class Model:
         slot = dict(zip(first, offset))
         per_element = np.array([slot[k] for k in keys], dtype=np.int64)
         return per_element, np.ascontiguousarray(np.concatenate(Ds))
+
+    def stiffness_product(self, u: np.ndarray, constitutive: tuple | None = None) -> np.ndarray:
+        """``K u`` (n_dofs,) over the merged triangles, matrix-free, in the material state now;
+        ``constitutive`` is :meth:`triangle_constitutive` of that state when the caller keeps
+        it (a secant iteration's products: one state, several products)."""
+        gm = self.mesh
+        index, D = self.triangle_constitutive() if constitutive is None else constitutive
+        U = np.ascontiguousarray(u, dtype=float).reshape(len(u), 1)
+        F = kernels.triangle_forces(gm.points, gm.triangles, index, D, float(self.thickness), U,
+                                    0, gm.n_triangles)
+        if self._incidence is None:  # summed node by node: a serial scatter was half of it
+            self._incidence = kernels.node_triangles(gm.n_nodes, gm.triangles)
+        out = np.zeros((len(u), 1))
+        kernels.gather_forces(*self._incidence, F, out)
+        return out[:, 0]
 
     def global_stiffness(self) -> sp.csr_matrix:
         """The assembled stiffness of the merged mesh (twin nodes merged)."""

@@ -33,8 +33,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import kernels as K
 from ..errors import ConvergenceError
 from ..model import Loads
+from ..threads import one_blas_thread
 from .history import History
 from .krylov import KrylovHistory, pcg
 from .protocol import Solver
@@ -48,9 +50,12 @@ MAX_CONTRACTION = 0.9
 ANDERSON_DEPTH = 5
 # a residual that grows by this factor restarts the acceleration from a plain step
 RESTART_GROWTH = 2.0
+ETA = 0.1
 # the frozen preconditioner is refreshed when CG needs this many times the iterations per
 # decade it needed right after the last factorization
 REFRESH_GROWTH = 1.5
+# the corrections whose CG counts are compared at once
+REFRESH_WINDOW = 3
 
 
 @dataclass
@@ -117,7 +122,16 @@ class SecantIteration:
         self.history: SecantHistory | None = None
         self._factored = self._keys()  # the element states the solver factorized
         self._per_decade: float | None = None  # CG iterations per decade after a refresh
-        self._secant = None  # the secant stiffness (frozen: CG's operator)
+        self._window: list = []  # (CG iterations, decades) of the last corrections
+        self._state = None  # Model.triangle_constitutive of the state now
+        self._operators = None  # (mesh, the merged triangles' strain operators)
+
+    def _strain_operators(self) -> np.ndarray:
+        """The merged triangles' B, kept while the mesh is the same (a remesh makes it new)."""
+        gm = self.solver.model.mesh
+        if self._operators is None or self._operators[0] is not gm:
+            self._operators = (gm, K.triangle_operators(gm.points, gm.triangles)[1])
+        return self._operators[1]
 
     def _keys(self) -> list:
         model = self.solver.model
@@ -154,7 +168,7 @@ class SecantIteration:
         threshold = self.tol if self.option == "refactorize" else 0.0
         mixer = Anderson(ANDERSON_DEPTH)
         for k in range(1, self.max_iterations + 1):
-            moduli = model.secant_moduli(u, loads.delta_T)[:, 1]
+            moduli = model.secant_moduli(u, loads.delta_T, self._strain_operators())[:, 1]
             state = np.concatenate([model.secant_ratio(e) for e in range(model.n_elements)])
             change = float(np.abs(moduli - state).max(initial=0.0))
             factorized = 0
@@ -167,13 +181,10 @@ class SecantIteration:
                     f = model.global_load(loads)
                 if self.option == "refactorize":
                     factorized = self._refactorize()
-            if self.option == "frozen":
-                # CG's products, assembled once per state: a matrix-free product of a grid
-                # of distinct secant elements costs ten sparse products
-                self._secant = model.global_stiffness()
-                ku = self._secant @ u
-            else:
-                ku = model.reactions(u, None)
+            # the products of this state, matrix-free: at 16 x 16 elements one costs a tenth
+            # of assembling the secant stiffness
+            self._state = model.triangle_constitutive()
+            ku = model.stiffness_product(u, self._state)
             r = f - ku
             r[fixed] = 0.0
             scale = max(float(np.linalg.norm(ku)), float(np.linalg.norm(f)), 1e-300)
@@ -196,7 +207,8 @@ class SecantIteration:
             # the first correction has no contraction to go by: it counts in full
             estimate = size if previous is None else size * rho / (1.0 - rho)
             previous = size
-            u = mixer.next(u, d)
+            with one_blas_thread():  # long vectors, few products: threads only wait
+                u = mixer.next(u, d)
             h.gaps.append(estimate)
             h.residuals.append(residual)
             h.changes.append(change)
@@ -229,32 +241,42 @@ class SecantIteration:
             return d, (0 if hist is None else hist.iterations), 0
         fixed = solver.fixed
 
-        K = self._secant
+        model, state = solver.model, self._state
 
         def apply(v):
-            out = K @ v
+            out = model.stiffness_product(v, state)
             out[fixed] = 0.0
             return out
 
-        # each correction needs only as many digits as the residual it corrects has left
-        # to lose: the iterations' own tolerance is what bounds the final field
-        eta = min(0.1, max(self.tol / 10, 0.01 * residual))
+        # a correction need not be exact: the secant iterations around it take the next
+        # step anyway (an inexact Newton's forcing term); nor below what the residual has
+        # left to lose before the tolerance
+        eta = min(0.5, max(ETA, 0.1 * self.tol / max(residual, 1e-300)))
         hist = KrylovHistory(method=f"frozen/{solver.name}", tol=eta)
-        d = pcg(apply, solver.precondition, r, eta, solver.options.max_cycles, hist, dot=np.dot)
+        with one_blas_thread():
+            d = pcg(apply, solver.precondition, r, eta, solver.options.max_cycles, hist,
+                    dot=np.dot)
         d[fixed] = 0.0
         n = hist.iterations
         decades = -math.log10(max(hist.final_gap, 1e-300)) if n else 0.0
         refactorized = 0
-        if decades > 0.5:
-            per_decade = n / decades
-            if self._per_decade is None:
-                self._per_decade = per_decade
-            elif per_decade > REFRESH_GROWTH * self._per_decade:
-                refactorized = self._refactorize()
-                self.history.refreshes += 1
-                self._per_decade = None
-                log.info("secant: the frozen preconditioner refreshed (%d elements; %.1f "
-                         "CG iterations per decade)", refactorized, per_decade)
+        # the CG count per decade of residual, over windows of a few corrections (one
+        # correction of a few iterations is too coarse a count); the first window is the
+        # one after the last factorization that solves a state other than the factorized one
+        if decades > 0 and self._behind():
+            self._window.append((n, decades))
+            if len(self._window) == REFRESH_WINDOW:
+                per_decade = sum(w[0] for w in self._window) / sum(w[1] for w in self._window)
+                self._window = []
+                if self._per_decade is None:
+                    self._per_decade = per_decade
+                elif per_decade > REFRESH_GROWTH * self._per_decade:
+                    refactorized = self._refactorize()
+                    self.history.refreshes += 1
+                    log.info("secant: the frozen preconditioner refreshed (%d elements; "
+                             "%.1f CG iterations per decade, %.1f after the last "
+                             "factorization)", refactorized, per_decade, self._per_decade)
+                    self._per_decade = None
         return d, n, refactorized
 
 
@@ -286,6 +308,13 @@ class Anderson:
         self._last = (x.copy(), d.copy())
         if not self._dd or self.depth == 0:
             return x + d
-        DD = np.column_stack(self._dd)
-        gamma = np.linalg.lstsq(DD, d, rcond=None)[0]
-        return x + d - (np.column_stack(self._dx) + DD) @ gamma
+        # the small least-squares problem by its normal equations, scaled: the columns are
+        # few and long (a least-squares solver's QR of them cost as much as a correction)
+        G = np.array([[np.dot(a, b) for b in self._dd] for a in self._dd])
+        rhs = np.array([np.dot(a, d) for a in self._dd])
+        s = 1.0 / np.sqrt(np.maximum(np.diag(G), 1e-300))
+        gamma = s * np.linalg.lstsq(G * s[:, None] * s[None, :], rhs * s, rcond=1e-12)[0]
+        out = x + d
+        for g, dx, dd in zip(gamma, self._dx, self._dd):
+            out -= g * (dx + dd)
+        return out
