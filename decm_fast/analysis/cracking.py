@@ -69,6 +69,7 @@ from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes, tri
 from ..model import Model
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, SOLVERS, make_solver
+from ..solvers.secant import SecantIteration
 from .checkpoint import Checkpoint, Saved
 from .equilibrium import verified
 from .records import LoadStep, Run
@@ -232,6 +233,7 @@ class CrackingAnalysis:
         self.progress = progress
         self.checkpoint = checkpoint
         self.resume = resume
+        self.secant_iterations = 0  # of the effective laws, summed over every solve
         fr = scene.fracture
         self.f_t = np.array([m.f_t if m.crackable and fr is not None else NEVER_CRACKS
                              for m in scene.material_table])
@@ -276,6 +278,7 @@ class CrackingAnalysis:
         self._remeshed: tuple = ()  # the elements meshed again since the last contact solve
         self._prob = None  # the crack pairs condensed, and for which model and pairs (key)
         self._prob_key = None
+        self._prob_state: list = []  # the element keys it was condensed for
         self._states = None  # the crack pairs' positions and states at the last contact solve
         self.contact_history = ContactHistory(method="crack contact", tol=options.tol)
 
@@ -646,11 +649,48 @@ class CrackingAnalysis:
         faces are free, through the crack face pairs once they touch."""
         t0 = time.perf_counter()
         model = self.model
-        u = None if self._free else self.solver.solve(model.loads(factor),
-                                                       model.prescribed(factor))
+        if self._free:
+            u = None
+        elif model.nonlinear:  # the secant iterations converge before the tips are checked
+            out = self._secant_solve(model, factor, step)
+            self.times["solve"] += time.perf_counter() - t0
+            return out
+        else:
+            u = self.solver.solve(model.loads(factor), model.prescribed(factor))
         out = self._crack_contact(model, self.faces, u, factor, step)
         self.times["solve"] += time.perf_counter() - t0
         return out
+
+    def _secant_solve(self, model: Model, factor: float, step: int):
+        """The secant iterations of the effective laws with the crack faces free, then, while
+        faces touch, secant iterations around the contact solve: the contact pairs are
+        condensed through the solver, so it is factorized at the state each contact solve
+        uses, and the state follows the contact field until it changes by less than tol."""
+        opts = self.options
+        secant = SecantIteration(self.solver, opts.secant, opts.tol, opts.max_secant)
+        u = secant.solve(lambda: model.loads(factor), model.prescribed(factor))
+        self.secant_iterations += secant.history.iterations
+        out = self._crack_contact(model, self.faces, u, factor, step)
+        if out[1] is None:
+            return out
+        delta_T = model.loads(factor).delta_T
+        changes = []
+        for _ in range(opts.max_secant):
+            moduli = model.secant_moduli(out[0], delta_T)[:, 1]
+            state = np.concatenate([model.secant_ratio(e) for e in range(model.n_elements)])
+            changes.append(float(np.abs(moduli - state).max(initial=0.0)))
+            if changes[-1] <= opts.tol:
+                return out
+            model.set_secant(moduli, opts.tol)
+            secant.factorize_state()
+            self.secant_iterations += 1
+            out = self._crack_contact(model, self.faces, out[0], factor, step)
+            if out[1] is None:  # the faces opened: the free iterations again
+                return self._secant_solve(model, factor, step)
+        secant.history.changes.extend(changes)
+        raise ConvergenceError(f"step {step}: the secant state with the crack faces in contact "
+                               f"still changes by {changes[-1]:.3g} after {opts.max_secant} "
+                               "iterations", secant.history, "max_cycles")
 
     def _step(self, k: int, factor: float) -> LoadStep:
         """Load step ``k``: solve, check every tip and scan; while the smallest d < 0 change
@@ -724,7 +764,13 @@ class CrackingAnalysis:
         elements."""
         t0 = time.perf_counter()
         inc = self._change(self.model, checks, nuc, k)
+        before = self.model
         self.unsplit, self.model, self.faces, changed = self._build(self.unsplit)
+        if before.nonlinear:  # the elements not remeshed keep their secant state
+            base = self.scene.material_table
+            gone = set(changed)
+            self.model.restore_tables(tuple(base if e in gone else before.table(e)
+                                            for e in range(before.n_elements)))
         self._remeshed = tuple(sorted(set(self._remeshed) | set(changed)))
         t1 = time.perf_counter()
         # the run's solver follows while the structure stands without its crack faces (a
@@ -852,11 +898,16 @@ class CrackingAnalysis:
         # the last pairs' solver follows the model and the pairs now managed, keeping the
         # factorizations of the elements whose mesh and DOF pattern did not change
         remeshed = None if self._pair_solver is None else (self._pair_solver, self._remeshed)
+        keys = [model.element_key(e) for e in range(model.n_elements)]
         try:
             if prob is None:
                 prob = CrackFaceProblem(model, sub, normals[managed], self.options, self.comm,
                                         remeshed)
                 self._prob, self._prob_key, self._remeshed = prob, key, ()
+            elif keys != self._prob_state:  # a secant state changed some elements since
+                prob.update([e for e, (a, b) in enumerate(zip(keys, self._prob_state))
+                             if a != b])
+            self._prob_state = keys
         except SingularMatrixError:
             if self._free:
                 raise self._mechanism("its crack faces cannot hold it") from None

@@ -141,6 +141,12 @@ class SecantIteration:
         """The elements whose state the solver has not factorized."""
         return [e for e, (a, b) in enumerate(zip(self._keys(), self._factored)) if a != b]
 
+    def factorize_state(self) -> int:
+        """Factorize the elements whose secant state the solver has not factorized (for a
+        solve that needs the solver's own stiffness to be the model's: contact condensed
+        through it); returns how many."""
+        return self._refactorize()
+
     def _refactorize(self) -> int:
         behind = self._behind()
         done = self.solver.update(behind) if behind else None
