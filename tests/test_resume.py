@@ -129,3 +129,33 @@ def test_a_killed_cracking_run_resumes_to_the_same_result(tmp_path):
     sa, sb = a["summary"], b["summary"]
     assert sa["cracks"] == sb["cracks"]
     assert not (broken / ".checkpoint").exists()
+
+
+KILLED_SECANT = textwrap.dedent("""
+    import os, signal, sys
+    from decm_fast.solvers.secant import SecantIteration
+    from decm_fast.cli import main
+
+    real = SecantIteration.solve
+    calls = []
+    def solve(self, *args, **kw):
+        calls.append(1)
+        if len(calls) == int(sys.argv[1]):  # load step k's secant iterations: die in them
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(self, *args, **kw)
+    SecantIteration.solve = solve
+    sys.exit(main(sys.argv[2:]))
+""")
+
+
+def test_a_killed_secant_run_resumes_to_the_same_result(tmp_path):
+    # the effective-law scene: 3 steps, killed in the secant iterations of step 3; the
+    # resumed run starts step 3 from step 2's field and secant state, as the whole one did
+    scene = SCENES / "law_3x3_compression.toml"
+    whole, broken = whole_and_killed(tmp_path, scene, 3, KILLED_SECANT)
+    run(["run", str(scene), "--out", str(broken), "--no-figures", "-q", "--resume"])
+    a, b = fields(whole), fields(broken)
+    assert np.abs(a["u"] - b["u"]).max() <= 1e-12 * np.abs(a["u"]).max()
+    assert np.abs(a["stress"] - b["stress"]).max() <= 1e-12 * np.abs(a["stress"]).max()
+    assert [s["iterations"] for s in a["summary"]["steps"]] == \
+        [s["iterations"] for s in b["summary"]["steps"]]

@@ -73,3 +73,35 @@ def cracked_periodic(n: int, max_increments: int = 12) -> d.Scene:
         cracks=(d.Crack(start=(0.0, y0), end=((n // 2 - 0.3) * L, y0)),),
         fracture=d.Fracture(tip_radius=0.004, max_increments=max_increments, nucleation=False),
         name=f"cracked_periodic_{n}x{n}")
+
+
+def mortar_law(E: float = 3.0e10, linear_to: float = 3e-4, scale: float = 2e-3,
+               last: float = 8e-3, points: int = 12) -> d.Law:
+    """An effective law in compression: linear up to ``linear_to``, then the secant modulus
+    ``E / (1 + (eps - linear_to) / scale)`` (strictly increasing, its secant falling), at
+    ``points`` strains from ``linear_to`` to ``last``."""
+    eps = np.concatenate([[0.0], np.linspace(linear_to, last, points)])
+    sig = E * eps / (1.0 + np.maximum(eps - linear_to, 0.0) / scale)
+    return d.Law(kind="effective", strain=eps.tolist(), stress=sig.tolist())
+
+
+def composite_law(n: int, strain: float = 3e-3, count: int = 1, method: str = "decm-fast",
+                  secant: str = "refactorize", tol: float = 1e-8,
+                  mesh: dict | None = None) -> d.Scene:
+    """The periodic grid with a mortar matrix that follows an effective law
+    (:func:`mortar_law`, E = 30 GPa) around linear aggregates (70 GPa, R = 12.5 mm), base
+    clamped, the top driven down by an average ``strain`` (and sideways by 1/15 of it) in
+    ``count`` load steps: the matrix's secant moduli fall to a fifth of E between the
+    aggregates."""
+    H = n * L
+    inc = d.Inclusion(shape="circle", center=(L / 2, L / 2), radius=0.0125, material="stiff")
+    return d.Scene(grid=d.Grid(n, n, size=(L, L)),
+                   mesh=d.MeshOptions(**(mesh or {"size": 0.005, "inclusion_size": 0.0025})),
+                   materials={"matrix": d.Material(E=3.0e10, nu=0.2, law=mortar_law()),
+                              "stiff": d.Material(E=7.0e10, nu=0.2)},
+                   inclusions=[inc], supports=[d.Support(edge="bottom")],
+                   loads=[d.Load(kind="displacement", edge="top",
+                                 value=(strain * H / 15, -strain * H))],
+                   steps=d.Steps(count),
+                   solver=d.SolverOptions(method=method, secant=secant, tol=tol),
+                   name=f"composite_law_{n}x{n}")
