@@ -273,3 +273,21 @@ def test_a_law_whose_slope_is_not_E_is_refused():
     with pytest.raises(d.SceneError, match=r"law.stress\[1\] = 30000000.0: makes the law's "
                                             "first slope 3e\\+10 Pa, not E = 2e\\+10 Pa"):
         d.Material(2e10, NU, law=LAW)
+
+
+def test_the_converged_state_is_the_law_at_its_own_strains(reference, tmp_path):
+    # the result's secant moduli are those the law gives at the result's equivalent strains
+    law = smooth_law(12)
+    eq, ratio = reference.secant.T
+    mat = reference.material == reference.scene.material_names.index("matrix")
+    want = np.where(eq > law.strain[1], law(np.maximum(eq, 1e-300)) / (E * np.maximum(
+        eq, 1e-300)), 1.0)
+    assert np.abs(ratio[mat] - want[mat]).max() < 1e-7
+    assert (ratio[~mat] == 1.0).all() and ratio.min() < 0.5
+    # and ParaView gets both fields
+    import meshio
+
+    reference.write_vtu(tmp_path / "r.vtu")
+    cells = meshio.read(tmp_path / "r.vtu").cell_data
+    assert np.array_equal(cells["secant_modulus"][0], ratio)
+    assert np.array_equal(cells["equivalent_strain"][0], eq)

@@ -677,7 +677,7 @@ class CrackingAnalysis:
         changes = []
         for _ in range(opts.max_secant):
             moduli = model.secant_moduli(out[0], delta_T)[:, 1]
-            state = np.concatenate([model.secant_ratio(e) for e in range(model.n_elements)])
+            state = model.secant_state()
             changes.append(float(np.abs(moduli - state).max(initial=0.0)))
             if changes[-1] <= opts.tol:
                 return out

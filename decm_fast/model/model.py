@@ -183,6 +183,14 @@ class Model:
             return table.ratio
         return np.ones(len(self.mesh.elements[e].triangles))
 
+    def secant_state(self, tables: tuple | None = None) -> np.ndarray:
+        """(M,) ``E_s / E`` of every merged triangle in the material state ``tables`` (the
+        snapshot of a load step; by default now)."""
+        tables = self.tables() if tables is None else tables
+        return np.concatenate([t.ratio if isinstance(t, SecantTable) else
+                               np.ones(len(m.triangles))
+                               for t, m in zip(tables, self.mesh.elements)])
+
     def secant_moduli(self, u: np.ndarray, delta_T: float = 0.0,
                       B: np.ndarray | None = None) -> np.ndarray:
         """(M, 2) each merged triangle's equivalent strain and the ``E_s / E`` its material's

@@ -203,6 +203,19 @@ class Result:
         return K.triangle_stresses(self.triangles, B, index, D, st.u, eps0)
 
     @cached_property
+    def secant(self) -> np.ndarray | None:
+        """(M, 2) each triangle's equivalent strain (its compressive principal strain) and
+        ``E_s / E`` of its effective law at this load step; None where no material has one."""
+        model = self.model
+        if not model.nonlinear:
+            return None
+        st = self.load_step
+        ratio = model.secant_state(st.tables)
+        _, B = self._operators
+        strain = model.secant_moduli(st.u, st.loads.delta_T, B)[:, 0]
+        return np.column_stack([strain, ratio])
+
+    @cached_property
     def principal(self) -> np.ndarray:
         """(M, 3): s1 >= s2 and the angle of s1 from the x axis (rad)."""
         return K.principal_stresses(self.stress)

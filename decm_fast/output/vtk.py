@@ -13,7 +13,8 @@ def write_vtu(result, path: str | Path) -> None:
     point data ``pair_state`` (-1 off the pairs; 0 bonded, 1 stick, 2 slip, 3 open),
     ``pair_gap`` and ``pair_normal_force`` of the result's load step. In a cracking run,
     also point data ``crack_face``: 1 on the copies a crack face split a node into, 0
-    elsewhere (the mesh is the load step's own)."""
+    elsewhere (the mesh is the load step's own). With effective laws, also cell data
+    ``equivalent_strain`` and ``secant_modulus`` (``E_s / E``) of the load step."""
     import meshio
 
     pts = np.column_stack([result.points, np.zeros(len(result.points))])
@@ -30,13 +31,14 @@ def write_vtu(result, path: str | Path) -> None:
             point_data[name] = v
     if result.run.cracks is not None:
         point_data["crack_face"] = result.crack_face.astype(np.int32)
-    mesh = meshio.Mesh(
-        pts, [("triangle", result.triangles)],
-        point_data=point_data,
-        cell_data={"stress": [result.stress], "principal": [result.principal],
-                   "material": [result.material.astype(np.int32)],
-                   "element": [result.element.astype(np.int32)]},
-    )
+    cell_data = {"stress": [result.stress], "principal": [result.principal],
+                 "material": [result.material.astype(np.int32)],
+                 "element": [result.element.astype(np.int32)]}
+    if result.secant is not None:
+        cell_data["equivalent_strain"] = [result.secant[:, 0]]
+        cell_data["secant_modulus"] = [result.secant[:, 1]]
+    mesh = meshio.Mesh(pts, [("triangle", result.triangles)], point_data=point_data,
+                       cell_data=cell_data)
     mesh.write(str(path), file_format="vtu")
 
 

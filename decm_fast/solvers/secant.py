@@ -175,7 +175,7 @@ class SecantIteration:
         mixer = Anderson(ANDERSON_DEPTH)
         for k in range(1, self.max_iterations + 1):
             moduli = model.secant_moduli(u, loads.delta_T, self._strain_operators())[:, 1]
-            state = np.concatenate([model.secant_ratio(e) for e in range(model.n_elements)])
+            state = model.secant_state()
             change = float(np.abs(moduli - state).max(initial=0.0))
             factorized = 0
             # the first correction keeps the state the step starts from: the moduli of a
