@@ -223,21 +223,29 @@ def thermal_load(n_nodes, triangles, area, B, material, D, eps0, thickness):
     return f
 
 
+@jit(types.void(int64, i2, f3, f1, f2, f1))
+def mechanical_strain_into(t, triangles, B, u, eps0, e):
+    """``e = B u - eps0`` of triangle t (its constant strain less the imposed one)."""
+    for k in range(3):
+        e[k] = 0.0
+    for a in range(3):
+        n = triangles[t, a]
+        for c in range(2):
+            ua = u[2 * n + c]
+            for k in range(3):
+                e[k] += B[t, k, 2 * a + c] * ua
+    for k in range(3):
+        e[k] -= eps0[t, k]
+
+
 @jit(f2(i2, f3, i1, f3, f1, f2), parallel=True)
 def triangle_stresses(triangles, B, material, D, u, eps0):
     """Constant stress ``D (B u - eps0)`` of each triangle, as (sxx, syy, sxy)."""
     M = triangles.shape[0]
     S = np.empty((M, 3))
     for t in prange(M):
-        e = np.zeros(3)
-        for a in range(3):
-            n = triangles[t, a]
-            for c in range(2):
-                ua = u[2 * n + c]
-                for k in range(3):
-                    e[k] += B[t, k, 2 * a + c] * ua
-        for k in range(3):
-            e[k] -= eps0[t, k]
+        e = np.empty(3)
+        mechanical_strain_into(t, triangles, B, u, eps0, e)
         Dm = D[material[t]]
         for k in range(3):
             S[t, k] = Dm[k, 0] * e[0] + Dm[k, 1] * e[1] + Dm[k, 2] * e[2]

@@ -10,6 +10,7 @@ import numpy as np
 from numba import int64, types
 
 from ._jit import f1, f2, f3, i1, i2, jit, prange
+from .cell_method import mechanical_strain_into
 
 
 @jit(types.float64(f1, f1, int64, int64, types.float64))
@@ -41,15 +42,8 @@ def secant_ratios(triangles, B, u, eps0, law, law_start, law_strain, law_stress)
     M = triangles.shape[0]
     out = np.empty((M, 2))
     for t in prange(M):
-        e = np.zeros(3)
-        for a in range(3):
-            n = triangles[t, a]
-            for c in range(2):
-                ua = u[2 * n + c]
-                for k in range(3):
-                    e[k] += B[t, k, 2 * a + c] * ua
-        for k in range(3):
-            e[k] -= eps0[t, k]
+        e = np.empty(3)
+        mechanical_strain_into(t, triangles, B, u, eps0, e)
         # the smaller principal strain (engineering shear: half of it is the tensor's)
         r = np.sqrt((0.5 * (e[0] - e[1])) ** 2 + (0.5 * e[2]) ** 2)
         eq = r - 0.5 * (e[0] + e[1])

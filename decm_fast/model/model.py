@@ -146,35 +146,33 @@ class Model:
             if not 0 <= e < self.n_elements:
                 raise SceneError("elements", e, f"is outside 0..{self.n_elements - 1}")
             old = self._tables[e]
-            new = old[:k] + (material,) + old[k + 1:]
-            key = table_key(new)
-            if key == self._table_keys[e]:
-                continue
-            self._tables[e] = new
-            self._table_keys[e] = key
-            self._keys[e] = f"{self.mesh.elements[e].key}/{key}"
-            for s in self._load_sets():
-                s.element_f[e] = self._element_load(e, s)
-            changed.append(e)
+            if self._set_table(e, old[:k] + (material,) + old[k + 1:]):
+                changed.append(e)
         if changed:
             log.debug("%d elements take a new %r", len(changed), name)
         return changed
+
+    def _set_table(self, e: int, table: tuple, key: str | None = None,
+                   loads: bool = True) -> bool:
+        """Give element ``e`` the material table ``table`` (its ``key`` when known), with a
+        new stiffness key and (``loads``) new load vectors; False where it had it already."""
+        key = table_key(table) if key is None else key
+        if key == self._table_keys[e]:
+            return False
+        self._tables[e], self._table_keys[e] = table, key
+        self._keys[e] = f"{self.mesh.elements[e].key}/{key}"
+        if loads:
+            for s in self._load_sets():
+                s.element_f[e] = self._element_load(e, s)
+        return True
 
     def restore_tables(self, tables: tuple) -> list[int]:
         """Go back to the material state ``tables`` (a snapshot of :meth:`tables`, say a
         resumed run's last step); returns the elements that changed."""
         if len(tables) != self.n_elements:
             raise ValueError(f"{len(tables)} tables for {self.n_elements} elements")
-        changed = []
-        for e, (table, key) in enumerate(zip(tables, _table_keys(tables))):
-            if key == self._table_keys[e]:
-                continue
-            self._tables[e], self._table_keys[e] = table, key
-            self._keys[e] = f"{self.mesh.elements[e].key}/{key}"
-            for s in self._load_sets():
-                s.element_f[e] = self._element_load(e, s)
-            changed.append(e)
-        return changed
+        return [e for e, (table, key) in enumerate(zip(tables, _table_keys(tables)))
+                if self._set_table(e, table, key)]
 
     def secant_ratio(self, e: int) -> np.ndarray:
         """``E_s / E`` of each triangle of element ``e`` now (ones where linear)."""
@@ -218,17 +216,10 @@ class Model:
             if np.abs(new - self.secant_ratio(e)).max(initial=0.0) <= threshold:
                 continue
             base = tuple(self._tables[e])
-            table = base if (new == 1.0).all() else SecantTable(base, new)
-            key = table_key(table)
-            if key == self._table_keys[e]:
-                continue
-            self._tables[e] = table
-            self._table_keys[e] = key
-            self._keys[e] = f"{self.mesh.elements[e].key}/{key}"
-            if rebuilt:  # the thermal loads follow the stiffness
-                for s in self._load_sets():
-                    s.element_f[e] = self._element_load(e, s)
-            changed.append(e)
+            # the thermal loads follow the stiffness; the others do not depend on it
+            if self._set_table(e, base if (new == 1.0).all() else SecantTable(base, new),
+                               loads=rebuilt):
+                changed.append(e)
         if changed:
             used = set(self._keys)
             for key in [k for k in self._stiffness if k not in used]:
