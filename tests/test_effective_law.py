@@ -291,3 +291,21 @@ def test_the_converged_state_is_the_law_at_its_own_strains(reference, tmp_path):
     cells = meshio.read(tmp_path / "r.vtu").cell_data
     assert np.array_equal(cells["secant_modulus"][0], ratio)
     assert np.array_equal(cells["equivalent_strain"][0], eq)
+
+
+def test_the_frozen_preconditioner_is_refreshed_only_when_cg_grows_by_half():
+    # one load step from the elastic state deep into the law: the elastic preconditioner
+    # grows poorer as the moduli fall, and is refactorized at the state then once the CG
+    # iterations per decade have grown by half over the first window after a factorization
+    scene = composite("monolithic", "frozen", count=1)
+    model = build_model(scene, build_mesh(scene))
+    solver = d.make_solver(model, scene.solver)
+    it = SecantIteration(solver, "frozen", 1e-8, 100)
+    it.solve(model.loads(), model.prescribed())
+    h = it.history
+    assert h.refreshes >= 1 and h.converged
+    refreshed = [w for w in h.windows if w[1] is not None and w[0] > 1.5 * w[1]]
+    assert len(refreshed) == h.refreshes
+    # nothing is factorized but at a refresh, and then only the elements that changed
+    assert solver.factorizations - 1 == h.refreshes  # the monolithic matrix, once each
+    assert sum(1 for f in h.factorized if f) == h.refreshes

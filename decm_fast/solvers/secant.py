@@ -74,6 +74,9 @@ class SecantHistory(History):
     linear: list = field(default_factory=list)
     factorized: list = field(default_factory=list)
     refreshes: int = 0
+    # frozen: each window's CG iterations per decade, and the first window's after the
+    # last factorization it was compared with (None for that first window itself)
+    windows: list = field(default_factory=list)
     seconds: float = 0.0
 
     measure = "estimated relative displacement error (secant iterations)"
@@ -86,7 +89,8 @@ class SecantHistory(History):
     def as_dict(self) -> dict:
         return {**super().as_dict(), "option": self.option, "residuals": list(self.residuals),
                 "changes": list(self.changes), "linear_iterations": list(self.linear),
-                "factorized": list(self.factorized), "refreshes": self.refreshes}
+                "factorized": list(self.factorized), "refreshes": self.refreshes,
+                "cg_per_decade_windows": [list(w) for w in self.windows]}
 
     def report(self) -> list:
         return [("secant iterations", f"{self.iterations} ({self.option}; "
@@ -274,6 +278,7 @@ class SecantIteration:
             if len(self._window) == REFRESH_WINDOW:
                 per_decade = sum(w[0] for w in self._window) / sum(w[1] for w in self._window)
                 self._window = []
+                self.history.windows.append((per_decade, self._per_decade))
                 if self._per_decade is None:
                     self._per_decade = per_decade
                 elif per_decade > REFRESH_GROWTH * self._per_decade:
