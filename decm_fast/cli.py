@@ -28,7 +28,7 @@ from . import (
 from .analysis import compare_with_monolithic
 from .analysis.checkpoint import Checkpoint
 from .scene.identify import RULE, identify
-from .scene.spec import CHECK_DOFS
+from .scene.spec import CHECK_DOFS, SECANT_OPTIONS
 from .solvers import parallel
 
 DEMO_SCENE = "paper_3x3_inclusions"
@@ -44,6 +44,9 @@ def _parser() -> argparse.ArgumentParser:
                         + "; ".join(f"{n}: {c.description}" for n, c in SOLVERS.items()))
         sp.add_argument("--tol", type=float, help="override [solver] tol")
         sp.add_argument("--max-cycles", type=int, help="override [solver] max_cycles")
+        sp.add_argument("--secant", choices=SECANT_OPTIONS, help="override [solver] secant "
+                        "(effective laws): refactorize the changed elements, initial "
+                        "stiffness, or CG on the frozen elastic preconditioner")
         which = sp.add_mutually_exclusive_group()
         which.add_argument("--check", action="store_true",
                            help="compare a decm solve with the monolithic one on the same mesh "
@@ -168,6 +171,7 @@ def main(argv=None) -> int:
             scene = load_scene(path)
         # the overrides are validated here, before any work starts
         scene = scene.with_solver(method=args.method, tol=args.tol, max_cycles=args.max_cycles,
+                                  secant=args.secant,
                                   check=True if args.check else False if args.no_check else None)
         out = Path(args.out)
         bar = _Progress(not args.quiet, scene.solver.max_cycles, scene.solver.tol)

@@ -309,3 +309,22 @@ def test_the_frozen_preconditioner_is_refreshed_only_when_cg_grows_by_half():
     # nothing is factorized but at a refresh, and then only the elements that changed
     assert solver.factorizations - 1 == h.refreshes  # the monolithic matrix, once each
     assert sum(1 for f in h.factorized if f) == h.refreshes
+
+
+def test_the_command_line_chooses_the_secant_option(tmp_path):
+    import json
+    from pathlib import Path
+
+    from decm_fast.cli import main
+
+    scene = str(Path(__file__).parent.parent / "scenes" / "law_3x3_compression.toml")
+    out = tmp_path / "frozen"
+    assert main(["run", scene, "--out", str(out), "--method", "monolithic", "--secant",
+                 "frozen", "-q", "--no-figures"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["history"]["option"] == "frozen" and summary["converged"]
+    assert summary["history"]["residuals"][-1] <= 1e-8
+    bad = tmp_path / "bad"
+    assert main(["run", scene, "--out", str(bad), "--method", "decm", "--secant", "frozen",
+                 "-q"]) == 2
+    assert not bad.exists()
