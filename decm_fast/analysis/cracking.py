@@ -69,7 +69,7 @@ from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes, tri
 from ..model import Model
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, SOLVERS, make_solver
-from ..solvers.secant import SecantIteration
+from ..solvers.secant import ANDERSON_DEPTH, Anderson, SecantIteration
 from .checkpoint import Checkpoint, Saved
 from .equilibrium import verified
 from .records import LoadStep, Run
@@ -675,13 +675,18 @@ class CrackingAnalysis:
             return out
         delta_T = model.loads(factor).delta_T
         changes = []
+        # the fixed point of field -> its moduli -> the contact field of that state,
+        # accelerated as the free iterations are; the state is the moduli of x, the field
+        # returned always a contact solve's own
+        x, mixer = u, Anderson(ANDERSON_DEPTH)
         for _ in range(opts.max_secant):
-            moduli = model.secant_moduli(out[0], delta_T)[:, 1]
             state = model.secant_state()
-            changes.append(float(np.abs(moduli - state).max(initial=0.0)))
+            changes.append(float(np.abs(model.secant_moduli(out[0], delta_T)[:, 1]
+                                        - state).max(initial=0.0)))
             if changes[-1] <= opts.tol:
                 return out
-            model.set_secant(moduli, opts.tol)
+            x = mixer.next(x, out[0] - x)
+            model.set_secant(model.secant_moduli(x, delta_T)[:, 1], opts.tol)
             secant.factorize_state()
             self.secant_iterations += 1
             out = self._crack_contact(model, self.faces, out[0], factor, step)
