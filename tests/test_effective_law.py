@@ -328,3 +328,31 @@ def test_the_command_line_chooses_the_secant_option(tmp_path):
     assert main(["run", scene, "--out", str(bad), "--method", "decm", "--secant", "frozen",
                  "-q"]) == 2
     assert not bad.exists()
+
+
+def test_cracks_grow_on_the_converged_secant_state():
+    # a closed inclined crack squeezed in a material with an effective law: at the step the
+    # secant iterations converge (with its faces in contact), the tips are checked on that
+    # field, the crack grows, and after each increment the state carries on; the field
+    # returned is the law at its own strains, with the faces in contact
+    law = d.Law(kind="effective", strain=[0, 2e-5, 1e-4, 4e-4, 1e-3],
+                stress=[0, 6e5, 2.4e6, 6e6, 1.2e7])
+    mat = d.Material(E=3e10, nu=0.2, f_t=3e6, f_c=3e7, law=law)
+    scene = d.Scene(
+        grid=d.Grid(2, 2, size=(0.05, 0.05)), mesh=d.MeshOptions(size=0.01),
+        materials={"m": mat}, elements=d.Elements(material="m"),
+        supports=[d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",))],
+        loads=[d.Load(kind="displacement", edge="top", value={"y": -6.0e-5})],
+        cracks=[d.Crack(start=(0.04, 0.04), end=(0.06, 0.06))],
+        fracture=d.Fracture(direction="hoop", tip_radius=0.004, increment=0.004,
+                            crack_friction=0.3, nucleation=False, max_increments=6),
+        solver=d.SolverOptions(method="monolithic"))
+    r = d.solve(scene)
+    assert len(r.run.cracks.history.increments) >= 1
+    counts = r.steps[-1].contact.counts
+    assert counts["stick"] + counts["slip"] > 0  # the faces touch
+    eq, ratio = r.secant.T
+    want = np.where(eq > law.strain[1], law(np.maximum(eq, 1e-300)) / (3e10 * np.maximum(
+        eq, 1e-300)), 1.0)
+    assert np.abs(ratio - want).max() < 1e-7 and ratio.min() < 0.5
+    assert r.steps[-1].equilibrium.residual <= r.steps[-1].equilibrium.bound
