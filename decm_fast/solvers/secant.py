@@ -4,17 +4,21 @@ Each triangle of such a material has the secant modulus ``E_s = sigma(eps_eq) / 
 its equivalent strain (:mod:`decm_fast.model.laws`). The secant iterations solve
 ``K(E_s(u)) u = f``: from ``u_k``, the moduli ``E_s(u_k)`` give the secant stiffness, its
 residual ``r_k = f - K(E_s(u_k)) u_k`` (the law's internal forces against the loads) and a
-correction ``d_k``, ``u_{k+1} = u_k + d_k``. How the correction is found is the option:
+correction ``d_k``; Anderson's acceleration (:class:`Anderson`) makes ``u_{k+1}`` of the
+last iterates and corrections (plainly ``u_k + d_k``). The first correction of a load step
+keeps the state the step starts from. How the correction is found is the option:
 
 - ``refactorize``: ``d_k = K(E_s(u_k))^-1 r_k``, the elements whose moduli changed by more
   than ``tol`` factorized again through the solver's ``update`` (the others keep theirs);
 - ``initial``: ``d_k = K_0^-1 r_k`` with the stiffness first factorized (initial-stiffness
   iterations: no factorization at all; more iterations, each one solve);
 - ``frozen``: ``d_k`` from conjugate gradients on ``K(E_s(u_k))`` itself, matrix-free,
-  preconditioned by the first factorized model (for decm-fast one BDDC application,
+  to a forcing term of ``ETA`` of its residual, preconditioned by the model the solver
+  factorized (for decm-fast one BDDC application with the interior solves,
   :meth:`~decm_fast.solvers.Solver.precondition`). The preconditioner is factorized again
-  at the state then (a refresh) only once the CG iterations per decade of residual have
-  grown by half over those right after the last factorization.
+  at the state then (a refresh) only once the CG iterations per decade of residual, over a
+  window of ``REFRESH_WINDOW`` corrections, have grown by half over the first window after
+  the last factorization.
 
 Every iteration is converged to ``tol`` on three measures: the largest change of ``E_s / E``
 in a triangle, the residual relative to the internal forces, and the displacement error
@@ -50,9 +54,12 @@ MAX_CONTRACTION = 0.9
 ANDERSON_DEPTH = 5
 # a residual that grows by this factor restarts the acceleration from a plain step
 RESTART_GROWTH = 2.0
+# frozen: each correction's CG stops at this fraction of its residual (an inexact Newton's
+# forcing term: on 8 x 8, 0.1 took 78 CG iterations in all, exact corrections 293, for the
+# same 23-27 secant iterations)
 ETA = 0.1
 # the frozen preconditioner is refreshed when CG needs this many times the iterations per
-# decade it needed right after the last factorization
+# decade it needed in the first window after the last factorization
 REFRESH_GROWTH = 1.5
 # the corrections whose CG counts are compared at once
 REFRESH_WINDOW = 3
