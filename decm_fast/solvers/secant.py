@@ -55,7 +55,8 @@ ANDERSON_DEPTH = 5
 # a residual that grows by this factor restarts the acceleration from a plain step
 RESTART_GROWTH = 2.0
 # frozen: each correction's CG stops at this fraction of its residual (an inexact Newton's
-# forcing term: on 8 x 8, 0.1 took 78 CG iterations in all, exact corrections 293, for the
+# forcing term: on 8 x 8, 0.1 took 78 CG iterations in all; corrections solved down to a
+# hundredth of the secant residual, nearly exact, took 293, for the
 # same 23-27 secant iterations)
 ETA = 0.1
 # the frozen preconditioner is refreshed when CG needs this many times the iterations per
