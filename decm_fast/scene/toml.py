@@ -25,6 +25,11 @@ _SECTIONS = {
     "steps": spec.Steps,
     "fracture": spec.Fracture,
 }
+# the inline tables of a section: key -> (its class, the shape an error shows)
+_INLINE = {
+    spec.Inclusion: {"bond": (spec.Bond, "{ f_t = ..., f_c = ..., G_F = ... }")},
+    spec.Material: {"law": (spec.Law, '{ kind = "effective", strain = [...], stress = [...] }')},
+}
 _LISTS = {"inclusions": spec.Inclusion, "supports": spec.Support, "loads": spec.Load,
           "interfaces": spec.Interface, "cracks": spec.Crack}
 
@@ -46,18 +51,12 @@ def build(cls, data, key):
                              "([[elements.override]])")
         kwargs["override"] = tuple(build(spec.ElementOverride, o, f"{key}.override[{i}]")
                                    for i, o in enumerate(ovs))
-    if cls is spec.Inclusion and "bond" in kwargs:
-        bond = kwargs["bond"]
-        if not isinstance(bond, dict):
-            raise SceneError(f"{key}.bond", bond, "must be an inline table "
-                             "bond = { f_t = ..., f_c = ..., G_F = ... }")
-        kwargs["bond"] = build(spec.Bond, bond, f"{key}.bond")
-    if cls is spec.Material and "law" in kwargs:
-        law = kwargs["law"]
-        if not isinstance(law, dict):
-            raise SceneError(f"{key}.law", law, "must be an inline table law = { kind = "
-                             "\"effective\", strain = [...], stress = [...] }")
-        kwargs["law"] = build(spec.Law, law, f"{key}.law")
+    for name, (sub, shape) in _INLINE.get(cls, {}).items():
+        if name in kwargs:
+            if not isinstance(kwargs[name], dict):
+                raise SceneError(f"{key}.{name}", kwargs[name], f"must be an inline table "
+                                 f"{name} = {shape}")
+            kwargs[name] = build(sub, kwargs[name], f"{key}.{name}")
     required = [f.name for f in fields(cls)
                 if f.default is MISSING and f.default_factory is MISSING]
     for r in required:
