@@ -164,6 +164,51 @@ def test_a_piece_cut_free_is_a_named_mechanism():
     assert lo == pytest.approx(0.1, abs=0.002) and hi == pytest.approx(0.2)
 
 
+def cut_strip(loose_pieces, method="monolithic"):
+    """The strip cut across twice, at y = 0.06 and 0.14 m (initial cracks, nothing grows),
+    pulled by its top edge and pushed along x by a body force: the middle piece, on open
+    faces, has nothing to hold it."""
+    import dataclasses
+
+    s = strip(method=method, notch=0.0, nucleation=False, loose_pieces=loose_pieces)
+    return dataclasses.replace(
+        s, cracks=(d.Crack(start=(0.0, 0.06), end=(0.1, 0.06)),
+                   d.Crack(start=(0.0, 0.14), end=(0.1, 0.14))), steps=d.Steps(count=2),
+        loads=s.loads + (d.Load(kind="body", value=(1e4, 0.0)),))
+
+
+def test_a_loose_piece_stops_the_run_by_default():
+    with pytest.raises(d.ConvergenceError, match="mechanism") as info:
+        d.solve(cut_strip("stop"))
+    assert "y 0.06..0.14 m" in str(info.value)
+
+
+@pytest.mark.parametrize("method", ["monolithic", "decm-fast"])
+def test_a_loose_piece_comes_off_and_the_run_goes_on(method):
+    res = d.solve(cut_strip("remove", method))
+    cr = res.run.cracks
+    # it came off at the first step, named; the cracks opened, and nothing carries the pull
+    assert [step for step, _ in cr.removals] == [1]
+    assert "y 0.06..0.14 m" in cr.removals[0][1][0]
+    top = res.reaction_resultants()["top"]
+    assert abs(top[1]) < 1e-9 * 3e10 * 2e-5 / 0.2 * 0.1
+    gm = res.model.mesh
+    mid = (gm.points[:, 1] > 0.06 + 1e-9) & (gm.points[:, 1] < 0.14 - 1e-9)
+    u = res.steps[-1].u.reshape(-1, 2)
+    assert (u[mid] == 0).all() and res.model.fixed.reshape(-1, 2)[mid].all()
+    # the top piece follows its edge, carrying nothing along it
+    assert np.allclose(u[gm.points[:, 1] > 0.14 + 1e-9, 1], 2e-5, rtol=1e-9)
+
+
+def test_a_loose_piece_that_carries_the_load_cannot_come_off():
+    # the strip of the mechanism test: the upper piece holds the driven edge
+    scene = strip("pole", nucleation=False, loose_pieces="remove",
+                  supports=(d.Support(edge="bottom", fix=("y",)),
+                            d.Support(point=(0.0, 0.0), fix=("x",))))
+    with pytest.raises(d.ConvergenceError, match="mechanism"):
+        d.solve(scene)
+
+
 # ------------------------------------------------------------------ the criterion on a field
 def inclined_plate(beta_deg, r_over_a=0.02):
     """A centre crack 2a at beta to the load axis (y) in a plate 20a wide, uniaxial tension;

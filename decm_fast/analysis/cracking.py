@@ -77,9 +77,20 @@ from .records import LoadStep, Run
 log = logging.getLogger(__name__)
 
 COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacement, let pass
-# no crack starts within this many tip radii of an existing crack line: the tip polygons
-# judge the material there, and a crack's own faces and mouth disturb the field around it
-NUCLEATION_CLEARANCE = 3.0
+
+
+class LoosePiece(ConvergenceError):
+    """The cracks cut out a piece that neither a support nor its crack faces hold."""
+
+
+class FreePiece(NamedTuple):
+    """A piece the cracks cut out that no support holds: where it lies (its extent and
+    elements, in words), its nodes, triangles and elements."""
+
+    where: str
+    nodes: np.ndarray
+    triangles: np.ndarray
+    elements: tuple
 
 
 class Nucleus(NamedTuple):
@@ -185,13 +196,16 @@ class CrackState:
     free: list
     surfaces: tuple | None
     times: dict
+    removed: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    removals: list = field(default_factory=list)
 
 
 @dataclass
 class CrackRun:
     """The cracks of a run: the crack records, the tip radius r, the increment length, the
     direction rule, every increment, the crack faces of the last mesh, the onset of every
-    step that changed the cracks, and (load control) the peak where the run ended."""
+    step that changed the cracks, (load control) the peak where the run ended, and the
+    pieces that came off (``loose_pieces = "remove"``), by load step."""
 
     cracks: list
     radius: float
@@ -201,6 +215,7 @@ class CrackRun:
     faces: CrackFaces | None = None
     onsets: list = field(default_factory=list)
     peak: Onset | None = None  # load control: where the cracks started, and the run ended
+    removals: list = field(default_factory=list)  # (load step, the pieces that came off)
 
 
 def tip_checks(scene: Scene, factor: float = 1.0, method: str | None = None) -> list:
@@ -251,6 +266,12 @@ class CrackingAnalysis:
             self.radius = min(scene.mesh.size, 0.2 * min(lengths)) if lengths else 0.0
             self.increment = 0.0
         self.rule = fr.direction if fr is not None else "pole"
+        # no crack starts within this many tip radii of an existing crack line: the tip
+        # polygons judge the material there, and a crack's own faces and mouth disturb the
+        # field around it
+        self.clearance = fr.clearance if fr is not None else 3.0
+        self.remove_loose = fr is not None and fr.loose_pieces == "remove"
+        self.removed = np.zeros((0, 2))  # a point in each triangle of the pieces come off
         # the bonded inclusion contours, along which a crack may detach an inclusion
         self.contours = contour_paths(scene) if fr is not None else []
         self._site_cache: dict = {}  # contour -> its bond sites, for one mesh of its element
@@ -274,6 +295,11 @@ class CrackingAnalysis:
         self.onsets: list = []
         self._surfaces = None  # cracks and stopped tips when the pieces were last checked
         self._free: list = []  # the pieces no support holds (closed crack faces may)
+        self._free_nodes: list = []  # and those pieces' FreePiece
+        self.removals: list = []  # (load step, the pieces that came off then)
+        self._current_step = 0
+        self.solver = None
+        self._off = np.zeros(0, dtype=np.int64)  # the current model's triangles come off
         self._pair_solver = None  # the crack pairs' solver, once faces are in contact
         self._remeshed: tuple = ()  # the elements meshed again since the last contact solve
         self._prob = None  # the crack pairs condensed, and for which model and pairs (key)
@@ -296,13 +322,22 @@ class CrackingAnalysis:
         model = Model(self.scene, mesh)
         self._along_sides(unsplit)
         # a piece can only come free when a crack reaches a free surface: a tip stopping
-        # there, a crack starting from one, a new crack
+        # there, a crack starting from one, a new crack; the pieces come off are held again
+        # on every new model
         surfaces = (len(self.cracks.cracks), sum(not b.active for b in self.cracks.branches))
-        if surfaces != self._surfaces:
-            self._free = self._free_pieces(model)
+        if surfaces != self._surfaces or len(self.removed) or self._free:
+            free = self._free_pieces(model)
+            off = self._come_off(model, free)
+            for piece in off:
+                model.hold(piece.nodes)
+            self._off = np.concatenate([p.triangles for p in off] + [np.zeros(0, np.int64)])
+            self._free = [p.where for p in free if p not in off]
+            self._free_nodes = [p for p in free if p not in off]
             self._surfaces = surfaces
         if self._free and not len(faces):
-            raise self._mechanism("no support holds it")
+            if not self.remove_loose or self._driven_free(model):
+                raise self._mechanism("no support holds it")
+            self._remove(model, "no support holds it")
         return unsplit, model, faces, changed
 
     def _along_sides(self, unsplit) -> None:
@@ -323,8 +358,8 @@ class CrackingAnalysis:
                     "off the element sides", self.history, "unsupported")
 
     def _free_pieces(self, model: Model) -> list:
-        """The pieces the cracks cut out that no support holds, each described by its extent
-        and elements: closed crack faces may still hold them (:meth:`_crack_contact`)."""
+        """The pieces the cracks cut out that no support holds (:class:`FreePiece`): closed
+        crack faces may still hold them (:meth:`_crack_contact`)."""
         gm = model.mesh
         T = gm.triangles
         count, label = triangle_pieces(T, gm.n_nodes)
@@ -341,14 +376,63 @@ class CrackingAnalysis:
             A = np.concatenate(rows)
             if len(A) and np.linalg.matrix_rank(A / max(np.abs(A).max(), 1e-300)) == 3:
                 continue
-            elements = np.unique(gm.tri_element[np.isin(T[:, 0], nodes)])
-            free.append(f"x {p[:, 0].min():.6g}..{p[:, 0].max():.6g}, y {p[:, 1].min():.6g}.."
-                        f"{p[:, 1].max():.6g} m, in elements "
-                        f"{[list(divmod(int(e), gm.cols)) for e in elements]}")
+            tris = np.flatnonzero(np.isin(T[:, 0], nodes))
+            elements = np.unique(gm.tri_element[tris])
+            free.append(FreePiece(
+                f"x {p[:, 0].min():.6g}..{p[:, 0].max():.6g}, y {p[:, 1].min():.6g}.."
+                f"{p[:, 1].max():.6g} m, in elements "
+                f"{[list(divmod(int(e), gm.cols)) for e in elements]}", nodes, tris,
+                tuple(int(e) for e in elements)))
         return free
 
+    def _come_off(self, model: Model, free: list) -> list:
+        """The free pieces that hold a point of a piece removed before (a piece come off
+        may since have been cut again: each of its parts is off)."""
+        if not len(self.removed) or not free:
+            return []
+        gm = model.mesh
+        q = self.removed
+        lo, hi = q.min(axis=0), q.max(axis=0)
+        tri = locate(q, gm.points, gm.triangles, near_triangles(
+            0.5 * (lo + hi), float(0.5 * (hi - lo).max()) + 1e-12, gm.points, gm.triangles,
+            gm.triangles_near(lo, hi)))
+        hit = np.zeros(len(gm.triangles), dtype=bool)
+        hit[tri[tri >= 0]] = True
+        return [p for p in free if hit[p.triangles].any()]
+
+    def _driven_free(self, model: Model) -> bool:
+        """Whether a free piece holds a driven DOF: it carries the load, and cannot come
+        off."""
+        driven = (model.prescribed(1.0) != 0).reshape(-1, 2).any(axis=1)
+        return any(driven[p.nodes].any() for p in self._free_nodes)
+
+    def _remove(self, model: Model, why: str) -> None:
+        """Every piece nothing holds comes off (``loose_pieces = "remove"``; none holds a
+        driven DOF): its nodes are held where they started, so it carries nothing, and the
+        run's solver moves to the model without it (the elements it lies in factorized
+        again)."""
+        gm = model.mesh
+        elements = set()
+        for piece in self._free_nodes:
+            log.warning("a piece the cracks cut out comes off (%s): %s", why, piece.where)
+            model.hold(piece.nodes)
+            self._off = np.concatenate([self._off, piece.triangles])
+            cen = gm.points[gm.triangles[piece.triangles]].mean(axis=1)
+            self.removed = np.concatenate([self.removed, cen])
+            elements.update(piece.elements)
+        self.removals.append((self._current_step, tuple(self._free)))
+        self._free, self._free_nodes = [], []
+        # the crack pairs' problem was condensed with those pieces free
+        self._prob, self._prob_key, self._states = None, None, None
+        self._remeshed = tuple(sorted(set(self._remeshed) | elements))
+        if self.solver is not None and self.solver.model is model:
+            self.solver.remesh(model, tuple(sorted(elements)))
+        else:  # the run's solver did not follow while the pieces stood on their faces
+            self.solver = make_solver(model, self.options, comm=self.comm,
+                                      progress=self.progress)
+
     def _mechanism(self, why: str, reason: str = "unrestrained", history=None):
-        return ConvergenceError(
+        return LoosePiece(
             f"the cracks cut out a piece that nothing holds (a mechanism): {self._free[0]}; "
             f"{why}", self.history if history is None else history, reason)
 
@@ -441,6 +525,7 @@ class CrackingAnalysis:
         gm = model.mesh
         on_bond = self._bond_nucleation(model, stress)
         d = scan(stress, gm.tri_material, self.f_t, self.a)
+        d[self._off] = np.inf  # the pieces come off carry nothing
         failing = np.flatnonzero(d < 0)  # the few triangles past the strength, if any
         if not len(failing):
             return on_bond
@@ -473,7 +558,7 @@ class CrackingAnalysis:
         seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
         near, _ = K.nearest_segment(np.ascontiguousarray(q), np.ascontiguousarray(seg[:, 0]),
                                     np.ascontiguousarray(seg[:, 1]))
-        return near > NUCLEATION_CLEARANCE * self.radius
+        return near > self.clearance * self.radius
 
     def _bond_nucleation(self, model: Model, stress: np.ndarray):
         """Where a bonded contour fails first, away from the cracks, or None: the midpoint
@@ -619,7 +704,8 @@ class CrackingAnalysis:
             if self.progress is not None:
                 self.progress(k, 0.0)
         crack_run = CrackRun(self.cracks.cracks, self.radius, self.increment, self.rule,
-                             self.history, self.faces, self.onsets, self.peak)
+                             self.history, self.faces, self.onsets, self.peak,
+                             list(self.removals))
         # the counts of the solver that solved last: the run's own, or the crack pairs'
         last = self.solver if self.solver is not None and not self._free \
             else self._pair_solver
@@ -632,7 +718,8 @@ class CrackingAnalysis:
     def _state(self) -> CrackState:
         """What the next step starts from (for the checkpoint)."""
         return CrackState(self.cracks, self.history, self.onsets, self.before, self._states,
-                          self.contact_history, self._free, self._surfaces, dict(self.times))
+                          self.contact_history, self._free, self._surfaces, dict(self.times),
+                          self.removed.copy(), list(self.removals))
 
     def _restore(self, state: CrackState) -> None:
         """Continue from a saved :class:`CrackState` (before the model is built)."""
@@ -643,21 +730,28 @@ class CrackingAnalysis:
         self.before, self._states = state.before, state.pair_states
         self.contact_history, self._free = state.contact_history, state.free
         self._surfaces, self.times = state.surfaces, dict(state.times)
+        self.removed, self.removals = state.removed, list(state.removals)
 
     def _solve(self, factor: float, step: int):
         """The field at ``factor`` on the current model: by the run's solver while the crack
         faces are free, through the crack face pairs once they touch."""
         t0 = time.perf_counter()
         model = self.model
-        if self._free:
-            u = None
-        elif model.nonlinear:  # the secant iterations converge before the tips are checked
-            out = self._secant_solve(model, factor, step)
-            self.times["solve"] += time.perf_counter() - t0
-            return out
-        else:
-            u = self.solver.solve(model.loads(factor), model.prescribed(factor))
-        out = self._crack_contact(model, self.faces, u, factor, step)
+        try:
+            if self._free:
+                u = None
+            elif model.nonlinear:  # the secant iterations converge before the tips are checked
+                out = self._secant_solve(model, factor, step)
+                self.times["solve"] += time.perf_counter() - t0
+                return out
+            else:
+                u = self.solver.solve(model.loads(factor), model.prescribed(factor))
+            out = self._crack_contact(model, self.faces, u, factor, step)
+        except LoosePiece as err:
+            if not self.remove_loose or not self._free or self._driven_free(model):
+                raise
+            self._remove(model, str(err).rsplit("; ", 1)[-1])
+            return self._solve(factor, step)
         self.times["solve"] += time.perf_counter() - t0
         return out
 
@@ -701,6 +795,7 @@ class CrackingAnalysis:
         """Load step ``k``: solve, check every tip and scan; while the smallest d < 0 change
         one thing and solve again. Returns the step's record (under load control, at the
         first onset, the record of the peak)."""
+        self._current_step = k
         incs = self.history.increments
         max_inc = self.scene.fracture.max_increments if self.scene.fracture is not None else 0
         n_inc, updated = 0, set()

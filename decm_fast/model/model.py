@@ -486,6 +486,14 @@ class Model:
             flush()
 
     # ------------------------------------------------------------------ supports
+    def hold(self, nodes: np.ndarray) -> None:
+        """Hold both DOFs of ``nodes`` where they started (prescribed zero): a piece the
+        cracks cut out that has come off, so that it carries nothing. A solver built on
+        this model follows through :meth:`~decm_fast.solvers.Solver.remesh`."""
+        nodes = np.asarray(nodes, dtype=np.int64)
+        self.fixed[2 * nodes] = True
+        self.fixed[2 * nodes + 1] = True
+
     def _fixed_dofs(self) -> np.ndarray:
         gm, scene = self.mesh, self.scene
         fixed = np.zeros(self.n_dofs, dtype=bool)

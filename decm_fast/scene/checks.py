@@ -13,7 +13,7 @@ from .geometry import (
     polygons_overlap,
     signed_area,
 )
-from .values import MISSING_VALUE, VOID, SceneError, indices, plain
+from .values import MISSING_VALUE, VOID, SceneError, indices
 
 # A scene that would create more nodes than this is refused before meshing.
 MAX_NODES = 20_000_000
@@ -410,8 +410,8 @@ def check_fracture(s) -> None:
         return
     crackable = {name: m for name, m in s.materials.items() if m.crackable}
     if not crackable and all(inc.bond is None for inc in s.inclusions):
-        raise SceneError("fracture", plain(f), "nothing can crack: no material has f_t and "
-                         "no inclusion has a bond")
+        raise SceneError("materials", sorted(s.materials), "nothing can crack under "
+                         "[fracture]: no material has f_t and no inclusion has a bond")
     if f.tip_radius is None and not crackable:
         raise SceneError("fracture.tip_radius", MISSING_VALUE, "give it: only inclusion bonds "
                          "can crack here, and r is a material length")

@@ -363,6 +363,8 @@ class Bond:
 
 DIRECTIONS = ("pole", "hoop")
 VERTEX_STRESSES = ("triangle", "nodal", "split")
+LOOSE_PIECES = ("stop", "remove")
+CLEARANCE_SPAN = (0.5, 10.0)  # tip radii: below r a new crack would sit in a tip polygon
 # Ratio g of the largest sigma_1 on a circle of radius r around a mode I tip to K / sqrt(2 pi r).
 # The onset check is the same for both direction rules (the polygon's most critical Mohr
 # circle, in pure tension the largest sigma_1), and that sigma_1 sits at theta = +-60 deg, where
@@ -392,7 +394,11 @@ class Fracture:
     node, as the Cell Method's dual cells average it: the pole rule's direction then
     scatters four times less from mesh to mesh) or ``"split"`` (default: the triangle's for
     the onset, whose toughness g is derived for the stress at r, and the nodal one for the
-    direction).
+    direction). ``clearance``: no crack starts within this many tip radii of an existing
+    crack line (0.5 to 10, default 3). ``loose_pieces``: what a piece the cracks cut out
+    does when nothing holds it, neither a support nor its closed crack faces: ``"stop"``
+    (default: the run raises, naming the piece) or ``"remove"`` (it comes off, as a spall
+    does: its nodes are held where they started, so it carries nothing, and the run goes on).
     """
 
     direction: str = "pole"
@@ -403,10 +409,19 @@ class Fracture:
     crack_friction: float = 0.6
     nucleation: bool = True
     vertex_stress: str = "split"
+    clearance: float = 3.0
+    loose_pieces: str = "stop"
 
     def __post_init__(self):
         choice("direction", self.direction, DIRECTIONS)
         choice("vertex_stress", self.vertex_stress, VERTEX_STRESSES)
+        choice("loose_pieces", self.loose_pieces, LOOSE_PIECES)
+        clearance = number("clearance", self.clearance, positive=True)
+        if not CLEARANCE_SPAN[0] <= clearance <= CLEARANCE_SPAN[1]:
+            raise SceneError("clearance", self.clearance, "must be between {:g} and {:g} tip "
+                             "radii (closer, a new crack would start inside a tip's polygon)"
+                             .format(*CLEARANCE_SPAN))
+        object.__setattr__(self, "clearance", clearance)
         for name in ("tip_radius", "increment"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, number(name, getattr(self, name), positive=True,
