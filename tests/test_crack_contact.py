@@ -112,6 +112,26 @@ def test_coulomb_holds_on_the_closed_faces(method):
     assert np.abs(res.steps[-1].contact.normal_force).sum() > 0
 
 
+@pytest.mark.parametrize("own, crack_friction", [(0.1, 0.6), (0.6, 0.1)])
+def test_an_initial_crack_has_its_own_friction(own, crack_friction):
+    # cot(75 deg) = 0.27: the faces stick under mu = 0.6 and slip under 0.1, whichever of
+    # the crack's own friction and [fracture] crack_friction is the other
+    import dataclasses
+
+    base = compressed_crack(75.0, crack_friction)
+    scene = dataclasses.replace(base, cracks=(dataclasses.replace(base.cracks[0],
+                                                                  friction=own),))
+    st = d.solve(scene).steps[-1].contact
+    N, T = -st.normal_force, st.tangential_force
+    closed = st.state != OPEN
+    assert closed.all()
+    if own < 0.27:
+        assert (st.state == SLIP).all()
+        assert np.abs(np.abs(T) - own * N).max() <= 1e-8 * N.max()
+    else:
+        assert (st.state == STICK).all()
+
+
 def test_a_piece_cut_free_is_held_by_its_closed_crack_faces():
     """A crack right across a strip (both ends on the sides) cuts off its upper part, which
     no support holds along x; squeezed, its faces close and stick, and the strip carries the

@@ -337,7 +337,7 @@ class CrackingAnalysis:
         if self._free and not len(faces):
             if not self.remove_loose or self._driven_free(model):
                 raise self._mechanism("no support holds it")
-            self._remove(model, "no support holds it")
+            self._remove(model, "no support holds it", every=True)
         return unsplit, model, faces, changed
 
     def _along_sides(self, unsplit) -> None:
@@ -406,25 +406,34 @@ class CrackingAnalysis:
         driven = (model.prescribed(1.0) != 0).reshape(-1, 2).any(axis=1)
         return any(driven[p.nodes].any() for p in self._free_nodes)
 
-    def _remove(self, model: Model, why: str) -> None:
-        """Every piece nothing holds comes off (``loose_pieces = "remove"``; none holds a
+    def _remove(self, model: Model, why: str, every: bool = False) -> None:
+        """A piece nothing holds comes off (``loose_pieces = "remove"``; none holds a
         driven DOF): its nodes are held where they started, so it carries nothing, and the
         run's solver moves to the model without it (the elements it lies in factorized
-        again)."""
+        again). The contact solve that failed does not say which of the free pieces its
+        faces could not hold, so the smallest goes first (a spall), and the solve is tried
+        again: a larger piece that its faces do hold (a column between the platens, held by
+        friction) stays; ``every``: all of them (no crack face at all)."""
         gm = model.mesh
         elements = set()
-        for piece in self._free_nodes:
+        free = sorted(range(len(self._free_nodes)),
+                      key=lambda i: len(self._free_nodes[i].triangles))
+        going = free if every else free[:1]
+        for piece in (self._free_nodes[i] for i in going):
             log.warning("a piece the cracks cut out comes off (%s): %s", why, piece.where)
             model.hold(piece.nodes)
             self._off = np.concatenate([self._off, piece.triangles])
             cen = gm.points[gm.triangles[piece.triangles]].mean(axis=1)
             self.removed = np.concatenate([self.removed, cen])
             elements.update(piece.elements)
-        self.removals.append((self._current_step, tuple(self._free)))
-        self._free, self._free_nodes = [], []
+        self.removals.append((self._current_step, tuple(self._free[i] for i in going)))
+        self._free = [self._free[i] for i in free if i not in going]
+        self._free_nodes = [self._free_nodes[i] for i in free if i not in going]
         # the crack pairs' problem was condensed with those pieces free
         self._prob, self._prob_key, self._states = None, None, None
         self._remeshed = tuple(sorted(set(self._remeshed) | elements))
+        if self._free:  # the others stand on their faces: the pairs' solver alone goes on
+            return
         if self.solver is not None and self.solver.model is model:
             self.solver.remesh(model, tuple(sorted(elements)))
         else:  # the run's solver did not follow while the pieces stood on their faces
@@ -551,14 +560,21 @@ class CrackingAnalysis:
         return Nucleus(float(df[k0]), point, float(theta1[0] + alpha[0] + math.pi / 2))
 
     def _away(self, q: np.ndarray) -> np.ndarray:
-        """Which points ``q`` lie farther than the nucleation clearance from every crack."""
+        """Which points ``q`` lie clear of the cracks: farther than the nucleation
+        clearance from every vertex of a crack line (its tips, kinks and ends, where the
+        field is singular), and farther than half a tip radius from the lines themselves
+        (a straight stretch, such as a long initial crack along a platen, disturbs only
+        the field next to it)."""
         lines = [ln for c in self.cracks.cracks for ln in c.lines()]
         if not lines or not len(q):
             return np.ones(len(q), dtype=bool)
         seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
-        near, _ = K.nearest_segment(np.ascontiguousarray(q), np.ascontiguousarray(seg[:, 0]),
+        q = np.ascontiguousarray(q)
+        near, _ = K.nearest_segment(q, np.ascontiguousarray(seg[:, 0]),
                                     np.ascontiguousarray(seg[:, 1]))
-        return near > self.clearance * self.radius
+        vertex = np.concatenate(lines)
+        corner = np.sqrt(((q[:, None, :] - vertex[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+        return (near > 0.5 * self.radius) & (corner > self.clearance * self.radius)
 
     def _bond_nucleation(self, model: Model, stress: np.ndarray):
         """Where a bonded contour fails first, away from the cracks, or None: the midpoint
@@ -954,9 +970,7 @@ class CrackingAnalysis:
         held through all its pairs."""
         if not len(faces):
             return u, None
-        fr = self.scene.fracture
-        pairs, normals, kept = crack_pairs(faces, fr.crack_friction if fr else 0.6,
-                                           model.fixed)
+        pairs, normals, kept = crack_pairs(faces, self._friction(faces), model.fixed)
         if not len(pairs):
             if self._free:
                 raise self._mechanism("no crack face pair touches it")
@@ -980,6 +994,20 @@ class CrackingAnalysis:
             gap = np.where(managed, np.minimum(gap, opening), gap)
         self._states = (sub.points.copy(), ps)
         return u_new, _full_record(len(pairs), managed, ps, sol, opening, faces, kept, u_new)
+
+    def _friction(self, faces: CrackFaces) -> np.ndarray:
+        """The Coulomb coefficient of each crack face pair: an initial crack's own
+        ``friction`` on its segment, the crack friction elsewhere."""
+        fr = self.scene.fracture
+        mu = np.full(len(faces.a), fr.crack_friction if fr is not None else 0.6)
+        own = [c for c in self.scene.cracks if c.friction is not None]
+        if own and len(mu):
+            a = np.array([c.start for c in own], dtype=float)
+            b = np.array([c.end for c in own], dtype=float)
+            dist, which = K.nearest_segment(np.ascontiguousarray(faces.points), a, b)
+            on = dist <= 1e-9 * max(self.extent)
+            mu[on] = np.array([c.friction for c in own])[which[on]]
+        return mu
 
     def _closed_before(self, pairs) -> np.ndarray:
         """The pairs closed at the last contact solve (matched by position)."""

@@ -19,11 +19,12 @@ from ..mesh.cracks import CrackFaces
 from .problem import PairProblem
 
 
-def crack_pairs(faces: CrackFaces, friction: float,
+def crack_pairs(faces: CrackFaces, friction,
                 fixed: np.ndarray) -> tuple[Pairs, np.ndarray, np.ndarray]:
     """The crack face pairs as contact pairs (normal axis 0, each in its own frame), their
-    normals, and which of the faces' pairs they are (bool). Pairs whose copies a support or
-    a driven edge holds are left out: the support takes their force."""
+    normals, and which of the faces' pairs they are (bool). ``friction``: one Coulomb
+    coefficient, or one per face pair. Pairs whose copies a support or a driven edge holds
+    are left out: the support takes their force."""
     held = fixed.reshape(-1, 2)
     keep = ~(held[faces.a].any(axis=1) | held[faces.b].any(axis=1))
     # where three faces meet (a crack's junction, a branching point) a copy faces two
@@ -37,7 +38,9 @@ def crack_pairs(faces: CrackFaces, friction: float,
     keep[idx] = (first[faces.a[idx]] == idx) & (first[faces.b[idx]] == idx)
     n = int(keep.sum())
     pairs = Pairs(a=faces.a[keep], b=faces.b[keep], axis=np.zeros(n, dtype=np.int64),
-                  sign=np.ones(n), length=faces.length[keep], friction=np.full(n, friction),
+                  sign=np.ones(n), length=faces.length[keep],
+                  friction=np.broadcast_to(np.asarray(friction, dtype=float),
+                                           faces.a.shape)[keep].copy(),
                   tensile=np.full(n, np.nan), shear=np.full(n, np.nan),
                   cohesive=np.zeros(n, dtype=bool), points=faces.points[keep],
                   sides=[("crack", "crack")] * n)

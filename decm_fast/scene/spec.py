@@ -465,15 +465,22 @@ class Fracture:
 @dataclass(frozen=True)
 class Crack:
     """An initial crack or notch (``[[cracks]]``): the segment from ``start`` to ``end``, in
-    global coordinates [x, y] (m), origin at the domain's bottom-left corner."""
+    global coordinates [x, y] (m), origin at the domain's bottom-left corner. ``friction``:
+    the Coulomb coefficient of its faces once closed, where it is not ``[fracture]
+    crack_friction`` (an interface with a platen, say); what grows from its tips has the
+    crack friction."""
 
     start: tuple[float, float]
     end: tuple[float, float]
+    friction: float | None = None
 
     def __post_init__(self):
         for name in ("start", "end"):
             object.__setattr__(self, name, vector(name, getattr(self, name), span=COORDINATE,
                                                   unit=" m"))
+        if self.friction is not None:
+            object.__setattr__(self, "friction", number("friction", self.friction,
+                                                        nonnegative=True, span=FRICTION))
 
     @property
     def length(self) -> float:

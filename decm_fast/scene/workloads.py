@@ -105,3 +105,55 @@ def composite_law(n: int, strain: float = 3e-3, count: int = 1, method: str = "d
                    steps=d.Steps(count),
                    solver=d.SolverOptions(method=method, secant=secant, tol=tol),
                    name=f"composite_law_{n}x{n}")
+
+
+def synthetic_concrete():
+    """The identification of the shipped synthetic concrete test
+    (``scenes/laws/synthetic_concrete.csv``, :func:`~decm_fast.scene.identify`)."""
+    from importlib import resources
+
+    from .identify import identify
+
+    return identify(resources.files("decm_fast.scenes.laws") / "synthetic_concrete.csv")
+
+
+def concrete_prism(slenderness: float, width: float = 0.1, platen: float = 0.02,
+                   platen_friction: float = 0.3, strain: float = 2.5e-3, count: int = 40,
+                   mesh: float = 0.01, tip_radius: float = 0.02, clearance: float = 1.0,
+                   law: bool = True, method: str = "monolithic",
+                   max_increments: int = 200) -> d.Scene:
+    """A concrete prism ``width`` wide and ``slenderness * width`` tall, squeezed in
+    displacement control between two steel platens (``platen`` thick, E = 200 GPa) to the
+    average strain ``strain`` over ``count`` steps (plane stress, 1 m thick).
+
+    The concrete is the shipped synthetic test's: E and the effective law identified from it
+    (``law``: else linear), its average strength f_cm as Leon's f_c, f_t = f_c / 10 and
+    G_F = 100 N/m. The platens hold the prism through Coulomb friction (``platen_friction``)
+    on two initial cracks along its ends; closed concrete cracks have the default crack
+    friction (0.6). The bottom platen rests on a clamped base; the top one is driven down,
+    held along x. Pieces the cracks cut out that nothing holds come off
+    (``loose_pieces = "remove"``)."""
+    ident = synthetic_concrete()
+    f_c = ident.peak_average[0]
+    concrete = d.Material(E=ident.E, nu=0.2, f_t=0.1 * f_c, f_c=f_c, G_F=100.0,
+                          law=ident.law() if law else d.Law())
+    h = slenderness * width
+    rows = max(1, round(h / 0.05))
+    heights = [platen] + [h / rows] * rows + [platen]
+    top = platen + h
+    return d.Scene(
+        grid=d.Grid(rows=rows + 2, cols=1, widths=[width], heights=heights),
+        mesh=d.MeshOptions(size=mesh),
+        materials={"concrete": concrete, "steel": d.Material(E=2.0e11, nu=0.3)},
+        elements=d.Elements(material="concrete", override=(
+            d.ElementOverride(material="steel", rows=(0, rows + 1)),)),
+        supports=(d.Support(edge="bottom", fix=("x", "y")),),
+        loads=(d.Load(kind="displacement", edge="top", value=(0.0, -strain * h)),),
+        cracks=(d.Crack(start=(0.0, platen), end=(width, platen), friction=platen_friction),
+                d.Crack(start=(0.0, top), end=(width, top), friction=platen_friction)),
+        fracture=d.Fracture(tip_radius=tip_radius, increment=tip_radius,
+                            max_increments=max_increments, clearance=clearance,
+                            loose_pieces="remove"),
+        steps=d.Steps(count=count),
+        solver=d.SolverOptions(method=method, check=False),
+        name=f"concrete_prism_h{slenderness:g}d")
