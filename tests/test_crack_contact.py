@@ -152,6 +152,32 @@ def test_a_piece_cut_free_is_held_by_its_closed_crack_faces():
     assert top == pytest.approx(-E * delta / H * W, rel=1e-6)  # pushing down
 
 
+def test_a_piece_on_its_crack_faces_follows_its_effective_law():
+    """The strip cut across, squeezed into the nonlinear range of an effective law: the
+    upper part stands on its faces only, so every solve is a contact one, and the secant
+    iterations go on around it until the stress is the law's at the uniaxial strain."""
+    from decm_fast.scene.workloads import mortar_law
+
+    W, H, E, delta = 0.1, 0.2, 3e10, 1.2e-4
+    law = mortar_law(E)
+    scene = d.Scene(
+        grid=d.Grid(rows=3, cols=2, size=(W / 2, H / 3)), mesh=d.MeshOptions(size=0.01),
+        materials={"matrix": d.Material(E=E, nu=0.2, f_t=3e9, f_c=3e10, law=law)},
+        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",))),
+        loads=(d.Load(kind="displacement", edge="top", value={"y": -delta}),),
+        cracks=(d.Crack(start=(0.0, 0.09), end=(W, 0.11)),),
+        fracture=d.Fracture(crack_friction=0.6, tip_radius=0.004, nucleation=False),
+        steps=d.Steps(count=2), solver=d.SolverOptions(method="monolithic", check=False,
+                                                       tol=1e-10))
+    res = d.solve(scene)
+    assert (res.steps[-1].contact.state == STICK).all()
+    eps = delta / H
+    sigma = float(np.interp(eps, law.strain, law.stress))
+    assert sigma < 0.9 * E * eps  # in the nonlinear range
+    top = res.reaction_resultants()["top"][1]
+    assert top == pytest.approx(-sigma * W, rel=1e-8)
+
+
 def test_a_piece_its_faces_cannot_hold_is_a_named_mechanism():
     # the same strip pulled: the faces open, nothing holds the upper part along x
     W, H = 0.1, 0.2

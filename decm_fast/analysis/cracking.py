@@ -754,14 +754,12 @@ class CrackingAnalysis:
         t0 = time.perf_counter()
         model = self.model
         try:
-            if self._free:
-                u = None
-            elif model.nonlinear:  # the secant iterations converge before the tips are checked
+            if model.nonlinear:  # the secant iterations converge before the tips are checked
                 out = self._secant_solve(model, factor, step)
                 self.times["solve"] += time.perf_counter() - t0
                 return out
-            else:
-                u = self.solver.solve(model.loads(factor), model.prescribed(factor))
+            u = None if self._free else \
+                self.solver.solve(model.loads(factor), model.prescribed(factor))
             out = self._crack_contact(model, self.faces, u, factor, step)
         except LoosePiece as err:
             if not self.remove_loose or not self._free or self._driven_free(model):
@@ -775,14 +773,21 @@ class CrackingAnalysis:
         """The secant iterations of the effective laws with the crack faces free, then, while
         faces touch, secant iterations around the contact solve: the contact pairs are
         condensed through the solver, so it is factorized at the state each contact solve
-        uses, and the state follows the contact field until it changes by less than tol."""
+        uses, and the state follows the contact field until it changes by less than tol.
+        Where a piece stands on its crack faces only, every solve is a contact one."""
         opts = self.options
-        secant = SecantIteration(self.solver, opts.secant, opts.tol, opts.max_secant)
-        u = secant.solve(lambda: model.loads(factor), model.prescribed(factor))
-        self.secant_iterations += secant.history.iterations
-        out = self._crack_contact(model, self.faces, u, factor, step)
-        if out[1] is None:
-            return out
+        if self._free:  # a piece stands on its faces only: every solve is a contact one,
+            # the crack pairs' problem following the elements whose state changed
+            secant = None
+            out = self._crack_contact(model, self.faces, None, factor, step)
+            u = out[0]
+        else:
+            secant = SecantIteration(self.solver, opts.secant, opts.tol, opts.max_secant)
+            u = secant.solve(lambda: model.loads(factor), model.prescribed(factor))
+            self.secant_iterations += secant.history.iterations
+            out = self._crack_contact(model, self.faces, u, factor, step)
+            if out[1] is None:
+                return out
         delta_T = model.loads(factor).delta_T
         changes = []
         # the fixed point of field -> its moduli -> the contact field of that state,
@@ -797,15 +802,19 @@ class CrackingAnalysis:
                 return out
             x = mixer.next(x, out[0] - x)
             model.set_secant(model.secant_moduli(x, delta_T)[:, 1], opts.tol)
-            secant.factorize_state()
+            if secant is not None:
+                secant.factorize_state()
             self.secant_iterations += 1
-            out = self._crack_contact(model, self.faces, out[0], factor, step)
-            if out[1] is None:  # the faces opened: the free iterations again
+            out = self._crack_contact(model, self.faces, None if self._free else out[0],
+                                      factor, step)
+            if out[1] is None and not self._free:  # the faces opened: the free iterations
                 return self._secant_solve(model, factor, step)
-        secant.history.changes.extend(changes)
+        if secant is not None:
+            secant.history.changes.extend(changes)
         raise ConvergenceError(f"step {step}: the secant state with the crack faces in contact "
                                f"still changes by {changes[-1]:.3g} after {opts.max_secant} "
-                               "iterations", secant.history, "max_cycles")
+                               "iterations", self.history if secant is None else secant.history,
+                               "max_cycles")
 
     def _step(self, k: int, factor: float) -> LoadStep:
         """Load step ``k``: solve, check every tip and scan; while the smallest d < 0 change
