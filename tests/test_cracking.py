@@ -178,9 +178,20 @@ def cut_strip(loose_pieces, method="monolithic"):
 
 
 def test_a_loose_piece_stops_the_run_by_default():
-    with pytest.raises(d.ConvergenceError, match="mechanism") as info:
-        d.solve(cut_strip("stop"))
+    from decm_fast.analysis.cracking import LoosePiece
+
+    scene = cut_strip("stop")
+    with pytest.raises(LoosePiece, match="mechanism") as info:
+        d.solve(scene)
     assert "y 0.06..0.14 m" in str(info.value)
+    # the contact solve names the pair that let the piece go: a copy of it is on the piece
+    from decm_fast.analysis.cracking import CrackingAnalysis
+    from decm_fast.mesh.cracks import triangle_pieces
+
+    gm = CrackingAnalysis(scene, scene.solver)._build()[1].mesh  # the same mesh, rebuilt
+    _, piece = triangle_pieces(gm.triangles, gm.n_nodes)
+    middle = piece[np.argmin(np.abs(gm.points[:, 1] - 0.1))]
+    assert len(info.value.nodes) == 2 and middle in piece[list(info.value.nodes)]
 
 
 @pytest.mark.parametrize("method", ["monolithic", "decm-fast"])

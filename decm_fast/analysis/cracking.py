@@ -80,7 +80,13 @@ COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacemen
 
 
 class LoosePiece(ConvergenceError):
-    """The cracks cut out a piece that neither a support nor its crack faces hold."""
+    """The cracks cut out a piece that neither a support nor its crack faces hold;
+    ``nodes``: the copies of the crack face pair whose change let it go, where the contact
+    solve said (the piece is one of theirs)."""
+
+    def __init__(self, message: str, history, reason: str, nodes: tuple = ()):
+        super().__init__(message, history, reason)
+        self.nodes = nodes
 
 
 class FreePiece(NamedTuple):
@@ -406,19 +412,23 @@ class CrackingAnalysis:
         driven = (model.prescribed(1.0) != 0).reshape(-1, 2).any(axis=1)
         return any(driven[p.nodes].any() for p in self._free_nodes)
 
-    def _remove(self, model: Model, why: str, every: bool = False) -> None:
+    def _remove(self, model: Model, why: str, every: bool = False,
+                near: tuple = ()) -> None:
         """A piece nothing holds comes off (``loose_pieces = "remove"``; none holds a
         driven DOF): its nodes are held where they started, so it carries nothing, and the
         run's solver moves to the model without it (the elements it lies in factorized
-        again). The contact solve that failed does not say which of the free pieces its
-        faces could not hold, so the smallest goes first (a spall), and the solve is tried
-        again: a larger piece that its faces do hold (a column between the platens, held by
-        friction) stays; ``every``: all of them (no crack face at all)."""
+        again). The piece is the smallest of those holding a copy in ``near`` (the crack
+        face pair whose change let it go, as the contact solve names it); where the solve
+        names none (a slip that does not settle), the smallest of all goes first (a spall)
+        and the solve is tried again, so that a larger piece its faces do hold (a column
+        between the platens, held by friction) stays. ``every``: all of them (no crack face
+        at all)."""
         gm = model.mesh
         elements = set()
         free = sorted(range(len(self._free_nodes)),
                       key=lambda i: len(self._free_nodes[i].triangles))
-        going = free if every else free[:1]
+        named = [i for i in free if np.isin(near, self._free_nodes[i].nodes).any()]
+        going = free if every else (named or free)[:1]
         for piece in (self._free_nodes[i] for i in going):
             log.warning("a piece the cracks cut out comes off (%s): %s", why, piece.where)
             model.hold(piece.nodes)
@@ -440,10 +450,11 @@ class CrackingAnalysis:
             self.solver = make_solver(model, self.options, comm=self.comm,
                                       progress=self.progress)
 
-    def _mechanism(self, why: str, reason: str = "unrestrained", history=None):
+    def _mechanism(self, why: str, reason: str = "unrestrained", history=None,
+                   nodes: tuple = ()):
         return LoosePiece(
             f"the cracks cut out a piece that nothing holds (a mechanism): {self._free[0]}; "
-            f"{why}", self.history if history is None else history, reason)
+            f"{why}", self.history if history is None else history, reason, nodes)
 
     # ------------------------------------------------------------------ the criterion
     def _stress(self, model: Model, u: np.ndarray, loads) -> np.ndarray:
@@ -764,7 +775,7 @@ class CrackingAnalysis:
         except LoosePiece as err:
             if not self.remove_loose or not self._free or self._driven_free(model):
                 raise
-            self._remove(model, str(err).rsplit("; ", 1)[-1])
+            self._remove(model, str(err).rsplit("; ", 1)[-1], near=err.nodes)
             return self._solve(factor, step)
         self.times["solve"] += time.perf_counter() - t0
         return out
@@ -1056,8 +1067,10 @@ class CrackingAnalysis:
                                  self.options.max_cycles, model.thickness)
         except ConvergenceError as err:
             if self._free and err.reason == "unrestrained":
+                pair = getattr(err, "pair", -1)
+                nodes = (int(sub.a[pair]), int(sub.b[pair])) if pair >= 0 else ()
                 raise self._mechanism("its crack faces open: they cannot hold it",
-                                      history=err.history) from err
+                                      history=err.history, nodes=nodes) from err
             if self._free and err.reason in ("max_cycles", "chattering"):
                 raise self._mechanism("the contact on its crack faces does not settle (it "
                                       "slides on): they do not hold it", err.reason,

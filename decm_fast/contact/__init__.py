@@ -10,7 +10,8 @@ debonding of cohesive interfaces.
 
 from .laws import BONDED, OPEN, SLIP, STATE_NAMES, STICK, ContactHistory, PairChange
 from .problem import PairProblem, PairSolution
-from .settle import ContactStep, PairStates, settle_step, step_record
+from .settle import ContactStep, PairStates, Unrestrained, settle_step, step_record
 
 __all__ = ["BONDED", "OPEN", "SLIP", "STATE_NAMES", "STICK", "ContactHistory", "ContactStep",
-           "PairChange", "PairProblem", "PairSolution", "PairStates", "settle_step", "step_record"]
+           "PairChange", "PairProblem", "PairSolution", "PairStates", "Unrestrained", "settle_step",
+           "step_record"]

@@ -36,6 +36,16 @@ MAX_CHANGES = 40  # changes of one pair within one step: beyond, it does not set
 MAX_FLIPS = 3  # changes of one pair straight back to its previous state, nothing else moving
 
 
+class Unrestrained(ConvergenceError):
+    """The contact states left a rigid-body motion free; ``pair`` is the pair whose change
+    did it (its copies lie on the piece let go, or next to it), -1 when the first solve
+    already was."""
+
+    def __init__(self, message: str, history, pair: int):
+        super().__init__(message, history, "unrestrained")
+        self.pair = pair
+
+
 @dataclass
 class PairStates:
     """What the pairs carry from one iteration and one step to the next."""
@@ -93,10 +103,10 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
             it += 1
             sol = prob.solve(ps.state, ps.offset_t, ps.friction_force, r0, held)
             if sol is None:
-                raise ConvergenceError(
+                raise Unrestrained(
                     f"step {step}: with {int((ps.state == OPEN).sum())} of {n_p} pairs open, "
                     "part of the structure is no longer held (the contact constraints left a "
-                    "rigid-body motion free)", history, "unrestrained")
+                    "rigid-body motion free)", history, int(last[0]))
             uscale = max(float(np.abs(sol.u).max(initial=0.0)), 1e-300)
             # forces are judged against the interface forces (the reactions with the pairs
             # held, only while the interface carries nothing yet)
