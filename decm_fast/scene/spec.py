@@ -399,6 +399,9 @@ class Fracture:
     does when nothing holds it, neither a support nor its closed crack faces: ``"stop"``
     (default: the run raises, naming the piece) or ``"remove"`` (it comes off, as a spall
     does: its nodes are held where they started, so it carries nothing, and the run goes on).
+    "Nothing holds it" is the contact settle's verdict, which changes one pair at a time and
+    can give it for a piece that a later change would hold (one held by friction): a run
+    with ``"remove"`` is then not verified.
     """
 
     direction: str = "pole"
