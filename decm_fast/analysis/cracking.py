@@ -272,9 +272,9 @@ class CrackingAnalysis:
             self.radius = min(scene.mesh.size, 0.2 * min(lengths)) if lengths else 0.0
             self.increment = 0.0
         self.rule = fr.direction if fr is not None else "pole"
-        # no crack starts within this many tip radii of an existing crack line: the tip
-        # polygons judge the material there, and a crack's own faces and mouth disturb the
-        # field around it
+        # no crack starts within this many tip radii of a crack line's vertex (tips, kinks,
+        # ends): the tip polygons judge the material there, and the field is singular
+        # there (:meth:`_away`)
         self.clearance = fr.clearance if fr is not None else 3.0
         self.remove_loose = fr is not None and fr.loose_pieces == "remove"
         self.removed = np.zeros((0, 2))  # a point in each triangle of the pieces come off
@@ -337,8 +337,9 @@ class CrackingAnalysis:
             for piece in off:
                 model.hold(piece.nodes)
             self._off = np.concatenate([p.triangles for p in off] + [np.zeros(0, np.int64)])
-            self._free = [p.where for p in free if p not in off]
-            self._free_nodes = [p for p in free if p not in off]
+            held = {id(p) for p in off}
+            self._free_nodes = [p for p in free if id(p) not in held]
+            self._free = [p.where for p in self._free_nodes]
             self._surfaces = surfaces
         if self._free and not len(faces):
             if not self.remove_loose or self._driven_free(model):
