@@ -398,11 +398,7 @@ class CrackingAnalysis:
         if not len(self.removed) or not free:
             return []
         gm = model.mesh
-        q = self.removed
-        lo, hi = q.min(axis=0), q.max(axis=0)
-        tri = locate(q, gm.points, gm.triangles, near_triangles(
-            0.5 * (lo + hi), float(0.5 * (hi - lo).max()) + 1e-12, gm.points, gm.triangles,
-            gm.triangles_near(lo, hi)))
+        tri = self._locate(model, self.removed)
         hit = np.zeros(len(gm.triangles), dtype=bool)
         hit[tri[tri >= 0]] = True
         return [p for p in free if hit[p.triangles].any()]
@@ -465,15 +461,20 @@ class CrackingAnalysis:
         eps0 = model.imposed_strain(loads.delta_T)
         return K.triangle_stresses(gm.triangles, B, index, D, u, eps0)
 
+    @staticmethod
+    def _locate(model: Model, q: np.ndarray) -> np.ndarray:
+        """The triangle of the model's mesh holding each point ``q`` (k, 2); -1 for none."""
+        gm = model.mesh
+        lo, hi = q.min(axis=0), q.max(axis=0)
+        return locate(q, gm.points, gm.triangles, near_triangles(
+            0.5 * (lo + hi), float(0.5 * (hi - lo).max()) + 1e-12, gm.points, gm.triangles,
+            gm.triangles_near(lo, hi)))
+
     def _material_at(self, model: Model, q: np.ndarray) -> np.ndarray:
         """What lies at each point ``q`` (k, 2): 1 a material that cracks, 0 one that never
         cracks, -1 none (a hole, or outside)."""
         gm = model.mesh
-        lo, hi = q.min(axis=0), q.max(axis=0)
-        near = gm.triangles_near(lo, hi)
-        tri = locate(q, gm.points, gm.triangles, near_triangles(
-            0.5 * (lo + hi), float(0.5 * (hi - lo).max()) + 1e-12, gm.points, gm.triangles,
-            near))
+        tri = self._locate(model, q)
         out = np.full(len(q), -1, dtype=np.int64)
         inside = tri >= 0
         out[inside] = np.isfinite(self.f_t[gm.tri_material[tri[inside]]])
