@@ -29,7 +29,12 @@ if _find_spec(f"{__name__}.kernels") is None:
     __path__.append(str(_ROOT))
 
 from .analysis import StaticAnalysis, solve  # noqa: E402
-from .errors import ConvergenceError, SingularMatrixError, SweepPatternError  # noqa: E402
+from .errors import (  # noqa: E402
+    ConvergenceError,
+    MeshError,
+    SingularMatrixError,
+    SweepPatternError,
+)
 from .output import Result  # noqa: E402
 from .scene import (  # noqa: E402
     Analysis,
@@ -91,6 +96,7 @@ __all__ = [
     "StaticAnalysis",
     "Steps",
     "Support",
+    "MeshError",
     "SweepPatternError",
     "identify",
     "load_scene",

@@ -18,6 +18,7 @@ from pathlib import Path
 from . import (
     SOLVERS,
     ConvergenceError,
+    MeshError,
     SceneError,
     SingularMatrixError,
     SweepPatternError,
@@ -182,7 +183,7 @@ def main(argv=None) -> int:
         try:
             result = solve(scene, progress=bar, comm=comm, checkpoint=checkpoint,
                            resume=resume)
-        except (ConvergenceError, SweepPatternError, SingularMatrixError):
+        except (ConvergenceError, SweepPatternError, SingularMatrixError, MeshError):
             # a failure that a resumed run would meet again: its checkpoint is no use
             # (and a folder made only for it goes too); only a killed run leaves one
             if root and checkpoint is not None:
@@ -209,7 +210,7 @@ def main(argv=None) -> int:
         return EXIT_SCENE
     except ConvergenceError as e:
         return _failed(root, e, e.history.failure_report())
-    except (SweepPatternError, SingularMatrixError) as e:
+    except (SweepPatternError, SingularMatrixError, MeshError) as e:
         return _failed(root, e, [])
 
 

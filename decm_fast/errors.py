@@ -42,3 +42,9 @@ class SweepPatternError(ValueError):
 
 class SingularMatrixError(RuntimeError):
     """The matrix to factorize is singular or not positive definite."""
+
+
+class MeshError(RuntimeError):
+    """An element could not be meshed as its sizing asks: its constrained segments hold a
+    feature far smaller than the sizing (crack pieces meeting at a sliver angle, a vertex
+    next to a segment), which the quality mesher refines without bound."""

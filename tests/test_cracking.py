@@ -433,3 +433,27 @@ def test_both_tangency_planes_critical_branch_the_tip():
     alpha = 0.5 * math.degrees(math.atan2(math.sqrt(a * (f_t - C - a / 2)), a / 2))
     assert angles == pytest.approx([-alpha, alpha], abs=0.05)
     assert not first.may_fork and not second.may_fork  # once per lineage
+
+
+def test_a_nucleus_beside_a_crack_starts_its_own_crack_not_one_on_the_faces():
+    """A nucleus within one increment of a crack's faces, its direction along that crack
+    (the field beside a crack gives it): the crack starts centred on the nucleus, clear of
+    the faces. Starting from the nearest face point instead doubled the crack on top of
+    itself, a sliver the mesher refined to 130,000 nodes in two elements of a prism."""
+    from decm_fast.analysis.cracking import CrackingAnalysis, Nucleus
+
+    scene = strip(notch=0.06, increment=0.005)  # r = 5 mm, so the seeds are r long
+    run = CrackingAnalysis(scene, scene.solver)
+    _, model, run.faces, _ = run._build()
+    assert len(run.faces)
+    point = np.array([0.03, 0.104])  # 4 mm above the notch: clear (r / 2), within r
+    assert run._away(point[None, :])[0]
+    run._nucleate(model, Nucleus(-1.0, point, 0.0), 1)
+    seed = run.cracks.cracks[-1].seed
+    np.testing.assert_allclose(seed, [[0.0275, 0.104], [0.0325, 0.104]], atol=1e-12)
+    assert len(run.cracks.cracks[-1].branches) == 2  # both ends are tips
+    # the domain's boundary still takes a mouth: a nucleus 2 mm from the left side
+    run._nucleate(model, Nucleus(-1.0, np.array([0.002, 0.05]), 0.0), 1)
+    seed = run.cracks.cracks[-1].seed
+    np.testing.assert_allclose(seed, [[0.0, 0.05], [0.005, 0.05]], atol=1e-12)
+    assert len(run.cracks.cracks[-1].branches) == 1

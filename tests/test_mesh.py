@@ -269,3 +269,22 @@ def test_sizing_away_from_the_contours_is_the_full_search():
     d, _ = K.nearest_segment(q, a, np.ascontiguousarray(next_vertices(a)))
     assert np.array_equal(h(q), np.minimum(0.004, 0.0008 + 0.3 * d))
     assert (h(q) == 0.004).mean() > 0.3  # the shortcut is taken for many of them
+
+
+def test_a_sliver_between_crack_lines_is_a_clear_error_not_a_runaway_mesh():
+    """Two crack lines from one point to side points 6 um apart (a crack doubled on top of
+    itself): the quality mesher refines the sliver without bound. The mesher names the
+    feature instead of returning (or running out of memory on) a mesh of 10^5 nodes."""
+    from decm_fast.mesh.cracks import CrackLayout
+
+    scene = d.Scene(grid=d.Grid(rows=2, cols=1, size=(0.1, 0.05)), mesh=d.MeshOptions(size=0.01),
+                    materials={"c": d.Material(E=3e10, nu=0.2)}, elements=d.Elements(material="c"),
+                    supports=(d.Support(edge="bottom"),), loads=())
+    a = [0.046036, 0.058677]
+    lines = (np.array([a, [0.050543, 0.05]]), np.array([a, [0.050549, 0.05]]))
+    layout = CrackLayout(lines, np.zeros((0, 2)), 0.002, 0.024, 0.02)
+    with pytest.raises(d.MeshError, match=r"ran away.*\[0\.050543, 0\.0\] 5\.\d+e-06 m from"):
+        build_mesh(scene, cracks=layout)
+    # one of the two lines alone meshes as its sizing asks
+    gm = build_mesh(scene, cracks=CrackLayout(lines[:1], np.zeros((0, 2)), 0.002, 0.024, 0.02))
+    assert gm.n_triangles < 2000

@@ -305,6 +305,7 @@ class CrackingAnalysis:
         self.removals: list = []  # (load step, the pieces that came off then)
         self._current_step = 0
         self.solver = None
+        self.faces = None  # the crack faces of the current model
         self._off = np.zeros(0, dtype=np.int64)  # the current model's triangles come off
         self._pair_solver = None  # the crack pairs' solver, once faces are in contact
         self._remeshed: tuple = ()  # the elements meshed again since the last contact solve
@@ -667,6 +668,17 @@ class CrackingAnalysis:
         a, b = point - h * t, point + h * t
         gm = model.mesh
         edges = free_surface_edges(gm.triangles)
+        if self.faces is not None and len(self.faces) and len(edges):
+            # a crack's own faces are no surface to start from: the nucleus lies farther
+            # than half a tip radius from every crack line (:meth:`_away`), so the centred
+            # seed (at most r long) never reaches one; and a seed from the
+            # nearest face point along a direction nearly parallel to that face (the field
+            # beside a crack gives its own direction again) would double the crack on top
+            # of itself, a sliver the mesher refines without end (130,000 nodes in two
+            # 100 x 50 mm elements of a prism)
+            copy = np.zeros(gm.n_nodes, dtype=bool)
+            copy[self.faces.a] = copy[self.faces.b] = True
+            edges = edges[~(copy[edges[:, 0]] & copy[edges[:, 1]])]
         mouth = False
         if len(edges):
             P = gm.points

@@ -16,6 +16,7 @@ import numpy as np
 import triangle as tr
 
 from .. import kernels as K
+from ..errors import MeshError
 from ..scene import VOID, Scene
 from ..scene.geometry import next_vertices
 
@@ -362,7 +363,43 @@ def _triangulate(hfun, pslg: dict, mopt, n_bound: int, strict: bool = False):
         out = tr.triangulate(again, f"rp{q}YAQa")
         if strict and len(out["vertices"]) == len(P):  # what is left Triangle cannot split
             break  # (a side or a segment is in the way): it stays a little above its size
+    _within_sizing(out, hfun, pslg)
     return out
+
+
+RUNAWAY = 20  # a mesh this many times the triangles its sizing asks for has run away
+RUNAWAY_MIN = 5000  # ... once it has at least this many
+
+
+def _within_sizing(out: dict, hfun, pslg: dict) -> None:
+    """Raise :class:`~decm_fast.errors.MeshError` where Triangle made far more triangles
+    than the sizing asks for (the sum of each triangle's area over its target area): a
+    feature of the input far below the sizing, which the quality bound resolves with
+    ever smaller triangles (with switch ``Y`` it cannot split the segments instead)."""
+    P, T = out["vertices"], out["triangles"]
+    if len(T) < RUNAWAY_MIN:
+        return
+    c = (P[T[:, 0]] + P[T[:, 1]] + P[T[:, 2]]) / 3.0
+    asked = float((triangle_areas(P, T) / (math.sqrt(3) / 4 * hfun(c) ** 2)).sum())
+    if len(T) <= RUNAWAY * max(asked, 1.0):
+        return
+    V = np.asarray(pslg["vertices"], dtype=float)
+    S = np.asarray(pslg["segments"], dtype=np.int64)
+    # the smallest distance of an input vertex to a segment not ending at it
+    a, b = V[S[:, 0]], V[S[:, 1]]
+    ab = b - a
+    w = V[:, None, :] - a[None]
+    t = np.clip((w * ab[None]).sum(axis=2) / np.maximum((ab * ab).sum(axis=1), 1e-300),
+                0.0, 1.0)
+    dist = np.hypot(*np.moveaxis(w - t[..., None] * ab[None], 2, 0))
+    dist[np.arange(len(V))[:, None] == S[None, :, 0]] = np.inf
+    dist[np.arange(len(V))[:, None] == S[None, :, 1]] = np.inf
+    i, k = np.unravel_index(int(np.argmin(dist)), dist.shape)
+    raise MeshError(
+        f"an element mesh ran away: {len(T)} triangles where its sizing asks for about "
+        f"{asked:.0f}; its smallest feature is the point {V[i].round(6).tolist()} "
+        f"{dist[i, k]:.3g} m from the segment {a[k].round(6).tolist()} - "
+        f"{b[k].round(6).tolist()} (local coordinates)")
 
 
 def _side_edge2(P, T, n_bound):
