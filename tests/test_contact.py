@@ -242,7 +242,7 @@ def test_a_pair_flipping_back_and_forth_is_chattering(monkeypatch):
     # a pair that opens and closes again and again, nothing else changing, is caught after
     # MAX_FLIPS returns, long before MAX_CHANGES
     def flip(state, *args, **kw):
-        return (3, contact.OPEN if state[3] != contact.OPEN else contact.STICK, 1.0), 1.0
+        return (3, contact.OPEN if state[3] != contact.OPEN else contact.STICK, 1.0), 1.0, None
 
     monkeypatch.setattr(laws, "next_change", flip)
     with pytest.raises(d.ConvergenceError) as err:
@@ -296,3 +296,35 @@ def test_cli_writes_the_contact_outputs(tmp_path):
     assert lines[0].startswith("step,factor,imposed_displacement") and len(lines) == 5
     pairs = (out / "pairs.csv").read_text().splitlines()
     assert len(pairs) == 14 and "open" in pairs[-1]
+
+
+def test_a_change_that_frees_a_piece_is_held_back_and_the_step_settles(monkeypatch):
+    """The block held by contact alone: its closed pairs are opened one by one, lowest
+    first, until an opening would leave it free. That change is undone and held back
+    instead of ending the step as unrestrained, the contact laws then close the others
+    again, and the step ends where the plain settle does."""
+    scene = d.load_scene(SCENES / "contact_eccentric_block.toml").with_solver(
+        method="monolithic")
+    plain = d.solve(scene, check=False)
+    real = laws.next_change
+    forcing = {"on": True}
+
+    def opening_first(state, *args, refused=None, **kw):
+        if forcing["on"] and (refused is None or not refused.any()):
+            closed = np.flatnonzero(state != contact.OPEN)
+            if len(closed):
+                return (int(closed[0]), contact.OPEN, 1.0), 1.0, None
+        forcing["on"] = False  # once one change was refused, the laws alone
+        return real(state, *args, refused=refused, **kw)
+
+    monkeypatch.setattr(laws, "next_change", opening_first)
+    res = d.solve(scene, check=False)
+    refused = res.run.history.refused
+    assert len(refused) == 1 and refused[0].new == contact.OPEN and refused[0].step == 1
+    assert len(res.run.history.changes) > len(plain.run.history.changes)
+    # the pairs opened and closed again stick from where they closed (friction remembers
+    # the path), so the fields agree to the slip that made: 3.5e-4 of the largest
+    # displacement, where a settle that had ended unrestrained gives nothing
+    u, u0 = res.steps[-1].u, plain.steps[-1].u
+    assert np.abs(u - u0).max() <= 1e-3 * np.abs(u0).max()
+    np.testing.assert_array_equal(res.pair_table()["state"], plain.pair_table()["state"])

@@ -457,3 +457,24 @@ def test_a_nucleus_beside_a_crack_starts_its_own_crack_not_one_on_the_faces():
     seed = run.cracks.cracks[-1].seed
     np.testing.assert_allclose(seed, [[0.0, 0.05], [0.005, 0.05]], atol=1e-12)
     assert len(run.cracks.cracks[-1].branches) == 1
+
+
+def test_nucleation_keeps_clear_of_crack_ends_not_of_its_kinks():
+    """The clearance (in tip radii) holds around a crack's ends, its tip and its mouth;
+    around a kink between two increments only the half tip radius of the line does. Kinks
+    every increment, kept clear like ends, had covered a whole cracked prism, whose columns
+    then carried 1.4 f_c without cracking again."""
+    from decm_fast.analysis.cracking import CrackingAnalysis
+
+    scene = strip(notch=0.0, clearance=2.0)  # r = 5 mm: the ends keep 10 mm clear
+    run = CrackingAnalysis(scene, scene.solver)
+    crack = run.cracks.cracks
+    from decm_fast.fracture.cracks import seed_crack
+
+    crack.append(seed_crack((0.0, 0.1), (0.02, 0.1), "initial", 0, run.extent, 1e-12))
+    crack[-1].branches[0].add(np.array([0.04, 0.11]), 1)  # a kink at (0.02, 0.1), tip beyond
+    q = np.array([[0.02, 0.094],  # 6 mm from the kink (and the line): clear
+                  [0.04, 0.117],  # 7 mm from the tip: within its clearance
+                  [0.0, 0.107],  # 7 mm from the mouth: within its clearance
+                  [0.01, 0.102]])  # 2 mm from the line: within r / 2
+    np.testing.assert_array_equal(run._away(q), [True, False, False, False])

@@ -29,10 +29,14 @@ PINNED = {
 PINNED_CONTACT = {
     "contact_friction_blocks": (864, 11, {"slip": 6, "open": 5}, 1.5072068785599903e-03, 97),
     "contact_eccentric_block": (1254, 13, {"stick": 4, "open": 9}, 4.2567087825505566e-04, 13),
-    "contact_masonry_wall": (5580, 156, {"stick": 85, "slip": 67, "open": 4},
-                             2.06876493276124e-04, 340),
+    # since a slipping pair's force is held within mu times its normal force at every change
+    # (settle.py): the wall settles two pairs at the friction limit as slipping (85 stick and
+    # 67 slip before, umax 2.06876493276e-04, 2e-9 from now) in 345 iterations, not 340; the
+    # tiles take 308, not 336
+    "contact_masonry_wall": (5580, 156, {"stick": 83, "slip": 69, "open": 4},
+                             2.0687649286119805e-04, 345),
     "cohesive_tiles_thermal": (10370, 129, {"bonded": 71, "open": 58, "debonded": 58},
-                               1.2319417292958528e-05, 336),
+                               1.2319417292958528e-05, 308),
 }
 
 

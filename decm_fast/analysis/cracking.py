@@ -62,7 +62,7 @@ from ..fracture.contours import (
     contour_paths,
     first_crossing,
 )
-from ..fracture.cracks import Branch, CrackSet, seed_crack
+from ..fracture.cracks import Branch, CrackSet, crack_ends, seed_crack
 from ..fracture.tips import TIE, TipCheck, check_tip, locate, near_triangles, wrap_angle
 from ..mesh import build_mesh
 from ..mesh.cracks import CrackFaces, free_surface_edges, split_crack_nodes, triangle_pieces
@@ -272,9 +272,9 @@ class CrackingAnalysis:
             self.radius = min(scene.mesh.size, 0.2 * min(lengths)) if lengths else 0.0
             self.increment = 0.0
         self.rule = fr.direction if fr is not None else "pole"
-        # no crack starts within this many tip radii of a crack line's vertex (tips, kinks,
-        # ends): the tip polygons judge the material there, and the field is singular
-        # there (:meth:`_away`)
+        # no crack starts within this many tip radii of a crack's ends (its tips, and its
+        # mouths on a surface): the tip polygons judge the material there, and the field is
+        # singular there (:meth:`_away`)
         self.clearance = fr.clearance if fr is not None else 3.0
         self.remove_loose = fr is not None and fr.loose_pieces == "remove"
         self.removed = np.zeros((0, 2))  # a point in each triangle of the pieces come off
@@ -575,10 +575,15 @@ class CrackingAnalysis:
 
     def _away(self, q: np.ndarray) -> np.ndarray:
         """Which points ``q`` lie clear of the cracks: farther than the nucleation
-        clearance from every vertex of a crack line (its tips, kinks and ends, where the
-        field is singular), and farther than half a tip radius from the lines themselves
-        (a straight stretch, such as a long initial crack along a platen, disturbs only
-        the field next to it)."""
+        clearance from every end of a crack (its tips, growing or stopped, and its mouths:
+        where the field is singular and the tip polygons judge it), and farther than half a
+        tip radius from the lines themselves (a straight stretch, such as a long initial
+        crack along a platen, disturbs only the field next to it).
+
+        A kink between two increments is a point of the line: were it kept clear like an
+        end, the kinks of a few cracks grown through a small specimen (one every increment)
+        would together cover all of it, and the material between the cracks could then
+        carry any stress without cracking again."""
         lines = [ln for c in self.cracks.cracks for ln in c.lines()]
         if not lines or not len(q):
             return np.ones(len(q), dtype=bool)
@@ -586,8 +591,8 @@ class CrackingAnalysis:
         q = np.ascontiguousarray(q)
         near, _ = K.nearest_segment(q, np.ascontiguousarray(seg[:, 0]),
                                     np.ascontiguousarray(seg[:, 1]))
-        vertex = np.concatenate(lines)
-        corner = np.sqrt(((q[:, None, :] - vertex[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
+        ends = np.array([p for c in self.cracks.cracks for p in crack_ends(c)])
+        corner = np.sqrt(((q[:, None, :] - ends[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
         return (near > 0.5 * self.radius) & (corner > self.clearance * self.radius)
 
     def _bond_nucleation(self, model: Model, stress: np.ndarray):

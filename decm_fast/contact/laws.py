@@ -43,6 +43,8 @@ class ContactHistory(History):
 
     changes: list = field(default_factory=list)  # PairChange
     per_step: list = field(default_factory=list)
+    # changes undone because they left a rigid-body motion free (PairChange each)
+    refused: list = field(default_factory=list)
 
     measure = "largest scaled violation of the contact laws"
 
@@ -69,7 +71,7 @@ class ContactHistory(History):
 
 
 def next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, pairs, thickness, uscale,
-                fscale, tol, reversals=True):
+                fscale, tol, reversals=True, refused=None):
     """The one change to make now (pair, new state, measure), or None when all laws hold,
     and the largest scaled violation of the contact laws (0 when none is violated).
 
@@ -79,9 +81,12 @@ def next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, pairs, thi
     its friction limit, or pairs at the edge of contact flip back and forth while the rest
     of the interface is still far from settled. Debonding, which cannot be undone, waits
     until the contact laws hold. ``reversals=False`` leaves slip reversals unjudged (the
-    friction forces are still being balanced)."""
+    friction forces are still being balanced). ``refused`` (bool per pair): pairs whose
+    change was undone since the last change made (it left a rigid-body motion free); their
+    contact laws wait, and the largest such violation is returned as a third value (pair,
+    measure), or None."""
     if not len(state):
-        return None, 0.0
+        return None, 0.0, None
     contact = ~pairs.cohesive | debonded
     closed_contact = contact & ((state == STICK) | (state == SLIP))
     none = np.full(len(state), -np.inf)
@@ -96,10 +101,19 @@ def next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, pairs, thi
     wrong = np.where((state == SLIP) & reversals,
                      (slip_t - slip_ref) * np.sign(lam_t) / uscale, none)
     laws = np.stack([over, tension, excess, wrong])
+    waiting = None
+    if refused is not None and refused.any():
+        held_back = np.where(refused[None, :], laws, -np.inf).max(axis=0)
+        q = int(np.argmax(held_back))
+        if held_back[q] > tol:
+            waiting = (q, float(held_back[q]))
+        laws = np.where(refused[None, :], -np.inf, laws)
     kind, p = np.unravel_index(np.argmax(laws), laws.shape)
-    worst = max(float(laws[kind, p]), 0.0)
+    worst = max(float(laws[kind, p]), 0.0, waiting[1] if waiting else 0.0)
     if laws[kind, p] > tol:
-        return (int(p), (STICK, OPEN, SLIP, STICK)[kind], float(laws[kind, p])), worst
+        return (int(p), (STICK, OPEN, SLIP, STICK)[kind], float(laws[kind, p])), worst, waiting
+    if waiting is not None:  # nothing else may change: the held-back change must be made
+        return None, worst, waiting
     # a cohesive pair past its strength debonds, for good (the nodal relaxation of Fig. 6)
     area = pairs.length * thickness
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -108,5 +122,5 @@ def next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, pairs, thi
     ratio = np.where((state == BONDED) & (ratio > 1.0 + 1e-12), ratio, -np.inf)
     if ratio.max(initial=-np.inf) > 0:
         p = int(np.argmax(ratio))
-        return (p, STICK, float(ratio[p])), worst
-    return None, worst
+        return (p, STICK, float(ratio[p])), worst, None
+    return None, worst, None

@@ -16,6 +16,12 @@ displacements are recomputed after every change. The constrained pair problem is
 exactly, which is the fixed point the paper's bisection between imposed displacement and
 balancing force converges to.
 
+While other pairs change, a slipping pair's force is held within mu times its current
+normal force: left at the value of an earlier, larger normal force, it would push the faces
+apart. A change that leaves a rigid-body motion free is undone and held back until another
+pair changes (:func:`settle_step`); only one still due when nothing else can change ends the
+step as :class:`Unrestrained`.
+
 A pair that keeps changing state (chattering), or a step that does not settle, raises
 :class:`~decm_fast.errors.ConvergenceError` with the per-pair history.
 """
@@ -88,14 +94,25 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
            history: ContactHistory, tol: float, max_cycles: int,
            thickness: float) -> tuple[PairSolution, int]:
     """Change the pairs one at a time until every law holds at this load factor; returns
-    the pairs' solution and the iterations it took."""
+    the pairs' solution and the iterations it took.
+
+    A change that leaves a rigid-body motion free (the last sticking pair of a piece that
+    would slip, the last closed one that would open) is undone and held back while the
+    other pairs change: a later change may hold the piece again (a piece between two
+    platens, every platen pair slipping, is held by the one still sticking, whose force
+    then balances the others). The step raises :class:`Unrestrained`, naming that pair,
+    only when nothing else is left to change and the held-back change is still due."""
     pairs = prob.pairs
     n_p = len(pairs)
     r0 = prob.r0(factor)
     held = prob.held_values(factor)
     it = 0
     changes, flips = np.zeros(n_p, dtype=np.int64), np.zeros(n_p, dtype=np.int64)
+    refused, refusals = np.zeros(n_p, dtype=bool), np.zeros(n_p, dtype=np.int64)
     last = (-1, -1, -1)  # the previous change: pair, from, to
+    pending = None  # the change made since the last solve: (PairChange, the pair's values)
+    good = None  # the last solve that held everything
+    carried = 0.0  # the largest interface force of the step's solves
     # the iterations work on small dense and sparse systems, where BLAS threads cost more in
     # waking up than they save (a 6 x 6 wall: 23.6 s with two, 9.0 s with one)
     with one_blas_thread():
@@ -103,16 +120,47 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
             it += 1
             sol = prob.solve(ps.state, ps.offset_t, ps.friction_force, r0, held)
             if sol is None:
-                raise Unrestrained(
-                    f"step {step}: with {int((ps.state == OPEN).sum())} of {n_p} pairs open, "
-                    "part of the structure is no longer held (the contact constraints left a "
-                    "rigid-body motion free)", history, int(last[0]))
+                if pending is None:
+                    raise Unrestrained(
+                        f"step {step}: with {int((ps.state == OPEN).sum())} of {n_p} pairs "
+                        "open, part of the structure is no longer held (the contact "
+                        "constraints left a rigid-body motion free)", history, int(last[0]))
+                change, saved = pending
+                _restore(ps, change.pair, saved)
+                history.refused.append(change)
+                refusals[change.pair] += 1
+                refused[change.pair] = True
+                sol, pending = good, None
+            elif pending is not None:
+                change, _ = pending
+                p, new = change.pair, change.new
+                history.changes.append(change)
+                # a pair that undoes its own change while nothing else moved flips back and
+                # forth (chattering); one that keeps changing as its neighbours settle does not
+                flips[p] += last == (p, new, change.old)
+                last = (p, change.old, new)
+                changes[p] += 1
+                if changes[p] > MAX_CHANGES or flips[p] > MAX_FLIPS:
+                    raise ConvergenceError(
+                        f"step {step}: pair {p} at {pairs.points[p].round(6).tolist()} changed "
+                        f"state {changes[p]} times, {flips[p]} of them straight back "
+                        "(chattering); its history is in .history", history, "chattering")
+                # the changes held back may be made now; one refused too often stays back
+                refused = refusals > MAX_CHANGES
+                pending = None
+            good = sol
             uscale = max(float(np.abs(sol.u).max(initial=0.0)), 1e-300)
             # forces are judged against the interface forces (the reactions with the pairs
-            # held, only while the interface carries nothing yet)
+            # held, only while the interface carries nothing yet), and never against less
+            # than a millionth of the largest the interface carried in this step: a pair
+            # slipping on a vanishing normal force, the last closed one of an unloaded
+            # interface, would otherwise judge its friction balance against its own
+            # vanishing force and never balance
             fscale = max(float(np.abs(sol.lam_n).max(initial=0.0)),
                          float(np.abs(sol.lam_t).max(initial=0.0))) or \
                 max(float(np.abs(r0).max(initial=0.0)), 1e-300)
+            carried = max(carried, fscale)
+            fscale = max(fscale, 1e-6 * carried)
             # the balancing tangential forces of slipping pairs follow the reactions, by
             # bisection; a slip reversal is judged only once they balance, since a force left
             # over from an earlier normal force can push a pair at the friction limit backwards
@@ -120,37 +168,53 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
             slip = ps.state == SLIP
             miss = float((np.abs(ps.friction_force - target) * slip).max(initial=0.0))
             balanced = miss <= tol * fscale
-            change, worst = laws.next_change(ps.state, ps.debonded, sol.gap, sol.lam_n,
-                                             sol.lam_t, sol.slip_t, ps.slip_ref, pairs,
-                                             thickness, uscale, fscale, tol,
-                                             reversals=balanced)
+            change, worst, waiting = laws.next_change(
+                ps.state, ps.debonded, sol.gap, sol.lam_n, sol.lam_t, sol.slip_t, ps.slip_ref,
+                pairs, thickness, uscale, fscale, tol, reversals=balanced, refused=refused)
             history.gaps.append(max(worst, miss / fscale))
             if change is None:
+                if waiting is not None:
+                    q, measure = waiting
+                    raise Unrestrained(
+                        f"step {step}: pair {q} at {pairs.points[q].round(6).tolist()} must "
+                        f"change state (scaled violation {measure:.3g}), and that leaves part "
+                        "of the structure no longer held (a rigid-body motion free), whatever "
+                        "the other pairs do", history, q)
                 if balanced:
                     break
                 ps.friction_force[slip] = 0.5 * (ps.friction_force[slip] + target[slip])
             else:
+                # a slipping pair's force never exceeds its friction limit at the normal
+                # force now: left at the value of an earlier, larger normal force while other
+                # pairs change, it pushes the faces apart, and the changes then cascade (a
+                # prism between platens opened its crack faces and a platen one by one). A
+                # pair in tension keeps its force (and its sign, which the balancing
+                # follows): the tension law opens it
+                limit = np.where(sol.lam_n > 0, pairs.friction * sol.lam_n, np.inf)
+                ps.friction_force[slip] = np.clip(ps.friction_force[slip], -limit[slip],
+                                                  limit[slip])
                 p, new, measure = change
-                history.changes.append(PairChange(step, it, int(p), int(ps.state[p]), new,
-                                                  float(measure)))
+                pending = (PairChange(step, it, int(p), int(ps.state[p]), new, float(measure)),
+                           _saved(ps, p))
                 _apply(ps, sol, pairs, p, new)
-                # a pair that undoes its own change while nothing else moved flips back and
-                # forth (chattering); one that keeps changing as its neighbours settle does not
-                flips[p] += last == (p, new, ps.state[p])
-                last = (p, int(ps.state[p]), new)
                 ps.state[p] = new
-                changes[p] += 1
-                if changes[p] > MAX_CHANGES or flips[p] > MAX_FLIPS:
-                    raise ConvergenceError(
-                        f"step {step}: pair {p} at {pairs.points[p].round(6).tolist()} changed "
-                        f"state {changes[p]} times, {flips[p]} of them straight back "
-                        "(chattering); its history is in .history", history, "chattering")
             if it >= max_cycles:
                 raise ConvergenceError(f"step {step}: the contact state did not settle in "
                                        f"{max_cycles} iterations", history, "max_cycles")
     history.per_step.append(it)
     ps.slip_ref = np.where(ps.state == SLIP, sol.slip_t, ps.slip_ref)
     return sol, it
+
+
+def _saved(ps: PairStates, p: int) -> tuple:
+    """What a change of pair ``p`` may set: its state, debonding, sticking offset, slipping
+    force and slip start."""
+    return (ps.state[p], ps.debonded[p], ps.offset_t[p], ps.friction_force[p], ps.slip_ref[p])
+
+
+def _restore(ps: PairStates, p: int, saved: tuple) -> None:
+    (ps.state[p], ps.debonded[p], ps.offset_t[p], ps.friction_force[p],
+     ps.slip_ref[p]) = saved
 
 
 def _apply(ps: PairStates, sol: PairSolution, pairs, p: int, new: int) -> None:

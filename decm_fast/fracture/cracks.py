@@ -81,6 +81,14 @@ class Crack:
         return [self.seed] + [b.path()[1:] for b in self.branches if len(b.points) > 2]
 
 
+def crack_ends(crack: Crack) -> list:
+    """The ends of a crack: every branch's tip (growing or stopped) and the seed's ends no
+    branch grew from (its mouths)."""
+    starts = [b.points[1] for b in crack.branches]
+    mouths = [p for p in crack.seed if not any(np.array_equal(p, s) for s in starts)]
+    return [b.tip for b in crack.branches] + mouths
+
+
 def on_boundary(p: np.ndarray, extent, tol: float) -> bool:
     return bool(p[0] <= tol or p[1] <= tol or p[0] >= extent[0] - tol or
                 p[1] >= extent[1] - tol)
