@@ -328,3 +328,59 @@ def test_a_change_that_frees_a_piece_is_held_back_and_the_step_settles(monkeypat
     u, u0 = res.steps[-1].u, plain.steps[-1].u
     assert np.abs(u - u0).max() <= 1e-3 * np.abs(u0).max()
     np.testing.assert_array_equal(res.pair_table()["state"], plain.pair_table()["state"])
+
+
+@pytest.mark.parametrize("name", ["contact_friction_blocks", "contact_eccentric_block",
+                                  "contact_masonry_wall", "cohesive_tiles_thermal"])
+def test_the_active_set_settle_ends_where_every_law_holds(name):
+    """``contact = "active-set"`` changes every violating pair at once. Its last step meets
+    every contact law to tol as the pair-at-a-time settle's does. Without friction in play
+    the answer is the same (the eccentric block, the tiles); the blocks' plateau is mu p W.
+    The wall, a path-dependent frictional problem, ends in another admissible state (one
+    pair at the friction limit more slipping), in 58 iterations instead of 345."""
+    scene = d.load_scene(SCENES / f"{name}.toml").with_solver(method="monolithic")
+    align = d.solve(scene, check=False)
+    fast = d.solve(scene.with_solver(contact="active-set"), check=False)
+    for s in range(len(fast.steps)):
+        q = fast.contact_quality(s)
+        assert q["max_compenetration_relative"] <= 1e-8
+        assert q["max_tension_in_contact"] == 0.0 and q["max_force_on_open_pairs"] == 0.0
+        assert q["max_coulomb_excess_relative"] <= 1.01e-8
+    its = [sum(s["iterations"] for s in r.step_table()) for r in (align, fast)]
+    u, u0 = fast.steps[-1].u, align.steps[-1].u
+    if name in ("contact_eccentric_block", "cohesive_tiles_thermal"):
+        assert np.abs(u - u0).max() <= 1e-10 * np.abs(u0).max()
+    if name == "contact_friction_blocks":
+        R = np.array([-row["reactions"]["bottom"][0] for row in fast.step_table()])
+        assert np.abs(R[-8:] / (MU * P * W) - 1).max() < 0.01
+    if name in ("contact_friction_blocks", "contact_masonry_wall"):
+        assert its[1] < its[0] / 2  # far fewer iterations where many pairs change
+    if name == "contact_masonry_wall":
+        assert np.abs(u - u0).max() <= 0.02 * np.abs(u0).max()
+
+
+def test_the_active_set_settle_goes_on_one_pair_at_a_time_where_its_changes_free_a_piece(
+        monkeypatch):
+    """The block held by contact alone, every pair made to look in tension once: the
+    active set opens them all at once, which leaves the block free. The settle then goes on
+    one change at a time from the last states that held, and ends where it does unforced."""
+    scene = d.load_scene(SCENES / "contact_eccentric_block.toml").with_solver(
+        method="monolithic", contact="active-set")
+    plain = d.solve(scene, check=False)
+    real_solve, real_step = problem.PairProblem.solve, settle.settle_step
+    once = {"left": 1}
+
+    def pulled(self, state, *args):
+        sol = real_solve(self, state, *args)
+        if sol is not None and once["left"] and (state != contact.OPEN).all():
+            once["left"] = 0
+            sol.lam_n[:] = -np.abs(sol.lam_n).max()  # every pair in tension
+        return sol
+
+    fell = []
+    monkeypatch.setattr(problem.PairProblem, "solve", pulled)
+    monkeypatch.setattr(settle, "settle_step", lambda *a: fell.append(a[2]) or real_step(*a))
+    res = d.solve(scene, check=False)
+    assert fell == [1] and once["left"] == 0
+    u, u0 = res.steps[-1].u, plain.steps[-1].u
+    assert np.abs(u - u0).max() <= 1e-10 * np.abs(u0).max()

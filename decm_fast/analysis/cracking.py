@@ -49,10 +49,10 @@ from ..contact import (
     ContactHistory,
     ContactStep,
     PairStates,
-    settle_step,
     step_record,
 )
 from ..contact.crack_faces import CrackFaceProblem, crack_pairs
+from ..contact.settle import SETTLES
 from ..errors import ConvergenceError, SingularMatrixError
 from ..fracture import NEVER_CRACKS, leon_a, scan
 from ..fracture.contours import (
@@ -1082,8 +1082,9 @@ class CrackingAnalysis:
         self._pair_solver = prob.solver
         ps = self._pair_states(sub, gap[managed])
         try:
-            sol, _ = settle_step(prob, ps, step, factor, self.contact_history, self.options.tol,
-                                 self.options.max_cycles, model.thickness)
+            sol, _ = SETTLES[self.options.contact](prob, ps, step, factor, self.contact_history,
+                                                   self.options.tol, self.options.max_cycles,
+                                                   model.thickness)
         except ConvergenceError as err:
             if self._free and err.reason == "unrestrained":
                 pair = getattr(err, "pair", -1)

@@ -15,7 +15,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..contact import ContactHistory, PairProblem, PairStates, settle_step, step_record
+from ..contact import ContactHistory, PairProblem, PairStates, step_record
+from ..contact.settle import SETTLES
 from ..mesh import Pairs, Share, build_mesh, split_twins
 from ..model import Model, build_model
 from ..output.result import Result
@@ -107,8 +108,8 @@ class StaticAnalysis:
             if k <= len(steps):  # done before the run was stopped
                 continue
             tc = time.perf_counter()
-            sol, it = settle_step(prob, ps, k, factor, history, opts.tol, opts.max_cycles,
-                             model.thickness)
+            sol, it = SETTLES[opts.contact](prob, ps, k, factor, history, opts.tol,
+                                            opts.max_cycles, model.thickness)
             tf = time.perf_counter()
             # the whole field, with the pair displacements prescribed
             loads = model.loads(factor)

@@ -206,6 +206,124 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
     return sol, it
 
 
+MAX_ACTIVE_SET = 60  # all-at-once iterations before the one-at-a-time settle takes over
+
+
+def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: float,
+                      history: ContactHistory, tol: float, max_cycles: int,
+                      thickness: float) -> tuple[PairSolution, int]:
+    """The contact laws settled by changing **every** pair that violates one at once (a
+    primal-dual active set, ``[solver] contact = "active-set"``), each slipping pair's
+    force set to mu times its normal force at every iteration (a fixed point on the
+    Coulomb bound); cohesive pairs debond one at a time once the contact laws hold.
+
+    It ends where :func:`settle_step` ends (every law within ``tol``, the slipping forces
+    balanced), usually in a few iterations where the pair-at-a-time settle takes one per
+    change. Where the changes of one iteration leave a rigid-body motion free, where the
+    states return to a set met before (a cycle), or after :data:`MAX_ACTIVE_SET`
+    iterations, the settle goes on one pair at a time from the last states that held
+    (:func:`settle_step`), which judges what nothing holds. Friction makes the answer
+    depend on the path, so it may end in another admissible state than ``"align"``."""
+    pairs = prob.pairs
+    r0 = prob.r0(factor)
+    held = prob.held_values(factor)
+    contact = ~pairs.cohesive
+    seen = set()
+    it = 0
+    carried = 0.0
+    before, n_changed = None, 0  # the states before the changes not solved yet, how many
+    with one_blas_thread():
+        while it < MAX_ACTIVE_SET:
+            it += 1
+            sol = prob.solve(ps.state, ps.offset_t, ps.friction_force, r0, held)
+            if sol is None:
+                if before is not None:  # undo the changes that left a piece free
+                    _restore_all(ps, before)
+                    del history.changes[len(history.changes) - n_changed:]
+                break  # the pair-at-a-time settle judges what is free
+            before = None
+            uscale = max(float(np.abs(sol.u).max(initial=0.0)), 1e-300)
+            fscale = max(float(np.abs(sol.lam_n).max(initial=0.0)),
+                         float(np.abs(sol.lam_t).max(initial=0.0))) or \
+                max(float(np.abs(r0).max(initial=0.0)), 1e-300)
+            carried = max(carried, fscale)
+            fscale = max(fscale, 1e-6 * carried)  # as settle_step judges it
+            state = ps.state
+            live = contact | ps.debonded
+            closed = live & ((state == STICK) | (state == SLIP))
+            slip = state == SLIP
+            target = pairs.friction * np.maximum(sol.lam_n, 0.0) * np.sign(ps.friction_force)
+            miss = float((np.abs(ps.friction_force - target) * slip).max(initial=0.0))
+            balanced = miss <= tol * fscale
+            over = (state == OPEN) & (-sol.gap / uscale > tol)
+            tension = closed & (-sol.lam_n / fscale > tol)
+            excess = live & (state == STICK) & (
+                (np.abs(sol.lam_t) - pairs.friction * np.maximum(sol.lam_n, 0.0)) / fscale > tol)
+            wrong = slip & balanced & (
+                (sol.slip_t - ps.slip_ref) * np.sign(sol.lam_t) / uscale > tol)
+            # a pair in tension opens, whatever else it does
+            excess &= ~tension
+            wrong &= ~tension
+            _, worst, _ = laws.next_change(state, ps.debonded, sol.gap, sol.lam_n, sol.lam_t,
+                                           sol.slip_t, ps.slip_ref, pairs, thickness, uscale,
+                                           fscale, tol, reversals=balanced)
+            history.gaps.append(max(worst, miss / fscale))
+            changing = over | tension | excess | wrong
+            if not changing.any():
+                if not balanced:
+                    ps.friction_force[slip] = target[slip]
+                    continue
+                area = pairs.length * thickness
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    ratio = np.fmax(np.where(sol.lam_n < 0, -sol.lam_n, 0.0)
+                                    / (area * pairs.tensile),
+                                    np.abs(sol.lam_t) / (area * pairs.shear))
+                ratio = np.where((state == BONDED) & (ratio > 1.0 + 1e-12), ratio, -np.inf)
+                if not ratio.max(initial=-np.inf) > 0:
+                    history.per_step.append(it)
+                    ps.slip_ref = np.where(ps.state == SLIP, sol.slip_t, ps.slip_ref)
+                    return sol, it
+                p = int(np.argmax(ratio))  # a cohesive pair past its strength, for good
+                changing = np.zeros(len(state), dtype=bool)
+                changing[p] = True
+                new = np.full(len(state), STICK)
+            else:
+                new = np.select([over, tension, excess, wrong], [STICK, OPEN, SLIP, STICK],
+                                default=-1)
+            key = (np.where(changing, new, state).tobytes())
+            if key in seen:  # back to a set met before: the sets cycle
+                break
+            seen.add(key)
+            before = _saved_all(ps)
+            idx = np.flatnonzero(changing)
+            n_changed = len(idx)
+            history.changes.extend(PairChange(step, it, int(p), int(state[p]), int(new[p]),
+                                              float("nan")) for p in idx)
+            ps.debonded |= changing & (state == BONDED)
+            to_stick = changing & (new == STICK)
+            ps.offset_t[to_stick] = sol.slip_t[to_stick]
+            to_slip = changing & (new == SLIP)
+            ps.friction_force[to_slip] = (pairs.friction * np.maximum(sol.lam_n, 0.0)
+                                          * np.sign(sol.lam_t))[to_slip]
+            ps.slip_ref[to_slip] = sol.slip_t[to_slip]
+            staying = slip & ~changing
+            ps.friction_force[staying] = target[staying]
+            ps.state = np.where(changing, new, state)
+    # the pair-at-a-time settle takes over from the last states that held
+    sol, more = settle_step(prob, ps, step, factor, history, tol, max_cycles, thickness)
+    history.per_step[-1] += it
+    return sol, it + more
+
+
+def _saved_all(ps: PairStates) -> tuple:
+    return (ps.state.copy(), ps.debonded.copy(), ps.offset_t.copy(), ps.friction_force.copy(),
+            ps.slip_ref.copy())
+
+
+def _restore_all(ps: PairStates, saved: tuple) -> None:
+    ps.state, ps.debonded, ps.offset_t, ps.friction_force, ps.slip_ref = saved
+
+
 def _saved(ps: PairStates, p: int) -> tuple:
     """What a change of pair ``p`` may set: its state, debonding, sticking offset, slipping
     force and slip start."""
@@ -235,3 +353,6 @@ def step_record(ps: PairStates, sol: PairSolution) -> ContactStep:
     return ContactStep(state=ps.state.copy(), debonded=ps.debonded.copy(), gap=sol.gap.copy(),
                        slip=sol.slip_t.copy(), normal_force=-sol.lam_n.copy(),
                        tangential_force=sol.lam_t.copy())
+
+
+SETTLES = {"align": settle_step, "active-set": settle_active_set}  # [solver] contact

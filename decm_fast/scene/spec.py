@@ -881,6 +881,7 @@ COARSE_SPACES = ("edges", "vertices")
 # How the secant iterations of effective laws solve each iteration's linear problem
 # (decm_fast.solvers.secant).
 SECANT_OPTIONS = ("refactorize", "initial", "frozen")
+CONTACT_SETTLES = ("align", "active-set")
 
 # Below this many DOFs ``decm run`` compares a decm solve with the monolithic one on the same
 # mesh when the scene does not say (``[solver] check``): there the reference costs well under
@@ -916,6 +917,12 @@ class SolverOptions:
     or ``"frozen"`` (conjugate gradients on the secant operator, preconditioned by the
     factorized elastic model, refreshed when the iterations grow by half; not with
     ``decm``, which has no preconditioner to give).
+
+    ``contact`` settles the contact pairs (twin pairs and crack faces): ``"align"`` (the
+    default: the paper's one change at a time, Section 2.1) or ``"active-set"`` (every
+    pair that violates a law changes at once, the slipping forces following the normal
+    forces; one pair at a time again where that leaves a piece free or cycles:
+    :func:`~decm_fast.contact.settle.settle_active_set`).
     """
 
     method: str = "decm"
@@ -926,9 +933,11 @@ class SolverOptions:
     coarse: str = "edges"
     secant: str = "refactorize"
     max_secant: int = 200
+    contact: str = "align"
 
     def __post_init__(self):
         choice("method", self.method, METHODS)
+        choice("contact", self.contact, CONTACT_SETTLES)
         choice("coarse", self.coarse, COARSE_SPACES)
         choice("secant", self.secant, SECANT_OPTIONS)
         if self.secant == "frozen" and self.method == "decm":

@@ -121,7 +121,7 @@ def concrete_prism(slenderness: float, width: float = 0.1, platen: float = 0.02,
                    platen_friction: float = 0.3, strain: float = 2.5e-3, count: int = 40,
                    mesh: float = 0.01, tip_radius: float = 0.02, clearance: float = 1.0,
                    law: bool = True, method: str = "monolithic",
-                   max_increments: int = 200) -> d.Scene:
+                   max_increments: int = 200, contact: str = "active-set") -> d.Scene:
     """A concrete prism ``width`` wide and ``slenderness * width`` tall, squeezed in
     displacement control between two steel platens (``platen`` thick, E = 200 GPa) to the
     average strain ``strain`` over ``count`` steps (plane stress, 1 m thick).
@@ -132,7 +132,8 @@ def concrete_prism(slenderness: float, width: float = 0.1, platen: float = 0.02,
     on two initial cracks along its ends; closed concrete cracks have the default crack
     friction (0.6). The bottom platen rests on a clamped base; the top one is driven down,
     held along x. Pieces the cracks cut out that nothing holds come off
-    (``loose_pieces = "remove"``)."""
+    (``loose_pieces = "remove"``). The crack faces settle all at once (``contact``: the
+    prism stands on hundreds of face pairs, which one change at a time takes minutes)."""
     ident = synthetic_concrete()
     f_c = ident.peak_average[0]
     concrete = d.Material(E=ident.E, nu=0.2, f_t=0.1 * f_c, f_c=f_c, G_F=100.0,
@@ -155,5 +156,5 @@ def concrete_prism(slenderness: float, width: float = 0.1, platen: float = 0.02,
                             max_increments=max_increments, clearance=clearance,
                             loose_pieces="remove"),
         steps=d.Steps(count=count),
-        solver=d.SolverOptions(method=method, check=False),
+        solver=d.SolverOptions(method=method, check=False, contact=contact),
         name=f"concrete_prism_h{slenderness:g}d")
