@@ -15,6 +15,7 @@ and the last one, all over the test's strength f_cm; increments, pieces come off
 
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
@@ -61,12 +62,27 @@ def test_prism_softens(benchmark, slenderness):
         "end": float(s[-1]), "increments": len(cr.history.increments),
         "cracks": len(cr.cracks) - 2, "removed": sum(len(p) for _, p in cr.removals),
         "seconds": out["seconds"], "dofs": res.model.n_dofs, "scene": scene,
+        "height": float(sum(scene.grid.heights)),
         "paths": [np.asarray(ln) for rec in cr.cracks for ln in rec.lines()]}
     benchmark.extra_info.update({key: v for key, v in CURVES[slenderness].items()
                                  if key not in ("strain", "stress", "paths", "scene")})
+    # each prism's curve on its own, so that the three may run in separate processes
+    # (``-k "softens and 2"``) and the report gather them
+    c = CURVES[slenderness]
+    record = {key: v for key, v in c.items() if key not in ("scene", "strain", "stress", "paths")}
+    record.update(strain=c["strain"].tolist(), stress=c["stress"].tolist(),
+                  paths=[p.tolist() for p in c["paths"]],
+                  height=float(sum(scene.grid.heights)))
+    (RESULTS / f"prism_h{slenderness}d.json").write_text(json.dumps(record))
 
 
 def test_prism_report():
+    for n in SLENDERNESS:  # those run by another process
+        path = RESULTS / f"prism_h{n}d.json"
+        if n not in CURVES and path.exists():
+            c = json.loads(path.read_text())
+            CURVES[n] = {**c, "strain": np.array(c["strain"]), "stress": np.array(c["stress"]),
+                         "paths": [np.array(p) for p in c["paths"]]}
     if set(CURVES) != set(SLENDERNESS):
         pytest.skip("the three prisms did not all run")
     f_cm = synthetic_concrete().peak_average[0]
@@ -107,7 +123,6 @@ def figure() -> None:
     ax.grid(True, alpha=0.4)
     ax.legend()
     for j, n in enumerate(SLENDERNESS):
-        scene = CURVES[n]["scene"]
         a = fig.add_subplot(grid[1 + j])
         for p in CURVES[n]["paths"]:
             a.plot(p[:, 0] * 1e3, p[:, 1] * 1e3, "k-", lw=0.8)
@@ -115,6 +130,6 @@ def figure() -> None:
         a.set_title(f"h/d = {n}", fontsize=9)
         a.tick_params(labelsize=7)
         a.set_xlim(0, 100)
-        a.set_ylim(0, 1e3 * sum(scene.grid.heights))
+        a.set_ylim(0, 1e3 * CURVES[n]["height"])
     fig.savefig(RESULTS / "prism_softening.png", dpi=110, bbox_inches="tight")
     plt.close(fig)

@@ -306,6 +306,7 @@ class CrackingAnalysis:
         self._current_step = 0
         self.solver = None
         self.faces = None  # the crack faces of the current model
+        self._secant_force = 0.0  # the largest force a secant solve judged its residual by
         self._off = np.zeros(0, dtype=np.int64)  # the current model's triangles come off
         self._pair_solver = None  # the crack pairs' solver, once faces are in contact
         self._remeshed: tuple = ()  # the elements meshed again since the last contact solve
@@ -786,6 +787,8 @@ class CrackingAnalysis:
         try:
             if model.nonlinear:  # the secant iterations converge before the tips are checked
                 out = self._secant_solve(model, factor, step)
+                self._secant_force = max(self._secant_force, float(np.linalg.norm(
+                    model.stiffness_product(out[0]))))
                 self.times["solve"] += time.perf_counter() - t0
                 return out
             u = None if self._free else \
@@ -812,8 +815,12 @@ class CrackingAnalysis:
             out = self._crack_contact(model, self.faces, None, factor, step)
             u = out[0]
         else:
-            secant = SecantIteration(self.solver, opts.secant, opts.tol, opts.max_secant)
+            # the residual of a structure whose loaded pieces have all come off is judged
+            # against a thousandth of the largest force of the run, not its own (none)
+            secant = SecantIteration(self.solver, opts.secant, opts.tol, opts.max_secant,
+                                     force_floor=1e-3 * self._secant_force)
             u = secant.solve(lambda: model.loads(factor), model.prescribed(factor))
+            self._secant_force = max(self._secant_force, secant.force_scale)
             self.secant_iterations += secant.history.iterations
             out = self._crack_contact(model, self.faces, u, factor, step)
             if out[1] is None:

@@ -122,7 +122,11 @@ class SecantIteration:
     step left it: a load step starts from the previous one's secant state and field."""
 
     def __init__(self, solver: Solver, option: str, tol: float, max_iterations: int,
-                 progress=None):
+                 progress=None, force_floor: float = 0.0):
+        """``force_floor`` (N): the residual is never judged against a smaller force (2-norm)
+        than this; a structure that no longer carries anything (every piece that did has
+        come off) has no force of its own to judge it against. ``force_scale`` is the
+        largest it was judged against, for the next solve's floor."""
         if option == "frozen" and not solver.preconditions:
             raise ValueError(f"secant = 'frozen' needs a preconditioner; {solver.name} gives "
                              "none")
@@ -131,6 +135,8 @@ class SecantIteration:
         self.tol = tol
         self.max_iterations = max_iterations
         self.progress = progress
+        self.force_floor = force_floor
+        self.force_scale = 0.0
         self.history: SecantHistory | None = None
         self._factored = self._keys()  # the element states the solver factorized
         self._per_decade: float | None = None  # CG iterations per decade after a refresh
@@ -205,7 +211,9 @@ class SecantIteration:
             ku = model.stiffness_product(u, self._state)
             r = f - ku
             r[fixed] = 0.0
-            scale = max(float(np.linalg.norm(ku)), float(np.linalg.norm(f)), 1e-300)
+            scale = max(float(np.linalg.norm(ku)), float(np.linalg.norm(f)))
+            self.force_scale = max(self.force_scale, scale)
+            scale = max(scale, self.force_floor, 1e-300)
             residual = float(np.linalg.norm(r)) / scale
             if not (math.isfinite(residual) and math.isfinite(change)):
                 raise ConvergenceError(f"secant iterations: a non-finite residual at iteration "
