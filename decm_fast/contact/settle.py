@@ -149,18 +149,7 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 refused = refusals > MAX_CHANGES
                 pending = None
             good = sol
-            uscale = max(float(np.abs(sol.u).max(initial=0.0)), 1e-300)
-            # forces are judged against the interface forces (the reactions with the pairs
-            # held, only while the interface carries nothing yet), and never against less
-            # than a millionth of the largest the interface carried in this step: a pair
-            # slipping on a vanishing normal force, the last closed one of an unloaded
-            # interface, would otherwise judge its friction balance against its own
-            # vanishing force and never balance
-            fscale = max(float(np.abs(sol.lam_n).max(initial=0.0)),
-                         float(np.abs(sol.lam_t).max(initial=0.0))) or \
-                max(float(np.abs(r0).max(initial=0.0)), 1e-300)
-            carried = max(carried, fscale)
-            fscale = max(fscale, 1e-6 * carried)
+            uscale, fscale, carried = _scales(sol, r0, carried)
             # the balancing tangential forces of slipping pairs follow the reactions, by
             # bisection; a slip reversal is judged only once they balance, since a force left
             # over from an earlier normal force can push a pair at the friction limit backwards
@@ -242,12 +231,7 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
                     del history.changes[len(history.changes) - n_changed:]
                 break  # the pair-at-a-time settle judges what is free
             before = None
-            uscale = max(float(np.abs(sol.u).max(initial=0.0)), 1e-300)
-            fscale = max(float(np.abs(sol.lam_n).max(initial=0.0)),
-                         float(np.abs(sol.lam_t).max(initial=0.0))) or \
-                max(float(np.abs(r0).max(initial=0.0)), 1e-300)
-            carried = max(carried, fscale)
-            fscale = max(fscale, 1e-6 * carried)  # as settle_step judges it
+            uscale, fscale, carried = _scales(sol, r0, carried)
             state = ps.state
             live = contact | ps.debonded
             closed = live & ((state == STICK) | (state == SLIP))
@@ -322,6 +306,21 @@ def _saved_all(ps: PairStates) -> tuple:
 
 def _restore_all(ps: PairStates, saved: tuple) -> None:
     ps.state, ps.debonded, ps.offset_t, ps.friction_force, ps.slip_ref = saved
+
+
+def _scales(sol: PairSolution, r0: np.ndarray, carried: float) -> tuple:
+    """The scales the laws are judged by: the largest pair displacement, and the largest
+    interface force (the reactions with the pairs held, only while the interface carries
+    nothing yet), never less than a millionth of ``carried``, the largest the interface
+    carried in this step: a pair slipping on a vanishing normal force, the last closed one
+    of an unloaded interface, would otherwise judge its friction balance against its own
+    vanishing force and never balance. Returns both and the new ``carried``."""
+    uscale = max(float(np.abs(sol.u).max(initial=0.0)), 1e-300)
+    fscale = max(float(np.abs(sol.lam_n).max(initial=0.0)),
+                 float(np.abs(sol.lam_t).max(initial=0.0))) or \
+        max(float(np.abs(r0).max(initial=0.0)), 1e-300)
+    carried = max(carried, fscale)
+    return uscale, max(fscale, 1e-6 * carried), carried
 
 
 def _saved(ps: PairStates, p: int) -> tuple:
