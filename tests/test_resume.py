@@ -17,15 +17,15 @@ SCENES = Path(__file__).parent.parent / "scenes"
 
 KILLED = textwrap.dedent("""
     import os, signal, sys
-    import decm_fast.analysis.static as static
+    from decm_fast.contact.settle import SETTLES
     from decm_fast.cli import main
 
-    real = static.settle_step
+    real = SETTLES["align"]
     def settle(prob, ps, k, *args, **kw):
         if k == int(sys.argv[1]):  # the checkpoint of step k - 1 is on disk: die mid-step
             os.kill(os.getpid(), signal.SIGKILL)
         return real(prob, ps, k, *args, **kw)
-    static.settle_step = settle
+    SETTLES["align"] = settle
     sys.exit(main(sys.argv[2:]))
 """)
 
