@@ -114,7 +114,13 @@ def next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, pairs, thi
         return (int(p), (STICK, OPEN, SLIP, STICK)[kind], float(laws[kind, p])), worst, waiting
     if waiting is not None:  # nothing else may change: the held-back change must be made
         return None, worst, waiting
-    # a cohesive pair past its strength debonds, for good (the nodal relaxation of Fig. 6)
+    debond = next_debonding(state, lam_n, lam_t, pairs, thickness)
+    return (None if debond is None else (debond[0], STICK, debond[1])), worst, None
+
+
+def next_debonding(state, lam_n, lam_t, pairs, thickness):
+    """The cohesive pair most past its strength, which debonds for good (the nodal
+    relaxation of Fig. 6): (pair, strength ratio), or None."""
     area = pairs.length * thickness
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.fmax(np.where(lam_n < 0, -lam_n, 0.0) / (area * pairs.tensile),
@@ -122,5 +128,5 @@ def next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, pairs, thi
     ratio = np.where((state == BONDED) & (ratio > 1.0 + 1e-12), ratio, -np.inf)
     if ratio.max(initial=-np.inf) > 0:
         p = int(np.argmax(ratio))
-        return (p, STICK, float(ratio[p])), worst, None
-    return None, worst, None
+        return p, float(ratio[p])
+    return None

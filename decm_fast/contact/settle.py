@@ -257,17 +257,12 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
                 if not balanced:
                     ps.friction_force[slip] = target[slip]
                     continue
-                area = pairs.length * thickness
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    ratio = np.fmax(np.where(sol.lam_n < 0, -sol.lam_n, 0.0)
-                                    / (area * pairs.tensile),
-                                    np.abs(sol.lam_t) / (area * pairs.shear))
-                ratio = np.where((state == BONDED) & (ratio > 1.0 + 1e-12), ratio, -np.inf)
-                if not ratio.max(initial=-np.inf) > 0:
+                debond = laws.next_debonding(state, sol.lam_n, sol.lam_t, pairs, thickness)
+                if debond is None:
                     history.per_step.append(it)
                     ps.slip_ref = np.where(ps.state == SLIP, sol.slip_t, ps.slip_ref)
                     return sol, it
-                p = int(np.argmax(ratio))  # a cohesive pair past its strength, for good
+                p = debond[0]  # a cohesive pair past its strength, for good
                 changing = np.zeros(len(state), dtype=bool)
                 changing[p] = True
                 new = np.full(len(state), STICK)
