@@ -178,6 +178,42 @@ def test_a_piece_on_its_crack_faces_follows_its_effective_law():
     assert top == pytest.approx(-sigma * W, rel=1e-8)
 
 
+def test_the_secant_iterations_keep_the_crack_pairs_condensation(monkeypatch):
+    """The strip of the test above: its secant iterations around the contact solve keep the
+    face pairs condensed at the state they were condensed at, the state's change a load on
+    it; the field is the one condensed at every state (every iteration condensing again)
+    to 10 tol, with fewer condensations."""
+    import decm_fast.analysis.cracking as cracking
+    from decm_fast.contact import PairProblem
+    from decm_fast.scene.workloads import mortar_law
+
+    W, H, E, delta, tol = 0.1, 0.2, 3e10, 1.2e-4, 1e-10
+    scene = d.Scene(
+        grid=d.Grid(rows=3, cols=2, size=(W / 2, H / 3)), mesh=d.MeshOptions(size=0.01),
+        materials={"matrix": d.Material(E=E, nu=0.2, f_t=3e9, f_c=3e10, law=mortar_law(E))},
+        supports=(d.Support(edge="bottom", fix=("x", "y")),),
+        loads=(d.Load(kind="displacement", edge="top", value={"y": -delta}),),
+        cracks=(d.Crack(start=(0.0, 0.09), end=(W, 0.11)),),
+        fracture=d.Fracture(crack_friction=0.6, tip_radius=0.004, nucleation=False),
+        steps=d.Steps(count=2), solver=d.SolverOptions(method="monolithic", check=False,
+                                                       tol=tol))
+    updates = []
+    plain_update = PairProblem.update
+
+    def counted(self, elements):
+        updates.append(len(elements))
+        return plain_update(self, elements)
+
+    monkeypatch.setattr(PairProblem, "update", counted)
+    kept = d.solve(scene)
+    n_kept = len(updates)
+    monkeypatch.setattr(cracking, "CONDENSE_EVERY", 1)  # condensed again every iteration
+    every = d.solve(scene)
+    n_every = len(updates) - n_kept
+    assert np.abs(kept.u - every.u).max() <= 10 * tol * np.abs(every.u).max()
+    assert n_kept < n_every / 3
+
+
 def test_a_piece_its_faces_cannot_hold_is_a_named_mechanism():
     # the same strip pulled: the faces open, nothing holds the upper part along x
     W, H = 0.1, 0.2

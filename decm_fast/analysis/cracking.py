@@ -77,6 +77,10 @@ from .records import LoadStep, Run
 log = logging.getLogger(__name__)
 
 COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacement, let pass
+# the secant iterations around a crack contact solve keep the pairs' condensation this many
+# iterations at most, then condense them at the state reached (a slow contraction, where
+# the moduli have fallen far from those condensed, restarts from the state reached)
+CONDENSE_EVERY = 25
 
 
 class LoosePiece(ConvergenceError):
@@ -204,6 +208,8 @@ class CrackState:
     times: dict
     removed: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     removals: list = field(default_factory=list)
+    # the largest force a secant solve judged its residual by (the floor of the next one's)
+    secant_force: float = 0.0
 
 
 @dataclass
@@ -766,7 +772,7 @@ class CrackingAnalysis:
         """What the next step starts from (for the checkpoint)."""
         return CrackState(self.cracks, self.history, self.onsets, self.before, self._states,
                           self.contact_history, self._free, self._surfaces, dict(self.times),
-                          self.removed.copy(), list(self.removals))
+                          self.removed.copy(), list(self.removals), self._secant_force)
 
     def _restore(self, state: CrackState) -> None:
         """Continue from a saved :class:`CrackState` (before the model is built)."""
@@ -778,6 +784,7 @@ class CrackingAnalysis:
         self.contact_history, self._free = state.contact_history, state.free
         self._surfaces, self.times = state.surfaces, dict(state.times)
         self.removed, self.removals = state.removed, list(state.removals)
+        self._secant_force = state.secant_force
 
     def _solve(self, factor: float, step: int):
         """The field at ``factor`` on the current model: by the run's solver while the crack
@@ -829,22 +836,30 @@ class CrackingAnalysis:
         changes = []
         # the fixed point of field -> its moduli -> the contact field of that state,
         # accelerated as the free iterations are; the state is the moduli of x, the field
-        # returned always a contact solve's own
+        # returned always a contact solve's own. The pairs stay condensed at the state they
+        # were condensed at, the state's change a load on it (initial-stiffness steps),
+        # condensed again every CONDENSE_EVERY iterations; not under a temperature change,
+        # whose loads follow the state.
         x, mixer = u, Anderson(ANDERSON_DEPTH)
-        for _ in range(opts.max_secant):
+        for k in range(opts.max_secant):
             state = model.secant_state()
             changes.append(float(np.abs(model.secant_moduli(out[0], delta_T)[:, 1]
                                         - state).max(initial=0.0)))
-            if changes[-1] <= opts.tol:
+            corrected = self._prob is not None and self._prob.correction is not None
+            if changes[-1] <= opts.tol and (not corrected or float(
+                    np.abs(out[0] - x).max()) <= opts.tol * _scale(out[0])):
+                if secant is not None:
+                    secant.factorize_state()
                 return out
             x = mixer.next(x, out[0] - x)
             model.set_secant(model.secant_moduli(x, delta_T)[:, 1], opts.tol)
-            if secant is not None:
-                secant.factorize_state()
             self.secant_iterations += 1
+            frozen = not delta_T and (k + 1) % CONDENSE_EVERY
             out = self._crack_contact(model, self.faces, None if self._free else out[0],
-                                      factor, step)
+                                      factor, step, x if frozen else None)
             if out[1] is None and not self._free:  # the faces opened: the free iterations
+                if secant is not None:
+                    secant.factorize_state()
                 return self._secant_solve(model, factor, step)
         if secant is not None:
             secant.history.changes.extend(changes)
@@ -1003,7 +1018,7 @@ class CrackingAnalysis:
                         other.stopped = "joined"
 
     def _crack_contact(self, model: Model, faces: CrackFaces, u: np.ndarray | None,
-                       factor: float, step: int):
+                       factor: float, step: int, iterate: np.ndarray | None = None):
         """The field with contact on the crack faces (Section 2.1), and the pairs' record.
 
         While every face stays open the free solve ``u`` is the answer. Where faces would
@@ -1013,7 +1028,11 @@ class CrackingAnalysis:
         nothing. Only the pairs that close are condensed (4 solves each): those closed at
         the last contact solve, those the free solve overlaps, and any the contact solve
         then overlaps, added until none does. A piece no support holds (``u`` is None) is
-        held through all its pairs."""
+        held through all its pairs.
+
+        ``iterate``: a secant iterate whose moduli the model now has; the pairs' condensation
+        at an earlier state is then kept, and the state's change comes in as a load
+        (:meth:`_settle_managed`)."""
         if not len(faces):
             return u, None
         pairs, normals, kept = crack_pairs(faces, self._friction(faces), model.fixed)
@@ -1031,7 +1050,7 @@ class CrackingAnalysis:
             return u, None
         while True:
             u_new, sol, ps, sub = self._settle_managed(model, pairs, normals, managed, gap,
-                                                       factor, step)
+                                                       factor, step, iterate)
             opening = faces.opening(u_new)[kept]
             more = ~managed & (opening < -COMPENETRATION * _scale(u_new))
             if not more.any():
@@ -1063,9 +1082,16 @@ class CrackingAnalysis:
         j, same = _match(pairs.points, old_points, 1e-9 * max(self.extent))
         return same & (old.state[j] != OPEN)
 
-    def _settle_managed(self, model, pairs, normals, managed, gap, factor, step):
+    def _settle_managed(self, model, pairs, normals, managed, gap, factor, step,
+                        iterate=None):
         """Condense and settle the managed pairs; the field with them, their solution and
-        states, and their Pairs."""
+        states, and their Pairs.
+
+        Where a secant state changed elements since the pairs were condensed, they are
+        condensed again; or, given the ``iterate`` whose moduli the model has, the
+        condensation stays and the change comes in as the force ``(K_c - K) x``
+        (:meth:`~decm_fast.contact.PairProblem.set_correction`): condensing costs a solve
+        per pair DOF, four-fifths of a law prism's run when it was done every iteration."""
         sub = pairs.select(managed)
         key = (id(model), managed.tobytes())
         prob = self._prob if self._prob is not None and self._prob_key == key else None
@@ -1078,10 +1104,15 @@ class CrackingAnalysis:
                 prob = CrackFaceProblem(model, sub, normals[managed], self.options, self.comm,
                                         remeshed)
                 self._prob, self._prob_key, self._remeshed = prob, key, ()
-            elif keys != self._prob_state:  # a secant state changed some elements since
+                self._prob_state = keys
+            elif keys != self._prob_state and iterate is None:
+                # a secant state changed some elements since: condensed at it again
                 prob.update([e for e, (a, b) in enumerate(zip(keys, self._prob_state))
                              if a != b])
-            self._prob_state = keys
+                self._prob_state = keys
+            prob.set_correction(None if keys == self._prob_state else
+                                model.reactions(iterate, None, tables=prob.tables)
+                                - model.reactions(iterate, None))
         except SingularMatrixError:
             if self._free:
                 raise self._mechanism("its crack faces cannot hold it") from None
@@ -1105,7 +1136,7 @@ class CrackingAnalysis:
             raise
         prescribed = model.prescribed(factor).copy()
         prescribed[prob.P] = prob.to_global(sol.u)
-        return prob.solver.solve(model.loads(factor), prescribed), sol, ps, sub
+        return prob.solver.solve(prob.loads(factor), prescribed), sol, ps, sub
 
     def _pair_states(self, pairs, gap: np.ndarray) -> PairStates:
         """The crack pairs' states to start from: those of the last contact solve where a

@@ -85,8 +85,8 @@ class CrackFaceProblem(PairProblem):
         S = T.T @ self.S @ T
         self.S = S.tocsr() if self.sparse else np.asarray(S)
 
-    def _r0(self, factor: float) -> np.ndarray:
-        return self.frame.T @ super()._r0(factor)
+    def _held_reactions(self, loads, prescribed) -> np.ndarray:
+        return self.frame.T @ super()._held_reactions(loads, prescribed)
 
     def to_global(self, u_frame: np.ndarray) -> np.ndarray:
         """The pair DOFs' displacements in x, y from their values in the pairs' frames."""

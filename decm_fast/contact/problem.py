@@ -6,7 +6,9 @@ DOF, and the loads, give the reactions there: the Dirichlet-to-Neumann map
 ``r = S u_P + r0``, which is exact and linear. The pair DOFs stay Dirichlet for the whole
 run, so no element factorization is redone, whatever the pairs do. When the model changes
 (:meth:`PairProblem.update`), the solver refactorizes the changed elements and only the
-bonded groups holding them are condensed again.
+bonded groups holding them are condensed again. Or the condensation stays, and the change
+comes in as a load (:meth:`PairProblem.set_correction`): the secant iterations of an
+effective law around the contact solve then keep S, at the price of more iterations.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import scipy.sparse as sp
 
 from ..errors import SingularMatrixError
 from ..mesh import Pairs
-from ..model import Model
+from ..model import Loads, Model
 from ..scene import SolverOptions
 from ..solvers import Update, make_solver
 from ..solvers.factorization import factorize_any
@@ -56,6 +58,11 @@ class PairProblem:
         every other element's factorization (:meth:`~decm_fast.solvers.Solver.remesh`)."""
         self.model = model
         self.pairs = pairs
+        # the material state the solver factorized and S was condensed at (its reactions are
+        # taken in that state, whatever state the model has gone on to)
+        self.tables = model.tables()
+        self.correction = None  # the extra nodal force of set_correction, if any
+        self.r_correction = 0.0
         an, at, bn, bt = pairs.dofs()
         self.P = np.unique(np.concatenate([an, at, bn, bt]))
         pos = np.full(model.n_dofs, -1, dtype=np.int64)
@@ -108,7 +115,8 @@ class PairProblem:
             units = np.zeros((self.model.n_dofs, len(ks)))
             for j, k in enumerate(ks):
                 units[self.P[column[:, k][column[:, k] >= 0]], j] = 1.0
-            R = self.solver.reactions(self.solver.solve_many(units), None, dofs=self.P)
+            R = self.model.reactions(self.solver.solve_many(units), None, dofs=self.P,
+                                     tables=self.tables)
             for j, k in enumerate(ks):
                 c = column[group, k]  # the unit that moved each row's group in this solve
                 ok = c >= 0
@@ -149,15 +157,42 @@ class PairProblem:
     def _r0(self, factor: float) -> np.ndarray:
         """Reactions at the pairs under the loads at ``factor`` with the pairs held at zero."""
         m = self.model
-        loads = m.loads(factor)
-        u = self.solver.solve(loads, m.prescribed(factor))
-        return self.solver.reactions(u, loads, dofs=self.P)
+        return self._held_reactions(m.loads(factor), m.prescribed(factor))
+
+    def _held_reactions(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:
+        """The reactions at the pairs (``K u - f``, in the factorized state) of the structure
+        under ``loads`` with the fixed DOFs at ``prescribed`` (the pairs' at zero)."""
+        u = self.solver.solve(loads, prescribed)
+        return self.model.reactions(u, loads, dofs=self.P, tables=self.tables)
+
+    def set_correction(self, force: np.ndarray | None) -> None:
+        """Add the nodal force ``force`` (n_dofs,) to every load of the pair solves from now
+        on (None: none). For a model whose material state has moved on from the one
+        condensed: with ``force = (K_c - K) x`` of an iterate ``x``, a solve is one step of
+        the initial-stiffness iteration ``K_c u = f + (K_c - K) x`` (plus the pair forces),
+        whose fixed point is the model's own equilibrium."""
+        self.correction = force
+        if force is None:
+            self.r_correction = 0.0
+            return
+        zero = self.model.loads(0.0).zero()
+        self.r_correction = self._held_reactions(Loads(zero.element_f, force, 0.0),
+                                                 np.zeros(self.model.n_dofs))
+
+    def loads(self, factor: float) -> Loads:
+        """The model's loads at ``factor``, with the correction force if one is set."""
+        loads = self.model.loads(factor)
+        if self.correction is None:
+            return loads
+        return Loads(loads.element_f, loads.point_f + self.correction, loads.delta_T)
 
     def update(self, elements) -> Update:
         """The named elements changed in the model: the solver refactorizes them, and the
         bonded groups holding them are condensed again (the other groups' columns of S stay,
         a unit displacement there does not reach the changed elements)."""
         done = self.solver.update(elements)
+        self.tables = self.model.tables()
+        self.set_correction(None)  # condensed at the model's state: nothing to correct
         groups = np.unique(self.element_group[list(elements)]) if len(elements) else []
         if len(groups):
             self._condense(groups)
@@ -167,7 +202,7 @@ class PairProblem:
         return done
 
     def r0(self, factor: float) -> np.ndarray:
-        return self.r0_const + factor * (self.r0_full - self.r0_const)
+        return self.r0_const + factor * (self.r0_full - self.r0_const) + self.r_correction
 
     def held_values(self, factor: float) -> np.ndarray:
         return self.held_const + factor * (self.held_full - self.held_const)
