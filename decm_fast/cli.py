@@ -210,7 +210,9 @@ def main(argv=None) -> int:
         return EXIT_SCENE
     except ConvergenceError as e:
         return _failed(root, e, e.history.failure_report())
-    except (SweepPatternError, SingularMatrixError, MeshError) as e:
+    except MeshError as e:
+        return _failed(root, e, [] if e.history is None else e.history.failure_report())
+    except (SweepPatternError, SingularMatrixError) as e:
         return _failed(root, e, [])
 
 

@@ -47,4 +47,9 @@ class SingularMatrixError(RuntimeError):
 class MeshError(RuntimeError):
     """An element could not be meshed as its sizing asks: its constrained segments hold a
     feature far smaller than the sizing (crack pieces meeting at a sliver angle, a vertex
-    next to a segment), which the quality mesher refines without bound."""
+    next to a segment), which the quality mesher refines without bound. ``history``: in a
+    cracking run, the run's crack history up to the failure (else None)."""
+
+    def __init__(self, message: str, history=None):
+        super().__init__(message)
+        self.history = history

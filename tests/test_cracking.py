@@ -478,3 +478,24 @@ def test_nucleation_keeps_clear_of_crack_ends_not_of_its_kinks():
                   [0.0, 0.107],  # 7 mm from the mouth: within its clearance
                   [0.01, 0.102]])  # 2 mm from the line: within r / 2
     np.testing.assert_array_equal(run._away(q), [True, False, False, False])
+
+
+def test_a_mesh_that_runs_away_mid_run_raises_with_the_crack_history(monkeypatch):
+    """A remesh that fails (here the fourth mesh of the run is made to) ends the run with
+    a MeshError naming the step and carrying the increments made until then."""
+    import decm_fast.analysis.cracking as cracking
+
+    plain, calls = cracking.build_mesh, []
+
+    def failing(*args, **kw):
+        calls.append(1)
+        if len(calls) == 4:
+            raise d.MeshError("an element mesh ran away (forced)")
+        return plain(*args, **kw)
+
+    monkeypatch.setattr(cracking, "build_mesh", failing)
+    with pytest.raises(d.MeshError, match=r"step \d+, after 2 crack increments: an element "
+                                          r"mesh ran away \(forced\)") as info:
+        d.solve(strip("pole", nucleation=False))
+    assert len(info.value.history.increments) == 2
+    assert info.value.history.failure_report()[0] == "  last increments:"

@@ -53,7 +53,7 @@ from ..contact import (
 )
 from ..contact.crack_faces import CrackFaceProblem, crack_pairs
 from ..contact.settle import SETTLES
-from ..errors import ConvergenceError, SingularMatrixError
+from ..errors import ConvergenceError, MeshError, SingularMatrixError
 from ..fracture import NEVER_CRACKS, leon_a, scan
 from ..fracture.contours import (
     BondSites,
@@ -749,7 +749,13 @@ class CrackingAnalysis:
             u0, _ = self._solve(0.0, 0)
             self.before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
         for k in range(len(steps) + 1, count + 1):
-            steps.append(self._step(k, k / count))
+            try:
+                steps.append(self._step(k, k / count))
+            except MeshError as err:
+                if err.history is not None:
+                    raise
+                raise MeshError(f"step {k}, after {len(self.history.increments)} crack "
+                                f"increments: {err}", self.history) from err
             if self.peak is not None:  # load control: the run ends at its peak
                 break
             if self.checkpoint is not None and (self.comm is None or self.comm.rank == 0):
