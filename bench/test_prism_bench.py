@@ -30,17 +30,24 @@ CURVES: dict = {}
 
 
 def curve(res) -> dict:
-    """The average strain and stress (over f_cm) of a prism's load steps."""
+    """The average strain and stress (over f_cm) of a prism's load steps, with the onsets
+    between them: a crack starts between two steps, at its onset, where the load is the
+    largest of that stretch (the curve's true peak, not the step before it)."""
+    from decm_fast.output.tables import onset_point
+
     scene = res.scene
     width = scene.grid.widths[0]
     h = sum(scene.grid.heights[1:-1])
     f_c = scene.materials["concrete"].f_c
     c = res.load_curve()
     area = width * scene.analysis.thickness
-    return {"strain": np.concatenate([[0.0], c["displacement"] / h]),
-            "stress": np.concatenate([[0.0], c["load"] / (area * f_c)])}
-
-
+    points = [(0.0, 0.0, 0)] + [(float(x), float(y), int(k)) for x, y, k in
+                                zip(c["displacement"], c["load"], c["step"])]
+    for o in (onset_point(res, o) for o in res.run.cracks.onsets):
+        points.append((o["displacement"], abs(o["reaction"]), o["step"] - 0.5))
+    points.sort(key=lambda p: p[2])
+    x, y, step = (np.array(v) for v in zip(*points))
+    return {"strain": x / h, "stress": y / (area * f_c), "at": step}
 @pytest.mark.parametrize("slenderness", SLENDERNESS)
 def test_prism_softens(benchmark, slenderness):
     scene = concrete_prism(slenderness)
@@ -56,21 +63,23 @@ def test_prism_softens(benchmark, slenderness):
     c = curve(res)
     s = c["stress"]
     k = int(np.argmax(s))
+    peak_step = int(np.ceil(c["at"][k]))  # an onset counts in the step it began in
     cr = res.run.cracks
     CURVES[slenderness] = {
-        **c, "peak": float(s[k]), "peak_step": k, "least_after": float(s[k:].min()),
+        **c, "peak": float(s[k]), "peak_step": peak_step, "least_after": float(s[k:].min()),
         "end": float(s[-1]), "increments": len(cr.history.increments),
         "cracks": len(cr.cracks) - 2, "removed": sum(len(p) for _, p in cr.removals),
         "seconds": out["seconds"], "dofs": res.model.n_dofs, "scene": scene,
         "height": float(sum(scene.grid.heights)),
         "paths": [np.asarray(ln) for rec in cr.cracks for ln in rec.lines()]}
     benchmark.extra_info.update({key: v for key, v in CURVES[slenderness].items()
-                                 if key not in ("strain", "stress", "paths", "scene")})
+                                 if key not in ("strain", "stress", "paths", "scene", "at")})
     # each prism's curve on its own, so that the three may run in separate processes
     # (``-k "softens and 2"``) and the report gather them
     c = CURVES[slenderness]
-    record = {key: v for key, v in c.items() if key not in ("scene", "strain", "stress", "paths")}
-    record.update(strain=c["strain"].tolist(), stress=c["stress"].tolist(),
+    record = {key: v for key, v in c.items()
+              if key not in ("scene", "strain", "stress", "paths", "at")}
+    record.update(strain=c["strain"].tolist(), stress=c["stress"].tolist(), at=c["at"].tolist(),
                   paths=[p.tolist() for p in c["paths"]],
                   height=float(sum(scene.grid.heights)))
     (RESULTS / f"prism_h{slenderness}d.json").write_text(json.dumps(record))

@@ -452,6 +452,12 @@ def test_a_nucleus_beside_a_crack_starts_its_own_crack_not_one_on_the_faces():
     seed = run.cracks.cracks[-1].seed
     np.testing.assert_allclose(seed, [[0.0275, 0.104], [0.0325, 0.104]], atol=1e-12)
     assert len(run.cracks.cracks[-1].branches) == 2  # both ends are tips
+    # nor the two face edges next to the tip, which join a copy to the tip's own node: a
+    # nucleus by the tip started on one of them and ran back along the notch, on top of it
+    # (a doubled crack and, in a law prism, an island 0.5 mm thick that came off)
+    run._nucleate(model, Nucleus(-1.0, np.array([0.058, 0.1045]), 0.0), 1)
+    seed = run.cracks.cracks[-1].seed
+    np.testing.assert_allclose(seed, [[0.0555, 0.1045], [0.0605, 0.1045]], atol=1e-12)
     # the domain's boundary still takes a mouth: a nucleus 2 mm from the left side
     run._nucleate(model, Nucleus(-1.0, np.array([0.002, 0.05]), 0.0), 1)
     seed = run.cracks.cracks[-1].seed

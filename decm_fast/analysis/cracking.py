@@ -178,7 +178,8 @@ class Onset:
     """Where the crack pattern began to change in a load step: the load factor at which the
     smallest d reached 0 (between the previous step and this one, on the mesh then), the
     displacements there and that model, and the first change: ``"tip"`` (an existing tip
-    grows) or ``"nucleation"``, at ``point``."""
+    grows) or ``"nucleation"``, at ``point``; ``tables`` the model's material state then
+    (an effective law's secant state moves on after the onset)."""
 
     step: int
     factor: float
@@ -186,6 +187,7 @@ class Onset:
     model: Model
     kind: str = "tip"
     point: np.ndarray | None = None
+    tables: tuple | None = None
 
 
 @dataclass
@@ -680,17 +682,22 @@ class CrackingAnalysis:
         a, b = point - h * t, point + h * t
         gm = model.mesh
         edges = free_surface_edges(gm.triangles)
-        if self.faces is not None and len(self.faces) and len(edges):
+        lines = [ln for c in self.cracks.cracks for ln in c.lines()]
+        if lines and len(edges):
             # a crack's own faces are no surface to start from: the nucleus lies farther
             # than half a tip radius from every crack line (:meth:`_away`), so the centred
             # seed (at most r long) never reaches one; and a seed from the
             # nearest face point along a direction nearly parallel to that face (the field
             # beside a crack gives its own direction again) would double the crack on top
             # of itself, a sliver the mesher refines without end (130,000 nodes in two
-            # 100 x 50 mm elements of a prism)
-            copy = np.zeros(gm.n_nodes, dtype=bool)
-            copy[self.faces.a] = copy[self.faces.b] = True
-            edges = edges[~(copy[edges[:, 0]] & copy[edges[:, 1]])]
+            # 100 x 50 mm elements of a prism), or an island a fraction of a millimetre
+            # thick. The face edges are those on the crack lines, the two next to a tip
+            # too (the tip's node is not split: its edges join a copy to the tip)
+            seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
+            mid = np.ascontiguousarray(0.5 * (gm.points[edges[:, 0]] + gm.points[edges[:, 1]]))
+            on, _ = K.nearest_segment(mid, np.ascontiguousarray(seg[:, 0]),
+                                      np.ascontiguousarray(seg[:, 1]))
+            edges = edges[on > 1e-7 * max(self.extent)]
         mouth = False
         if len(edges):
             P = gm.points
@@ -939,7 +946,7 @@ class CrackingAnalysis:
         first = ("tip", tip[2].tip.copy()) if tip is not None and (
             nuc is None or tip[3].d <= nuc[0]) else ("nucleation", nuc[1].copy())
         u_onset = u_before + (onset - f0) / (factor - f0) * (u - u_before)
-        self.onsets.append(Onset(k, onset, u_onset, self.model, *first))
+        self.onsets.append(Onset(k, onset, u_onset, self.model, *first, self.model.tables()))
 
     def _grow(self, k: int, n_inc: int, checks: list, nuc) -> tuple:
         """One change (grow the most critical tip, or start a crack), the elements it

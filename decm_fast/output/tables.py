@@ -283,7 +283,7 @@ def onset_point(result, onset) -> dict:
     reaction = None
     displacement = float(np.sqrt((onset.u.reshape(-1, 2) ** 2).sum(1)).max())
     if any(ld.kind == "displacement" for ld in scene.loads):
-        r = model.reactions(onset.u, model.loads(onset.factor))
+        r = model.reactions(onset.u, model.loads(onset.factor), tables=onset.tables)
         r[~model.fixed] = 0.0
         reaction = driven_reaction(scene, reaction_resultants(scene, model.mesh, r))
         displacement = driven_displacement(scene, onset.factor)
