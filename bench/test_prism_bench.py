@@ -31,23 +31,19 @@ CURVES: dict = {}
 
 def curve(res) -> dict:
     """The average strain and stress (over f_cm) of a prism's load steps, with the onsets
-    between them: a crack starts between two steps, at its onset, where the load is the
-    largest of that stretch (the curve's true peak, not the step before it)."""
-    from decm_fast.output.tables import onset_point
-
+    between them (a crack starts between two steps, at its onset, where the load is the
+    largest of that stretch: the curve's true peak, not the step before it)."""
     scene = res.scene
     width = scene.grid.widths[0]
     h = sum(scene.grid.heights[1:-1])
     f_c = scene.materials["concrete"].f_c
-    c = res.load_curve()
+    c = res.load_curve(onsets=True)
     area = width * scene.analysis.thickness
-    points = [(0.0, 0.0, 0)] + [(float(x), float(y), int(k)) for x, y, k in
-                                zip(c["displacement"], c["load"], c["step"])]
-    for o in (onset_point(res, o) for o in res.run.cracks.onsets):
-        points.append((o["displacement"], abs(o["reaction"]), o["step"] - 0.5))
-    points.sort(key=lambda p: p[2])
-    x, y, step = (np.array(v) for v in zip(*points))
-    return {"strain": x / h, "stress": y / (area * f_c), "at": step}
+    return {"strain": np.concatenate([[0.0], c["displacement"] / h]),
+            "stress": np.concatenate([[0.0], c["load"] / (area * f_c)]),
+            "at": np.concatenate([[0], c["step"]])}
+
+
 @pytest.mark.parametrize("slenderness", SLENDERNESS)
 def test_prism_softens(benchmark, slenderness):
     scene = concrete_prism(slenderness)
@@ -63,7 +59,7 @@ def test_prism_softens(benchmark, slenderness):
     c = curve(res)
     s = c["stress"]
     k = int(np.argmax(s))
-    peak_step = int(np.ceil(c["at"][k]))  # an onset counts in the step it began in
+    peak_step = int(c["at"][k])  # an onset counts in the step it began in
     cr = res.run.cracks
     CURVES[slenderness] = {
         **c, "peak": float(s[k]), "peak_step": peak_step, "least_after": float(s[k:].min()),

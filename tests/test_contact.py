@@ -384,3 +384,27 @@ def test_the_active_set_settle_goes_on_one_pair_at_a_time_where_its_changes_free
     assert fell == [1] and once["left"] == 0
     u, u0 = res.steps[-1].u, plain.steps[-1].u
     assert np.abs(u - u0).max() <= 1e-10 * np.abs(u0).max()
+
+
+def test_the_active_set_settle_hands_diverging_slipping_forces_to_one_change_at_a_time(
+        monkeypatch):
+    """Slipping forces beyond DIVERGING times the largest reaction of the pairs held are
+    taken as a diverging fixed point (on a cracked prism they fed each other to 1e304 N);
+    the settle goes on one change at a time from the last states within the bound. Made to
+    trigger at the first slipping force here, the friction blocks still end on every law,
+    their plateau mu p W."""
+    scene = d.load_scene(SCENES / "contact_friction_blocks.toml").with_solver(
+        method="monolithic", contact="active-set")
+    real_step = settle.settle_step
+    fell = []
+    monkeypatch.setattr(settle, "DIVERGING", 1e-30)
+    monkeypatch.setattr(settle, "settle_step", lambda *a: fell.append(a[2]) or real_step(*a))
+    res = d.solve(scene, check=False)
+    assert fell  # handed over
+    for s in range(len(res.steps)):
+        q = res.contact_quality(s)
+        assert q["max_compenetration_relative"] <= 1e-8
+        assert q["max_tension_in_contact"] == 0.0 and q["max_force_on_open_pairs"] == 0.0
+        assert q["max_coulomb_excess_relative"] <= 1.01e-8
+    R = np.array([-row["reactions"]["bottom"][0] for row in res.step_table()])
+    assert np.abs(R[-8:] / (MU * P * W) - 1).max() < 0.01

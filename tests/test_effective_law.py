@@ -361,19 +361,21 @@ def test_cracks_grow_on_the_converged_secant_state():
 def test_a_prism_between_friction_platens_softens_through_its_cracks():
     """Section 2.3's claim, at a size the suite affords (the three slendernesses at the
     workload's own size are ``bench/test_prism_bench.py``): the h/d = 1 prism of the
-    synthetic concrete, squeezed between steel platens with friction 0.3 in displacement
-    control, rises with every step, peaks within 15% of the test's strength f_cm, and
-    softens to under 70% of its peak through its cracks alone. Its concrete is linear here:
-    with the identified law every secant state condenses the crack face pairs again, and
-    the run takes over ten minutes."""
+    synthetic concrete, with its identified effective law, squeezed between steel platens
+    with friction 0.3 in displacement control, rises with every step, peaks (at the first
+    crack's onset, between two steps) within 15% of the test's strength f_cm, and softens
+    to under 70% of its peak through its cracks alone."""
     from decm_fast.scene.workloads import concrete_prism
 
-    scene = concrete_prism(1, count=12, mesh=0.02, law=False)
+    scene = concrete_prism(1, count=12, mesh=0.02)
     res = d.solve(scene)
     f_c = scene.materials["concrete"].f_c
-    stress = res.load_curve()["load"] / (scene.grid.widths[0] * f_c)
-    k = int(np.argmax(stress))
-    assert 0 < k < len(stress) - 1
+    curve = res.load_curve(onsets=True)
+    stress = curve["load"] / (scene.grid.widths[0] * f_c)
+    k = curve["peak"]
+    assert curve["onset"][k] and 0 < k < len(stress) - 1
+    before = res.at_step(int(curve["step"][k - 1]) - 1)  # the last step before the onset
+    assert before.secant[:, 1].min() < 0.95  # the law is at work
     assert (np.diff(stress[:k + 1]) > 0).all()  # it rises
     assert abs(stress[k] - 1.0) <= 0.15  # f_cm is the law's own strength
     assert stress[k + 1:].min() < 0.7 * stress[k]  # and softens

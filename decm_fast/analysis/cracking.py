@@ -78,8 +78,9 @@ log = logging.getLogger(__name__)
 
 COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacement, let pass
 # the secant iterations around a crack contact solve keep the pairs' condensation this many
-# iterations at most, then condense them at the state reached (a slow contraction, where
-# the moduli have fallen far from those condensed, restarts from the state reached)
+# iterations at most; from then on they condense the pairs at every state (the contact
+# states may flip between initial-stiffness steps where the moduli have fallen far from
+# those condensed, and the iterations never settle)
 CONDENSE_EVERY = 25
 
 
@@ -850,9 +851,9 @@ class CrackingAnalysis:
         # the fixed point of field -> its moduli -> the contact field of that state,
         # accelerated as the free iterations are; the state is the moduli of x, the field
         # returned always a contact solve's own. The pairs stay condensed at the state they
-        # were condensed at, the state's change a load on it (initial-stiffness steps),
-        # condensed again every CONDENSE_EVERY iterations; not under a temperature change,
-        # whose loads follow the state.
+        # were condensed at, the state's change a load on it (initial-stiffness steps), for
+        # CONDENSE_EVERY iterations, then are condensed at every state; not under a
+        # temperature change, whose loads follow the state.
         x, mixer = u, Anderson(ANDERSON_DEPTH)
         for k in range(opts.max_secant):
             state = model.secant_state()
@@ -867,7 +868,9 @@ class CrackingAnalysis:
             x = mixer.next(x, out[0] - x)
             model.set_secant(model.secant_moduli(x, delta_T)[:, 1], opts.tol)
             self.secant_iterations += 1
-            frozen = not delta_T and (k + 1) % CONDENSE_EVERY
+            frozen = not delta_T and k + 1 < CONDENSE_EVERY
+            if k + 1 == CONDENSE_EVERY:
+                mixer.restart()  # the map changes: condensed at every state from now on
             out = self._crack_contact(model, self.faces, None if self._free else out[0],
                                       factor, step, x if frozen else None)
             if out[1] is None and not self._free:  # the faces opened: the free iterations

@@ -28,6 +28,7 @@ A pair that keeps changing state (chattering), or a step that does not settle, r
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +38,8 @@ from ..threads import one_blas_thread
 from . import laws
 from .laws import BONDED, OPEN, SLIP, STATE_NAMES, STICK, ContactHistory, PairChange
 from .problem import PairProblem, PairSolution
+
+log = logging.getLogger(__name__)
 
 MAX_CHANGES = 40  # changes of one pair within one step: beyond, it does not settle
 MAX_FLIPS = 3  # changes of one pair straight back to its previous state, nothing else moving
@@ -196,6 +199,10 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
 
 
 MAX_ACTIVE_SET = 60  # all-at-once iterations before the one-at-a-time settle takes over
+# slipping forces this many times the largest reaction of the pairs held diverge: set to
+# mu N at once they may feed each other (a gain above one through the normal forces; on a
+# cracked prism they reached 1e304 N in 60 iterations)
+DIVERGING = 1e3
 
 
 def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: float,
@@ -221,6 +228,8 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
     it = 0
     carried = 0.0
     before, n_changed = None, 0  # the states before the changes not solved yet, how many
+    bound = DIVERGING * max(float(np.abs(r0).max(initial=0.0)), 1e-300)
+    good = None  # the last states whose slipping forces were within the bound
     with one_blas_thread():
         while it < MAX_ACTIVE_SET:
             it += 1
@@ -231,6 +240,10 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
                     del history.changes[len(history.changes) - n_changed:]
                 break  # the pair-at-a-time settle judges what is free
             before = None
+            if not np.isfinite(sol.u).all():
+                if good is not None:
+                    _restore_all(ps, good)
+                break
             uscale, fscale, carried = _scales(sol, r0, carried)
             state = ps.state
             live = contact | ps.debonded
@@ -239,6 +252,14 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
             target = pairs.friction * np.maximum(sol.lam_n, 0.0) * np.sign(ps.friction_force)
             miss = float((np.abs(ps.friction_force - target) * slip).max(initial=0.0))
             balanced = miss <= tol * fscale
+            if float(np.abs(ps.friction_force).max(initial=0.0)) <= bound:
+                good = _saved_all(ps)
+            else:  # the slipping forces diverge: one change at a time from the last sane ones
+                log.info("active set: slipping forces beyond %.3g N after %d iterations; one "
+                         "change at a time", bound, it)
+                if good is not None:
+                    _restore_all(ps, good)
+                break
             over = (state == OPEN) & (-sol.gap / uscale > tol)
             tension = closed & (-sol.lam_n / fscale > tol)
             excess = live & (state == STICK) & (

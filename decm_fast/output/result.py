@@ -237,9 +237,10 @@ class Result:
         (:func:`~.tables.step_table`)."""
         return tables.step_table(self)
 
-    def load_curve(self) -> dict:
-        """The load-displacement curve over the load steps (:func:`~.tables.load_curve`)."""
-        return tables.load_curve(self)
+    def load_curve(self, onsets: bool = False) -> dict:
+        """The load-displacement curve over the load steps, with the crack onsets between
+        them when ``onsets`` (:func:`~.tables.load_curve`)."""
+        return tables.load_curve(self, onsets=onsets)
 
     def pair_table(self, step: int = -1) -> dict:
         """Per twin pair at a step (default the last): position, state, normal gap, slip,

@@ -254,11 +254,34 @@ def crack_records(result) -> list:
     return out
 
 
-def load_curve(result, rows: list | None = None) -> dict:
+def load_curve(result, rows: list | None = None, onsets: bool = False) -> dict:
     """The load-displacement curve, one point per load step. Displacement control
     (``control = "displacement"``): ``displacement`` imposed (m) and ``load`` the reaction
     the driven edges carry (N, :func:`driven_reaction`). Load control: the largest nodal
-    displacement (m) and the load factor. ``peak`` is the index of the largest load."""
+    displacement (m) and the load factor. ``peak`` is the index of the largest load.
+
+    ``onsets``: in a cracking run under displacement control, each step's onset
+    (:func:`onset_point`) too, before its step's point (``onset`` marks them): the cracks
+    begin to change there, between two steps, where the load is the largest of that
+    stretch, so that the curve's peak is the model's and not the step's before it."""
+    curve = _step_curve(result, rows)
+    cracks = result.run.cracks
+    if not onsets or cracks is None or curve["control"] != "displacement" or \
+            not cracks.onsets:
+        return {**curve, "onset": np.zeros(len(curve["load"]), dtype=bool)}
+    extra = [onset_point(result, o) for o in cracks.onsets]
+    at = np.concatenate([curve["step"], [o["step"] - 0.5 for o in extra]])
+    order = np.argsort(at, kind="stable")
+    x = np.concatenate([curve["displacement"], [o["displacement"] for o in extra]])[order]
+    y = np.abs(np.concatenate([curve["load"], [o["reaction"] for o in extra]]))[order]
+    step = np.concatenate([curve["step"], [o["step"] for o in extra]])[order]
+    onset = np.concatenate([np.zeros(len(curve["step"]), dtype=bool),
+                            np.ones(len(extra), dtype=bool)])[order]
+    return {"control": "displacement", "step": step, "displacement": x, "load": y,
+            "peak": int(np.argmax(y)), "onset": onset}
+
+
+def _step_curve(result, rows: list | None) -> dict:
     rows = result.step_table() if rows is None else rows
     scene = result.scene
     if any(ld.kind == "displacement" for ld in scene.loads):
