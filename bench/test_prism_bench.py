@@ -4,13 +4,14 @@ control (pytest-benchmark; not part of ``tests/``).
 
 The workload is :func:`decm_fast.scene.workloads.concrete_prism`: the concrete follows the
 effective law identified from the shipped synthetic test (``scenes/laws/``), which never
-softens; the platens hold the prism by Coulomb friction (mu = 0.3). Each prism runs once.
-They are slow: the prism between its friction platens stands on crack faces only, so every
-solve of every secant iteration settles all its face pairs one change at a time (h/d = 2
-took 1111 s on the 2-core machine, another run beside it).
+softens; the platens hold the prism by Coulomb friction (mu = 0.3). Each prism runs once,
+in minutes: after the first crack's onset the cracks cascade within a step or two (dozens
+of increments, each a remesh and a contact settle on hundreds of face pairs).
 ``bench/results/prism_softening.md`` gets the table (peak, where, the least stress after it
 and the last one, all over the test's strength f_cm; increments, pieces come off, seconds),
-``prism_softening.png`` the three curves and the crack patterns at the end.
+``prism_softening.png`` the three curves and the crack patterns at the end. The curves
+include each step's onset (``load_curve(onsets=True)``): the peak is the first crack's
+onset, between two steps.
 """
 
 from __future__ import annotations
