@@ -61,6 +61,7 @@ class PairProblem:
         # the material state the solver factorized and S was condensed at (its reactions are
         # taken in that state, whatever state the model has gone on to)
         self.tables = model.tables()
+        self._keys = self._element_keys()
         self.correction = None  # the extra nodal force of set_correction, if any
         self.r_correction = 0.0
         an, at, bn, bt = pairs.dofs()
@@ -116,7 +117,7 @@ class PairProblem:
             for j, k in enumerate(ks):
                 units[self.P[column[:, k][column[:, k] >= 0]], j] = 1.0
             R = self.model.reactions(self.solver.solve_many(units), None, dofs=self.P,
-                                     tables=self.tables)
+                                     tables=self._factorized_tables())
             for j, k in enumerate(ks):
                 c = column[group, k]  # the unit that moved each row's group in this solve
                 ok = c >= 0
@@ -163,7 +164,15 @@ class PairProblem:
         """The reactions at the pairs (``K u - f``, in the factorized state) of the structure
         under ``loads`` with the fixed DOFs at ``prescribed`` (the pairs' at zero)."""
         u = self.solver.solve(loads, prescribed)
-        return self.model.reactions(u, loads, dofs=self.P, tables=self.tables)
+        return self.model.reactions(u, loads, dofs=self.P, tables=self._factorized_tables())
+
+    def _element_keys(self) -> list:
+        return [self.model.element_key(e) for e in range(self.model.n_elements)]
+
+    def _factorized_tables(self) -> tuple | None:
+        """The state the solver factorized, for the model's products: None (the model's
+        own, whose stiffness keys are cached) while the model is still in it."""
+        return None if self._element_keys() == self._keys else self.tables
 
     def set_correction(self, force: np.ndarray | None) -> None:
         """Add the nodal force ``force`` (n_dofs,) to every load of the pair solves from now
@@ -192,6 +201,7 @@ class PairProblem:
         a unit displacement there does not reach the changed elements)."""
         done = self.solver.update(elements)
         self.tables = self.model.tables()
+        self._keys = self._element_keys()
         self.set_correction(None)  # condensed at the model's state: nothing to correct
         groups = np.unique(self.element_group[list(elements)]) if len(elements) else []
         if len(groups):
