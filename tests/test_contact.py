@@ -408,3 +408,45 @@ def test_the_active_set_settle_hands_diverging_slipping_forces_to_one_change_at_
         assert q["max_coulomb_excess_relative"] <= 1.01e-8
     R = np.array([-row["reactions"]["bottom"][0] for row in res.step_table()])
     assert np.abs(R[-8:] / (MU * P * W) - 1).max() < 0.01
+
+
+def test_a_pair_held_closed_in_tension_carries_no_friction_force():
+    """One slipping pair whose friction force (10 N) is left over from an earlier
+    compression, now in tension: the tension law opens it, the opening frees the piece, so
+    it is held back. Held closed in tension the pair carries no friction, so the force goes
+    to a token one; without the stale force pushing the piece off, the pair is compressed
+    again (the fake structure's normal force is 1 - |F| / 5 N), and the step ends instead of
+    raising Unrestrained."""
+    from decm_fast.contact.laws import ContactHistory
+
+    class Pairs:
+        friction, cohesive = np.array([0.5]), np.array([False])
+        length, tensile, shear = np.ones(1), np.full(1, np.nan), np.full(1, np.nan)
+        points = np.zeros((1, 2))
+
+        def __len__(self):
+            return 1
+
+    class Fake:
+        pairs = Pairs()
+
+        def r0(self, factor):
+            return np.ones(2)
+
+        def held_values(self, factor):
+            return np.zeros(2)
+
+        def solve(self, state, offset_t, friction_force, r0, held):
+            if state[0] == contact.OPEN:
+                return None  # nothing else holds the piece
+            lam_n = np.array([1.0 - abs(friction_force[0]) / 5.0])
+            lam_t = friction_force.copy() if state[0] == contact.SLIP else np.zeros(1)
+            return problem.PairSolution(np.zeros(2), lam_n, lam_t, np.zeros(1), np.zeros(1))
+
+    ps = settle.PairStates(np.array([contact.SLIP]), np.zeros(1, dtype=bool), np.zeros(1),
+                           np.array([10.0]), np.zeros(1))
+    history = ContactHistory(method="fake", tol=1e-8)
+    sol, _ = settle.settle_step(Fake(), ps, 1, 1.0, history, 1e-8, 100, 1.0)
+    assert len(history.refused) == 1 and history.refused[0].new == contact.OPEN
+    assert sol.lam_n[0] > 0 and ps.state[0] != contact.OPEN
+    assert abs(ps.friction_force[0]) <= 0.5 * sol.lam_n[0] * (1 + 1e-8)

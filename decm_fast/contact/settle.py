@@ -43,6 +43,7 @@ log = logging.getLogger(__name__)
 
 MAX_CHANGES = 40  # changes of one pair within one step: beyond, it does not settle
 MAX_FLIPS = 3  # changes of one pair straight back to its previous state, nothing else moving
+TOKEN = 1e-9  # the force, relative to the interface's, that keeps a slip's sense
 
 
 class Unrestrained(ConvergenceError):
@@ -165,6 +166,15 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 pairs, thickness, uscale, fscale, tol, reversals=balanced, refused=refused)
             history.gaps.append(max(worst, miss / fscale))
             if change is None:
+                # a slipping pair whose opening is held back is held closed in tension: it
+                # carries no friction, and the force left over from an earlier compression
+                # (ten times mu N on a cracked prism) would push the piece it holds off. It
+                # keeps a token force, for the sense of its slip
+                stale = slip & refused & (sol.lam_n <= 0) & \
+                    (np.abs(ps.friction_force) > 2 * TOKEN * fscale)
+                if waiting is not None and stale.any():
+                    ps.friction_force[stale] = np.sign(ps.friction_force[stale]) * TOKEN * fscale
+                    continue
                 if waiting is not None:
                     q, measure = waiting
                     raise Unrestrained(
