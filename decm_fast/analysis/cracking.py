@@ -594,16 +594,22 @@ class CrackingAnalysis:
         end, the kinks of a few cracks grown through a small specimen (one every increment)
         would together cover all of it, and the material between the cracks could then
         carry any stress without cracking again."""
-        lines = [ln for c in self.cracks.cracks for ln in c.lines()]
-        if not lines or not len(q):
+        near = self._to_lines(q)
+        if near is None:
             return np.ones(len(q), dtype=bool)
-        seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
-        q = np.ascontiguousarray(q)
-        near, _ = K.nearest_segment(q, np.ascontiguousarray(seg[:, 0]),
-                                    np.ascontiguousarray(seg[:, 1]))
         ends = np.array([p for c in self.cracks.cracks for p in crack_ends(c)])
         corner = np.sqrt(((q[:, None, :] - ends[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
         return (near > 0.5 * self.radius) & (corner > self.clearance * self.radius)
+
+    def _to_lines(self, q: np.ndarray) -> np.ndarray | None:
+        """Each point's distance to the nearest crack line, or None (no crack, no point)."""
+        lines = [ln for c in self.cracks.cracks for ln in c.lines()]
+        if not lines or not len(q):
+            return None
+        seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
+        near, _ = K.nearest_segment(np.ascontiguousarray(q), np.ascontiguousarray(seg[:, 0]),
+                                    np.ascontiguousarray(seg[:, 1]))
+        return near
 
     def _bond_nucleation(self, model: Model, stress: np.ndarray):
         """Where a bonded contour fails first, away from the cracks, or None: the midpoint
@@ -683,8 +689,7 @@ class CrackingAnalysis:
         a, b = point - h * t, point + h * t
         gm = model.mesh
         edges = free_surface_edges(gm.triangles)
-        lines = [ln for c in self.cracks.cracks for ln in c.lines()]
-        if lines and len(edges):
+        if len(edges):
             # a crack's own faces are no surface to start from: the nucleus lies farther
             # than half a tip radius from every crack line (:meth:`_away`), so the centred
             # seed (at most r long) never reaches one; and a seed from the
@@ -694,11 +699,9 @@ class CrackingAnalysis:
             # 100 x 50 mm elements of a prism), or an island a fraction of a millimetre
             # thick. The face edges are those on the crack lines, the two next to a tip
             # too (the tip's node is not split: its edges join a copy to the tip)
-            seg = np.concatenate([np.stack([ln[:-1], ln[1:]], axis=1) for ln in lines])
-            mid = np.ascontiguousarray(0.5 * (gm.points[edges[:, 0]] + gm.points[edges[:, 1]]))
-            on, _ = K.nearest_segment(mid, np.ascontiguousarray(seg[:, 0]),
-                                      np.ascontiguousarray(seg[:, 1]))
-            edges = edges[on > 1e-7 * max(self.extent)]
+            on = self._to_lines(0.5 * (gm.points[edges[:, 0]] + gm.points[edges[:, 1]]))
+            if on is not None:
+                edges = edges[on > 1e-7 * max(self.extent)]
         mouth = False
         if len(edges):
             P = gm.points
