@@ -40,6 +40,24 @@ def first_crossing(stress: np.ndarray, f_t: float, a: float) -> tuple:
     return hi, int(np.argmin(dd))
 
 
+def away_crossing(n: int, mesh: float, friction: float) -> tuple:
+    """The first crossing per triangle (over f_cm) away from the platen corners, and where
+    (x, y above the bottom platen)."""
+    scene = concrete_prism(n, law=False, count=1, strain=STRAIN, mesh=mesh,
+                           platen_friction=friction)
+    res = d.solve(scene)
+    f_c, f_t = scene.materials["concrete"].f_c, scene.materials["concrete"].f_t
+    c = res.points[res.triangles].mean(axis=1)
+    concrete = np.array([res.material_names[m] == "concrete" for m in res.material])
+    mean = res.load_curve()["load"][-1] / scene.grid.widths[0]
+    h, y0 = sum(scene.grid.heights[1:-1]), scene.grid.heights[0]
+    corners = np.array([[x, y] for x in (0.0, 0.1) for y in (y0, y0 + h)])
+    away = concrete & (np.sqrt(((c[:, None] - corners[None]) ** 2).sum(axis=2)).min(axis=1)
+                       > CORNER)
+    lam, k = first_crossing(res.stress[away], f_t, leon_a(f_t, f_c))
+    return lam * abs(mean) / f_c, c[away][k] - (0.0, y0)
+
+
 def main() -> None:
     rows = ["| h/d | point | sigma_xx / mean | sigma_yy / mean |", "|---|---|---|---|"]
     onsets = ["| h/d | per triangle | rho = 5 mm | rho = 10 mm | rho = 20 mm |",
@@ -80,12 +98,23 @@ def main() -> None:
             cells.append(f"{lam * abs(mean) / f_c:.3f} at ({cc[k, 0] * 1e3:.0f}, "
                          f"{cc[k, 1] * 1e3:.0f}) mm")
         onsets.append(f"| {n} | " + " | ".join(cells) + " |")
+    # the same crossing per triangle on finer meshes, and without platen friction: a
+    # property of the elastic field, not of the 10 mm mesh
+    sweep = ["| platen friction | mesh | h/d = 1 | h/d = 2 | h/d = 3 |", "|---|---|---|---|---|"]
+    for mu, mesh in ((0.3, 0.02), (0.3, 0.01), (0.3, 0.005), (0.3, 0.0035), (0.0, 0.005)):
+        cells = []
+        for n in (1, 2, 3):
+            lam, (x, y) = away_crossing(n, mesh, mu)
+            cells.append(f"{lam:.3f} at ({x * 1e3:.0f}, {y * 1e3:.0f}) mm")
+        sweep.append(f"| {mu} | {mesh * 1e3:g} mm | " + " | ".join(cells) + " |")
     text = ("# How much the platens confine the prisms (linear field, strain 4e-4)\n\n"
             "`bench/prism_confinement.py`: the concrete prisms of `test_prism_bench.py`, "
             "linear, platen friction 0.3, plane stress.\n\n" + "\n".join(rows) +
             "\n\nThe first crossing of Leon's domain (average stress over f_cm), more than "
             f"{CORNER * 1e3:.0f} mm from the platen corners, per triangle and over discs of "
-            "radius rho:\n\n" + "\n".join(onsets) + "\n")
+            "radius rho:\n\n" + "\n".join(onsets) + "\n\n"
+            "The crossing per triangle, as above, on finer meshes and without friction "
+            "(y from the bottom platen):\n\n" + "\n".join(sweep) + "\n")
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "prism_confinement.md").write_text(text)
     print(text)
