@@ -17,7 +17,7 @@ SCENES = Path(__file__).parent.parent / "scenes"
 
 KILLED = textwrap.dedent("""
     import os, signal, sys
-    from decm_fast.contact.settle import SETTLES
+    from decm_fast.contact import SETTLES
     from decm_fast.cli import main
 
     real = SETTLES["align"]

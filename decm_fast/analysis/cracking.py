@@ -45,6 +45,7 @@ import numpy as np
 from .. import kernels as K
 from ..contact import (
     OPEN,
+    SETTLES,
     STICK,
     ContactHistory,
     ContactStep,
@@ -52,7 +53,6 @@ from ..contact import (
     step_record,
 )
 from ..contact.crack_faces import CrackFaceProblem, crack_pairs
-from ..contact.settle import SETTLES
 from ..errors import ConvergenceError, MeshError, SingularMatrixError
 from ..fracture import NEVER_CRACKS, leon_a, scan
 from ..fracture.contours import (

@@ -15,8 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..contact import ContactHistory, PairProblem, PairStates, step_record
-from ..contact.settle import SETTLES
+from ..contact import SETTLES, ContactHistory, PairProblem, PairStates, step_record
 from ..mesh import Pairs, Share, build_mesh, split_twins
 from ..model import Model, build_model
 from ..output.result import Result

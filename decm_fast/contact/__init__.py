@@ -5,11 +5,13 @@ debonding of cohesive interfaces.
 - :mod:`.laws`: the pair states and the next change the laws call for;
 - :mod:`.settle`: one load step, settled one change at a time (``align``) or all at once
   (``active-set``);
+- :mod:`.newton`: one load step by a semismooth Newton method (``newton``);
 - :mod:`.ties` and :mod:`.pair_system`: the constrained pair problem and its bordered
   factorization for large interfaces.
 """
 
 from .laws import BONDED, OPEN, SLIP, STATE_NAMES, STICK, ContactHistory, PairChange
+from .newton import coupled_solve, settle_newton
 from .problem import PairProblem, PairSolution
 from .settle import (
     ContactStep,
@@ -20,6 +22,10 @@ from .settle import (
     step_record,
 )
 
+# [solver] contact: the settle of one load step
+SETTLES = {"align": settle_step, "active-set": settle_active_set, "newton": settle_newton}
+
 __all__ = ["BONDED", "OPEN", "SLIP", "STATE_NAMES", "STICK", "ContactHistory", "ContactStep",
            "PairChange", "PairProblem", "PairSolution", "PairStates", "Unrestrained",
-           "settle_active_set", "settle_step", "step_record"]
+           "SETTLES", "coupled_solve", "settle_active_set", "settle_newton", "settle_step",
+           "step_record"]

@@ -24,10 +24,10 @@ from ..mesh import Pairs
 from ..model import Loads, Model
 from ..scene import SolverOptions
 from ..solvers import Update, make_solver
-from ..solvers.factorization import factorize_any
+from ..solvers.factorization import factorize_any, factorize_lu
 from .laws import BONDED, OPEN, SLIP, STICK
 from .pair_system import BorderedPairSystem
-from .ties import bonded_groups, rank_within, tie_forces, tie_groups
+from .ties import bonded_groups, rank_within, tie_force_operator, tie_groups
 
 CONDENSE_BLOCK = 256  # pair DOFs condensed per batch of structural solves
 DENSE_LIMIT = 1500  # pair DOFs above which the reduced pair system is sparse
@@ -95,6 +95,7 @@ class PairProblem:
         self._condense(np.unique(self.group))
         self.reduced_factorizations = 0
         self.bordered_iterations = 0
+        self._pattern_key = None
         self._reduced_system()
         self._loads_at_pairs()
         self.timings = {"factor": t1 - t0, "condense": time.perf_counter() - t1}
@@ -218,36 +219,44 @@ class PairProblem:
         return self.held_const + factor * (self.held_full - self.held_const)
 
     # ------------------------------------------------------------------ one constrained solve
-    def solve(self, state, offset_t, friction_force, r0, held) -> PairSolution | None:
+    def solve(self, state, offset_t, friction_force, r0, held,
+              gain: np.ndarray | None = None) -> PairSolution | None:
         """Displacements and pair forces for the given states (stick/bonded: both directions
         tied; slip: normal tied, tangential force given; open: free); ``held`` are the values
         of the pair DOFs that supports or displacement control prescribe. None when the
-        states leave a rigid-body motion free."""
+        states leave a rigid-body motion free. ``gain`` (per pair): each slipping pair's
+        tangential force is ``gain`` times its own normal force of this solve (``mu`` times
+        the sense of the force on b), not ``friction_force``: the slipping forces are
+        unknowns of one (non-symmetric) system with the displacements
+        (:meth:`_coupled_solve`)."""
         n = len(self.P)
         closed = state != OPEN
         tied_t = (state == STICK) | (state == BONDED)
-        # ties u[j] = u[i] + o: the normal of every closed pair, then the tangent of the tied
-        tie_i = np.concatenate([self.an[closed], self.at[tied_t]])
-        tie_j = np.concatenate([self.bn[closed], self.bt[tied_t]])
-        tie_o = np.concatenate([np.zeros(int(closed.sum())), offset_t[tied_t]])
-        F = np.zeros(n)
         slip = state == SLIP
+        F = np.zeros(n)
         np.add.at(F, self.bt[slip], friction_force[slip])
         np.add.at(F, self.at[slip], -friction_force[slip])
-        root, off = tie_groups(n, tie_i, tie_j, tie_o)
-        u = None if self.border is None else self.border.solve(root, off, F, r0, held)
-        if u is not None:
-            self.bordered_iterations += 1
-        else:
-            u = self._grouped_solve(root, off, F, r0, held)
-            if u is None:
+        _, _, root, off, forces = self._pattern(closed, tied_t, offset_t)
+        if gain is not None and slip.any():
+            out = self._coupled_solve(root, off, r0, held, forces, closed, slip, gain)
+            if out is None:
                 return None
+            u, f = out
+            friction_force = np.zeros(len(state))
+            friction_force[slip] = f
+            F[:] = 0.0
+            np.add.at(F, self.bt[slip], f)
+            np.add.at(F, self.at[slip], -f)
+        else:
+            u = None if self.border is None else self.border.solve(root, off, F, r0, held)
+            if u is not None:
+                self.bordered_iterations += 1
+            else:
+                u = self._grouped_solve(root, off, F, r0, held)
+                if u is None:
+                    return None
         R = self.S @ u + r0 - F  # what the ties must supply
-        # where a support or the displacement control holds both copies, it takes the force:
-        # the tie carries none, so such a pair never opens or slips
-        free_tie = ~(self.held[tie_i] & self.held[tie_j])
-        lam = np.zeros(len(tie_i))
-        lam[free_tie] = tie_forces(n, tie_i[free_tie], tie_j[free_tie], R)
+        lam = forces @ R
         # per pair, in (n, t): force on b, relative displacement of b from a
         n_closed = int(closed.sum())
         lam_n = np.zeros(len(state))
@@ -257,6 +266,27 @@ class PairProblem:
         gap = self.pairs.sign * (u[self.bn] - u[self.an])
         slip_t = u[self.bt] - u[self.at]
         return PairSolution(u, lam_n, lam_t, gap, slip_t)
+
+    def _pattern(self, closed, tied_t, offset_t):
+        """The ties of the given sets: (tie_i, tie_j, each position's root and offset, the
+        operator giving the ties' forces from the net forces). The last pattern is kept: a
+        friction solve and the settles' bisections solve one pattern many times."""
+        key = (closed.tobytes(), tied_t.tobytes(), offset_t[tied_t].tobytes())
+        if self._pattern_key == key:
+            return self._pattern_value
+        # ties u[j] = u[i] + o: the normal of every closed pair, then the tangent of the tied
+        tie_i = np.concatenate([self.an[closed], self.at[tied_t]])
+        tie_j = np.concatenate([self.bn[closed], self.bt[tied_t]])
+        tie_o = np.concatenate([np.zeros(int(closed.sum())), offset_t[tied_t]])
+        root, off = tie_groups(len(self.P), tie_i, tie_j, tie_o)
+        # where a support or the displacement control holds both copies, it takes the force:
+        # the tie carries none, so such a pair never opens or slips
+        free_tie = np.flatnonzero(~(self.held[tie_i] & self.held[tie_j]))
+        forces = tie_force_operator(len(self.P), tie_i[free_tie], tie_j[free_tie],
+                                    rows=free_tie, m=len(tie_i))
+        self._pattern_key = key
+        self._pattern_value = (tie_i, tie_j, root, off, forces)
+        return self._pattern_value
 
     def _grouped_solve(self, root, off, F, r0, held):
         """Assemble and factorize (again whenever the tie pattern changes) the system in the tie
@@ -278,6 +308,55 @@ class PairProblem:
         except (np.linalg.LinAlgError, SingularMatrixError):
             return None
         return v[T] + off
+
+    def _coupled_solve(self, root, off, r0, held, forces, closed, slip, gain):
+        """The displacements and the slipping forces ``f = gain lam_n`` together: (u, f) of
+        the slipping pairs, or None where the system is singular.
+
+        With ``Gf`` summing the positions of each free tie group, ``c0`` the displacements
+        the known groups and the offsets give, ``N`` placing each slipping force on its
+        pair's tangential DOFs (+ on b, - on a) and ``L`` the rows of the tie-force operator
+        of the slipping pairs' normal ties (times the pair's sign and ``gain``: ``D L``),
+
+            [ Gf S Gf^T       -Gf N     ] [v]   [ -Gf (S c0 + r0) ]
+            [ -D L S Gf^T   I + D L N   ] [f] = [  D L (S c0 + r0) ]
+
+        the equilibrium of the groups and ``f = D L (S u + r0 - N f)``. It is factorized
+        anew for every pattern and set of gains (a Newton iteration's system)."""
+        n = len(self.P)
+        _, T = np.unique(root, return_inverse=True)
+        m = int(T.max()) + 1 if n else 0
+        known = np.zeros(m, dtype=bool)
+        value = np.zeros(m)
+        known[T[self.held]] = True
+        value[T[self.held]] = held[self.held] - off[self.held]
+        c0 = value[T] + off  # the free groups at zero
+        free = np.flatnonzero(~known)
+        G = sp.csr_matrix((np.ones(n), (T, np.arange(n))), shape=(m, n))[free]
+        p = np.flatnonzero(slip)
+        k = len(p)
+        N = sp.csr_matrix((np.concatenate([np.ones(k), -np.ones(k)]),
+                           (np.concatenate([self.bt[p], self.at[p]]), np.tile(np.arange(k), 2))),
+                          shape=(n, k))
+        row = np.cumsum(closed) - 1  # each closed pair's normal tie
+        DL = sp.diags(gain[p] * self.pairs.sign[p]) @ forces[row[p]]
+        Sc = self.S @ c0 + r0
+        if self.sparse:
+            A_ff = (G @ self.S @ G.T).tocsr()
+            M = sp.bmat([[A_ff, -(G @ N)],
+                         [-(DL @ self.S @ G.T), sp.identity(k) + DL @ N]], format="csc")
+        else:
+            SG = np.asarray(G @ self.S).T  # S Gf^T (S is symmetric), dense
+            M = np.block([[np.asarray(G @ SG), -(G @ N).toarray()],
+                          [-np.asarray(DL @ SG), np.eye(k) + (DL @ N).toarray()]])
+        rhs = np.concatenate([-(G @ Sc), DL @ Sc])
+        try:
+            x = factorize_lu(M)(rhs)
+        except SingularMatrixError:
+            return None
+        if not np.isfinite(x).all():
+            return None
+        return G.T @ x[:len(free)] + c0, x[len(free):]
 
     def _reduced(self, T, m, known):
         """Factorized G S G^T on the free tie groups, G summing the positions of each group.

@@ -153,7 +153,7 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 refused = refusals > MAX_CHANGES
                 pending = None
             good = sol
-            uscale, fscale, carried = _scales(sol, r0, carried)
+            uscale, fscale, carried = scales(sol, r0, carried)
             # the balancing tangential forces of slipping pairs follow the reactions, by
             # bisection; a slip reversal is judged only once they balance, since a force left
             # over from an earlier normal force can push a pair at the friction limit backwards
@@ -246,15 +246,15 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
             sol = prob.solve(ps.state, ps.offset_t, ps.friction_force, r0, held)
             if sol is None:
                 if before is not None:  # undo the changes that left a piece free
-                    _restore_all(ps, before)
+                    restore_all(ps, before)
                     del history.changes[len(history.changes) - n_changed:]
                 break  # the pair-at-a-time settle judges what is free
             before = None
             if not np.isfinite(sol.u).all():
                 if good is not None:
-                    _restore_all(ps, good)
+                    restore_all(ps, good)
                 break
-            uscale, fscale, carried = _scales(sol, r0, carried)
+            uscale, fscale, carried = scales(sol, r0, carried)
             state = ps.state
             live = contact | ps.debonded
             closed = live & ((state == STICK) | (state == SLIP))
@@ -263,12 +263,12 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
             miss = float((np.abs(ps.friction_force - target) * slip).max(initial=0.0))
             balanced = miss <= tol * fscale
             if float(np.abs(ps.friction_force).max(initial=0.0)) <= bound:
-                good = _saved_all(ps)
+                good = saved_all(ps)
             else:  # the slipping forces diverge: one change at a time from the last sane ones
                 log.info("active set: slipping forces beyond %.3g N after %d iterations; one "
                          "change at a time", bound, it)
                 if good is not None:
-                    _restore_all(ps, good)
+                    restore_all(ps, good)
                 break
             over = (state == OPEN) & (-sol.gap / uscale > tol)
             tension = closed & (-sol.lam_n / fscale > tol)
@@ -304,7 +304,7 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
             if key in seen:  # back to a set met before: the sets cycle
                 break
             seen.add(key)
-            before = _saved_all(ps)
+            before = saved_all(ps)
             idx = np.flatnonzero(changing)
             n_changed = len(idx)
             history.changes.extend(PairChange(step, it, int(p), int(state[p]), int(new[p]),
@@ -325,16 +325,16 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
     return sol, it + more
 
 
-def _saved_all(ps: PairStates) -> tuple:
+def saved_all(ps: PairStates) -> tuple:
     return (ps.state.copy(), ps.debonded.copy(), ps.offset_t.copy(), ps.friction_force.copy(),
             ps.slip_ref.copy())
 
 
-def _restore_all(ps: PairStates, saved: tuple) -> None:
+def restore_all(ps: PairStates, saved: tuple) -> None:
     ps.state, ps.debonded, ps.offset_t, ps.friction_force, ps.slip_ref = saved
 
 
-def _scales(sol: PairSolution, r0: np.ndarray, carried: float) -> tuple:
+def scales(sol: PairSolution, r0: np.ndarray, carried: float) -> tuple:
     """The scales the laws are judged by: the largest pair displacement, and the largest
     interface force (the reactions with the pairs held, only while the interface carries
     nothing yet), never less than a millionth of ``carried``, the largest the interface
@@ -379,5 +379,3 @@ def step_record(ps: PairStates, sol: PairSolution) -> ContactStep:
                        slip=sol.slip_t.copy(), normal_force=-sol.lam_n.copy(),
                        tangential_force=sol.lam_t.copy())
 
-
-SETTLES = {"align": settle_step, "active-set": settle_active_set}  # [solver] contact

@@ -23,33 +23,51 @@ def bonded_groups(gm) -> np.ndarray:
     return label[n_e:]
 
 
-def tie_forces(n, ii, jj, R):
-    """Force of each tie (on its b side; the opposite on a) from the net forces R it must
-    supply. Where a position is in one tie only, that tie's force is R there; ties that share
-    positions (cross points where several relaxed sides meet) get the least-squares forces."""
-    lam = np.zeros(len(ii))
+def tie_force_operator(n, ii, jj, rows=None, m=None):
+    """The forces of the ties (on their b side; the opposite on a) from the net forces R
+    they must supply, as a sparse matrix L: ``lam = L @ R``. Where a position is in one tie
+    only, that tie's force is R there; ties that share positions (cross points where several
+    relaxed sides meet) get the least-squares forces. It depends on the tie pattern only, so
+    one pattern's forces under many loads cost a product each. ``rows``: the row of each
+    tie in L (default its index), ``m`` L's rows (default the ties)."""
+    rows = np.arange(len(ii)) if rows is None else rows
+    m = len(ii) if m is None else m
     if not len(ii):
-        return lam
+        return sp.csr_matrix((m, n))
     count = np.bincount(np.concatenate([ii, jj]), minlength=n)
     alone_b = count[jj] == 1
     alone_a = (count[ii] == 1) & ~alone_b
-    lam[alone_b] = R[jj[alone_b]]
-    lam[alone_a] = -R[ii[alone_a]]
-    rest = np.flatnonzero(~(alone_a | alone_b))
+    done = alone_a | alone_b
+    r = [rows[done]]
+    c = [np.where(alone_b, jj, ii)[done]]
+    v = [np.where(alone_b, 1.0, -1.0)[done]]
+    rest = np.flatnonzero(~done)
     if len(rest):
-        # the shared positions also carry the forces already fixed by the other ties
-        done = np.flatnonzero(alone_a | alone_b)
-        known = np.zeros(n)
-        np.add.at(known, jj[done], lam[done])
-        np.add.at(known, ii[done], -lam[done])
-        lam[rest] = shared_tie_forces(n, ii[rest], jj[rest], R - known)
-    return lam
+        # the shared positions also carry the forces of the ties fixed above: a tie alone
+        # at b passes R at b on to its a side (lam = R[b], and a gets -lam), one alone at a
+        # passes R at a on to its b side; so R at a shared position q counts with the R of
+        # every such feeder
+        tr, tc, tv = shared_tie_operator(n, ii[rest], jj[rest])
+        tr = rest[tr]
+        fq = np.concatenate([ii[alone_b], jj[alone_a]])  # fed position
+        fc = np.concatenate([jj[alone_b], ii[alone_a]])  # its feeder
+        order = np.argsort(fq, kind="stable")
+        fq, fc = fq[order], fc[order]
+        lo, hi = np.searchsorted(fq, tc, "left"), np.searchsorted(fq, tc, "right")
+        k = hi - lo
+        at = np.repeat(lo, k) + (np.arange(k.sum()) - np.repeat(np.cumsum(k) - k, k))
+        r += [rows[tr], rows[np.repeat(tr, k)]]
+        c += [tc, fc[at]]
+        v += [tv, np.repeat(tv, k)]
+    return sp.csr_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))),
+                         shape=(m, n))
 
 
-def shared_tie_forces(n, ii, jj, R):
-    """Least-squares forces of ties that share positions, ``B lam = R`` with B the signed
-    incidence of ties on positions. The ties fall apart into small clusters (the copies of
-    one cross point), solved as stacks of equal-shaped pseudo-inverses."""
+def shared_tie_operator(n, ii, jj):
+    """The least-squares forces of ties that share positions, ``B lam = R`` with B the
+    signed incidence of ties on positions, as the entries (tie, position, value) of a
+    sparse matrix. The ties fall apart into small clusters (the copies of one cross point),
+    whose pseudo-inverses are computed as stacks of equal shapes."""
     graph = sp.coo_matrix((np.ones(len(ii)), (ii, jj)), shape=(n, n))
     _, label = connected_components(graph, directed=False)
     pos = np.unique(np.concatenate([ii, jj]))
@@ -62,9 +80,9 @@ def shared_tie_forces(n, ii, jj, R):
     tie_local = rank_within(cl_of_tie)
     n_pos = np.bincount(cl_of_pos, minlength=n_cl)
     n_tie = np.bincount(cl_of_tie, minlength=n_cl)
-    lam = np.zeros(len(ii))
+    rows, cols, vals = [], [], []
     shapes = np.unique(np.column_stack([n_pos, n_tie]), axis=0)
-    for np_, nt in shapes:
+    for np_, nt in shapes:  # a few shapes: clusters of two to four copies
         members = np.flatnonzero((n_pos == np_) & (n_tie == nt))
         index = np.full(n_cl, -1, dtype=np.int64)
         index[members] = np.arange(len(members))
@@ -73,11 +91,16 @@ def shared_tie_forces(n, ii, jj, R):
         np.add.at(B, (index[cl_of_tie[t]], local[jj[t]], tie_local[t]), 1.0)
         np.add.at(B, (index[cl_of_tie[t]], local[ii[t]], tie_local[t]), -1.0)
         p = pos[index[cl_of_pos] >= 0]
-        rhs = np.zeros((len(members), np_))
-        rhs[index[cl_of_pos[np.searchsorted(pos, p)]], local[p]] = R[p]
-        x = np.linalg.pinv(B) @ rhs[:, :, None]
-        lam[t] = x[index[cl_of_tie[t]], tie_local[t], 0]
-    return lam
+        # per cluster: its positions, and its ties, by local rank
+        at = np.zeros((len(members), np_), dtype=np.int64)
+        at[index[cl_of_pos[np.searchsorted(pos, p)]], local[p]] = p
+        tie_at = np.zeros((len(members), nt), dtype=np.int64)
+        tie_at[index[cl_of_tie[t]], tie_local[t]] = t
+        X = np.linalg.pinv(B)  # (clusters, nt, np_)
+        rows.append(np.repeat(tie_at[:, :, None], np_, axis=2).ravel())
+        cols.append(np.repeat(at[:, None, :], nt, axis=1).ravel())
+        vals.append(X.ravel())
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
 
 
 def rank_within(group):

@@ -882,7 +882,7 @@ COARSE_SPACES = ("edges", "vertices")
 # How the secant iterations of effective laws solve each iteration's linear problem
 # (decm_fast.solvers.secant).
 SECANT_OPTIONS = ("refactorize", "initial", "frozen")
-CONTACT_SETTLES = ("align", "active-set")
+CONTACT_SETTLES = ("align", "active-set", "newton")
 
 # Below this many DOFs ``decm run`` compares a decm solve with the monolithic one on the same
 # mesh when the scene does not say (``[solver] check``): there the reference costs well under
@@ -923,7 +923,9 @@ class SolverOptions:
     default: the paper's one change at a time, Section 2.1) or ``"active-set"`` (every
     pair that violates a law changes at once, the slipping forces following the normal
     forces; one pair at a time again where that leaves a piece free or cycles:
-    :func:`~decm_fast.contact.settle.settle_active_set`).
+    :func:`~decm_fast.contact.settle.settle_active_set`) or ``"newton"`` (a semismooth
+    Newton method: every pair at once, each slipping force solved with its own normal
+    force: :func:`~decm_fast.contact.newton.settle_newton`).
     """
 
     method: str = "decm"

@@ -1,4 +1,5 @@
-"""Sparse Cholesky factorization, the one place that picks the library.
+"""Sparse Cholesky factorization, the one place that picks the library (and the LU of the
+coupled contact systems, :func:`factorize_lu`).
 
 CHOLMOD through the ctypes binding of :mod:`.cholmod` when its shared library loads (it
 releases the GIL, so distinct elements factorize in parallel threads); else CHOLMOD through
@@ -8,10 +9,12 @@ scikit-sparse; else scipy's SuperLU, with one warning. Dense matrices go to LAPA
 from __future__ import annotations
 
 import logging
+import warnings
 
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from ..errors import SingularMatrixError
 from . import cholmod
@@ -125,3 +128,25 @@ def factorize_any(A):
     # (a piece the contact states no longer hold): the same pivot test as the sparse path
     _check_pivots(np.diag(c[0]) ** 2)
     return lambda b: sla.cho_solve(c, b)
+
+
+def factorize_lu(A):
+    """LU factorization of a general square matrix, sparse (SuperLU, fill-reducing order
+    on A^T + A, which suits a nearly symmetric matrix) or dense (LAPACK). Raises
+    :class:`SingularMatrixError` on a singular ``A``, or on a numerically singular one by
+    the pivot test of the Cholesky paths (on the pivots of U). Returns the solve function."""
+    if sp.issparse(A):
+        try:
+            lu = spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A")
+        except RuntimeError as e:  # an exactly zero pivot
+            raise SingularMatrixError(str(e)) from None
+        _check_pivots(np.abs(lu.U.diagonal()))
+        return lu.solve
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", sla.LinAlgWarning)  # an exactly zero pivot
+            lu = sla.lu_factor(np.asarray(A), check_finite=False)
+    except (np.linalg.LinAlgError, ValueError, sla.LinAlgWarning) as e:
+        raise SingularMatrixError(str(e)) from None
+    _check_pivots(np.abs(np.diag(lu[0])))
+    return lambda b: sla.lu_solve(lu, b, check_finite=False)
