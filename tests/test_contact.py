@@ -422,6 +422,7 @@ def test_a_pair_held_closed_in_tension_carries_no_friction_force():
     class Pairs:
         friction, cohesive = np.array([0.5]), np.array([False])
         length, tensile, shear = np.ones(1), np.full(1, np.nan), np.full(1, np.nan)
+        mohr_coulomb = np.zeros(1, dtype=bool)
         points = np.zeros((1, 2))
 
         def __len__(self):
@@ -444,7 +445,7 @@ def test_a_pair_held_closed_in_tension_carries_no_friction_force():
             return problem.PairSolution(np.zeros(2), lam_n, lam_t, np.zeros(1), np.zeros(1))
 
     ps = settle.PairStates(np.array([contact.SLIP]), np.zeros(1, dtype=bool), np.zeros(1),
-                           np.array([10.0]), np.zeros(1))
+                           np.array([10.0]), np.zeros(1), np.ones(1))
     history = ContactHistory(method="fake", tol=1e-8)
     sol, _ = settle.settle_step(Fake(), ps, 1, 1.0, history, 1e-8, 100, 1.0)
     assert len(history.refused) == 1 and history.refused[0].new == contact.OPEN

@@ -1165,7 +1165,7 @@ class CrackingAnalysis:
         if self._states is not None:
             old_points, old = self._states
             j, same = _match(pairs.points, old_points, 1e-9 * max(self.extent))
-            for name in ("state", "debonded", "offset_t", "friction_force", "slip_ref"):
+            for name in ("state", "debonded", "offset_t", "friction_force", "slip_ref", "sense"):
                 getattr(ps, name)[same] = getattr(old, name)[j[same]]
         return ps
 

@@ -42,6 +42,7 @@ def crack_pairs(faces: CrackFaces, friction,
                   friction=np.broadcast_to(np.asarray(friction, dtype=float),
                                            faces.a.shape)[keep].copy(),
                   tensile=np.full(n, np.nan), shear=np.full(n, np.nan),
+                  mohr_coulomb=np.zeros(n, dtype=bool),
                   cohesive=np.zeros(n, dtype=bool), points=faces.points[keep],
                   sides=[("crack", "crack")] * n)
     return pairs, faces.normal[keep], keep

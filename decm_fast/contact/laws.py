@@ -120,11 +120,14 @@ def next_change(state, debonded, gap, lam_n, lam_t, slip_t, slip_ref, pairs, thi
 
 def next_debonding(state, lam_n, lam_t, pairs, thickness):
     """The cohesive pair most past its strength, which debonds for good (the nodal
-    relaxation of Fig. 6): (pair, strength ratio), or None."""
+    relaxation of Fig. 6): (pair, strength ratio), or None. A Mohr-Coulomb joint's shear
+    strength is its cohesion plus friction times its compression."""
     area = pairs.length * thickness
+    shear = area * pairs.shear + np.where(pairs.mohr_coulomb,
+                                          pairs.friction * np.maximum(lam_n, 0.0), 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = np.fmax(np.where(lam_n < 0, -lam_n, 0.0) / (area * pairs.tensile),
-                        np.abs(lam_t) / (area * pairs.shear))
+                        np.abs(lam_t) / shear)
     ratio = np.where((state == BONDED) & (ratio > 1.0 + 1e-12), ratio, -np.inf)
     if ratio.max(initial=-np.inf) > 0:
         p = int(np.argmax(ratio))

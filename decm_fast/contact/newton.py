@@ -125,7 +125,7 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
     ref = np.where(ps.state == SLIP, ps.slip_ref, ps.offset_t)
     ref[ps.state == OPEN] = np.nan
     # the sense of each slipping pair's force on b (its slip runs the other way)
-    sense = np.where(ps.friction_force < 0, -1.0, 1.0)
+    sense = ps.sense.copy()
     it = 0
     carried = 0.0
     seen = {}
@@ -151,6 +151,7 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 debond = laws.next_debonding(ps.state, sol.lam_n, sol.lam_t, pairs, thickness)
                 if debond is None:
                     ps.offset_t = np.where(ps.state == STICK, offset, ps.offset_t)
+                    ps.sense = np.where(ps.state == SLIP, sense, ps.sense)
                     ps.friction_force = np.where(ps.state == SLIP, sol.lam_t, 0.0)
                     ps.slip_ref = np.where(ps.state == SLIP, sol.slip_t, ps.slip_ref)
                     history.per_step.append(it)

@@ -159,7 +159,12 @@ class PairProblem:
     def _r0(self, factor: float) -> np.ndarray:
         """Reactions at the pairs under the loads at ``factor`` with the pairs held at zero."""
         m = self.model
-        return self._held_reactions(m.loads(factor), m.prescribed(factor))
+        # the pairs at zero: a pair DOF the displacement control also drives has its value
+        # in the pairs' u (held_values), and S u adds its effect (counted twice before: a
+        # head joint reaching a driven edge left its top copies out of equilibrium)
+        prescribed = m.prescribed(factor).copy()
+        prescribed[self.P] = 0.0
+        return self._held_reactions(m.loads(factor), prescribed)
 
     def _held_reactions(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:
         """The reactions at the pairs (``K u - f``, in the factorized state) of the structure

@@ -65,13 +65,17 @@ class PairStates:
     offset_t: np.ndarray  # tangential offset of a sticking pair (its slip when it stuck)
     friction_force: np.ndarray  # the balancing tangential force of a slipping pair
     slip_ref: np.ndarray  # where each slipping pair's current slip started
+    # the sense (+1, -1) of a slipping pair's force on b: kept apart from the force, which
+    # is zero at zero normal force and would lose it (a Mohr-Coulomb bed joint's pair then
+    # went on slipping with no friction under 42 N of compression)
+    sense: np.ndarray
 
     @classmethod
     def at_rest(cls, pairs) -> PairStates:
         """Closed, nothing has slipped; cohesive pairs bonded."""
         n = len(pairs)
         return cls(np.where(pairs.cohesive, BONDED, STICK), np.zeros(n, dtype=bool),
-                   np.zeros(n), np.zeros(n), np.zeros(n))
+                   np.zeros(n), np.zeros(n), np.zeros(n), np.ones(n))
 
 
 @dataclass(frozen=True)
@@ -157,7 +161,7 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
             # the balancing tangential forces of slipping pairs follow the reactions, by
             # bisection; a slip reversal is judged only once they balance, since a force left
             # over from an earlier normal force can push a pair at the friction limit backwards
-            target = pairs.friction * np.maximum(sol.lam_n, 0.0) * np.sign(ps.friction_force)
+            target = pairs.friction * np.maximum(sol.lam_n, 0.0) * ps.sense
             slip = ps.state == SLIP
             miss = float((np.abs(ps.friction_force - target) * slip).max(initial=0.0))
             balanced = miss <= tol * fscale
@@ -173,7 +177,7 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 stale = slip & refused & (sol.lam_n <= 0) & \
                     (np.abs(ps.friction_force) > 2 * TOKEN * fscale)
                 if waiting is not None and stale.any():
-                    ps.friction_force[stale] = np.sign(ps.friction_force[stale]) * TOKEN * fscale
+                    ps.friction_force[stale] = ps.sense[stale] * TOKEN * fscale
                     continue
                 if waiting is not None:
                     q, measure = waiting
@@ -259,7 +263,7 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
             live = contact | ps.debonded
             closed = live & ((state == STICK) | (state == SLIP))
             slip = state == SLIP
-            target = pairs.friction * np.maximum(sol.lam_n, 0.0) * np.sign(ps.friction_force)
+            target = pairs.friction * np.maximum(sol.lam_n, 0.0) * ps.sense
             miss = float((np.abs(ps.friction_force - target) * slip).max(initial=0.0))
             balanced = miss <= tol * fscale
             if float(np.abs(ps.friction_force).max(initial=0.0)) <= bound:
@@ -313,8 +317,9 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
             to_stick = changing & (new == STICK)
             ps.offset_t[to_stick] = sol.slip_t[to_stick]
             to_slip = changing & (new == SLIP)
+            ps.sense[to_slip] = sense_of(sol.lam_t[to_slip])
             ps.friction_force[to_slip] = (pairs.friction * np.maximum(sol.lam_n, 0.0)
-                                          * np.sign(sol.lam_t))[to_slip]
+                                          * ps.sense)[to_slip]
             ps.slip_ref[to_slip] = sol.slip_t[to_slip]
             staying = slip & ~changing
             ps.friction_force[staying] = target[staying]
@@ -327,11 +332,11 @@ def settle_active_set(prob: PairProblem, ps: PairStates, step: int, factor: floa
 
 def saved_all(ps: PairStates) -> tuple:
     return (ps.state.copy(), ps.debonded.copy(), ps.offset_t.copy(), ps.friction_force.copy(),
-            ps.slip_ref.copy())
+            ps.slip_ref.copy(), ps.sense.copy())
 
 
 def restore_all(ps: PairStates, saved: tuple) -> None:
-    ps.state, ps.debonded, ps.offset_t, ps.friction_force, ps.slip_ref = saved
+    ps.state, ps.debonded, ps.offset_t, ps.friction_force, ps.slip_ref, ps.sense = saved
 
 
 def scales(sol: PairSolution, r0: np.ndarray, carried: float) -> tuple:
@@ -351,13 +356,14 @@ def scales(sol: PairSolution, r0: np.ndarray, carried: float) -> tuple:
 
 def _saved(ps: PairStates, p: int) -> tuple:
     """What a change of pair ``p`` may set: its state, debonding, sticking offset, slipping
-    force and slip start."""
-    return (ps.state[p], ps.debonded[p], ps.offset_t[p], ps.friction_force[p], ps.slip_ref[p])
+    force, slip start and sense."""
+    return (ps.state[p], ps.debonded[p], ps.offset_t[p], ps.friction_force[p], ps.slip_ref[p],
+            ps.sense[p])
 
 
 def _restore(ps: PairStates, p: int, saved: tuple) -> None:
-    (ps.state[p], ps.debonded[p], ps.offset_t[p], ps.friction_force[p],
-     ps.slip_ref[p]) = saved
+    (ps.state[p], ps.debonded[p], ps.offset_t[p], ps.friction_force[p], ps.slip_ref[p],
+     ps.sense[p]) = saved
 
 
 def _apply(ps: PairStates, sol: PairSolution, pairs, p: int, new: int) -> None:
@@ -368,9 +374,14 @@ def _apply(ps: PairStates, sol: PairSolution, pairs, p: int, new: int) -> None:
     if new == STICK:
         ps.offset_t[p] = sol.slip_t[p]
     elif new == SLIP:
-        ps.friction_force[p] = pairs.friction[p] * max(sol.lam_n[p], 0.0) * np.sign(
-            sol.lam_t[p])
+        ps.sense[p] = sense_of(sol.lam_t[p])
+        ps.friction_force[p] = pairs.friction[p] * max(sol.lam_n[p], 0.0) * ps.sense[p]
         ps.slip_ref[p] = sol.slip_t[p]
+
+
+def sense_of(force):
+    """The sense (+1, -1) of a tangential force; +1 for none."""
+    return np.where(np.asarray(force) < 0, -1.0, 1.0)
 
 
 def step_record(ps: PairStates, sol: PairSolution) -> ContactStep:

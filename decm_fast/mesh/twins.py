@@ -33,7 +33,8 @@ class Pairs:
     length: np.ndarray  # tributary length along the side (m)
     friction: np.ndarray
     tensile: np.ndarray  # cohesive strengths (Pa); inf: never breaks; nan: not cohesive
-    shear: np.ndarray
+    shear: np.ndarray  # the shear strength, or the cohesion of a Mohr-Coulomb joint
+    mohr_coulomb: np.ndarray  # bool: the shear strength grows by friction x compression
     cohesive: np.ndarray  # bool
     points: np.ndarray  # (n, 2) position
     sides: list  # ((ra, ca), (rb, cb)) per pair
@@ -153,8 +154,13 @@ def _pairs(gm: GridMesh, relaxed: dict, scene: Scene) -> Pairs:
         return np.array([np.nan if sp.kind != "cohesive" else (
             np.inf if getattr(sp, name) is None else getattr(sp, name)) for sp in specs])
 
+    mohr_coulomb = np.array([sp.cohesion is not None for sp in specs], dtype=bool)
+    shear = np.where(mohr_coulomb, [np.nan if sp.cohesion is None else sp.cohesion
+                                    for sp in specs], strength("shear_strength"))
+
     return Pairs(a=a, b=b, axis=cols["axis"], sign=cols["sign"], length=cols["length"],
                  friction=np.array([sp.friction for sp in specs], dtype=float),
-                 tensile=strength("tensile_strength"), shear=strength("shear_strength"),
+                 tensile=strength("tensile_strength"), shear=shear.astype(float),
+                 mohr_coulomb=mohr_coulomb,
                  cohesive=np.array([sp.kind == "cohesive" for sp in specs], dtype=bool),
                  points=gm.points[a] if len(a) else np.zeros((0, 2)), sides=cols["side"])

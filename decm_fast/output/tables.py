@@ -77,6 +77,9 @@ def contact_quality(result, step: int = -1) -> dict:
     scale_f = max(float(np.abs(N).max(initial=0.0)), float(np.abs(T).max(initial=0.0)), 1e-300)
     c = contact & closed
     excess = (np.abs(T) - pairs.friction * np.abs(N))[c].max(initial=0.0)
+    # a slipping pair carries mu |N| exactly: short of it, it would stick
+    slipping = np.array([s.endswith("slip") for s in t["state"]], dtype=bool)
+    short = (pairs.friction * np.abs(N) - np.abs(T))[slipping].max(initial=0.0)
     return {
         "pairs": len(gap),
         "max_compenetration": float(max(0.0, -gap.min(initial=0.0))),
@@ -87,6 +90,7 @@ def contact_quality(result, step: int = -1) -> dict:
         "max_coulomb_excess": float(excess),
         "max_coulomb_excess_relative": float(excess / scale_f),
         "max_force_on_open_pairs": float(np.abs(N)[~closed].max(initial=0.0)),
+        "max_slip_shortfall_relative": float(short / scale_f),
     }
 
 

@@ -806,7 +806,10 @@ class Interface:
     ``kind``: ``"bonded"``, ``"contact"`` (unilateral, Coulomb ``friction``) or
     ``"cohesive"`` (bonded until the normal tension or the shear per tributary length exceeds
     ``tensile_strength`` or ``shear_strength`` (Pa), then contact; an omitted strength never
-    breaks).
+    breaks). A cohesive interface with ``cohesion`` (Pa) instead of ``shear_strength`` is the
+    masonry joint (Lourenco & Rots 1997): Mohr-Coulomb in shear, ``|tau| <= cohesion +
+    friction * sigma`` with sigma the compression, and ``tensile_strength`` its tension
+    cut-off; once broken, it is Coulomb contact with the same ``friction``.
     """
 
     kind: str
@@ -817,6 +820,7 @@ class Interface:
     friction: float = 0.0
     tensile_strength: float | None = None
     shear_strength: float | None = None
+    cohesion: float | None = None
 
     def __post_init__(self):
         choice("kind", self.kind, INTERFACE_KINDS)
@@ -851,7 +855,11 @@ class Interface:
             object.__setattr__(self, name, indices(name, getattr(self, name)))
         object.__setattr__(self, "friction", number("friction", self.friction,
                                                      nonnegative=True, span=FRICTION))
-        for name in ("tensile_strength", "shear_strength"):
+        if self.cohesion is not None and self.shear_strength is not None:
+            raise SceneError("cohesion", self.cohesion, "and shear_strength are two shear "
+                             "strengths: give cohesion (Mohr-Coulomb, cohesion + friction x "
+                             "compression) or shear_strength (a constant), not both")
+        for name in ("tensile_strength", "shear_strength", "cohesion"):
             v = getattr(self, name)
             if v is None:
                 continue

@@ -1,0 +1,93 @@
+"""Masonry joints: a Mohr-Coulomb cohesive interface (cohesion + friction x compression, a
+tension cut-off), Coulomb contact once broken; and a brick course sliding on its bed."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import decm_fast as d
+from decm_fast.contact import BONDED, laws
+
+SCENES = Path(__file__).parent.parent / "scenes"
+W, P, MU = 0.05, 1.0e4, 0.3  # the friction blocks: width, pressure, friction
+
+
+def laws_hold(res, tol=1e-8):
+    for s in range(len(res.steps)):
+        q = res.contact_quality(s)
+        assert q["max_compenetration_relative"] <= tol
+        assert q["max_tension_in_contact"] == 0.0 and q["max_force_on_open_pairs"] == 0.0
+        assert q["max_coulomb_excess_relative"] <= 1.01 * tol
+        assert q["max_slip_shortfall_relative"] <= 1.01 * tol
+
+
+def test_a_mohr_coulomb_pair_breaks_at_cohesion_plus_friction_times_compression():
+    class Pairs:
+        length, friction = np.ones(2), np.full(2, 0.5)
+        tensile, shear = np.full(2, 1e3), np.full(2, 2e3)  # Pa; the second a constant shear
+        mohr_coulomb = np.array([True, False])
+
+    state = np.full(2, BONDED)
+    N = np.array([4e3, 4e3])  # N of compression on 1 m^2: the first holds 2e3 + 0.5 x 4e3
+    assert laws.next_debonding(state, N, np.array([3.99e3, 1.99e3]), Pairs, 1.0) is None
+    p, ratio = laws.next_debonding(state, N, np.array([4.01e3, 1.99e3]), Pairs, 1.0)
+    assert p == 0 and ratio == pytest.approx(4.01e3 / 4e3)
+    p, _ = laws.next_debonding(state, N, np.array([3.99e3, 2.01e3]), Pairs, 1.0)
+    assert p == 1  # a constant shear strength does not grow with the compression
+    # the tension cut-off
+    p, ratio = laws.next_debonding(state, np.array([-1.5e3, 0.0]), np.zeros(2), Pairs, 1.0)
+    assert p == 0 and ratio == pytest.approx(1.5)
+
+
+def bed_joint(cohesion, settle, count=30):
+    """The friction blocks' block on its bed, joined by a Mohr-Coulomb joint, under the
+    pressure P and a horizontal displacement of its top."""
+    sc = d.load_scene(SCENES / "contact_friction_blocks.toml")
+    joint = d.Interface(kind="cohesive", between="rows", friction=MU, cohesion=cohesion,
+                        tensile_strength=1e4)
+    return d.Scene(**{**sc.__dict__, "interfaces": (joint,), "steps": d.Steps(count)}
+                   ).with_solver(method="monolithic", contact=settle, check=False)
+
+
+@pytest.mark.parametrize("settle", ["align", "newton"])
+def test_a_bed_joint_with_cohesion_peaks_above_friction_then_slides_at_mu_p_w(settle):
+    """The joint debonds pair by pair from its loaded corner, so the peak lies between the
+    friction plateau and (cohesion + mu P) W; a larger cohesion peaks higher; once every
+    pair is broken the block slides on Coulomb contact at mu P W exactly."""
+    peaks = []
+    for c in (2e3, 5e3):
+        res = d.solve(bed_joint(c, settle))
+        laws_hold(res)
+        R = np.array([-row["reactions"]["bottom"][0] for row in res.step_table()])
+        last = res.step_table()[-1]["counts"]
+        assert last["bonded"] == 0 and last["debonded"] == len(res.contact.pairs)
+        assert MU * P * W < R.max() < (c + MU * P) * W
+        assert np.abs(R[-10:] / (MU * P * W) - 1).max() < 1e-8
+        peaks.append(R.max())
+    assert peaks[1] > peaks[0] * 1.1
+
+
+def test_align_and_newton_break_the_joint_alike():
+    a = d.solve(bed_joint(2e3, "align"))
+    b = d.solve(bed_joint(2e3, "newton"))
+    Ra = np.array([-row["reactions"]["bottom"][0] for row in a.step_table()])
+    Rb = np.array([-row["reactions"]["bottom"][0] for row in b.step_table()])
+    assert Ra.max() == pytest.approx(Rb.max(), rel=1e-6)  # the same first breaks
+    assert np.abs(Ra - Rb).max() <= 0.1 * Ra.max()  # the path of the cascade may differ
+
+
+@pytest.mark.parametrize("settle", ["align", "newton"])
+def test_a_brick_course_slides_on_its_bed_at_mu_n(settle):
+    """A course of four bricks with dry head joints on a clamped bed, pre-compressed and
+    pushed along by its top: it slides at H = mu N (the issue asks 0.5%; it is exact)."""
+    sc = d.load_scene(SCENES / "contact_friction_blocks.toml")
+    course = d.Scene(**{**sc.__dict__, "grid": d.Grid(rows=2, cols=4, size=(W, W)),
+                        "interfaces": (d.Interface(kind="contact", between="all",
+                                                   friction=MU),)}).with_solver(
+        method="monolithic", contact=settle, check=False)
+    res = d.solve(course)
+    laws_hold(res)
+    R = np.array([-row["reactions"]["bottom"][0] for row in res.step_table()])
+    N = P * 4 * W
+    assert np.abs(R[-5:] / (MU * N) - 1).max() < 1e-6
