@@ -91,3 +91,42 @@ def test_a_brick_course_slides_on_its_bed_at_mu_n(settle):
     R = np.array([-row["reactions"]["bottom"][0] for row in res.step_table()])
     N = P * 4 * W
     assert np.abs(R[-5:] / (MU * N) - 1).max() < 1e-6
+
+
+def rocking_block(H, settle, b=0.05, h=0.25, p=1e4):
+    """A block b wide and h tall on a clamped bed, a dry joint between (friction 0.6, far
+    above the H / N = b / (2 h) = 0.1 of rocking), N = p b and H on its top edge."""
+    return d.Scene(grid=d.Grid(rows=2, cols=1, widths=[b], heights=[h, 0.05]),
+                   mesh=d.MeshOptions(size=0.005),
+                   materials={"block": d.Material(E=2e10, nu=0.2)},
+                   elements=d.Elements(material="block"),
+                   interfaces=(d.Interface(kind="contact", between="rows", friction=0.6),),
+                   supports=(d.Support(edge="bottom", fix=("x", "y")),),
+                   loads=(d.Load(kind="traction", edge="top", value=(H / b, -p)),),
+                   solver=d.SolverOptions(method="monolithic", check=False, contact=settle),
+                   name="rocking_block")
+
+
+@pytest.mark.parametrize("settle", ["align", "newton"])
+def test_a_slender_block_rocks_at_n_b_over_2_h(settle):
+    """Under load control the block holds while the resultant stays on its joint and comes
+    off as unrestrained once it leaves it: the largest H held, found by bisection, is the
+    rigid limit N b / (2 h) (the issue asks 5%; small strains know no P-delta, so the
+    stiffness does not enter)."""
+    b, h, p = 0.05, 0.25, 1e4
+    limit = p * b * b / (2 * h)
+
+    def holds(H):
+        try:
+            d.solve(rocking_block(H, settle))
+            return True
+        except d.ConvergenceError as err:
+            assert err.reason == "unrestrained"
+            return False
+
+    lo, hi = 0.8 * limit, 1.2 * limit
+    assert holds(lo) and not holds(hi)
+    while hi - lo > 0.005 * limit:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+    assert 0.99 * limit <= lo and hi <= 1.01 * limit
