@@ -128,8 +128,8 @@ def test_without_friction_newton_gives_the_unique_answer(n, seed):
 
 def test_sets_that_cycle_go_on_one_pair_at_a_time(monkeypatch):
     """Where the Newton sets cycle (forced here: every set counts as met before), the
-    pair-at-a-time settle takes the step from its start, and the run ends where it ends
-    unforced."""
+    pair-at-a-time settle goes on from the closest sets met, and every law holds at every
+    step."""
     scene = d.load_scene(SCENES / "contact_masonry_wall.toml").with_solver(
         method="monolithic", contact="newton")
     plain = d.solve(scene, check=False)
@@ -140,11 +140,11 @@ def test_sets_that_cycle_go_on_one_pair_at_a_time(monkeypatch):
     res = d.solve(scene, check=False)
     laws_hold(res)
     assert fell == [1, 2, 3, 4, 5]
-    align = d.solve(scene.with_solver(contact="align"), check=False)
-    # from each step's start the one-at-a-time settle follows its own path
-    assert np.abs(res.steps[-1].u - align.steps[-1].u).max() <= \
-        1e-10 * np.abs(align.steps[-1].u).max()
-    assert iterations(res) > iterations(plain)
+    for a, b in zip(plain.step_table(), res.step_table()):
+        assert np.allclose(a["reactions"]["bottom"], b["reactions"]["bottom"], rtol=1e-6)
+    # another path through the friction: another admissible state, close by
+    u, u0 = res.steps[-1].u, plain.steps[-1].u
+    assert np.abs(u - u0).max() <= 0.05 * np.abs(u0).max()
 
 
 def test_a_piece_left_free_is_unrestrained_as_with_align():

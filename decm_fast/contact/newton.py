@@ -37,8 +37,8 @@ Globalisation and stopping:
 - **a cap on cycles:** the same sets met :data:`MAX_REPEATS` times, or :data:`MAX_NEWTON`
   iterations, end the Newton iterations;
 - **fallback:** then, or where the sets leave a rigid-body motion free, the pair-at-a-time
-  settle (:func:`~.settle.settle_step`) takes the step from its start, and judges what
-  nothing holds.
+  settle (:func:`~.settle.settle_step`) goes on from the sets that came closest (the
+  smallest largest violation), with their slipping forces, and judges what nothing holds.
 
 Debonding, which cannot be undone, is decided outside the Newton loop: once the contact
 laws hold, the cohesive pair most past its strength debonds (the paper's nodal relaxation,
@@ -131,8 +131,7 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
     seen = {}
     run = 0  # the iteration the current Newton run started after
     x = None  # the damped iterate (lam_n, lam_t, gap, slip)
-    start = saved_all(ps)
-    start_changes = len(history.changes)
+    best = (np.inf, saved_all(ps), len(history.changes))  # the closest sets, to hand over
     with one_blas_thread():
         while it < max_cycles and it - run < MAX_NEWTON:
             it += 1
@@ -141,17 +140,23 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                                                          offset), sense, r0, held)
             if sol is None or not np.isfinite(sol.u).all():
                 log.info("newton: step %d, iteration %d: the sets hold no solution; one "
-                         "change at a time from the step's start", step, it)
+                         "change at a time from the closest sets met", step, it)
                 break
             uscale, fscale, carried = scales(sol, r0, carried)
             v = violations(sol, ps.state, sense, ref, live, mu, uscale, fscale)
             worst = max(float(v.max(initial=0.0)), 0.0)
             history.gaps.append(worst)
+            # the sets as the one-at-a-time settle would carry them: the sticking offsets,
+            # the slipping forces and senses of this solve
+            ps.offset_t = np.where(ps.state == STICK, offset, ps.offset_t)
+            ps.friction_force = np.where(ps.state == SLIP, sol.lam_t, ps.friction_force)
+            ps.sense = np.where(ps.state == SLIP, sense, ps.sense)
+            ps.slip_ref = np.where(ps.state == SLIP, ref, ps.slip_ref)
+            if worst < best[0]:
+                best = (worst, saved_all(ps), len(history.changes))
             if worst <= tol:
                 debond = laws.next_debonding(ps.state, sol.lam_n, sol.lam_t, pairs, thickness)
                 if debond is None:
-                    ps.offset_t = np.where(ps.state == STICK, offset, ps.offset_t)
-                    ps.sense = np.where(ps.state == SLIP, sense, ps.sense)
                     ps.friction_force = np.where(ps.state == SLIP, sol.lam_t, 0.0)
                     ps.slip_ref = np.where(ps.state == SLIP, sol.slip_t, ps.slip_ref)
                     history.per_step.append(it)
@@ -162,6 +167,7 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 ps.state[p] = STICK
                 ref[p] = sol.slip_t[p]
                 x, seen, run = None, {}, it
+                best = (np.inf, saved_all(ps), len(history.changes))
                 continue
             # the damped step: from the last iterate towards this solution, as far as the
             # complementarity residual falls
@@ -198,7 +204,7 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                       int((new == SLIP).sum()))
             if seen[key] > MAX_REPEATS:
                 log.info("newton: step %d: the sets cycle; one change at a time from the "
-                         "step's start", step)
+                         "closest sets met", step)
                 break
             changed = np.flatnonzero(new != ps.state)
             history.changes.extend(PairChange(step, it, int(q), int(ps.state[q]), int(new[q]),
@@ -206,9 +212,10 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
             ps.friction_force = np.where(to_slip, mu * np.maximum(a, 0.0) * sense,
                                          ps.friction_force)
             ps.state = new
-    # the pair-at-a-time settle takes over from the step's start
-    restore_all(ps, start)
-    del history.changes[start_changes:]
+    # the pair-at-a-time settle takes over from the sets that came closest (their slipping
+    # forces balance; sticking pairs hold the step's start)
+    restore_all(ps, best[1])
+    del history.changes[best[2]:]
     sol, more = settle_step(prob, ps, step, factor, history, tol, max_cycles, thickness)
     history.per_step[-1] += it
     return sol, it + more
