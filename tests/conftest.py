@@ -85,3 +85,14 @@ def in_numba_threads(code: str, threads: int, tmp_path: Path) -> dict:
     assert p.returncode == 0, p.stderr[-3000:]
     with np.load(npz) as data:
         return {k: data[k] for k in data.files}
+
+
+def contact_laws_hold(res, tol=1e-8):
+    """Every contact law within tol at every step of ``res``: no overlap, no tension or
+    force where open, no Coulomb excess, no slipping pair short of mu |N|."""
+    for s in range(len(res.steps)):
+        q = res.contact_quality(s)
+        assert q["max_compenetration_relative"] <= tol
+        assert q["max_tension_in_contact"] == 0.0 and q["max_force_on_open_pairs"] == 0.0
+        assert q["max_coulomb_excess_relative"] <= 1.01 * tol
+        assert q["max_slip_shortfall_relative"] <= 1.01 * tol

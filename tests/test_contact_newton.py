@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import contact_laws_hold
 
 import decm_fast as d
 from decm_fast import contact
@@ -15,14 +16,6 @@ SCENES = Path(__file__).parent.parent / "scenes"
 CONTACT = ["contact_friction_blocks", "contact_eccentric_block", "contact_masonry_wall",
            "cohesive_tiles_thermal"]
 W, P, MU = 0.05, 1.0e4, 0.3  # the friction blocks: width, pressure, friction
-
-
-def laws_hold(res, tol=1e-8):
-    for s in range(len(res.steps)):
-        q = res.contact_quality(s)
-        assert q["max_compenetration_relative"] <= tol
-        assert q["max_tension_in_contact"] == 0.0 and q["max_force_on_open_pairs"] == 0.0
-        assert q["max_coulomb_excess_relative"] <= 1.01 * tol
 
 
 def iterations(res):
@@ -42,7 +35,7 @@ def test_newton_ends_where_every_law_holds(pair):
     pair-at-a-time settle's field; the base carries the same loads; and where many pairs
     change it takes far fewer iterations."""
     name, align, fast = pair
-    laws_hold(fast)
+    contact_laws_hold(fast)
     u, u0 = fast.steps[-1].u, align.steps[-1].u
     if name in ("contact_eccentric_block", "cohesive_tiles_thermal"):
         assert np.abs(u - u0).max() <= 1e-10 * np.abs(u0).max()
@@ -120,7 +113,7 @@ def test_without_friction_newton_gives_the_unique_answer(n, seed):
     scene = random_grid(n, seed)
     align = d.solve(scene)
     fast = d.solve(scene.with_solver(contact="newton"))
-    laws_hold(fast)
+    contact_laws_hold(fast)
     assert align.step_table()[-1]["counts"]["open"] > 0  # the point load opens joints
     for a, b in zip(align.steps, fast.steps):
         assert np.abs(a.u - b.u).max() <= 1e-8 * np.abs(a.u).max()
@@ -138,7 +131,7 @@ def test_sets_that_cycle_go_on_one_pair_at_a_time(monkeypatch):
     monkeypatch.setattr(newton, "MAX_REPEATS", 0)
     monkeypatch.setattr(newton, "settle_step", lambda *a: fell.append(a[2]) or real_step(*a))
     res = d.solve(scene, check=False)
-    laws_hold(res)
+    contact_laws_hold(res)
     assert fell == [1, 2, 3, 4, 5]
     for a, b in zip(plain.step_table(), res.step_table()):
         assert np.allclose(a["reactions"]["bottom"], b["reactions"]["bottom"], rtol=1e-6)

@@ -5,21 +5,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import contact_laws_hold
 
 import decm_fast as d
 from decm_fast.contact import BONDED, laws
 
 SCENES = Path(__file__).parent.parent / "scenes"
 W, P, MU = 0.05, 1.0e4, 0.3  # the friction blocks: width, pressure, friction
-
-
-def laws_hold(res, tol=1e-8):
-    for s in range(len(res.steps)):
-        q = res.contact_quality(s)
-        assert q["max_compenetration_relative"] <= tol
-        assert q["max_tension_in_contact"] == 0.0 and q["max_force_on_open_pairs"] == 0.0
-        assert q["max_coulomb_excess_relative"] <= 1.01 * tol
-        assert q["max_slip_shortfall_relative"] <= 1.01 * tol
 
 
 def test_a_mohr_coulomb_pair_breaks_at_cohesion_plus_friction_times_compression():
@@ -58,7 +50,7 @@ def test_a_bed_joint_with_cohesion_peaks_above_friction_then_slides_at_mu_p_w(se
     peaks = []
     for c in (2e3, 5e3):
         res = d.solve(bed_joint(c, settle))
-        laws_hold(res)
+        contact_laws_hold(res)
         R = np.array([-row["reactions"]["bottom"][0] for row in res.step_table()])
         last = res.step_table()[-1]["counts"]
         assert last["bonded"] == 0 and last["debonded"] == len(res.contact.pairs)
@@ -87,7 +79,7 @@ def test_a_brick_course_slides_on_its_bed_at_mu_n(settle):
                                                    friction=MU),)}).with_solver(
         method="monolithic", contact=settle, check=False)
     res = d.solve(course)
-    laws_hold(res)
+    contact_laws_hold(res)
     R = np.array([-row["reactions"]["bottom"][0] for row in res.step_table()])
     N = P * 4 * W
     assert np.abs(R[-5:] / (MU * N) - 1).max() < 1e-6

@@ -293,17 +293,21 @@ class PairProblem:
         self._pattern_value = (tie_i, tie_j, root, off, forces)
         return self._pattern_value
 
-    def _grouped_solve(self, root, off, F, r0, held):
-        """Assemble and factorize (again whenever the tie pattern changes) the system in the tie
-        groups."""
-        n = len(self.P)
+    def _groups(self, root, off, held):
+        """The tie groups of a pattern: each position's group, their count, which are known
+        (a group holding a supported or driven DOF has its value) and the known values."""
         _, T = np.unique(root, return_inverse=True)
-        m = int(T.max()) + 1 if n else 0
-        # a group holding a supported or driven DOF has its value
+        m = int(T.max()) + 1 if len(T) else 0
         known = np.zeros(m, dtype=bool)
         value = np.zeros(m)
         known[T[self.held]] = True
         value[T[self.held]] = held[self.held] - off[self.held]
+        return T, m, known, value
+
+    def _grouped_solve(self, root, off, F, r0, held):
+        """Assemble and factorize (again whenever the tie pattern changes) the system in the tie
+        groups."""
+        T, m, known, value = self._groups(root, off, held)
         So = self.S @ off
         solve_free, A_fk = self._reduced(T, m, known)
         rhs = np.bincount(T, weights=F - r0 - So, minlength=m)[~known] - A_fk @ value[known]
@@ -329,12 +333,7 @@ class PairProblem:
         the equilibrium of the groups and ``f = D L (S u + r0 - N f)``. It is factorized
         anew for every pattern and set of gains (a Newton iteration's system)."""
         n = len(self.P)
-        _, T = np.unique(root, return_inverse=True)
-        m = int(T.max()) + 1 if n else 0
-        known = np.zeros(m, dtype=bool)
-        value = np.zeros(m)
-        known[T[self.held]] = True
-        value[T[self.held]] = held[self.held] - off[self.held]
+        T, m, known, value = self._groups(root, off, held)
         c0 = value[T] + off  # the free groups at zero
         free = np.flatnonzero(~known)
         G = sp.csr_matrix((np.ones(n), (T, np.arange(n))), shape=(m, n))[free]
