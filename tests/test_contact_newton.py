@@ -168,3 +168,19 @@ def test_the_tie_force_operator_balances_every_position():
     lam = ties.tie_force_operator(n, ii, jj) @ R
     assert np.abs(B @ lam - R).max() <= 1e-12 * np.abs(R).max()
     assert lam[4] == R[5] and lam[5] == R[6]  # alone at b: the net force there
+
+
+def test_chattering_under_newton_raises_with_the_pair_history(monkeypatch):
+    """Newton hands a step it cannot settle to one change at a time, whose chattering
+    test still ends the run: forced here by cycling at once and allowing no change twice."""
+    from decm_fast.contact import settle
+
+    monkeypatch.setattr(newton, "MAX_REPEATS", 0)
+    monkeypatch.setattr(settle, "MAX_CHANGES", 0)
+    scene = d.load_scene(SCENES / "contact_masonry_wall.toml").with_solver(
+        method="monolithic", contact="newton")
+    with pytest.raises(d.ConvergenceError) as err:
+        d.solve(scene, check=False)
+    assert err.value.reason == "chattering" and "changed state" in str(err.value)
+    last = err.value.history.changes[-1]
+    assert err.value.history.pair_history(last.pair)

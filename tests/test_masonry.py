@@ -122,3 +122,77 @@ def test_a_slender_block_rocks_at_n_b_over_2_h(settle):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if holds(mid) else (lo, mid)
     assert 0.99 * limit <= lo and hi <= 1.01 * limit
+
+
+def test_the_running_bond_helper_lays_the_bricks():
+    """The shipped shear wall: half-brick elements of 110 x 62 mm, 18 courses between two
+    beams; every bed joint relaxed, head joints alternating course by course, the inside of
+    each brick bonded; the TOML file and the Python helper give the same scene."""
+    scene = d.load_scene(SCENES / "masonry_shear_wall.toml")
+    g = scene.grid
+    assert (g.rows, g.cols) == (20, 9)
+    assert np.allclose(g.widths, 0.11) and np.allclose(g.heights[1:-1], 0.062)
+    assert g.heights[0] == g.heights[-1] == 0.1
+    relaxed = scene.relaxed_sides()
+    bottom_course = 18  # grid rows count from the top: the beam is row 19
+    vertical = {c for (ra, ca), (rb, cb) in relaxed if ra == rb == bottom_course for c in [ca]}
+    assert vertical == {1, 3, 5, 7}  # whole bricks from the left end
+    vertical = {ca for (ra, ca), (rb, cb) in relaxed if ra == rb == bottom_course - 1}
+    assert vertical == {0, 2, 4, 6}  # a half brick first
+    beds = {ra for (ra, _), (rb, _) in relaxed if rb == ra + 1}
+    assert beds == set(range(19))  # every course's bed, the beams' included
+    assert not any(ra == rb == r for (ra, _), (rb, _) in relaxed for r in (0, 19))
+    wall = d.Masonry(brick=(0.21, 0.052), joint=0.01, courses=18, length=4.5, beam=0.1,
+                     beam_material="steel", kind="cohesive", friction=0.75, cohesion=0.35e6,
+                     tensile_strength=0.25e6)
+    again = wall.scene(**{k: v for k, v in scene.__dict__.items()
+                          if k not in ("grid", "elements", "interfaces")},
+                       elements=d.Elements(material="brick"))
+    assert again == scene
+
+
+def small_wall(settle):
+    """Three courses, two bricks long, on a clamped beam: pre-compressed, then sheared by
+    its top."""
+    wall = d.Masonry(brick=(0.21, 0.052), joint=0.01, courses=3, length=2.0, beam=0.1,
+                     beam_material="steel", kind="cohesive", friction=0.75, cohesion=0.1e6,
+                     tensile_strength=0.05e6)
+    return wall.scene(
+        mesh=d.MeshOptions(size=0.03), analysis=d.Analysis(thickness=0.1),
+        materials={"brick": d.Material(E=1.67e10, nu=0.15), "steel": d.Material(E=2e11, nu=0.3)},
+        elements=d.Elements(material="brick"),
+        supports=(d.Support(edge="bottom", fix=("x", "y")),),
+        loads=(d.Load(kind="traction", edge="top", value=(0.0, -0.3e6), constant=True),
+               d.Load(kind="displacement", edge="top", value={"x": 2e-4})),
+        steps=d.Steps(8),
+        solver=d.SolverOptions(method="monolithic", check=False, contact=settle,
+                               max_cycles=20000))
+
+
+def test_a_small_running_bond_wall_meets_every_joint_law():
+    """The joints break and the wall slides on a bed joint: every law holds at every step,
+    the base carries the pre-compression and what the top is pushed with, at most mu N."""
+    res = d.solve(small_wall("newton"))
+    contact_laws_hold(res)
+    last = res.step_table()[-1]
+    assert last["counts"]["debonded"] > 0
+    N = 0.3e6 * 0.1 * 0.44  # the pre-compression on the 440 mm top
+    bottom = np.array([row["reactions"]["bottom"] for row in res.step_table()])
+    top = np.array([row["reactions"]["top"] for row in res.step_table()])
+    assert np.allclose(bottom[:, 1], N, rtol=1e-9)
+    assert np.abs(bottom[:, 0] + top[:, 0]).max() <= 1e-9 * N
+    # pushed far enough, it slides on a bed joint: at most, and at the end, mu N
+    assert np.abs(bottom[:, 0]).max() <= 0.75 * N * (1 + 1e-8)
+    assert abs(bottom[-1, 0]) == pytest.approx(0.75 * N, rel=1e-8)
+
+
+def test_on_the_small_wall_align_meets_a_loose_half_brick():
+    """The one-at-a-time settle takes another path through the same wall, on which a piece
+    at its left end comes to be held by friction alone and must give way: it raises
+    Unrestrained naming the pair at x = 0 on the bed joint above the middle course's end
+    half brick, where Newton's path keeps everything held. Brittle joints and steps this
+    large make such pieces (the static problem has no answer there); smaller steps or
+    softening joints are what would keep them."""
+    with pytest.raises(d.ConvergenceError) as err:
+        d.solve(small_wall("align"))
+    assert err.value.reason == "unrestrained" and "at [0.0, 0.224]" in str(err.value)

@@ -13,6 +13,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from . import spec
+from .masonry import Masonry
 from .values import MISSING_VALUE, SceneError, plain
 
 _SECTIONS = {
@@ -72,12 +73,15 @@ def scene_from_dict(data: dict, name: str = "scene") -> spec.Scene:
     """Build a :class:`~decm_fast.scene.spec.Scene` from a parsed TOML scene file."""
     if not isinstance(data, dict):
         raise SceneError("", data, "a scene must be a table")
-    known = set(_SECTIONS) | set(_LISTS) | {"materials", "name"}
+    known = set(_SECTIONS) | set(_LISTS) | {"materials", "name", "masonry"}
     for k in data:
         if k not in known:
             raise SceneError(k, data[k], "unknown section; expected one of "
                              + ", ".join(sorted(known)))
-    for req in ("grid", "mesh", "materials", "supports"):
+    if "masonry" in data and "grid" in data:
+        raise SceneError("grid", data["grid"], "comes from [masonry] (the wall's half bricks): "
+                         "leave [grid] out")
+    for req in ("mesh", "materials", "supports") + (() if "masonry" in data else ("grid",)):
         if req not in data:
             raise SceneError(req, MISSING_VALUE, "this section is required")
     kwargs: dict[str, Any] = {}
@@ -96,6 +100,8 @@ def scene_from_dict(data: dict, name: str = "scene") -> spec.Scene:
     kwargs["name"] = data.get("name", name)
     if not isinstance(kwargs["name"], str):
         raise SceneError("name", kwargs["name"], "must be a string")
+    if "masonry" in data:
+        return build(Masonry, data["masonry"], "masonry").scene(**kwargs)
     return spec.Scene(**kwargs)
 
 

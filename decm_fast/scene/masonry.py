@@ -1,0 +1,125 @@
+"""A running-bond masonry wall as a grid of discrete elements (``[masonry]`` in a scene
+file, :class:`Masonry` in Python).
+
+Each element is half a brick, its joints folded into it: ``(length + joint) / 2`` wide and
+``height + joint`` tall. Every bed joint (a horizontal side between two courses, and between
+the courses and the beams) is a joint; in course k (from the bottom, whole bricks from the
+left end in even courses, a half brick first in odd ones) the vertical side right of column
+c is a head joint where ``c + k`` is odd, and the inside of a brick where it is even. The
+joints follow one law (an :class:`~.spec.Interface` kind, its friction and strengths: a
+``cohesive`` joint with ``cohesion`` is the Mohr-Coulomb masonry joint). Optional beams of
+``beam`` height and ``beam_material`` run along the bottom and the top, bonded within
+themselves and jointed to the wall.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from .spec import ElementOverride, Elements, Grid, Interface, Scene
+from .values import SceneError, choice, integer, number, string
+
+BONDS = ("running",)
+
+
+@dataclass(frozen=True)
+class Masonry:
+    """A running-bond wall (module docstring). ``brick``: length and height (m); ``length``:
+    bricks per course, a multiple of one half; the joint law's keys as an interface's."""
+
+    brick: tuple[float, float]
+    courses: int
+    length: float
+    joint: float = 0.0
+    bond: str = "running"
+    beam: float = 0.0
+    beam_material: str | None = None
+    kind: str = "cohesive"
+    friction: float = 0.0
+    tensile_strength: float | None = None
+    shear_strength: float | None = None
+    cohesion: float | None = None
+
+    def __post_init__(self):
+        b = self.brick
+        if isinstance(b, (str, bytes)) or not hasattr(b, "__len__") or len(b) != 2:
+            raise SceneError("brick", b, "must be [length, height] in m")
+        object.__setattr__(self, "brick", tuple(number("brick", v, positive=True, unit=" m")
+                                                for v in b))
+        object.__setattr__(self, "courses", integer("courses", self.courses, positive=True))
+        half = 2 * number("length", self.length, positive=True)
+        if abs(half - round(half)) > 1e-9:
+            raise SceneError("length", self.length, "must be a whole number of half bricks "
+                             "(a multiple of 0.5)")
+        object.__setattr__(self, "joint", number("joint", self.joint, nonnegative=True,
+                                                 unit=" m"))
+        choice("bond", self.bond, BONDS)
+        object.__setattr__(self, "beam", number("beam", self.beam, nonnegative=True,
+                                                unit=" m"))
+        if (self.beam > 0) != (self.beam_material is not None):
+            raise SceneError("beam_material", self.beam_material,
+                             "and beam (> 0) go together: the beams need both")
+        if self.beam_material is not None:
+            string("beam_material", self.beam_material)
+        self.joint_law(between="rows")  # the interface's own checks, named by key
+
+    @property
+    def columns(self) -> int:
+        return round(2 * self.length)
+
+    @property
+    def rows(self) -> int:
+        return self.courses + (2 if self.beam > 0 else 0)
+
+    def joint_law(self, **where) -> Interface:
+        return Interface(kind=self.kind, friction=self.friction,
+                         tensile_strength=self.tensile_strength,
+                         shear_strength=self.shear_strength, cohesion=self.cohesion, **where)
+
+    def grid(self) -> Grid:
+        """Half bricks, top row first (as every grid's)."""
+        w = 0.5 * (self.brick[0] + self.joint)
+        h = self.brick[1] + self.joint
+        heights = [h] * self.courses
+        if self.beam > 0:
+            heights = [self.beam] + heights + [self.beam]
+        return Grid(rows=self.rows, cols=self.columns, widths=[w] * self.columns,
+                    heights=heights)
+
+    def interfaces(self) -> tuple[Interface, ...]:
+        """The bed joints (every side between two rows of the wall and its beams) and the
+        head joints, one interface each."""
+        top = 1 if self.beam > 0 else 0  # the grid row of the top course
+        bed_rows = tuple(range(self.rows - 1)) if self.beam > 0 else \
+            tuple(range(self.courses - 1))
+        heads = []
+        for r in range(top, top + self.courses):
+            k = top + self.courses - 1 - r  # the course, from the bottom
+            heads += [((r, c), (r, c + 1)) for c in range(self.columns - 1) if (c + k) % 2]
+        out = []
+        if bed_rows:
+            out.append(self.joint_law(between="rows", rows=bed_rows))
+        if heads:
+            out.append(self.joint_law(sides=tuple(heads)))
+        return tuple(out)
+
+    def overrides(self) -> tuple[ElementOverride, ...]:
+        if self.beam == 0:
+            return ()
+        return (ElementOverride(material=self.beam_material, rows=(0, self.rows - 1)),)
+
+    def scene(self, **kwargs) -> Scene:
+        """A :class:`~.spec.Scene` of this wall: its grid, its joints before any other
+        ``interfaces`` (the last match wins) and its beams' material before any other
+        ``elements`` override; the other keys as a scene's."""
+        if "grid" in kwargs:
+            raise SceneError("grid", kwargs["grid"], "comes from the masonry wall: leave it "
+                             "out")
+        if self.beam_material is not None and \
+                self.beam_material not in kwargs.get("materials", {}):
+            raise SceneError("masonry.beam_material", self.beam_material,
+                             "names no material of [materials]")
+        elements = kwargs.pop("elements", Elements())
+        elements = replace(elements, override=self.overrides() + tuple(elements.override))
+        interfaces = self.interfaces() + tuple(kwargs.pop("interfaces", ()))
+        return Scene(grid=self.grid(), elements=elements, interfaces=interfaces, **kwargs)
