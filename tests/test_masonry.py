@@ -125,10 +125,12 @@ def test_a_slender_block_rocks_at_n_b_over_2_h(settle):
 
 
 def test_the_running_bond_helper_lays_the_bricks():
-    """The shipped shear wall: half-brick elements of 110 x 62 mm, 18 courses between two
-    beams; every bed joint relaxed, head joints alternating course by course, the inside of
-    each brick bonded; the TOML file and the Python helper give the same scene."""
-    scene = d.load_scene(SCENES / "masonry_shear_wall.toml")
+    """The shear wall workload (bench/scenes): half-brick elements of 110 x 62 mm, 18
+    courses between two beams; every bed joint relaxed, head joints alternating course by
+    course, the inside of each brick bonded; the TOML file and the Python helper give the
+    same scene."""
+    scene = d.load_scene(Path(__file__).parent.parent / "bench" / "scenes"
+                         / "masonry_shear_wall.toml")
     g = scene.grid
     assert (g.rows, g.cols) == (20, 9)
     assert np.allclose(g.widths, 0.11) and np.allclose(g.heights[1:-1], 0.062)
