@@ -194,7 +194,6 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
             stick = closed & (np.abs(z) <= mu * a)
             new = np.where(~live, ps.state, np.where(closed, np.where(stick, STICK, SLIP),
                                                      OPEN))
-            to_slip = (new == SLIP) & (ps.state != SLIP)
             sense = np.where(new == SLIP, np.where(z < 0, -1.0, 1.0), sense)
             key = (new.tobytes(), sense[new == SLIP].tobytes())
             seen[key] = seen.get(key, 0) + 1
@@ -209,8 +208,6 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
             changed = np.flatnonzero(new != ps.state)
             history.changes.extend(PairChange(step, it, int(q), int(ps.state[q]), int(new[q]),
                                               float(v[q])) for q in changed)
-            ps.friction_force = np.where(to_slip, mu * np.maximum(a, 0.0) * sense,
-                                         ps.friction_force)
             ps.state = new
     # the pair-at-a-time settle takes over from the sets that came closest (their slipping
     # forces balance; sticking pairs hold the step's start)
