@@ -184,3 +184,16 @@ def test_chattering_under_newton_raises_with_the_pair_history(monkeypatch):
     assert err.value.reason == "chattering" and "changed state" in str(err.value)
     last = err.value.history.changes[-1]
     assert err.value.history.pair_history(last.pair)
+
+
+def test_the_coupled_solve_is_the_same_dense_and_sparse(monkeypatch):
+    """The wall's pair system is dense (592 pair DOFs); above DENSE_LIMIT it is sparse and
+    the coupled system goes to SuperLU: forced here, the same path and field."""
+    scene = d.load_scene(SCENES / "contact_masonry_wall.toml").with_solver(
+        method="monolithic", contact="newton")
+    dense = d.solve(scene, check=False)
+    monkeypatch.setattr(problem, "DENSE_LIMIT", 0)
+    sparse = d.solve(scene, check=False)
+    assert iterations(sparse) == iterations(dense)
+    u, u0 = sparse.steps[-1].u, dense.steps[-1].u
+    assert np.abs(u - u0).max() <= 1e-10 * np.abs(u0).max()
