@@ -241,7 +241,7 @@ class PairProblem:
         F = np.zeros(n)
         np.add.at(F, self.bt[slip], friction_force[slip])
         np.add.at(F, self.at[slip], -friction_force[slip])
-        _, _, root, off, forces = self._pattern(closed, tied_t, offset_t)
+        root, off, forces = self._pattern(closed, tied_t, offset_t)
         if gain is not None and slip.any():
             out = self._coupled_solve(root, off, r0, held, forces, closed, slip, gain)
             if out is None:
@@ -273,9 +273,9 @@ class PairProblem:
         return PairSolution(u, lam_n, lam_t, gap, slip_t)
 
     def _pattern(self, closed, tied_t, offset_t):
-        """The ties of the given sets: (tie_i, tie_j, each position's root and offset, the
-        operator giving the ties' forces from the net forces). The last pattern is kept: a
-        friction solve and the settles' bisections solve one pattern many times."""
+        """The ties of the given sets: each position's root and offset, and the operator
+        giving the ties' forces from the net forces. The last pattern is kept: the settles'
+        bisections solve one pattern many times."""
         key = (closed.tobytes(), tied_t.tobytes(), offset_t[tied_t].tobytes())
         if self._pattern_key == key:
             return self._pattern_value
@@ -290,7 +290,7 @@ class PairProblem:
         forces = tie_force_operator(len(self.P), tie_i[free_tie], tie_j[free_tie],
                                     rows=free_tie, m=len(tie_i))
         self._pattern_key = key
-        self._pattern_value = (tie_i, tie_j, root, off, forces)
+        self._pattern_value = (root, off, forces)
         return self._pattern_value
 
     def _groups(self, root, off, held):
