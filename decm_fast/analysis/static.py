@@ -15,6 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..errors import SingularMatrixError
 from ..contact import SETTLES, ContactHistory, PairProblem, PairStates, step_record
 from ..mesh import Pairs, Share, build_mesh, split_twins
 from ..model import Model, build_model
@@ -30,6 +31,32 @@ from .records import ContactRun, LoadStep, Run
 from .resources import check_memory
 
 log = logging.getLogger(__name__)
+
+
+class PlatenSuperposition:
+    """The platens of a linear bonded model by superposition: the field with the platens
+    held at zero, plus each platen's unit motion times its amount, the amounts such that
+    every platen's reactions sum to its force. The unit motions are solved once."""
+
+    def __init__(self, model: Model):
+        self.model = model
+        self.units = None  # the fields of the platens' unit motions (n_dofs, platens)
+        self.stiffness = None  # the platens' reaction sums under them (platens, platens)
+
+    def add(self, solver, factor: float, loads, prescribed: np.ndarray, u: np.ndarray):
+        """The prescribed values and the field with the platens moved into place."""
+        m = self.model
+        if self.units is None:
+            self.units = solver.solve_many(m.platen_field(np.eye(len(m.platens))))
+            self.stiffness = m.platen_forces(m.reactions(self.units, None))
+        force = np.array([p.force(factor) for p in m.platens])
+        held = m.platen_forces(m.reactions(u, loads))
+        try:
+            w = np.linalg.solve(self.stiffness, force - held)
+        except np.linalg.LinAlgError as e:
+            raise SingularMatrixError("the platens' motions are not independent: some "
+                                      "platen moves a rigid body") from e
+        return prescribed + m.platen_field(w), u + self.units @ w
 
 
 class StaticAnalysis:
@@ -69,6 +96,7 @@ class StaticAnalysis:
         solver = make_solver(model, opts, comm=self.comm, progress=self.progress)
         secant = SecantIteration(solver, opts.secant, opts.tol, opts.max_secant,
                                  self.progress) if model.nonlinear else None
+        platens = PlatenSuperposition(model)
         for k, factor in enumerate(self.factors(), start=1):
             if k <= len(steps):  # done before the run was stopped
                 continue
@@ -76,6 +104,8 @@ class StaticAnalysis:
             if secant is None:
                 u = solver.solve(loads, prescribed)
                 history = solver.history
+                if model.platens:
+                    prescribed, u = platens.add(solver, factor, loads, prescribed, u)
             else:  # from the previous step's field and secant state
                 u = secant.solve(lambda f=factor: model.loads(f), prescribed,
                                  steps[-1].u if steps else None)
@@ -112,8 +142,8 @@ class StaticAnalysis:
             tf = time.perf_counter()
             # the whole field, with the pair displacements prescribed
             loads = model.loads(factor)
-            prescribed = model.prescribed(factor).copy()  # zero off the fixed DOFs already
-            prescribed[prob.P] = sol.u
+            # zero off the fixed DOFs already; the pairs' and platens' values written in
+            prescribed = prob.prescribe(model.prescribed(factor), sol.u)
             u = prob.solver.solve(loads, prescribed)
             t_contact += tf - tc
             t_field += time.perf_counter() - tf

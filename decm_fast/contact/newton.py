@@ -62,16 +62,23 @@ log = logging.getLogger(__name__)
 MAX_NEWTON = 100  # Newton iterations since the step's start or last debonding
 MAX_REPEATS = 3  # the same sets met this many times: they cycle
 MIN_STEP = 1.0 / 64  # the shortest damped step
+# the slipping pairs' regularising spring, of the largest diagonal entry of S, where the
+# sets leave a piece free along sliding joints: it shows in the slipping forces' balance
+# against mu N as about SPRING x (pair stiffness x slip / largest force), far below tol
+SPRING = 1e-11
 
 
 def coupled_solve(prob: PairProblem, state: np.ndarray, offset_t: np.ndarray,
-                  sense: np.ndarray, r0: np.ndarray, held: np.ndarray) -> PairSolution | None:
+                  sense: np.ndarray, r0: np.ndarray, held: np.ndarray,
+                  spring: float = 0.0) -> PairSolution | None:
     """The pairs under given sets, each slipping pair's tangential force ``mu sense lam_n``
     of its own normal force in the same solve (one non-symmetric system in the
     displacements and the slipping forces: :meth:`~.problem.PairProblem.solve` with a
-    gain); None where the sets leave a rigid-body motion free."""
+    gain); None where the sets leave a rigid-body motion free. ``spring``: the slipping
+    pairs' regularising stiffness, as a fraction of the largest diagonal entry of S."""
+    k = spring * float(np.abs(prob.S.diagonal()).max(initial=0.0)) if spring else 0.0
     return prob.solve(state, offset_t, np.zeros(len(state)), r0, held,
-                      gain=prob.pairs.friction * sense)
+                      gain=prob.pairs.friction * sense, spring=k)
 
 
 def violations(sol: PairSolution, state: np.ndarray, sense: np.ndarray, ref: np.ndarray,
@@ -108,6 +115,28 @@ def residual(x: tuple, ref: np.ndarray, live: np.ndarray, friction: np.ndarray,
     return np.where(live, out, 0.0)
 
 
+def iterate(sol: PairSolution) -> tuple:
+    """The pairs' part of a solution that the complementarity functions read."""
+    return sol.lam_n, sol.lam_t, sol.gap, sol.slip_t
+
+
+def sets_at(x: tuple, state: np.ndarray, sense: np.ndarray, ref: np.ndarray,
+            live: np.ndarray, friction: np.ndarray, c: float) -> tuple:
+    """The sets (and slipping senses) the iterate ``x = (lam_n, lam_t, gap, slip)`` gives:
+    closed where ``lam_n - c gap > 0``, sticking where ``z = lam_t - c (slip - ref)`` lies
+    in the cone, slipping in the sense of ``z`` otherwise. A pair that closes takes its
+    slip reference where it stands (``ref`` is updated in place)."""
+    lam_n, lam_t, gap, slip_t = x
+    a = lam_n - c * gap
+    closing = live & (state == OPEN) & (a > 0)
+    ref[closing] = slip_t[closing]  # it closes where it stands
+    z = lam_t - c * np.where(np.isnan(ref), 0.0, slip_t - ref)
+    closed = live & (a > 0)
+    stick = closed & (np.abs(z) <= friction * a)
+    new = np.where(~live, state, np.where(closed, np.where(stick, STICK, SLIP), OPEN))
+    return new, np.where(new == SLIP, np.where(z < 0, -1.0, 1.0), sense)
+
+
 def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                   history: ContactHistory, tol: float, max_cycles: int,
                   thickness: float) -> tuple[PairSolution, int]:
@@ -131,17 +160,46 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
     seen = {}
     run = 0  # the iteration the current Newton run started after
     x = None  # the damped iterate (lam_n, lam_t, gap, slip)
+    # where a first step with no solution is shortened from: the last step's iterate, which
+    # met every law (damping every first step from it took 3-10 times more iterations)
+    anchor = ps.last
     best = (np.inf, saved_all(ps), len(history.changes))  # the closest sets, to hand over
+    last = None  # the last damped step: from, towards, its length
+    state_old, sense_old = ps.state.copy(), sense.copy()  # the sets it was taken from
+    mark = len(history.changes)  # where the changes to the current sets begin
     with one_blas_thread():
         while it < max_cycles and it - run < MAX_NEWTON:
             it += 1
             offset = np.where(np.isnan(ref), 0.0, ref)
-            sol = coupled_solve(prob, ps.state, np.where(ps.state == BONDED, ps.offset_t,
-                                                         offset), sense, r0, held)
+            tangent = np.where(ps.state == BONDED, ps.offset_t, offset)
+            sol = coupled_solve(prob, ps.state, tangent, sense, r0, held)
             if sol is None or not np.isfinite(sol.u).all():
-                log.info("newton: step %d, iteration %d: the sets hold no solution; one "
-                         "change at a time from the closest sets met", step, it)
-                break
+                # a piece the sets leave free only along sliding joints: it takes the
+                # position of least energy of a spring far too weak to show in the laws
+                sol = coupled_solve(prob, ps.state, tangent, sense, r0, held, SPRING)
+                if sol is not None:
+                    log.debug("newton: step %d, iteration %d: a piece held by sliding "
+                              "joints alone", step, it)
+            if sol is None or not np.isfinite(sol.u).all():
+                # the sets leave a piece free (every pair of a brick open or slipping): read
+                # them again at half the last damped step, until that step is too short
+                if last is None or last[2] <= MIN_STEP:
+                    log.info("newton: step %d, iteration %d: the sets hold no solution; one "
+                             "change at a time from the closest sets met", step, it)
+                    break
+                x_old, hat, alpha = last
+                alpha *= 0.5
+                x = tuple(a + alpha * (b - a) for a, b in zip(x_old, hat))
+                last = (x_old, hat, alpha)
+                del history.changes[mark:]
+                new, sense = sets_at(x, state_old, sense_old.copy(), ref, live, mu, c)
+                history.changes.extend(PairChange(step, it, int(q), int(state_old[q]),
+                                                  int(new[q]), float(v[q]))
+                                       for q in np.flatnonzero(new != state_old))
+                ps.state = new
+                log.debug("newton: step %d, iteration %d: the sets hold no solution; step "
+                          "%.3g", step, it, alpha)
+                continue
             uscale, fscale, carried = scales(sol, r0, carried)
             v = violations(sol, ps.state, sense, ref, live, mu, uscale, fscale)
             worst = max(float(v.max(initial=0.0)), 0.0)
@@ -159,6 +217,7 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 if debond is None:
                     ps.friction_force = np.where(ps.state == SLIP, sol.lam_t, 0.0)
                     ps.slip_ref = np.where(ps.state == SLIP, sol.slip_t, ps.slip_ref)
+                    ps.last = iterate(sol)
                     history.per_step.append(it)
                     return sol, it
                 p = debond[0]  # a cohesive pair past its strength, for good
@@ -166,14 +225,16 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 ps.debonded[p] = live[p] = True
                 ps.state[p] = STICK
                 ref[p] = sol.slip_t[p]
-                x, seen, run = None, {}, it
+                x, seen, run, last = None, {}, it, None
+                anchor = iterate(sol)  # it meets every law but that pair's strength
                 best = (np.inf, saved_all(ps), len(history.changes))
                 continue
             # the damped step: from the last iterate towards this solution, as far as the
             # complementarity residual falls
             c = fscale / uscale
-            hat = (sol.lam_n, sol.lam_t, sol.gap, sol.slip_t)
+            hat = iterate(sol)
             alpha = 1.0
+            x_old = x
             if x is not None:
                 phi0 = float((residual(x, ref, live, mu, c) ** 2).sum())
                 while alpha > MIN_STEP:
@@ -182,19 +243,14 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                             (1.0 - 1e-4 * alpha) * phi0:
                         break
                     alpha *= 0.5
-                hat = tuple(a + alpha * (b - a) for a, b in zip(x, hat))
-            x = hat
-            lam_n, lam_t, gap, slip_t = x
-            # the sets at the damped iterate
-            a = lam_n - c * gap
-            closing = live & (ps.state == OPEN) & (a > 0)
-            ref[closing] = slip_t[closing]  # it closes where it stands
-            z = lam_t - c * np.where(np.isnan(ref), 0.0, slip_t - ref)
-            closed = live & (a > 0)
-            stick = closed & (np.abs(z) <= mu * a)
-            new = np.where(~live, ps.state, np.where(closed, np.where(stick, STICK, SLIP),
-                                                     OPEN))
-            sense = np.where(new == SLIP, np.where(z < 0, -1.0, 1.0), sense)
+                x = tuple(a + alpha * (b - a) for a, b in zip(x, hat))
+            else:
+                x = hat
+            # a first step is shortened back towards the anchor, if any
+            x_old = anchor if x_old is None else x_old
+            last = None if x_old is None else (x_old, hat, alpha)
+            state_old, sense_old = ps.state.copy(), sense.copy()
+            new, sense = sets_at(x, ps.state, sense, ref, live, mu, c)
             key = (new.tobytes(), sense[new == SLIP].tobytes())
             seen[key] = seen.get(key, 0) + 1
             log.debug("newton: step %d, iteration %d: largest violation %.3g, step %.3g; "
@@ -206,6 +262,7 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                          "closest sets met", step)
                 break
             changed = np.flatnonzero(new != ps.state)
+            mark = len(history.changes)
             history.changes.extend(PairChange(step, it, int(q), int(ps.state[q]), int(new[q]),
                                               float(v[q])) for q in changed)
             ps.state = new
@@ -214,5 +271,6 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
     restore_all(ps, best[1])
     del history.changes[best[2]:]
     sol, more = settle_step(prob, ps, step, factor, history, tol, max_cycles, thickness)
+    ps.last = iterate(sol)
     history.per_step[-1] += it
     return sol, it + more

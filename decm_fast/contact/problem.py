@@ -9,6 +9,11 @@ run, so no element factorization is redone, whatever the pairs do. When the mode
 bonded groups holding them are condensed again. Or the condensation stays, and the change
 comes in as a load (:meth:`PairProblem.set_correction`): the secant iterations of an
 effective law around the contact solve then keep S, at the price of more iterations.
+
+A platen (an edge that moves as one in a component, under a given resultant force) is one
+more unknown of the pair system, after the pair DOFs: its column of S is the reactions to
+its unit motion, its row of ``r0`` the sum of its reactions with everything held at zero
+less its force. It is never tied.
 """
 
 from __future__ import annotations
@@ -70,9 +75,12 @@ class PairProblem:
         pos[self.P] = np.arange(len(self.P))
         self.an, self.at, self.bn, self.bt = pos[an], pos[at], pos[bn], pos[bt]
         # pair DOFs that a support or displacement control already holds keep that value
-        self.held = model.fixed[self.P]
-        self.held_full = model.prescribed()[self.P]
-        self.held_const = model.prescribed(0.0)[self.P]
+        # the pair system's unknowns: the pair DOFs, then one per platen
+        self.n = len(self.P) + len(model.platens)
+        extra = np.zeros(len(model.platens))
+        self.held = np.concatenate([model.fixed[self.P], extra.astype(bool)])
+        self.held_full = np.concatenate([model.prescribed()[self.P], extra])
+        self.held_const = np.concatenate([model.prescribed(0.0)[self.P], extra])
         fixed = model.fixed.copy()
         fixed[self.P] = True  # pair DOFs prescribed in every structural solve
         t0 = time.perf_counter()
@@ -104,7 +112,7 @@ class PairProblem:
         """The entries of S in the rows and columns of the pair DOFs of ``groups``, by unit
         displacements; the other groups' entries stay. Blocks of columns keep memory at
         n_dofs x CONDENSE_BLOCK."""
-        n = len(self.P)
+        n = self.n
         mine = np.flatnonzero(np.isin(self.group, groups))
         group = self.group[mine]
         count = np.bincount(group)
@@ -128,17 +136,39 @@ class PairProblem:
         keep = ~np.isin(self.group[self._S_entries[0]], groups)
         self._S_entries = tuple(np.concatenate([old[keep], *new]) for old, new in
                                 zip(self._S_entries, (si, sj, sv)))
-        rows, cols, vals = self._S_entries
+        rows, cols, vals = (np.concatenate(e) for e in zip(self._S_entries,
+                                                           self._platen_entries()))
         S = sp.csr_matrix((vals, (rows, cols)), shape=(n, n)) if n else sp.csr_matrix((0, 0))
         # S couples the pair DOFs of a group only: dense while small, else sparse, so the
         # reduced system of a large masonry-like scene (every side relaxed) stays sparse
         self.sparse = n > DENSE_LIMIT
         self.S = 0.5 * (S + S.T) if self.sparse else (0.5 * (S + S.T)).toarray()
 
+    def _platen_entries(self) -> tuple:
+        """The entries of S in the platens' rows and columns: the reactions to each
+        platen's unit motion (every pair DOF held at zero), at the pair DOFs and summed
+        over each platen. Solved again whenever any group is condensed again (a platen's
+        edge may cross several groups; it is one solve per platen)."""
+        m, n_p = self.model, len(self.P)
+        k = len(m.platens)
+        if not k:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+        self.condensing_solves += k
+        R = m.reactions(self.solver.solve_many(m.platen_field(np.eye(k))), None,
+                        tables=self._factorized_tables())
+        at_pairs, own = R[self.P], m.platen_forces(R)  # (n_p, k), (k, k)
+        cols = n_p + np.arange(k)
+        pairs = np.arange(n_p)
+        # both halves of the off-diagonal block: S is made symmetric by averaging
+        rows = np.concatenate([np.repeat(pairs, k), np.tile(cols, n_p), np.repeat(cols, k)])
+        cols_ = np.concatenate([np.tile(cols, n_p), np.repeat(pairs, k), np.tile(cols, k)])
+        vals = np.concatenate([at_pairs.ravel(), at_pairs.ravel(), own.ravel()])
+        return rows, cols_, vals
+
     def _reduced_system(self) -> None:
         """A large interface: one factorization of the all-tied system, states as released
         ties; a small one: the reduced system factorized per tie pattern, on demand."""
-        n = len(self.P)
+        n = self.n
         self._reduced_key = None
         self.border = None
         if BORDER_MAX > 0 and n >= BORDER_MIN:
@@ -154,7 +184,7 @@ class PairProblem:
         """The reactions at the pairs held at zero, under the full and the constant loads."""
         self.r0_full = self._r0(1.0)
         self.r0_const = self._r0(0.0) if self.model.has_constant_loads else \
-            np.zeros(len(self.P))
+            np.zeros(self.n)
 
     def _r0(self, factor: float) -> np.ndarray:
         """Reactions at the pairs under the loads at ``factor`` with the pairs held at zero."""
@@ -164,13 +194,29 @@ class PairProblem:
         # head joint reaching a driven edge left its top copies out of equilibrium)
         prescribed = m.prescribed(factor).copy()
         prescribed[self.P] = 0.0
-        return self._held_reactions(m.loads(factor), prescribed)
+        r = self._held_reactions(m.loads(factor), prescribed)
+        r[len(self.P):] -= [p.force(factor) for p in m.platens]
+        return r
 
     def _held_reactions(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:
-        """The reactions at the pairs (``K u - f``, in the factorized state) of the structure
-        under ``loads`` with the fixed DOFs at ``prescribed`` (the pairs' at zero)."""
+        """The reactions (``K u - f``, in the factorized state) of the structure under
+        ``loads`` with the fixed DOFs at ``prescribed`` (the pairs' and platens' at zero):
+        at the pairs, then summed over each platen."""
         u = self.solver.solve(loads, prescribed)
-        return self.model.reactions(u, loads, dofs=self.P, tables=self._factorized_tables())
+        m = self.model
+        if not m.platens:
+            return m.reactions(u, loads, dofs=self.P, tables=self._factorized_tables())
+        r = m.reactions(u, loads, tables=self._factorized_tables())
+        return np.concatenate([r[self.P], m.platen_forces(r)])
+
+    def prescribe(self, prescribed: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``prescribed`` (n_dofs) with the pair system's solution ``u`` written in: the
+        pair DOFs' values and each platen's motion on its DOFs."""
+        out = prescribed.copy()
+        out[self.P] = u[:len(self.P)]
+        if self.model.platens:
+            out += self.model.platen_field(u[len(self.P):])
+        return out
 
     def _element_keys(self) -> list:
         return [self.model.element_key(e) for e in range(self.model.n_elements)]
@@ -225,7 +271,7 @@ class PairProblem:
 
     # ------------------------------------------------------------------ one constrained solve
     def solve(self, state, offset_t, friction_force, r0, held,
-              gain: np.ndarray | None = None) -> PairSolution | None:
+              gain: np.ndarray | None = None, spring: float = 0.0) -> PairSolution | None:
         """Displacements and pair forces for the given states (stick/bonded: both directions
         tied; slip: normal tied, tangential force given; open: free); ``held`` are the values
         of the pair DOFs that supports or displacement control prescribe. None when the
@@ -233,8 +279,12 @@ class PairProblem:
         tangential force is ``gain`` times its own normal force of this solve (``mu`` times
         the sense of the force on b), not ``friction_force``: the slipping forces are
         unknowns of one (non-symmetric) system with the displacements
-        (:meth:`_coupled_solve`)."""
-        n = len(self.P)
+        (:meth:`_coupled_solve`). ``spring`` (with ``gain``, N/m) adds that tangential
+        stiffness to every slipping pair, from its slip reference ``offset_t``: a brick
+        between two sliding joints, whose position the Coulomb laws leave free, then takes
+        the position of least spring energy. Its force is in the pair's tangential force,
+        so the slipping force's balance against mu N shows it."""
+        n = self.n
         closed = state != OPEN
         tied_t = (state == STICK) | (state == BONDED)
         slip = state == SLIP
@@ -242,13 +292,24 @@ class PairProblem:
         np.add.at(F, self.bt[slip], friction_force[slip])
         np.add.at(F, self.at[slip], -friction_force[slip])
         root, off, forces = self._pattern(closed, tied_t, offset_t)
+        S = self.S
         if gain is not None and slip.any():
-            out = self._coupled_solve(root, off, r0, held, forces, closed, slip, gain)
+            if spring > 0.0:  # S + k N N^T, r0 - k N ref over the slipping pairs
+                p = np.flatnonzero(slip)
+                N = sp.csr_matrix((np.concatenate([np.ones(len(p)), -np.ones(len(p))]),
+                                   (np.concatenate([self.bt[p], self.at[p]]),
+                                    np.tile(np.arange(len(p)), 2))), shape=(n, len(p)))
+                NN = spring * (N @ N.T)
+                S = S + NN if self.sparse else S + NN.toarray()
+                r0 = r0 - spring * (N @ offset_t[p])
+            out = self._coupled_solve(root, off, r0, held, forces, closed, slip, gain, S)
             if out is None:
                 return None
             u, f = out
             friction_force = np.zeros(len(state))
-            friction_force[slip] = f
+            # the tangential force on b: the slipping force and the spring's
+            friction_force[slip] = f - spring * (u[self.bt[slip]] - u[self.at[slip]]
+                                                 - offset_t[slip])
             F[:] = 0.0
             np.add.at(F, self.bt[slip], f)
             np.add.at(F, self.at[slip], -f)
@@ -260,7 +321,7 @@ class PairProblem:
                 u = self._grouped_solve(root, off, F, r0, held)
                 if u is None:
                     return None
-        R = self.S @ u + r0 - F  # what the ties must supply
+        R = S @ u + r0 - F  # what the ties must supply
         lam = forces @ R
         # per pair, in (n, t): force on b, relative displacement of b from a
         n_closed = int(closed.sum())
@@ -283,11 +344,11 @@ class PairProblem:
         tie_i = np.concatenate([self.an[closed], self.at[tied_t]])
         tie_j = np.concatenate([self.bn[closed], self.bt[tied_t]])
         tie_o = np.concatenate([np.zeros(int(closed.sum())), offset_t[tied_t]])
-        root, off = tie_groups(len(self.P), tie_i, tie_j, tie_o)
+        root, off = tie_groups(self.n, tie_i, tie_j, tie_o)
         # where a support or the displacement control holds both copies, it takes the force:
         # the tie carries none, so such a pair never opens or slips
         free_tie = np.flatnonzero(~(self.held[tie_i] & self.held[tie_j]))
-        forces = tie_force_operator(len(self.P), tie_i[free_tie], tie_j[free_tie],
+        forces = tie_force_operator(self.n, tie_i[free_tie], tie_j[free_tie],
                                     rows=free_tie, m=len(tie_i))
         self._pattern_key = key
         self._pattern_value = (root, off, forces)
@@ -318,7 +379,7 @@ class PairProblem:
             return None
         return v[T] + off
 
-    def _coupled_solve(self, root, off, r0, held, forces, closed, slip, gain):
+    def _coupled_solve(self, root, off, r0, held, forces, closed, slip, gain, S):
         """The displacements and the slipping forces ``f = gain lam_n`` together: (u, f) of
         the slipping pairs, or None where the system is singular.
 
@@ -331,8 +392,9 @@ class PairProblem:
             [ -D L S Gf^T   I + D L N   ] [f] = [  D L (S c0 + r0) ]
 
         the equilibrium of the groups and ``f = D L (S u + r0 - N f)``. It is factorized
-        anew for every pattern and set of gains (a Newton iteration's system)."""
-        n = len(self.P)
+        anew for every pattern and set of gains (a Newton iteration's system). ``S``: the
+        pairs' S, or S with the springs of :meth:`solve`."""
+        n = self.n
         T, m, known, value = self._groups(root, off, held)
         c0 = value[T] + off  # the free groups at zero
         free = np.flatnonzero(~known)
@@ -344,13 +406,13 @@ class PairProblem:
                           shape=(n, k))
         row = np.cumsum(closed) - 1  # each closed pair's normal tie
         DL = sp.diags(gain[p] * self.pairs.sign[p]) @ forces[row[p]]
-        Sc = self.S @ c0 + r0
+        Sc = S @ c0 + r0
         if self.sparse:
-            A_ff = (G @ self.S @ G.T).tocsr()
+            A_ff = (G @ S @ G.T).tocsr()
             M = sp.bmat([[A_ff, -(G @ N)],
-                         [-(DL @ self.S @ G.T), sp.identity(k) + DL @ N]], format="csc")
+                         [-(DL @ S @ G.T), sp.identity(k) + DL @ N]], format="csc")
         else:
-            SG = np.asarray(G @ self.S).T  # S Gf^T (S is symmetric), dense
+            SG = np.asarray(G @ S).T  # S Gf^T (S is symmetric), dense
             M = np.block([[np.asarray(G @ SG), -(G @ N).toarray()],
                           [-np.asarray(DL @ SG), np.eye(k) + (DL @ N).toarray()]])
         rhs = np.concatenate([-(G @ Sc), DL @ Sc])

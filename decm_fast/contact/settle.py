@@ -69,6 +69,9 @@ class PairStates:
     # is zero at zero normal force and would lose it (a Mohr-Coulomb bed joint's pair then
     # went on slipping with no friction under 42 N of compression)
     sense: np.ndarray
+    # the forces, gaps and slips (lam_n, lam_t, gap, slip) the pairs settled at in the last
+    # step: where the Newton settle damps its first step of the next from
+    last: tuple | None = None
 
     @classmethod
     def at_rest(cls, pairs) -> PairStates:

@@ -161,6 +161,35 @@ def point_loads(loads, mesh: GridMesh) -> np.ndarray:
     return point_f
 
 
+@dataclass(frozen=True)
+class Platen:
+    """One edge component that moves as one (a ``platen`` load): its global DOFs, and the
+    resultant force on them at full load and from the constant loads alone (N)."""
+
+    edge: str
+    component: int
+    dofs: np.ndarray
+    full: float
+    constant: float
+
+    def force(self, factor: float) -> float:
+        """The resultant force on the platen at a load factor."""
+        return self.constant + factor * (self.full - self.constant)
+
+
+def platens(loads, mesh: GridMesh) -> tuple[Platen, ...]:
+    """The platens of ``loads`` (scene loads), one per edge and component, their forces
+    summed over the loads that name them."""
+    out: dict = {}
+    for ld in loads:
+        if ld.kind == "platen":
+            for c in ld.components:
+                full, const = out.get((ld.edge, c), (0.0, 0.0))
+                out[ld.edge, c] = (full + ld.value[c], const + ld.value[c] * ld.constant)
+    return tuple(Platen(edge, c, 2 * mesh.edge_nodes[edge] + c, full, const)
+                 for (edge, c), (full, const) in out.items())
+
+
 def prescribed_values(loads, mesh: GridMesh) -> np.ndarray:
     """Imposed displacements of ``loads`` (scene loads) on the global DOFs (zero elsewhere)."""
     values = np.zeros(2 * mesh.n_nodes)

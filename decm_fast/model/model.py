@@ -20,7 +20,15 @@ from ..scene import Material, Scene, SceneError
 from ..threads import map_threads
 from .assembly import stiffness, stiffness_arrays
 from .laws import LawTable
-from .loads import Loads, element_load, global_load, point_loads, prescribed_values
+from .loads import (
+    Loads,
+    Platen,
+    element_load,
+    global_load,
+    platens,
+    point_loads,
+    prescribed_values,
+)
 from .loads import temperature_change as loads_temperature
 from .materials import SecantTable, constitutive, imposed_strain, table_key
 
@@ -58,6 +66,9 @@ class Model:
         self.laws = LawTable.of(base)  # the effective laws, for the secant moduli
         self._incidence = None  # the merged nodes' triangles, for stiffness_product
         self._stiffness: dict = {}  # element key -> CSR stiffness, shared by equal elements
+        # each edge component a platen moves as one: held in every solve, at the value the
+        # platen's equation gives (analysis.static, the pair problem)
+        self.platens: tuple[Platen, ...] = platens(scene.loads, mesh)
         self.fixed = self._fixed_dofs()
         self._ramped = _LoadSet(scene.loads, mesh)
         constant = tuple(ld for ld in scene.loads if ld.constant)
@@ -506,7 +517,23 @@ class Model:
             if ld.kind == "displacement":
                 for c in ld.components:
                     fixed[2 * gm.edge_nodes[ld.edge] + c] = True
+        for p in self.platens:
+            fixed[p.dofs] = True
         return fixed
+
+    def platen_field(self, w) -> np.ndarray:
+        """The displacements (n_dofs, columns) that move each platen's DOFs by its entry of
+        ``w`` (n_platens, columns), zero elsewhere."""
+        w = np.asarray(w, dtype=float)
+        out = np.zeros((self.n_dofs,) + w.shape[1:])
+        for p, wp in zip(self.platens, w):
+            out[p.dofs] = wp
+        return out
+
+    def platen_forces(self, r: np.ndarray) -> np.ndarray:
+        """Per platen, the sum over its DOFs of ``r`` (n_dofs, columns): the resultant of
+        reactions, or the work conjugate of a platen's motion."""
+        return np.array([r[p.dofs].sum(axis=0) for p in self.platens])
 
 
 def _table_keys(tables: tuple) -> list:

@@ -14,8 +14,8 @@ from ..contact import STATE_NAMES
 
 
 def reaction_resultants(scene, mesh, reactions) -> dict:
-    """Sum of the reactions of each support and each displacement-driven edge (N), keyed by
-    edge or ``pointK``. A DOF held twice counts for the first holder only, so the resultants
+    """Sum of the reactions of each support, each displacement-driven edge and each platen
+    (N), keyed by edge or ``pointK``. A DOF held twice counts for the first holder only, so the resultants
     add up to the total reaction."""
     claimed = np.zeros(len(reactions), dtype=bool)
     out: dict = {}
@@ -23,7 +23,7 @@ def reaction_resultants(scene, mesh, reactions) -> dict:
                 np.array([mesh.hard_nodes[tuple(s.point)]]) if s.point is not None
                 else mesh.edge_nodes[s.edge], s.components) for i, s in enumerate(scene.supports)]
     holders += [(ld.edge, mesh.edge_nodes[ld.edge], ld.components) for ld in scene.loads
-                if ld.kind == "displacement"]
+                if ld.kind in ("displacement", "platen")]
     for name, nodes, comps in holders:
         total = out.setdefault(name, [0.0, 0.0])
         for c in comps:

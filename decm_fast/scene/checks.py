@@ -54,6 +54,7 @@ def check_scene(s) -> None:
     check_supports(s)
     check_interfaces(s)
     check_loads(s)
+    check_platens(s)
     check_fracture(s)
 
 
@@ -383,6 +384,54 @@ def check_loads(s) -> None:
             if all(m.alpha == 0.0 for m in s.materials.values()):
                 raise SceneError(f"{key}.delta", ld.delta, "no material has a thermal expansion "
                                  "coefficient alpha, so this load would do nothing")
+
+
+# the edges that share a corner node with each edge
+ADJACENT = {"bottom": ("left", "right"), "top": ("left", "right"),
+            "left": ("bottom", "top"), "right": ("bottom", "top")}
+
+
+def check_platens(s) -> None:
+    """A platen's edge moves as one in its components, so none of its nodes (corners
+    included) may be held in them otherwise; it is solved with the contact pairs or by
+    superposition on a linear bonded model, not yet with crack growth or effective laws."""
+    W, H = s.grid.extent
+    tol = _tolerance(s)
+    for i, ld in enumerate(s.loads):
+        if ld.kind != "platen":
+            continue
+        key = f"loads[{i}]"
+        if s.fracture is not None or s.cracks:
+            raise SceneError(f"{key}.kind", ld.kind, "a platen is not solved with crack "
+                             "growth ([fracture] or [[cracks]]) yet")
+        effective = [k for k, m in s.materials.items()
+                     if getattr(m, "law", None) is not None and m.law.effective]
+        if effective:
+            raise SceneError(f"{key}.kind", ld.kind, f"a platen is not solved with an "
+                             f"effective law yet (materials.{effective[0]}.law)")
+        a, b = edge_ends(ld.edge, W, H)
+        shared = (ld.edge,) + ADJACENT[ld.edge]
+        for c in ld.components:
+            for j, sup in enumerate(s.supports):
+                if sup.edge:
+                    on_edge = sup.edge in shared
+                else:  # a held point on the platen's edge: off it by less than tol
+                    t, q = b - a, np.asarray(sup.point) - a
+                    on_edge = abs(t[0] * q[1] - t[1] * q[0]) <= tol * np.linalg.norm(t)
+                if c in sup.components and on_edge:
+                    raise SceneError(f"{key}.value", {"xy"[c]: ld.value[c]}, f"moves edge "
+                                     f"{ld.edge!r} as one in {'xy'[c]}, but supports[{j}] "
+                                     "holds some of its nodes there")
+            for j, other in enumerate(s.loads):
+                if j == i or other.kind not in ("displacement", "platen") or \
+                        c not in other.components:
+                    continue
+                if other.kind == "displacement" and other.edge in shared or \
+                        other.kind == "platen" and other.edge in ADJACENT[ld.edge]:
+                    raise SceneError(f"{key}.value", {"xy"[c]: ld.value[c]}, f"moves edge "
+                                     f"{ld.edge!r} as one in {'xy'[c]}, but loads[{j}] "
+                                     f"({other.kind} on edge {other.edge!r}) holds some of "
+                                     "its nodes there")
 
 
 def check_fracture(s) -> None:

@@ -723,6 +723,7 @@ _LOAD_KEYS = {
     "body": {"value"},
     "temperature": {"delta"},
     "displacement": {"edge", "value"},
+    "platen": {"edge", "value"},
 }
 
 
@@ -730,7 +731,13 @@ _LOAD_KEYS = {
 class Load:
     """One load: ``point`` force (N) ``at`` a global position, uniform ``traction`` (Pa) on an
     ``edge``, ``body`` force (N/m^3), uniform ``temperature`` change ``delta`` (K), or an
-    imposed ``displacement`` (m) of a domain ``edge`` (displacement control).
+    imposed ``displacement`` (m) of a domain ``edge`` (displacement control), or a
+    ``platen`` on an ``edge``.
+
+    A platen is a loading plate or a stiff beam held from rotating: in each component its
+    ``value`` table names (``{y = -29.7e3}``), the whole edge moves as one, by an unknown
+    amount, under that resultant force (N; the edge's nodes share it as the structure
+    needs). Components not named stay free, or take a support or displacement control.
 
     A displacement ``value`` is ``[ux, uy]`` (both imposed) or a table ``{x = ...}`` /
     ``{y = ...}``: components not given stay free. In Python, a body force ``value`` may also
@@ -783,13 +790,22 @@ class Load:
             else:
                 comps = vector("value", v, span=DISPLACEMENT, unit=" m")
             object.__setattr__(self, "value", comps)
+        elif self.kind == "platen":
+            choice("edge", self.edge, EDGES)
+            v = self.value
+            if not isinstance(v, dict) or not v or any(k not in ("x", "y") for k in v):
+                raise SceneError("value", v, "a platen's value must be a table of resultant "
+                                 "forces with keys 'x' and/or 'y' (N), e.g. {y = -3.0e4}")
+            object.__setattr__(self, "value", tuple(
+                number(f"value.{k}", v[k], span=LOAD, unit=" N") if k in v else None
+                for k in ("x", "y")))
         else:
             object.__setattr__(self, "delta", number("delta", self.delta, span=TEMPERATURE,
                                                      unit=" K"))
 
     @property
     def components(self) -> tuple[int, ...]:
-        """Imposed components of a displacement load (0: x, 1: y)."""
+        """Imposed components of a displacement load, or a platen's (0: x, 1: y)."""
         return tuple(c for c in (0, 1) if self.value[c] is not None)
 
 

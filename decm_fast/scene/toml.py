@@ -140,6 +140,7 @@ def scene_to_dict(scene: spec.Scene) -> dict:
     if scene.grid.size is not None:  # widths and heights follow from size
         del out["grid"]["widths"], out["grid"]["heights"]
     for ld, d in zip(scene.loads, out["loads"]):
-        if ld.kind == "displacement" and None in ld.value:  # the free component left out
+        if ld.kind == "platen" or ld.kind == "displacement" and None in ld.value:
+            # the free component left out
             d["value"] = {c: v for c, v in zip("xy", ld.value) if v is not None}
     return out
