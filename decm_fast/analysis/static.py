@@ -15,8 +15,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..errors import SingularMatrixError
 from ..contact import SETTLES, ContactHistory, PairProblem, PairStates, step_record
+from ..errors import SingularMatrixError
 from ..mesh import Pairs, Share, build_mesh, split_twins
 from ..model import Model, build_model
 from ..output.result import Result

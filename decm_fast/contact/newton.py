@@ -164,7 +164,8 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
     # met every law (damping every first step from it took 3-10 times more iterations)
     anchor = ps.last
     best = (np.inf, saved_all(ps), len(history.changes))  # the closest sets, to hand over
-    last = None  # the last damped step: from, towards, its length
+    # the last damped step: from, towards, its length; the c and violations it was read with
+    last = None
     state_old, sense_old = ps.state.copy(), sense.copy()  # the sets it was taken from
     mark = len(history.changes)  # where the changes to the current sets begin
     with one_blas_thread():
@@ -187,10 +188,10 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                     log.info("newton: step %d, iteration %d: the sets hold no solution; one "
                              "change at a time from the closest sets met", step, it)
                     break
-                x_old, hat, alpha = last
+                x_old, hat, alpha, c, v = last
                 alpha *= 0.5
                 x = tuple(a + alpha * (b - a) for a, b in zip(x_old, hat))
-                last = (x_old, hat, alpha)
+                last = (x_old, hat, alpha, c, v)
                 del history.changes[mark:]
                 new, sense = sets_at(x, state_old, sense_old.copy(), ref, live, mu, c)
                 history.changes.extend(PairChange(step, it, int(q), int(state_old[q]),
@@ -248,7 +249,7 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 x = hat
             # a first step is shortened back towards the anchor, if any
             x_old = anchor if x_old is None else x_old
-            last = None if x_old is None else (x_old, hat, alpha)
+            last = None if x_old is None else (x_old, hat, alpha, c, v)
             state_old, sense_old = ps.state.copy(), sense.copy()
             new, sense = sets_at(x, ps.state, sense, ref, live, mu, c)
             key = (new.tobytes(), sense[new == SLIP].tobytes())

@@ -14,9 +14,9 @@ from ..contact import STATE_NAMES
 
 
 def reaction_resultants(scene, mesh, reactions) -> dict:
-    """Sum of the reactions of each support, each displacement-driven edge and each platen
-    (N), keyed by edge or ``pointK``. A DOF held twice counts for the first holder only, so the resultants
-    add up to the total reaction."""
+    """Sum of the reactions of each support, each displacement-driven edge and each
+    platen (N), keyed by edge or ``pointK``. A DOF held twice counts for the first holder
+    only, so the resultants add up to the total reaction."""
     claimed = np.zeros(len(reactions), dtype=bool)
     out: dict = {}
     holders = [(f"point{i}" if s.point is not None else s.edge,
