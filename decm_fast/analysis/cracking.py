@@ -744,7 +744,8 @@ class CrackingAnalysis:
     # ------------------------------------------------------------------ the run
     def run(self) -> Run:
         """Every load step, each settled one crack change at a time (Fig. 32)."""
-        count = self.scene.steps.count
+        factors = self.scene.steps.load_factors
+        count = len(factors)
         steps = []
         self.times = {"remesh": 0.0, "solve": 0.0}
         if self.resume is not None:
@@ -761,7 +762,7 @@ class CrackingAnalysis:
             self.before = (0.0, self._stress(model, u0, model.loads(0.0)), u0)
         for k in range(len(steps) + 1, count + 1):
             try:
-                steps.append(self._step(k, k / count))
+                steps.append(self._step(k, factors[k - 1]))
             except MeshError as err:
                 if err.history is not None:
                     raise

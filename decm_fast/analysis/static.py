@@ -81,8 +81,7 @@ class StaticAnalysis:
 
     def factors(self) -> list:
         """The load factors of the steps."""
-        count = self.model.scene.steps.count
-        return [k / count for k in range(1, count + 1)]
+        return list(self.model.scene.steps.load_factors)
 
     def run(self) -> Run:
         return self._bonded() if self.pairs is None else self._contact()

@@ -121,20 +121,32 @@ def iterate(sol: PairSolution) -> tuple:
 
 
 def sets_at(x: tuple, state: np.ndarray, sense: np.ndarray, ref: np.ndarray,
-            live: np.ndarray, friction: np.ndarray, c: float) -> tuple:
+            live: np.ndarray, friction: np.ndarray, c: float, band: float) -> tuple:
     """The sets (and slipping senses) the iterate ``x = (lam_n, lam_t, gap, slip)`` gives:
-    closed where ``lam_n - c gap > 0``, sticking where ``z = lam_t - c (slip - ref)`` lies
-    in the cone, slipping in the sense of ``z`` otherwise. A pair that closes takes its
-    slip reference where it stands (``ref`` is updated in place)."""
+    closed where ``a = lam_n - c gap > 0``, sticking where ``z = lam_t - c (slip - ref)``
+    lies in the cone ``|z| <= mu a``, slipping in the sense of ``z`` otherwise. A pair
+    that closes takes its slip reference where it stands (``ref`` is updated in place).
+
+    Hysteresis: a pair leaves its set only once it is past the set's edge by ``band``
+    (force units: tol times the force scale, what the acceptance test lets pass). A pair
+    that slips on the cone without moving (its copies tied by its neighbours) has
+    ``|z| = mu a`` exactly: read as sticking, its force then exceeded the cone by 2.4%,
+    and the shear wall's sets swung between the two for a hundred iterations."""
     lam_n, lam_t, gap, slip_t = x
     a = lam_n - c * gap
-    closing = live & (state == OPEN) & (a > 0)
+    was_open = state == OPEN
+    closed = live & np.where(was_open, a > band, a >= -band)
+    closing = closed & was_open
     ref[closing] = slip_t[closing]  # it closes where it stands
     z = lam_t - c * np.where(np.isnan(ref), 0.0, slip_t - ref)
-    closed = live & (a > 0)
-    stick = closed & (np.abs(z) <= friction * a)
+    cone = friction * np.maximum(a, 0.0)
+    stick = closed & np.where(state == SLIP, np.abs(z) < cone - band,
+                              np.abs(z) <= cone + band)
     new = np.where(~live, state, np.where(closed, np.where(stick, STICK, SLIP), OPEN))
-    return new, np.where(new == SLIP, np.where(z < 0, -1.0, 1.0), sense)
+    # a slipping pair keeps its sense unless z turned past the band
+    keep = (state == SLIP) & (np.abs(z) <= band)
+    turned = np.where(z < 0, -1.0, 1.0)
+    return new, np.where(new == SLIP, np.where(keep, sense, turned), sense)
 
 
 def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
@@ -188,12 +200,12 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                     log.info("newton: step %d, iteration %d: the sets hold no solution; one "
                              "change at a time from the closest sets met", step, it)
                     break
-                x_old, hat, alpha, c, v = last
+                x_old, hat, alpha, c, v, band = last
                 alpha *= 0.5
                 x = tuple(a + alpha * (b - a) for a, b in zip(x_old, hat))
-                last = (x_old, hat, alpha, c, v)
+                last = (x_old, hat, alpha, c, v, band)
                 del history.changes[mark:]
-                new, sense = sets_at(x, state_old, sense_old.copy(), ref, live, mu, c)
+                new, sense = sets_at(x, state_old, sense_old.copy(), ref, live, mu, c, band)
                 history.changes.extend(PairChange(step, it, int(q), int(state_old[q]),
                                                   int(new[q]), float(v[q]))
                                        for q in np.flatnonzero(new != state_old))
@@ -249,9 +261,15 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 x = hat
             # a first step is shortened back towards the anchor, if any
             x_old = anchor if x_old is None else x_old
-            last = None if x_old is None else (x_old, hat, alpha, c, v)
+            last = None if x_old is None else (x_old, hat, alpha, c, v, tol * fscale)
             state_old, sense_old = ps.state.copy(), sense.copy()
-            new, sense = sets_at(x, ps.state, sense, ref, live, mu, c)
+            band = tol * fscale
+            new, sense = sets_at(x, ps.state, sense, ref, live, mu, c, band)
+            if alpha < 1.0 and (new == state_old).all() and \
+                    (sense[new == SLIP] == sense_old[new == SLIP]).all():
+                # the damped iterate keeps the sets whose solution breaks a law: it would
+                # only creep towards that solution, so read the sets at the solution itself
+                new, sense = sets_at(hat, state_old, sense_old.copy(), ref, live, mu, c, band)
             key = (new.tobytes(), sense[new == SLIP].tobytes())
             seen[key] = seen.get(key, 0) + 1
             log.debug("newton: step %d, iteration %d: largest violation %.3g, step %.3g; "

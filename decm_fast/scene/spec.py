@@ -890,15 +890,39 @@ class Interface:
 
 @dataclass(frozen=True)
 class Steps:
-    """Incremental loading: loads scaled 1/count, 2/count ... 1 (``constant`` ones in full)."""
+    """Incremental loading: loads scaled 1/count, 2/count ... 1 (``constant`` ones in full),
+    or at the given load ``factors``, increasing to 1 (finer steps where the response
+    changes fast: before a peak). With ``factors``, ``count`` is their number."""
 
-    count: int = 1
+    count: int | None = None
+    factors: tuple[float, ...] | None = None
 
     def __post_init__(self):
+        if self.factors is not None:
+            f = self.factors
+            if isinstance(f, (str, bytes)) or not hasattr(f, "__len__") or not len(f):
+                raise SceneError("factors", f, "must be a non-empty list of load factors")
+            f = tuple(number("factors", v, positive=True) for v in f)
+            if any(b <= a for a, b in zip(f, f[1:])) or f[-1] != 1.0:
+                raise SceneError("factors", list(f), "must increase step by step and end at "
+                                 "1 (the full load)")
+            if self.count is not None and self.count != len(f):
+                raise SceneError("count", self.count, f"differs from the {len(f)} factors "
+                                 "given; give one of them")
+            object.__setattr__(self, "factors", f)
+            object.__setattr__(self, "count", len(f))
+        elif self.count is None:
+            object.__setattr__(self, "count", 1)
         n = integer("count", self.count, positive=True)
         if n > MAX_STEPS:
             raise SceneError("count", n, f"is more than {MAX_STEPS:,} steps (each writes its own "
                              "VTU file; a finer ramp than that follows no load path better)")
+
+    @property
+    def load_factors(self) -> tuple[float, ...]:
+        """The load factor of each step."""
+        return self.factors if self.factors is not None else \
+            tuple(k / self.count for k in range(1, self.count + 1))
 
 
 # The coarse spaces of decm-fast's BDDC preconditioner.
