@@ -3,7 +3,8 @@ paper's one change at a time, ``active-set`` and ``newton``, under monolithic an
 decm-fast.
 
     .venv/bin/python bench/contact_settles.py run 3 6 12    # rows into contact_settles.json
-    .venv/bin/python bench/contact_settles.py run 24 --settles newton --methods decm-fast
+    .venv/bin/python bench/contact_settles.py run 24 --settles newton --methods decm-fast \
+        --max-iterations 400                             # a run that stops is a row too
     .venv/bin/python bench/contact_settles.py report         # contact_settles.md
 
 The wall is ``scenes/contact_masonry_wall.toml`` (50 mm blocks, every side a contact joint
@@ -29,17 +30,23 @@ ROWS = RESULTS / "contact_settles.json"
 WALL = HERE.parent / "scenes" / "contact_masonry_wall.toml"
 
 
-def wall(n: int, method: str, settle: str) -> d.Scene:
+def wall(n: int, method: str, settle: str, max_cycles: int = 200_000) -> d.Scene:
     base = d.load_scene(WALL)
     return d.Scene(**{**base.__dict__, "name": f"dry-joint wall {n} x {n}",
                       "grid": d.Grid(rows=n, cols=n, size=(0.05, 0.05))}).with_solver(
-        method=method, contact=settle, check=False, max_cycles=200_000)
+        method=method, contact=settle, check=False, max_cycles=max_cycles)
 
 
-def run(n: int, method: str, settle: str) -> dict:
-    scene = wall(n, method, settle)
+def run(n: int, method: str, settle: str, max_cycles: int = 200_000) -> dict:
+    scene = wall(n, method, settle, max_cycles)
     t0 = time.perf_counter()
-    res = d.solve(scene)
+    try:
+        res = d.solve(scene)
+    except d.ConvergenceError as e:  # the steps it finished, and how it stopped
+        h = e.history
+        return {"n": n, "method": method, "settle": settle, "pairs": None, "dofs": None,
+                "per_step": list(h.per_step) if h is not None else [],
+                "seconds": time.perf_counter() - t0, "stopped": str(e)[:200]}
     seconds = time.perf_counter() - t0
     steps = res.step_table()
     return {"n": n, "method": method, "settle": settle, "pairs": len(res.contact.pairs),
@@ -58,7 +65,14 @@ def report() -> str:
     order = {"align": 0, "active-set": 1, "newton": 2}
     for (n, method, settle), r in sorted(key.items(), key=lambda kv: (
             kv[0][0], kv[0][1], order[kv[0][2]])):
+        if r.get("stopped"):
+            done = ", ".join(map(str, r["per_step"])) or "none"
+            lines.append(f"| {n} x {n} | - | {method} | {settle} | steps done: {done} | - | - "
+                         f"| {r['seconds']:.2f} | - | - | - | stopped: {r['stopped']} |")
+            continue
         ref = key.get((n, method, "align"))
+        if ref is not None and ref.get("stopped"):
+            ref = None
         ratio = f"{r['seconds'] / ref['seconds']:.3f}" if ref else "-"
         du = f"{abs(r['umax'] / ref['umax'] - 1):.1%}" if ref else "-"
         c = r["counts"]
@@ -83,6 +97,8 @@ def main() -> None:
     r.add_argument("sizes", type=int, nargs="+")
     r.add_argument("--settles", nargs="+", default=["align", "active-set", "newton"])
     r.add_argument("--methods", nargs="+", default=["monolithic", "decm-fast"])
+    r.add_argument("--max-iterations", type=int, default=200_000,
+                   help="contact iterations per step (max_cycles) before a run stops")
     sub.add_parser("report")
     args = ap.parse_args()
     if args.what == "report":
@@ -93,7 +109,7 @@ def main() -> None:
     for n in args.sizes:
         for method in args.methods:
             for settle in args.settles:
-                row = run(n, method, settle)
+                row = run(n, method, settle, args.max_iterations)
                 rows = json.loads(ROWS.read_text()) if ROWS.exists() else []
                 rows = [x for x in rows if (x["n"], x["method"], x["settle"]) !=
                         (n, method, settle)] + [row]

@@ -50,9 +50,13 @@ def run_wall(method: str, settle: str) -> dict:
                       "debondings": row["counts"]["debonded"] - debonded})
         debonded = row["counts"]["debonded"]
     plots.deformed(res, RESULTS / f"masonry_shear_wall_{method}.png")
+    # the worst of every step's law checks: overlap, Coulomb excess, slip short of mu N
+    keys = ("max_compenetration_relative", "max_coulomb_excess_relative",
+            "max_slip_shortfall_relative")
+    worst = max(res.contact_quality(k)[q] for k in range(len(rows)) for q in keys)
     return {"method": method, "settle": settle, "seconds": seconds, "stopped": None,
             "steps": steps, "pairs": len(res.contact.pairs), "dofs": res.dofs,
-            "counts": rows[-1]["counts"]}
+            "counts": rows[-1]["counts"], "worst_law": worst}
 
 
 @pytest.mark.parametrize("settle", ["newton", "align"])
@@ -76,12 +80,12 @@ def write_results() -> None:
     (RESULTS / "masonry_shear_wall.json").write_text(json.dumps(runs, indent=1))
     lines = ["| settle | method | steps | iterations per step (max, median) | debondings | "
              "seconds | peak H (kN) at (mm) | last H / mu N | top's rise at the end (mm) | "
-             "stopped |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "worst law | stopped |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in runs:
         s = r["steps"]
         if not s:
             lines.append(f"| {r['settle']} | {r['method']} | 0 | - | - | {r['seconds']:.1f} | "
-                         f"- | - | - | {r['stopped']} |")
+                         f"- | - | - | - | {r['stopped']} |")
             continue
         it = np.array([x["iterations"] for x in s])
         H = np.array([x["H"] for x in s])
@@ -90,11 +94,14 @@ def write_results() -> None:
             f"| {r['settle']} | {r['method']} | {len(s)} | {it.sum():,} ({it.max()}, "
             f"{np.median(it):.0f}) | {sum(x['debondings'] for x in s)} of {r['pairs']} | "
             f"{r['seconds']:.1f} | {H[k] / 1e3:.2f} at {s[k]['ux'] * 1e3:.2f} | "
-            f"{H[-1] / (mu * N):.6f} | {s[-1]['uy_top'] * 1e3:+.4f} | - |")
+            f"{H[-1] / (mu * N):.6f} | {s[-1]['uy_top'] * 1e3:+.4f} | "
+            f"{r['worst_law']:.1e} | - |")
     text = ("# The running-bond shear wall (`bench/test_masonry_bench.py`)\n\n"
             f"`bench/scenes/masonry_shear_wall.toml`: pre-compression N = {N / 1e3:.1f} kN on "
             f"the top beam (a platen), joints mu = {mu}; H is the base's horizontal "
-            "reaction. One run per row, on this machine.\n\n" + "\n".join(lines) + "\n")
+            "reaction; worst law: the largest overlap, Coulomb excess or slipping force short "
+            "of mu N over every step, relative to its scale (tol 1e-8). One run per row, on "
+            "this machine.\n\n" + "\n".join(lines) + "\n")
     (RESULTS / "masonry_shear_wall.md").write_text(text)
     figure(runs, mu * N)
 

@@ -198,3 +198,31 @@ def test_on_the_small_wall_align_meets_a_loose_half_brick():
     with pytest.raises(d.ConvergenceError) as err:
         d.solve(small_wall("align"))
     assert err.value.reason == "unrestrained" and "at [0.0, 0.224]" in str(err.value)
+
+
+def test_the_shear_wall_begins_as_pinned():
+    """The bench's running-bond shear wall (``bench/scenes/masonry_shear_wall.toml``: its
+    whole run to 4 mm takes 40 s, so it is a bench workload) through its first two steps,
+    to 0.04 mm: elastic at the first, 31 joint pairs broken at the second. The top beam is
+    a platen: the base carries its 29.7 kN at every step, and the top stays level."""
+    scene = d.load_scene(Path(__file__).parent.parent / "bench" / "scenes"
+                         / "masonry_shear_wall.toml")
+    f = scene.steps.factors[:2]
+    loads = tuple(d.Load(kind="displacement", edge="top", value={"x": ld.value[0] * f[-1]})
+                  if ld.kind == "displacement" else ld for ld in scene.loads)
+    res = d.solve(d.Scene(**{**scene.__dict__, "loads": loads,
+                             "steps": d.Steps(factors=tuple(v / f[-1] for v in f))}))
+    contact_laws_hold(res)
+    rows = res.step_table()
+    assert [r["driven"] for r in rows] == pytest.approx([2e-5, 4e-5], rel=1e-12)
+    # measured on this code: a change is a regression unless explained
+    assert [-r["reactions"]["bottom"][0] for r in rows] == pytest.approx(
+        [7345.186277582601, 13258.968649293602], rel=1e-6)
+    assert rows[0]["counts"]["bonded"] == len(res.contact.pairs)
+    assert rows[1]["counts"] == {"bonded": 1032, "stick": 1, "slip": 15, "open": 15,
+                                 "debonded": 31}
+    for r in rows:
+        assert r["reactions"]["bottom"][1] == pytest.approx(29.7e3, rel=1e-9)
+    top = res.model.mesh.edge_nodes["top"]
+    uy = res.displacement.reshape(-1, 2)[top, 1]
+    assert np.ptp(uy) <= 1e-12 * np.abs(res.displacement).max()
