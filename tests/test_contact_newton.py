@@ -10,7 +10,7 @@ from conftest import contact_laws_hold
 
 import decm_fast as d
 from decm_fast import contact
-from decm_fast.contact import newton, problem
+from decm_fast.contact import newton, problem, splitting
 
 SCENES = Path(__file__).parent.parent / "scenes"
 CONTACT = ["contact_friction_blocks", "contact_eccentric_block", "contact_masonry_wall",
@@ -197,3 +197,41 @@ def test_the_coupled_solve_is_the_same_dense_and_sparse(monkeypatch):
     assert iterations(sparse) == iterations(dense)
     u, u0 = sparse.steps[-1].u, dense.steps[-1].u
     assert np.abs(u - u0).max() <= 1e-10 * np.abs(u0).max()
+
+
+@pytest.mark.parametrize("n, seed", [(3, 5), (4, 2)])
+def test_without_friction_the_splitting_start_leads_to_the_unique_answer(n, seed,
+                                                                         monkeypatch):
+    """The splitting's sets forced on a small grid: Newton from them ends at the QP's
+    unique answer, as align does."""
+    monkeypatch.setattr(splitting, "SPLIT_MIN_PAIRS", 0)
+    scene = random_grid(n, seed)
+    align = d.solve(scene)
+    fast = d.solve(scene.with_solver(contact="newton"))
+    assert all(k > 0 for k in fast.history.splitting_per_step)
+    contact_laws_hold(fast)
+    for a, b in zip(align.steps, fast.steps):
+        assert np.abs(a.u - b.u).max() <= 1e-8 * np.abs(a.u).max()
+
+
+def dry_wall(n):
+    base = d.load_scene(SCENES / "contact_masonry_wall.toml")
+    return d.Scene(**{**base.__dict__, "grid": d.Grid(rows=n, cols=n, size=(0.05, 0.05))}
+                   ).with_solver(method="monolithic", contact="newton", check=False)
+
+
+def test_the_splitting_start_finds_the_sets_of_a_dry_wall(monkeypatch):
+    """The 6 x 6 dry-joint wall (780 pairs): from the splitting's sets Newton needs 1-5
+    iterations a step, not 4-13. With friction a step's answer need not be unique: the first
+    three steps end 8e-4, 4e-5 and 7e-5 of umax from those Newton reaches alone (every law
+    holds in both), the last two at the same answer."""
+    start = d.solve(dry_wall(6))
+    monkeypatch.setattr(splitting, "SPLIT_MIN_PAIRS", 10 ** 9)
+    alone = d.solve(dry_wall(6))
+    assert alone.history.splitting_per_step == [0] * 5
+    assert all(0 < k <= splitting.MAX_SPLIT for k in start.history.splitting_per_step)
+    contact_laws_hold(start)
+    assert iterations(start) < 0.5 * iterations(alone)
+    gaps = [np.abs(a.u - b.u).max() / np.abs(a.u).max()
+            for a, b in zip(alone.steps, start.steps)]
+    assert max(gaps) <= 1e-3 and max(gaps[-2:]) <= 1e-8

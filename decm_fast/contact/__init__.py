@@ -5,7 +5,8 @@ debonding of cohesive interfaces.
 - :mod:`.laws`: the pair states and the next change the laws call for;
 - :mod:`.settle`: one load step, settled one change at a time (``align``) or all at once
   (``active-set``);
-- :mod:`.newton`: one load step by a semismooth Newton method (``newton``);
+- :mod:`.newton`: one load step by a semismooth Newton method (``newton``), on a large
+  interface from the sets of :mod:`.splitting` (ADMM);
 - :mod:`.ties` and :mod:`.pair_system`: the constrained pair problem and its bordered
   factorization for large interfaces.
 """

@@ -39,12 +39,15 @@ class ContactHistory(History):
     violation of the contact laws (overlap, tension, Coulomb excess, slip reversal) and of
     the friction balance, so the last one of a converged step is within ``tol``;
     ``changes`` every state change of every pair; ``per_step`` the iterations of each load
-    step."""
+    step; ``splitting_per_step`` the splitting iterations before a Newton settle's."""
 
     changes: list = field(default_factory=list)  # PairChange
     per_step: list = field(default_factory=list)
     # changes undone because they left a rigid-body motion free (PairChange each)
     refused: list = field(default_factory=list)
+    # per load step, the splitting iterations that gave the Newton settle its first sets
+    # (0: none ran)
+    splitting_per_step: list = field(default_factory=list)
 
     measure = "largest scaled violation of the contact laws"
 
@@ -56,6 +59,7 @@ class ContactHistory(History):
         d = super().as_dict()
         d.pop("gaps")  # one per contact iteration: the per-step counts and changes tell more
         return {**d, "iterations_per_step": self.per_step,
+                "splitting_per_step": self.splitting_per_step,
                 "changes": [{"step": c.step, "iteration": c.iteration, "pair": c.pair,
                              "from": STATE_NAMES[c.old], "to": STATE_NAMES[c.new],
                              "measure": c.measure} for c in self.changes[-200:]]}

@@ -40,6 +40,10 @@ Globalisation and stopping:
   settle (:func:`~.settle.settle_step`) goes on from the sets that came closest (the
   smallest largest violation), with their slipping forces, and judges what nothing holds.
 
+A large interface (:data:`~.splitting.SPLIT_MIN_PAIRS` pairs or more) starts each step
+from the sets a splitting method reaches (:mod:`.splitting`): Newton then polishes them in a
+few iterations instead of swinging thousands of pairs at once.
+
 Debonding, which cannot be undone, is decided outside the Newton loop: once the contact
 laws hold, the cohesive pair most past its strength debonds (the paper's nodal relaxation,
 one pair at a time) and the Newton iterations resume from the sets reached.
@@ -56,6 +60,7 @@ from . import laws
 from .laws import BONDED, OPEN, SLIP, STICK, ContactHistory, PairChange
 from .problem import PairProblem, PairSolution
 from .settle import PairStates, restore_all, saved_all, scales, settle_step
+from .splitting import splitting_start
 
 log = logging.getLogger(__name__)
 
@@ -157,6 +162,8 @@ def settle_newton(prob: PairProblem, ps: PairStates, step: int, factor: float,
     :func:`~.settle.settle_step` ends: every law within ``tol``, the slipping forces at
     mu N."""
     pairs = prob.pairs
+    # a large interface starts from the sets a splitting method reaches (splitting.py)
+    history.splitting_per_step.append(splitting_start(prob, ps, factor))
     r0 = prob.r0(factor)
     held = prob.held_values(factor)
     live = ~pairs.cohesive | ps.debonded
