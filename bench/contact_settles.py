@@ -51,6 +51,7 @@ def run(n: int, method: str, settle: str, max_cycles: int = 200_000) -> dict:
     steps = res.step_table()
     return {"n": n, "method": method, "settle": settle, "pairs": len(res.contact.pairs),
             "dofs": res.dofs, "per_step": [s["iterations"] for s in steps],
+            "splitting": list(res.history.splitting_per_step),
             "seconds": seconds, "umax": float(np.abs(res.displacement).max()),
             "counts": steps[-1]["counts"],
             "reaction": [float(v) for v in steps[-1]["reactions"]["bottom"]]}
@@ -59,8 +60,8 @@ def run(n: int, method: str, settle: str, max_cycles: int = 200_000) -> dict:
 def report() -> str:
     rows = json.loads(ROWS.read_text())
     lines = ["| wall | pairs | method | settle | iterations per step | total | max per step | "
-             "seconds | / align | umax (m) | umax vs align | last step |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "splitting per step | seconds | / align | umax (m) | umax vs align | last step |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     key = {(r["n"], r["method"], r["settle"]): r for r in rows}
     order = {"align": 0, "active-set": 1, "newton": 2}
     for (n, method, settle), r in sorted(key.items(), key=lambda kv: (
@@ -68,7 +69,7 @@ def report() -> str:
         if r.get("stopped"):
             done = ", ".join(map(str, r["per_step"])) or "none"
             lines.append(f"| {n} x {n} | - | {method} | {settle} | steps done: {done} | - | - "
-                         f"| {r['seconds']:.2f} | - | - | - | stopped: {r['stopped']} |")
+                         f"| - | {r['seconds']:.2f} | - | - | - | stopped: {r['stopped']} |")
             continue
         ref = key.get((n, method, "align"))
         if ref is not None and ref.get("stopped"):
@@ -76,15 +77,21 @@ def report() -> str:
         ratio = f"{r['seconds'] / ref['seconds']:.3f}" if ref else "-"
         du = f"{abs(r['umax'] / ref['umax'] - 1):.1%}" if ref else "-"
         c = r["counts"]
+        # rows from before the splitting start have no count: "-"
+        split = ", ".join(map(str, r["splitting"])) if r.get("splitting") else "-"
+        if settle != "newton":
+            split = ""
         lines.append(
             f"| {n} x {n} | {r['pairs']:,} | {method} | {settle} | "
             f"{', '.join(map(str, r['per_step']))} | {sum(r['per_step']):,} | "
-            f"{max(r['per_step'])} | {r['seconds']:.2f} | {ratio} | {r['umax']:.4e} | {du} | "
+            f"{max(r['per_step'])} | {split} | {r['seconds']:.2f} | {ratio} | {r['umax']:.4e} | {du} | "
             f"{c['stick']} stick, {c['slip']} slip, {c['open']} open |")
     text = ("# The contact settles on dry-joint walls (`bench/contact_settles.py`)\n\n"
             "One run per row, monolithic or decm-fast, the 5 load steps of "
             "`contact_masonry_wall.toml` on an n x n grid of 50 mm blocks. `/ align`: the "
-            "time over the one-at-a-time settle's on the same wall and method.\n\n"
+            "time over the one-at-a-time settle's on the same wall and method. `splitting per "
+            "step`: the ADMM iterations that gave each of newton's steps its first sets (0: "
+            "fewer than 500 pairs, none ran).\n\n"
             + "\n".join(lines) + "\n")
     (RESULTS / "contact_settles.md").write_text(text)
     return text
