@@ -84,7 +84,8 @@ def report() -> str:
         lines.append(
             f"| {n} x {n} | {r['pairs']:,} | {method} | {settle} | "
             f"{', '.join(map(str, r['per_step']))} | {sum(r['per_step']):,} | "
-            f"{max(r['per_step'])} | {split} | {r['seconds']:.2f} | {ratio} | {r['umax']:.4e} | {du} | "
+            f"{max(r['per_step'])} | {split} | {r['seconds']:.2f} | {ratio} | "
+            f"{r['umax']:.4e} | {du} | "
             f"{c['stick']} stick, {c['slip']} slip, {c['open']} open |")
     text = ("# The contact settles on dry-joint walls (`bench/contact_settles.py`)\n\n"
             "One run per row, monolithic or decm-fast, the 5 load steps of "

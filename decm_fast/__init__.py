@@ -28,18 +28,20 @@ if _find_spec(f"{__name__}.kernels") is None:
                           "'bash scripts/setup.sh' (or pip install -e .) from its repository")
     __path__.append(str(_ROOT))
 
-from .analysis import StaticAnalysis, solve  # noqa: E402
+from .analysis import StaticAnalysis, simulate, solve  # noqa: E402
 from .errors import (  # noqa: E402
     ConvergenceError,
     MeshError,
     SingularMatrixError,
     SweepPatternError,
 )
-from .output import Result  # noqa: E402
+from .output import DynamicResult, Result  # noqa: E402
 from .scene import (  # noqa: E402
     Analysis,
     Bond,
     Crack,
+    Damping,
+    Dynamics,
     ElementOverride,
     Elements,
     Fracture,
@@ -53,11 +55,13 @@ from .scene import (  # noqa: E402
     Material,
     MeshOptions,
     Output,
+    Probe,
     Scene,
     SceneError,
     SolverOptions,
     Steps,
     Support,
+    TimeFunction,
     identify,
     load_scene,
     scene_from_dict,
@@ -76,6 +80,9 @@ __all__ = [
     "Bond",
     "ConvergenceError",
     "Crack",
+    "Damping",
+    "DynamicResult",
+    "Dynamics",
     "ElementOverride",
     "Elements",
     "Fracture",
@@ -89,6 +96,7 @@ __all__ = [
     "Material",
     "MeshOptions",
     "Output",
+    "Probe",
     "Result",
     "Scene",
     "SceneError",
@@ -98,6 +106,7 @@ __all__ = [
     "StaticAnalysis",
     "Steps",
     "Support",
+    "TimeFunction",
     "MeshError",
     "SweepPatternError",
     "identify",
@@ -105,6 +114,7 @@ __all__ = [
     "make_solver",
     "scene_from_dict",
     "shipped_scene",
+    "simulate",
     "solve",
 ]
 

@@ -72,3 +72,26 @@ def one_blas_thread():
 
         _CONTROLLER = ThreadpoolController()
     return _CONTROLLER.limit(limits=1, user_api="blas")
+
+
+class kernel_threads:
+    """A context in which the parallel kernels use ``n`` threads (at least 1, at most the
+    process's cores). Small models run their many short kernels in one thread: a parallel
+    region's start costs more than their work (an explicit step of 700 DOFs: 1.2 ms on two
+    threads beside a busy core). The kernels' results do not depend on it."""
+
+    def __init__(self, n: int):
+        self.n = max(1, min(int(n), cpu_count()))
+
+    def __enter__(self):
+        import numba
+
+        self.before = numba.get_num_threads()
+        numba.set_num_threads(min(self.n, numba.config.NUMBA_NUM_THREADS))
+        return self
+
+    def __exit__(self, *exc):
+        import numba
+
+        numba.set_num_threads(self.before)
+        return False

@@ -22,6 +22,15 @@ from .cell_method import (
     tributary_weights,
 )
 from .dense import cholesky_delete, strided_dot
+from .dynamics import (
+    contact_passes,
+    element_forces,
+    gather_local,
+    leapfrog_velocity,
+    lumped_masses,
+    step_energies,
+    triangle_masses,
+)
 from .fracture import leon_circles, leon_planes, leon_tractions, scan_triangles
 from .geometry import nearest_segment, triangle_areas
 from .laws import secant_ratios
@@ -38,8 +47,15 @@ __all__ = [
     "bddc_local",
     "cholesky_delete",
     "constitutive_matrices",
+    "contact_passes",
     "element_operators",
+    "element_forces",
     "element_products",
+    "gather_local",
+    "leapfrog_velocity",
+    "lumped_masses",
+    "step_energies",
+    "triangle_masses",
     "gather_forces",
     "ldl_half_solve",
     "ldl_solve",

@@ -203,6 +203,10 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     if not isinstance(scene, Scene):
         raise SceneError("scene", scene, "must be a Scene (from decm_fast.load_scene, or built "
                          "from decm_fast.Scene)")
+    if scene.dynamics is not None:  # an explicit run: the static solver options do not apply
+        from .dynamics import simulate
+
+        return simulate(scene, progress=progress)
     scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
     comm = world() if comm is None else comm

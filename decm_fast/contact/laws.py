@@ -126,14 +126,22 @@ def next_debonding(state, lam_n, lam_t, pairs, thickness):
     """The cohesive pair most past its strength, which debonds for good (the nodal
     relaxation of Fig. 6): (pair, strength ratio), or None. A Mohr-Coulomb joint's shear
     strength is its cohesion plus friction times its compression."""
-    area = pairs.length * thickness
-    shear = area * pairs.shear + np.where(pairs.mohr_coulomb,
-                                          pairs.friction * np.maximum(lam_n, 0.0), 0.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.fmax(np.where(lam_n < 0, -lam_n, 0.0) / (area * pairs.tensile),
-                        np.abs(lam_t) / shear)
+    ratio = strength_ratios(lam_n, lam_t, pairs, thickness)
     ratio = np.where((state == BONDED) & (ratio > 1.0 + 1e-12), ratio, -np.inf)
     if ratio.max(initial=-np.inf) > 0:
         p = int(np.argmax(ratio))
         return p, float(ratio[p])
     return None
+
+
+def strength_ratios(lam_n, lam_t, pairs, thickness) -> np.ndarray:
+    """Per pair, its forces over its cohesive strength (above 1: past it; NaN where the
+    pair is not cohesive): the larger of tension over the tensile strength and shear over
+    the shear strength, a Mohr-Coulomb joint's shear strength being its cohesion plus
+    friction times its compression (``lam_n`` positive in compression)."""
+    area = pairs.length * thickness
+    shear = area * pairs.shear + np.where(pairs.mohr_coulomb,
+                                          pairs.friction * np.maximum(lam_n, 0.0), 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.fmax(np.where(lam_n < 0, -lam_n, 0.0) / (area * pairs.tensile),
+                       np.abs(lam_t) / shear)

@@ -259,6 +259,14 @@ class Model:
         const = 0.0 if self._constant is None else self._constant.values
         return const + factor * (full - const)
 
+    def load_case(self, scene_loads: tuple) -> tuple[np.ndarray, np.ndarray]:
+        """The global force vector and the prescribed displacements (n_dofs,) of some of the
+        scene's loads in full, in the material state now: a dynamic run scales each group
+        of loads by its own time function."""
+        s = _LoadSet(tuple(scene_loads), self.mesh)
+        s.element_f = [self._element_load(e, s) for e in range(self.n_elements)]
+        return self.global_load(s.loads()), np.array(s.values)
+
     def _load_sets(self):
         return [self._ramped] + ([self._constant] if self._constant is not None else [])
 

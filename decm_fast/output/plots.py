@@ -426,3 +426,53 @@ def write_figures(result, directory) -> list[Path]:
     if convergence(result.history, result, p):
         out.append(p)
     return out
+
+
+def energy_balance(result, path) -> None:
+    """The energy balance of an explicit run over time: kinetic and strain energy, their
+    sum, the works of the loads and supports, the damping's and the contact's dissipation,
+    and the balance's residual (right axis)."""
+    plt = _pyplot()
+    d = result.history.done()
+    t = d["time"] * 1e3
+    fig, ax = plt.subplots(figsize=(6.5, 4.4))
+    ax.plot(t, d["kinetic"], label="kinetic")
+    ax.plot(t, d["strain"], label="strain")
+    ax.plot(t, d["kinetic"] + d["strain"], "k", lw=1.6, label="kinetic + strain")
+    work = d["external"] + d["supports"]
+    if np.abs(work).max(initial=0.0) > 0:
+        ax.plot(t, result.history.initial + work, "--", label="initial + work in")
+    if np.abs(d["damping"]).max(initial=0.0) > 0:
+        ax.plot(t, d["damping"], ":", label="dissipated by damping")
+    if np.abs(d["contact"]).max(initial=0.0) > 0:
+        ax.plot(t, -d["contact"], ":", label="dissipated by contact")
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("energy (J)")
+    ax.set_title(f"energy balance [{result.scene.name}]: residual "
+                 f"{result.history.final_gap:.1e} of the largest term")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, path, 110)
+
+
+def probe_histories(result, path) -> None:
+    """Each probe's displacement components over time (top) and velocity (bottom)."""
+    plt = _pyplot()
+    rec = result.probes
+    t = rec.time * 1e3
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.5, 6.0), sharex=True)
+    for i, p in enumerate(rec.probes):
+        for c, comp in enumerate("xy"):
+            if np.abs(rec.displacement[:, i, c]).max(initial=0.0) > 0:
+                a1.plot(t, rec.displacement[:, i, c] * 1e3, label=f"{p.name} u{comp}")
+            if np.abs(rec.velocity[:, i, c]).max(initial=0.0) > 0:
+                a2.plot(t, rec.velocity[:, i, c], label=f"{p.name} v{comp}")
+    a1.set_ylabel("displacement (mm)")
+    a2.set_ylabel("velocity (m/s)")
+    a2.set_xlabel("time (ms)")
+    a1.set_title(f"probes [{result.scene.name}]")
+    for a in (a1, a2):
+        a.grid(True, alpha=0.3)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=8)
+    _save(fig, path, 110)

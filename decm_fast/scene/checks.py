@@ -56,6 +56,7 @@ def check_scene(s) -> None:
     check_loads(s)
     check_platens(s)
     check_fracture(s)
+    check_dynamics(s)
 
 
 def _tolerance(s) -> float:
@@ -265,7 +266,7 @@ def check_inside(s, key, p) -> None:
 def check_supports(s) -> None:
     """Supports exist, lie in the domain and, with the displacement control, hold every
     rigid-body motion; no DOF is driven twice."""
-    if not s.supports:
+    if not s.supports and s.dynamics is None:
         raise SceneError("supports", [], "at least one support is needed; without one the "
                          "stiffness is singular")
     W, H = s.grid.extent
@@ -295,7 +296,8 @@ def check_supports(s) -> None:
         a, b = edge_ends(ld.edge, W, H)
         for p in (a, b, 0.5 * (a + b)):
             fixed_pts.append((p, ld.components))
-    check_rigid_modes(fixed_pts, s.supports)
+    if s.dynamics is None:  # the masses hold a free body in a dynamic run
+        check_rigid_modes(fixed_pts, s.supports)
 
 
 def check_rigid_modes(fixed_pts, supports) -> None:
@@ -490,3 +492,54 @@ def check_fracture(s) -> None:
     if f.increment is not None and r_min is not None and f.increment > r_min:
         raise SceneError("fracture.increment", f.increment, f"is larger than the tip radius "
                          f"r = {r_min:.3g} m ({where}); the default is r/2")
+
+
+def check_dynamics(s) -> None:
+    """Time functions and probes only with ``[dynamics]``; a dynamic run has a density for
+    every material it meshes, probes inside the material, and none of what it does not
+    model (crack propagation, effective laws, platens, load steps)."""
+    d = s.dynamics
+    if d is None:
+        for i, ld in enumerate(s.loads):
+            if ld.time is not None:
+                raise SceneError(f"loads[{i}].time", ld.time.kind, "is read only by a dynamic "
+                                 "run: add a [dynamics] section, or leave it out")
+        if s.probes:
+            raise SceneError("probes", [list(p.at) for p in s.probes], "are read only by a "
+                             "dynamic run: add a [dynamics] section, or leave them out")
+        return
+    used = {s.elements.material, *(ov.material for ov in s.elements.override),
+            *(inc.material for inc in s.inclusions if inc.material != VOID)}
+    for name in sorted(used):
+        m = s.materials[name]
+        if m.rho is None:
+            raise SceneError(f"materials.{name}.rho", MISSING_VALUE, "is required by "
+                             "[dynamics]: the nodal masses are density times the dual cells")
+        if m.law is not None and m.law.effective:
+            raise SceneError(f"materials.{name}.law", m.law.kind, "a dynamic run is linear "
+                             "elastic; leave the effective law out")
+    if s.fracture is not None:
+        raise SceneError("fracture", "[fracture]", "crack propagation is a static analysis: "
+                         "[fracture] and [dynamics] cannot be combined")
+    if s.cracks:
+        raise SceneError("cracks", len(s.cracks), "cracks are a static analysis: [[cracks]] "
+                         "and [dynamics] cannot be combined")
+    if s.steps.count != 1:
+        raise SceneError("steps.count", s.steps.count, "a dynamic run follows the loads' time "
+                         "functions (time = {...}), not load steps: leave [steps] out")
+    for i, ld in enumerate(s.loads):
+        if ld.kind == "platen":
+            raise SceneError(f"loads[{i}].kind", ld.kind, "a platen is not modelled by a "
+                             "dynamic run; load the edge by a traction or a displacement")
+    if isinstance(d.velocity, dict):
+        for name in d.velocity:
+            if name not in s.materials:
+                raise SceneError(f"dynamics.velocity.{name}", list(d.velocity[name]),
+                                 "unknown material; defined: "
+                                 + ", ".join(repr(m) for m in s.materials))
+    for i, p in enumerate(s.probes):
+        check_inside(s, f"probes[{i}].at", p.at)
+    names = [p.name for p in s.probes if p.name is not None]
+    for i, p in enumerate(s.probes):
+        if p.name is not None and names.count(p.name) > 1:
+            raise SceneError(f"probes[{i}].name", p.name, "is the name of another probe")

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import checks
+from .dynamics import DENSITY, Damping, Dynamics, Probe, TimeFunction
 from .geometry import interior_point, next_vertices, self_intersects, signed_area
 from .values import (
     COORDINATE,
@@ -44,9 +45,10 @@ from .values import (
     vector,
 )
 
-__all__ = ["Analysis", "Bond", "Crack", "ElementOverride", "Elements", "Fracture", "Grid",
-           "Inclusion", "Interface", "Law", "Load", "Material", "MeshOptions", "Output", "Scene",
-           "SolverOptions", "Steps", "Support"]
+__all__ = ["Analysis", "Bond", "Crack", "Damping", "Dynamics", "ElementOverride", "Elements",
+           "Fracture", "Grid", "Inclusion", "Interface", "Law", "Load", "Material",
+           "MeshOptions", "Output", "Probe", "Scene", "SolverOptions", "Steps", "Support",
+           "TimeFunction"]
 
 MAX_ELEMENTS = 1_000_000
 MAX_STEPS = 10_000
@@ -294,6 +296,7 @@ class Material:
     positive) that fit Leon's parabola ``tau^2 = a (f_t - sigma)``; ``G_F`` is the fracture
     energy (N/m), which sets the tip radius (see :meth:`Fracture.radius`). A material
     without ``f_t`` never cracks; ``f_t`` needs ``f_c``, and ``f_c`` and ``G_F`` need ``f_t``.
+    ``rho`` is the density (kg/m^3), which a dynamic run (``[dynamics]``) needs.
     """
 
     E: float
@@ -303,6 +306,7 @@ class Material:
     f_c: float | None = None
     G_F: float | None = None
     law: Law | None = None
+    rho: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "E", number("E", self.E, positive=True, span=MODULUS,
@@ -321,6 +325,9 @@ class Material:
         for name, value in zip(("f_t", "f_c", "G_F"),
                                strengths(self.f_t, self.f_c, self.G_F, need_f_c=True)):
             object.__setattr__(self, name, value)
+        if self.rho is not None:
+            object.__setattr__(self, "rho", number("rho", self.rho, positive=True,
+                                                   span=DENSITY, unit=" kg/m^3"))
 
     @property
     def crackable(self) -> bool:
@@ -745,7 +752,9 @@ class Load:
     nodes and lumped on their dual cells.
 
     With ``[steps]``, every load is scaled 1/count ... 1 over the steps, except those with
-    ``constant = true``, which act in full at every step (a preload, self-weight).
+    ``constant = true``, which act in full at every step (a preload, self-weight). In a
+    dynamic run (``[dynamics]``) a load acts in full, times its ``time`` function (a
+    :class:`~decm_fast.scene.dynamics.TimeFunction`) where it has one.
     """
 
     kind: str
@@ -755,10 +764,15 @@ class Load:
     value: Any = None
     delta: float | None = None
     constant: bool = False
+    time: TimeFunction | None = None
 
     def __post_init__(self):
         choice("kind", self.kind, tuple(_LOAD_KEYS))
         flag("constant", self.constant)
+        if self.time is not None and not isinstance(self.time, TimeFunction):
+            raise SceneError("time", self.time, "must be a TimeFunction (in TOML an inline "
+                             "table time = { kind = \"step\" | \"ramp\" | \"sine\" | "
+                             "\"table\", ... })")
         used = _LOAD_KEYS[self.kind]
         for name in ("at", "force", "edge", "value", "delta"):
             v = getattr(self, name)
@@ -1044,6 +1058,8 @@ class Scene:
 
     ``fracture`` (a :class:`Fracture`, ``[fracture]``) turns crack propagation on;
     ``cracks`` (:class:`Crack`, ``[[cracks]]``) are the initial cracks and notches.
+    ``dynamics`` (a :class:`~decm_fast.scene.dynamics.Dynamics`, ``[dynamics]``) makes the
+    run an explicit dynamic one, whose ``probes`` (``[[probes]]``) record points in time.
     """
 
     grid: Grid
@@ -1061,9 +1077,11 @@ class Scene:
     name: str = "scene"
     fracture: Fracture | None = None
     cracks: tuple[Crack, ...] = ()
+    dynamics: Dynamics | None = None
+    probes: tuple[Probe, ...] = ()
 
     def __post_init__(self):
-        for name in ("supports", "loads", "inclusions", "interfaces", "cracks"):
+        for name in ("supports", "loads", "inclusions", "interfaces", "cracks", "probes"):
             value = getattr(self, name)
             # a list of entries: one entry alone, None or a string is not one
             if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__"):
@@ -1079,7 +1097,8 @@ class Scene:
                                   "steps": Steps, "supports": Support, "loads": Load,
                                   "inclusions": Inclusion, "interfaces": Interface,
                                   "materials": Material, "fracture": Fracture,
-                                  "cracks": Crack}, optional=("fracture",))
+                                  "cracks": Crack, "dynamics": Dynamics, "probes": Probe},
+                          optional=("fracture", "dynamics"))
         checks.check_scene(self)
 
     # names and indices used by the mesh and the results

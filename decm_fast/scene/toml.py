@@ -25,14 +25,17 @@ _SECTIONS = {
     "output": spec.Output,
     "steps": spec.Steps,
     "fracture": spec.Fracture,
+    "dynamics": spec.Dynamics,
 }
 # the inline tables of a section: key -> (its class, the shape an error shows)
 _INLINE = {
     spec.Inclusion: {"bond": (spec.Bond, "{ f_t = ..., f_c = ..., G_F = ... }")},
     spec.Material: {"law": (spec.Law, '{ kind = "effective", strain = [...], stress = [...] }')},
+    spec.Load: {"time": (spec.TimeFunction, '{ kind = "step" | "ramp" | "sine" | "table", ... }')},
+    spec.Dynamics: {"damping": (spec.Damping, "{ mass = alpha, stiffness = beta }")},
 }
 _LISTS = {"inclusions": spec.Inclusion, "supports": spec.Support, "loads": spec.Load,
-          "interfaces": spec.Interface, "cracks": spec.Crack}
+          "interfaces": spec.Interface, "cracks": spec.Crack, "probes": spec.Probe}
 
 
 def build(cls, data, key):

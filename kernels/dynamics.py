@@ -1,0 +1,179 @@
+"""Kernels of the explicit dynamic run: nodal masses, internal forces element by element,
+and the central-difference update (Section 4 of the paper, Eqs. 7-9).
+
+Every parallel loop writes only its own slots: an element's local forces, a DOF's sum (in
+a fixed order), a DOF's update. The results are the same for any number of threads.
+"""
+
+import numpy as np
+from numba import float64, int64, types
+
+from ._jit import f1, f2, i1, i2, jit, prange
+
+# DOFs per partial sum of the energies: fixed, so the sums do not depend on the threads
+ENERGY_BLOCK = 4096
+
+
+@jit(f1(i1, i1, f1), parallel=True)
+def lumped_masses(inc_ptr, inc_tri, tri_mass):
+    """Each node's mass: a third of each of its triangles' masses (the barycentric dual
+    cell's share), summed in triangle order (``inc_ptr``, ``inc_tri``: the node-triangle
+    incidence of :func:`~kernels.cell_method.node_triangles`)."""
+    n = inc_ptr.shape[0] - 1
+    m = np.zeros(n)
+    for i in prange(n):
+        s = 0.0
+        for q in range(inc_ptr[i], inc_ptr[i + 1]):
+            s += tri_mass[inc_tri[q]]
+        m[i] = s / 3.0
+    return m
+
+
+@jit(types.void(i1, i1, f1, i2, f1, f1, int64), parallel=True)
+def element_forces(indptr, indices, data, dofs, u, out, offset):
+    """The local forces ``K u[D]`` of every element of one stiffness ``K`` (CSR, n x n,
+    int64 indices): element e's row D = ``dofs[e]`` goes to ``out[offset + e n ...]``. In
+    parallel over the elements, each writing its own n slots."""
+    m, n = dofs.shape
+    for e in prange(m):
+        base = offset + e * n
+        for a in range(n):
+            s = 0.0
+            for k in range(indptr[a], indptr[a + 1]):
+                s += data[k] * u[dofs[e, indices[k]]]
+            out[base + a] = s
+
+
+@jit(types.void(i1, i1, f1, f1), parallel=True)
+def gather_local(ptr, position, local, out):
+    """``out[d] = sum of local[position[q]]`` for q in ptr[d] .. ptr[d + 1]: the local forces
+    of all elements summed on the DOFs, each DOF in parallel and in a fixed order."""
+    for d in prange(ptr.shape[0] - 1):
+        s = 0.0
+        for q in range(ptr[d], ptr[d + 1]):
+            s += local[position[q]]
+        out[d] = s
+
+
+@jit(types.void(f1, f1, f1, f1, f1, f1, f1, f1, float64, float64, float64),
+     parallel=True)
+def leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, free, v_held, v_new, tau,
+                      alpha, beta):
+    """The velocity at the next dual instant (Eq. 9, ``p = m v``): ``m (v+ - v-) / tau =
+    f_ext - f_int - f_damp`` with Rayleigh damping ``f_damp = alpha m (v+ + v-) / 2 + beta
+    K v-`` (``K v- = (f_int - f_int_prev) / tau``: the stiffness part lagged by half a step,
+    so no extra product). ``free`` is 1 on the DOFs that move freely, 0 on the held ones,
+    which take ``v_held``."""
+    a = 0.5 * alpha * tau
+    for i in prange(v.shape[0]):
+        if free[i] == 0.0:
+            v_new[i] = v_held[i]
+            continue
+        f = f_ext[i] - f_int[i] - beta * (f_int[i] - f_int_prev[i]) / tau
+        v_new[i] = ((1.0 - a) * v[i] + tau * inv_m[i] * f) / (1.0 + a)
+
+
+@jit(types.UniTuple(float64, 6)(f1, f1, f1, f1, f1, f1, f1, f1, f1, float64, float64,
+                                 float64), parallel=True)
+def step_energies(m, v_old, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, free, tau,
+                  alpha, beta):
+    """This step's terms of the energy balance (see :mod:`decm_fast.analysis.dynamics`),
+    with ``du = tau (v+ + v-) / 2`` (half of u(n+1) - u(n-1)): the kinetic energy at the
+    new dual instant ``1/2 m v+^2``; the strain energy ``1/2 u+ . K u`` (the product of
+    consecutive primal instants, which the leapfrog conserves exactly); and the work over
+    ``du`` of the external forces and of the contact forces on the free DOFs, of the
+    Rayleigh damping forces there (the dissipation), and of whatever holds the held DOFs
+    (``m (v+ - v-) / tau + K u`` there: supports and displacement control)."""
+    n = m.shape[0]
+    blocks = (n + ENERGY_BLOCK - 1) // ENERGY_BLOCK
+    part = np.zeros((blocks, 6))
+    for blk in prange(blocks):
+        for i in range(blk * ENERGY_BLOCK, min(n, (blk + 1) * ENERGY_BLOCK)):
+            du = 0.5 * tau * (v_new[i] + v_old[i])
+            part[blk, 0] += 0.5 * m[i] * v_new[i] * v_new[i]
+            part[blk, 1] += 0.5 * u_new[i] * f_int[i]
+            if free[i] != 0.0:
+                fd = (0.5 * alpha * m[i] * (v_new[i] + v_old[i])
+                      + beta * (f_int[i] - f_int_prev[i]) / tau)
+                part[blk, 2] += f_ext[i] * du
+                part[blk, 4] += fd * du
+                part[blk, 5] += f_contact[i] * du
+            else:
+                part[blk, 3] += (m[i] * (v_new[i] - v_old[i]) / tau + f_int[i]) * du
+    # the blocks' sums in block order: the same for any number of threads
+    kin = 0.0
+    strain = 0.0
+    ext = 0.0
+    react = 0.0
+    damp = 0.0
+    contact = 0.0
+    for blk in range(blocks):
+        kin += part[blk, 0]
+        strain += part[blk, 1]
+        ext += part[blk, 2]
+        react += part[blk, 3]
+        damp += part[blk, 4]
+        contact += part[blk, 5]
+    return kin, strain, ext, react, damp, contact
+
+
+@jit(f1(f2, i2, f1, float64), parallel=True)
+def triangle_masses(points, triangles, rho, thickness):
+    """The mass of every triangle: density times area times thickness."""
+    M = triangles.shape[0]
+    mass = np.empty(M)
+    for t in prange(M):
+        i, j, k = triangles[t, 0], triangles[t, 1], triangles[t, 2]
+        a = 0.5 * abs((points[j, 0] - points[i, 0]) * (points[k, 1] - points[i, 1])
+                      - (points[j, 1] - points[i, 1]) * (points[k, 0] - points[i, 0]))
+        mass[t] = rho[t] * a * thickness
+    return mass
+
+
+@jit(int64(i1, i1, i1, i1, f1, f1, f1, f1, f1, f1, f1, f1, float64, float64, int64))
+def contact_passes(ga_n, gb_n, ga_t, gb_t, sign, mu, gap, inv_m, gv, P_n, P_t, active, tau,
+                   tol, max_passes):
+    """The contact impulses of one explicit step, pair after pair (projected Gauss-Seidel,
+    serial: pairs share copies at the grid's cross points, so one fixed order): per active
+    pair, the normal impulse ``P_n >= 0`` that leaves no overlap at the end of the step
+    (``gap + tau sign (v_b - v_a) >= 0`` in n) and the tangential one that stops the
+    slip, capped by Coulomb at ``mu P_n``. ``g*`` index the groups of copies that move as
+    one (``gv`` their velocities, ``inv_m`` their inverse masses, 0 where held); the
+    impulses change ``gv`` in place. Passes repeat until no impulse changes by more than
+    ``tol`` (an impulse, N s); returns the passes made."""
+    m = ga_n.shape[0]
+    passes = 0
+    while passes < max_passes:
+        passes += 1
+        change = 0.0
+        for p in range(m):
+            if active[p] == 0.0:
+                continue
+            a, b = ga_n[p], gb_n[p]
+            w = inv_m[a] + inv_m[b]
+            if w == 0.0:
+                continue
+            g = gap[p] + tau * sign[p] * (gv[b] - gv[a])
+            new = max(0.0, P_n[p] - g / (tau * w))
+            d = new - P_n[p]
+            if d != 0.0:
+                gv[b] += sign[p] * d * inv_m[b]
+                gv[a] -= sign[p] * d * inv_m[a]
+                P_n[p] = new
+                change = max(change, abs(d))
+            a, b = ga_t[p], gb_t[p]
+            w = inv_m[a] + inv_m[b]
+            if w == 0.0:
+                continue
+            s = gv[b] - gv[a]
+            cap = mu[p] * P_n[p]
+            new = min(cap, max(-cap, P_t[p] - s / w))
+            d = new - P_t[p]
+            if d != 0.0:
+                gv[b] += d * inv_m[b]
+                gv[a] -= d * inv_m[a]
+                P_t[p] = new
+                change = max(change, abs(d))
+        if change <= tol:
+            break
+    return passes
