@@ -103,6 +103,51 @@ class _Progress:
             self.bar.close()
 
 
+class _StepBar:
+    """A tqdm bar over the time steps of an explicit run when stderr is a terminal."""
+
+    def __init__(self, enabled: bool):
+        self.bar = None
+        self.done = 0
+        if enabled and sys.stderr.isatty():
+            try:
+                from tqdm import tqdm
+            except ImportError:  # pragma: no cover - tqdm is in the [all] extra
+                return
+            self.bar = tqdm(desc="explicit", unit="step", leave=False)
+
+    def __call__(self, step: int, steps: int) -> None:
+        if self.bar is not None:
+            self.bar.total = steps
+            self.bar.update(step - self.done)
+        self.done = step
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _dynamic_table(result, out: Path) -> str:
+    s = result.summary()
+    rows = [("scene", result.scene.name), ("method", "explicit (central differences)"),
+            ("DOFs", f"{s['dofs']:,}"),
+            ("time step", f"dt {s['dt']:.6g} s = {s['dt_ratio']:.3f} of dt_crit "
+                          f"{s['dt_crit']:.6g} s (omega_max {s['omega_max']:.6g} rad/s, "
+                          f"{s['distinct_elements']} distinct elements)"
+                          + (" FORCED above the stable step" if s["forced"] else "")),
+            ("duration", f"{s['duration']:.6g} s, {s['frames']} frames"),
+            ("umax", f"{s['max_displacement']:.6e} m")]
+    rows += result.history.report()
+    if "pairs" in s:
+        p = s["pairs"]
+        rows.append(("twin pairs", f"{p['count']} ({p['tied']} tied, {p['debonded']} debonded),"
+                                   f" worst overlap {p['worst_overlap']:.2e} m"))
+    rows.append(("time", ", ".join(f"{k} {v:.3g} s" for k, v in s["timings"].items())))
+    rows.append(("written", str(out)))
+    w = max(len(k) for k, _ in rows)
+    return "\n".join(f"  {k:<{w}}  {v}" for k, v in rows)
+
+
 def _table(result, out: Path) -> str:
     s = result.summary()
     t = s["timings"]
@@ -175,6 +220,8 @@ def main(argv=None) -> int:
                                   secant=args.secant,
                                   check=True if args.check else False if args.no_check else None)
         out = Path(args.out)
+        if scene.dynamics is not None:
+            return _dynamic_run(scene, out, args, root, comm)
         bar = _Progress(not args.quiet, scene.solver.max_cycles, scene.solver.tol)
         t0 = time.perf_counter()
         existed = out.exists()
@@ -214,6 +261,28 @@ def main(argv=None) -> int:
         return _failed(root, e, [] if e.history is None else e.history.failure_report())
     except (SweepPatternError, SingularMatrixError) as e:
         return _failed(root, e, [])
+
+
+def _dynamic_run(scene, out: Path, args, root: bool, comm) -> int:
+    """``decm run`` of a scene with ``[dynamics]``: one process runs it (the explicit steps
+    use its threads), and the files are written only when the run is whole."""
+    if comm.size > 1:
+        raise SceneError("dynamics", "[dynamics]", "an explicit run uses one process and "
+                         "its threads: start it without mpiexec")
+    if args.resume is not None:
+        raise SceneError("--resume", args.resume or str(out), "an explicit run keeps no "
+                         "checkpoint: run it again")
+    t0 = time.perf_counter()
+    bar = _StepBar(not args.quiet)
+    try:
+        result = solve(scene, progress=bar)
+    finally:
+        bar.close()
+    result.write(out, figures=False if args.no_figures else None)
+    if not args.quiet:
+        print(f"decm {args.command}: done in {time.perf_counter() - t0:.2f} s")
+        print(_dynamic_table(result, out))
+    return 0
 
 
 def identify_command(test: str, out: Path, name: str | None) -> int:

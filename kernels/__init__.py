@@ -28,6 +28,7 @@ from .dynamics import (
     gather_local,
     leapfrog_velocity,
     lumped_masses,
+    probe_sample,
     step_energies,
     triangle_masses,
 )
@@ -64,6 +65,7 @@ __all__ = [
     "leon_planes",
     "leon_tractions",
     "nearest_segment",
+    "probe_sample",
     "nodal_average",
     "nodal_tributary_areas",
     "node_triangles",

@@ -8,7 +8,7 @@ a fixed order), a DOF's update. The results are the same for any number of threa
 import numpy as np
 from numba import float64, int64, types
 
-from ._jit import f1, f2, i1, i2, jit, prange
+from ._jit import f1, f2, f3, i1, i2, jit, prange
 
 # DOFs per partial sum of the energies: fixed, so the sums do not depend on the threads
 ENERGY_BLOCK = 4096
@@ -177,3 +177,29 @@ def contact_passes(ga_n, gb_n, ga_t, gb_t, sign, mu, gap, inv_m, gv, P_n, P_t, a
         if change <= tol:
             break
     return passes
+
+
+@jit(types.void(f1, f1, i2, f2, i2, f3, f3, f3, f3, f3, int64))
+def probe_sample(u, v, nodes, weights, dofs, B, D, out_u, out_v, out_s, k):
+    """Record the probes at instant ``k``: each probe's displacement and velocity
+    interpolated from its triangle's three nodes (``weights``), and the triangle's stress
+    ``D B u`` (``dofs``: its six DOFs)."""
+    for p in range(nodes.shape[0]):
+        for c in range(2):
+            su = 0.0
+            sv = 0.0
+            for a in range(3):
+                su += weights[p, a] * u[2 * nodes[p, a] + c]
+                sv += weights[p, a] * v[2 * nodes[p, a] + c]
+            out_u[k, p, c] = su
+            out_v[k, p, c] = sv
+        e0 = 0.0
+        e1 = 0.0
+        e2 = 0.0
+        for j in range(6):
+            x = u[dofs[p, j]]
+            e0 += B[p, 0, j] * x
+            e1 += B[p, 1, j] * x
+            e2 += B[p, 2, j] * x
+        for i in range(3):
+            out_s[k, p, i] = D[p, i, 0] * e0 + D[p, i, 1] * e1 + D[p, i, 2] * e2

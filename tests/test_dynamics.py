@@ -8,6 +8,8 @@ merged-node run against the bonded-twin one.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -18,6 +20,7 @@ from decm_fast.model.inertia import nodal_masses
 
 E_STEEL, RHO_STEEL = 200e9, 7800.0
 C_STEEL = (E_STEEL / RHO_STEEL) ** 0.5
+SCENES = Path(__file__).parent.parent / "scenes"
 
 
 def strip(length=1.0, height=0.05, cols=8, size=0.0125, sigma=1e6, duration=None, **dyn):
@@ -182,3 +185,145 @@ def test_bad_input_names_the_key(tmp_path):
         d.TimeFunction(kind="pulse")
     with pytest.raises(d.SceneError, match="probes"):
         d.Scene(**{**cantilever().__dict__, "probes": (d.Probe(at=(2.0, 0.05)),)})
+
+
+# ---------------------------------------------------------------------- twin pairs
+def two_blocks(duration, interface, velocity=None, loads=(), supports=(), rows=1, cols=2,
+               size=0.005):
+    mat = d.Material(E=E_STEEL, nu=0.3, rho=RHO_STEEL)
+    return d.Scene(
+        name="blocks", grid=d.Grid(rows=rows, cols=cols, size=(0.1, 0.05)),
+        mesh=d.MeshOptions(size=size), materials={"a": mat, "b": mat},
+        elements=d.Elements(material="a", override=(d.ElementOverride(material="b",
+                                                                      cols=(cols - 1,)),)),
+        supports=supports, loads=loads, interfaces=interface,
+        dynamics=d.Dynamics(duration=duration, velocity=velocity),
+        output=d.Output(figures=False, vtu=False))
+
+
+def momentum(result, frame):
+    m = nodal_masses(result.model)
+    return np.array([m[0::2] @ frame.v[0::2], m[1::2] @ frame.v[1::2]])
+
+
+def test_impact_through_a_contact_interface_keeps_momentum_and_never_overlaps():
+    L = 0.1
+    r = d.simulate(two_blocks(3 * L / C_STEEL, (d.Interface(kind="contact", between="cols"),),
+                              velocity={"a": [1.0, 0.0]}))
+    p0 = momentum(r, r.frames[0])
+    assert p0[0] > 0
+    for f in r.frames:
+        np.testing.assert_allclose(momentum(r, f), p0, rtol=0, atol=1e-10 * p0[0])
+    pairs = r.run.pairs
+    assert pairs.worst_overlap <= 1e-12 * 1.0 * r.dt  # of what one step moves at 1 m/s
+    # equal blocks: the struck one leaves with (nearly) all the momentum, as 1D bars do
+    m = nodal_masses(r.model)
+    right = r.points[:, 0] > L + 1e-9
+    last = r.frames[-1]
+    assert m[0::2][right] @ last.v[0::2][right] > 0.9 * p0[0]
+    assert r.history.contact[r.history.steps - 1] < 0  # the plastic impacts dissipate
+    assert r.history.final_gap < 1e-10
+
+
+def test_bonded_twin_pairs_equal_the_merged_nodes():
+    """A cohesive interface that never breaks ties its twin copies by impulses; the run
+    equals the one with the twin nodes merged, to round-off."""
+    clamp = (d.Support(edge="left"),)
+    load = (d.Load(kind="traction", edge="right", value=(0.0, -2e6),
+                   time=d.TimeFunction(kind="ramp", rise=2e-5)),)
+    duration = 6e-5
+    merged = d.simulate(two_blocks(duration, (), loads=load, supports=clamp, rows=2,
+                                   size=0.01))
+    tied = d.simulate(two_blocks(duration, (d.Interface(
+        kind="cohesive", between="all", tensile_strength=1e12, shear_strength=1e12),),
+        loads=load, supports=clamp, rows=2, size=0.01))
+    assert len(tied.run.pairs.tied) > 10 and tied.run.pairs.tied.all()
+    assert merged.dt == pytest.approx(tied.dt, rel=1e-12)
+    gm = tied.model.mesh
+    for fm, ft in zip(merged.frames, tied.frames):
+        um = fm.u.reshape(-1, 2)[gm.copy_of]
+        scale = np.abs(fm.u).max()
+        np.testing.assert_allclose(ft.u.reshape(-1, 2), um, rtol=0, atol=1e-11 * scale)
+    assert np.abs(merged.u).max() > 0
+
+
+def test_a_cohesive_interface_debonds_when_the_tension_wave_arrives():
+    """A step tension at the right end: the wave crosses the right block in L / c and
+    loads the interface to sigma, twice its tensile strength: every pair debonds then."""
+    L, sigma = 0.1, 2e6
+    scene = two_blocks(1.5 * L / C_STEEL, (d.Interface(
+        kind="cohesive", between="cols", tensile_strength=0.5 * sigma, shear_strength=1e12),),
+        loads=(d.Load(kind="traction", edge="right", value=(sigma, 0.0),
+                      time=d.TimeFunction(kind="step")),),
+        supports=(d.Support(edge="left", fix=("x",)), d.Support(point=(0.0, 0.0))))
+    r = d.simulate(scene)
+    pairs = r.run.pairs
+    assert not pairs.tied.any()
+    first = np.nanmin(pairs.debonded_at)
+    assert first == pytest.approx(L / C_STEEL, rel=0.05)
+    assert np.nanmax(pairs.debonded_at) < 1.2 * L / C_STEEL
+
+
+# ---------------------------------------------------------------------- dynamic relaxation
+def test_dynamic_relaxation_reaches_the_static_answer():
+    scene = d.load_scene(SCENES / "paper_3x3.toml")
+    fast = d.solve(scene, method="decm-fast", tol=1e-10)
+    dr = d.solve(scene, method="dynamic-relaxation", tol=1e-8, max_cycles=100_000)
+    assert dr.method == "dynamic-relaxation"
+    assert dr.history.final_gap <= 1e-8
+    assert dr.history.iterations > 100  # it relaxes: steps, not one solve
+    err = np.abs(dr.u - fast.u).max() / np.abs(fast.u).max()
+    assert err < 1e-6  # measured 1.3e-7 at tol 1e-8 (the residual times the conditioning)
+    with pytest.raises(d.ConvergenceError) as e:
+        d.solve(scene, method="dynamic-relaxation", tol=1e-8, max_cycles=50)
+    assert e.value.reason == "max_cycles" and e.value.history.gaps
+
+
+def test_dynamic_relaxation_refuses_contact_before_any_work():
+    scene = d.load_scene(SCENES / "contact_friction_blocks.toml")
+    with pytest.raises(d.SceneError, match="solver.method"):
+        d.solve(scene, method="dynamic-relaxation")
+
+
+# ---------------------------------------------------------------------- files and the CLI
+def test_cli_run_writes_the_dynamic_outputs(tmp_path, capsys):
+    from decm_fast.cli import main
+
+    out = tmp_path / "impact"
+    assert main(["run", str(SCENES / "dynamics_impact.toml"), "--out", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"summary.json", "energy.csv", "probes.csv", "energy.png", "probes.png",
+            "steps.pvd", "result.vtu"} <= names
+    frames = sorted(n for n in names if n.startswith("frame_"))
+    pvd = (out / "steps.pvd").read_text()
+    assert len(frames) == pvd.count("<DataSet") and len(frames) <= 101
+    assert 'timestep="0"' in pvd
+    head = (out / "probes.csv").read_text().splitlines()[0].split(",")
+    assert head[:8] == ["time", "contact_ux", "contact_uy", "contact_vx", "contact_vy",
+                        "contact_sxx", "contact_syy", "contact_sxy"]
+    import json
+
+    s = json.loads((out / "summary.json").read_text())
+    assert s["dt"] <= s["dt_crit"] and s["dt_ratio"] == pytest.approx(0.9)
+    assert s["history"]["balance_relative"] < 1e-10
+    assert "dt_crit" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("edit, key", [
+    (lambda t: t.replace(", rho = 7800 }", " }", 1), "rho"),
+    (lambda t: t.replace("duration = 8.0e-5", "duration = -8.0e-5"), "duration"),
+    (lambda t: t.replace("duration = 8.0e-5", "duration = 8.0e-5\ndt = -1e-7"), "dt"),
+    (lambda t: t.replace("at = [0.2, 0.025]", "at = [0.3, 0.025]"), "probes[1].at"),
+    (lambda t: t.replace("velocity = { striker", "velocity = { stryker"), "velocity"),
+    (lambda t: t + '\n[[loads]]\nkind = "traction"\nedge = "right"\nvalue = [1e6, 0]\n'
+     'time = { kind = "pulse" }\n', "kind"),
+])
+def test_bad_dynamic_scene_leaves_out_untouched(tmp_path, capsys, edit, key):
+    from decm_fast.cli import main
+
+    scene = tmp_path / "bad.toml"
+    scene.write_text(edit((SCENES / "dynamics_impact.toml").read_text()))
+    out = tmp_path / "out"
+    assert main(["run", str(scene), "--out", str(out)]) == 2
+    assert not out.exists()
+    assert key in capsys.readouterr().err

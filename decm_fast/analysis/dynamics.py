@@ -59,7 +59,7 @@ from ..threads import cpu_count, kernel_threads
 
 log = logging.getLogger(__name__)
 
-FRAMES = 200  # frames of a run by default (output_every = steps / FRAMES)
+FRAMES = 100  # frames of a run by default, at most (output_every = steps / FRAMES, up)
 MAX_FRAME_VALUES = 60_000_000  # displacement and velocity values all frames may hold
 # the balance's residual, of the largest energy term, beyond which a step is wrong
 BALANCE_TOL = 1e-8
@@ -250,24 +250,32 @@ class LoadHistory:
             F, P = model.load_case(tuple(loads))
             self.groups.append((func, F, P))
         self.n = model.n_dofs
+        self.forced = [(func, F) for func, F, _ in self.groups if F.any()]
+        self.driven = [(func, P) for func, _, P in self.groups if P.any()]
+        self.none = np.zeros(self.n)
+        self.none.flags.writeable = False
 
     @staticmethod
     def factor(func, t: float) -> float:
         if func is None:
             return 1.0 if t >= 0.0 else 0.0
-        return float(func(t))
+        return func.value(t)
 
     def force(self, t: float, out: np.ndarray) -> np.ndarray:
         out[:] = 0.0
-        for func, F, _ in self.groups:
+        for func, F in self.forced:
             g = self.factor(func, t)
             if g:
                 out += g * F
         return out
 
     def prescribed(self, t: float) -> np.ndarray:
+        """The prescribed displacements at ``t`` (a read-only zero vector where none
+        moves)."""
+        if not self.driven:
+            return self.none
         out = np.zeros(self.n)
-        for func, _, P in self.groups:
+        for func, P in self.driven:
             g = self.factor(func, t)
             if g:
                 out += g * P
@@ -357,7 +365,7 @@ def simulate(scene: Scene, progress=None) -> object:
     stable = _check_dt(scene, stable_step(omega, beta), omega, types)
     tau = stable.dt
     n_steps = max(1, int(math.ceil(d.duration / tau - 1e-9)))
-    every = d.output_every or max(1, n_steps // FRAMES)
+    every = d.output_every or max(1, -(-n_steps // FRAMES))
     n_frames = n_steps // every + 1
     if n_frames * 2 * model.n_dofs > MAX_FRAME_VALUES:
         raise SceneError("dynamics.output_every", every, f"keeps {n_frames:,} frames of "
@@ -394,23 +402,16 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
     gm = model.mesh
     # the probes' triangles: their operators and constitutive matrices, for the stresses
     ptri = np.array([p.triangle for p in probes], dtype=np.int64)
-    _, pB = kernels.triangle_operators(gm.points, np.ascontiguousarray(gm.triangles[ptri]))
+    tri = np.ascontiguousarray(gm.triangles[ptri]).reshape(len(ptri), 3)
+    _, pB = kernels.triangle_operators(gm.points, tri)
     index, Dtab = model.triangle_constitutive()
-    pD = Dtab[index[ptri]] if len(ptri) else np.zeros((0, 3, 3))
-    pdofs = np.stack([2 * gm.triangles[ptri][:, :, None] + np.arange(2)[None, None, :]]
-                     ).reshape(len(ptri), 6) if len(ptri) else np.zeros((0, 6), np.int64)
+    pD = np.ascontiguousarray(Dtab[index[ptri]]).reshape(len(ptri), 3, 3)
+    pdofs = np.ascontiguousarray((2 * tri[:, :, None] + np.arange(2)).reshape(len(ptri), 6))
     pnodes = np.array([p.nodes for p in probes], dtype=np.int64).reshape(len(probes), 3)
-    pw = np.array([p.weights for p in probes]).reshape(len(probes), 3)
+    pw = np.array([p.weights for p in probes], dtype=float).reshape(len(probes), 3)
 
     def probe_values(u, v, k):
-        if not len(probes):
-            return
-        U = u.reshape(-1, 2)
-        V = v.reshape(-1, 2)
-        rec_u[k] = np.einsum("pk,pkc->pc", pw, U[pnodes])
-        rec_v[k] = np.einsum("pk,pkc->pc", pw, V[pnodes])
-        strain = np.einsum("pij,pj->pi", pB, u[pdofs])
-        rec_s[k] = np.einsum("pij,pj->pi", pD, strain)
+        kernels.probe_sample(u, v, pnodes, pw, pdofs, pB, pD, rec_u, rec_v, rec_s, k)
 
     rec_t = tau * np.arange(n_steps + 1)
     rec_u = np.zeros((n_steps + 1, len(probes), 2))
@@ -420,7 +421,7 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
 
     # the state before the first step: u(0), v(-1/2) = v0 - tau/2 a(0), so that v(1/2) is
     # the usual half step from v0; u(-1) = u(0) - tau v(-1/2)
-    u = loads.prescribed(0.0)
+    u = loads.prescribed(0.0).copy()
     v0 = initial_velocity(scene, model, masses)
     v0 = np.where(held, (u - loads.prescribed(-tau)) / tau, v0)
     f_ext = np.zeros(n)
@@ -433,6 +434,7 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
     budget = abs(H0) + 0.5 * float(masses @ (v0 * v0))
     works = np.zeros(4)  # external, supports, damping, contact
     v_new = np.empty(n)
+    v_held = np.empty(n)
     f_contact = np.zeros(n)
     frames = []
     report = max(1, n_steps // 100)
@@ -441,7 +443,8 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
         if k:
             f_int_prev, f_int = f_int, forces(u, f_int_prev)
             loads.force(t, f_ext)
-        v_held = (loads.prescribed(t + tau) - u) / tau
+        np.subtract(loads.prescribed(t + tau), u, out=v_held)
+        v_held /= tau
         kernels.leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, free, v_held, v_new,
                                   tau, alpha, beta)
         if corrector is not None:

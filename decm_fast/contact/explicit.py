@@ -100,7 +100,8 @@ class PairImpulses:
                                       minlength=self.n_groups) > 0
         self.inv_m = np.where(self.group_held | (self.group_mass == 0.0), 0.0,
                               1.0 / np.where(self.group_mass > 0, self.group_mass, 1.0))
-        self.g = {name: np.ascontiguousarray(self.label[x]) for name, x in p.items()}
+        self.g = {name: np.ascontiguousarray(self.label[x], dtype=np.int64)
+                  for name, x in p.items()}
 
     def correct(self, u: np.ndarray, v: np.ndarray, tau: float, t: float,
                 f_contact: np.ndarray) -> None:

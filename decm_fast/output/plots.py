@@ -448,8 +448,8 @@ def energy_balance(result, path) -> None:
         ax.plot(t, -d["contact"], ":", label="dissipated by contact")
     ax.set_xlabel("time (ms)")
     ax.set_ylabel("energy (J)")
-    ax.set_title(f"energy balance [{result.scene.name}]: residual "
-                 f"{result.history.final_gap:.1e} of the largest term")
+    ax.set_title(f"energy balance [{result.scene.name}]")
+    ax.plot([], [], " ", label=f"balance residual {result.history.final_gap:.1e}")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     _save(fig, path, 110)

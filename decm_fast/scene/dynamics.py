@@ -8,6 +8,7 @@ time function and probes are not read.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -91,6 +92,18 @@ class TimeFunction:
             object.__setattr__(self, "times", t)
             object.__setattr__(self, "values", g)
 
+    def value(self, t: float) -> float:
+        """``g(t)`` at one time (the explicit steps' call: no arrays)."""
+        if self.kind == "table":
+            return float(np.interp(t, self.times, self.values))
+        if t < self.start:
+            return 0.0
+        if self.kind == "step":
+            return 1.0
+        if self.kind == "ramp":
+            return min((t - self.start) / self.rise, 1.0)
+        return math.sin(2 * math.pi * self.frequency * (t - self.start) + self.phase)
+
     def __call__(self, t):
         """``g(t)`` for a time or an array of times."""
         t = np.asarray(t, dtype=float)
@@ -127,9 +140,10 @@ class Dynamics:
     """An explicit dynamic run over ``duration`` seconds.
 
     ``dt``: the time step (default 0.9 of the stable bound the elements give: see
-    :func:`decm_fast.analysis.dynamics.stable_step`); a ``dt`` above that bound is refused
-    unless ``force = true``. ``output_every``: steps between the frames written (VTU) and
-    the probes' records (default: about 200 frames over the run). ``damping``: Rayleigh
+    :func:`decm_fast.model.inertia.stable_step`); a ``dt`` above that bound is refused
+    unless ``force = true``. ``output_every``: steps between the frames kept and written
+    (VTU; default: at most 100 frames over the run; the probes record every step). The
+    run takes whole steps up to the first instant at or past ``duration``. ``damping``: Rayleigh
     damping (``{ mass = alpha, stiffness = beta }``). ``velocity``: the initial velocity
     (m/s) of the nodes not held: ``[vx, vy]`` everywhere, or per material ``{ name = [vx,
     vy] }`` (a node between materials takes its triangles' momentum-weighted mean; the

@@ -84,7 +84,9 @@ def scene_from_dict(data: dict, name: str = "scene") -> spec.Scene:
     if "masonry" in data and "grid" in data:
         raise SceneError("grid", data["grid"], "comes from [masonry] (the wall's half bricks): "
                          "leave [grid] out")
-    for req in ("mesh", "materials", "supports") + (() if "masonry" in data else ("grid",)):
+    # a dynamic run needs no support: the masses hold a free body
+    needed = ("mesh", "materials") + (() if "dynamics" in data else ("supports",))
+    for req in needed + (() if "masonry" in data else ("grid",)):
         if req not in data:
             raise SceneError(req, MISSING_VALUE, "this section is required")
     kwargs: dict[str, Any] = {}

@@ -15,7 +15,7 @@ import numpy as np
 # the scene's vocabulary
 EDGES = ("bottom", "top", "left", "right")
 VOID = "void"  # the material of a hole
-METHODS = ("decm", "decm-fast", "decm-direct", "monolithic")
+METHODS = ("decm", "decm-fast", "decm-direct", "monolithic", "dynamic-relaxation")
 
 
 class SceneError(ValueError):

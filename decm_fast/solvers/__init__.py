@@ -6,6 +6,7 @@
 | ``decm-fast`` | :class:`DecmFastSolver` | the twin-node problem by BDDC-preconditioned CG |
 | ``decm-direct`` | :class:`DecmDirectSolver` | the twin-node problem assembled and factorized |
 | ``monolithic`` | :class:`MonolithicSolver` | the merged mesh factorized by CHOLMOD |
+| ``dynamic-relaxation`` | :class:`DynamicRelaxationSolver` | a damped explicit run's steady state |
 """
 
 from .factorization import BACKEND, factorize, factorize_any
@@ -14,6 +15,7 @@ from .history import DirectHistory, History
 from .krylov import KrylovHistory, pcg
 from .monolithic import MonolithicSolver
 from .protocol import SOLVERS, Solver, Update, make_solver, register
+from .relaxation import DynamicRelaxationSolver, RelaxationHistory
 from .stabilisation import DecmSolver, RowStabilisation, StabilisationHistory, TwinData
 from .substructure import Substructure
 
@@ -24,9 +26,11 @@ __all__ = [
     "DecmFastSolver",
     "DecmSolver",
     "DirectHistory",
+    "DynamicRelaxationSolver",
     "History",
     "KrylovHistory",
     "MonolithicSolver",
+    "RelaxationHistory",
     "RowStabilisation",
     "Solver",
     "StabilisationHistory",
