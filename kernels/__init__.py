@@ -23,13 +23,13 @@ from .cell_method import (
 )
 from .dense import cholesky_delete, strided_dot
 from .dynamics import (
+    advance,
     contact_passes,
     element_forces,
     gather_local,
     leapfrog_velocity,
     lumped_masses,
     probe_sample,
-    step_energies,
     triangle_masses,
 )
 from .fracture import leon_circles, leon_planes, leon_tractions, scan_triangles
@@ -40,6 +40,7 @@ from .stabilisation import row_cycle, solve_condensed
 from .substructure import bddc_finish, bddc_local, element_operators, schur_apply
 
 __all__ = [
+    "advance",
     "assemble_csr",
     "assemble_csr_serial",
     "bddc_finish",
@@ -55,7 +56,6 @@ __all__ = [
     "gather_local",
     "leapfrog_velocity",
     "lumped_masses",
-    "step_energies",
     "triangle_masses",
     "gather_forces",
     "ldl_half_solve",

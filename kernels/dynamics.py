@@ -8,7 +8,7 @@ a fixed order), a DOF's update. The results are the same for any number of threa
 import numpy as np
 from numba import float64, int64, types
 
-from ._jit import f1, f2, f3, i1, i2, jit, prange
+from ._jit import f1, f2, f3, i1, i2, i4, jit, prange
 
 # DOFs per partial sum of the energies: fixed, so the sums do not depend on the threads
 ENERGY_BLOCK = 4096
@@ -29,22 +29,49 @@ def lumped_masses(inc_ptr, inc_tri, tri_mass):
     return m
 
 
-@jit(types.void(i1, i1, f1, i2, f1, f1, int64), parallel=True)
-def element_forces(indptr, indices, data, dofs, u, out, offset):
-    """The local forces ``K u[D]`` of every element of one stiffness ``K`` (CSR, n x n,
-    int64 indices): element e's row D = ``dofs[e]`` goes to ``out[offset + e n ...]``. In
-    parallel over the elements, each writing its own n slots."""
-    m, n = dofs.shape
-    for e in prange(m):
-        base = offset + e * n
+# Elements one pass over a stiffness's entries multiplies at once in element_forces: each
+# entry is read once for all of them, and the lanes vectorize without reordering any sum.
+FORCE_LANES = 8
+
+
+@jit(types.void(i4, i4, i4, i4, i1, i4, i4, f1, i4, i1, f1, f1), parallel=True)
+def element_forces(block_type, block_first, block_count, type_n, type_row, indptr, indices,
+                   data, dofs, type_start, u, out):
+    """The local forces ``K_t u[D_e]`` of every element, elements of one stiffness ``K_t``
+    in blocks of up to :data:`FORCE_LANES`: one call for the whole mesh, in parallel over
+    the blocks, each block gathering its elements' displacements into a local array and
+    writing its own slots.
+
+    Stiffness t (``type_n[t]`` DOFs) is the CSR rows ``indptr[type_row[t] + a]`` (int32,
+    positions into ``indices`` and ``data`` of all the stiffnesses one after the other);
+    its elements' DOF tables lie in ``dofs`` from ``type_start[t]``, element after element,
+    and their local forces in ``out`` at the same positions. Block b holds the
+    ``block_count[b]`` elements of stiffness ``block_type[b]`` from its element
+    ``block_first[b]``."""
+    for blk in prange(block_type.shape[0]):
+        t = block_type[blk]
+        n = type_n[t]
+        ne = block_count[blk]
+        base = type_start[t] + block_first[blk] * n
+        row = type_row[t]
+        ue = np.zeros((n, FORCE_LANES))
+        acc = np.empty(FORCE_LANES)
+        for j in range(ne):
+            for a in range(n):
+                ue[a, j] = u[dofs[base + j * n + a]]
         for a in range(n):
-            s = 0.0
-            for k in range(indptr[a], indptr[a + 1]):
-                s += data[k] * u[dofs[e, indices[k]]]
-            out[base + a] = s
+            for j in range(FORCE_LANES):
+                acc[j] = 0.0
+            for k in range(indptr[row + a], indptr[row + a + 1]):
+                w = data[k]
+                c = indices[k]
+                for j in range(FORCE_LANES):
+                    acc[j] += w * ue[c, j]
+            for j in range(ne):
+                out[base + j * n + a] = acc[j]
 
 
-@jit(types.void(i1, i1, f1, f1), parallel=True)
+@jit(types.void(i4, i4, f1, f1), parallel=True)
 def gather_local(ptr, position, local, out):
     """``out[d] = sum of local[position[q]]`` for q in ptr[d] .. ptr[d + 1]: the local forces
     of all elements summed on the DOFs, each DOF in parallel and in a fixed order."""
@@ -55,66 +82,88 @@ def gather_local(ptr, position, local, out):
         out[d] = s
 
 
-@jit(types.void(f1, f1, f1, f1, f1, f1, f1, f1, float64, float64, float64),
-     parallel=True)
-def leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, free, v_held, v_new, tau,
+@jit(types.void(f1, f1, f1, f1, f1, i1, f1, f1, float64, float64, float64), parallel=True)
+def leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, held, v_held, v_new, tau,
                       alpha, beta):
     """The velocity at the next dual instant (Eq. 9, ``p = m v``): ``m (v+ - v-) / tau =
     f_ext - f_int - f_damp`` with Rayleigh damping ``f_damp = alpha m (v+ + v-) / 2 + beta
     K v-`` (``K v- = (f_int - f_int_prev) / tau``: the stiffness part lagged by half a step,
-    so no extra product). ``free`` is 1 on the DOFs that move freely, 0 on the held ones,
-    which take ``v_held``."""
+    so no extra product). The ``held`` DOFs then take ``v_held``."""
     a = 0.5 * alpha * tau
-    for i in prange(v.shape[0]):
-        if free[i] == 0.0:
-            v_new[i] = v_held[i]
-            continue
-        f = f_ext[i] - f_int[i] - beta * (f_int[i] - f_int_prev[i]) / tau
-        v_new[i] = ((1.0 - a) * v[i] + tau * inv_m[i] * f) / (1.0 + a)
+    c = tau / (1.0 + a)
+    r = (1.0 - a) / (1.0 + a)
+    if beta == 0.0:  # no stiffness damping: f_int_prev is not read
+        for i in prange(v.shape[0]):
+            v_new[i] = r * v[i] + c * inv_m[i] * (f_ext[i] - f_int[i])
+    else:
+        b = beta / tau
+        for i in prange(v.shape[0]):
+            v_new[i] = r * v[i] + c * inv_m[i] * (f_ext[i] - f_int[i]
+                                                  - b * (f_int[i] - f_int_prev[i]))
+    for h in held:
+        v_new[h] = v_held[h]
 
 
-@jit(types.UniTuple(float64, 6)(f1, f1, f1, f1, f1, f1, f1, f1, f1, float64, float64,
-                                 float64), parallel=True)
-def step_energies(m, v_old, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, free, tau,
-                  alpha, beta):
-    """This step's terms of the energy balance (see :mod:`decm_fast.analysis.dynamics`),
-    with ``du = tau (v+ + v-) / 2`` (half of u(n+1) - u(n-1)): the kinetic energy at the
-    new dual instant ``1/2 m v+^2``; the strain energy ``1/2 u+ . K u`` (the product of
-    consecutive primal instants, which the leapfrog conserves exactly); and the work over
-    ``du`` of the external forces and of the contact forces on the free DOFs, of the
-    Rayleigh damping forces there (the dissipation), and of whatever holds the held DOFs
-    (``m (v+ - v-) / tau + K u`` there: supports and displacement control)."""
+@jit(types.UniTuple(float64, 6)(f1, f1, f1, f1, f1, f1, f1, f1, f1, i1, float64, float64,
+                                 float64, types.boolean), parallel=True)
+def advance(m, u, v_old, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, held, tau,
+            alpha, beta, contact):
+    """The next primal instant ``u_new = u + tau v_new`` (Eq. 7) and, in the same pass,
+    this step's terms of the energy balance (see :mod:`decm_fast.analysis.dynamics`), with
+    ``du = tau (v+ + v-) / 2`` (half of u(n+1) - u(n-1)): the kinetic energy at the new dual
+    instant ``1/2 m v+^2``; the strain energy ``1/2 u+ . K u`` (the product of consecutive
+    primal instants, which the leapfrog conserves exactly); and the work over ``du`` of the
+    external forces and of the contact forces (``contact``: read ``f_contact``) on the free
+    DOFs, of the Rayleigh damping forces there (the dissipation), and of whatever holds the
+    ``held`` DOFs (``m (v+ - v-) / tau + K u`` there: supports and displacement control).
+    Summed in blocks of :data:`ENERGY_BLOCK` DOFs as if every DOF were free, the blocks in
+    order, then the held DOFs moved from those terms to the supports' in their order: the
+    same for any number of threads."""
     n = m.shape[0]
     blocks = (n + ENERGY_BLOCK - 1) // ENERGY_BLOCK
     part = np.zeros((blocks, 6))
+    ha = 0.5 * alpha
+    b = beta / tau
     for blk in prange(blocks):
+        kin = 0.0
+        strain = 0.0
+        ext = 0.0
+        damp = 0.0
+        cont = 0.0
         for i in range(blk * ENERGY_BLOCK, min(n, (blk + 1) * ENERGY_BLOCK)):
-            du = 0.5 * tau * (v_new[i] + v_old[i])
-            part[blk, 0] += 0.5 * m[i] * v_new[i] * v_new[i]
-            part[blk, 1] += 0.5 * u_new[i] * f_int[i]
-            if free[i] != 0.0:
-                fd = (0.5 * alpha * m[i] * (v_new[i] + v_old[i])
-                      + beta * (f_int[i] - f_int_prev[i]) / tau)
-                part[blk, 2] += f_ext[i] * du
-                part[blk, 4] += fd * du
-                part[blk, 5] += f_contact[i] * du
-            else:
-                part[blk, 3] += (m[i] * (v_new[i] - v_old[i]) / tau + f_int[i]) * du
-    # the blocks' sums in block order: the same for any number of threads
-    kin = 0.0
-    strain = 0.0
-    ext = 0.0
-    react = 0.0
-    damp = 0.0
-    contact = 0.0
+            vn = v_new[i]
+            un = u[i] + tau * vn
+            u_new[i] = un
+            s = vn + v_old[i]
+            du = 0.5 * tau * s
+            kin += 0.5 * m[i] * vn * vn
+            strain += 0.5 * un * f_int[i]
+            ext += f_ext[i] * du
+            fd = ha * m[i] * s
+            if beta != 0.0:
+                fd += b * (f_int[i] - f_int_prev[i])
+            damp += fd * du
+            if contact:
+                cont += f_contact[i] * du
+        part[blk, 0] = kin
+        part[blk, 1] = strain
+        part[blk, 2] = ext
+        part[blk, 4] = damp
+        part[blk, 5] = cont
+    out = np.zeros(6)
     for blk in range(blocks):
-        kin += part[blk, 0]
-        strain += part[blk, 1]
-        ext += part[blk, 2]
-        react += part[blk, 3]
-        damp += part[blk, 4]
-        contact += part[blk, 5]
-    return kin, strain, ext, react, damp, contact
+        for j in range(6):
+            out[j] += part[blk, j]
+    for i in held:
+        s = v_new[i] + v_old[i]
+        du = 0.5 * tau * s
+        fd = ha * m[i] * s + b * (f_int[i] - f_int_prev[i])
+        out[2] -= f_ext[i] * du
+        out[4] -= fd * du
+        if contact:
+            out[5] -= f_contact[i] * du
+        out[3] += (m[i] * (v_new[i] - v_old[i]) / tau + f_int[i]) * du
+    return out[0], out[1], out[2], out[3], out[4], out[5]
 
 
 @jit(f1(f2, i2, f1, float64), parallel=True)

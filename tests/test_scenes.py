@@ -73,9 +73,32 @@ PINNED_LAW = {
 }
 
 
+# explicit dynamic scenes: DOFs, time steps, the stable step dt_crit (s), the first probe's
+# [ux, uy] at the end (m), the kinetic energy at the end (J)
+PINNED_DYNAMIC = {
+    "dynamics_cantilever": (2626, 45080, 9.859048784756334e-07,
+                            [-2.4412872581368843e-08, -0.00233115927062062], 9.526747354631418),
+    "dynamics_impact": (2524, 312, 2.853636931682394e-07,
+                        [2.193050412232619e-05, 6.018234403386325e-09], 0.915538708320995),
+}
+
+
 def test_every_shipped_scene_is_pinned():
-    assert sorted(p.stem for p in SCENES.glob("*.toml")) == sorted(PINNED | PINNED_CONTACT
-                                                                   | PINNED_CRACK | PINNED_LAW)
+    assert sorted(p.stem for p in SCENES.glob("*.toml")) == sorted(
+        PINNED | PINNED_CONTACT | PINNED_CRACK | PINNED_LAW | PINNED_DYNAMIC)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED_DYNAMIC))
+def test_shipped_dynamic_scene(name):
+    dofs, steps, dt_crit, u_probe, kinetic = PINNED_DYNAMIC[name]
+    res = d.solve(d.load_scene(SCENES / f"{name}.toml"))
+    assert isinstance(res, d.DynamicResult)
+    assert res.dofs == dofs and res.history.steps == steps
+    assert res.dt_crit == pytest.approx(dt_crit, rel=1e-9)
+    np.testing.assert_allclose(res.probes.displacement[-1, 0], u_probe, rtol=1e-6,
+                               atol=1e-9 * np.abs(u_probe).max())
+    assert res.history.kinetic[steps - 1] == pytest.approx(kinetic, rel=1e-6)
+    assert res.history.final_gap < 1e-10
 
 
 @pytest.mark.parametrize("name", sorted(PINNED_LAW))

@@ -254,6 +254,7 @@ class LoadHistory:
         self.driven = [(func, P) for func, _, P in self.groups if P.any()]
         self.none = np.zeros(self.n)
         self.none.flags.writeable = False
+        self._last = None  # (buffer, factors) of the last force: a step load sums once
 
     @staticmethod
     def factor(func, t: float) -> float:
@@ -262,11 +263,16 @@ class LoadHistory:
         return func.value(t)
 
     def force(self, t: float, out: np.ndarray) -> np.ndarray:
+        """``f_ext(t)`` into ``out``, left as it is where no factor changed since the last
+        call on it (a step load: once)."""
+        g = [self.factor(func, t) for func, _ in self.forced]
+        if self._last == (id(out), g):
+            return out
         out[:] = 0.0
-        for func, F in self.forced:
-            g = self.factor(func, t)
-            if g:
-                out += g * F
+        for (_, F), gk in zip(self.forced, g):
+            if gk:
+                out += gk * F
+        self._last = (id(out), g)
         return out
 
     def prescribed(self, t: float) -> np.ndarray:
@@ -371,7 +377,6 @@ def simulate(scene: Scene, progress=None) -> object:
         raise SceneError("dynamics.output_every", every, f"keeps {n_frames:,} frames of "
                          f"{model.n_dofs:,} DOFs, more than {MAX_FRAME_VALUES:,} values; "
                          f"take at least {n_steps * 2 * model.n_dofs // MAX_FRAME_VALUES + 1}")
-    t1 = time.perf_counter()
     log.info("explicit run: %d DOFs, %d steps of %.6g s (%.3f of the stable %.6g s; omega_max "
              "%.6g rad/s from %d distinct elements)", model.n_dofs, n_steps, tau, stable.ratio,
              stable.dt_crit, omega, types)
@@ -380,6 +385,7 @@ def simulate(scene: Scene, progress=None) -> object:
     from ..contact.explicit import PairImpulses
 
     corrector = PairImpulses(pairs, masses, model.fixed, scene) if pairs is not None else None
+    t1 = time.perf_counter()
     with kernel_threads(1 if model.n_dofs < PARALLEL_DOFS else cpu_count()):
         history, record, frames = _integrate(scene, model, masses, forces, loads, corrector,
                                              probes, tau, n_steps, every, alpha, beta,
@@ -397,7 +403,7 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
                alpha, beta, progress):
     n = model.n_dofs
     held = model.fixed
-    free = np.where(held, 0.0, 1.0)
+    held_at = np.flatnonzero(held).astype(np.int64)
     inv_m = np.where(held, 0.0, 1.0 / masses)
     gm = model.mesh
     # the probes' triangles: their operators and constitutive matrices, for the stresses
@@ -411,7 +417,8 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
     pw = np.array([p.weights for p in probes], dtype=float).reshape(len(probes), 3)
 
     def probe_values(u, v, k):
-        kernels.probe_sample(u, v, pnodes, pw, pdofs, pB, pD, rec_u, rec_v, rec_s, k)
+        if probes:
+            kernels.probe_sample(u, v, pnodes, pw, pdofs, pB, pD, rec_u, rec_v, rec_s, k)
 
     rec_t = tau * np.arange(n_steps + 1)
     rec_u = np.zeros((n_steps + 1, len(probes), 2))
@@ -434,7 +441,8 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
     budget = abs(H0) + 0.5 * float(masses @ (v0 * v0))
     works = np.zeros(4)  # external, supports, damping, contact
     v_new = np.empty(n)
-    v_held = np.empty(n)
+    u_new = np.empty(n)
+    v_held = np.zeros(n)
     f_contact = np.zeros(n)
     frames = []
     report = max(1, n_steps // 100)
@@ -443,16 +451,15 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
         if k:
             f_int_prev, f_int = f_int, forces(u, f_int_prev)
             loads.force(t, f_ext)
-        np.subtract(loads.prescribed(t + tau), u, out=v_held)
-        v_held /= tau
-        kernels.leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, free, v_held, v_new,
-                                  tau, alpha, beta)
+        if loads.driven:  # the held DOFs' velocity to their next prescribed values
+            v_held[held_at] = (loads.prescribed(t + tau)[held_at] - u[held_at]) / tau
+        kernels.leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, held_at, v_held,
+                                  v_new, tau, alpha, beta)
         if corrector is not None:
             corrector.correct(u, v_new, tau, t, f_contact)
-        u_new = u + tau * v_new
-        kin, strain, ext, react, damp, cont = kernels.step_energies(
-            masses, v, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, free, tau, alpha,
-            beta)
+        kin, strain, ext, react, damp, cont = kernels.advance(
+            masses, u, v, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, held_at, tau,
+            alpha, beta, corrector is not None)
         works += (ext, react, damp, cont)
         history.time[k] = t + tau
         history.kinetic[k] = kin
@@ -464,18 +471,21 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
         budget += abs(ext) + abs(react) + abs(cont)
         _check_step(history, k, t + tau, tau, kin, strain, H0, works, budget)
         # the instant t_k is whole now: its velocity is the mean of the dual ones around it
-        v_k = 0.5 * (v + v_new) if k else v0
-        probe_values(u, v_k, k)
-        if k % every == 0:
-            frames.append(Frame(k, t, u.copy(), v_k.copy()))
-        u, v, v_new = u_new, v_new, v
+        frame = k % every == 0
+        if probes or frame:
+            v_k = 0.5 * (v + v_new) if k else v0
+            probe_values(u, v_k, k)
+            if frame:
+                frames.append(Frame(k, t, u.copy(), v_k))
+        u, u_new = u_new, u
+        v, v_new = v_new, v
         if progress is not None and ((k + 1) % report == 0 or k + 1 == n_steps):
             progress(k + 1, n_steps)
     # the last instant: its velocity half a step on from the last dual one
     f_int_prev, f_int = f_int, forces(u, f_int_prev)
     loads.force(n_steps * tau, f_ext)
     v_last = np.empty(n)
-    kernels.leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, free, v, v_last,
+    kernels.leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, held_at, v, v_last,
                               0.5 * tau, alpha, 0.5 * beta)
     probe_values(u, v_last, n_steps)
     frames.append(Frame(n_steps, n_steps * tau, u.copy(), v_last))

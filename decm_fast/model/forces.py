@@ -38,31 +38,64 @@ class ElementForces:
         for e in range(model.n_elements):
             groups.setdefault(model.element_key(e), []).append(e)
         self.types = len(groups)
-        start, all_dofs = gm.dof_start, gm.all_element_dofs
+        start = gm.dof_start
         firsts = np.array([members[0] for members in groups.values()])
         self.shared = int((start[firsts + 1] - start[firsts]).sum()) * ENTRY_BYTES \
             <= STIFFNESS_MEMORY
         if self.shared:
-            self.blocks = []
-            offset = 0
-            flat = []
-            for members in groups.values():
-                es = np.asarray(members)
-                n = int(start[es[0] + 1] - start[es[0]])
-                D = np.ascontiguousarray(all_dofs[start[es][:, None] + np.arange(n)[None, :]])
-                K = model.element_stiffnesses([members[0]])[0]
-                self.blocks.append((K.indptr.astype(np.int64), K.indices.astype(np.int64),
-                                    np.ascontiguousarray(K.data, dtype=float), D, offset))
-                flat.append(D.ravel())
-                offset += D.size
-            dofs = np.concatenate(flat)
-            order = np.argsort(dofs, kind="stable")
-            self.position = np.ascontiguousarray(order, dtype=np.int64)
-            self.ptr = np.concatenate([[0], np.cumsum(np.bincount(dofs, minlength=self.n))])
-            self.local = np.empty(offset)
+            self._tables(model, groups)
         else:
             self.constitutive = model.triangle_constitutive()
             self.incidence = kernels.node_triangles(gm.n_nodes, gm.triangles)
+
+    def _tables(self, model: Model, groups: dict) -> None:
+        """The arrays of ``kernels.element_forces``: every distinct stiffness's CSR one
+        after the other, its elements' DOF tables, the blocks of elements, and the gather
+        of the local forces on the DOFs."""
+        gm = model.mesh
+        start, all_dofs = gm.dof_start, gm.all_element_dofs
+        lanes = kernels.dynamics.FORCE_LANES
+        indptr, indices, data, dofs = [], [], [], []
+        type_n, type_row, type_start = [], [], []
+        block_type, block_first, block_count = [], [], []
+        rows = entries = offset = 0
+        for t, members in enumerate(groups.values()):
+            es = np.asarray(members)
+            n = int(start[es[0] + 1] - start[es[0]])
+            K = model.element_stiffnesses([members[0]])[0]
+            indptr.append(K.indptr[:-1] + entries)
+            indices.append(K.indices)
+            data.append(K.data)
+            dofs.append(all_dofs[start[es][:, None] + np.arange(n)[None, :]].ravel())
+            type_n.append(n)
+            type_row.append(rows)
+            type_start.append(offset)
+            first = np.arange(0, len(es), lanes)
+            block_type.append(np.full(len(first), t))
+            block_first.append(first)
+            block_count.append(np.minimum(lanes, len(es) - first))
+            rows += n
+            entries += K.nnz
+            offset += n * len(es)
+        if max(offset, entries, self.n) >= 2 ** 31:  # pragma: no cover - 16 GB of forces
+            raise MemoryError(f"{offset:,} local forces: more than int32 indices hold")
+        # int32 tables: the products read an index per entry and local force, half the
+        # traffic of int64
+        i32 = np.int32
+        self.arrays = tuple(np.ascontiguousarray(np.concatenate(x), dtype=i32)
+                            for x in (block_type, block_first, block_count)) + (
+            np.asarray(type_n, dtype=i32), np.asarray(type_row, dtype=np.int64),
+            np.ascontiguousarray(np.concatenate(indptr + [[entries]]), dtype=i32),
+            np.ascontiguousarray(np.concatenate(indices), dtype=i32),
+            np.ascontiguousarray(np.concatenate(data), dtype=float),
+            np.ascontiguousarray(np.concatenate(dofs), dtype=i32),
+            np.asarray(type_start, dtype=np.int64))
+        flat = self.arrays[8]
+        order = np.argsort(flat, kind="stable")
+        self.position = np.ascontiguousarray(order, dtype=i32)
+        self.ptr = np.concatenate([[0], np.cumsum(np.bincount(flat, minlength=self.n))]
+                                  ).astype(i32)
+        self.local = np.empty(offset)
 
     def absolute_row_sums(self) -> np.ndarray:
         """(n_dofs,) ``sum_j |K_ij|`` of the element stiffnesses summed on the DOFs (at
@@ -70,10 +103,9 @@ class ElementForces:
         if not self.shared:
             K = self.model.global_stiffness()
             return np.asarray(abs(K).sum(axis=1)).ravel()
-        ones = np.ones(self.n)
+        a = self.arrays
         out = np.empty(self.n)
-        for indptr, indices, data, D, offset in self.blocks:
-            kernels.element_forces(indptr, indices, np.abs(data), D, ones, self.local, offset)
+        kernels.element_forces(*a[:7], np.abs(a[7]), a[8], a[9], np.ones(self.n), self.local)
         kernels.gather_local(self.ptr, self.position, self.local, out)
         return out
 
@@ -81,8 +113,7 @@ class ElementForces:
         u = np.ascontiguousarray(u, dtype=float)
         out = np.empty(self.n) if out is None else out
         if self.shared:
-            for indptr, indices, data, D, offset in self.blocks:
-                kernels.element_forces(indptr, indices, data, D, u, self.local, offset)
+            kernels.element_forces(*self.arrays, u, self.local)
             kernels.gather_local(self.ptr, self.position, self.local, out)
             return out
         gm = self.model.mesh

@@ -83,7 +83,7 @@ class DynamicRelaxationSolver(Solver):
         f = self.model.global_load(loads)
         n = self.model.n_dofs
         u = np.where(self.fixed, prescribed, 0.0)
-        free = self.free.astype(float)
+        held = np.flatnonzero(self.fixed).astype(np.int64)
         inv_m = np.where(self.free, 1.0 / self.mass, 0.0)
         v = np.zeros(n)
         v_new = np.empty(n)
@@ -100,7 +100,7 @@ class DynamicRelaxationSolver(Solver):
         limit = self.options.max_cycles
         for k in range(1, limit + 1):
             c = 2.0 * omega0
-            kernels.leapfrog_velocity(v, inv_m, f, f_int, f_int, free, zero, v_new, 1.0, c,
+            kernels.leapfrog_velocity(v, inv_m, f, f_int, f_int, held, zero, v_new, 1.0, c,
                                       0.0)
             u += v_new
             v, v_new = v_new, v
