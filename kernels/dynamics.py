@@ -40,13 +40,15 @@ def element_forces(block_type, block_first, block_count, type_n, type_row, indpt
     """The local forces ``K_t u[D_e]`` of every element, elements of one stiffness ``K_t``
     in blocks of up to :data:`FORCE_LANES`: one call for the whole mesh, in parallel over
     the blocks, each block gathering its elements' displacements into a local array and
-    writing its own slots.
+    summing into its own local forces.
 
-    Stiffness t (``type_n[t]`` DOFs) is the CSR rows ``indptr[type_row[t] + a]`` (int32,
-    positions into ``indices`` and ``data`` of all the stiffnesses one after the other);
-    its elements' DOF tables lie in ``dofs`` from ``type_start[t]``, element after element,
-    and their local forces in ``out`` at the same positions. Block b holds the
-    ``block_count[b]`` elements of stiffness ``block_type[b]`` from its element
+    Stiffness t (``type_n[t]`` DOFs) is the upper triangle of a symmetric matrix, CSR rows
+    ``indptr[type_row[t] + a]`` (int32, positions into ``indices`` and ``data`` of all the
+    stiffnesses one after the other): each entry above the diagonal acts on both its row
+    and its column, so the entries, the largest stream of a grid of distinct elements, are
+    read once for both. Its elements' DOF tables lie in ``dofs`` from ``type_start[t]``,
+    element after element, and their local forces in ``out`` at the same positions. Block b
+    holds the ``block_count[b]`` elements of stiffness ``block_type[b]`` from its element
     ``block_first[b]``."""
     for blk in prange(block_type.shape[0]):
         t = block_type[blk]
@@ -54,7 +56,26 @@ def element_forces(block_type, block_first, block_count, type_n, type_row, indpt
         ne = block_count[blk]
         base = type_start[t] + block_first[blk] * n
         row = type_row[t]
+        if ne == 1:  # an element of its own stiffness (a grid of distinct elements)
+            u1 = np.empty(n)
+            y1 = np.zeros(n)
+            for a in range(n):
+                u1[a] = u[dofs[base + a]]
+            for a in range(n):
+                ua = u1[a]
+                x = 0.0
+                for k in range(indptr[row + a], indptr[row + a + 1]):
+                    c = indices[k]
+                    w = data[k]
+                    x += w * u1[c]
+                    if c != a:
+                        y1[c] += w * ua
+                y1[a] += x
+            for a in range(n):
+                out[base + a] = y1[a]
+            continue
         ue = np.zeros((n, FORCE_LANES))
+        ye = np.zeros((n, FORCE_LANES))
         acc = np.empty(FORCE_LANES)
         for j in range(ne):
             for a in range(n):
@@ -67,8 +88,14 @@ def element_forces(block_type, block_first, block_count, type_n, type_row, indpt
                 c = indices[k]
                 for j in range(FORCE_LANES):
                     acc[j] += w * ue[c, j]
-            for j in range(ne):
-                out[base + j * n + a] = acc[j]
+                if c != a:
+                    for j in range(FORCE_LANES):
+                        ye[c, j] += w * ue[a, j]
+            for j in range(FORCE_LANES):
+                ye[a, j] += acc[j]
+        for j in range(ne):
+            for a in range(n):
+                out[base + j * n + a] = ye[a, j]
 
 
 @jit(types.void(i4, i4, f1, f1), parallel=True)

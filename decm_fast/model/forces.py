@@ -15,6 +15,7 @@ made in one order, the same for any number of threads.
 from __future__ import annotations
 
 import numpy as np
+import scipy.sparse as sp
 
 from .. import kernels
 from .model import Model
@@ -62,7 +63,9 @@ class ElementForces:
         for t, members in enumerate(groups.values()):
             es = np.asarray(members)
             n = int(start[es[0] + 1] - start[es[0]])
-            K = model.element_stiffnesses([members[0]])[0]
+            # the upper triangle: the kernel reads each entry once for both halves
+            K = sp.triu(model.element_stiffnesses([members[0]])[0], format="csr")
+            K.sort_indices()
             indptr.append(K.indptr[:-1] + entries)
             indices.append(K.indices)
             data.append(K.data)
@@ -103,7 +106,7 @@ class ElementForces:
         if not self.shared:
             K = self.model.global_stiffness()
             return np.asarray(abs(K).sum(axis=1)).ravel()
-        a = self.arrays
+        a = self.arrays  # |K_e| is symmetric too: its upper triangle does
         out = np.empty(self.n)
         kernels.element_forces(*a[:7], np.abs(a[7]), a[8], a[9], np.ones(self.n), self.local)
         kernels.gather_local(self.ptr, self.position, self.local, out)

@@ -29,7 +29,9 @@ from .model import Model
 
 log = logging.getLogger(__name__)
 
-DENSE_EIGEN = 600  # DOFs up to which an element's eigenvalue is found by a dense solve
+# DOFs up to which an element's eigenvalue is found by a dense solve (at 600 DOFs a dense
+# solve took 27 ms, Lanczos 5 ms)
+DENSE_EIGEN = 100
 SAFETY = 0.9  # the default step, of the stable one
 
 
@@ -81,10 +83,11 @@ def element_omega_max(model: Model, e: int) -> float:
     an upper bound: the Ritz value plus its residual, or a dense solve's largest."""
     m = model.mesh.elements[e]
     rho = np.array([mat.rho for mat in model.table(e)])[m.material]
-    tri_mass = kernels.triangle_masses(np.ascontiguousarray(m.points, dtype=float),
-                                       np.ascontiguousarray(m.triangles, dtype=np.int64),
-                                       np.ascontiguousarray(rho, dtype=float),
-                                       float(model.thickness))
+    # one element's triangles: NumPy (a parallel kernel's start cost more, 5 ms an element)
+    p = m.points[m.triangles]
+    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 1, 1] - p[:, 0, 1]) * (p[:, 2, 0] - p[:, 0, 0]))
+    tri_mass = rho * area * model.thickness
     node_mass = np.bincount(m.triangles.ravel(), weights=np.repeat(tri_mass / 3.0, 3),
                             minlength=len(m.points))
     scale = 1.0 / np.sqrt(np.repeat(node_mass, 2))
