@@ -327,3 +327,92 @@ def test_bad_dynamic_scene_leaves_out_untouched(tmp_path, capsys, edit, key):
     assert main(["run", str(scene), "--out", str(out)]) == 2
     assert not out.exists()
     assert key in capsys.readouterr().err
+
+
+def test_identical_for_one_and_two_threads(tmp_path):
+    """The explicit kernels (element forces, gather, update, energies) give the same bits
+    for 1 and 2 Numba threads, each in a fresh process (small models made to take the
+    parallel path)."""
+    from conftest import in_numba_threads
+
+    code = """
+    import decm_fast as d
+    import decm_fast.analysis.dynamics as dyn
+    dyn.PARALLEL_DOFS = 0
+    from test_dynamics import SCENES, cantilever
+    for name, scene in (("cantilever", cantilever(duration=2e-3)),
+                        ("impact", d.load_scene(SCENES / "dynamics_impact.toml"))):
+        r = d.simulate(scene)
+        out[name + "_u"] = r.u
+        out[name + "_energy"] = r.history.energy
+        out[name + "_probes"] = r.probes.displacement
+    """
+    one = in_numba_threads(code, 1, tmp_path)
+    two = in_numba_threads(code, 2, tmp_path)
+    for k in one:
+        assert np.array_equal(one[k], two[k]), k
+
+
+# ---------------------------------------------------------------------- loads, damping
+def test_time_functions():
+    assert d.TimeFunction(kind="step", start=1.0).value(0.5) == 0.0
+    assert d.TimeFunction(kind="step", start=1.0).value(1.0) == 1.0
+    ramp = d.TimeFunction(kind="ramp", start=1.0, rise=2.0)
+    assert [ramp.value(t) for t in (0.0, 2.0, 3.0, 9.0)] == [0.0, 0.5, 1.0, 1.0]
+    sine = d.TimeFunction(kind="sine", frequency=50.0, phase=0.5)
+    assert sine.value(0.003) == pytest.approx(np.sin(2 * np.pi * 50 * 0.003 + 0.5), rel=1e-15)
+    table = d.TimeFunction(kind="table", times=[0.0, 1.0, 3.0], values=[0.0, 2.0, 1.0])
+    np.testing.assert_allclose(table(np.array([0.5, 2.0, 5.0])), [1.0, 1.5, 1.0])
+    assert table.value(2.0) == 1.5
+    for kw, key in (({"kind": "ramp"}, "rise"), ({"kind": "sine"}, "frequency"),
+                    ({"kind": "table", "times": [0.0, 1.0], "values": [1.0]}, "values"),
+                    ({"kind": "table", "times": [1.0, 0.0], "values": [0.0, 1.0]}, "times"),
+                    ({"kind": "step", "rise": 1.0}, "rise")):
+        with pytest.raises(d.SceneError, match=key):
+            d.TimeFunction(**kw)
+
+
+def test_mass_damping_decays_the_first_mode_at_its_rate():
+    """Free vibration in the first mode's shape with mass damping alpha: the tip's
+    amplitude decays as exp(-alpha t / 2)."""
+    alpha = 40.0
+
+    def first_mode(x, y):
+        return 0.0 * x, -0.1 * x ** 2
+
+    scene = cantilever(duration=0.05, load=False, velocity=first_mode,
+                       damping=d.Damping(mass=alpha))
+    r = d.simulate(scene)
+    t, y = r.probes.time, r.probes.displacement[:, 0, 1]
+    # the amplitude at successive minima of the tip (it swings down first)
+    lows = np.flatnonzero((y[1:-1] < y[:-2]) & (y[1:-1] <= y[2:])) + 1
+    lows = lows[y[lows] < 0.5 * y.min()]
+    assert len(lows) >= 3
+    rate = -np.polyfit(t[lows], np.log(-y[lows]), 1)[0]
+    assert rate == pytest.approx(alpha / 2, rel=0.03)
+    h = r.history
+    assert h.damping[h.steps - 1] > 0.5 * h.initial  # most of the energy dissipated
+    assert h.final_gap < 1e-10
+
+
+def test_displacement_control_follows_its_time_function():
+    """The right end of a strip driven by a ramp: its copies follow the ramp exactly, and
+    the work done on them is booked as the supports'."""
+    mat = d.Material(E=E_STEEL, nu=0.0, rho=RHO_STEEL)
+    rise = 4e-4
+    scene = d.Scene(
+        name="driven", grid=d.Grid(rows=1, cols=4, size=(0.25, 0.05)),
+        mesh=d.MeshOptions(size=0.0125), materials={"matrix": mat},
+        supports=(d.Support(edge="left", fix=("x",)), d.Support(point=(0.0, 0.0))),
+        loads=(d.Load(kind="displacement", edge="right", value={"x": 1e-4},
+                      time=d.TimeFunction(kind="ramp", rise=rise)),),
+        dynamics=d.Dynamics(duration=6e-4),
+        probes=(d.Probe(at=(1.0, 0.025), name="end"),),
+        output=d.Output(figures=False, vtu=False))
+    r = d.simulate(scene)
+    t = r.probes.time
+    np.testing.assert_allclose(r.probes.displacement[:, 0, 0], 1e-4 * np.clip(t / rise, 0, 1),
+                               rtol=1e-12, atol=1e-18)
+    h = r.history
+    assert h.supports[h.steps - 1] > 0
+    assert h.final_gap < 1e-10

@@ -171,6 +171,9 @@ todo = pickle.load(open(sys.argv[1], "rb"))
 for k, (label, scene) in enumerate(todo):
     print("start", k, flush=True)
     try:
+        if scene.dynamics is not None:  # a valid long run is refused, as its own cap would
+            from dataclasses import replace
+            scene = replace(scene, dynamics=replace(scene.dynamics, max_steps=5000))
         res = d.solve(scene)
         summary = json.dumps(strict(res.summary()), allow_nan=False)
         ok = np.isfinite(res.u).all() and np.isfinite(res.stress).all()

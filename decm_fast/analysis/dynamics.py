@@ -371,6 +371,10 @@ def simulate(scene: Scene, progress=None) -> object:
     stable = _check_dt(scene, stable_step(omega, beta), omega, types)
     tau = stable.dt
     n_steps = max(1, int(math.ceil(d.duration / tau - 1e-9)))
+    if n_steps > d.max_steps:
+        raise SceneError("dynamics.duration", d.duration, f"needs {n_steps:,} steps of dt = "
+                         f"{tau:.6g} s, more than max_steps = {d.max_steps:,}: shorten it, or "
+                         "raise max_steps")
     every = d.output_every or max(1, -(-n_steps // FRAMES))
     n_frames = n_steps // every + 1
     if n_frames * 2 * model.n_dofs > MAX_FRAME_VALUES:

@@ -21,7 +21,7 @@ RATE = (0.0, 1e15)  # 1/s: frequencies, mass damping
 DAMPING_TIME = (0.0, 1e3)  # s: stiffness damping
 SPEED = (0.0, 1e8)  # m/s: initial velocity
 DENSITY = (1e-6, 1e6)  # kg/m^3
-MAX_TIME_STEPS = 100_000_000  # duration / dt beyond this is a mistake, not a run
+MAX_TIME_STEPS = 10_000_000  # the default cap on a run's steps (its history: 64 B a step)
 
 _TIME_KEYS = {
     "step": {"start"},
@@ -148,7 +148,8 @@ class Dynamics:
     (m/s) of the nodes not held: ``[vx, vy]`` everywhere, or per material ``{ name = [vx,
     vy] }`` (a node between materials takes its triangles' momentum-weighted mean; the
     materials not named are at rest), or in Python a function ``f(x, y) -> (vx, vy)`` of
-    the node arrays.
+    the node arrays. ``max_steps``: a run that needs more steps is refused before any
+    (default 10^7: the history keeps 64 bytes a step, and the probes 56 each).
     """
 
     duration: float
@@ -157,18 +158,21 @@ class Dynamics:
     damping: Damping | None = None
     velocity: Any = None
     force: bool = False
+    max_steps: int = MAX_TIME_STEPS
 
     def __post_init__(self):
         object.__setattr__(self, "duration", number("duration", self.duration, positive=True,
                                                     span=TIME, unit=" s"))
+        object.__setattr__(self, "max_steps", integer("max_steps", self.max_steps,
+                                                      positive=True))
         if self.dt is not None:
             dt = number("dt", self.dt, positive=True, span=TIME, unit=" s")
             if dt > self.duration:
                 raise SceneError("dt", self.dt, f"is longer than the duration "
                                  f"{self.duration:g} s")
-            if self.duration / dt > MAX_TIME_STEPS:
+            if self.duration / dt > self.max_steps:
                 raise SceneError("dt", self.dt, f"makes {self.duration / dt:.3g} steps, more "
-                                 f"than {MAX_TIME_STEPS:,}")
+                                 f"than max_steps = {self.max_steps:,}")
             object.__setattr__(self, "dt", dt)
         if self.output_every is not None:
             object.__setattr__(self, "output_every", integer("output_every",
