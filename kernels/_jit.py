@@ -23,7 +23,6 @@ f3 = float64[:, :, ::1]
 i1 = int64[::1]
 i2 = int64[:, ::1]
 i4 = types.int32[::1]  # CSR index arrays as scipy builds them
-i42 = types.int32[:, ::1]  # index tables a hot loop reads: half the traffic of int64
 b1 = types.boolean[::1]
 
 

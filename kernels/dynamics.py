@@ -34,33 +34,38 @@ def lumped_masses(inc_ptr, inc_tri, tri_mass):
 FORCE_LANES = 8
 
 
-@jit(types.void(i4, i4, i4, i4, i1, i4, i4, f1, i4, i1, f1, f1), parallel=True)
-def element_forces(block_type, block_first, block_count, type_n, type_row, indptr, indices,
-                   data, dofs, type_start, u, out):
+@jit(types.void(i4, i4, i4, i4, i1, i4, f1, i4, i4, f1, i4, i1, f1, f1), parallel=True)
+def element_forces(block_type, block_first, block_count, type_n, type_row, type_upper,
+                   diagonal, indptr, indices, data, dofs, type_start, u, out):
     """The local forces ``K_t u[D_e]`` of every element, elements of one stiffness ``K_t``
     in blocks of up to :data:`FORCE_LANES`: one call for the whole mesh, in parallel over
     the blocks, each block gathering its elements' displacements into a local array and
     summing into its own local forces.
 
-    Stiffness t (``type_n[t]`` DOFs) is the upper triangle of a symmetric matrix, CSR rows
-    ``indptr[type_row[t] + a]`` (int32, positions into ``indices`` and ``data`` of all the
-    stiffnesses one after the other): each entry above the diagonal acts on both its row
-    and its column, so the entries, the largest stream of a grid of distinct elements, are
-    read once for both. Its elements' DOF tables lie in ``dofs`` from ``type_start[t]``,
-    element after element, and their local forces in ``out`` at the same positions. Block b
-    holds the ``block_count[b]`` elements of stiffness ``block_type[b]`` from its element
-    ``block_first[b]``."""
+    Stiffness t (``type_n[t]`` DOFs) is CSR rows ``indptr[type_row[t] + a]`` (int32,
+    positions into ``indices`` and ``data`` of all the stiffnesses one after the other):
+    the whole matrix, or where ``type_upper[t]`` (an element of its own stiffness, whose
+    entries are the largest stream of a grid of distinct elements) its strict upper
+    triangle, each entry acting on its row and its column so that it is read once for
+    both, with its diagonal in ``diagonal[type_row[t] + a]``. The stiffness of several
+    elements stays in cache: read whole, each entry serves all the elements of a block at
+    once (the lanes vectorize without reordering any sum). Its elements' DOF tables lie in
+    ``dofs`` from ``type_start[t]``, element after element, and their local forces in
+    ``out`` at the same positions. Block b holds the ``block_count[b]`` elements of
+    stiffness ``block_type[b]`` from its element ``block_first[b]``."""
     for blk in prange(block_type.shape[0]):
         t = block_type[blk]
         n = type_n[t]
         ne = block_count[blk]
         base = type_start[t] + block_first[blk] * n
         row = type_row[t]
-        if ne == 1:  # an element of its own stiffness (a grid of distinct elements)
+        if type_upper[t]:
             u1 = np.empty(n)
-            y1 = np.zeros(n)
+            y1 = np.empty(n)
             for a in range(n):
-                u1[a] = u[dofs[base + a]]
+                x = u[dofs[base + a]]
+                u1[a] = x
+                y1[a] = diagonal[row + a] * x
             for a in range(n):
                 ua = u1[a]
                 x = 0.0
@@ -68,14 +73,12 @@ def element_forces(block_type, block_first, block_count, type_n, type_row, indpt
                     c = indices[k]
                     w = data[k]
                     x += w * u1[c]
-                    if c != a:
-                        y1[c] += w * ua
+                    y1[c] += w * ua
                 y1[a] += x
             for a in range(n):
                 out[base + a] = y1[a]
             continue
         ue = np.zeros((n, FORCE_LANES))
-        ye = np.zeros((n, FORCE_LANES))
         acc = np.empty(FORCE_LANES)
         for j in range(ne):
             for a in range(n):
@@ -88,14 +91,8 @@ def element_forces(block_type, block_first, block_count, type_n, type_row, indpt
                 c = indices[k]
                 for j in range(FORCE_LANES):
                     acc[j] += w * ue[c, j]
-                if c != a:
-                    for j in range(FORCE_LANES):
-                        ye[c, j] += w * ue[a, j]
-            for j in range(FORCE_LANES):
-                ye[a, j] += acc[j]
-        for j in range(ne):
-            for a in range(n):
-                out[base + j * n + a] = ye[a, j]
+            for j in range(ne):
+                out[base + j * n + a] = acc[j]
 
 
 @jit(types.void(i4, i4, f1, f1), parallel=True)
@@ -279,3 +276,4 @@ def probe_sample(u, v, nodes, weights, dofs, B, D, out_u, out_v, out_s, k):
             e2 += B[p, 2, j] * x
         for i in range(3):
             out_s[k, p, i] = D[p, i, 0] * e0 + D[p, i, 1] * e1 + D[p, i, 2] * e2
+

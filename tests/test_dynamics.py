@@ -416,3 +416,24 @@ def test_displacement_control_follows_its_time_function():
     h = r.history
     assert h.supports[h.steps - 1] > 0
     assert h.final_gap < 1e-10
+
+
+def test_element_forces_equal_the_assembled_product():
+    """Both layouts of the element-by-element product (a stiffness shared by a block of
+    elements, whole; an element's own, its upper triangle) give the assembled K u, and the
+    absolute row sums bound the assembled matrix's (Gershgorin)."""
+    from decm_fast.mesh import build_mesh
+    from decm_fast.model import build_model
+    from decm_fast.model.forces import ElementForces
+    from decm_fast.scene import workloads
+
+    for scene in (workloads.periodic(3), workloads.random(3)):
+        model = build_model(scene, build_mesh(scene))
+        forces = ElementForces(model)
+        assert forces.shared
+        K = model.global_stiffness().tocsr()
+        u = np.random.default_rng(1).standard_normal(model.n_dofs)
+        ref = K @ u
+        np.testing.assert_allclose(forces(u), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+        rows = np.asarray(abs(K).sum(axis=1)).ravel()
+        assert (forces.absolute_row_sums() >= rows * (1 - 1e-12)).all()

@@ -55,7 +55,7 @@ from ..model.inertia import (
 )
 from ..scene import Scene, SceneError
 from ..solvers import History
-from ..threads import cpu_count, kernel_threads
+from ..threads import cpu_count, kernel_threads, one_blas_thread
 
 log = logging.getLogger(__name__)
 
@@ -390,7 +390,10 @@ def simulate(scene: Scene, progress=None) -> object:
 
     corrector = PairImpulses(pairs, masses, model.fixed, scene) if pairs is not None else None
     t1 = time.perf_counter()
-    with kernel_threads(1 if model.n_dofs < PARALLEL_DOFS else cpu_count()):
+    # one BLAS thread: OpenBLAS's threads left spinning after a NumPy call would take the
+    # cores the kernels need
+    with kernel_threads(1 if model.n_dofs < PARALLEL_DOFS else cpu_count()), \
+            one_blas_thread():
         history, record, frames = _integrate(scene, model, masses, forces, loads, corrector,
                                              probes, tau, n_steps, every, alpha, beta,
                                              progress)

@@ -56,16 +56,22 @@ class ElementForces:
         gm = model.mesh
         start, all_dofs = gm.dof_start, gm.all_element_dofs
         lanes = kernels.dynamics.FORCE_LANES
-        indptr, indices, data, dofs = [], [], [], []
-        type_n, type_row, type_start = [], [], []
+        indptr, indices, data, dofs, diagonal = [], [], [], [], []
+        type_n, type_row, type_start, type_upper = [], [], [], []
         block_type, block_first, block_count = [], [], []
         rows = entries = offset = 0
         for t, members in enumerate(groups.values()):
             es = np.asarray(members)
             n = int(start[es[0] + 1] - start[es[0]])
-            # the upper triangle: the kernel reads each entry once for both halves
-            K = sp.triu(model.element_stiffnesses([members[0]])[0], format="csr")
-            K.sort_indices()
+            K = model.element_stiffnesses([members[0]])[0]
+            upper = len(es) == 1
+            if upper:  # read from memory for one element: half of it, the kernel's way
+                diagonal.append(K.diagonal())
+                K = sp.triu(K, k=1, format="csr")
+                K.sort_indices()
+            else:  # in cache for a block of elements: whole
+                diagonal.append(np.zeros(n))
+            type_upper.append(upper)
             indptr.append(K.indptr[:-1] + entries)
             indices.append(K.indices)
             data.append(K.data)
@@ -88,12 +94,14 @@ class ElementForces:
         self.arrays = tuple(np.ascontiguousarray(np.concatenate(x), dtype=i32)
                             for x in (block_type, block_first, block_count)) + (
             np.asarray(type_n, dtype=i32), np.asarray(type_row, dtype=np.int64),
+            np.asarray(type_upper, dtype=i32),
+            np.ascontiguousarray(np.concatenate(diagonal), dtype=float),
             np.ascontiguousarray(np.concatenate(indptr + [[entries]]), dtype=i32),
             np.ascontiguousarray(np.concatenate(indices), dtype=i32),
             np.ascontiguousarray(np.concatenate(data), dtype=float),
             np.ascontiguousarray(np.concatenate(dofs), dtype=i32),
             np.asarray(type_start, dtype=np.int64))
-        flat = self.arrays[8]
+        flat = self.arrays[10]
         order = np.argsort(flat, kind="stable")
         self.position = np.ascontiguousarray(order, dtype=i32)
         self.ptr = np.concatenate([[0], np.cumsum(np.bincount(flat, minlength=self.n))]
@@ -106,9 +114,10 @@ class ElementForces:
         if not self.shared:
             K = self.model.global_stiffness()
             return np.asarray(abs(K).sum(axis=1)).ravel()
-        a = self.arrays  # |K_e| is symmetric too: its upper triangle does
+        a = self.arrays  # |K_e| in the same layout: the absolute values of its entries
         out = np.empty(self.n)
-        kernels.element_forces(*a[:7], np.abs(a[7]), a[8], a[9], np.ones(self.n), self.local)
+        kernels.element_forces(*a[:6], np.abs(a[6]), a[7], a[8], np.abs(a[9]), a[10], a[11],
+                               np.ones(self.n), self.local)
         kernels.gather_local(self.ptr, self.position, self.local, out)
         return out
 

@@ -32,6 +32,7 @@ import numpy as np
 from .. import kernels
 from ..errors import ConvergenceError
 from ..model.forces import ElementForces
+from ..threads import one_blas_thread
 from .krylov import KrylovHistory
 from .protocol import Solver, register
 
@@ -79,6 +80,13 @@ class DynamicRelaxationSolver(Solver):
         self.timings["factor"] += time.perf_counter() - t0
 
     def solve(self, loads, prescribed):
+        # one BLAS thread: the dot products between the kernels would otherwise leave
+        # OpenBLAS's threads spinning on the cores the next kernel needs (3.9 ms a step
+        # instead of 0.2 on the 16 x 16 grid)
+        with one_blas_thread():
+            return self._solve(loads, prescribed)
+
+    def _solve(self, loads, prescribed):
         t0 = time.perf_counter()
         f = self.model.global_load(loads)
         n = self.model.n_dofs
