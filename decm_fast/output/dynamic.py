@@ -6,9 +6,6 @@ from __future__ import annotations
 
 import json
 import logging
-import os
-import shutil
-import tempfile
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -17,32 +14,20 @@ import numpy as np
 
 from .. import kernels as K
 from ..scene import scene_to_dict
-from .result import strict
+from .result import RunResult, strict, write_whole
 
 log = logging.getLogger(__name__)
 
 
 @dataclass(eq=False)
-class DynamicResult:
+class DynamicResult(RunResult):
     """An explicit run of a scene with ``[dynamics]``, on its merged mesh.
 
     ``run`` (:class:`~decm_fast.analysis.dynamics.DynamicRun`) holds the stable step, the
     energy history, the probe record and the frames; the fields here are those of the last
     instant."""
 
-    scene: object
-    model: object
-    run: object
-
     # ------------------------------------------------------------------ the records
-    @property
-    def method(self) -> str:
-        return self.run.method
-
-    @property
-    def history(self):
-        return self.run.history
-
     @property
     def stable(self):
         return self.run.stable
@@ -64,34 +49,14 @@ class DynamicResult:
         return self.run.frames
 
     @property
-    def timings(self) -> dict:
-        return self.run.timings
-
-    @property
     def time(self) -> float:
         """The last instant (s)."""
         return self.frames[-1].time
 
-    @property
-    def dofs(self) -> int:
-        return self.model.n_dofs
-
     # ------------------------------------------------------------------ fields
-    @property
-    def points(self) -> np.ndarray:
-        return self.model.mesh.points
-
-    @property
-    def triangles(self) -> np.ndarray:
-        return self.model.mesh.triangles
-
     @property
     def u(self) -> np.ndarray:
         return self.frames[-1].u
-
-    @property
-    def displacement(self) -> np.ndarray:
-        return self.u.reshape(-1, 2)
 
     @property
     def velocity(self) -> np.ndarray:
@@ -170,11 +135,8 @@ class DynamicResult:
         out = self.scene.output
         figures = out.figures if figures is None else figures
         vtu = out.vtu if vtu is None else vtu
-        directory = Path(directory)
-        parent = directory.resolve().parent
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=parent))
-        try:
+
+        def fill(tmp: Path) -> None:
             (tmp / "summary.json").write_text(json.dumps(strict(self.summary()), indent=2,
                                                          allow_nan=False) + "\n")
             _write_csv(tmp / "energy.csv", *self.energy_table())
@@ -189,15 +151,8 @@ class DynamicResult:
                 plots.energy_balance(self, tmp / "energy.png")
                 if len(self.probes.probes):
                     plots.probe_histories(self, tmp / "probes.png")
-            directory.mkdir(parents=True, exist_ok=True)
-            written = []
-            for f in sorted(tmp.iterdir()):
-                os.replace(f, directory / f.name)
-                written.append(directory / f.name)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-        log.info("wrote %d files to %s", len(written), directory)
-        return written
+
+        return write_whole(directory, fill)
 
     def write_vtu(self, path: str | Path, frame=None) -> None:
         """One frame (default the last) as a ParaView file: point data ``displacement`` and

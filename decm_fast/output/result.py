@@ -34,7 +34,46 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(eq=False)
-class Result:
+class RunResult:
+    """What every result holds: the scene, the model it was solved on and the run's record
+    (its method, history and timings)."""
+
+    scene: Scene
+    model: Model
+    run: object
+
+    @property
+    def method(self) -> str:
+        return self.run.method
+
+    @property
+    def history(self):
+        return self.run.history
+
+    @property
+    def timings(self) -> dict:
+        return self.run.timings
+
+    # the merged mesh and the displacements (``u``: the subclass's field, DOFs interleaved)
+    @property
+    def points(self) -> np.ndarray:
+        return self.model.mesh.points
+
+    @property
+    def triangles(self) -> np.ndarray:
+        return self.model.mesh.triangles
+
+    @property
+    def displacement(self) -> np.ndarray:
+        return self.u.reshape(-1, 2)
+
+    @property
+    def dofs(self) -> int:
+        return self.model.n_dofs
+
+
+@dataclass(eq=False)
+class Result(RunResult):
     """The solution of a scene on its merged mesh (twin nodes merged), at one load step.
 
     Attributes
@@ -53,8 +92,6 @@ class Result:
         The run's record: method, history, every load step, timings, factorizations.
     """
 
-    scene: Scene
-    model: Model
     run: Run
     step_index: int = -1
 
@@ -73,18 +110,6 @@ class Result:
         when the run remeshed (cracks)."""
         model = self.run.steps[step].model or self.model
         return Result(scene=self.scene, model=model, run=self.run, step_index=step)
-
-    @property
-    def method(self) -> str:
-        return self.run.method
-
-    @property
-    def history(self):
-        return self.run.history
-
-    @property
-    def timings(self) -> dict:
-        return self.run.timings
 
     @property
     def factorizations(self) -> int:
@@ -150,18 +175,6 @@ class Result:
         return self.load_step.u
 
     @property
-    def points(self) -> np.ndarray:
-        return self.model.mesh.points
-
-    @property
-    def triangles(self) -> np.ndarray:
-        return self.model.mesh.triangles
-
-    @property
-    def displacement(self) -> np.ndarray:
-        return self.u.reshape(-1, 2)
-
-    @property
     def material(self) -> np.ndarray:
         return self.model.mesh.tri_material
 
@@ -172,10 +185,6 @@ class Result:
     @property
     def element(self) -> np.ndarray:
         return self.model.mesh.tri_element
-
-    @property
-    def dofs(self) -> int:
-        return self.model.n_dofs
 
     @property
     def umax(self) -> float:
@@ -325,11 +334,8 @@ class Result:
         figures = out.figures if figures is None else figures
         vtu = out.vtu if vtu is None else vtu
         series = self._series
-        directory = Path(directory)
-        parent = directory.resolve().parent
-        parent.mkdir(parents=True, exist_ok=True)
-        tmp = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=parent))
-        try:
+
+        def fill(tmp: Path) -> None:
             (tmp / "summary.json").write_text(json.dumps(strict(self.summary()), indent=2,
                                                          allow_nan=False) + "\n")
             if vtu:
@@ -346,19 +352,33 @@ class Result:
                 from . import plots
 
                 plots.write_figures(self, tmp)
-            directory.mkdir(parents=True, exist_ok=True)
-            written = []
-            for f in sorted(tmp.iterdir()):
-                os.replace(f, directory / f.name)
-                written.append(directory / f.name)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
-        log.info("wrote %d files to %s", len(written), directory)
-        return written
+
+        return write_whole(directory, fill)
 
     def write_vtu(self, path: str | Path) -> None:
         """This result's load step as a ParaView file (see :func:`~.vtk.write_vtu`)."""
         write_vtu(self, path)
+
+
+def write_whole(directory: str | Path, fill) -> list[Path]:
+    """Write a result's files into ``directory`` whole or not at all: ``fill(tmp)`` writes
+    them into a temporary folder beside it, and only when it has returned are they moved
+    into place, so a failure leaves ``directory`` as it was."""
+    directory = Path(directory)
+    parent = directory.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{directory.name}.", dir=parent))
+    try:
+        fill(tmp)
+        directory.mkdir(parents=True, exist_ok=True)
+        written = []
+        for f in sorted(tmp.iterdir()):
+            os.replace(f, directory / f.name)
+            written.append(directory / f.name)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    log.info("wrote %d files to %s", len(written), directory)
+    return written
 
 
 def strict(obj):
