@@ -34,13 +34,13 @@ def lumped_masses(inc_ptr, inc_tri, tri_mass):
 FORCE_LANES = 8
 
 
-@jit(types.void(i4, i4, i4, i4, i1, i4, f1, i4, i4, f1, i4, i1, f1, f1), parallel=True)
+@jit(types.void(i4, i4, i4, i4, i1, i4, f1, i4, i4, f1, i4, i4, i1, f1, f1, f1),
+     parallel=True)
 def element_forces(block_type, block_first, block_count, type_n, type_row, type_upper,
-                   diagonal, indptr, indices, data, dofs, type_start, u, out):
-    """The local forces ``K_t u[D_e]`` of every element, elements of one stiffness ``K_t``
-    in blocks of up to :data:`FORCE_LANES`: one call for the whole mesh, in parallel over
-    the blocks, each block gathering its elements' displacements into a local array and
-    summing into its own local forces.
+                   diagonal, indptr, indices, data, dofs, target, type_start, u, f, shared):
+    """The forces ``K_t u[D_e]`` of every element, elements of one stiffness ``K_t`` in
+    blocks of up to :data:`FORCE_LANES`: one call for the whole mesh, in parallel over the
+    blocks, each block gathering its elements' displacements into a local array.
 
     Stiffness t (``type_n[t]`` DOFs) is CSR rows ``indptr[type_row[t] + a]`` (int32,
     positions into ``indices`` and ``data`` of all the stiffnesses one after the other):
@@ -50,9 +50,13 @@ def element_forces(block_type, block_first, block_count, type_n, type_row, type_
     both, with its diagonal in ``diagonal[type_row[t] + a]``. The stiffness of several
     elements stays in cache: read whole, each entry serves all the elements of a block at
     once (the lanes vectorize without reordering any sum). Its elements' DOF tables lie in
-    ``dofs`` from ``type_start[t]``, element after element, and their local forces in
-    ``out`` at the same positions. Block b holds the ``block_count[b]`` elements of
-    stiffness ``block_type[b]`` from its element ``block_first[b]``."""
+    ``dofs`` from ``type_start[t]``, element after element. Block b holds the
+    ``block_count[b]`` elements of stiffness ``block_type[b]`` from its element
+    ``block_first[b]``.
+
+    Where the table's entry ``target`` is a DOF (>= 0: no other element has it) the force
+    goes to ``f`` there, its only writer; else (``-1 - s``) to slot s of ``shared``, which
+    :func:`gather_shared` sums on the DOFs that elements share (twin nodes merged)."""
     for blk in prange(block_type.shape[0]):
         t = block_type[blk]
         n = type_n[t]
@@ -76,7 +80,11 @@ def element_forces(block_type, block_first, block_count, type_n, type_row, type_
                     y1[c] += w * ua
                 y1[a] += x
             for a in range(n):
-                out[base + a] = y1[a]
+                g = target[base + a]
+                if g >= 0:
+                    f[g] = y1[a]
+                else:
+                    shared[-1 - g] = y1[a]
             continue
         ue = np.zeros((n, FORCE_LANES))
         acc = np.empty(FORCE_LANES)
@@ -92,57 +100,68 @@ def element_forces(block_type, block_first, block_count, type_n, type_row, type_
                 for j in range(FORCE_LANES):
                     acc[j] += w * ue[c, j]
             for j in range(ne):
-                out[base + j * n + a] = acc[j]
+                g = target[base + j * n + a]
+                if g >= 0:
+                    f[g] = acc[j]
+                else:
+                    shared[-1 - g] = acc[j]
 
 
-@jit(types.void(i4, i4, f1, f1), parallel=True)
-def gather_local(ptr, position, local, out):
-    """``out[d] = sum of local[position[q]]`` for q in ptr[d] .. ptr[d + 1]: the local forces
-    of all elements summed on the DOFs, each DOF in parallel and in a fixed order."""
-    for d in prange(ptr.shape[0] - 1):
+@jit(types.void(i4, i4, i4, f1, f1), parallel=True)
+def gather_shared(shared_dofs, ptr, position, shared, f):
+    """``f[d] = sum of shared[position[q]]`` for q in ptr[j] .. ptr[j + 1], d =
+    ``shared_dofs[j]``: the forces of the DOFs several elements share (twin nodes merged),
+    each DOF in parallel and its elements in a fixed order."""
+    for j in prange(shared_dofs.shape[0]):
         s = 0.0
-        for q in range(ptr[d], ptr[d + 1]):
-            s += local[position[q]]
-        out[d] = s
+        for q in range(ptr[j], ptr[j + 1]):
+            s += shared[position[q]]
+        f[shared_dofs[j]] = s
 
 
-@jit(types.void(f1, f1, f1, f1, f1, i1, f1, f1, float64, float64, float64), parallel=True)
-def leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, held, v_held, v_new, tau,
+@jit(types.void(f1, f1, f1, f1, i1, f1, i1, f1, f1, float64, float64, float64),
+     parallel=True)
+def leapfrog_velocity(v, inv_m, f_int, f_int_prev, f_at, f_val, held, v_held, v_new, tau,
                       alpha, beta):
     """The velocity at the next dual instant (Eq. 9, ``p = m v``): ``m (v+ - v-) / tau =
     f_ext - f_int - f_damp`` with Rayleigh damping ``f_damp = alpha m (v+ + v-) / 2 + beta
     K v-`` (``K v- = (f_int - f_int_prev) / tau``: the stiffness part lagged by half a step,
-    so no extra product). The ``held`` DOFs then take ``v_held``."""
+    so no extra product). The external forces are ``f_val`` on the free DOFs ``f_at``
+    (loads act on few DOFs: an edge, a point; the pass over all of them does not read a
+    vector of zeros). The ``held`` DOFs then take ``v_held``."""
     a = 0.5 * alpha * tau
     c = tau / (1.0 + a)
     r = (1.0 - a) / (1.0 + a)
     if beta == 0.0:  # no stiffness damping: f_int_prev is not read
         for i in prange(v.shape[0]):
-            v_new[i] = r * v[i] + c * inv_m[i] * (f_ext[i] - f_int[i])
+            v_new[i] = r * v[i] - c * inv_m[i] * f_int[i]
     else:
         b = beta / tau
         for i in prange(v.shape[0]):
-            v_new[i] = r * v[i] + c * inv_m[i] * (f_ext[i] - f_int[i]
-                                                  - b * (f_int[i] - f_int_prev[i]))
+            v_new[i] = r * v[i] - c * inv_m[i] * (f_int[i] + b * (f_int[i] - f_int_prev[i]))
+    for q in range(f_at.shape[0]):
+        i = f_at[q]
+        v_new[i] += c * inv_m[i] * f_val[q]
     for h in held:
         v_new[h] = v_held[h]
 
 
-@jit(types.UniTuple(float64, 6)(f1, f1, f1, f1, f1, f1, f1, f1, f1, i1, float64, float64,
-                                 float64, types.boolean), parallel=True)
-def advance(m, u, v_old, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, held, tau,
+@jit(types.UniTuple(float64, 6)(f1, f1, f1, f1, f1, f1, f1, i1, f1, f1, i1, float64,
+                                 float64, float64, types.boolean), parallel=True)
+def advance(m, u, v_old, v_new, u_new, f_int, f_int_prev, f_at, f_val, f_contact, held, tau,
             alpha, beta, contact):
     """The next primal instant ``u_new = u + tau v_new`` (Eq. 7) and, in the same pass,
     this step's terms of the energy balance (see :mod:`decm_fast.analysis.dynamics`), with
     ``du = tau (v+ + v-) / 2`` (half of u(n+1) - u(n-1)): the kinetic energy at the new dual
     instant ``1/2 m v+^2``; the strain energy ``1/2 u+ . K u`` (the product of consecutive
     primal instants, which the leapfrog conserves exactly); and the work over ``du`` of the
-    external forces and of the contact forces (``contact``: read ``f_contact``) on the free
-    DOFs, of the Rayleigh damping forces there (the dissipation), and of whatever holds the
-    ``held`` DOFs (``m (v+ - v-) / tau + K u`` there: supports and displacement control).
+    external forces (``f_val`` on the free DOFs ``f_at``) and of the contact forces
+    (``contact``: read ``f_contact``) on the free DOFs, of the Rayleigh damping forces
+    there (the dissipation), and of whatever holds the ``held`` DOFs (``m (v+ - v-) / tau
+    + K u`` there: supports and displacement control).
     Summed in blocks of :data:`ENERGY_BLOCK` DOFs as if every DOF were free, the blocks in
-    order, then the held DOFs moved from those terms to the supports' in their order: the
-    same for any number of threads."""
+    order, then the loads' work in ``f_at`` order and the held DOFs moved from those terms
+    to the supports' in their order: the same for any number of threads."""
     n = m.shape[0]
     blocks = (n + ENERGY_BLOCK - 1) // ENERGY_BLOCK
     part = np.zeros((blocks, 6))
@@ -151,7 +170,6 @@ def advance(m, u, v_old, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, held
     for blk in prange(blocks):
         kin = 0.0
         strain = 0.0
-        ext = 0.0
         damp = 0.0
         cont = 0.0
         for i in range(blk * ENERGY_BLOCK, min(n, (blk + 1) * ENERGY_BLOCK)):
@@ -162,7 +180,6 @@ def advance(m, u, v_old, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, held
             du = 0.5 * tau * s
             kin += 0.5 * m[i] * vn * vn
             strain += 0.5 * un * f_int[i]
-            ext += f_ext[i] * du
             fd = ha * m[i] * s
             if beta != 0.0:
                 fd += b * (f_int[i] - f_int_prev[i])
@@ -171,18 +188,19 @@ def advance(m, u, v_old, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, held
                 cont += f_contact[i] * du
         part[blk, 0] = kin
         part[blk, 1] = strain
-        part[blk, 2] = ext
         part[blk, 4] = damp
         part[blk, 5] = cont
     out = np.zeros(6)
     for blk in range(blocks):
         for j in range(6):
             out[j] += part[blk, j]
+    for q in range(f_at.shape[0]):
+        i = f_at[q]
+        out[2] += f_val[q] * 0.5 * tau * (v_new[i] + v_old[i])
     for i in held:
         s = v_new[i] + v_old[i]
         du = 0.5 * tau * s
         fd = ha * m[i] * s + b * (f_int[i] - f_int_prev[i])
-        out[2] -= f_ext[i] * du
         out[4] -= fd * du
         if contact:
             out[5] -= f_contact[i] * du

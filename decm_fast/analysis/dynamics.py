@@ -242,6 +242,7 @@ class LoadHistory:
     without a time function acts in full from t = 0."""
 
     def __init__(self, model):
+        self.n = model.n_dofs
         groups: dict = {}
         for ld in model.scene.loads:
             groups.setdefault(ld.time, []).append(ld)
@@ -249,8 +250,12 @@ class LoadHistory:
         for func, loads in groups.items():
             F, P = model.load_case(tuple(loads))
             self.groups.append((func, F, P))
-        self.n = model.n_dofs
-        self.forced = [(func, F) for func, F, _ in self.groups if F.any()]
+        # the loads on the free DOFs, where they are not zero (an edge, a point: a few
+        # DOFs of the mesh); a load on a held DOF is taken by what holds it
+        free = ~model.fixed
+        self.at = np.flatnonzero(free & np.any([F != 0 for _, F, _ in self.groups] or
+                                               [np.zeros(self.n, bool)], axis=0))
+        self.forced = [(func, F[self.at]) for func, F, _ in self.groups if F[self.at].any()]
         self.driven = [(func, P) for func, _, P in self.groups if P.any()]
         self.none = np.zeros(self.n)
         self.none.flags.writeable = False
@@ -263,8 +268,8 @@ class LoadHistory:
         return func.value(t)
 
     def force(self, t: float, out: np.ndarray) -> np.ndarray:
-        """``f_ext(t)`` into ``out``, left as it is where no factor changed since the last
-        call on it (a step load: once)."""
+        """``f_ext(t)`` on the DOFs :attr:`at` into ``out``, left as it is where no factor
+        changed since the last call on it (a step load: once)."""
         g = [self.factor(func, t) for func, _ in self.forced]
         if self._last == (id(out), g):
             return out
@@ -438,10 +443,13 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
     u = loads.prescribed(0.0).copy()
     v0 = initial_velocity(scene, model, masses)
     v0 = np.where(held, (u - loads.prescribed(-tau)) / tau, v0)
-    f_ext = np.zeros(n)
+    f_at = loads.at
+    f_ext = np.zeros(len(f_at))  # on the DOFs f_at
     f_int = forces(u)
     loads.force(0.0, f_ext)
-    v = np.where(held, v0, v0 - 0.5 * tau * inv_m * (f_ext - f_int))
+    a0 = -inv_m * f_int  # the acceleration at t = 0
+    a0[f_at] += inv_m[f_at] * f_ext
+    v = np.where(held, v0, v0 - 0.5 * tau * a0)
     f_int_prev = forces(u - tau * v)
     H0 = 0.5 * float(masses @ (v * v)) + 0.5 * float(u @ f_int_prev)
     history.initial = H0
@@ -460,13 +468,13 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
             loads.force(t, f_ext)
         if loads.driven:  # the held DOFs' velocity to their next prescribed values
             v_held[held_at] = (loads.prescribed(t + tau)[held_at] - u[held_at]) / tau
-        kernels.leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, held_at, v_held,
+        kernels.leapfrog_velocity(v, inv_m, f_int, f_int_prev, f_at, f_ext, held_at, v_held,
                                   v_new, tau, alpha, beta)
         if corrector is not None:
             corrector.correct(u, v_new, tau, t, f_contact)
         kin, strain, ext, react, damp, cont = kernels.advance(
-            masses, u, v, v_new, u_new, f_int, f_int_prev, f_ext, f_contact, held_at, tau,
-            alpha, beta, corrector is not None)
+            masses, u, v, v_new, u_new, f_int, f_int_prev, f_at, f_ext, f_contact, held_at,
+            tau, alpha, beta, corrector is not None)
         works += (ext, react, damp, cont)
         history.time[k] = t + tau
         history.kinetic[k] = kin
@@ -492,7 +500,7 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
     f_int_prev, f_int = f_int, forces(u, f_int_prev)
     loads.force(n_steps * tau, f_ext)
     v_last = np.empty(n)
-    kernels.leapfrog_velocity(v, inv_m, f_ext, f_int, f_int_prev, held_at, v, v_last,
+    kernels.leapfrog_velocity(v, inv_m, f_int, f_int_prev, f_at, f_ext, held_at, v, v_last,
                               0.5 * tau, alpha, 0.5 * beta)
     probe_values(u, v_last, n_steps)
     frames.append(Frame(n_steps, n_steps * tau, u.copy(), v_last))

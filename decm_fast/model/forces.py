@@ -3,13 +3,14 @@ explicit step.
 
 The elements of one stiffness (elements equal up to translation share it: a periodic grid
 has nine for any size) go through one product with it, in parallel over the elements
-(``kernels.element_forces``), each element writing its own local forces; the local forces
-are then summed on the DOFs, each DOF in parallel and in a fixed order
-(``kernels.gather_local``). Twin nodes merged by a bonded side thus sum their copies'
-forces. Only where the distinct stiffnesses would not fit :data:`STIFFNESS_MEMORY` is the
-product matrix-free over the triangles (``kernels.triangle_forces``,
-``kernels.gather_forces``: 1.4 times slower on 5,000 triangles). Either way the sums are
-made in one order, the same for any number of threads.
+(``kernels.element_forces``). A DOF only one element has gets its force from that element
+alone; the forces of the DOFs elements share (twin nodes merged by a bonded side) are then
+summed, each DOF in parallel and its elements in a fixed order
+(``kernels.gather_shared``). Only where the distinct stiffnesses would not fit
+:data:`STIFFNESS_MEMORY` is the product matrix-free over the triangles
+(``kernels.triangle_forces``, ``kernels.gather_forces``: 1.4 times slower on 5,000
+triangles). Either way the sums are made in one order, the same for any number of
+threads.
 """
 
 from __future__ import annotations
@@ -101,12 +102,22 @@ class ElementForces:
             np.ascontiguousarray(np.concatenate(data), dtype=float),
             np.ascontiguousarray(np.concatenate(dofs), dtype=i32),
             np.asarray(type_start, dtype=np.int64))
+        # where each local force goes: straight to its DOF where only one element has
+        # it (the element kernel is its one writer), else to a slot that the gather sums
+        # with the other elements' on the shared DOFs (the twin nodes merged)
         flat = self.arrays[10]
-        order = np.argsort(flat, kind="stable")
+        owned = np.bincount(flat, minlength=self.n)[flat] == 1
+        slot = np.cumsum(~owned) - 1
+        target = np.where(owned, flat, -1 - slot)
+        self.arrays = self.arrays[:11] + (np.ascontiguousarray(target, dtype=i32),) \
+            + self.arrays[11:]
+        shared_dof = flat[~owned]
+        order = np.argsort(shared_dof, kind="stable")
+        self.shared_dofs, counts = np.unique(shared_dof[order], return_counts=True)
+        self.shared_dofs = self.shared_dofs.astype(i32)
         self.position = np.ascontiguousarray(order, dtype=i32)
-        self.ptr = np.concatenate([[0], np.cumsum(np.bincount(flat, minlength=self.n))]
-                                  ).astype(i32)
-        self.local = np.empty(offset)
+        self.ptr = np.concatenate([[0], np.cumsum(counts)]).astype(i32)
+        self.shared_forces = np.empty(int((~owned).sum()))
 
     def absolute_row_sums(self) -> np.ndarray:
         """(n_dofs,) ``sum_j |K_ij|`` of the element stiffnesses summed on the DOFs (at
@@ -116,17 +127,19 @@ class ElementForces:
             return np.asarray(abs(K).sum(axis=1)).ravel()
         a = self.arrays  # |K_e| in the same layout: the absolute values of its entries
         out = np.empty(self.n)
-        kernels.element_forces(*a[:6], np.abs(a[6]), a[7], a[8], np.abs(a[9]), a[10], a[11],
-                               np.ones(self.n), self.local)
-        kernels.gather_local(self.ptr, self.position, self.local, out)
+        kernels.element_forces(*a[:6], np.abs(a[6]), a[7], a[8], np.abs(a[9]), *a[10:],
+                               np.ones(self.n), out, self.shared_forces)
+        kernels.gather_shared(self.shared_dofs, self.ptr, self.position, self.shared_forces,
+                              out)
         return out
 
     def __call__(self, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         u = np.ascontiguousarray(u, dtype=float)
         out = np.empty(self.n) if out is None else out
         if self.shared:
-            kernels.element_forces(*self.arrays, u, self.local)
-            kernels.gather_local(self.ptr, self.position, self.local, out)
+            kernels.element_forces(*self.arrays, u, out, self.shared_forces)
+            kernels.gather_shared(self.shared_dofs, self.ptr, self.position,
+                                  self.shared_forces, out)
             return out
         gm = self.model.mesh
         index, D = self.constitutive

@@ -497,7 +497,7 @@ def check_fracture(s) -> None:
 def check_dynamics(s) -> None:
     """Time functions and probes only with ``[dynamics]``; a dynamic run has a density for
     every material it meshes, probes inside the material, and none of what it does not
-    model (crack propagation, effective laws, platens, load steps)."""
+    model (crack propagation, effective laws, platens, temperature changes, load steps)."""
     d = s.dynamics
     if d is None:
         for i, ld in enumerate(s.loads):
@@ -531,6 +531,10 @@ def check_dynamics(s) -> None:
         if ld.kind == "platen":
             raise SceneError(f"loads[{i}].kind", ld.kind, "a platen is not modelled by a "
                              "dynamic run; load the edge by a traction or a displacement")
+        if ld.kind == "temperature":
+            raise SceneError(f"loads[{i}].kind", ld.kind, "a temperature change is not "
+                             "modelled by a dynamic run (its stresses would leave out the "
+                             "imposed strain)")
     if isinstance(d.velocity, dict):
         for name in d.velocity:
             if name not in s.materials:

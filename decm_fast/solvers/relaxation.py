@@ -92,6 +92,8 @@ class DynamicRelaxationSolver(Solver):
         n = self.model.n_dofs
         u = np.where(self.fixed, prescribed, 0.0)
         held = np.flatnonzero(self.fixed).astype(np.int64)
+        f_at = np.flatnonzero(self.free & (f != 0))  # the loaded free DOFs
+        f_val = f[f_at]
         inv_m = np.where(self.free, 1.0 / self.mass, 0.0)
         v = np.zeros(n)
         v_new = np.empty(n)
@@ -108,8 +110,8 @@ class DynamicRelaxationSolver(Solver):
         limit = self.options.max_cycles
         for k in range(1, limit + 1):
             c = 2.0 * omega0
-            kernels.leapfrog_velocity(v, inv_m, f, f_int, f_int, held, zero, v_new, 1.0, c,
-                                      0.0)
+            kernels.leapfrog_velocity(v, inv_m, f_int, f_int, f_at, f_val, held, zero, v_new,
+                                      1.0, c, 0.0)
             u += v_new
             v, v_new = v_new, v
             f_prev, f_int = f_int, self.forces(u, f_prev)
