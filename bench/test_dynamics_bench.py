@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import time
 
@@ -26,7 +27,9 @@ from decm_fast.scene import workloads
 
 N_STEP = int(os.environ.get("DECM_DYNAMICS_N", "40"))  # 40 x 40: about 1.1M DOFs
 STEPS = 100
-ROWS: dict = {}
+JSON = RESULTS / "dynamics.json"
+# the rows of every run so far (a run of some of the tests replaces those rows only)
+ROWS: dict = json.loads(JSON.read_text()) if JSON.exists() else {}
 
 
 def dynamic(scene: d.Scene, steps: int) -> d.Scene:
@@ -70,7 +73,7 @@ def test_explicit_step_against_a_csr_product(benchmark, workload):
     csr = csr_product_seconds(result.model)
     dofs = result.dofs
     ROWS[workload] = {"dofs": dofs, "types": result.stable.types, "csr": csr,
-                      "step1": per_step[1], "step2": per_step[2]}
+                      "step1": per_step[1], "step2": per_step[2], "n": N_STEP}
     benchmark.extra_info.update(ROWS[workload])
     benchmark.pedantic(lambda: None, rounds=1, iterations=1)
     _write()
@@ -103,6 +106,7 @@ def test_dynamic_relaxation_against_decm_fast(benchmark):
 
 
 def _write() -> None:
+    JSON.write_text(json.dumps(ROWS, indent=1) + "\n")
     lines = ["# Explicit dynamics (`bench/test_dynamics_bench.py`)", ""]
     steps = [w for w in ("periodic", "random") if w in ROWS]
     if steps:

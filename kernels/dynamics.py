@@ -295,3 +295,78 @@ def probe_sample(u, v, nodes, weights, dofs, B, D, out_u, out_v, out_s, k):
         for i in range(3):
             out_s[k, p, i] = D[p, i, 0] * e0 + D[p, i, 1] * e1 + D[p, i, 2] * e2
 
+
+
+@jit(types.UniTuple(float64, 6)(f1, f1, f1, f1, f1, f1, f1, f1, i1, f1, i1, f1, float64,
+                                 float64, float64), parallel=True)
+def leapfrog_advance(m, inv_m, u, v, v_new, u_new, f_int, f_int_prev, f_at, f_val, held,
+                     v_held, tau, alpha, beta):
+    """:func:`leapfrog_velocity` then :func:`advance` (no contact) in one pass over the DOFs,
+    for a run without twin pairs, whose velocities nothing corrects between the two: the
+    same formulas, each DOF's arrays read once. The pass takes every DOF as free and
+    unloaded; then the loaded DOFs (``f_at``) and the ``held`` ones, few, are done again in
+    their order, their first terms taken back. The sums are in fixed blocks and orders: the
+    same for any number of threads."""
+    n = m.shape[0]
+    a = 0.5 * alpha * tau
+    c = tau / (1.0 + a)
+    r = (1.0 - a) / (1.0 + a)
+    bt = beta / tau
+    ha = 0.5 * alpha
+    blocks = (n + ENERGY_BLOCK - 1) // ENERGY_BLOCK
+    part = np.zeros((blocks, 3))
+    for blk in prange(blocks):
+        kin = 0.0
+        strain = 0.0
+        damp = 0.0
+        for i in range(blk * ENERGY_BLOCK, min(n, (blk + 1) * ENERGY_BLOCK)):
+            fi = f_int[i]
+            fk = 0.0
+            if beta != 0.0:
+                fk = bt * (fi - f_int_prev[i])
+            vo = v[i]
+            vn = r * vo - c * inv_m[i] * (fi + fk)
+            v_new[i] = vn
+            un = u[i] + tau * vn
+            u_new[i] = un
+            s = vn + vo
+            kin += 0.5 * m[i] * vn * vn
+            strain += 0.5 * un * fi
+            damp += (ha * m[i] * s + fk) * 0.5 * tau * s
+        part[blk, 0] = kin
+        part[blk, 1] = strain
+        part[blk, 2] = damp
+    kin = 0.0
+    strain = 0.0
+    damp = 0.0
+    for blk in range(blocks):
+        kin += part[blk, 0]
+        strain += part[blk, 1]
+        damp += part[blk, 2]
+    ext = 0.0
+    react = 0.0
+    for q in range(f_at.shape[0] + held.shape[0]):
+        loaded = q < f_at.shape[0]
+        i = f_at[q] if loaded else held[q - f_at.shape[0]]
+        fi = f_int[i]
+        fk = bt * (fi - f_int_prev[i]) if beta != 0.0 else 0.0
+        vo = v[i]
+        vn = v_new[i]
+        s = vn + vo
+        kin -= 0.5 * m[i] * vn * vn  # the pass's terms, taken back
+        strain -= 0.5 * u_new[i] * fi
+        damp -= (ha * m[i] * s + fk) * 0.5 * tau * s
+        vn = vn + c * inv_m[i] * f_val[q] if loaded else v_held[i]
+        v_new[i] = vn
+        un = u[i] + tau * vn
+        u_new[i] = un
+        s = vn + vo
+        du = 0.5 * tau * s
+        kin += 0.5 * m[i] * vn * vn
+        strain += 0.5 * un * fi
+        if loaded:
+            damp += (ha * m[i] * s + fk) * du
+            ext += f_val[q] * du
+        else:
+            react += (m[i] * (vn - vo) / tau + fi) * du
+    return kin, strain, ext, react, damp, 0.0

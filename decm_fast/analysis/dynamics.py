@@ -468,13 +468,17 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
             loads.force(t, f_ext)
         if loads.driven:  # the held DOFs' velocity to their next prescribed values
             v_held[held_at] = (loads.prescribed(t + tau)[held_at] - u[held_at]) / tau
-        kernels.leapfrog_velocity(v, inv_m, f_int, f_int_prev, f_at, f_ext, held_at, v_held,
-                                  v_new, tau, alpha, beta)
-        if corrector is not None:
+        if corrector is None:  # nothing between the velocities and the update: one pass
+            kin, strain, ext, react, damp, cont = kernels.leapfrog_advance(
+                masses, inv_m, u, v, v_new, u_new, f_int, f_int_prev, f_at, f_ext, held_at,
+                v_held, tau, alpha, beta)
+        else:
+            kernels.leapfrog_velocity(v, inv_m, f_int, f_int_prev, f_at, f_ext, held_at,
+                                      v_held, v_new, tau, alpha, beta)
             corrector.correct(u, v_new, tau, t, f_contact)
-        kin, strain, ext, react, damp, cont = kernels.advance(
-            masses, u, v, v_new, u_new, f_int, f_int_prev, f_at, f_ext, f_contact, held_at,
-            tau, alpha, beta, corrector is not None)
+            kin, strain, ext, react, damp, cont = kernels.advance(
+                masses, u, v, v_new, u_new, f_int, f_int_prev, f_at, f_ext, f_contact,
+                held_at, tau, alpha, beta, True)
         works += (ext, react, damp, cont)
         history.time[k] = t + tau
         history.kinetic[k] = kin
