@@ -437,3 +437,32 @@ def test_element_forces_equal_the_assembled_product():
         np.testing.assert_allclose(forces(u), ref, rtol=0, atol=1e-12 * np.abs(ref).max())
         rows = np.asarray(abs(K).sum(axis=1)).ravel()
         assert (forces.absolute_row_sums() >= rows * (1 - 1e-12)).all()
+
+
+def test_a_block_sliding_on_a_frictional_bed_decelerates_at_mu_g():
+    """A block launched at 1 m/s along a contact interface with mu = 0.5 under its weight:
+    the tangential impulses, capped at mu times the normal ones, slow it at mu g (the
+    block stiff enough to slide as one: a soft one sticks and slips along its base)."""
+    mu, g, rho = 0.5, 9.81, 1000.0
+    mat = d.Material(E=1e8, nu=0.3, rho=rho)
+    scene = d.Scene(
+        name="slide", grid=d.Grid(rows=2, cols=1, size=(0.2, 0.05)),
+        mesh=d.MeshOptions(size=0.0125), materials={"block": mat, "base": mat},
+        elements=d.Elements(material="block", override=(d.ElementOverride(material="base",
+                                                                          rows=(1,)),)),
+        supports=(d.Support(edge="bottom"),),
+        loads=(d.Load(kind="body", value=(0.0, -rho * g)),),
+        interfaces=(d.Interface(kind="contact", between="rows", friction=mu),),
+        dynamics=d.Dynamics(duration=0.15, velocity={"block": [1.0, 0.0]},
+                            output_every=50),
+        output=d.Output(figures=False, vtu=False))
+    r = d.simulate(scene)
+    m = nodal_masses(r.model)[0::2]
+    top = r.points[:, 1] > 0.05 + 1e-9
+    t = np.array([f.time for f in r.frames])
+    v = np.array([m[top] @ f.v[0::2][top] for f in r.frames]) / m[top].sum()
+    late = t > 0.01
+    assert -np.polyfit(t[late], v[late], 1)[0] == pytest.approx(mu * g, rel=0.03)
+    assert r.run.pairs.worst_overlap < 1e-15
+    assert r.history.contact[r.history.steps - 1] < 0  # friction dissipates
+    assert r.history.final_gap < 1e-8
