@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import kernels
+from ..contact.explicit import PairImpulses
 from ..errors import ConvergenceError
 from ..mesh import build_mesh, split_twins
 from ..model import build_model
@@ -53,6 +54,7 @@ from ..model.inertia import (
     stable_step,
     triangle_densities,
 )
+from ..output.dynamic import DynamicResult
 from ..scene import Scene, SceneError
 from ..solvers import History
 from ..threads import cpu_count, kernel_threads, one_blas_thread
@@ -338,7 +340,7 @@ def _check_dt(scene: Scene, stable: float, omega: float, types: int) -> StableSt
     return StableStep(omega, stable, d.dt, types, forced=d.dt > stable)
 
 
-def simulate(scene: Scene, progress=None) -> object:
+def simulate(scene: Scene, progress=None) -> DynamicResult:
     """Run a scene with ``[dynamics]`` by central differences; a
     :class:`~decm_fast.output.DynamicResult`.
 
@@ -353,8 +355,6 @@ def simulate(scene: Scene, progress=None) -> object:
         When the run diverges (non-finite values, or a kinetic energy beyond every bound
         the energy put in allows) or its energy balance fails; it carries the history.
     """
-    from ..output import DynamicResult
-
     if not isinstance(scene, Scene):
         raise SceneError("scene", scene, "must be a Scene (from decm_fast.load_scene, or built "
                          "from decm_fast.Scene)")
@@ -391,8 +391,6 @@ def simulate(scene: Scene, progress=None) -> object:
              stable.dt_crit, omega, types)
     forces = ElementForces(model)
     loads = LoadHistory(model)
-    from ..contact.explicit import PairImpulses
-
     corrector = PairImpulses(pairs, masses, model.fixed, scene) if pairs is not None else None
     t1 = time.perf_counter()
     # one BLAS thread: OpenBLAS's threads left spinning after a NumPy call would take the

@@ -26,6 +26,7 @@ from ..solvers.parallel import SerialComm, block_partition, world
 from ..solvers.secant import SecantIteration
 from .checkpoint import Checkpoint, Saved
 from .cracking import CrackingAnalysis
+from .dynamics import simulate
 from .equilibrium import verified
 from .records import ContactRun, LoadStep, Run
 from .resources import check_memory
@@ -170,7 +171,9 @@ class StaticAnalysis:
 def solve(scene: Scene, method: str | None = None, tol: float | None = None,
           max_cycles: int | None = None, check: bool | None = None, progress=None,
           comm=None, checkpoint: Checkpoint | None = None, resume: bool = False) -> Result:
-    """Solve a scene.
+    """Solve a scene. A scene with ``[dynamics]`` is run in time instead (:func:`~.dynamics.
+    simulate`, a :class:`~decm_fast.output.DynamicResult`; ``method``, ``tol``,
+    ``max_cycles``, ``check``, ``comm`` and the checkpoint do not apply to it).
 
     Parameters
     ----------
@@ -204,8 +207,6 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         raise SceneError("scene", scene, "must be a Scene (from decm_fast.load_scene, or built "
                          "from decm_fast.Scene)")
     if scene.dynamics is not None:  # an explicit run: the static solver options do not apply
-        from .dynamics import simulate
-
         return simulate(scene, progress=progress)
     scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
