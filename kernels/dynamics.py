@@ -147,16 +147,16 @@ def leapfrog_velocity(v, inv_m, f_int, f_int_prev, f_at, f_val, held, v_held, v_
 
 
 @jit(types.UniTuple(float64, 6)(f1, f1, f1, f1, f1, f1, f1, i1, f1, f1, i1, float64,
-                                 float64, float64, types.boolean), parallel=True)
+                                 float64, float64), parallel=True)
 def advance(m, u, v_old, v_new, u_new, f_int, f_int_prev, f_at, f_val, f_contact, held, tau,
-            alpha, beta, contact):
+            alpha, beta):
     """The next primal instant ``u_new = u + tau v_new`` (Eq. 7) and, in the same pass,
     this step's terms of the energy balance (see :mod:`decm_fast.analysis.dynamics`), with
     ``du = tau (v+ + v-) / 2`` (half of u(n+1) - u(n-1)): the kinetic energy at the new dual
     instant ``1/2 m v+^2``; the strain energy ``1/2 u+ . K u`` (the product of consecutive
     primal instants, which the leapfrog conserves exactly); and the work over ``du`` of the
     external forces (``f_val`` on the free DOFs ``f_at``) and of the contact forces
-    (``contact``: read ``f_contact``) on the free DOFs, of the Rayleigh damping forces
+    ``f_contact`` on the free DOFs, of the Rayleigh damping forces
     there (the dissipation), and of whatever holds the ``held`` DOFs (``m (v+ - v-) / tau
     + K u`` there: supports and displacement control).
     Summed in blocks of :data:`ENERGY_BLOCK` DOFs as if every DOF were free, the blocks in
@@ -184,8 +184,7 @@ def advance(m, u, v_old, v_new, u_new, f_int, f_int_prev, f_at, f_val, f_contact
             if beta != 0.0:
                 fd += b * (f_int[i] - f_int_prev[i])
             damp += fd * du
-            if contact:
-                cont += f_contact[i] * du
+            cont += f_contact[i] * du
         part[blk, 0] = kin
         part[blk, 1] = strain
         part[blk, 4] = damp
@@ -202,8 +201,7 @@ def advance(m, u, v_old, v_new, u_new, f_int, f_int_prev, f_at, f_val, f_contact
         du = 0.5 * tau * s
         fd = ha * m[i] * s + b * (f_int[i] - f_int_prev[i])
         out[4] -= fd * du
-        if contact:
-            out[5] -= f_contact[i] * du
+        out[5] -= f_contact[i] * du
         out[3] += (m[i] * (v_new[i] - v_old[i]) / tau + f_int[i]) * du
     return out[0], out[1], out[2], out[3], out[4], out[5]
 

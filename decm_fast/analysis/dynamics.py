@@ -476,7 +476,7 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
             corrector.correct(u, v_new, tau, t, f_contact)
             kin, strain, ext, react, damp, cont = kernels.advance(
                 masses, u, v, v_new, u_new, f_int, f_int_prev, f_at, f_ext, f_contact,
-                held_at, tau, alpha, beta, True)
+                held_at, tau, alpha, beta)
         works += (ext, react, damp, cont)
         history.time[k] = t + tau
         history.kinetic[k] = kin
