@@ -31,9 +31,12 @@ if _find_spec(f"{__name__}.kernels") is None:
 from .analysis import StaticAnalysis, simulate, solve  # noqa: E402
 from .errors import (  # noqa: E402
     ConvergenceError,
+    DecmError,
+    Failure,
     MeshError,
     SingularMatrixError,
     SweepPatternError,
+    UnsupportedError,
 )
 from .output import DynamicResult, Result  # noqa: E402
 from .scene import (  # noqa: E402
@@ -79,12 +82,14 @@ __all__ = [
     "Analysis",
     "Bond",
     "ConvergenceError",
+    "DecmError",
     "Crack",
     "Damping",
     "DynamicResult",
     "Dynamics",
     "ElementOverride",
     "Elements",
+    "Failure",
     "Fracture",
     "Grid",
     "Identification",
@@ -107,6 +112,7 @@ __all__ = [
     "Steps",
     "Support",
     "TimeFunction",
+    "UnsupportedError",
     "MeshError",
     "SweepPatternError",
     "identify",

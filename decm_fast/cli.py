@@ -17,11 +17,8 @@ from pathlib import Path
 
 from . import (
     SOLVERS,
-    ConvergenceError,
-    MeshError,
+    DecmError,
     SceneError,
-    SingularMatrixError,
-    SweepPatternError,
     load_scene,
     shipped_scene,
     solve,
@@ -230,7 +227,9 @@ def main(argv=None) -> int:
         try:
             result = solve(scene, progress=bar, comm=comm, checkpoint=checkpoint,
                            resume=resume)
-        except (ConvergenceError, SweepPatternError, SingularMatrixError, MeshError):
+        except DecmError as err:
+            if isinstance(err, SceneError):
+                raise
             # a failure that a resumed run would meet again: its checkpoint is no use
             # (and a folder made only for it goes too); only a killed run leaves one
             if root and checkpoint is not None:
@@ -255,12 +254,8 @@ def main(argv=None) -> int:
         if root:
             print(f"decm: error in scene: {e}", file=sys.stderr)
         return EXIT_SCENE
-    except ConvergenceError as e:
-        return _failed(root, e, e.history.failure_report())
-    except MeshError as e:
+    except DecmError as e:  # every other failure: with the history it carries, if any
         return _failed(root, e, [] if e.history is None else e.history.failure_report())
-    except (SweepPatternError, SingularMatrixError) as e:
-        return _failed(root, e, [])
 
 
 def _dynamic_run(scene, out: Path, args, root: bool, comm) -> int:

@@ -348,9 +348,9 @@ def test_a_crack_along_an_element_side_debonds_its_twin_nodes(method):
 def test_the_paper_scheme_stops_by_name_on_a_crack_along_a_side():
     # its sweeps over an element whose twin nodes a crack debonds are not built: the run
     # must say so, not run as if nothing were cracked
-    with pytest.raises(d.ConvergenceError, match="along a side") as info:
+    with pytest.raises(d.UnsupportedError, match="along a side") as info:
         d.solve(side_notched("decm"))
-    assert info.value.reason == "unsupported"
+    assert info.value.history is not None and not isinstance(info.value, d.ConvergenceError)
 
 
 @pytest.mark.parametrize("material, stop", [("void", "surface"), ("stiff", "material")])
@@ -391,8 +391,13 @@ def test_a_tip_that_meets_a_crack_stops_on_it_and_the_other_crack_carries_on():
     assert branch.tip[1] == pytest.approx(0.1, abs=1e-4)
     ends = {b.stopped for b in across.branches}
     assert "boundary" in ends
-    lower = next(b for b in across.branches if b.stopped == "boundary")
-    assert lower.path()[1] == pytest.approx([0.06, 0.09]) and lower.tip[0] == pytest.approx(0.1)
+    # the strip is mirror-symmetric about the notch's line (y = 0.1): which end of the
+    # crossed crack carries on is a tie that round-off breaks (the lower one on one build of
+    # numpy, the upper on another); the one that does starts at its end and reaches x = 0.1
+    grown = next(b for b in across.branches if b.stopped == "boundary")
+    start = grown.path()[1]
+    assert start[0] == pytest.approx(0.06) and abs(start[1] - 0.1) == pytest.approx(0.01)
+    assert grown.tip[0] == pytest.approx(0.1)
     # the meeting point is split into its three faces' copies
     gm = res.model.mesh
     at = np.flatnonzero(np.abs(gm.points - branch.tip).max(axis=1) < 1e-9)

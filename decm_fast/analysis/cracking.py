@@ -53,7 +53,13 @@ from ..contact import (
     step_record,
 )
 from ..contact.crack_faces import CrackFaceProblem, crack_pairs
-from ..errors import ConvergenceError, MeshError, SingularMatrixError
+from ..errors import (
+    ConvergenceError,
+    Failure,
+    MeshError,
+    SingularMatrixError,
+    UnsupportedError,
+)
 from ..fracture import NEVER_CRACKS, leon_a, scan
 from ..fracture.contours import (
     BondSites,
@@ -369,11 +375,11 @@ class CrackingAnalysis:
         for e, m in enumerate(unsplit.elements):
             if len(m.crack_edges) and (m.crack_edges < m.n_boundary).all(axis=1).any():
                 r, c = divmod(e, unsplit.cols)
-                raise ConvergenceError(
+                raise UnsupportedError(
                     f"a crack runs along a side of element [{r}, {c}] (a crack between two "
                     "discrete elements debonds their twin nodes): not supported yet by "
                     f"{self.options.method!r}; use method = 'monolithic', or move the crack "
-                    "off the element sides", self.history, "unsupported")
+                    "off the element sides", self.history)
 
     def _free_pieces(self, model: Model) -> list:
         """The pieces the cracks cut out that no support holds (:class:`FreePiece`): closed
@@ -458,7 +464,7 @@ class CrackingAnalysis:
             self.solver = make_solver(model, self.options, comm=self.comm,
                                       progress=self.progress)
 
-    def _mechanism(self, why: str, reason: str = "unrestrained", history=None,
+    def _mechanism(self, why: str, reason: Failure = Failure.UNRESTRAINED, history=None,
                    nodes: tuple = ()):
         return LoosePiece(
             f"the cracks cut out a piece that nothing holds (a mechanism): {self._free[0]}; "
@@ -886,7 +892,7 @@ class CrackingAnalysis:
         raise ConvergenceError(f"step {step}: the secant state with the crack faces in contact "
                                f"still changes by {changes[-1]:.3g} after {opts.max_secant} "
                                "iterations", self.history if secant is None else secant.history,
-                               "max_cycles")
+                               Failure.MAX_CYCLES)
 
     def _step(self, k: int, factor: float) -> LoadStep:
         """Load step ``k``: solve, check every tip and scan; while the smallest d < 0 change
@@ -920,7 +926,7 @@ class CrackingAnalysis:
                 raise ConvergenceError(
                     f"step {k}: the cracks still grow after max_increments = {max_inc} "
                     f"increments (smallest d = {smallest:.4g} Pa); the history is in "
-                    ".history", self.history, "max_increments")
+                    ".history", self.history, Failure.MAX_INCREMENTS)
             if n_inc == 0:  # the first change since the last step: where it began
                 self._record_onset(k, factor, checks, nuc, stress, u)
                 if self.load_control:
@@ -979,7 +985,7 @@ class CrackingAnalysis:
             raise ConvergenceError(
                 f"step {k}: after the increment the structure is not held ({err}); the "
                 "cracks may have cut out a piece that nothing holds", self.history,
-                "unrestrained") from err
+                Failure.UNRESTRAINED) from err
         self.times["remesh"] += time.perf_counter() - t0
         self.history.increments.append(Increment(
             k, *inc, changed, 0 if done is None else done.factorizations, t1 - t0,
@@ -1144,12 +1150,12 @@ class CrackingAnalysis:
                                                    self.options.tol, self.options.max_cycles,
                                                    model.thickness)
         except ConvergenceError as err:
-            if self._free and err.reason == "unrestrained":
+            if self._free and err.reason is Failure.UNRESTRAINED:
                 pair = getattr(err, "pair", -1)
                 nodes = (int(sub.a[pair]), int(sub.b[pair])) if pair >= 0 else ()
                 raise self._mechanism("its crack faces open: they cannot hold it",
                                       history=err.history, nodes=nodes) from err
-            if self._free and err.reason in ("max_cycles", "chattering"):
+            if self._free and err.reason in (Failure.MAX_CYCLES, Failure.CHATTERING):
                 raise self._mechanism("the contact on its crack faces does not settle (it "
                                       "slides on): they do not hold it", err.reason,
                                       err.history) from err

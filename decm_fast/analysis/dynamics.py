@@ -42,7 +42,7 @@ import numpy as np
 
 from .. import kernels
 from ..contact.explicit import PairImpulses
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, Failure
 from ..mesh import build_mesh, split_twins
 from ..model import build_model
 from ..model.forces import ElementForces
@@ -514,18 +514,18 @@ def _check_step(history, k, t, tau, kin, strain, H0, works, budget) -> None:
     """Raise where step ``k`` went wrong: values that are not finite, a kinetic energy past
     every bound the energy given allows (divergence), or an energy balance that fails."""
     if not (math.isfinite(kin) and math.isfinite(strain)):
-        history.stopped = "non-finite"
+        history.stopped = Failure.NON_FINITE
         raise ConvergenceError(f"the explicit run met values that are not finite at step "
-                               f"{k + 1} (t = {t:.6g} s)", history, "non-finite")
+                               f"{k + 1} (t = {t:.6g} s)", history, Failure.NON_FINITE)
     if kin > DIVERGENCE * budget and kin > 0.0:
-        history.stopped = "diverged"
+        history.stopped = Failure.DIVERGED
         raise ConvergenceError(
             f"the explicit run diverged at step {k + 1} (t = {t:.6g} s): kinetic energy "
             f"{kin:.6g} J, {kin / budget:.3g} times every energy it was given ({budget:.6g} J);"
-            f" dt = {tau:.6g} s", history, "diverged")
+            f" dt = {tau:.6g} s", history, Failure.DIVERGED)
     scale = max(abs(H0), kin, abs(strain), float(np.abs(works).max()), 1e-300)
     if abs(history.balance[k]) > BALANCE_TOL * scale * max(1.0, math.sqrt(k + 1)):
-        history.stopped = "inaccurate"
+        history.stopped = Failure.INACCURATE
         raise ConvergenceError(f"the energy balance of step {k + 1} fails: "
                                f"{history.balance[k]:.3e} J of {scale:.3e} J", history,
-                               "inaccurate")
+                               Failure.INACCURATE)

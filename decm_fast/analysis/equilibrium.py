@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, Failure
 from ..model.loads import restricted
 from ..solvers import SOLVERS
 
@@ -131,8 +131,8 @@ def verified(step, model, options, history):
             f"{what} moves by {eq.umax:.3g} m, more than the domain's {size:.3g} m (its "
             f"equilibrium residual is {eq.residual:.3g} of the force scale {eq.scale:.3g} N): "
             "the supports leave a rigid-body mode free or nearly so, or the loads are far "
-            "beyond small strains", history, "unrestrained")
+            "beyond small strains", history, Failure.UNRESTRAINED)
     raise ConvergenceError(
         f"{what} is not in equilibrium (residual {eq.residual:.3g} of the force scale "
         f"{eq.scale:.3g} N, bound {eq.bound:.3g}): the solve did not reach its tolerance",
-        history, "inaccurate")
+        history, Failure.INACCURATE)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, Failure
 from ..threads import one_blas_thread
 from . import laws
 from .laws import BONDED, OPEN, SLIP, STATE_NAMES, STICK, ContactHistory, PairChange
@@ -52,7 +52,7 @@ class Unrestrained(ConvergenceError):
     already was."""
 
     def __init__(self, message: str, history, pair: int):
-        super().__init__(message, history, "unrestrained")
+        super().__init__(message, history, Failure.UNRESTRAINED)
         self.pair = pair
 
 
@@ -155,7 +155,7 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
                     raise ConvergenceError(
                         f"step {step}: pair {p} at {pairs.points[p].round(6).tolist()} changed "
                         f"state {changes[p]} times, {flips[p]} of them straight back "
-                        "(chattering); its history is in .history", history, "chattering")
+                        "(chattering); its history is in .history", history, Failure.CHATTERING)
                 # the changes held back may be made now; one refused too often stays back
                 refused = refusals > MAX_CHANGES
                 pending = None
@@ -209,7 +209,7 @@ def settle_step(prob: PairProblem, ps: PairStates, step: int, factor: float,
                 ps.state[p] = new
             if it >= max_cycles:
                 raise ConvergenceError(f"step {step}: the contact state did not settle in "
-                                       f"{max_cycles} iterations", history, "max_cycles")
+                                       f"{max_cycles} iterations", history, Failure.MAX_CYCLES)
     history.per_step.append(it)
     ps.slip_ref = np.where(ps.state == SLIP, sol.slip_t, ps.slip_ref)
     return sol, it

@@ -12,13 +12,15 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import DecmError
+
 # the scene's vocabulary
 EDGES = ("bottom", "top", "left", "right")
 VOID = "void"  # the material of a hole
 METHODS = ("decm", "decm-fast", "decm-direct", "monolithic", "dynamic-relaxation")
 
 
-class SceneError(ValueError):
+class SceneError(DecmError, ValueError):
     """A scene key has a bad value. ``key`` is the dotted TOML path, ``value`` what was given."""
 
     def __init__(self, key: str, value: Any, message: str):

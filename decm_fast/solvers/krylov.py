@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, Failure
 from .history import History
 
 
@@ -64,7 +64,7 @@ def pcg(apply, precondition, b, tol, max_iter, history: KrylovHistory, dot=np.do
         if not (pq > 0 and math.isfinite(pq)):
             raise ConvergenceError(f"conjugate gradients broke down at iteration {k} (p.Sp = "
                                    f"{pq:.3g}): the twin-node operator is not positive definite",
-                                   history, "breakdown")
+                                   history, Failure.BREAKDOWN)
         alpha = rz / pq
         x += alpha * p
         r -= alpha * q
@@ -77,7 +77,7 @@ def pcg(apply, precondition, b, tol, max_iter, history: KrylovHistory, dot=np.do
             progress(k, rel)
         if not math.isfinite(rel):
             raise ConvergenceError(f"conjugate gradients: non-finite residual at iteration {k}",
-                                   history, "non-finite")
+                                   history, Failure.NON_FINITE)
         if rel < tol:
             break
         beta = rz_new / rz
@@ -87,7 +87,7 @@ def pcg(apply, precondition, b, tol, max_iter, history: KrylovHistory, dot=np.do
     else:
         raise ConvergenceError(f"conjugate gradients did not reach tol = {tol:g} in {max_iter} "
                                f"iterations (residual {history.gaps[-1]:.3g})", history,
-                               "max_cycles")
+                               Failure.MAX_CYCLES)
     history.condition = lanczos_condition(alphas, betas)
     return x
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import kernels
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, Failure
 from ..model.forces import ElementForces
 from ..threads import one_blas_thread
 from .krylov import KrylovHistory
@@ -128,14 +128,14 @@ class DynamicRelaxationSolver(Solver):
                     self.progress(k, rel)
                 if not math.isfinite(rel):
                     raise ConvergenceError("dynamic relaxation met values that are not "
-                                           f"finite at step {k}", history, "non-finite")
+                                           f"finite at step {k}", history, Failure.NON_FINITE)
                 if rel <= self.options.tol:
                     break
         else:
             history.steps = limit
             raise ConvergenceError(f"dynamic relaxation did not reach tol = "
                                    f"{self.options.tol:g} in {limit} steps (max_cycles); "
-                                   f"residual {history.final_gap:.3e}", history, "max_cycles")
+                                   f"residual {history.final_gap:.3e}", history, Failure.MAX_CYCLES)
         log.info("dynamic relaxation: %d steps, residual %.3e", history.steps,
                  history.final_gap)
         self.timings["solve"] += time.perf_counter() - t0

@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import kernels as K
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, Failure
 from ..model import Loads
 from ..threads import one_blas_thread
 from .history import History
@@ -217,7 +217,7 @@ class SecantIteration:
             residual = float(np.linalg.norm(r)) / scale
             if not (math.isfinite(residual) and math.isfinite(change)):
                 raise ConvergenceError(f"secant iterations: a non-finite residual at iteration "
-                                       f"{k}", h, "non-finite")
+                                       f"{k}", h, Failure.NON_FINITE)
             if k > 1 and h.gaps[-1] <= self.tol and residual <= self.tol and \
                     change <= self.tol:
                 h.residuals[-1], h.changes[-1] = residual, change
@@ -250,7 +250,7 @@ class SecantIteration:
             raise ConvergenceError(f"secant iterations did not reach tol = {self.tol:g} in "
                                    f"{self.max_iterations} iterations (error "
                                    f"{h.final_gap:.3g}, residual {h.residuals[-1]:.3g})", h,
-                                   "max_cycles")
+                                   Failure.MAX_CYCLES)
         h.seconds = time.perf_counter() - t0
         log.info("secant (%s, %s): %d iterations, %d linear, %d element factorizations, "
                  "residual %.2e", self.option, solver.name, h.iterations, sum(h.linear),

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import kernels as K
-from ..errors import ConvergenceError, SingularMatrixError, SweepPatternError
+from ..errors import ConvergenceError, Failure, SingularMatrixError, SweepPatternError
 from ..mesh import node_dofs
 from ..model import Loads, Model
 from ..model.loads import restricted
@@ -492,13 +492,13 @@ class Stabilisation:
                 return
         raise ConvergenceError(
             f"the row stabilisation of view row {i} did not reach tol = {self.inner_tol:g} in "
-            f"{self.max_cycles} cycles (gap {record.gap:.3g})", self.history, "max_cycles")
+            f"{self.max_cycles} cycles (gap {record.gap:.3g})", self.history, Failure.MAX_CYCLES)
 
     def _guard(self, rel_gaps, abs_gaps, where):
         """Raise ConvergenceError on a non-finite, diverging or stagnating gap."""
         if not (math.isfinite(abs_gaps[-1]) and math.isfinite(rel_gaps[-1])):
             raise ConvergenceError(f"{where}: the twin-node gap became non-finite",
-                                   self.history, "non-finite")
+                                   self.history, Failure.NON_FINITE)
         for w in _WINDOWS:
             if len(rel_gaps) > w and rel_gaps[-1] >= 0.9 * rel_gaps[-1 - w] \
                     and abs_gaps[-1] > 10.0 * abs_gaps[-1 - w]:
@@ -507,12 +507,12 @@ class Stabilisation:
                     f"grew from {abs_gaps[-1 - w]:.3g} to {abs_gaps[-1]:.3g} m while the "
                     f"relative gap stayed at {rel_gaps[-1]:.3g}). The paper's scheme is known "
                     "to diverge when stiff material reaches the element sides and on slender "
-                    "elements; use method='monolithic'.", self.history, "diverged")
+                    "elements; use method='monolithic'.", self.history, Failure.DIVERGED)
         n = _STAGNATION
         if len(rel_gaps) > n and min(rel_gaps[-n:]) >= min(rel_gaps[:-n]):
             raise ConvergenceError(
                 f"{where}: the gap has not improved for {n} cycles (best "
-                f"{min(rel_gaps):.3g}, tol {self.tol:g})", self.history, "stagnated")
+                f"{min(rel_gaps):.3g}, tol {self.tol:g})", self.history, Failure.STAGNATED)
 
     # ---------------------------------------------------------------- the outer cycles
     def run(self, tol: float, inner_tol: float, max_cycles: int,
@@ -569,7 +569,7 @@ class Stabilisation:
         else:
             raise ConvergenceError(
                 f"the stabilisation did not reach tol = {tol:g} in {max_cycles} outer cycles "
-                f"(gap {self.history.gaps[-1]:.3g})", self.history, "max_cycles")
+                f"(gap {self.history.gaps[-1]:.3g})", self.history, Failure.MAX_CYCLES)
         return self.history
 
     # ---------------------------------------------------------------- results
@@ -654,7 +654,7 @@ class DecmSolver(Solver):
         self.history = stab.run(opts.tol, opts.inner_tolerance, opts.max_cycles, self.progress)
         u = stab.displacement()
         if not np.isfinite(u).all():  # pragma: no cover - guarded per cycle
-            raise ConvergenceError("non-finite displacements", self.history, "non-finite")
+            raise ConvergenceError("non-finite displacements", self.history, Failure.NON_FINITE)
         self.history.twins = stab.twins()
         log.info("decm: %d outer cycles, %d element solves, %d factorizations, gap %.2e",
                  self.history.iterations, self.history.element_solves, stab.n_factorizations,
