@@ -417,20 +417,6 @@ def _node_csr(n, triangles, area, B, material, D, thickness, inc_ptr, inc_tri, i
                nb, indptr, data)
 
 
-@jit(types.void(int64, i2, i1, i1, i1, i1))
-def _store_neighbours(n, triangles, inc_ptr, inc_tri, nb_ptr, nb):
-    scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
-    k = _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
-    for j in range(k):
-        nb[nb_ptr[n] + j] = scratch[j]
-
-
-@jit(int64(int64, i2, i1, i1))
-def _degree(n, triangles, inc_ptr, inc_tri):
-    scratch = np.empty(3 * (inc_ptr[n + 1] - inc_ptr[n]), dtype=np.int64)
-    return _neighbours(n, triangles, inc_ptr, inc_tri, scratch)
-
-
 @jit(types.Tuple((i1, i1, f1))(int64, i2, f1, f3, i1, f3, float64), parallel=True)
 def assemble_csr(n_nodes, triangles, area, B, material, D, thickness):
     """The P1 stiffness straight into CSR (sorted, no duplicates), in parallel over nodes.

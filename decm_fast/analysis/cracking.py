@@ -472,11 +472,7 @@ class CrackingAnalysis:
 
     # ------------------------------------------------------------------ the criterion
     def _stress(self, model: Model, u: np.ndarray, loads) -> np.ndarray:
-        gm = model.mesh
-        _, B = K.triangle_operators(gm.points, gm.triangles)
-        index, D = model.triangle_constitutive()
-        eps0 = model.imposed_strain(loads.delta_T)
-        return K.triangle_stresses(gm.triangles, B, index, D, u, eps0)
+        return model.stresses(u, loads.delta_T)
 
     @staticmethod
     def _locate(model: Model, q: np.ndarray) -> np.ndarray:

@@ -419,7 +419,7 @@ def _integrate(scene, model, masses, forces, loads, corrector, probes, tau, n_st
     # the probes' triangles: their operators and constitutive matrices, for the stresses
     ptri = np.array([p.triangle for p in probes], dtype=np.int64)
     tri = np.ascontiguousarray(gm.triangles[ptri]).reshape(len(ptri), 3)
-    _, pB = kernels.triangle_operators(gm.points, tri)
+    _, pB = kernels.triangle_operators(gm.points, tri)  # theirs only (M can be millions)
     index, Dtab = model.triangle_constitutive()
     pD = np.ascontiguousarray(Dtab[index[ptri]]).reshape(len(ptri), 3, 3)
     pdofs = np.ascontiguousarray((2 * tri[:, :, None] + np.arange(2)).reshape(len(ptri), 6))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import triangle as tr
@@ -47,9 +48,26 @@ class ElementMesh:
     # (k, 2) local node pairs of the edges along crack lines (before the faces are split)
     crack_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
 
+    def __getstate__(self):
+        # the derived arrays (cached properties) are computed again on first use, not sent
+        # to the meshing processes' callers or kept in a checkpoint
+        derived = {k for k, v in type(self).__dict__.items() if isinstance(v, cached_property)}
+        return {k: v for k, v in self.__dict__.items() if k not in derived}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+
     @property
     def n_nodes(self) -> int:
         return len(self.points)
+
+    @cached_property
+    def operators(self) -> tuple:
+        """The triangles' signed areas (M,) and strain-displacement operators ``B``
+        (M, 3, 6), in element coordinates: computed once per mesh object, which every
+        element equal up to translation shares. In the calling thread: the elements'
+        stiffnesses and loads are built in a thread pool."""
+        return K.triangle_operators_serial(self.points, self.triangles)
 
 
 class Sizing:

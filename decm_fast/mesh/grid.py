@@ -18,6 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .. import kernels as K
 from ..scene import Scene
 from .cracks import CrackLayout, element_cracks, side_crossings
 from .element import SIDES, ElementGeometry, content_key, count_obtuse, mesh_element
@@ -97,6 +98,13 @@ class GridMesh:
         """(M, 3) global node ids, elements one after the other."""
         return np.ascontiguousarray(np.concatenate(
             [ids[m.triangles] for ids, m in zip(self.local_to_global, self.elements)]))
+
+    @cached_property
+    def triangle_operators(self) -> tuple:
+        """The merged triangles' signed areas (M,) and strain-displacement operators ``B``
+        (M, 3, 6), in global coordinates: computed once per mesh (a remesh makes a new
+        one), for every field's stresses and strains on it."""
+        return K.triangle_operators(self.points, self.triangles)
 
     @cached_property
     def tri_element(self) -> np.ndarray:

@@ -110,7 +110,7 @@ def element_load(scene, loads, mesh: GridMesh, e: int, table: tuple, D: np.ndarr
     eps0 = imposed_strain(table, scene.analysis.plane_strain, m.material,
                           temperature_change(loads))
     if eps0.any():
-        area, B = K.triangle_operators(m.points, m.triangles)
+        area, B = m.operators
         f += K.thermal_load(n, m.triangles, area, B, index, D, eps0, float(t))
     return f
 
@@ -118,7 +118,7 @@ def element_load(scene, loads, mesh: GridMesh, e: int, table: tuple, D: np.ndarr
 def _body_load(scene, ld, mesh: GridMesh, e: int, m: ElementMesh) -> np.ndarray:
     """A body force (per unit volume) lumped on the nodes' dual cells, per unit thickness."""
     n = m.n_nodes
-    area, _ = K.triangle_operators(m.points, m.triangles)
+    area, _ = m.operators
     w = K.tributary_weights(m.points, m.triangles, area, int(scene.mesh.dual == "voronoi"))
     weights = K.nodal_tributary_areas(n, m.triangles, w)
     if callable(ld.value):

@@ -200,14 +200,11 @@ class Model:
                                np.ones(len(m.triangles))
                                for t, m in zip(tables, self.mesh.elements)])
 
-    def secant_moduli(self, u: np.ndarray, delta_T: float = 0.0,
-                      B: np.ndarray | None = None) -> np.ndarray:
+    def secant_moduli(self, u: np.ndarray, delta_T: float = 0.0) -> np.ndarray:
         """(M, 2) each merged triangle's equivalent strain and the ``E_s / E`` its material's
-        effective law gives there, for the field ``u`` (:mod:`.laws`); ``B`` the merged
-        triangles' strain operators, when the caller keeps them."""
+        effective law gives there, for the field ``u`` (:mod:`.laws`)."""
         gm = self.mesh
-        if B is None:
-            _, B = kernels.triangle_operators(gm.points, gm.triangles)
+        _, B = gm.triangle_operators
         eps0 = np.ascontiguousarray(self.imposed_strain(delta_T))
         law = np.ascontiguousarray(self.laws.index[gm.tri_material])
         return kernels.secant_ratios(gm.triangles, B, np.ascontiguousarray(u, dtype=float), eps0,
@@ -407,6 +404,18 @@ class Model:
         gm = self.mesh
         index, D = self.triangle_constitutive()
         return stiffness(gm.points, gm.triangles, index, D, self.thickness)
+
+    def stresses(self, u: np.ndarray, delta_T: float = 0.0,
+                 tables: tuple | None = None) -> np.ndarray:
+        """(M, 3) the constant stress (sxx, syy, sxy; Pa) of every merged triangle under the
+        displacements ``u`` and the temperature change ``delta_T``, in the material state
+        of the snapshot ``tables`` (by default now)."""
+        gm = self.mesh
+        _, B = gm.triangle_operators
+        index, D = self.triangle_constitutive(tables)
+        eps0 = self.imposed_strain(delta_T, tables)
+        return kernels.triangle_stresses(gm.triangles, B, index, D,
+                                         np.ascontiguousarray(u, dtype=float), eps0)
 
     def imposed_strain(self, delta_T: float, tables: tuple | None = None) -> np.ndarray:
         """(M, 3) imposed (thermal) strain of every merged triangle, for the stresses."""

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import kernels as K
 from ..scene import scene_to_dict
 from .result import RunResult, strict, write_whole
 
@@ -62,16 +61,9 @@ class DynamicResult(RunResult):
     def velocity(self) -> np.ndarray:
         return self.frames[-1].v.reshape(-1, 2)
 
-    @cached_property
-    def _operators(self):
-        return K.triangle_operators(self.points, self.triangles)
-
     def stress_of(self, u: np.ndarray) -> np.ndarray:
         """(M, 3) the constant stress of every triangle under the displacements ``u``."""
-        _, B = self._operators
-        index, D = self.model.triangle_constitutive()
-        return K.triangle_stresses(self.triangles, B, index, D, np.ascontiguousarray(u),
-                                   np.zeros((len(self.triangles), 3)))
+        return self.model.stresses(u)
 
     @cached_property
     def stress(self) -> np.ndarray:

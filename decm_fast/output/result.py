@@ -200,16 +200,9 @@ class Result(RunResult):
         return r
 
     @cached_property
-    def _operators(self):
-        return K.triangle_operators(self.points, self.triangles)
-
-    @cached_property
     def stress(self) -> np.ndarray:
         st = self.load_step
-        _, B = self._operators
-        index, D = self.model.triangle_constitutive(st.tables)
-        eps0 = self.model.imposed_strain(st.loads.delta_T, st.tables)
-        return K.triangle_stresses(self.triangles, B, index, D, st.u, eps0)
+        return self.model.stresses(st.u, st.loads.delta_T, st.tables)
 
     @cached_property
     def secant(self) -> np.ndarray | None:
@@ -220,8 +213,7 @@ class Result(RunResult):
             return None
         st = self.load_step
         ratio = model.secant_state(st.tables)
-        _, B = self._operators
-        strain = model.secant_moduli(st.u, st.loads.delta_T, B)[:, 0]
+        strain = model.secant_moduli(st.u, st.loads.delta_T)[:, 0]
         return np.column_stack([strain, ratio])
 
     @cached_property
@@ -231,7 +223,7 @@ class Result(RunResult):
 
     def nodal_stress(self) -> np.ndarray:
         """Area-weighted nodal averages (N, 3) of the triangle stresses, for smooth plots."""
-        area, _ = self._operators
+        area, _ = self.model.mesh.triangle_operators
         return K.nodal_average(len(self.points), self.triangles, self.stress, area)
 
     # ------------------------------------------------------------------ tables

@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import kernels as K
 from ..errors import ConvergenceError, Failure
 from ..model import Loads
 from ..threads import one_blas_thread
@@ -142,14 +141,6 @@ class SecantIteration:
         self._per_decade: float | None = None  # CG iterations per decade after a refresh
         self._window: list = []  # (CG iterations, decades) of the last corrections
         self._state = None  # Model.triangle_constitutive of the state now
-        self._operators = None  # (mesh, the merged triangles' strain operators)
-
-    def _strain_operators(self) -> np.ndarray:
-        """The merged triangles' B, kept while the mesh is the same (a remesh makes it new)."""
-        gm = self.solver.model.mesh
-        if self._operators is None or self._operators[0] is not gm:
-            self._operators = (gm, K.triangle_operators(gm.points, gm.triangles)[1])
-        return self._operators[1]
 
     def _keys(self) -> list:
         model = self.solver.model
@@ -192,7 +183,7 @@ class SecantIteration:
         threshold = self.tol if self.option == "refactorize" else 0.0
         mixer = Anderson(ANDERSON_DEPTH)
         for k in range(1, self.max_iterations + 1):
-            moduli = model.secant_moduli(u, loads.delta_T, self._strain_operators())[:, 1]
+            moduli = model.secant_moduli(u, loads.delta_T)[:, 1]
             state = model.secant_state()
             change = float(np.abs(moduli - state).max(initial=0.0))
             factorized = 0
