@@ -140,6 +140,15 @@ def test_solve(benchmark, records, references, workload, n, method, tol):
             rec["error"] = float(np.abs(u - ref).max() / np.abs(ref).max())
     benchmark.extra_info.update({k: v for k, v in rec.items() if k != "timings"})
     records.append(rec)
+    # what the table reports must hold: the paper's scheme diverges where stiff inclusions
+    # touch the element sides (detected, by name) and converges elsewhere; every other
+    # method converges, the iterative ones to their tol (the faithful decm's error reaches
+    # 2.7 tol at 16 x 16: its gap is a twin-node measure), the direct ones to round-off
+    if method == "decm" and workload == "touching":
+        assert holder.get("failed") == "diverged", holder.get("failed")
+        return
+    assert holder.get("failed") is None, holder.get("failed")
+    assert rec["error"] <= (10 * tol if tol is not None else 1e-8), rec["error"]
 
 
 def test_assembly_speed_against_scikit_fem(benchmark, records):
@@ -190,6 +199,9 @@ def test_peak_memory_in_fresh_processes(records, workload, n):
            "monolithic": out["monolithic"], "decm-fast": out["decm-fast"],
            "ratio": out["decm-fast"]["peak_mb"] / out["monolithic"]["peak_mb"]}
     records.append(rec)
+    # both solved the same mesh; each peak counts the solve, above the import's own
+    assert out["decm-fast"]["dofs"] == out["monolithic"]["dofs"]
+    assert all(r["peak_mb"] > r["base_mb"] for r in out.values())
 
 
 def test_first_call_jit_cost(records):

@@ -57,25 +57,29 @@ def csr_product_seconds(model, rounds: int = 20) -> float:
 @pytest.mark.parametrize("workload", ["periodic", "random"])
 def test_explicit_step_against_a_csr_product(benchmark, workload):
     scene = dynamic(workloads.WORKLOADS[workload](N_STEP), STEPS)
-    per_step = {}
+    per_step, last = {}, {}
     before = threads.shared()
-    result = None
     try:
         for n in (1, 2):
             threads.share(n)
             t0 = time.perf_counter()
-            result = d.simulate(scene)
+            # the two-thread run is the one pytest-benchmark times
+            result = d.simulate(scene) if n == 1 else \
+                benchmark.pedantic(d.simulate, args=(scene,), rounds=1, iterations=1)
             per_step[n] = result.timings["steps"] / result.history.steps
+            last[n] = result.u
             print(f"{workload} {N_STEP}x{N_STEP}, {n} thread(s): {per_step[n] * 1e3:.2f} ms a "
                   f"step ({time.perf_counter() - t0:.1f} s with the set-up)")
     finally:
-        threads.share(before if before is not None else os.cpu_count() or 1)
+        threads.share(before)  # as it was: None leaves the threads unpinned again
+    # one and two threads give the same bits, every step of the run
+    assert result.history.steps == STEPS
+    np.testing.assert_array_equal(last[1], last[2])
     csr = csr_product_seconds(result.model)
     dofs = result.dofs
     ROWS[workload] = {"dofs": dofs, "types": result.stable.types, "csr": csr,
                       "step1": per_step[1], "step2": per_step[2], "n": N_STEP}
     benchmark.extra_info.update(ROWS[workload])
-    benchmark.pedantic(lambda: None, rounds=1, iterations=1)
     _write()
 
 
@@ -85,24 +89,31 @@ def test_dynamic_relaxation_against_decm_fast(benchmark):
     scene = workloads.periodic(16)
     ref = d.solve(scene, method="monolithic", check=False)
     scale = np.abs(ref.u).max()
-    out = {}
-    for method, tols in (("decm-fast", (1e-6, 1e-7, 1e-8)),
-                         ("dynamic-relaxation", (1e-7, 1e-8, 1e-9, 1e-10))):
-        for tol in tols:
-            t0 = time.perf_counter()
-            r = d.solve(scene, method=method, tol=tol, max_cycles=2_000_000, check=False)
-            seconds = time.perf_counter() - t0
-            err = float(np.abs(r.u - ref.u).max() / scale)
-            print(f"{method} tol {tol:g}: {r.history.iterations} iterations, {seconds:.2f} s, "
-                  f"error {err:.2e}")
-            out[method] = {"tol": tol, "seconds": seconds, "error": err,
-                           "iterations": r.history.iterations, "dofs": r.dofs}
-            if err <= 1e-6:
-                break
+
+    def compare() -> dict:
+        out = {}
+        for method, tols in (("decm-fast", (1e-6, 1e-7, 1e-8)),
+                             ("dynamic-relaxation", (1e-7, 1e-8, 1e-9, 1e-10))):
+            for tol in tols:
+                t0 = time.perf_counter()
+                r = d.solve(scene, method=method, tol=tol, max_cycles=2_000_000, check=False)
+                seconds = time.perf_counter() - t0
+                err = float(np.abs(r.u - ref.u).max() / scale)
+                print(f"{method} tol {tol:g}: {r.history.iterations} iterations, "
+                      f"{seconds:.2f} s, error {err:.2e}")
+                out[method] = {"tol": tol, "seconds": seconds, "error": err,
+                               "iterations": r.history.iterations, "dofs": r.dofs}
+                if err <= 1e-6:
+                    break
+        return out
+
+    # pytest-benchmark times the whole comparison; the table gives each method's own time
+    out = benchmark.pedantic(compare, rounds=1, iterations=1)
     ROWS["relaxation"] = out
     benchmark.extra_info.update({k: v["seconds"] for k, v in out.items()})
-    benchmark.pedantic(lambda: None, rounds=1, iterations=1)
     _write()
+    # the comparison is made where both reached 1e-6 of the static answer
+    assert all(v["error"] <= 1e-6 for v in out.values()), out
 
 
 def _write() -> None:

@@ -16,17 +16,16 @@ loads) -> :mod:`.solvers` (the methods, one protocol) and :mod:`.contact` -> :mo
 
 import logging
 from importlib.util import find_spec as _find_spec
-from pathlib import Path as _Path
 
 # An installed decm_fast holds ``kernels`` and ``scenes`` inside it (pyproject.toml maps the
-# repository's top-level folders there). A source checkout that was never installed has them
-# beside the package: look there too, so that ``import decm_fast`` works from the checkout.
-_ROOT = _Path(__file__).resolve().parent.parent
+# repository's top-level folders there). A source checkout that was never installed lacks
+# them: say how to install rather than fail on the first kernel import. (Putting the
+# repository on the package's path instead made every top-level folder, bench/ and tests/
+# too, importable as decm_fast.bench and decm_fast.tests.)
 if _find_spec(f"{__name__}.kernels") is None:
-    if not (_ROOT / "kernels" / "__init__.py").is_file():  # pragma: no cover
-        raise ImportError("decm_fast.kernels is missing: install the project with "
-                          "'bash scripts/setup.sh' (or pip install -e .) from its repository")
-    __path__.append(str(_ROOT))
+    raise ImportError("decm_fast.kernels is missing: this is a source checkout that was never "
+                      "installed. Install it with 'bash scripts/setup.sh' (or "
+                      "'pip install -e .') from the repository's root")
 
 from .analysis import StaticAnalysis, simulate, solve  # noqa: E402
 from .errors import (  # noqa: E402

@@ -30,10 +30,11 @@ def cpu_count() -> int:
         return os.cpu_count() or 1
 
 
-def share(threads: int) -> None:
-    """Use ``threads`` threads from now on (set once per process by the MPI start-up)."""
+def share(threads: int | None) -> None:
+    """Use ``threads`` threads from now on (set once per process by the MPI start-up);
+    None: all the process's cores again."""
     global _share
-    _share = max(1, int(threads))
+    _share = None if threads is None else max(1, int(threads))
 
 
 def shared() -> int | None:

@@ -1,7 +1,10 @@
 """Numba kernels of decm_fast, installed as ``decm_fast.kernels``.
 
-Kernels take NumPy arrays and scalars only. Their wrappers in :mod:`decm_fast` validate the
-input and hand over contiguous float64/int64 arrays. The JIT options live in :mod:`._jit`.
+Kernels take NumPy arrays and scalars only, and validate nothing: the package's modules call
+them directly and hand over contiguous arrays of the dtypes their explicit signatures name
+(float64, int64, int32 where said), which Numba checks at the call (another dtype or a
+non-contiguous array is a ``TypeError``, never a silent conversion). Input from users is
+validated before it gets here, by the scene's checks. The JIT options live in :mod:`._jit`.
 """
 
 from .cell_method import (

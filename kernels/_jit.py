@@ -2,7 +2,7 @@
 
 - ``cache=True``: compiled kernels are written next to the sources, so a warm start loads
   them instead of compiling.
-- explicit signatures: compilation happens once, at import, for the only types the wrappers
+- explicit signatures: compilation happens once, at import, for the only types the callers
   ever pass (C-contiguous float64 and int64 arrays), and never again inside a solve.
 - ``error_model="numpy"``: division follows IEEE rules instead of raising, as NumPy does.
 - ``parallel`` kernels use ``prange`` where each iteration writes only its own slots, so a

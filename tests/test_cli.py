@@ -273,25 +273,36 @@ def test_console_script(tmp_path):
     assert not (tmp_path / "bad_out").exists()
 
 
-def test_import_from_a_checkout_that_was_never_installed(tmp_path):
+def test_a_checkout_that_was_never_installed_says_how_to_install(tmp_path):
     # the package, its kernels and scenes as a clone has them, with the dependencies
-    # importable but no install of decm_fast (no editable finder: site is not processed)
+    # importable but no install of decm_fast (no editable finder: site is not processed):
+    # the import names the missing kernels and the command that installs them, and no
+    # top-level folder of the repository becomes a subpackage
     root = Path(__file__).resolve().parent.parent
-    for name in ("decm_fast", "kernels", "scenes"):
-        # the kernels' compiled cache comes along (with the sources' times, so Numba takes it)
-        skip = () if name == "kernels" else ("__pycache__",)
-        shutil.copytree(root / name, tmp_path / name, ignore=shutil.ignore_patterns(*skip))
+    for name in ("decm_fast", "kernels", "scenes", "bench"):
+        shutil.copytree(root / name, tmp_path / name,
+                        ignore=shutil.ignore_patterns("__pycache__", "results"))
     site = [p for p in sys.path if p.endswith("site-packages")]
-    code = ("import decm_fast as d; from decm_fast.scene import workloads; "
-            "assert d.__file__.startswith(%r), d.__file__; "
-            "r = d.solve(workloads.periodic(2), method='decm-fast', check=False); "
-            "print(r.iterations, d.shipped_scene('paper_1x3').name)" % str(tmp_path))
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env["PYTHONPATH"] = os.pathsep.join([str(tmp_path), *site])
-    p = subprocess.run([sys.executable, "-S", "-c", code], cwd=tmp_path, env=env,
+    p = subprocess.run([sys.executable, "-S", "-c", "import decm_fast"], cwd=tmp_path, env=env,
                        capture_output=True, text=True, timeout=300)
-    assert p.returncode == 0, p.stderr[-2000:]
-    assert p.stdout.split()[1] == "paper_1x3.toml"
+    assert p.returncode == 1
+    assert "ImportError: decm_fast.kernels is missing" in p.stderr
+    assert "bash scripts/setup.sh" in p.stderr
+    p = subprocess.run([sys.executable, "-S", "-c", "import decm_fast.bench"], cwd=tmp_path,
+                       env=env, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 1 and "decm_fast.kernels is missing" in p.stderr
+
+
+def test_the_installed_package_holds_no_repository_folder():
+    # the installed package maps kernels/ and scenes/ into it, nothing else of the checkout
+    import importlib.util
+
+    assert importlib.util.find_spec("decm_fast.kernels") is not None
+    assert importlib.util.find_spec("decm_fast.scenes") is not None
+    for name in ("bench", "tests", "scripts", "docs"):
+        assert importlib.util.find_spec(f"decm_fast.{name}") is None, name
 
 
 def test_a_cracking_run_that_fails_reports_its_increments(tmp_path, capsys):

@@ -136,15 +136,23 @@ def test_shipped_crack_scene(name):
     pinned = np.reshape(tips, (-1, 2))
     assert len(branches) == len(pinned)
     for b, tip in zip(branches, pinned):
-        # the pinned tip lies on the path within r / 2, and the path ends within one
-        # increment (r) more of it: a last increment whose d is within a few per cent of
-        # zero grows on one CPU and not on another (crack_wing_compression: d = -32 kPa,
-        # 12 increments on an AMD EPYC, 11 where it was pinned)
-        assert on_polyline(b.points, tip) <= r / 2, (b.tip, tip)
+        # the pinned tip lies within r / 2 of the path or of its continuation by one
+        # increment, and the path ends within 1.5 r of it: a last increment whose d is
+        # within a few per cent of zero grows with one build and not with another
+        # (crack_wing_compression, whose last increment sees d = -32 kPa on one build and
+        # +119 kPa on another: 12 increments on an AMD EPYC, 11 where it was pinned, 10 with
+        # numpy 2.4.6 and scipy 1.17.1, the lower tip one increment short)
+        points = np.asarray(b.points)
+        heading = (points[-1] - points[-2]) / np.hypot(*(points[-1] - points[-2]))
+        ahead = np.vstack([points, points[-1] + cr.increment * heading])
+        assert on_polyline(ahead, tip) <= r / 2, (b.tip, tip)
         assert np.hypot(*(b.tip - tip)) <= 1.5 * r, (b.tip, tip)
     if kink is not None:
         assert np.degrees(cr.history.increments[0].kink) == pytest.approx(kink, abs=1e-3)
-    assert res.model.mesh.n_nodes == pytest.approx(nodes, rel=0.02)
+    # the tip's fine mesh moves with every increment (some 80 nodes more each on the wing
+    # cracks): 2% more for each increment more or fewer than where it was pinned
+    extra = abs(len(cr.history.increments) - n_inc)
+    assert res.model.mesh.n_nodes == pytest.approx(nodes, rel=0.02 * (1 + extra))
     # every increment meshed again one element, or two where the change reached a side
     assert all(1 <= len(i.elements) <= 2 for i in cr.history.increments)
     scene = res.scene
