@@ -11,6 +11,7 @@ import decm_fast as d
 from decm_fast import kernels as K
 from decm_fast.mesh import build_mesh
 from decm_fast.model import build_model, constitutive, stiffness
+from decm_fast.model.assembly import stiffness_arrays
 
 
 def scene_D(scene):
@@ -62,12 +63,20 @@ def test_stiffness_equals_skfem_p1(analysis):
     assert len(np.unique(gm.tri_material)) == 2
 
 
+def element_stiffness(m, D, parallel=True) -> sp.csr_matrix:
+    """An element mesh's stiffness, by the parallel kernel or by the serial one."""
+    if parallel:
+        return stiffness(m.n_nodes, m.triangles, m.operators, m.material, D, 1.0)
+    indptr, indices, data = stiffness_arrays(m.n_nodes, m.triangles, m.operators, m.material,
+                                             D, 1.0)
+    return sp.csr_matrix((data, indices, indptr), shape=(2 * m.n_nodes,) * 2)
+
+
 @pytest.mark.parametrize("parallel", [True, False])
 def test_element_stiffness_equals_skfem_p1(parallel):
     scene = grid_scene(1, 1, mesh=0.006, radius=0.0125, inclusion_size=0.003)
     m = build_mesh(scene).elements[0]
-    ours = stiffness(m.points, m.triangles, m.material, scene_D(scene), 1.0,
-                     parallel=parallel)
+    ours = element_stiffness(m, scene_D(scene), parallel)
     ref = skfem_stiffness(m.points, m.triangles, m.material, scene)
     assert abs(ours - ref).max() / abs(ref).max() < 1e-12
     # sorted column indices, no duplicates: a canonical CSR
@@ -79,10 +88,13 @@ def test_serial_and_parallel_assembly_agree_bit_for_bit():
     # parallel one, so an element's stiffness does not depend on which one built it
     scene = grid_scene(1, 1, mesh=0.004, radius=0.0125, inclusion_size=0.002)
     m = build_mesh(scene).elements[0]
-    par = stiffness(m.points, m.triangles, m.material, scene_D(scene), 1.0, parallel=True)
-    ser = stiffness(m.points, m.triangles, m.material, scene_D(scene), 1.0, parallel=False)
+    par = element_stiffness(m, scene_D(scene), parallel=True)
+    ser = element_stiffness(m, scene_D(scene), parallel=False)
     assert np.array_equal(par.indptr, ser.indptr) and np.array_equal(par.indices, ser.indices)
     assert np.array_equal(par.data, ser.data)
+    # and so do the strain operators the element mesh keeps (serial) and the parallel ones
+    for kept, fresh in zip(m.operators, K.triangle_operators(m.points, m.triangles)):
+        assert np.array_equal(kept, fresh)
 
 
 def rigid_modes(points):
@@ -99,7 +111,7 @@ def rigid_modes(points):
 def test_rigid_body_modes_symmetry_positive_energy():
     scene = grid_scene(1, 1, mesh=0.008, radius=0.0125, inclusion_size=0.004)
     m = build_mesh(scene).elements[0]
-    A = stiffness(m.points, m.triangles, m.material, scene_D(scene), 1.0)
+    A = element_stiffness(m, scene_D(scene))
     R = rigid_modes(m.points)
     scale = abs(A).max() * np.abs(R).max()
     assert np.abs(A @ R).max() / scale < 1e-12

@@ -7,25 +7,22 @@ import scipy.sparse as sp
 from .. import kernels as K
 
 
-def stiffness(points, triangles, material, D, thickness, parallel=True) -> sp.csr_matrix:
-    """Stiffness of the triangles (node indices into ``points``), whose ``material`` indices
-    point into the constitutive matrices ``D``.
-
-    ``parallel=False`` runs it in the calling thread only (for element matrices built by a
-    thread pool: the kernel releases the GIL).
-    """
-    if not parallel:
-        indptr, indices, data = stiffness_arrays(points, triangles, material, D, thickness)
-    else:
-        area, B = K.triangle_operators(points, triangles)
-        indptr, indices, data = K.assemble_csr(len(points), triangles, area, B, material, D,
-                                               float(thickness))
-    n = 2 * len(points)
+def stiffness(n_nodes: int, triangles, operators: tuple, material, D,
+              thickness) -> sp.csr_matrix:
+    """Stiffness of the triangles (node indices below ``n_nodes``) with their ``operators``
+    (signed areas and strain operators, kept by the mesh), whose ``material`` indices point
+    into the constitutive matrices ``D``; assembled in parallel over the nodes."""
+    area, B = operators
+    indptr, indices, data = K.assemble_csr(n_nodes, triangles, area, B, material, D,
+                                           float(thickness))
+    n = 2 * n_nodes
     return sp.csr_matrix((data, indices, indptr), shape=(n, n))
 
 
-def stiffness_arrays(points, triangles, material, D, thickness) -> tuple:
-    """:func:`stiffness` in the calling thread, as the CSR arrays ``(indptr, indices, data)``
-    (sorted columns, int64 indices) without the scipy matrix."""
-    area, B = K.triangle_operators_serial(points, triangles)
-    return K.assemble_csr_serial(len(points), triangles, area, B, material, D, float(thickness))
+def stiffness_arrays(n_nodes: int, triangles, operators: tuple, material, D,
+                     thickness) -> tuple:
+    """:func:`stiffness` in the calling thread (element matrices are built in a thread pool:
+    the kernel releases the GIL), as the CSR arrays ``(indptr, indices, data)`` (sorted
+    columns, int64 indices) without the scipy matrix."""
+    area, B = operators
+    return K.assemble_csr_serial(n_nodes, triangles, area, B, material, D, float(thickness))

@@ -351,8 +351,9 @@ class Model:
     def _stiffness_arrays_of(self, e: int, tables: tuple | None) -> tuple:
         m = self.mesh.elements[e]
         table = None if tables is None else tables[e]
-        return stiffness_arrays(m.points, m.triangles, self.material_index(e, table),
-                                self.constitutive(e, tables), self.thickness)
+        return stiffness_arrays(m.n_nodes, m.triangles, m.operators,
+                                self.material_index(e, table), self.constitutive(e, tables),
+                                self.thickness)
 
     def triangle_constitutive(self, tables: tuple | None = None) -> tuple:
         """(M,) index of each merged triangle into a table of constitutive matrices, and
@@ -403,7 +404,8 @@ class Model:
         """The assembled stiffness of the merged mesh (twin nodes merged)."""
         gm = self.mesh
         index, D = self.triangle_constitutive()
-        return stiffness(gm.points, gm.triangles, index, D, self.thickness)
+        return stiffness(gm.n_nodes, gm.triangles, gm.triangle_operators, index, D,
+                         self.thickness)
 
     def stresses(self, u: np.ndarray, delta_T: float = 0.0,
                  tables: tuple | None = None) -> np.ndarray:
