@@ -26,7 +26,7 @@ from . import (
 from .analysis import compare_with_monolithic
 from .analysis.checkpoint import Checkpoint
 from .scene.identify import RULE, identify
-from .scene.spec import CHECK_DOFS, SECANT_OPTIONS
+from .scene.options import CHECK_DOFS, SECANT_OPTIONS
 from .solvers import parallel
 
 DEMO_SCENE = "paper_3x3_inclusions"

@@ -47,6 +47,27 @@ CASES = {
             (0.025 + 0.01 * np.cos(t), 0.025 + 0.01 * np.sin(t))
             for t in np.linspace(0, 2 * np.pi, 20_000, endpoint=False)]),
         "vertices = '<20,000 points>'"),
+    # what no analysis solves, refused when the scene is built or its solver changed
+    "dynamic relaxation with contact, through with_solver": (
+        lambda: scene(grid=d.Grid(1, 2, size=(0.05, 0.05)),
+                      interfaces=(d.Interface(kind="contact", between="cols"),))
+        .with_solver(method="dynamic-relaxation"),
+        "solver.method = 'dynamic-relaxation': solves bonded linear scenes, not contact"),
+    "dynamic relaxation of an effective law, through solve": (
+        lambda: d.solve(scene(materials={"m": d.Material(E=1e9, nu=0.2, law=d.Law(
+            kind="effective", strain=(0.0, 1e-3, 2e-3), stress=(0.0, 1e6, 1.5e6)))}),
+            method="dynamic-relaxation"),
+        "solver.method = 'dynamic-relaxation': solves bonded linear scenes, not effective"),
+    "dynamic relaxation of cracks, in the scene": (
+        lambda: scene(cracks=(d.Crack(start=(0.0, 0.025), end=(0.01, 0.025)),),
+                      solver=d.SolverOptions(method="dynamic-relaxation")),
+        "solver.method = 'dynamic-relaxation': solves bonded linear scenes, not cracks"),
+    "cracks with a cohesive interface": (
+        lambda: scene(grid=d.Grid(1, 2, size=(0.05, 0.05)),
+                      interfaces=(d.Interface(kind="cohesive", between="cols",
+                                              tensile_strength=1e5),),
+                      cracks=(d.Crack(start=(0.0, 0.025), end=(0.01, 0.025)),)),
+        "interfaces = ['cohesive']: cracks together with contact or cohesive interfaces"),
 }
 
 

@@ -210,8 +210,6 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
         return simulate(scene, progress=progress)
     scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
-    if opts.method == "dynamic-relaxation":
-        relaxation_scope(scene)
     comm = world() if comm is None else comm
     check_memory(scene)
     saved = checkpoint.load() if resume and checkpoint is not None else None
@@ -235,20 +233,6 @@ def solve(scene: Scene, method: str | None = None, tol: float | None = None,
     if opts.check:
         compare_with_monolithic(result)
     return result
-
-
-def relaxation_scope(scene: Scene) -> None:
-    """Dynamic relaxation solves bonded linear scenes: refuse the rest before any work."""
-    why = None
-    if scene.relaxed_sides():
-        why = "contact and cohesive interfaces (the pair condensation would relax once per pair)"
-    elif scene.fracture is not None or scene.cracks:
-        why = "cracks"
-    elif any(m.law is not None and m.law.effective for m in scene.materials.values()):
-        why = "effective laws"
-    if why is not None:
-        raise SceneError("solver.method", "dynamic-relaxation", f"solves bonded linear "
-                         f"scenes, not {why}: use decm-fast, decm-direct or monolithic")
 
 
 def mesh_share(scene: Scene, comm) -> Share | None:

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .spec import MAX_LAW_POINTS, STRAIN, Law
+from .materials import MAX_LAW_POINTS, STRAIN, Law
 from .values import MODULUS, SceneError
 
 __all__ = ["COLUMNS", "Flaw", "Identification", "identify"]
@@ -49,7 +49,7 @@ SECANT_SLACK = 1e-12
 
 @dataclass(frozen=True)
 class Flaw:
-    """A point where the identified law is not one that :class:`~.spec.Law` accepts.
+    """A point where the identified law is not one that :class:`~.materials.Law` accepts.
 
     ``row``: the data row (1 = the first after the header), ``strain`` and ``stress`` its
     point of the effective law, ``problem``: ``"stress does not rise"`` (the law is not
@@ -86,7 +86,7 @@ class Identification:
 
     @property
     def monotone(self) -> bool:
-        """Whether the law is one that :class:`~.spec.Law` accepts."""
+        """Whether the law is one that :class:`~.materials.Law` accepts."""
         return not self.flaws
 
     @property

@@ -6,7 +6,7 @@ Each element is half a brick, its joints folded into it: ``(length + joint) / 2`
 the courses and the beams) is a joint; in course k (from the bottom, whole bricks from the
 left end in even courses, a half brick first in odd ones) the vertical side right of column
 c is a head joint where ``c + k`` is odd, and the inside of a brick where it is even. The
-joints follow one law (an :class:`~.spec.Interface` kind, its friction and strengths: a
+joints follow one law (an :class:`~.boundary.Interface` kind, its friction and strengths: a
 ``cohesive`` joint with ``cohesion`` is the Mohr-Coulomb masonry joint). Optional beams of
 ``beam`` height and ``beam_material`` run along the bottom and the top, bonded within
 themselves and jointed to the wall.
@@ -16,7 +16,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
-from .spec import ElementOverride, Elements, Grid, Interface, Scene
+from .boundary import Interface
+from .domain import ElementOverride, Elements, Grid
+from .spec import Scene
 from .values import SceneError, choice, integer, number, string
 
 BONDS = ("running",)

@@ -1,4 +1,4 @@
-"""Scene files: TOML in, a validated :class:`~decm_fast.scene.spec.Scene` out, and back."""
+"""Scene files: TOML in, a validated :class:`~decm_fast.scene.Scene` out, and back."""
 
 from __future__ import annotations
 
@@ -12,30 +12,36 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-from . import spec
+from .boundary import Interface, Load, Support
+from .domain import ElementOverride, Elements, Grid, Inclusion, MeshOptions
+from .dynamics import Damping, Dynamics, Probe, TimeFunction
+from .fracture import Crack, Fracture
 from .masonry import Masonry
+from .materials import Bond, Law, Material
+from .options import Analysis, Output, SolverOptions, Steps
+from .spec import Scene
 from .values import MISSING_VALUE, SceneError, plain
 
 _SECTIONS = {
-    "analysis": spec.Analysis,
-    "grid": spec.Grid,
-    "mesh": spec.MeshOptions,
-    "elements": spec.Elements,
-    "solver": spec.SolverOptions,
-    "output": spec.Output,
-    "steps": spec.Steps,
-    "fracture": spec.Fracture,
-    "dynamics": spec.Dynamics,
+    "analysis": Analysis,
+    "grid": Grid,
+    "mesh": MeshOptions,
+    "elements": Elements,
+    "solver": SolverOptions,
+    "output": Output,
+    "steps": Steps,
+    "fracture": Fracture,
+    "dynamics": Dynamics,
 }
 # the inline tables of a section: key -> (its class, the shape an error shows)
 _INLINE = {
-    spec.Inclusion: {"bond": (spec.Bond, "{ f_t = ..., f_c = ..., G_F = ... }")},
-    spec.Material: {"law": (spec.Law, '{ kind = "effective", strain = [...], stress = [...] }')},
-    spec.Load: {"time": (spec.TimeFunction, '{ kind = "step" | "ramp" | "sine" | "table", ... }')},
-    spec.Dynamics: {"damping": (spec.Damping, "{ mass = alpha, stiffness = beta }")},
+    Inclusion: {"bond": (Bond, "{ f_t = ..., f_c = ..., G_F = ... }")},
+    Material: {"law": (Law, '{ kind = "effective", strain = [...], stress = [...] }')},
+    Load: {"time": (TimeFunction, '{ kind = "step" | "ramp" | "sine" | "table", ... }')},
+    Dynamics: {"damping": (Damping, "{ mass = alpha, stiffness = beta }")},
 }
-_LISTS = {"inclusions": spec.Inclusion, "supports": spec.Support, "loads": spec.Load,
-          "interfaces": spec.Interface, "cracks": spec.Crack, "probes": spec.Probe}
+_LISTS = {"inclusions": Inclusion, "supports": Support, "loads": Load,
+          "interfaces": Interface, "cracks": Crack, "probes": Probe}
 
 
 def build(cls, data, key):
@@ -48,12 +54,12 @@ def build(cls, data, key):
             raise SceneError(f"{key}.{k}", data[k], "unknown key; expected one of "
                              + ", ".join(names))
     kwargs = dict(data)
-    if cls is spec.Elements and "override" in kwargs:
+    if cls is Elements and "override" in kwargs:
         ovs = kwargs["override"]
         if not isinstance(ovs, list):
             raise SceneError(f"{key}.override", ovs, "must be an array of tables "
                              "([[elements.override]])")
-        kwargs["override"] = tuple(build(spec.ElementOverride, o, f"{key}.override[{i}]")
+        kwargs["override"] = tuple(build(ElementOverride, o, f"{key}.override[{i}]")
                                    for i, o in enumerate(ovs))
     for name, (sub, shape) in _INLINE.get(cls, {}).items():
         if name in kwargs:
@@ -72,8 +78,8 @@ def build(cls, data, key):
         raise e.under(key) from None
 
 
-def scene_from_dict(data: dict, name: str = "scene") -> spec.Scene:
-    """Build a :class:`~decm_fast.scene.spec.Scene` from a parsed TOML scene file."""
+def scene_from_dict(data: dict, name: str = "scene") -> Scene:
+    """Build a :class:`~decm_fast.scene.Scene` from a parsed TOML scene file."""
     if not isinstance(data, dict):
         raise SceneError("", data, "a scene must be a table")
     known = set(_SECTIONS) | set(_LISTS) | {"materials", "name", "masonry"}
@@ -96,7 +102,7 @@ def scene_from_dict(data: dict, name: str = "scene") -> spec.Scene:
     mats = data["materials"]
     if not isinstance(mats, dict):
         raise SceneError("materials", mats, "must be a table of name = { E = ..., nu = ... }")
-    kwargs["materials"] = {k: build(spec.Material, v, f"materials.{k}") for k, v in mats.items()}
+    kwargs["materials"] = {k: build(Material, v, f"materials.{k}") for k, v in mats.items()}
     for sec, cls in _LISTS.items():
         items = data.get(sec, [])
         if not isinstance(items, list):
@@ -107,10 +113,10 @@ def scene_from_dict(data: dict, name: str = "scene") -> spec.Scene:
         raise SceneError("name", kwargs["name"], "must be a string")
     if "masonry" in data:
         return build(Masonry, data["masonry"], "masonry").scene(**kwargs)
-    return spec.Scene(**kwargs)
+    return Scene(**kwargs)
 
 
-def load_scene(path: str | Path) -> spec.Scene:
+def load_scene(path: str | Path) -> Scene:
     """Read and validate a TOML scene file."""
     if not isinstance(path, (str, Path)):
         raise SceneError("<file>", path, "must be a path (str or pathlib.Path) to a TOML file")
@@ -135,7 +141,7 @@ def load_scene(path: str | Path) -> spec.Scene:
                          "scene") from None
 
 
-def scene_to_dict(scene: spec.Scene) -> dict:
+def scene_to_dict(scene: Scene) -> dict:
     """A TOML-like dictionary of a scene, for summaries and files.
 
     :func:`scene_from_dict` builds it back into an equal scene, except for a body force

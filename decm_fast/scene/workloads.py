@@ -12,27 +12,32 @@ from dataclasses import replace
 
 import numpy as np
 
-from . import spec as d
+from .boundary import Load, Support
+from .domain import ElementOverride, Elements, Grid, Inclusion, MeshOptions
+from .fracture import Crack, Fracture
+from .materials import Law, Material
+from .options import SolverOptions, Steps
+from .spec import Scene
 
 L = 0.05
 MESH = {"size": 0.006, "inclusion_size": 0.0024}
-MATERIALS = {"matrix": d.Material(E=2.0e7, nu=0.3), "stiff": d.Material(E=2.0e10, nu=0.3)}
+MATERIALS = {"matrix": Material(E=2.0e7, nu=0.3), "stiff": Material(E=2.0e10, nu=0.3)}
 
 
 def _scene(n, inclusions, name, mesh=None):
-    return d.Scene(grid=d.Grid(n, n, size=(L, L)), mesh=d.MeshOptions(**(mesh or MESH)),
+    return Scene(grid=Grid(n, n, size=(L, L)), mesh=MeshOptions(**(mesh or MESH)),
                    materials=MATERIALS, inclusions=inclusions,
-                   supports=[d.Support(edge="bottom")],
-                   loads=[d.Load(kind="traction", edge="top", value=(0.0, 1.0e4))], name=name)
+                   supports=[Support(edge="bottom")],
+                   loads=[Load(kind="traction", edge="top", value=(0.0, 1.0e4))], name=name)
 
 
-def periodic(n: int) -> d.Scene:
+def periodic(n: int) -> Scene:
     """The same element everywhere: R = 12.5 mm at the centre."""
-    inc = d.Inclusion(shape="circle", center=(L / 2, L / 2), radius=0.0125, material="stiff")
+    inc = Inclusion(shape="circle", center=(L / 2, L / 2), radius=0.0125, material="stiff")
     return _scene(n, [inc], f"periodic_{n}x{n}")
 
 
-def random(n: int, seed: int = 0) -> d.Scene:
+def random(n: int, seed: int = 0) -> Scene:
     """One inclusion per element with random radius (6-16 mm) and position: no two alike."""
     rng = np.random.default_rng(seed)
     incs = []
@@ -41,14 +46,14 @@ def random(n: int, seed: int = 0) -> d.Scene:
             R = rng.uniform(0.006, 0.016)
             m = R + 0.003  # keep matrix between inclusion and sides
             cx, cy = rng.uniform(m, L - m, size=2)
-            incs.append(d.Inclusion(shape="circle", center=(float(cx), float(cy)), radius=float(R),
+            incs.append(Inclusion(shape="circle", center=(float(cx), float(cy)), radius=float(R),
                                     material="stiff", elements=[(r, c)]))
     return _scene(n, incs, f"random_{n}x{n}")
 
 
-def touching(n: int) -> d.Scene:
+def touching(n: int) -> Scene:
     """The hard case: R = 25 mm, each inclusion touches all four sides of its element."""
-    inc = d.Inclusion(shape="circle", center=(L / 2, L / 2), radius=0.025, material="stiff")
+    inc = Inclusion(shape="circle", center=(L / 2, L / 2), radius=0.025, material="stiff")
     return _scene(n, [inc], f"touching_{n}x{n}",
                   mesh={"size": 0.006, "inclusion_size": 0.003})
 
@@ -56,7 +61,7 @@ def touching(n: int) -> d.Scene:
 WORKLOADS = {"periodic": periodic, "random": random, "touching": touching}
 
 
-def cracked_periodic(n: int, max_increments: int = 12) -> d.Scene:
+def cracked_periodic(n: int, max_increments: int = 12) -> Scene:
     """The periodic workload with strengths in the matrix (f_t = 20 kPa; the inclusions never
     crack), an edge crack from the left side across n/2 elements at 0.7 of a row's height,
     and the top pulled in displacement control: the tip grows along the row, one increment
@@ -64,46 +69,46 @@ def cracked_periodic(n: int, max_increments: int = 12) -> d.Scene:
     base = periodic(n)
     H = n * L
     y0 = H / 2 + 0.2 * L
-    matrix = d.Material(E=2.0e7, nu=0.3, f_t=2.0e4, f_c=2.0e5)
+    matrix = Material(E=2.0e7, nu=0.3, f_t=2.0e4, f_c=2.0e5)
     return replace(
         base, materials={"matrix": matrix, "stiff": base.materials["stiff"]},
-        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",)),
-                  d.Support(point=(0.0, H), fix=("x",))),
-        loads=(d.Load(kind="displacement", edge="top", value={"y": 2e-3 * H}),),
-        cracks=(d.Crack(start=(0.0, y0), end=((n // 2 - 0.3) * L, y0)),),
-        fracture=d.Fracture(tip_radius=0.004, max_increments=max_increments, nucleation=False),
+        supports=(Support(edge="bottom", fix=("y",)), Support(point=(0.0, 0.0), fix=("x",)),
+                  Support(point=(0.0, H), fix=("x",))),
+        loads=(Load(kind="displacement", edge="top", value={"y": 2e-3 * H}),),
+        cracks=(Crack(start=(0.0, y0), end=((n // 2 - 0.3) * L, y0)),),
+        fracture=Fracture(tip_radius=0.004, max_increments=max_increments, nucleation=False),
         name=f"cracked_periodic_{n}x{n}")
 
 
 def mortar_law(E: float = 3.0e10, linear_to: float = 3e-4, scale: float = 2e-3,
-               last: float = 8e-3, points: int = 12) -> d.Law:
+               last: float = 8e-3, points: int = 12) -> Law:
     """An effective law in compression: linear up to ``linear_to``, then the secant modulus
     ``E / (1 + (eps - linear_to) / scale)`` (strictly increasing, its secant falling), at
     ``points`` strains from ``linear_to`` to ``last``."""
     eps = np.concatenate([[0.0], np.linspace(linear_to, last, points)])
     sig = E * eps / (1.0 + np.maximum(eps - linear_to, 0.0) / scale)
-    return d.Law(kind="effective", strain=eps.tolist(), stress=sig.tolist())
+    return Law(kind="effective", strain=eps.tolist(), stress=sig.tolist())
 
 
 def composite_law(n: int, strain: float = 3e-3, count: int = 1, method: str = "decm-fast",
                   secant: str = "refactorize", tol: float = 1e-8,
-                  mesh: dict | None = None) -> d.Scene:
+                  mesh: dict | None = None) -> Scene:
     """The periodic grid with a mortar matrix that follows an effective law
     (:func:`mortar_law`, E = 30 GPa) around linear aggregates (70 GPa, R = 12.5 mm), base
     clamped, the top driven down by an average ``strain`` (and sideways by 1/15 of it) in
     ``count`` load steps: the matrix's secant moduli fall to a fifth of E between the
     aggregates."""
     H = n * L
-    inc = d.Inclusion(shape="circle", center=(L / 2, L / 2), radius=0.0125, material="stiff")
-    return d.Scene(grid=d.Grid(n, n, size=(L, L)),
-                   mesh=d.MeshOptions(**(mesh or {"size": 0.005, "inclusion_size": 0.0025})),
-                   materials={"matrix": d.Material(E=3.0e10, nu=0.2, law=mortar_law()),
-                              "stiff": d.Material(E=7.0e10, nu=0.2)},
-                   inclusions=[inc], supports=[d.Support(edge="bottom")],
-                   loads=[d.Load(kind="displacement", edge="top",
+    inc = Inclusion(shape="circle", center=(L / 2, L / 2), radius=0.0125, material="stiff")
+    return Scene(grid=Grid(n, n, size=(L, L)),
+                   mesh=MeshOptions(**(mesh or {"size": 0.005, "inclusion_size": 0.0025})),
+                   materials={"matrix": Material(E=3.0e10, nu=0.2, law=mortar_law()),
+                              "stiff": Material(E=7.0e10, nu=0.2)},
+                   inclusions=[inc], supports=[Support(edge="bottom")],
+                   loads=[Load(kind="displacement", edge="top",
                                  value=(strain * H / 15, -strain * H))],
-                   steps=d.Steps(count),
-                   solver=d.SolverOptions(method=method, secant=secant, tol=tol),
+                   steps=Steps(count),
+                   solver=SolverOptions(method=method, secant=secant, tol=tol),
                    name=f"composite_law_{n}x{n}")
 
 
@@ -121,7 +126,7 @@ def concrete_prism(slenderness: float, width: float = 0.1, platen: float = 0.02,
                    platen_friction: float = 0.3, strain: float = 2.5e-3, count: int = 40,
                    mesh: float = 0.01, tip_radius: float = 0.02, clearance: float = 1.0,
                    law: bool = True, method: str = "monolithic",
-                   max_increments: int = 200, contact: str = "active-set") -> d.Scene:
+                   max_increments: int = 200, contact: str = "active-set") -> Scene:
     """A concrete prism ``width`` wide and ``slenderness * width`` tall, squeezed in
     displacement control between two steel platens (``platen`` thick, E = 200 GPa) to the
     average strain ``strain`` over ``count`` steps (plane stress, 1 m thick).
@@ -136,25 +141,25 @@ def concrete_prism(slenderness: float, width: float = 0.1, platen: float = 0.02,
     prism stands on hundreds of face pairs, which one change at a time takes minutes)."""
     ident = synthetic_concrete()
     f_c = ident.peak_average[0]
-    concrete = d.Material(E=ident.E, nu=0.2, f_t=0.1 * f_c, f_c=f_c, G_F=100.0,
-                          law=ident.law() if law else d.Law())
+    concrete = Material(E=ident.E, nu=0.2, f_t=0.1 * f_c, f_c=f_c, G_F=100.0,
+                          law=ident.law() if law else Law())
     h = slenderness * width
     rows = max(1, round(h / 0.05))
     heights = [platen] + [h / rows] * rows + [platen]
     top = platen + h
-    return d.Scene(
-        grid=d.Grid(rows=rows + 2, cols=1, widths=[width], heights=heights),
-        mesh=d.MeshOptions(size=mesh),
-        materials={"concrete": concrete, "steel": d.Material(E=2.0e11, nu=0.3)},
-        elements=d.Elements(material="concrete", override=(
-            d.ElementOverride(material="steel", rows=(0, rows + 1)),)),
-        supports=(d.Support(edge="bottom", fix=("x", "y")),),
-        loads=(d.Load(kind="displacement", edge="top", value=(0.0, -strain * h)),),
-        cracks=(d.Crack(start=(0.0, platen), end=(width, platen), friction=platen_friction),
-                d.Crack(start=(0.0, top), end=(width, top), friction=platen_friction)),
-        fracture=d.Fracture(tip_radius=tip_radius, increment=tip_radius,
+    return Scene(
+        grid=Grid(rows=rows + 2, cols=1, widths=[width], heights=heights),
+        mesh=MeshOptions(size=mesh),
+        materials={"concrete": concrete, "steel": Material(E=2.0e11, nu=0.3)},
+        elements=Elements(material="concrete", override=(
+            ElementOverride(material="steel", rows=(0, rows + 1)),)),
+        supports=(Support(edge="bottom", fix=("x", "y")),),
+        loads=(Load(kind="displacement", edge="top", value=(0.0, -strain * h)),),
+        cracks=(Crack(start=(0.0, platen), end=(width, platen), friction=platen_friction),
+                Crack(start=(0.0, top), end=(width, top), friction=platen_friction)),
+        fracture=Fracture(tip_radius=tip_radius, increment=tip_radius,
                             max_increments=max_increments, clearance=clearance,
                             loose_pieces="remove"),
-        steps=d.Steps(count=count),
-        solver=d.SolverOptions(method=method, check=False, contact=contact),
+        steps=Steps(count=count),
+        solver=SolverOptions(method=method, check=False, contact=contact),
         name=f"concrete_prism_h{slenderness:g}d")

@@ -1,0 +1,253 @@
+"""Boundary conditions: ``[[supports]]``, ``[[loads]]`` and the twin-node behaviour of the
+element sides (``[[interfaces]]``).
+
+Point supports and point loads use global coordinates: the origin is the domain's
+bottom-left corner.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from .dynamics import TimeFunction
+from .values import (
+    COORDINATE,
+    DISPLACEMENT,
+    EDGES,
+    FRICTION,
+    LOAD,
+    MISSING_VALUE,
+    TEMPERATURE,
+    SceneError,
+    choice,
+    flag,
+    indices,
+    integer,
+    number,
+    vector,
+)
+
+__all__ = ["Interface", "Load", "Support"]
+
+
+@dataclass(frozen=True)
+class Support:
+    """Fixed displacement components on a whole domain ``edge`` or at one ``point``."""
+
+    fix: tuple[str, ...] = ("x", "y")
+    edge: str | None = None
+    point: tuple[float, float] | None = None
+
+    def __post_init__(self):
+        if (self.edge is None) == (self.point is None):
+            raise SceneError("edge", self.edge, "give exactly one of edge or point")
+        if self.edge is not None:
+            choice("edge", self.edge, EDGES)
+        else:
+            object.__setattr__(self, "point", vector("point", self.point, span=COORDINATE,
+                                                    unit=" m"))
+        fix = self.fix
+        if isinstance(fix, str) or not hasattr(fix, "__len__") or len(fix) == 0:
+            raise SceneError("fix", fix, "must be a non-empty list of 'x' and/or 'y'")
+        if any(c not in ("x", "y") for c in fix) or len(set(fix)) != len(fix):
+            raise SceneError("fix", list(fix), "must list 'x' and/or 'y', each at most once")
+        object.__setattr__(self, "fix", tuple(fix))
+
+    @property
+    def components(self) -> tuple[int, ...]:
+        return tuple(0 if c == "x" else 1 for c in self.fix)
+
+
+_LOAD_KEYS = {
+    "point": {"at", "force"},
+    "traction": {"edge", "value"},
+    "body": {"value"},
+    "temperature": {"delta"},
+    "displacement": {"edge", "value"},
+    "platen": {"edge", "value"},
+}
+
+
+@dataclass(frozen=True)
+class Load:
+    """One load: ``point`` force (N) ``at`` a global position, uniform ``traction`` (Pa) on an
+    ``edge``, ``body`` force (N/m^3), uniform ``temperature`` change ``delta`` (K), or an
+    imposed ``displacement`` (m) of a domain ``edge`` (displacement control), or a
+    ``platen`` on an ``edge``.
+
+    A platen is a loading plate or a stiff beam held from rotating: in each component its
+    ``value`` table names (``{y = -29.7e3}``), the whole edge moves as one, by an unknown
+    amount, under that resultant force (N; the edge's nodes share it as the structure
+    needs). Components not named stay free, or take a support or displacement control.
+
+    A displacement ``value`` is ``[ux, uy]`` (both imposed) or a table ``{x = ...}`` /
+    ``{y = ...}``: components not given stay free. In Python, a body force ``value`` may also
+    be a function ``f(x, y) -> (fx, fy)`` taking and returning arrays; it is evaluated at the
+    nodes and lumped on their dual cells.
+
+    With ``[steps]``, every load is scaled 1/count ... 1 over the steps, except those with
+    ``constant = true``, which act in full at every step (a preload, self-weight). In a
+    dynamic run (``[dynamics]``) a load acts in full, times its ``time`` function (a
+    :class:`~decm_fast.scene.dynamics.TimeFunction`) where it has one.
+    """
+
+    kind: str
+    at: tuple[float, float] | None = None
+    force: tuple[float, float] | None = None
+    edge: str | None = None
+    value: Any = None
+    delta: float | None = None
+    constant: bool = False
+    time: TimeFunction | None = None
+
+    def __post_init__(self):
+        choice("kind", self.kind, tuple(_LOAD_KEYS))
+        flag("constant", self.constant)
+        if self.time is not None and not isinstance(self.time, TimeFunction):
+            raise SceneError("time", self.time, "must be a TimeFunction (in TOML an inline "
+                             "table time = { kind = \"step\" | \"ramp\" | \"sine\" | "
+                             "\"table\", ... })")
+        used = _LOAD_KEYS[self.kind]
+        for name in ("at", "force", "edge", "value", "delta"):
+            v = getattr(self, name)
+            if name in used and v is None:
+                raise SceneError(name, MISSING_VALUE, f"is required for kind = {self.kind!r}")
+            if name not in used and v is not None:
+                raise SceneError(name, v, f"is not used by kind = {self.kind!r}")
+        if self.kind == "point":
+            object.__setattr__(self, "at", vector("at", self.at, span=COORDINATE, unit=" m"))
+            object.__setattr__(self, "force", vector("force", self.force, span=LOAD, unit=" N"))
+        elif self.kind == "traction":
+            choice("edge", self.edge, EDGES)
+            object.__setattr__(self, "value", vector("value", self.value, span=LOAD,
+                                                     unit=" Pa"))
+        elif self.kind == "body":
+            if not callable(self.value):
+                object.__setattr__(self, "value", vector("value", self.value, span=LOAD,
+                                                         unit=" N/m^3"))
+        elif self.kind == "displacement":
+            choice("edge", self.edge, EDGES)
+            v = self.value
+            if isinstance(v, dict):
+                bad = [k for k in v if k not in ("x", "y")]
+                if bad or not v:
+                    raise SceneError("value", v, "a table of displacement components must have "
+                                     "keys 'x' and/or 'y'")
+                comps = tuple(number(f"value.{k}", v[k], span=DISPLACEMENT, unit=" m")
+                              if k in v else None for k in ("x", "y"))
+            else:
+                comps = vector("value", v, span=DISPLACEMENT, unit=" m")
+            object.__setattr__(self, "value", comps)
+        elif self.kind == "platen":
+            choice("edge", self.edge, EDGES)
+            v = self.value
+            if not isinstance(v, dict) or not v or any(k not in ("x", "y") for k in v):
+                raise SceneError("value", v, "a platen's value must be a table of resultant "
+                                 "forces with keys 'x' and/or 'y' (N), e.g. {y = -3.0e4}")
+            object.__setattr__(self, "value", tuple(
+                number(f"value.{k}", v[k], span=LOAD, unit=" N") if k in v else None
+                for k in ("x", "y")))
+        else:
+            object.__setattr__(self, "delta", number("delta", self.delta, span=TEMPERATURE,
+                                                     unit=" K"))
+
+    @property
+    def components(self) -> tuple[int, ...]:
+        """Imposed components of a displacement load, or a platen's (0: x, 1: y)."""
+        return tuple(c for c in (0, 1) if self.value[c] is not None)
+
+
+INTERFACE_KINDS = ("bonded", "contact", "cohesive")
+
+
+@dataclass(frozen=True)
+class Interface:
+    """Twin-node behaviour on a set of element sides (every other side stays bonded).
+
+    Select sides with ``between`` (``"rows"``: horizontal sides, ``"cols"``: vertical sides,
+    ``"all"``), optionally restricted to the sides below the listed ``rows`` or right of the
+    listed ``cols``; or list ``sides`` as pairs of adjacent elements ``[[r1, c1], [r2, c2]]``.
+    ``kind``: ``"bonded"``, ``"contact"`` (unilateral, Coulomb ``friction``) or
+    ``"cohesive"`` (bonded until the normal tension or the shear per tributary length exceeds
+    ``tensile_strength`` or ``shear_strength`` (Pa), then contact; an omitted strength never
+    breaks). A cohesive interface with ``cohesion`` (Pa) instead of ``shear_strength`` is the
+    masonry joint (Lourenco & Rots 1997): Mohr-Coulomb in shear, ``|tau| <= cohesion +
+    friction * sigma`` with sigma the compression, and ``tensile_strength`` its tension
+    cut-off; once broken, it is Coulomb contact with the same ``friction``.
+    """
+
+    kind: str
+    between: str | None = None
+    sides: Any = None
+    rows: tuple[int, ...] | None = None
+    cols: tuple[int, ...] | None = None
+    friction: float = 0.0
+    tensile_strength: float | None = None
+    shear_strength: float | None = None
+    cohesion: float | None = None
+
+    def __post_init__(self):
+        choice("kind", self.kind, INTERFACE_KINDS)
+        if (self.between is None) == (self.sides is None):
+            raise SceneError("between", self.between, "give exactly one of between or sides")
+        if self.between is not None:
+            choice("between", self.between, ("rows", "cols", "all"))
+            if self.rows is not None and self.between == "cols":
+                raise SceneError("rows", self.rows, "selects horizontal sides; between = "
+                                 "'cols' has none")
+            if self.cols is not None and self.between == "rows":
+                raise SceneError("cols", self.cols, "selects vertical sides; between = "
+                                 "'rows' has none")
+        else:
+            if self.rows is not None or self.cols is not None:
+                key = "rows" if self.rows is not None else "cols"
+                raise SceneError(key, getattr(self, key), "is not used with sides")
+            v = self.sides
+            if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or len(v) == 0:
+                raise SceneError("sides", v, "must be a non-empty list of [[r1, c1], [r2, c2]]")
+            pairs = []
+            for p in v:
+                try:
+                    (r1, c1), (r2, c2) = p
+                    pairs.append(((integer("sides", r1), integer("sides", c1)),
+                                  (integer("sides", r2), integer("sides", c2))))
+                except (TypeError, ValueError, SceneError):
+                    raise SceneError("sides", p, "each entry must be [[r1, c1], [r2, c2]]") \
+                        from None
+            object.__setattr__(self, "sides", tuple(pairs))
+        for name in ("rows", "cols"):
+            object.__setattr__(self, name, indices(name, getattr(self, name)))
+        object.__setattr__(self, "friction", number("friction", self.friction,
+                                                     nonnegative=True, span=FRICTION))
+        if self.cohesion is not None and self.shear_strength is not None:
+            raise SceneError("cohesion", self.cohesion, "and shear_strength are two shear "
+                             "strengths: give cohesion (Mohr-Coulomb, cohesion + friction x "
+                             "compression) or shear_strength (a constant), not both")
+        for name in ("tensile_strength", "shear_strength", "cohesion"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            if self.kind != "cohesive":
+                raise SceneError(name, v, f"applies to kind = 'cohesive' only, not "
+                                 f"{self.kind!r}")
+            object.__setattr__(self, name, number(name, v, nonnegative=True, span=LOAD,
+                                                  unit=" Pa"))
+        if self.kind == "bonded" and self.friction != 0.0:
+            raise SceneError("friction", self.friction, "does nothing on a bonded interface")
+
+
+def selected_sides(spec: Interface, R: int, C: int):
+    """The sides an interface selects, as ``(element a, element b)``, a the upper or left."""
+    if spec.sides is not None:
+        for (r1, c1), (r2, c2) in spec.sides:
+            yield ((r1, c1), (r2, c2)) if (r1, c1) < (r2, c2) else ((r2, c2), (r1, c1))
+        return
+    if spec.between in ("rows", "all"):  # horizontal sides below row r
+        for r in spec.rows if spec.rows is not None else range(R - 1):
+            for c in range(C):
+                yield (r, c), (r + 1, c)
+    if spec.between in ("cols", "all"):  # vertical sides right of column c
+        for c in spec.cols if spec.cols is not None else range(C - 1):
+            for r in range(R):
+                yield (r, c), (r, c + 1)

@@ -1,0 +1,153 @@
+"""Crack propagation: ``[fracture]`` (how tips grow) and ``[[cracks]]`` (the initial cracks
+and notches)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .materials import Material
+from .values import (
+    COORDINATE,
+    FRICTION,
+    LENGTH,
+    MISSING_VALUE,
+    SceneError,
+    choice,
+    flag,
+    integer,
+    number,
+    vector,
+)
+
+__all__ = ["Crack", "Fracture"]
+
+
+DIRECTIONS = ("pole", "hoop")
+VERTEX_STRESSES = ("triangle", "nodal", "split")
+LOOSE_PIECES = ("stop", "remove")
+CLEARANCE_SPAN = (0.5, 10.0)  # tip radii: below r a new crack would sit in a tip polygon
+# Ratio g of the largest sigma_1 on a circle of radius r around a mode I tip to K / sqrt(2 pi r).
+# The onset check is the same for both direction rules (the polygon's most critical Mohr
+# circle, in pure tension the largest sigma_1), and that sigma_1 sits at theta = +-60 deg, where
+# sigma_1 = K / sqrt(2 pi r) cos(theta/2) (1 + sin(theta/2)): g = 3 sqrt(3) / 4 = 1.299. A
+# strength check f_t at radius r thus implies the toughness K = f_t sqrt(2 pi r) / g
+# (shared/notes/cracks.md, section 3).
+TIP_FACTOR = 3.0 * math.sqrt(3.0) / 4.0
+
+
+@dataclass(frozen=True)
+class Fracture:
+    """Crack propagation (the ``[fracture]`` section). Without it nothing cracks.
+
+    ``direction``: where a tip goes on the polygon of radius r around it, ``"pole"`` (from
+    the Mohr pole to the tangency point of the critical circle: the paper's rule) or
+    ``"hoop"`` (the largest hoop stress on the circle, a generalised MTS); both extend a tip
+    when its most critical circle crosses Leon's domain. ``tip_radius`` (m): r; by
+    default it follows from each material's fracture energy (:meth:`radius`). ``polygon``:
+    number of sides of the tip polygon (6 to 72, default 12). ``increment`` (m): crack
+    advance per growth, at most r (default r / 2, :meth:`step`). ``max_increments``: growths
+    per load step (default 50). ``crack_friction``: Coulomb friction coefficient of closed
+    crack faces (default 0.6). ``nucleation``: whether new cracks may start away from the
+    existing ones (default true; false: only the ``[[cracks]]`` grow). ``vertex_stress``:
+    the stress of the Mohr circle at each polygon vertex, ``"triangle"`` (the constant stress
+    of the triangle holding it), ``"nodal"`` (interpolated from the nodal stresses of that
+    triangle, each the area-weighted mean over the triangles of its material around the
+    node, as the Cell Method's dual cells average it: the pole rule's direction then
+    scatters four times less from mesh to mesh) or ``"split"`` (default: the triangle's for
+    the onset, whose toughness g is derived for the stress at r, and the nodal one for the
+    direction). ``clearance``: no crack starts within this many tip radii of an existing
+    crack's ends (its tips and mouths), nor within half a tip radius of its lines (0.5 to
+    10, default 3). ``loose_pieces``: what a piece the cracks cut out
+    does when nothing holds it, neither a support nor its closed crack faces: ``"stop"``
+    (default: the run raises, naming the piece) or ``"remove"`` (it comes off, as a spall
+    does: its nodes are held where they started, so it carries nothing, and the run goes on).
+    "Nothing holds it" is the contact settle's verdict, which changes one pair at a time and
+    can give it for a piece that a later change would hold (one held by friction): a run
+    with ``"remove"`` is then not verified.
+    """
+
+    direction: str = "pole"
+    tip_radius: float | None = None
+    polygon: int = 12
+    increment: float | None = None
+    max_increments: int = 50
+    crack_friction: float = 0.6
+    nucleation: bool = True
+    vertex_stress: str = "split"
+    clearance: float = 3.0
+    loose_pieces: str = "stop"
+
+    def __post_init__(self):
+        choice("direction", self.direction, DIRECTIONS)
+        choice("vertex_stress", self.vertex_stress, VERTEX_STRESSES)
+        choice("loose_pieces", self.loose_pieces, LOOSE_PIECES)
+        clearance = number("clearance", self.clearance, positive=True)
+        if not CLEARANCE_SPAN[0] <= clearance <= CLEARANCE_SPAN[1]:
+            raise SceneError("clearance", self.clearance, "must be between {:g} and {:g} tip "
+                             "radii (closer, a new crack would start inside a tip's polygon)"
+                             .format(*CLEARANCE_SPAN))
+        object.__setattr__(self, "clearance", clearance)
+        for name in ("tip_radius", "increment"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, number(name, getattr(self, name), positive=True,
+                                                      span=LENGTH, unit=" m"))
+        n = integer("polygon", self.polygon)
+        if not 6 <= n <= 72:
+            raise SceneError("polygon", self.polygon, "must be between 6 and 72 (sides of the "
+                             "tip polygon)")
+        object.__setattr__(self, "max_increments", integer("max_increments",
+                                                            self.max_increments, positive=True))
+        object.__setattr__(self, "crack_friction", number("crack_friction", self.crack_friction,
+                                                           nonnegative=True, span=FRICTION))
+        flag("nucleation", self.nucleation)
+
+    @property
+    def tip_factor(self) -> float:
+        """g = 3 sqrt(3) / 4 = 1.299: the largest sigma_1 on the tip circle over K / sqrt(2 pi
+        r), for both direction rules (they share the onset check)."""
+        return TIP_FACTOR
+
+    def radius(self, material: Material) -> float:
+        """Tip radius r (m) in ``material``: ``tip_radius`` when given, else
+        ``g^2 l_ch / (2 pi)`` with ``l_ch = E G_F / f_t^2``.
+
+        That r makes the strength check at r imply the material's toughness:
+        ``K = f_t sqrt(2 pi r) / g = sqrt(E G_F)``, independent of the mesh.
+        """
+        if self.tip_radius is not None:
+            return self.tip_radius
+        l_ch = material.characteristic_length
+        if l_ch is None:
+            raise SceneError("tip_radius", MISSING_VALUE, "give it, or f_t and G_F on the "
+                             "material (r follows from l_ch = E G_F / f_t^2)")
+        return self.tip_factor**2 * l_ch / (2.0 * math.pi)
+
+    def step(self, r: float) -> float:
+        """Crack advance (m) for tip radius ``r``: ``increment``, or ``r / 2``."""
+        return self.increment if self.increment is not None else 0.5 * r
+
+
+@dataclass(frozen=True)
+class Crack:
+    """An initial crack or notch (``[[cracks]]``): the segment from ``start`` to ``end``, in
+    global coordinates [x, y] (m), origin at the domain's bottom-left corner. ``friction``:
+    the Coulomb coefficient of its faces once closed, where it is not ``[fracture]
+    crack_friction`` (an interface with a platen, say); what grows from its tips has the
+    crack friction."""
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+    friction: float | None = None
+
+    def __post_init__(self):
+        for name in ("start", "end"):
+            object.__setattr__(self, name, vector(name, getattr(self, name), span=COORDINATE,
+                                                  unit=" m"))
+        if self.friction is not None:
+            object.__setattr__(self, "friction", number("friction", self.friction,
+                                                        nonnegative=True, span=FRICTION))
+
+    @property
+    def length(self) -> float:
+        return math.hypot(self.end[0] - self.start[0], self.end[1] - self.start[1])
