@@ -1,4 +1,4 @@
-"""The static load-step driver: ``solve(scene) -> Result``.
+"""The static load-step driver: ``solve_static(scene) -> Result``.
 
 A scene is meshed, its model built, and its loads applied in steps 1/count ... 1 (the
 ``constant`` loads in full at every step). A bonded scene solves each step once with the
@@ -20,13 +20,12 @@ from ..errors import SingularMatrixError
 from ..mesh import Pairs, Share, build_mesh, split_twins
 from ..model import Model, build_model
 from ..output.result import Result
-from ..scene import Scene, SceneError, SolverOptions
+from ..scene import Scene, SolverOptions
 from ..solvers import BACKEND, make_solver
 from ..solvers.parallel import SerialComm, block_partition, world
 from ..solvers.secant import SecantIteration
 from .checkpoint import Checkpoint, Saved
 from .cracking import CrackingAnalysis
-from .dynamics import simulate
 from .equilibrium import verified
 from .records import ContactRun, LoadStep, Run
 from .resources import check_memory
@@ -168,47 +167,24 @@ class StaticAnalysis:
                    contact=contact)
 
 
-def solve(scene: Scene, method: str | None = None, tol: float | None = None,
-          max_cycles: int | None = None, check: bool | None = None, progress=None,
-          comm=None, checkpoint: Checkpoint | None = None, resume: bool = False) -> Result:
-    """Solve a scene. A scene with ``[dynamics]`` is run in time instead (:func:`~.dynamics.
-    simulate`, a :class:`~decm_fast.output.DynamicResult`; ``method``, ``tol``,
-    ``max_cycles``, ``check``, ``comm`` and the checkpoint do not apply to it).
-
-    Parameters
-    ----------
-    scene
-        The model, from :func:`decm_fast.load_scene` or built in Python.
-    method, tol, max_cycles, check
-        Override the scene's ``[solver]`` options. ``check = True`` (every method but
-        ``monolithic``) also solves monolithically on the same mesh and stores the relative
-        difference (:func:`compare_with_monolithic`); by default it does not. Every step's
-        field is verified in any case (:mod:`.equilibrium`).
-    progress
-        Optional callable ``progress(iteration, gap)``, called after every outer cycle or CG
-        iteration (bonded scenes) or every load step (contact).
-    comm
-        Communicator for ``decm-fast`` on several processes; by default MPI's world when
-        started by ``mpiexec``, else one process. Every rank returns the whole result.
-    checkpoint, resume
-        A :class:`~.checkpoint.Checkpoint` keeps the state after every load step;
-        ``resume`` continues from the one it holds (which must be of this scene).
+def solve_static(scene: Scene, progress=None, comm=None, checkpoint: Checkpoint | None = None,
+                 resume: bool = False) -> Result:
+    """The load steps of a static scene, with its own ``[solver]`` options; a scene with
+    cracks (``[fracture]`` or ``[[cracks]]``) grows them in the loop of Fig. 32
+    (:mod:`.cracking`). :func:`decm_fast.solve` sends a scene here with its options
+    overridden, and says what each argument does.
 
     Raises
     ------
     SceneError
-        For bad options, before any work.
+        When the run would need more memory than the machine has available
+        (:mod:`.resources`), or ``resume`` finds no checkpoint of this scene; before any
+        work.
     ConvergenceError
         When a solve diverges or runs out of cycles; it carries the history.
     SweepPatternError
         When an element would be unrestrained under the sweep pattern.
     """
-    if not isinstance(scene, Scene):
-        raise SceneError("scene", scene, "must be a Scene (from decm_fast.load_scene, or built "
-                         "from decm_fast.Scene)")
-    if scene.dynamics is not None:  # an explicit run: the static solver options do not apply
-        return simulate(scene, progress=progress)
-    scene = scene.with_solver(method=method, tol=tol, max_cycles=max_cycles, check=check)
     opts = scene.solver
     comm = world() if comm is None else comm
     check_memory(scene)
