@@ -47,6 +47,11 @@ CASES = {
             (0.025 + 0.01 * np.cos(t), 0.025 + 0.01 * np.sin(t))
             for t in np.linspace(0, 2 * np.pi, 20_000, endpoint=False)]),
         "vertices = '<20,000 points>'"),
+    # a vertex on one of its own edges: the polygon touches itself, and Triangle crashed
+    "a polygon with a vertex on its own edge": (
+        lambda: d.Inclusion(shape="polygon", material="s", vertices=[
+            (0.01, 0.01), (0.04, 0.01), (0.04, 0.04), (0.025, 0.01), (0.01, 0.04)]),
+        "vertex [0.025, 0.01] (position 3) lies on the edge from [0.01, 0.01] to [0.04, 0.01]"),
     # what no analysis solves, refused when the scene is built or its solver changed
     "dynamic relaxation with contact, through with_solver": (
         lambda: scene(grid=d.Grid(1, 2, size=(0.05, 0.05)),

@@ -9,7 +9,13 @@ import numpy as np
 
 from .analysis_checks import check_crack_scope, check_dynamics, check_fracture, check_solver
 from .boundary_checks import check_interfaces, check_loads, check_platens, check_supports
-from .geometry import next_vertices, points_in_polygon, polygons_overlap, signed_area
+from .geometry import (
+    contours_share_edge,
+    next_vertices,
+    points_in_polygon,
+    polygons_overlap,
+    signed_area,
+)
 from .values import VOID, SceneError, indices
 
 # A scene that would create more nodes than this is refused before meshing.
@@ -163,8 +169,8 @@ THINNEST = 0.1
 
 def check_inclusions(s, per_element: dict) -> None:
     """Each inclusion can be meshed (not thinner than :data:`THINNEST` of the inclusion
-    size), the inclusions of each element (:func:`check_containment`) do not overlap, and
-    its voids leave it some material."""
+    size), the inclusions of each element (:func:`check_containment`) do not overlap, no
+    two of its holes share a stretch of contour, and its voids leave it some material."""
     g = s.grid
     for i, inc in enumerate(s.inclusions):
         p = inc.contour(s.mesh.inclusion_size)
@@ -215,6 +221,15 @@ def check_inclusions(s, per_element: dict) -> None:
                 if inclusions_overlap(ia, ib, s.mesh.inclusion_size):
                     raise SceneError(f"inclusions[{idx[b]}]", ib.summary(),
                                      f"overlaps inclusions[{idx[a]}] in element [{r}, {c}]")
+                # two holes side by side: the mesher found the points of the shared
+                # stretch in no triangle (a RuntimeError from inside)
+                if ia.material == VOID and ib.material == VOID and contours_share_edge(
+                        ia.contour(s.mesh.inclusion_size), ib.contour(s.mesh.inclusion_size)):
+                    raise SceneError(f"inclusions[{idx[b]}]", ib.summary(),
+                                     f"is a hole sharing a stretch of its contour with the "
+                                     f"hole inclusions[{idx[a]}] in element [{r}, {c}]: the "
+                                     "points there would face nothing; make the two holes "
+                                     "one polygon, or keep them apart")
 
 
 def inclusions_overlap(ia, ib, target: float) -> bool:

@@ -12,7 +12,13 @@ from typing import Any
 
 import numpy as np
 
-from .geometry import interior_point, next_vertices, self_intersects, signed_area
+from .geometry import (
+    interior_point,
+    next_vertices,
+    self_intersects,
+    signed_area,
+    vertex_on_edge,
+)
 from .materials import Bond
 from .values import (
     COORDINATE,
@@ -237,6 +243,13 @@ class Inclusion:
             if self_intersects(arr):
                 raise SceneError("vertices", pts, "polygon intersects itself (two of its edges "
                                  "overlap along a line)")
+            touch = vertex_on_edge(arr, 1e-12 * ext)
+            if touch is not None:
+                a, k = touch
+                raise SceneError("vertices", pts, f"vertex {list(pts[a])} (position {a}) lies "
+                                 f"on the edge from {list(pts[k])} to "
+                                 f"{list(pts[(k + 1) % len(pts)])}: the polygon touches itself "
+                                 "there (it must be a simple polygon)")
             object.__setattr__(self, "vertices", pts)
         e = self.elements
         if isinstance(e, str):

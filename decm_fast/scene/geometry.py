@@ -19,11 +19,26 @@ def signed_area(p: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, next_vertices(y)) - np.dot(next_vertices(x), y))
 
 
+def orient(p, q, r) -> np.ndarray:
+    """Twice the signed area of the triangles (p, q, r), arrays (..., 2): positive where r
+    lies left of the line from p to q."""
+    return ((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+            - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+
+
+def shared_stretch(a0, a1, b0, b1) -> np.ndarray:
+    """For pairs of collinear segments (a0[k], a1[k]) and (b0[k], b1[k]), arrays (m, 2): the
+    length they share on their line, as a fraction of segment a (at most 0 where they
+    meet at a point or not at all)."""
+    e = a1 - a0
+    L2 = (e * e).sum(axis=1)
+    t0 = ((b0 - a0) * e).sum(axis=1) / L2
+    t1 = ((b1 - a0) * e).sum(axis=1) / L2
+    return np.minimum(1.0, np.maximum(t0, t1)) - np.maximum(0.0, np.minimum(t0, t1))
+
+
 def segments_cross(a0, a1, b0, b1) -> np.ndarray:
     """Proper crossings between every segment of set a and every segment of set b."""
-    def orient(p, q, r):
-        return ((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
-                - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
     A0, A1 = a0[:, None, :], a1[:, None, :]
     B0, B1 = b0[None, :, :], b1[None, :, :]
     d1, d2 = orient(A0, A1, B0), orient(A0, A1, B1)
@@ -41,11 +56,6 @@ def self_intersects(p: np.ndarray, overlaps: bool = True) -> bool:
     scale = float(np.ptp(p, axis=0).max()) if n else 1.0
     tol = 1e-12 * scale * scale
     block = max(1, 2_000_000 // max(n, 1))
-
-    def orient(q, r, t):
-        return ((r[..., 0] - q[..., 0]) * (t[..., 1] - q[..., 1])
-                - (r[..., 1] - q[..., 1]) * (t[..., 0] - q[..., 0]))
-
     B0, B1 = a0[None, :, :], a1[None, :, :]
     for s in range(0, n, block):
         rows = idx[s:s + block]
@@ -60,15 +70,53 @@ def self_intersects(p: np.ndarray, overlaps: bool = True) -> bool:
         if overlaps and line.any():
             i, j = np.nonzero(line)
             i = rows[i]
-            e = a1[i] - a0[i]
-            L2 = (e * e).sum(axis=1)
-            t0 = ((a0[j] - a0[i]) * e).sum(axis=1) / L2
-            t1 = ((a1[j] - a0[i]) * e).sum(axis=1) / L2
             # the stretch the two share on their line, longer than a point
-            shared = np.minimum(1.0, np.maximum(t0, t1)) - np.maximum(0.0, np.minimum(t0, t1))
-            if (shared > 1e-9).any():
+            if (shared_stretch(a0[i], a1[i], a0[j], a1[j]) > 1e-9).any():
                 return True
     return False
+
+
+def contours_share_edge(pa: np.ndarray, pb: np.ndarray) -> bool:
+    """Whether an edge of polygon pa and an edge of polygon pb lie on one line and share
+    more than a point (:func:`self_intersects`' overlap, between two polygons). Edges are
+    compared in blocks, as there."""
+    a0, a1, b0, b1 = pa, next_vertices(pa), pb[None], next_vertices(pb)[None]
+    scale = max(float(np.ptp(pa, axis=0).max()), float(np.ptp(pb, axis=0).max()))
+    tol = 1e-12 * scale * scale
+    block = max(1, 2_000_000 // len(pb))
+    for s in range(0, len(pa), block):
+        A0, A1 = a0[s:s + block, None], a1[s:s + block, None]
+        i, j = np.nonzero((np.abs(orient(A0, A1, b0)) <= tol)
+                          & (np.abs(orient(A0, A1, b1)) <= tol))
+        i = i + s
+        if len(i) and (shared_stretch(a0[i], a1[i], b0[0, j], b1[0, j]) > 1e-9).any():
+            return True
+    return False
+
+
+def vertex_on_edge(p: np.ndarray, tol: float) -> tuple[int, int] | None:
+    """The first vertex of the polygon p (n, 2) within ``tol`` of an edge it does not end,
+    as ``(vertex, edge)`` (edge k runs from vertex k to the next), or None. Such a polygon
+    touches itself without any two edges crossing or overlapping, so
+    :func:`self_intersects` passes it; Triangle crashed the process meshing one (a
+    segmentation fault). Vertices are compared in blocks, as there."""
+    n = len(p)
+    e = next_vertices(p) - p
+    length2 = (e * e).sum(axis=1)
+    length2[length2 == 0.0] = 1.0  # a repeated vertex (refused before): its edge is a point
+    idx = np.arange(n)
+    block = max(1, 1_000_000 // max(n, 1))
+    for s in range(0, n, block):
+        rows = idx[s:s + block]
+        d = p[rows][:, None, :] - p[None, :, :]  # from each edge's start to each vertex
+        t = np.clip((d * e[None]).sum(axis=2) / length2[None], 0.0, 1.0)
+        r = d - t[..., None] * e[None]
+        ends = (idx[None, :] == rows[:, None]) | (next_vertices(idx)[None, :] == rows[:, None])
+        hit = ((r * r).sum(axis=2) <= tol * tol) & ~ends
+        if hit.any():
+            i, j = np.argwhere(hit)[0]
+            return int(rows[i]), int(j)
+    return None
 
 
 def distance_to_contour(q: np.ndarray, p: np.ndarray) -> np.ndarray:
