@@ -56,7 +56,7 @@ def test_cholmod_binding_against_a_dense_factorization():
     dense = A.toarray()
     rng = np.random.default_rng(5)
     b, B = rng.normal(size=80), rng.normal(size=(80, 7))
-    f = cholmod.Factor(A)
+    f = cholmod.CholmodFactor(A)
     assert np.abs(f(b) - np.linalg.solve(dense, b)).max() < 1e-12 * np.abs(f(b)).max()
     X = f(B)
     assert X.shape == (80, 7)
@@ -65,15 +65,15 @@ def test_cholmod_binding_against_a_dense_factorization():
 
 def test_cholmod_binding_refuses_singular_matrices():
     with pytest.raises(SingularMatrixError, match="not positive definite"):
-        cholmod.Factor(sp.csr_matrix(np.array([[1.0, 1.0], [1.0, 1.0]])))
+        cholmod.CholmodFactor(sp.csr_matrix(np.array([[1.0, 1.0], [1.0, 1.0]])))
     # a floating element's stiffness: its rigid-body modes give round-off pivots, not zeros
     scene = grid_scene(1, 1, mesh=0.01)
     K = build_model(scene, build_mesh(scene)).element_stiffnesses()[0]
     with pytest.raises(SingularMatrixError, match="numerically singular"):
-        cholmod.Factor(K)
+        cholmod.CholmodFactor(K)
     # node 0 held, and node 1 (further along the bottom side) held vertically: restrained
     keep = np.setdiff1d(np.arange(K.shape[0]), [0, 1, 3])
-    f = cholmod.Factor(K[keep][:, keep])
+    f = cholmod.CholmodFactor(K[keep][:, keep])
     assert f.rcond > 1e-8
 
 
@@ -87,7 +87,7 @@ def test_element_factor_blocks_against_cholmod_and_a_dense_solve():
     keep = np.setdiff1d(np.arange(K.shape[0]), [0, 1, 3])  # as above: restrained
     A = K[keep][:, keep].tocsr()
     assert A.shape[0] > 2000
-    auto, element = cholmod.Factor(A), cholmod.Factor(A, simplicial=True)
+    auto, element = cholmod.CholmodFactor(A), cholmod.CholmodFactor(A, simplicial=True)
     assert cholmod.LAYOUT  # CHOLMOD 3.0, as the set-up installs it
     assert not auto.block_kernel and element.block_kernel
     rng = np.random.default_rng(7)
@@ -108,7 +108,7 @@ def test_a_factor_kept_as_arrays_solves_as_before():
     # an element interior's factor, once CHOLMOD's own is freed (keep_arrays): one column,
     # a few and a block go through the kernels, with CHOLMOD's answers but round-off
     A = spd(150, seed=8).tocsr()
-    f = cholmod.Factor(A, simplicial=True)
+    f = cholmod.CholmodFactor(A, simplicial=True)
     rng = np.random.default_rng(10)
     b, few, block = rng.normal(size=150), rng.normal(size=(150, 3)), \
         rng.normal(size=(150, cholmod.BLOCK_MIN))
@@ -153,9 +153,9 @@ def test_every_backend_refuses_a_floating_element(backend, monkeypatch):
 def test_cholmod_binding_in_parallel_threads_gives_the_serial_answers():
     mats = [spd(300, seed=s) for s in range(8)]
     b = np.ones(300)
-    serial = [cholmod.Factor(A)(b) for A in mats]
+    serial = [cholmod.CholmodFactor(A)(b) for A in mats]
     with ThreadPoolExecutor(4) as pool:
-        threaded = list(pool.map(lambda A: cholmod.Factor(A)(b), mats))
+        threaded = list(pool.map(lambda A: cholmod.CholmodFactor(A)(b), mats))
     assert all(np.array_equal(s, t) for s, t in zip(serial, threaded))
 
 

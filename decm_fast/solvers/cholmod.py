@@ -36,7 +36,7 @@ RCOND_MIN = 1e-13
 # A block of at least this many right-hand sides is solved by the Numba kernel, which reads
 # the factor's arrays in place (measured on a 2,946-DOF element interior: 256 columns 8.2 ms
 # against CHOLMOD's 21.6 ms, 8 columns 0.48 against 0.36 ms, one column 0.38 against 0.13 ms).
-# A factor kept as arrays (:meth:`Factor.keep_arrays`) solves everything in the kernels; its
+# A factor kept as arrays (:meth:`CholmodFactor.keep_arrays`) solves everything in the kernels; its
 # one-column kernel matched CHOLMOD's 50 us on a 458-DOF interior.
 BLOCK_MIN = 16
 # Offsets of cholmod_factor's fields in CHOLMOD 3.0 on LP64 (from its header), for that kernel:
@@ -156,7 +156,7 @@ def _ldl_arrays(L: C.c_void_p, n: int) -> tuple:
         _field(L, _F_PERM, "<i4", n)
 
 
-class Factor:
+class CholmodFactor:
     """CHOLMOD factorization of a symmetric positive definite sparse matrix (GIL-free)."""
 
     def __init__(self, A, simplicial: bool = False):

@@ -33,7 +33,7 @@ BACKEND = "cholmod" if cholmod.AVAILABLE or sksparse_cholesky is not None else "
 _warned = False
 
 
-class Factor:
+class CholeskyFactor:
     """A factorization of a symmetric positive definite sparse matrix; ``factor(b)`` solves
     for a vector or a block of columns."""
 
@@ -47,7 +47,7 @@ class Factor:
             n = A.shape[0]
         self.n = n
         if BACKEND == "cholmod" and cholmod.AVAILABLE:
-            self._f = cholmod.Factor(A, simplicial)
+            self._f = cholmod.CholmodFactor(A, simplicial)
             self._solve = self._f
         elif BACKEND == "cholmod":  # pragma: no cover - scikit-sparse without libcholmod.so.3
             try:
@@ -78,9 +78,9 @@ class Factor:
 
     def keep_arrays(self) -> None:
         """Hold the factor as plain arrays where the backend allows it (the CHOLMOD
-        binding's simplicial LDL': :meth:`.cholmod.Factor.keep_arrays`), the least memory
+        binding's simplicial LDL': :meth:`.cholmod.CholmodFactor.keep_arrays`), the least memory
         for a factor that only solves from now on."""
-        if isinstance(self._f, cholmod.Factor):
+        if isinstance(self._f, cholmod.CholmodFactor):
             self._f.keep_arrays()
 
     def inverse_form(self, b: np.ndarray) -> np.ndarray:
@@ -88,7 +88,7 @@ class Factor:
         factor allows it (the CHOLMOD binding's simplicial LDL', as ``W' W`` with ``W =
         D^-1/2 L^-1 P b``), which cost two thirds of a full solve and its product on an
         element's twin-node block."""
-        if isinstance(self._f, cholmod.Factor) and self._f.block_kernel:
+        if isinstance(self._f, cholmod.CholmodFactor) and self._f.block_kernel:
             W = self._f.half_solve(b)
             return W.T @ W
         return np.asarray(b.T @ self._solve(b))
@@ -101,17 +101,17 @@ def _check_pivots(d: np.ndarray) -> None:
                                   f"{d.min() / d.max():.1e} < {cholmod.RCOND_MIN:g})")
 
 
-def factorize(A, simplicial: bool = False) -> Factor:
+def factorize(A, simplicial: bool = False) -> CholeskyFactor:
     """Factorize the sparse SPD matrix ``A`` once; the result solves for any right-hand side.
     ``A`` is a scipy sparse matrix, or the arrays ``(indptr, indices, data)`` of a CSR with
     sorted columns (which the CHOLMOD binding takes without scipy's checks).
     ``simplicial`` (an element's interior) asks the CHOLMOD binding for a simplicial factor
-    at any size (:class:`.cholmod.Factor`).
+    at any size (:class:`.cholmod.CholmodFactor`).
 
     Raises :class:`~decm_fast.errors.SingularMatrixError` when ``A`` is not positive
     definite, or numerically singular: a stiffness with a rigid-body motion left free
     factorizes with round-off pivots, which the pivot ratio shows."""
-    return Factor(A, simplicial)
+    return CholeskyFactor(A, simplicial)
 
 
 def factorize_any(A):
