@@ -36,7 +36,7 @@ from ..errors import ConvergenceError, Failure, SingularMatrixError, SweepPatter
 from ..mesh import node_dofs
 from ..model import Loads, Model
 from ..model.loads import restricted
-from ..threads import map_threads
+from .element_types import ElementTypes
 from .factorization import factorize
 from .history import History
 from .protocol import Solver, register
@@ -166,8 +166,9 @@ class StabilisationHistory(History):
         return lines
 
 
-class _Type:
-    """Condensed operator of all elements with one mesh and one Dirichlet/Neumann pattern.
+class _SweepOperator:
+    """Condensed operator of all elements with one stiffness and one Dirichlet/Neumann
+    pattern of the sweeps.
 
     Local DOFs: ``free`` (solved), among them the Neumann twin DOFs ``N`` (positions in
     ``free``), and the Dirichlet twin DOFs ``D``; supported DOFs are zero. One element solve
@@ -212,11 +213,11 @@ class Stabilisation:
         self.lam_v = np.zeros(n)
         self.g_h = np.zeros(n)
         self.g_v = np.zeros(n)
-        # (element key, free set) -> factorization and (element key, pattern) -> _Type; a
-        # remeshed model (``reuse``: the stabilisation of the model before) keeps those of its
-        # unchanged elements
-        self._factors: dict = {} if reuse is None else dict(reuse._factors)
-        self._types: dict = {} if reuse is None else dict(reuse._types)
+        # (element key, free set) -> factorization and (element key, pattern) -> its
+        # condensed operator; a remeshed model (``reuse``: the stabilisation of the model
+        # before) keeps those of its unchanged elements
+        self._factors = ElementTypes(self._free_key, None if reuse is None else reuse._factors)
+        self._types = ElementTypes(self._type_key, None if reuse is None else reuse._types)
         self.factorizations = 0 if reuse is None else reuse.factorizations
         t0 = time.perf_counter()
         self._build()
@@ -279,30 +280,24 @@ class Stabilisation:
     def _type_key(self, k: int) -> tuple:
         return self.model.element_key(int(self.elem[k])), self._codes[k].tobytes()
 
+    def _free_key(self, k: int) -> tuple:
+        return self.model.element_key(int(self.elem[k])), \
+            np.flatnonzero(self._codes[k] <= 3).tobytes()
+
     def _build_types(self, slots) -> None:
         """The condensed operators of the slots whose (stiffness, pattern) is new. One
         factorization serves every pattern with the same free set (patterns that differ only
         in which twin DOFs take forces); the factorizations and operators of distinct keys
         are built in parallel threads."""
-        model = self.model
-        new_types, new_factors = {}, {}
-        for k in slots:
-            key = self._type_key(k)
-            if key in self._types or key in new_types:
-                continue
-            new_types[key] = k
-            free = np.flatnonzero(self._codes[k] <= 3)
-            fkey = (key[0], free.tobytes())
-            if fkey not in self._factors:
-                new_factors.setdefault(fkey, (k, free))
-        if not new_types:
+        new = self._types.new(slots)
+        if not new:
             return
         # every new factorization's slot is one of the new types' slots
-        Ks = dict(zip(new_types.values(),
-                      model.element_stiffnesses([int(self.elem[k]) for k in new_types.values()])))
+        new_factors = self._factors.new(new)
+        Ks = dict(zip(new, self.model.element_stiffnesses([int(self.elem[k]) for k in new])))
 
-        def factorize_free(item):
-            k, free = item
+        def factorize_free(_, k):
+            free = np.flatnonzero(self._codes[k] <= 3)
             row, col = self._where[k]
             K_ff = Ks[k][free][:, free]
             try:
@@ -311,34 +306,24 @@ class Stabilisation:
                 raise SweepPatternError(f"element [{row}, {col}]: its free stiffness is "
                                         f"singular under the sweep pattern ({err})") from None
 
-        self._factors.update(zip(new_factors, map_threads(
-            factorize_free, list(new_factors.values()), min_items=8)))
+        self._factors.build(new_factors, factorize_free, min_items=8)
         self.factorizations += len(new_factors)
 
-        def build(k):
+        def build(_, k):
             code = self._codes[k]
             free = np.flatnonzero(code <= 3)
             N_pos = np.flatnonzero(code[free] >= 1)
             D = np.sort(np.flatnonzero((code == 4) | (code == 5)))
-            factor = self._factors[(self._type_key(k)[0], free.tobytes())]
-            return _Type(Ks[k], free, N_pos, D, factor)
+            return _SweepOperator(Ks[k], free, N_pos, D, self._factors[self._free_key(k)])
 
-        # types are numbered in the order of their keys' slots, as they were first met
-        order = sorted(new_types.values())
-        self._types.update(zip([self._type_key(k) for k in order],
-                               map_threads(build, order, min_items=8)))
+        self._types.build(new, build, min_items=8)
 
     def _arrange(self) -> None:
         """Number the types in use by first appearance and pack their operators."""
-        keys = [self._type_key(k) for k in range(len(self.elem))]
-        index: dict = {}
-        etype = [index.setdefault(key, len(index)) for key in keys]
-        self._types = {key: self._types[key] for key in index}
-        used = {(key[0], np.flatnonzero(self._codes[k] <= 3).tobytes())
-                for k, key in enumerate(keys)}
-        self._factors = {f: v for f, v in self._factors.items() if f in used}
-        self.types = list(self._types.values())
-        self.etype = np.asarray(etype, dtype=np.int64)
+        slots = range(len(self.elem))
+        self.etype = self._types.arrange(slots)
+        self._factors.arrange(slots)  # the factorizations no type uses any more go
+        self.types = self._types.types
         T = self.types
         self.nN = np.array([t.nN for t in T], dtype=np.int64)
         self.nD = np.array([t.nD for t in T], dtype=np.int64)
