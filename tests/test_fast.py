@@ -10,7 +10,7 @@ import decm_fast as d
 from decm_fast.mesh import build_mesh
 from decm_fast.model import build_model
 from decm_fast.scene import workloads
-from decm_fast.solvers import substructure
+from decm_fast.solvers import coarse_space, slots, substructure
 
 TOL = 1e-8
 FAST = ("decm-fast", "decm-direct")
@@ -109,7 +109,7 @@ def test_periodic_grid_needs_nine_factorizations():
 def test_blas_blocks_and_numba_kernels_agree(monkeypatch):
     scene = workloads.periodic(6)
     ref = d.solve(scene, method="decm-fast", tol=1e-10, check=False)
-    monkeypatch.setattr(substructure, "GEMM_MIN", 10**9)  # every element through Numba
+    monkeypatch.setattr(slots, "GEMM_MIN", 10**9)  # every element through Numba
     alt = d.solve(scene, method="decm-fast", tol=1e-10, check=False)
     assert ref.iterations == alt.iterations
     assert rel_max(alt.displacement, ref.displacement) < 1e-12
@@ -157,11 +157,11 @@ def test_stiff_contacts_join_the_coarse_space():
     assert err < TOL
     assert res.iterations <= 15 and res.history.condition < 10
     model = build_model(scene, build_mesh(scene))
-    sub = substructure.Substructure(model)
-    contact = substructure.stiff_contact(model)
+    coarse = substructure.Substructure(model).coarse
+    contact = coarse_space.stiff_contact(model)
     # the side midpoints where the inclusions touch are coarse DOFs, besides the cross points
-    assert sub.n_primal > 2 * ((8 + 1) ** 2 - 9 - 2 * 8)
-    assert contact[sub.primal_dofs // 2].sum() > 0
+    assert coarse.n_primal > 2 * ((8 + 1) ** 2 - 9 - 2 * 8)
+    assert contact[coarse.primal_dofs // 2].sum() > 0
 
 
 def test_identical_for_numba_num_threads_1_and_2_in_separate_processes(tmp_path):
@@ -202,9 +202,10 @@ def test_edge_averages_are_the_shared_sides():
     scene = workloads.periodic(5)
     model = build_model(scene, build_mesh(scene))
     sub = substructure.Substructure(model)
+    coarse, s = sub.coarse, sub.slots
     # 2 x 5 x 4 sides inside the grid, two components each
-    assert sub.n_edges == 2 * 2 * 5 * 4
-    assert sub.n_coarse == sub.n_primal + sub.n_edges
+    assert coarse.n_edges == 2 * 2 * 5 * 4
+    assert coarse.n_coarse == coarse.n_primal + coarse.n_edges
     assert len(sub.types) == 9  # translated copies keep one type
     # both elements of a side see the same average of any twin-node field
     rng = np.random.default_rng(0)
@@ -212,13 +213,13 @@ def test_edge_averages_are_the_shared_sides():
     seen: dict = {}
     for k, e in enumerate(sub.elements.tolist()):
         T = sub.types[sub.etype[k]]
-        local = x[sub.gidx[sub.off[k]:sub.off[k] + len(T.B)]]
-        C = substructure.edge_constraints(
-            sub.edge_index[model.mesh.dof_start[e] + T.B[T.p:]], T.c - T.p)
-        ids = sub.pidx[sub.poff[k] + T.p:sub.poff[k] + T.c]
+        local = x[s.gidx[s.off[k]:s.off[k] + len(T.B)]]
+        C = coarse_space.edge_constraints(
+            coarse.edge_index[model.mesh.dof_start[e] + T.B[T.p:]], T.c - T.p)
+        ids = s.pidx[s.poff[k] + T.p:s.poff[k] + T.c]
         for i, v in zip(ids.tolist(), C @ local[T.p:]):
             seen.setdefault(i, []).append(v)
-    assert len(seen) == sub.n_edges
+    assert len(seen) == coarse.n_edges
     assert all(len(v) == 2 and abs(v[0] - v[1]) < 1e-14 for v in seen.values())
 
 

@@ -12,10 +12,9 @@ import numpy as np
 import pytest
 
 import decm_fast as d
-from decm_fast.mesh import build_mesh
+from decm_fast.mesh import block_partition, build_mesh
 from decm_fast.scene import workloads
 from decm_fast.solvers import parallel
-from decm_fast.solvers.parallel import block_partition
 
 ROOT = Path(__file__).parent.parent
 MPIEXEC = shutil.which("mpiexec", path=str(Path(sys.executable).parent)) or shutil.which("mpiexec")

@@ -12,11 +12,15 @@ from decm_fast.mesh import build_mesh
 from decm_fast.mesh.cracks import CrackLayout, split_crack_nodes
 from decm_fast.model import build_model
 from decm_fast.scene import workloads
-from decm_fast.solvers import make_solver, substructure
+from decm_fast.solvers import make_solver, slots
+from decm_fast.solvers.carry_over import carried
 
 OPTS = d.SolverOptions(method="decm-fast", tol=1e-12)
-INDEX = ("elements", "etype", "gamma_dofs", "primal_dofs", "gamma_of", "primal_of", "gidx",
-         "pidx", "off", "poff", "nB", "nP", "small", "local")
+# the index arrays of a substructure, by part: its own, its interface's, its coarse space's
+# and its packed layout's
+INDEX = {None: ("elements", "etype"), "interface": ("gamma_dofs", "gamma_of", "local"),
+         "coarse": ("primal_dofs", "primal_of"),
+         "slots": ("gidx", "pidx", "off", "poff", "nB", "nP", "small")}
 
 
 def model_of(scene):
@@ -36,14 +40,18 @@ def cracked(scene, model, cracks):
     return build_model(scene, split_crack_nodes(unsplit, unsplit.crack_edges)[0]), changed
 
 
-def assert_same_index(sub, fresh):
-    for name in INDEX:
-        a, b = getattr(sub, name), getattr(fresh, name)
-        assert a.dtype == b.dtype and np.array_equal(a, b), name
-    assert sub.blocks == fresh.blocks and sub.gemm_blocks == fresh.gemm_blocks
-    assert sub.n_slots == fresh.n_slots and sub.n_gamma == fresh.n_gamma
-    assert all(np.array_equal(a, b) for a, b in zip(sub.gdofs, fresh.gdofs, strict=True))
-    assert np.abs(sub.weights - fresh.weights).max() < 1e-14
+def assert_same_index(solver, fresh):
+    """The remeshed solver's substructure and preconditioner against a fresh solver's."""
+    sub, new = solver.sub, fresh.sub
+    for part, names in INDEX.items():
+        for name in names:
+            a, b = (getattr(x if part is None else getattr(x, part), name) for x in (sub, new))
+            assert a.dtype == b.dtype and np.array_equal(a, b), name
+    s, f = sub.slots, new.slots
+    assert s.blocks == f.blocks and s.gemm_blocks == f.gemm_blocks
+    assert s.n_slots == f.n_slots and sub.n_gamma == new.n_gamma
+    assert all(np.array_equal(a, b) for a, b in zip(sub.gdofs, new.gdofs, strict=True))
+    assert np.abs(solver.bddc.weights - fresh.bddc.weights).max() < 1e-14
 
 
 def crack_in(scene, row, col, dx=(0.004, 0.02), dy=(0.006, 0.008)):
@@ -61,7 +69,7 @@ def test_remeshed_twin_node_index_and_condensed_loads_equal_a_fresh_solvers():
     model = model_of(scene)
     solver = make_solver(model, OPTS)
     u = solver.solve(model.loads(), model.prescribed())
-    assert solver.sub.recondensed == model.n_elements
+    assert solver.schur.recondensed == model.n_elements
     a, b = crack_in(scene, 2, 3)
     steps = [[(a, b)], [(a, b + np.array([0.012, 0.0]))]]  # the crack, then it grows
     for cracks in steps:
@@ -70,20 +78,20 @@ def test_remeshed_twin_node_index_and_condensed_loads_equal_a_fresh_solvers():
         assert changed
         solver.remesh(model, changed)
         fresh = make_solver(model, OPTS)
-        assert_same_index(solver.sub, fresh.sub)
+        assert_same_index(solver, fresh)
         # the first guess: the last field on the twin DOFs of the elements kept
         kept = np.ones(model.n_elements, dtype=bool)
         kept[changed] = False
         # the kept elements' stiffnesses taken over from the model before, not computed again
         e = int(np.flatnonzero(kept)[0])
         assert model.element_stiffnesses([e])[0] is before.element_stiffnesses([e])[0]
-        assert np.array_equal(solver.sub.carried(u, before.mesh, kept),
+        assert np.array_equal(carried(solver.sub, u, before.mesh, kept),
                               full_field_guess(u, before, model, kept, fresh.sub))
         loads, prescribed = model.loads(), model.prescribed()
-        g = solver.sub.condensed_rhs(loads, prescribed)
-        assert solver.sub.recondensed == len(changed)
-        assert rel_max(g, fresh.sub.condensed_rhs(loads, prescribed)) < 1e-12
-        assert fresh.sub.recondensed == model.n_elements
+        g = solver.schur.condensed_rhs(loads, prescribed)
+        assert solver.schur.recondensed == len(changed)
+        assert rel_max(g, fresh.schur.condensed_rhs(loads, prescribed)) < 1e-12
+        assert fresh.schur.recondensed == model.n_elements
         u = solver.solve(loads, prescribed)
         assert rel_max(u, fresh.solve(loads, prescribed)) < 1e-10
 
@@ -93,7 +101,7 @@ def full_field_guess(u, before, after, kept, sub):
     out = np.zeros(after.n_dofs)
     for e in np.flatnonzero(kept):
         out[after.mesh.element_dofs(e)] = u[before.mesh.element_dofs(e)]
-    return out[sub.gamma_dofs]
+    return out[sub.interface.gamma_dofs]
 
 
 def test_two_remeshes_before_a_solve():
@@ -123,13 +131,13 @@ def test_kept_condensed_loads_follow_a_change_of_the_loads():
         u = solver.solve(model.loads(factor), model.prescribed(factor))
         # the first solve condenses all; the same loads again keep all but the element with
         # the point load; half the loads keep the elements without any (the middle row)
-        assert solver.sub.recondensed == model.n_elements - kept
+        assert solver.schur.recondensed == model.n_elements - kept
         assert rel_max(u, make_solver(model, OPTS).solve(model.loads(factor),
                                                          model.prescribed(factor))) < 1e-10
     changed = model.set_material([0], "matrix", d.Material(E=2.0e6, nu=0.3))
     solver.update(changed)
     u = solver.solve(model.loads(0.5), model.prescribed(0.5))
-    assert solver.sub.recondensed == 2  # the changed element, and the one with the point load
+    assert solver.schur.recondensed == 2  # the changed element, and the one with the point load
     assert rel_max(u, make_solver(model, OPTS).solve(model.loads(0.5),
                                                      model.prescribed(0.5))) < 1e-10
 
@@ -153,10 +161,11 @@ def test_small_element_kernels_in_threads_or_not_give_the_same_bits(monkeypatch)
     scene = workloads.random(3, seed=2)  # no two elements alike: all through the kernels
     runs = {}
     for work in (0, 10**12):
-        monkeypatch.setattr(substructure, "THREADED_WORK", work)
+        monkeypatch.setattr(slots, "THREADED_WORK", work)
         model = model_of(scene)
         solver = make_solver(model, OPTS)
-        assert len(solver.sub.small) == model.n_elements
+        assert len(solver.sub.slots.small) == model.n_elements
+        assert solver.sub.slots.threaded == (work == 0)
         runs[work] = solver.solve(model.loads(), model.prescribed()), solver.history.iterations
     assert runs[0][1] == runs[10**12][1]
     assert np.array_equal(runs[0][0], runs[10**12][0])

@@ -17,12 +17,12 @@ import numpy as np
 
 from ..contact import SETTLES, ContactHistory, PairProblem, PairStates, step_record
 from ..errors import SingularMatrixError
-from ..mesh import Pairs, Share, build_mesh, split_twins
+from ..mesh import Pairs, Share, block_partition, build_mesh, split_twins
 from ..model import Model, build_model
 from ..output.result import Result
 from ..scene import Scene, SceneError, SolverOptions
 from ..solvers import BACKEND, make_solver
-from ..solvers.parallel import SerialComm, block_partition, world
+from ..solvers.parallel import SerialComm, world
 from ..solvers.secant import SecantIteration
 from .checkpoint import Checkpoint, Saved
 from .cracking import CrackingAnalysis

@@ -2,7 +2,8 @@
 
 from .element import SIDES, ElementMesh, count_obtuse
 from .grid import GridMesh, Share, build_mesh, node_dofs
+from .partition import block_partition
 from .twins import Pairs, split_twins
 
-__all__ = ["SIDES", "ElementMesh", "GridMesh", "Pairs", "Share", "build_mesh", "count_obtuse",
-           "node_dofs", "split_twins"]
+__all__ = ["SIDES", "ElementMesh", "GridMesh", "Pairs", "Share", "block_partition", "build_mesh",
+           "count_obtuse", "node_dofs", "split_twins"]

@@ -7,8 +7,26 @@
 | ``decm-direct`` | :class:`DecmDirectSolver` | the twin-node problem assembled and factorized |
 | ``monolithic`` | :class:`MonolithicSolver` | the merged mesh factorized by CHOLMOD |
 | ``dynamic-relaxation`` | :class:`DynamicRelaxationSolver` | a damped explicit run's steady state |
+
+The modules:
+
+- :mod:`.protocol`: the :class:`Solver` protocol and the registry; :mod:`.history`: the
+  records of a solve;
+- :mod:`.stabilisation`: the paper's sweeps; :mod:`.monolithic`; :mod:`.relaxation`;
+- :mod:`.fast`: decm-fast, ``pcg`` (:mod:`.krylov`) on the twin-node operator of
+  :mod:`.schur` with the BDDC preconditioner of :mod:`.bddc`, and decm-direct; both on a
+  :mod:`.substructure`, the elements condensed onto their twin nodes: the
+  :mod:`.interface`, the :mod:`.coarse_space`, the dense operators of each element type
+  (:mod:`.element_operators`) and their packed layout (:mod:`.slots`); the condensed loads
+  one solve leaves the next (:mod:`.condensed_loads`), and the field carried over a
+  remesh (:mod:`.carry_over`);
+- :mod:`.element_types`: the element-type cache of the condensed solvers (the sweeps' and
+  the substructure's);
+- :mod:`.factorization` and :mod:`.cholmod`: sparse Cholesky; :mod:`.parallel`: MPI;
+  :mod:`.secant`: the secant iterations of effective laws.
 """
 
+from .bddc import BDDC
 from .factorization import BACKEND, factorize, factorize_any
 from .fast import DecmDirectSolver, DecmFastSolver
 from .history import DirectHistory, History
@@ -16,11 +34,13 @@ from .krylov import KrylovHistory, pcg
 from .monolithic import MonolithicSolver
 from .protocol import SOLVERS, Solver, Update, make_solver, register
 from .relaxation import DynamicRelaxationSolver, RelaxationHistory
+from .schur import SchurComplement
 from .stabilisation import DecmSolver, RowStabilisation, StabilisationHistory, TwinData
 from .substructure import Substructure
 
 __all__ = [
     "BACKEND",
+    "BDDC",
     "SOLVERS",
     "DecmDirectSolver",
     "DecmFastSolver",
@@ -32,6 +52,7 @@ __all__ = [
     "MonolithicSolver",
     "RelaxationHistory",
     "RowStabilisation",
+    "SchurComplement",
     "Solver",
     "StabilisationHistory",
     "Substructure",

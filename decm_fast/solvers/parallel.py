@@ -140,28 +140,3 @@ def share_cores(comm) -> None:
         log.info("%d ranks on this node share its %d cores: %d thread(s) each (set "
                  "OMP_NUM_THREADS to choose)", on_node, cores, n)
 
-
-def block_partition(rows: int, cols: int, size: int) -> np.ndarray:
-    """Rank of each element (flat ``row * cols + col``): a px x py grid of element blocks
-    with the shortest block boundaries (the least twin-node traffic)."""
-    if size > rows * cols:
-        raise ValueError(f"{size} ranks for {rows * cols} discrete elements: use at most one "
-                         "rank per element")
-    best = None
-    for py in range(1, size + 1):
-        if size % py:
-            continue
-        px = size // py
-        if py > rows or px > cols:
-            continue
-        cut = (py - 1) * cols + (px - 1) * rows  # twin sides cut by the blocks
-        if best is None or cut < best[0]:
-            best = (cut, px, py)
-    if best is None:
-        raise ValueError(f"{size} ranks cannot tile a {rows} x {cols} grid; choose a rank "
-                         "count that factors into at most rows x cols blocks")
-    _, px, py = best
-    # balanced blocks: every block gets floor or ceil of rows / py rows (and so for columns)
-    r = (np.arange(rows)[:, None] * py) // rows
-    c = (np.arange(cols)[None, :] * px) // cols
-    return (r * px + c).ravel()
