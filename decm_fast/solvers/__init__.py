@@ -12,7 +12,8 @@ The modules:
 
 - :mod:`.protocol`: the :class:`Solver` protocol and the registry; :mod:`.history`: the
   records of a solve;
-- :mod:`.stabilisation`: the paper's sweeps; :mod:`.monolithic`; :mod:`.relaxation`;
+- :mod:`.stabilisation`: the paper's cycles, with their frame, element operator and
+  records in :mod:`.sweep`; :mod:`.monolithic`; :mod:`.relaxation`;
 - :mod:`.fast`: decm-fast, ``pcg`` (:mod:`.krylov`) on the twin-node operator of
   :mod:`.schur` with the BDDC preconditioner of :mod:`.bddc`, and decm-direct; both on a
   :mod:`.substructure`, the elements condensed onto their twin nodes: the
@@ -35,8 +36,9 @@ from .monolithic import MonolithicSolver
 from .protocol import SOLVERS, Solver, Update, make_solver, register
 from .relaxation import DynamicRelaxationSolver, RelaxationHistory
 from .schur import SchurComplement
-from .stabilisation import DecmSolver, RowStabilisation, StabilisationHistory, TwinData
+from .stabilisation import DecmSolver
 from .substructure import Substructure
+from .sweep import RowStabilisation, StabilisationHistory, TwinData
 
 __all__ = [
     "BACKEND",
