@@ -1,12 +1,12 @@
 """The methods that solve a model, behind one protocol (:class:`Solver`).
 
-| method | class | what |
-|---|---|---|
-| ``decm`` | :class:`DecmSolver` | the paper's stabilisation cycles (Section 3.1) |
-| ``decm-fast`` | :class:`DecmFastSolver` | the twin-node problem by BDDC-preconditioned CG |
-| ``decm-direct`` | :class:`DecmDirectSolver` | the twin-node problem assembled and factorized |
-| ``monolithic`` | :class:`MonolithicSolver` | the merged mesh factorized by CHOLMOD |
-| ``dynamic-relaxation`` | :class:`DynamicRelaxationSolver` | a damped explicit run's steady state |
+- ``decm`` (:class:`DecmSolver`): the paper's stabilisation cycles (Section 3.1);
+- ``decm-fast`` (:class:`DecmFastSolver`): the twin-node problem by BDDC-preconditioned CG;
+- ``decm-direct`` (:class:`DecmDirectSolver`): the twin-node problem assembled and
+  factorized;
+- ``monolithic`` (:class:`MonolithicSolver`): the merged mesh factorized by CHOLMOD;
+- ``dynamic-relaxation`` (:class:`DynamicRelaxationSolver`): a damped explicit run's steady
+  state.
 
 The modules:
 
