@@ -185,3 +185,26 @@ def test_remesh_factorizes_the_remeshed_element_only(method):
         assert done.global_factorizations == 1  # the coarse problem, the assembled interface
     u = solver.solve(cracked.loads(), cracked.prescribed())
     assert rel_max(u, solve_fresh(cracked, opts)) < 1e-10
+
+
+def test_element_types_build_each_new_key_once_and_drop_the_unused():
+    """The one type cache of the condensed solvers (the sweeps' and the substructure's)."""
+    from decm_fast.solvers.element_types import ElementTypes
+
+    keys = ["a", "b", "a", "c", "b"]  # the type key of each of five elements
+    made = []
+    cache = ElementTypes(lambda e: keys[e])
+    reps = cache.new(range(5))
+    assert reps == [0, 1, 3] and cache.new(range(5), order=lambda e: -e) == [3, 1, 0]
+    built = cache.build(reps, lambda k, e: made.append(e) or f"T{keys[e]}")
+    assert built == ["Ta", "Tb", "Tc"] and sorted(made) == [0, 1, 3]
+    assert cache.arrange(range(5)).tolist() == [0, 1, 0, 2, 1]
+    assert cache.types == ["Ta", "Tb", "Tc"]
+    keys[3] = "a"  # element 3 changes to a type met before: nothing to build, "c" goes
+    assert cache.new([3]) == []
+    assert cache.arrange(range(5)).tolist() == [0, 1, 0, 0, 1] and len(cache) == 2
+    keys[1] = "d"  # a new type for element 1 only
+    assert cache.new(range(5)) == [1]
+    # a remeshed model's cache starts from the types of the one before
+    assert ElementTypes(lambda e: keys[e], reuse=cache).new(range(5)) == [1]
+    assert ElementTypes(lambda e: keys[e], reuse=cache)["a"] == "Ta"
