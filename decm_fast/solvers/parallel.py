@@ -1,9 +1,10 @@
 """Processes: the paper's "arrays of arrays" (end of Section 3.1) over MPI.
 
-Each rank owns a rectangular block of discrete elements. Twin-node values shared between
-blocks are summed by point-to-point exchanges with the neighbouring ranks only; the Krylov
-method uses global reductions (dot products, and the small coarse problem). The same
-solver code runs on one process through :class:`SerialComm`.
+Each rank owns a rectangular block of discrete elements
+(:func:`decm_fast.mesh.block_partition`). Twin-node values shared between blocks are summed
+by point-to-point exchanges with the neighbouring ranks only; the Krylov method uses global
+reductions (dot products, and the small coarse problem). The same solver code runs on one
+process through :class:`SerialComm`.
 
 MPI is used when the process was started by ``mpiexec`` with more than one rank (and
 mpi4py is installed: ``pip install 'decm_fast[mpi]'``).
