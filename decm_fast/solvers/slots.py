@@ -50,9 +50,10 @@ class ElementSlots:
     next to each other). Per type: ``nB``, ``nP``, ``nC`` (twin-node, primal and coarse
     DOFs), and the offsets of its operators in the flat ``S_flat``, ``Z_flat`` and
     ``PhiT_flat``. Per element: ``off`` and ``poff``, where its twin-node and coarse slots
-    begin; per slot: ``gidx``, its twin DOF (this rank's numbering), and ``pidx``, its coarse
-    DOF. ``blocks`` are the runs of one type, ``gemm`` those applied by BLAS, ``small`` the
-    elements the kernels take (``threaded``: in parallel threads).
+    begin; per twin-node slot its twin DOF ``gidx`` (this rank's numbering), per coarse slot
+    its coarse DOF ``pidx``. ``blocks`` are the runs of one type, ``gemm_blocks`` those applied by BLAS (``gemm``
+    with their views), ``small`` the elements the kernels take (``threaded``: in parallel
+    threads). ``n_local`` is the number of this rank's twin DOFs.
     """
 
     def __init__(self, types: list, etype: np.ndarray, elements: np.ndarray, all_dofs,
