@@ -229,7 +229,7 @@ def test_cholmod_is_the_backend():
 
 
 def test_element_operators_report_the_pivot_ratio_of_their_dual_block():
-    """The rank test of the dense Sdd (decm_fast.solvers.substructure refuses a ratio below
+    """The rank test of the dense Sdd (decm_fast.solvers.element_operators refuses a ratio below
     RCOND_MIN, as every sparse factorization does)."""
     from decm_fast.kernels.substructure import element_operators
 

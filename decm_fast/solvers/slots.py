@@ -51,9 +51,10 @@ class ElementSlots:
     DOFs), and the offsets of its operators in the flat ``S_flat``, ``Z_flat`` and
     ``PhiT_flat``. Per element: ``off`` and ``poff``, where its twin-node and coarse slots
     begin; per twin-node slot its twin DOF ``gidx`` (this rank's numbering), per coarse slot
-    its coarse DOF ``pidx``. ``blocks`` are the runs of one type, ``gemm_blocks`` those applied by BLAS (``gemm``
-    with their views), ``small`` the elements the kernels take (``threaded``: in parallel
-    threads). ``n_local`` is the number of this rank's twin DOFs.
+    its coarse DOF ``pidx``. ``blocks`` are the runs of one type, ``gemm_blocks`` those
+    applied by BLAS (``gemm`` with their views), ``small`` the elements the kernels take
+    (``threaded``: in parallel threads). ``n_local`` is the number of this rank's twin
+    DOFs.
     """
 
     def __init__(self, types: list, etype: np.ndarray, elements: np.ndarray, all_dofs,
