@@ -1,8 +1,8 @@
 """The discrete elements meshed one by one, and the twin nodes that join them."""
 
 from .element import SIDES, ElementMesh, count_obtuse
-from .grid import GridMesh, Share, build_mesh, node_dofs
-from .partition import block_partition
+from .grid import GridMesh, build_mesh, node_dofs
+from .partition import Share, block_partition
 from .twins import Pairs, split_twins
 
 __all__ = ["SIDES", "ElementMesh", "GridMesh", "Pairs", "Share", "block_partition", "build_mesh",

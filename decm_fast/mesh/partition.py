@@ -1,8 +1,20 @@
-"""The grid of discrete elements cut into rectangular blocks, one per MPI rank."""
+"""The grid of discrete elements shared among processes: rectangular blocks, one per MPI
+rank, and the meshing work of each."""
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
+
+
+class Share(NamedTuple):
+    """The meshing work of one of several processes: ``mine`` says per element (flat
+    index) whether this process meshes it; ``comm`` gathers what the others meshed (any
+    object with ``allgather``, as :mod:`decm_fast.solvers.parallel` has)."""
+
+    mine: np.ndarray
+    comm: object
 
 
 def block_partition(rows: int, cols: int, size: int) -> np.ndarray:
