@@ -198,3 +198,19 @@ def prescribed_values(loads, mesh: GridMesh) -> np.ndarray:
             for c in ld.components:
                 values[2 * mesh.edge_nodes[ld.edge] + c] = ld.value[c]
     return values
+
+
+class LoadSet:
+    """Scene loads and their vectors: point loads, prescribed values, and (kept up to date
+    by the model as elements change) the element vectors."""
+
+    def __init__(self, scene_loads: tuple, mesh: GridMesh):
+        self.scene_loads = scene_loads
+        self.point_f = point_loads(scene_loads, mesh)
+        self.values = prescribed_values(scene_loads, mesh)
+        self.values.flags.writeable = False  # handed out by Model.prescribed, never copied
+        self.delta_T = temperature_change(scene_loads)
+        self.element_f: list = []
+
+    def loads(self) -> Loads:
+        return Loads(tuple(self.element_f), self.point_f, self.delta_T)

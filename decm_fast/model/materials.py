@@ -69,3 +69,11 @@ def table_key(table: tuple) -> str:
     if isinstance(table, SecantTable):
         return table.key
     return repr([(m.E, m.nu, m.alpha) for m in table])
+
+
+def table_keys(tables: tuple) -> list:
+    """The key of each element's material table; most elements share the very same table
+    object, so each distinct object is keyed once."""
+    by_id: dict = {}
+    return [by_id[id(t)] if id(t) in by_id else by_id.setdefault(id(t), table_key(t))
+            for t in tables]

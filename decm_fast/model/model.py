@@ -20,17 +20,8 @@ from ..scene import Material, Scene, SceneError
 from ..threads import map_threads
 from .assembly import stiffness, stiffness_arrays
 from .laws import LawTable
-from .loads import (
-    Loads,
-    Platen,
-    element_load,
-    global_load,
-    platens,
-    point_loads,
-    prescribed_values,
-)
-from .loads import temperature_change as loads_temperature
-from .materials import SecantTable, constitutive, imposed_strain, table_key
+from .loads import Loads, LoadSet, Platen, element_load, global_load, platens
+from .materials import SecantTable, constitutive, imposed_strain, table_key, table_keys
 
 log = logging.getLogger(__name__)
 
@@ -70,9 +61,9 @@ class Model:
         # platen's equation gives (analysis.static, the pair problem)
         self.platens: tuple[Platen, ...] = platens(scene.loads, mesh)
         self.fixed = self._fixed_dofs()
-        self._ramped = _LoadSet(scene.loads, mesh)
+        self._ramped = LoadSet(scene.loads, mesh)
         constant = tuple(ld for ld in scene.loads if ld.constant)
-        self._constant = _LoadSet(constant, mesh) if constant else None
+        self._constant = LoadSet(constant, mesh) if constant else None
         for s in self._load_sets():
             s.element_f = [self._element_load(e, s) for e in range(mesh.n_elements)]
 
@@ -182,7 +173,7 @@ class Model:
         resumed run's last step); returns the elements that changed."""
         if len(tables) != self.n_elements:
             raise ValueError(f"{len(tables)} tables for {self.n_elements} elements")
-        return [e for e, (table, key) in enumerate(zip(tables, _table_keys(tables)))
+        return [e for e, (table, key) in enumerate(zip(tables, table_keys(tables)))
                 if self._set_table(e, table, key)]
 
     def secant_ratio(self, e: int) -> np.ndarray:
@@ -260,14 +251,14 @@ class Model:
         """The global force vector and the prescribed displacements (n_dofs,) of some of the
         scene's loads in full, in the material state now: a dynamic run scales each group
         of loads by its own time function."""
-        s = _LoadSet(tuple(scene_loads), self.mesh)
+        s = LoadSet(tuple(scene_loads), self.mesh)
         s.element_f = [self._element_load(e, s) for e in range(self.n_elements)]
         return self.global_load(s.loads()), np.array(s.values)
 
     def _load_sets(self):
         return [self._ramped] + ([self._constant] if self._constant is not None else [])
 
-    def _element_load(self, e: int, load_set: _LoadSet) -> np.ndarray:
+    def _element_load(self, e: int, load_set: LoadSet) -> np.ndarray:
         return element_load(self.scene, load_set.scene_loads, self.mesh, e, self._tables[e],
                             self.constitutive(e), self.material_index(e))
 
@@ -302,8 +293,8 @@ class Model:
         if tables is None:
             keys = [self._keys[e] for e in elements]
         else:
-            table_keys = _table_keys(tables)
-            keys = [f"{self.mesh.elements[e].key}/{table_keys[e]}" for e in elements]
+            by_table = table_keys(tables)
+            keys = [f"{self.mesh.elements[e].key}/{by_table[e]}" for e in elements]
         missing = {}
         for e, k in zip(elements, keys):
             if k not in self._stiffness:
@@ -375,7 +366,7 @@ class Model:
         """Per element, where its material table begins in a table of constitutive
         matrices, and that table (the distinct material tables one after the other)."""
         tables = self.tables() if tables is None else tables
-        keys = _table_keys(tables)
+        keys = table_keys(tables)
         first = {}
         for e, k in enumerate(keys):
             first.setdefault(k, e)
@@ -450,8 +441,8 @@ class Model:
         if tables is None:
             keys = [self._keys[e] for e in wanted.tolist()]
         else:
-            table_keys = _table_keys(tables)
-            keys = [f"{gm.elements[e].key}/{table_keys[e]}" for e in wanted.tolist()]
+            by_table = table_keys(tables)
+            keys = [f"{gm.elements[e].key}/{by_table[e]}" for e in wanted.tolist()]
         groups: dict = {}
         for e, k in zip(wanted.tolist(), keys):
             groups.setdefault(k, []).append(e)
@@ -553,30 +544,6 @@ class Model:
         """Per platen, the sum over its DOFs of ``r`` (n_dofs, columns): the resultant of
         reactions, or the work conjugate of a platen's motion."""
         return np.array([r[p.dofs].sum(axis=0) for p in self.platens])
-
-
-def _table_keys(tables: tuple) -> list:
-    """The key of each element's material table; most elements share the very same table
-    object, so each distinct object is keyed once."""
-    by_id: dict = {}
-    return [by_id[id(t)] if id(t) in by_id else by_id.setdefault(id(t), table_key(t))
-            for t in tables]
-
-
-class _LoadSet:
-    """Scene loads and their vectors: point loads, prescribed values, and (kept up to date
-    by the model as elements change) the element vectors."""
-
-    def __init__(self, scene_loads: tuple, mesh: GridMesh):
-        self.scene_loads = scene_loads
-        self.point_f = point_loads(scene_loads, mesh)
-        self.values = prescribed_values(scene_loads, mesh)
-        self.values.flags.writeable = False  # handed out by Model.prescribed, never copied
-        self.delta_T = loads_temperature(scene_loads)
-        self.element_f: list = []
-
-    def loads(self) -> Loads:
-        return Loads(tuple(self.element_f), self.point_f, self.delta_T)
 
 
 def build_model(scene: Scene, mesh: GridMesh) -> Model:
