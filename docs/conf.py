@@ -13,17 +13,18 @@ import sys
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 sys.path.insert(0, ROOT)
 
+from decm_fast import __version__ as release  # noqa: E402 - after the path is set
+
 project = "decm_fast"
 author = "the decm_fast developers"
 copyright = "decm_fast developers, BSD-3-Clause"
-release = version = "0.1.0"
+version = release
 
 extensions = ["myst_parser", "sphinx.ext.autodoc", "sphinx.ext.napoleon"]
 source_suffix = {".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build", "examples/README.md"]
+exclude_patterns = ["_build"]
 
-myst_enable_extensions = ["dollarmath", "colon_fence"]
 myst_heading_anchors = 3
 
 napoleon_google_docstring = False
