@@ -36,7 +36,7 @@ autodoc_member_order = "bysource"
 # numpy docstrings carry the types; rendering the hints as well resolves short names such as
 # ``Scene`` against both a package-level and a module-level target.
 autodoc_typehints = "none"
-autodoc_default_options = {"members": True, "undoc-members": False, "show-inheritance": False}
+autodoc_default_options = {"members": True}
 
 html_theme = "alabaster"
 html_title = "decm_fast"
