@@ -300,8 +300,6 @@ KNOWN_DOCSTRING_WARNINGS = [
     # a Markdown table in the module docstring: reST reads "|" lines as a line block
     ("decm_fast/solvers/__init__.py", "Line block ends without a blank line"),
     ("decm_fast/solvers/__init__.py", 'Undefined substitution referenced: "---"'),
-    # Attributes "points, triangles": napoleon reads it as one attribute typed "points"
-    ("reference/api/output.md", "more than one target found for cross-reference 'points'"),
 ]
 
 
