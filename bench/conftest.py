@@ -1,8 +1,8 @@
 """Benchmark harness: per-run peak memory, references, and the report written at the end.
 
-Run with ``bash bench/run.sh`` (see the README). Every measurement of one session lands in
-``bench/results/``: ``benchmark.json`` (pytest-benchmark), ``results.json`` (all figures),
-``table.md`` and ``error_vs_time.png``.
+Run with ``bash bench/run.sh`` (see docs/validation/benchmarks.md). Every measurement of one
+session lands in ``bench/results/``: ``benchmark.json`` (pytest-benchmark), ``results.json``
+(all figures), ``table.md`` and ``error_vs_time.png``.
 """
 
 from __future__ import annotations

@@ -32,7 +32,7 @@ def main():
     for path in sorted(SCENES.glob("*.toml")):
         scene = d.load_scene(path)
         if scene.interfaces or scene.fracture is not None or scene.cracks:
-            continue  # contact scenes: bench/contact_table.py; cracks: the README's tables
+            continue  # contact scenes: bench/contact_table.py; cracks: docs/validation/cracks.md
         t0 = time.perf_counter()
         ref = d.solve(scene, method="monolithic")
         t_mono = time.perf_counter() - t0

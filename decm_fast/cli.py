@@ -33,7 +33,7 @@ DEMO_SCENE = "paper_3x3_inclusions"
 EXIT_SCENE, EXIT_CONVERGENCE = 2, 3
 
 
-def _parser() -> argparse.ArgumentParser:
+def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="decm", description="Discrete Element Cell Method solver")
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -176,7 +176,7 @@ def _table(result, out: Path) -> str:
 
 
 def main(argv=None) -> int:
-    args = _parser().parse_args(argv)
+    args = parser().parse_args(argv)
     if args.command == "identify":
         return identify_command(args.test, Path(args.out), args.name)
     comm = parallel.world()

@@ -5,7 +5,7 @@
   ``decm_fast.scene`` exports, through the dataclass fields (never through module paths:
   the scene modules may be split or renamed).
 - The CLI reference (docs/reference/cli.md) documents exactly the subcommands and options of
-  ``decm``, read from its ``--help`` (the parser is not public).
+  ``decm``, read from its parser (``decm_fast.cli.parser``).
 - The API pages name every public name of ``decm_fast`` and of its subpackages.
 - The whole tree builds with ``sphinx-build -W --keep-going``, offline.
 - The README keeps its two commands first and unchanged.
@@ -13,10 +13,9 @@
 
 from __future__ import annotations
 
-import contextlib
+import argparse
 import dataclasses
 import importlib
-import io
 import re
 import subprocess
 import sys
@@ -206,36 +205,17 @@ def test_the_scene_reference_fails_on_a_missing_key(monkeypatch, tmp_path):
 
 # --- the command line --------------------------------------------------------------------
 
-def _help(*argv) -> str:
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out), pytest.raises(SystemExit) as done:
-        cli.main([*argv, "--help"])
-    assert done.value.code == 0
-    return out.getvalue()
-
-
 def cli_options() -> dict[str, set[str]]:
-    """Every subcommand of ``decm`` with its options and positionals, from ``--help``."""
-    top = _help()
-    subs = re.search(r"\{([a-z,]+)\}", top).group(1).split(",")
+    """Every subcommand of ``decm`` with its options and positionals, from its parser."""
+    top = cli.parser()
+    (subparsers,) = [a for a in top._actions if isinstance(a, argparse._SubParsersAction)]
     out = {}
-    for sub in subs:
-        text = _help(sub)
+    for sub, p in subparsers.choices.items():
         names = set()
-        section = None
-        for line in text.splitlines():
-            if re.match(r"^\S.*:$", line):
-                section = line
+        for action in p._actions:
+            if isinstance(action, argparse._HelpAction):
                 continue
-            m = re.match(r"^  (\S.*?)(?:\s{2,}|$)", line)
-            if not m or section is None:
-                continue
-            item = m.group(1)
-            if item.startswith("-"):
-                names |= {w.split()[0].rstrip(",") for w in item.split(", ")}
-            elif section.startswith("positional"):
-                names.add(item.split()[0])
-        names -= {"-h", "--help"}
+            names |= set(action.option_strings) if action.option_strings else {action.dest}
         out[sub] = names
     return out
 
@@ -296,28 +276,17 @@ def test_api_pages_name_every_public_name():
 # Warnings from docstrings in files that this tree's docs do not own, by (file, text): each is
 # a docstring that is valid for the code but not for Sphinx. Remove an entry when its
 # docstring is mended; an entry that no longer occurs fails the test, so the list only shrinks.
-KNOWN_DOCSTRING_WARNINGS = [
-    # a Markdown table in the module docstring: reST reads "|" lines as a line block
-    ("decm_fast/solvers/__init__.py", "Line block ends without a blank line"),
-    ("decm_fast/solvers/__init__.py", 'Undefined substitution referenced: "---"'),
-]
-
-
 @pytest.mark.slow
 def test_docs_build_without_warnings(tmp_path):
+    # offline (no intersphinx), every warning an error: a docstring that renders wrongly,
+    # a broken cross-reference or an API name that moved fails here
     warnings = tmp_path / "warnings.txt"
     cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b", "html", "-q",
            "-w", str(warnings), str(DOCS), str(tmp_path / "html")]
     done = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=600)
     lines = [ln for ln in warnings.read_text().splitlines() if "WARNING" in ln or "ERROR" in ln]
-    unexpected = [ln for ln in lines
-                  if not any(f in ln and text in ln for f, text in KNOWN_DOCSTRING_WARNINGS)]
-    assert not unexpected, "sphinx-build warned:\n" + "\n".join(unexpected) + done.stderr[-4000:]
-    stale = [k for k in KNOWN_DOCSTRING_WARNINGS
-             if not any(k[0] in ln and k[1] in ln for ln in lines)]
-    assert not stale, f"mended: remove them from KNOWN_DOCSTRING_WARNINGS: {stale}"
-    if not KNOWN_DOCSTRING_WARNINGS:
-        assert done.returncode == 0, done.stderr[-4000:]
+    assert not lines, "sphinx-build warned:\n" + "\n".join(lines) + done.stderr[-4000:]
+    assert done.returncode == 0, done.stderr[-4000:]
     assert (tmp_path / "html" / "index.html").is_file(), done.stderr[-4000:]
 
 

@@ -78,14 +78,18 @@ class Result(RunResult):
 
     Attributes
     ----------
-    points, triangles
-        Merged mesh: (N, 2) coordinates and (M, 3) node indices.
+    points
+        (N, 2) coordinates of the merged mesh.
+    triangles
+        (M, 3) node indices of the merged mesh's triangles.
     displacement
         (N, 2) nodal displacements.
     stress
         (M, 3) constant stress per triangle, (sxx, syy, sxy) in Pa.
-    material, material_names
+    material
         (M,) index of each triangle's material into ``material_names``.
+    material_names
+        The scene's material names, in the order of its material table.
     element
         (M,) flat discrete-element index ``row * cols + col``.
     run
