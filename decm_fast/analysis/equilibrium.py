@@ -33,9 +33,9 @@ from ..solvers import SOLVERS
 # (:class:`~decm_fast.solvers.Solver`: 1,000; the paper's scheme 20,000), never below the
 # floor. Measured on the shipped scenes with every method (docs/validation/equilibrium.md):
 # the direct solves 1e-15 to 3e-10, and 8.8e-9 with a contrast of 1e6 (round-off: internal
-# forces far above the applied ones); decm-fast up to 9.3 tol; the paper's scheme up to 116 tol on the
-# shipped scenes and 2,900 tol on a 12-row column, its test being the gap of the twin
-# displacements. A field a rigid mode or a stopped solve spoils is off by 1e-2 and more.
+# forces far above the applied ones); decm-fast up to 9.3 tol; the paper's scheme up to
+# 116 tol on the shipped scenes and 2,900 tol on a 12-row column, its test being the gap of
+# the twin displacements. A field a rigid mode or a stopped solve spoils is off by 1e-2 and more.
 FLOOR = 1e-6
 
 

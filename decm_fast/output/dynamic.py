@@ -22,7 +22,7 @@ log = logging.getLogger(__name__)
 class DynamicResult(RunResult):
     """An explicit run of a scene with ``[dynamics]``, on its merged mesh.
 
-    ``run`` (:class:`~decm_fast.analysis.dynamics.DynamicRun`) holds the stable step, the
+    ``run`` (:class:`~decm_fast.analysis.DynamicRun`) holds the stable step, the
     energy history, the probe record and the frames; the fields here are those of the last
     instant."""
 
