@@ -26,6 +26,11 @@ estimated from the last correction and the contraction the corrections show
 (``|d_k| rho / (1 - rho)``, ``rho = |d_k| / |d_{k-1}|``: a linearly converging iteration's
 distance to its limit). The history keeps all three per iteration, with the linear solver's
 iterations and the elements factorized.
+
+The loop itself (:func:`iterate`: test, correct, mix, at most ``max_secant`` times) is
+shared with the secant iterations around a crack-contact solve, whose inner solve is the
+contact field of the state (:mod:`decm_fast.analysis.crack_secant`); each kind gives its
+test and its inner solve (:class:`SecantSteps`).
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -168,80 +174,15 @@ class SecantIteration:
         previous step's field; zero by default). ``loads`` is a :class:`Loads`, or a
         callable that gives the loads in the model's state now: thermal loads follow the
         secant stiffness (``B' D_s eps_0``), so they are read again after every change."""
-        loads_now = loads if callable(loads) else (lambda: loads)
-        loads = loads_now()
         solver, model = self.solver, self.solver.model
         t0 = time.perf_counter()
-        h = self.history = SecantHistory(method=f"secant/{solver.name}", tol=self.tol,
-                                         option=self.option)
-        fixed = solver.fixed
+        self.history = SecantHistory(method=f"secant/{solver.name}", tol=self.tol,
+                                     option=self.option)
         u = np.zeros(model.n_dofs) if u0 is None else np.array(u0, dtype=float)
-        u[fixed] = prescribed[fixed]
-        f = model.global_load(loads)
-        zero = loads.zero()
-        previous = None  # |d| of the last correction
-        threshold = self.tol if self.option == "refactorize" else 0.0
-        mixer = Anderson(ANDERSON_DEPTH)
-        for k in range(1, self.max_iterations + 1):
-            moduli = model.secant_moduli(u, loads.delta_T)[:, 1]
-            state = model.secant_state()
-            change = float(np.abs(moduli - state).max(initial=0.0))
-            factorized = 0
-            # the first correction keeps the state the step starts from: the moduli of a
-            # field with only the new prescribed values (the strain all at the driven edge)
-            # would start it far from the answer
-            if k > 1:
-                if model.set_secant(moduli, threshold) and loads.delta_T:
-                    loads = loads_now()
-                    f = model.global_load(loads)
-                if self.option == "refactorize":
-                    factorized = self._refactorize()
-            # the products of this state, matrix-free: at 16 x 16 elements one costs a tenth
-            # of assembling the secant stiffness
-            self._state = model.triangle_constitutive()
-            ku = model.stiffness_product(u, self._state)
-            r = f - ku
-            r[fixed] = 0.0
-            scale = max(float(np.linalg.norm(ku)), float(np.linalg.norm(f)))
-            self.force_scale = max(self.force_scale, scale)
-            scale = max(scale, self.force_floor, 1e-300)
-            residual = float(np.linalg.norm(r)) / scale
-            if not (math.isfinite(residual) and math.isfinite(change)):
-                raise ConvergenceError(f"secant iterations: a non-finite residual at iteration "
-                                       f"{k}", h, Failure.NON_FINITE)
-            if k > 1 and h.gaps[-1] <= self.tol and residual <= self.tol and \
-                    change <= self.tol:
-                h.residuals[-1], h.changes[-1] = residual, change
-                break
-            if h.residuals and residual > RESTART_GROWTH * min(h.residuals):
-                mixer.restart()
-            d, linear, refreshed = self._correction(r, zero, residual)
-            factorized += refreshed
-            umax = max(float(np.abs(u + d).max()), 1e-300)
-            size = float(np.abs(d).max()) / umax
-            rho = MAX_CONTRACTION if previous is None or previous == 0.0 else \
-                min(size / previous, MAX_CONTRACTION)
-            # the first correction has no contraction to go by: it counts in full
-            estimate = size if previous is None else size * rho / (1.0 - rho)
-            previous = size
-            with one_blas_thread():  # long vectors, few products: threads only wait
-                u = mixer.next(u, d)
-            h.gaps.append(estimate)
-            h.residuals.append(residual)
-            h.changes.append(change)
-            h.linear.append(linear)
-            h.factorized.append(factorized)
-            if self.progress is not None:
-                self.progress(k, estimate)
-            log.debug("secant %d: residual %.2e, E_s change %.2e, correction %.2e (%d linear "
-                      "iterations, %d factorized)", k, residual, change, size, linear,
-                      factorized)
-        else:
-            h.seconds = time.perf_counter() - t0
-            raise ConvergenceError(f"secant iterations did not reach tol = {self.tol:g} in "
-                                   f"{self.max_iterations} iterations (error "
-                                   f"{h.final_gap:.3g}, residual {h.residuals[-1]:.3g})", h,
-                                   Failure.MAX_CYCLES)
+        u[solver.fixed] = prescribed[solver.fixed]
+        steps = _FreeSteps(self, loads if callable(loads) else (lambda: loads), t0)
+        u = iterate(u, steps, self.max_iterations)
+        h = self.history
         h.seconds = time.perf_counter() - t0
         log.info("secant (%s, %s): %d iterations, %d linear, %d element factorizations, "
                  "residual %.2e", self.option, solver.name, h.iterations, sum(h.linear),
@@ -296,6 +237,178 @@ class SecantIteration:
                              "factorization)", refactorized, per_decade, self._per_decade)
                     self._per_decade = None
         return d, n, refactorized
+
+
+def state_change(model, moduli: np.ndarray) -> float:
+    """The largest change of ``E_s / E`` in a triangle from the model's secant state now to
+    ``moduli`` (the convergence test on the state every secant iteration makes)."""
+    return float(np.abs(moduli - model.secant_state()).max(initial=0.0))
+
+
+@dataclass(frozen=True)
+class Measured:
+    """What a secant iteration measured at its iterate: whether the iterations have
+    converged there, and whether Anderson's acceleration starts again from a plain step."""
+
+    converged: bool
+    restart: bool = False
+
+
+class SecantSteps(ABC):
+    """One kind of secant iteration, as :func:`iterate` drives it: the convergence test at
+    an iterate, the inner solve that gives its correction, and what follows the next
+    iterate. Two kinds: the free iterations of :class:`SecantIteration` (the correction a
+    linear solve of the residual) and those around a crack-contact solve
+    (:mod:`decm_fast.analysis.crack_secant`: the correction the contact field's
+    difference from the iterate)."""
+
+    # the iterates mixed with one BLAS thread (long vectors, few products: threads only
+    # wait); the mixing's dot products then sum in one order
+    one_thread = False
+
+    @property
+    @abstractmethod
+    def history(self) -> History:
+        """What an error at the cap carries."""
+
+    @abstractmethod
+    def measure(self, k: int, x: np.ndarray) -> Measured:
+        """Iteration ``k``'s (from 1) test at the iterate ``x``."""
+
+    @abstractmethod
+    def correction(self, k: int, x: np.ndarray) -> np.ndarray:
+        """The inner solve: the correction of ``x``."""
+
+    def moved(self, k: int, x: np.ndarray, d: np.ndarray, x_next: np.ndarray) -> bool:
+        """Iteration ``k`` went from ``x`` by the correction ``d`` to ``x_next``; False ends
+        the iterations there (the steps say why)."""
+        return True
+
+    @abstractmethod
+    def exhausted(self, iterations: int) -> str:
+        """Why the iterations stop at the cap of ``iterations``, in words."""
+
+
+def iterate(x: np.ndarray, steps: SecantSteps, max_iterations: int) -> np.ndarray:
+    """The secant iterations from ``x``: tested at every iterate, corrected by the inner
+    solve, the next iterate mixed of the last ones (:class:`Anderson`), at most
+    ``max_iterations`` times. Returns the iterate at which they converged, or the one at
+    which ``steps.moved`` ended them; at the cap, a :class:`ConvergenceError` with the
+    steps' history."""
+    mixer = Anderson(ANDERSON_DEPTH)
+    for k in range(1, max_iterations + 1):
+        measured = steps.measure(k, x)
+        if measured.converged:
+            return x
+        if measured.restart:
+            mixer.restart()
+        d = steps.correction(k, x)
+        if steps.one_thread:
+            with one_blas_thread():
+                x_next = mixer.next(x, d)
+        else:
+            x_next = mixer.next(x, d)
+        if not steps.moved(k, x, d, x_next):
+            return x_next
+        x = x_next
+    raise ConvergenceError(steps.exhausted(max_iterations), steps.history, Failure.MAX_CYCLES)
+
+
+class _FreeSteps(SecantSteps):
+    """The free iterations of one :meth:`SecantIteration.solve`: at ``u_k`` the moduli give
+    the state (from the second iteration on) and the residual, and the correction solves
+    it (:meth:`SecantIteration._correction`)."""
+
+    one_thread = True
+
+    def __init__(self, it: SecantIteration, loads_now, t0: float):
+        self.it = it
+        self.model = it.solver.model
+        self.loads_now = loads_now
+        self.loads = loads_now()
+        self.f = self.model.global_load(self.loads)
+        self.zero = self.loads.zero()
+        self.t0 = t0
+        self.threshold = it.tol if it.option == "refactorize" else 0.0
+        self.previous = None  # |d| of the last correction
+        # this iteration's measures: the residual (and its vector), the change of the
+        # state, the elements factorized and the linear solver's iterations
+        self.r = np.zeros(0)
+        self.residual = 0.0
+        self.change = 0.0
+        self.factorized = 0
+        self.linear = 0
+
+    @property
+    def history(self) -> SecantHistory:
+        return self.it.history
+
+    def measure(self, k: int, u: np.ndarray) -> Measured:
+        it, model, h = self.it, self.model, self.it.history
+        moduli = model.secant_moduli(u, self.loads.delta_T)[:, 1]
+        change = state_change(model, moduli)
+        factorized = 0
+        # the first correction keeps the state the step starts from: the moduli of a
+        # field with only the new prescribed values (the strain all at the driven edge)
+        # would start it far from the answer
+        if k > 1:
+            if model.set_secant(moduli, self.threshold) and self.loads.delta_T:
+                self.loads = self.loads_now()
+                self.f = model.global_load(self.loads)
+            if it.option == "refactorize":
+                factorized = it._refactorize()
+        # the products of this state, matrix-free: at 16 x 16 elements one costs a tenth
+        # of assembling the secant stiffness
+        it._state = model.triangle_constitutive()
+        ku = model.stiffness_product(u, it._state)
+        r = self.f - ku
+        r[it.solver.fixed] = 0.0
+        scale = max(float(np.linalg.norm(ku)), float(np.linalg.norm(self.f)))
+        it.force_scale = max(it.force_scale, scale)
+        scale = max(scale, it.force_floor, 1e-300)
+        residual = float(np.linalg.norm(r)) / scale
+        if not (math.isfinite(residual) and math.isfinite(change)):
+            raise ConvergenceError(f"secant iterations: a non-finite residual at iteration "
+                                   f"{k}", h, Failure.NON_FINITE)
+        if k > 1 and h.gaps[-1] <= it.tol and residual <= it.tol and change <= it.tol:
+            h.residuals[-1], h.changes[-1] = residual, change
+            return Measured(True)
+        self.r, self.residual, self.change, self.factorized = r, residual, change, factorized
+        return Measured(False, bool(h.residuals) and residual > RESTART_GROWTH *
+                        min(h.residuals))
+
+    def correction(self, k: int, u: np.ndarray) -> np.ndarray:
+        d, self.linear, refreshed = self.it._correction(self.r, self.zero, self.residual)
+        self.factorized += refreshed
+        return d
+
+    def moved(self, k: int, u: np.ndarray, d: np.ndarray, u_next: np.ndarray) -> bool:
+        h = self.it.history
+        umax = max(float(np.abs(u + d).max()), 1e-300)
+        size = float(np.abs(d).max()) / umax
+        previous = self.previous
+        rho = MAX_CONTRACTION if previous is None or previous == 0.0 else \
+            min(size / previous, MAX_CONTRACTION)
+        # the first correction has no contraction to go by: it counts in full
+        estimate = size if previous is None else size * rho / (1.0 - rho)
+        self.previous = size
+        h.gaps.append(estimate)
+        h.residuals.append(self.residual)
+        h.changes.append(self.change)
+        h.linear.append(self.linear)
+        h.factorized.append(self.factorized)
+        if self.it.progress is not None:
+            self.it.progress(k, estimate)
+        log.debug("secant %d: residual %.2e, E_s change %.2e, correction %.2e (%d linear "
+                  "iterations, %d factorized)", k, self.residual, self.change, size,
+                  self.linear, self.factorized)
+        return True
+
+    def exhausted(self, iterations: int) -> str:
+        h = self.it.history
+        h.seconds = time.perf_counter() - self.t0
+        return (f"secant iterations did not reach tol = {self.it.tol:g} in {iterations} "
+                f"iterations (error {h.final_gap:.3g}, residual {h.residuals[-1]:.3g})")
 
 
 class Anderson:
