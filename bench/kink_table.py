@@ -79,9 +79,9 @@ def pole_on_exact_polygon(beta: float, chk) -> float:
 
 def right_tip(checks, beta):
     """The check of the tip at the crack's upper-right end (the one MTS's sign refers to)."""
-    for _, bi, chk in checks:
-        if bi == 1:  # the branch growing from the seed's end
-            return chk
+    for tip in checks:
+        if tip.index == 1:  # the branch growing from the seed's end
+            return tip.check
     raise RuntimeError("no tip")
 
 

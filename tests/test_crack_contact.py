@@ -12,7 +12,7 @@ from scipy.sparse.linalg import spsolve
 import decm_fast as d
 from decm_fast.contact import OPEN, SLIP, STICK
 from decm_fast.mesh import build_mesh
-from decm_fast.model import build_model
+from decm_fast.model import Model
 from decm_fast.solvers import MonolithicSolver
 
 L, A = 0.15, 0.02
@@ -45,11 +45,11 @@ def test_a_sticking_crack_is_the_uncracked_mesh():
     u = res.u.reshape(-1, 2)
     assert np.abs(u[faces.b] - u[faces.a]).max() < 1e-12 * np.abs(u).max()
     # the same elements' meshes before the split, solved monolithically
-    from decm_fast.analysis.cracking import CrackingAnalysis
+    from decm_fast.fracture.setup import FractureSetup
 
-    analysis = CrackingAnalysis(res.scene, res.scene.solver)
-    unsplit = build_mesh(res.scene, analysis.cracks.layout())
-    model = build_model(res.scene, unsplit)
+    cracks = FractureSetup.of(res.scene).initial_cracks(res.scene)
+    unsplit = build_mesh(res.scene, cracks.layout())
+    model = Model(res.scene, unsplit)
     ref = MonolithicSolver(model, res.scene.solver).solve(model.loads(), model.prescribed())
     n = unsplit.n_nodes
     assert np.abs(res.u[:2 * n] - ref).max() < 1e-8 * np.abs(ref).max()
@@ -183,7 +183,7 @@ def test_the_secant_iterations_keep_the_crack_pairs_condensation(monkeypatch):
     face pairs condensed at the state they were condensed at, the state's change a load on
     it; the field is the one condensed at every state (every iteration condensing again)
     to 10 tol, with fewer condensations."""
-    import decm_fast.analysis.cracking as cracking
+    from decm_fast.analysis import CrackingAnalysis
     from decm_fast.contact import PairProblem
     from decm_fast.scene.workloads import mortar_law
 
@@ -205,12 +205,12 @@ def test_the_secant_iterations_keep_the_crack_pairs_condensation(monkeypatch):
         return plain_update(self, elements)
 
     monkeypatch.setattr(PairProblem, "update", counted)
-    kept = d.solve(scene)
+    kept = CrackingAnalysis(scene, scene.solver).run().last.u
     n_kept = len(updates)
-    monkeypatch.setattr(cracking, "CONDENSE_EVERY", 1)  # condensed again every iteration
-    every = d.solve(scene)
+    # condensed again every iteration
+    every = CrackingAnalysis(scene, scene.solver, condense_every=1).run().last.u
     n_every = len(updates) - n_kept
-    assert np.abs(kept.u - every.u).max() <= 10 * tol * np.abs(every.u).max()
+    assert np.abs(kept - every).max() <= 10 * tol * np.abs(every).max()
     assert n_kept < n_every / 3
 
 

@@ -12,7 +12,7 @@ from test_kernels import skfem_stiffness
 import decm_fast as d
 from decm_fast.mesh import build_mesh
 from decm_fast.mesh.cracks import CrackLayout, clip_segments, split_crack_nodes
-from decm_fast.model import build_model
+from decm_fast.model import Model
 from decm_fast.solvers import MonolithicSolver
 
 
@@ -94,7 +94,7 @@ def test_crack_across_sides_keeps_twin_nodes_matched():
 def test_open_crack_monolithic_equals_skfem_on_the_same_mesh():
     scene = plate(n=2, L=0.1, size=0.01)
     _, gm, faces = cracked(scene, layout([0.03, 0.05], [0.07, 0.055], 0.002))
-    model = build_model(scene, gm)
+    model = Model(scene, gm)
     u = MonolithicSolver(model, scene.solver).solve(model.loads(), model.prescribed())
     A = skfem_stiffness(gm.points, gm.triangles, gm.tri_material, scene)
     f = model.global_load(model.loads())
@@ -117,7 +117,7 @@ def test_crack_opening_against_westergaard(beta):
     t = np.array([math.cos(psi), math.sin(psi)])
     c = np.array([L / 2, L / 2])
     _, gm, faces = cracked(scene, layout(c - a * t, c + a * t, a / 50, a / 25))
-    model = build_model(scene, gm)
+    model = Model(scene, gm)
     u = MonolithicSolver(model, scene.solver).solve(model.loads(), model.prescribed())
     x = (faces.points - c) @ t
     Sx, Sy, Txy = W.crack_frame_load(beta, 0.0)

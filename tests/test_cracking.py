@@ -14,7 +14,7 @@ from decm_fast.fracture import leon_a
 from decm_fast.fracture.tips import check_tip
 from decm_fast.mesh import build_mesh
 from decm_fast.mesh.cracks import CrackLayout, split_crack_nodes
-from decm_fast.model import build_model
+from decm_fast.model import Model
 from decm_fast.solvers import MonolithicSolver
 
 CONCRETE = d.Material(E=3e10, nu=0.2, f_t=3e6, f_c=30e6)
@@ -178,17 +178,19 @@ def cut_strip(loose_pieces, method="monolithic"):
 
 
 def test_a_loose_piece_stops_the_run_by_default():
-    from decm_fast.analysis.cracking import LoosePiece
+    from decm_fast.analysis.free_pieces import LoosePiece
 
     scene = cut_strip("stop")
     with pytest.raises(LoosePiece, match="mechanism") as info:
         d.solve(scene)
     assert "y 0.06..0.14 m" in str(info.value)
     # the contact solve names the pair that let the piece go: a copy of it is on the piece
-    from decm_fast.analysis.cracking import CrackingAnalysis
+    from decm_fast.analysis.cracking import crack_mesh
+    from decm_fast.fracture.setup import FractureSetup
     from decm_fast.mesh.cracks import triangle_pieces
 
-    gm = CrackingAnalysis(scene, scene.solver)._build()[1].mesh  # the same mesh, rebuilt
+    # the same mesh, rebuilt
+    gm = crack_mesh(scene, FractureSetup.of(scene).initial_cracks(scene)).mesh
     _, piece = triangle_pieces(gm.triangles, gm.n_nodes)
     middle = piece[np.argmin(np.abs(gm.points[:, 1] - 0.1))]
     assert len(info.value.nodes) == 2 and middle in piece[list(info.value.nodes)]
@@ -199,8 +201,8 @@ def test_a_loose_piece_comes_off_and_the_run_goes_on(method):
     res = d.solve(cut_strip("remove", method))
     cr = res.run.cracks
     # it came off at the first step, named; the cracks opened, and nothing carries the pull
-    assert [step for step, _ in cr.removals] == [1]
-    assert "y 0.06..0.14 m" in cr.removals[0][1][0]
+    assert [r.step for r in cr.removals] == [1]
+    assert "y 0.06..0.14 m" in cr.removals[0].pieces[0]
     top = res.reaction_resultants()["top"]
     assert abs(top[1]) < 1e-9 * 3e10 * 2e-5 / 0.2 * 0.1
     gm = res.model.mesh
@@ -244,7 +246,7 @@ def inclined_plate(beta_deg, r_over_a=0.02):
                       tip_zone=1.2 * r, line_size=r / 5)
     gm = build_mesh(scene, lay)
     gm, _ = split_crack_nodes(gm, gm.crack_edges)
-    model = build_model(scene, gm)
+    model = Model(scene, gm)
     u = MonolithicSolver(model, scene.solver).solve(model.loads(), model.prescribed())
     _, B = K.triangle_operators(gm.points, gm.triangles)
     index, D = model.triangle_constitutive()
@@ -424,7 +426,7 @@ def test_both_tangency_planes_critical_branch_the_tip():
     with pytest.raises(d.ConvergenceError) as info:
         run.run()
     assert info.value.reason == "max_increments"
-    (crack,) = run.cracks.cracks
+    (crack,) = run.state.cracks.cracks
     first, second = crack.branches
     tip = np.array([0.02, 0.1])
     assert np.abs(first.points[1] - tip).max() < 1e-12 and \
@@ -445,29 +447,33 @@ def test_a_nucleus_beside_a_crack_starts_its_own_crack_not_one_on_the_faces():
     (the field beside a crack gives it): the crack starts centred on the nucleus, clear of
     the faces. Starting from the nearest face point instead doubled the crack on top of
     itself, a sliver the mesher refined to 130,000 nodes in two elements of a prism."""
-    from decm_fast.analysis.cracking import CrackingAnalysis, Nucleus
+    from decm_fast.analysis.cracking import crack_mesh
+    from decm_fast.fracture.nucleation import Nucleation, Nucleus
+    from decm_fast.fracture.setup import FractureSetup
 
     scene = strip(notch=0.06, increment=0.005)  # r = 5 mm, so the seeds are r long
-    run = CrackingAnalysis(scene, scene.solver)
-    _, model, run.faces, _ = run._build()
-    assert len(run.faces)
+    setup = FractureSetup.of(scene)
+    cracks = setup.initial_cracks(scene)
+    mesh = crack_mesh(scene, cracks)
+    assert len(mesh.faces)
+    scan = Nucleation(setup)
     point = np.array([0.03, 0.104])  # 4 mm above the notch: clear (r / 2), within r
-    assert run._away(point[None, :])[0]
-    run._nucleate(model, Nucleus(-1.0, point, 0.0), 1)
-    seed = run.cracks.cracks[-1].seed
+    assert scan.away(cracks, point[None, :])[0]
+    scan.start(mesh.mesh, cracks, Nucleus(-1.0, point, 0.0), 1)
+    seed = cracks.cracks[-1].seed
     np.testing.assert_allclose(seed, [[0.0275, 0.104], [0.0325, 0.104]], atol=1e-12)
-    assert len(run.cracks.cracks[-1].branches) == 2  # both ends are tips
+    assert len(cracks.cracks[-1].branches) == 2  # both ends are tips
     # nor the two face edges next to the tip, which join a copy to the tip's own node: a
     # nucleus by the tip started on one of them and ran back along the notch, on top of it
     # (a doubled crack and, in a law prism, an island 0.5 mm thick that came off)
-    run._nucleate(model, Nucleus(-1.0, np.array([0.058, 0.1045]), 0.0), 1)
-    seed = run.cracks.cracks[-1].seed
+    scan.start(mesh.mesh, cracks, Nucleus(-1.0, np.array([0.058, 0.1045]), 0.0), 1)
+    seed = cracks.cracks[-1].seed
     np.testing.assert_allclose(seed, [[0.0555, 0.1045], [0.0605, 0.1045]], atol=1e-12)
     # the domain's boundary still takes a mouth: a nucleus 2 mm from the left side
-    run._nucleate(model, Nucleus(-1.0, np.array([0.002, 0.05]), 0.0), 1)
-    seed = run.cracks.cracks[-1].seed
+    scan.start(mesh.mesh, cracks, Nucleus(-1.0, np.array([0.002, 0.05]), 0.0), 1)
+    seed = cracks.cracks[-1].seed
     np.testing.assert_allclose(seed, [[0.0, 0.05], [0.005, 0.05]], atol=1e-12)
-    assert len(run.cracks.cracks[-1].branches) == 1
+    assert len(cracks.cracks[-1].branches) == 1
 
 
 def test_nucleation_keeps_clear_of_crack_ends_not_of_its_kinks():
@@ -475,20 +481,21 @@ def test_nucleation_keeps_clear_of_crack_ends_not_of_its_kinks():
     around a kink between two increments only the half tip radius of the line does. Kinks
     every increment, kept clear like ends, had covered a whole cracked prism, whose columns
     then carried 1.4 f_c without cracking again."""
-    from decm_fast.analysis.cracking import CrackingAnalysis
+    from decm_fast.fracture.cracks import seed_crack
+    from decm_fast.fracture.nucleation import Nucleation
+    from decm_fast.fracture.setup import FractureSetup
 
     scene = strip(notch=0.0, clearance=2.0)  # r = 5 mm: the ends keep 10 mm clear
-    run = CrackingAnalysis(scene, scene.solver)
-    crack = run.cracks.cracks
-    from decm_fast.fracture.cracks import seed_crack
-
-    crack.append(seed_crack((0.0, 0.1), (0.02, 0.1), "initial", 0, run.extent, 1e-12))
+    setup = FractureSetup.of(scene)
+    cracks = setup.initial_cracks(scene)
+    crack = cracks.cracks
+    crack.append(seed_crack((0.0, 0.1), (0.02, 0.1), "initial", 0, setup.extent, 1e-12))
     crack[-1].branches[0].add(np.array([0.04, 0.11]), 1)  # a kink at (0.02, 0.1), tip beyond
     q = np.array([[0.02, 0.094],  # 6 mm from the kink (and the line): clear
                   [0.04, 0.117],  # 7 mm from the tip: within its clearance
                   [0.0, 0.107],  # 7 mm from the mouth: within its clearance
                   [0.01, 0.102]])  # 2 mm from the line: within r / 2
-    np.testing.assert_array_equal(run._away(q), [True, False, False, False])
+    np.testing.assert_array_equal(Nucleation(setup).away(cracks, q), [True, False, False, False])
 
 
 def test_a_mesh_that_runs_away_mid_run_raises_with_the_crack_history(monkeypatch):

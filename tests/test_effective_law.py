@@ -12,7 +12,7 @@ from scipy.spatial import Delaunay
 import decm_fast as d
 from decm_fast import kernels as K
 from decm_fast.mesh import build_mesh
-from decm_fast.model import build_model
+from decm_fast.model import Model
 from decm_fast.solvers.secant import SecantIteration
 
 E, NU = 3.0e10, 0.2
@@ -217,7 +217,7 @@ def test_only_the_elements_whose_moduli_change_are_refactorized():
                     supports=[d.Support(edge="bottom")],
                     loads=[d.Load(kind="point", at=(0.1, 0.2), force=(0.0, -2.0e5))],
                     solver=d.SolverOptions(method="decm-fast"))
-    model = build_model(scene, build_mesh(scene))
+    model = Model(scene, build_mesh(scene))
     solver = d.make_solver(model, scene.solver)
     before = solver.factorizations
     it = SecantIteration(solver, "refactorize", 1e-8, 100)
@@ -298,7 +298,7 @@ def test_the_frozen_preconditioner_is_refreshed_only_when_cg_grows_by_half():
     # grows poorer as the moduli fall, and is refactorized at the state then once the CG
     # iterations per decade have grown by half over the first window after a factorization
     scene = composite("monolithic", "frozen", count=1)
-    model = build_model(scene, build_mesh(scene))
+    model = Model(scene, build_mesh(scene))
     solver = d.make_solver(model, scene.solver)
     it = SecantIteration(solver, "frozen", 1e-8, 100)
     it.solve(model.loads(), model.prescribed())

@@ -106,12 +106,12 @@ KILLED_CRACKING = textwrap.dedent("""
     from decm_fast.analysis.cracking import CrackingAnalysis
     from decm_fast.cli import main
 
-    real = CrackingAnalysis._grow
-    def grow(self, k, *args, **kw):
+    real = CrackingAnalysis.change
+    def change(self, k, *args, **kw):
         if k == int(sys.argv[1]):  # the first increment of step k: die mid-step, mid-remesh
             os.kill(os.getpid(), signal.SIGKILL)
         return real(self, k, *args, **kw)
-    CrackingAnalysis._grow = grow
+    CrackingAnalysis.change = change
     sys.exit(main(sys.argv[2:]))
 """)
 
@@ -129,6 +129,30 @@ def test_a_killed_cracking_run_resumes_to_the_same_result(tmp_path):
     sa, sb = a["summary"], b["summary"]
     assert sa["cracks"] == sb["cracks"]
     assert not (broken / ".checkpoint").exists()
+
+
+def test_a_scene_with_cracks_refuses_a_checkpoint_without_them(tmp_path):
+    # a checkpoint of the crack scene whose state is not a cracking run's (as a run without
+    # cracks saves it): refused when the checkpoint is loaded, naming --resume, before any
+    # work; the state a cracking run saves is taken
+    import decm_fast as d
+    from decm_fast.analysis.checkpoint import Checkpoint
+    from decm_fast.analysis.crack_state import CrackState
+    from decm_fast.fracture.setup import FractureSetup
+
+    scene = d.load_scene(SCENES / "crack_wing_compression.toml")
+    checkpoint = Checkpoint(tmp_path, scene)
+    checkpoint.save([], None)
+    with pytest.raises(d.SceneError, match="a run without cracks") as info:
+        checkpoint.load()
+    assert info.value.key == "--resume"
+    with pytest.raises(d.SceneError, match="a run without cracks"):
+        d.solve(scene, checkpoint=checkpoint, resume=True)
+    state = CrackState.start(FractureSetup.of(scene).initial_cracks(scene), "monolithic",
+                             1e-8)
+    checkpoint.save([], state)
+    saved = checkpoint.load()
+    assert isinstance(saved.carry, CrackState) and saved.carry.model is None
 
 
 KILLED_SECANT = textwrap.dedent("""

@@ -8,14 +8,15 @@ the last step saved; every step is then computed exactly as the uninterrupted ru
 it (a bonded step from the loads alone; a contact step from the pair states before it), so
 the result is the same.
 
-A cracking run saves its steps and :class:`~.cracking.CrackState`: the cracks, their
-history, the last field and the crack face pairs' states. It rebuilds its meshes, model and
-solver from the cracks on resuming (meshing is content-addressed: the same meshes), and
-its next step is then the one the uninterrupted run makes. A killed step's increments are
-made again from the step's start.
+A cracking run saves its steps and its working state (:class:`~.crack_state.CrackState`):
+the cracks, their history, the last field and the crack face pairs' states. It rebuilds its
+meshes, model and solver from the cracks on resuming (meshing is content-addressed: the
+same meshes), and its next step is then the one the uninterrupted run makes. A killed
+step's increments are made again from the step's start.
 
 A checkpoint carries a key of the scene (its full definition) and of the package version;
-one from another scene or version is refused with a clear error.
+one from another scene or version is refused with a clear error, as is one whose state is
+not of the scene's kind (a run without cracks for a scene with cracks), before any work.
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ import os
 import pickle
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from ..scene import Scene, SceneError, scene_to_dict
+from .crack_state import CrackState
 
 NAME = ".checkpoint"
 
@@ -47,7 +48,8 @@ class Saved:
 
     key: str
     steps: list
-    carry: Any = None
+    # a cracking run's state; a contact run's pair states and contact history; or None
+    carry: CrackState | tuple | None = None
     scene: dict | None = None  # the scene's definition (``scene_to_dict``), to resume by DIR
 
 
@@ -86,12 +88,17 @@ class Checkpoint:
                              f"({err})") from None
 
     def load(self) -> Saved:
-        """The saved state, or :class:`SceneError` naming ``--resume`` when there is none or
-        it belongs to another scene or version."""
+        """The saved state, or :class:`SceneError` naming ``--resume`` when there is none, it
+        belongs to another scene or version, or it is not the state of a run of the scene's
+        kind (a scene with cracks resumes from a :class:`~.crack_state.CrackState`)."""
         saved = _read(self.folder.parent)
         if saved.key != self.key:
             raise SceneError("--resume", str(self.folder.parent), "holds the checkpoint of "
                              "another scene or version of decm_fast: run without --resume")
+        cracking = self.scene.fracture is not None or bool(self.scene.cracks)
+        if cracking and not isinstance(saved.carry, CrackState):
+            raise SceneError("--resume", self.scene.name, "holds the checkpoint of a run "
+                             "without cracks: run without --resume")
         return saved
 
     def clear(self) -> None:

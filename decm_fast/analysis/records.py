@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from ..contact import ContactStep
 from ..mesh import Pairs
-from ..model import Loads
+from ..model import Loads, Model
 from ..solvers import History
+from .crack_records import CrackRun
+from .equilibrium import Equilibrium
 
 
 @dataclass(frozen=True)
@@ -31,9 +32,8 @@ class LoadStep:
     iterations: int
     tables: tuple
     contact: ContactStep | None = None
-    model: Any = None
-    # the field's equilibrium check (decm_fast.analysis.equilibrium.Equilibrium)
-    equilibrium: Any = None
+    model: Model | None = None
+    equilibrium: Equilibrium | None = None  # the field's equilibrium check
 
 
 @dataclass(frozen=True)
@@ -66,7 +66,7 @@ class Run:
     timings: dict = field(default_factory=dict)
     reference_error: float | None = None
     contact: ContactRun | None = None
-    cracks: Any = None  # the cracks' record (decm_fast.analysis.cracking.CrackRun)
+    cracks: CrackRun | None = None  # the cracks' record
 
     @property
     def iterations(self) -> int:

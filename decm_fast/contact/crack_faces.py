@@ -7,16 +7,33 @@ condensed system turned into each pair's own frame: for a copy with crack normal
 DOFs (x, y) become (normal, tangent) with the tangent ``(n_y, -n_x)``. In that frame the
 ties and laws of the twin pairs apply unchanged (axis 0 is the normal, copy b lies on the
 side n points to).
+
+:class:`CrackFaceContact` solves a field with that contact (Section 2.1 on the faces of a
+cracking run): only the pairs that close are condensed and settled, and what a solve leaves
+for the next (the pairs' states, the condensation) is a :class:`FaceContactState`.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
 import numpy as np
 import scipy.sparse as sp
 
+from .. import kernels as K
+from ..errors import ConvergenceError, Failure, SingularMatrixError
 from ..mesh import Pairs
 from ..mesh.cracks import CrackFaces
+from ..model import Model
+from ..scene import Scene, SolverOptions
+from ..solvers import Solver
+from . import SETTLES
+from .laws import OPEN, STICK, ContactHistory
 from .problem import PairProblem
+from .settle import ContactStep, PairStates, Unrestrained, step_record
+
+COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacement, let pass
 
 
 def crack_pairs(faces: CrackFaces, friction,
@@ -92,3 +109,259 @@ class CrackFaceProblem(PairProblem):
     def to_global(self, u_frame: np.ndarray) -> np.ndarray:
         """The pair DOFs' displacements in x, y from their values in the pairs' frames."""
         return self.frame @ u_frame
+
+
+@dataclass(frozen=True)
+class PairMemory:
+    """The crack face pairs' positions and states at the last contact solve (a pair is the
+    same pair after a remesh where it is at the same position)."""
+
+    points: np.ndarray
+    states: PairStates
+
+
+@dataclass(frozen=True)
+class ContactField:
+    """A field with contact on the crack faces: the displacements, and the face pairs'
+    record (None where no contact solve was needed: every face open)."""
+
+    u: np.ndarray | None
+    contact: ContactStep | None
+
+
+@dataclass
+class FaceContactState:
+    """What the contact on crack faces carries from one solve to the next: its history, the
+    pairs' states at the last contact solve (``memory``); and, rebuilt after a resume
+    (a checkpoint keeps only the first two), the pairs condensed (``problem``) with the
+    model and pairs it was condensed for (``key``) and the element states it was condensed
+    at, the pairs' solver, and the elements meshed again since the last condensation."""
+
+    history: ContactHistory
+    memory: PairMemory | None = None
+    problem: CrackFaceProblem | None = None
+    key: tuple | None = None
+    condensed_at: list = field(default_factory=list)
+    solver: Solver | None = None
+    remeshed: tuple = ()
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "problem": None, "key": None, "condensed_at": [],
+                "solver": None, "remeshed": ()}
+
+    @property
+    def corrected(self) -> bool:
+        """Whether the condensation stands at an earlier secant state, the change a load."""
+        return self.problem is not None and self.problem.correction is not None
+
+    def meshed_again(self, elements) -> None:
+        """The elements ``elements`` were meshed again (or changed) since the condensation."""
+        self.remeshed = tuple(sorted(set(self.remeshed) | set(elements)))
+
+    def forget(self) -> None:
+        """The pieces the pairs were condensed with changed: nothing is kept of them."""
+        self.problem, self.key, self.memory = None, None, None
+
+
+# mechanism(why, reason, history, nodes): the error of a piece its crack faces must hold and
+# do not (:class:`decm_fast.analysis.free_pieces.LoosePiece`)
+Mechanism = Callable[..., Exception]
+
+
+@dataclass(frozen=True)
+class OwnFriction:
+    """The initial cracks with a friction of their own: their segments' ends (k, 2) each,
+    and their Coulomb coefficients (k,)."""
+
+    start: np.ndarray
+    end: np.ndarray
+    friction: np.ndarray
+
+
+class CrackFaceContact:
+    """Fields with contact on the crack faces, by the solver options' ``contact`` settle;
+    ``friction`` the crack friction, ``own`` that of the initial cracks with their own;
+    ``tol`` the distance within which two points are the same (m)."""
+
+    def __init__(self, options: SolverOptions, comm, friction: float, own: OwnFriction,
+                 tol: float):
+        self.options = options
+        self.comm = comm
+        self.friction = friction
+        self.own = own
+        self.tol = tol
+
+    @classmethod
+    def of(cls, scene: Scene, options: SolverOptions, comm=None) -> CrackFaceContact:
+        """The contact on the crack faces of ``scene``."""
+        fr = scene.fracture
+        own = [c for c in scene.cracks if c.friction is not None]
+        return cls(options, comm, fr.crack_friction if fr is not None else 0.6, OwnFriction(
+            np.array([c.start for c in own], dtype=float).reshape(-1, 2),
+            np.array([c.end for c in own], dtype=float).reshape(-1, 2),
+            np.array([c.friction for c in own], dtype=float)), 1e-9 * max(scene.grid.extent))
+
+    def solve(self, state: FaceContactState, model: Model, faces: CrackFaces,
+              u: np.ndarray | None, factor: float, step: int,
+              iterate: np.ndarray | None = None,
+              mechanism: Mechanism | None = None) -> ContactField:
+        """The field with contact on the crack faces (Section 2.1), and the pairs' record.
+
+        While every face stays open the free solve ``u`` is the answer. Where faces would
+        overlap, the structure is condensed onto those crack face pairs and the pairs
+        settled one change at a time, as the twin pairs are: closed faces stick or slip by
+        Coulomb (``crack_friction``), open ones carry nothing. Only the pairs that close are
+        condensed (4 solves each): those closed at the last contact solve, those the free
+        solve overlaps, and any the contact solve then overlaps, added until none does. A
+        piece no support holds (``u`` is None) is held through all its pairs; while there
+        is one, ``mechanism`` makes the error of faces that cannot hold it.
+
+        ``iterate``: a secant iterate whose moduli the model now has; the pairs'
+        condensation at an earlier state is then kept, and the state's change comes in as a
+        load (:meth:`_settle`)."""
+        if not len(faces):
+            return ContactField(u, None)
+        pairs, normals, kept = crack_pairs(faces, self.face_friction(faces), model.fixed)
+        if not len(pairs):
+            if mechanism is not None:
+                raise mechanism("no crack face pair touches it")
+            return ContactField(u, None)
+        if u is None:
+            managed = np.ones(len(pairs), dtype=bool)
+            gap = np.full(len(pairs), -1.0)
+        else:
+            gap = faces.opening(u)[kept]
+            managed = self._closed_before(state, pairs) | \
+                (gap < -COMPENETRATION * displacement_scale(u))
+        if not managed.any():
+            return ContactField(u, None)
+        while True:
+            u_new, sol, ps, sub = self._settle(state, model, pairs, normals, managed, gap,
+                                               factor, step, iterate, mechanism)
+            opening = faces.opening(u_new)[kept]
+            more = ~managed & (opening < -COMPENETRATION * displacement_scale(u_new))
+            if not more.any():
+                break
+            managed |= more
+            gap = np.where(managed, np.minimum(gap, opening), gap)
+        state.memory = PairMemory(sub.points.copy(), ps)
+        return ContactField(u_new, _full_record(len(pairs), managed, ps, sol, opening, faces,
+                                                kept, u_new))
+
+    def face_friction(self, faces: CrackFaces) -> np.ndarray:
+        """The Coulomb coefficient of each crack face pair: an initial crack's own
+        ``friction`` on its segment, the crack friction elsewhere."""
+        mu = np.full(len(faces.a), self.friction)
+        own = self.own
+        if len(own.friction) and len(mu):
+            dist, which = K.nearest_segment(np.ascontiguousarray(faces.points), own.start,
+                                            own.end)
+            on = dist <= self.tol
+            mu[on] = own.friction[which[on]]
+        return mu
+
+    def _closed_before(self, state: FaceContactState, pairs: Pairs) -> np.ndarray:
+        """The pairs closed at the last contact solve (matched by position)."""
+        if state.memory is None:
+            return np.zeros(len(pairs), dtype=bool)
+        j, same = _match(pairs.points, state.memory.points, self.tol)
+        return same & (state.memory.states.state[j] != OPEN)
+
+    def _settle(self, state: FaceContactState, model: Model, pairs: Pairs, normals, managed,
+                gap, factor: float, step: int, iterate, mechanism):
+        """Condense and settle the managed pairs; the field with them, their solution and
+        states, and their Pairs.
+
+        Where a secant state changed elements since the pairs were condensed, they are
+        condensed again; or, given the ``iterate`` whose moduli the model has, the
+        condensation stays and the change comes in as the force ``(K_c - K) x``
+        (:meth:`~decm_fast.contact.PairProblem.set_correction`): condensing costs a solve
+        per pair DOF, four-fifths of a law prism's run when it was done every iteration."""
+        sub = pairs.select(managed)
+        key = (id(model), managed.tobytes())
+        prob = state.problem if state.problem is not None and state.key == key else None
+        # the last pairs' solver follows the model and the pairs now managed, keeping the
+        # factorizations of the elements whose mesh and DOF pattern did not change
+        remeshed = None if state.solver is None else (state.solver, state.remeshed)
+        keys = [model.element_key(e) for e in range(model.n_elements)]
+        try:
+            if prob is None:
+                prob = CrackFaceProblem(model, sub, normals[managed], self.options, self.comm,
+                                        remeshed)
+                state.problem, state.key, state.remeshed = prob, key, ()
+                state.condensed_at = keys
+            elif keys != state.condensed_at and iterate is None:
+                # a secant state changed some elements since: condensed at it again
+                prob.update([e for e, (a, b) in enumerate(zip(keys, state.condensed_at))
+                             if a != b])
+                state.condensed_at = keys
+            prob.set_correction(None if keys == state.condensed_at else
+                                model.reactions(iterate, None, tables=prob.tables)
+                                - model.reactions(iterate, None))
+        except SingularMatrixError:
+            if mechanism is not None:
+                raise mechanism("its crack faces cannot hold it") from None
+            raise
+        state.solver = prob.solver
+        ps = self._pair_states(state, sub, gap[managed])
+        opts = self.options
+        try:
+            sol, _ = SETTLES[opts.contact](prob, ps, step, factor, state.history, opts.tol,
+                                           opts.max_cycles, model.thickness)
+        except ConvergenceError as err:
+            if mechanism is not None and err.reason is Failure.UNRESTRAINED:
+                pair = err.pair if isinstance(err, Unrestrained) else -1
+                nodes = (int(sub.a[pair]), int(sub.b[pair])) if pair >= 0 else ()
+                raise mechanism("its crack faces open: they cannot hold it",
+                                history=err.history, nodes=nodes) from err
+            if mechanism is not None and err.reason in (Failure.MAX_CYCLES,
+                                                        Failure.CHATTERING):
+                raise mechanism("the contact on its crack faces does not settle (it slides "
+                                "on): they do not hold it", err.reason, err.history) from err
+            raise
+        prescribed = model.prescribed(factor).copy()
+        prescribed[prob.P] = prob.to_global(sol.u)
+        return prob.solver.solve(prob.loads(factor), prescribed), sol, ps, sub
+
+    def _pair_states(self, state: FaceContactState, pairs: Pairs,
+                     gap: np.ndarray) -> PairStates:
+        """The crack pairs' states to start from: those of the last contact solve where a
+        pair is still there (same position), else closed where the open solve overlaps."""
+        ps = PairStates.at_rest(pairs)
+        ps.state[:] = np.where(gap < 0, STICK, OPEN)
+        if state.memory is not None:
+            old = state.memory.states
+            j, same = _match(pairs.points, state.memory.points, self.tol)
+            for name in ("state", "debonded", "offset_t", "friction_force", "slip_ref", "sense"):
+                getattr(ps, name)[same] = getattr(old, name)[j[same]]
+        return ps
+
+
+def displacement_scale(u: np.ndarray) -> float:
+    """The largest displacement of ``u``, never below 1e-300 (what overlaps are judged by)."""
+    return max(float(np.abs(u).max()), 1e-300)
+
+
+def _match(points: np.ndarray, old: np.ndarray, tol: float):
+    """For each point the nearest of ``old``, and whether it is the same point (within tol)."""
+    if not len(old):
+        return np.zeros(len(points), dtype=np.int64), np.zeros(len(points), dtype=bool)
+    d = np.abs(points[:, None, :] - old[None, :, :]).max(axis=2)
+    j = d.argmin(axis=1)
+    return j, d[np.arange(len(j)), j] <= tol
+
+
+def _full_record(n, managed, ps, sol, opening, faces, kept, u) -> ContactStep:
+    """The record of every crack face pair: the managed ones' states and forces, the others
+    open with their opening from the field, carrying nothing."""
+    rec = step_record(ps, sol)
+    slide = faces.sliding(u)[kept]
+    out = ContactStep(state=np.full(n, OPEN), debonded=np.zeros(n, dtype=bool), gap=opening,
+                      slip=slide, normal_force=np.zeros(n), tangential_force=np.zeros(n))
+    for name in ("state", "debonded", "gap", "slip", "normal_force", "tangential_force"):
+        getattr(out, name)[managed] = getattr(rec, name)
+    return out
+
+
+__all__ = ["COMPENETRATION", "ContactField", "CrackFaceContact", "CrackFaceProblem",
+           "FaceContactState", "OwnFriction", "PairMemory", "crack_pairs", "displacement_scale"]

@@ -7,6 +7,12 @@
 - :mod:`.cracks`: the cracks of a run, their branches, and how a tip grows.
 - :mod:`.contours`: bonded inclusion contours, judged by the traction on them, along which
   a crack may detach an inclusion.
+- :mod:`.setup`: what a cracking run reads from its scene once (strengths, r, increment,
+  rule, contours).
+- :mod:`.criterion`: the criterion at every tip of a run's cracks on the merged mesh, and
+  the onset between two load states.
+- :mod:`.growth`: one increment of a tip (in its direction, along a contour, or both ways).
+- :mod:`.nucleation`: the nucleation scan and its choice, and the crack started there.
 """
 
 from .leon import NEVER_CRACKS, LeonDomain, MohrPlanes, leon_a, scan
