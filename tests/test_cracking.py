@@ -498,6 +498,22 @@ def test_nucleation_keeps_clear_of_crack_ends_not_of_its_kinks():
     np.testing.assert_array_equal(Nucleation(setup).away(cracks, q), [True, False, False, False])
 
 
+def test_tip_checks_is_the_criterion_of_the_run_before_anything_grows():
+    """tip_checks on the initial cracks at the load factor of the run's first increment:
+    the run's own check of that tip then, to the bit (the same mesh, field and criterion)."""
+    from decm_fast.analysis.cracking import tip_checks
+
+    scene = strip("pole", nucleation=False, max_increments=1)
+    with pytest.raises(d.ConvergenceError) as info:
+        d.solve(scene)
+    first = info.value.history.increments[0]
+    (tip,) = tip_checks(scene, scene.steps.load_factors[first.step - 1])
+    assert (tip.crack, tip.index) == (first.crack, first.branch)
+    np.testing.assert_array_equal(tip.branch.tip, [0.02, 0.1])
+    assert tip.check.d == first.d < 0 and tip.check.direction == first.direction
+    assert tip.check.kink == first.kink
+
+
 def test_a_mesh_that_runs_away_mid_run_raises_with_the_crack_history(monkeypatch):
     """A remesh that fails (here the fourth mesh of the run is made to) ends the run with
     a MeshError naming the step and carrying the increments made until then."""

@@ -146,7 +146,6 @@ class SecantIteration:
         self._factored = self._keys()  # the element states the solver factorized
         self._per_decade: float | None = None  # CG iterations per decade after a refresh
         self._window: list = []  # (CG iterations, decades) of the last corrections
-        self._state = None  # Model.triangle_constitutive of the state now
 
     def _keys(self) -> list:
         model = self.solver.model
@@ -189,8 +188,9 @@ class SecantIteration:
                  sum(h.factorized), h.residuals[-1] if h.residuals else 0.0)
         return u
 
-    def _correction(self, r: np.ndarray, zero: Loads, residual: float) -> tuple:
-        """The correction for the residual ``r`` (zero on the fixed DOFs), the linear
+    def _correction(self, r: np.ndarray, zero: Loads, residual: float, state) -> tuple:
+        """The correction for the residual ``r`` (zero on the fixed DOFs) of the state
+        ``state`` (:meth:`~decm_fast.model.Model.triangle_constitutive`), the linear
         iterations it took and the elements a refresh factorized after it."""
         solver = self.solver
         if self.option != "frozen":
@@ -199,7 +199,7 @@ class SecantIteration:
             return d, (0 if hist is None else hist.iterations), 0
         fixed = solver.fixed
 
-        model, state = solver.model, self._state
+        model = solver.model
 
         def apply(v):
             out = model.stiffness_product(v, state)
@@ -317,7 +317,7 @@ def iterate(x: np.ndarray, steps: SecantSteps, max_iterations: int) -> np.ndarra
 class _FreeSteps(SecantSteps):
     """The free iterations of one :meth:`SecantIteration.solve`: at ``u_k`` the moduli give
     the state (from the second iteration on) and the residual, and the correction solves
-    it (:meth:`SecantIteration._correction`)."""
+    for it (by the option's linear solve)."""
 
     one_thread = True
 
@@ -331,8 +331,10 @@ class _FreeSteps(SecantSteps):
         self.t0 = t0
         self.threshold = it.tol if it.option == "refactorize" else 0.0
         self.previous = None  # |d| of the last correction
-        # this iteration's measures: the residual (and its vector), the change of the
-        # state, the elements factorized and the linear solver's iterations
+        # this iteration's measures: the state's products (Model.triangle_constitutive), the
+        # residual (and its vector), the change of the state, the elements factorized and
+        # the linear solver's iterations
+        self.constitutive = None
         self.r = np.zeros(0)
         self.residual = 0.0
         self.change = 0.0
@@ -356,11 +358,11 @@ class _FreeSteps(SecantSteps):
                 self.loads = self.loads_now()
                 self.f = model.global_load(self.loads)
             if it.option == "refactorize":
-                factorized = it._refactorize()
+                factorized = it.factorize_state()
         # the products of this state, matrix-free: at 16 x 16 elements one costs a tenth
         # of assembling the secant stiffness
-        it._state = model.triangle_constitutive()
-        ku = model.stiffness_product(u, it._state)
+        self.constitutive = model.triangle_constitutive()
+        ku = model.stiffness_product(u, self.constitutive)
         r = self.f - ku
         r[it.solver.fixed] = 0.0
         scale = max(float(np.linalg.norm(ku)), float(np.linalg.norm(self.f)))
@@ -378,7 +380,8 @@ class _FreeSteps(SecantSteps):
                         min(h.residuals))
 
     def correction(self, k: int, u: np.ndarray) -> np.ndarray:
-        d, self.linear, refreshed = self.it._correction(self.r, self.zero, self.residual)
+        d, self.linear, refreshed = self.it._correction(self.r, self.zero, self.residual,
+                                                        self.constitutive)
         self.factorized += refreshed
         return d
 
