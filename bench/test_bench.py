@@ -59,11 +59,11 @@ def _skfem_solve(scene):
     from skfem.helpers import ddot, sym_grad, trace
 
     from decm_fast.mesh import build_mesh
-    from decm_fast.model import build_model
+    from decm_fast.model import Model
 
     t0 = time.perf_counter()
     gm = build_mesh(scene)
-    model = build_model(scene, gm)
+    model = Model(scene, gm)
     t1 = time.perf_counter()
     mesh = MeshTri(gm.points.T.copy(), gm.triangles.T.copy())
     e = ElementVector(ElementTriP1())
@@ -157,10 +157,10 @@ def test_assembly_speed_against_scikit_fem(benchmark, records):
     from skfem.models.elasticity import linear_elasticity
 
     from decm_fast.mesh import build_mesh
-    from decm_fast.model import build_model
+    from decm_fast.model import Model
 
     scene = WORKLOADS["periodic"](min(32, max_size()))
-    model = build_model(scene, build_mesh(scene))
+    model = Model(scene, build_mesh(scene))
     gm = model.mesh
     model.global_stiffness()  # first call: kernels loaded
     ours = []

@@ -423,12 +423,12 @@ def test_element_forces_equal_the_assembled_product():
     elements, whole; an element's own, its upper triangle) give the assembled K u, and the
     absolute row sums bound the assembled matrix's (Gershgorin)."""
     from decm_fast.mesh import build_mesh
-    from decm_fast.model import build_model
+    from decm_fast.model import Model
     from decm_fast.model.forces import ElementForces
     from decm_fast.scene import workloads
 
     for scene in (workloads.periodic(3), workloads.random(3)):
-        model = build_model(scene, build_mesh(scene))
+        model = Model(scene, build_mesh(scene))
         forces = ElementForces(model)
         assert forces.shared
         K = model.global_stiffness().tocsr()

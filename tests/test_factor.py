@@ -46,7 +46,7 @@ from decm_fast.contact.pair_system import BorderedPairSystem  # noqa: E402
 from decm_fast.contact.ties import tie_groups  # noqa: E402
 from decm_fast.errors import SingularMatrixError  # noqa: E402
 from decm_fast.mesh import build_mesh  # noqa: E402
-from decm_fast.model import build_model  # noqa: E402
+from decm_fast.model import Model  # noqa: E402
 from decm_fast.solvers import cholmod  # noqa: E402
 
 
@@ -68,7 +68,7 @@ def test_cholmod_binding_refuses_singular_matrices():
         cholmod.CholmodFactor(sp.csr_matrix(np.array([[1.0, 1.0], [1.0, 1.0]])))
     # a floating element's stiffness: its rigid-body modes give round-off pivots, not zeros
     scene = grid_scene(1, 1, mesh=0.01)
-    K = build_model(scene, build_mesh(scene)).element_stiffnesses()[0]
+    K = Model(scene, build_mesh(scene)).element_stiffnesses()[0]
     with pytest.raises(SingularMatrixError, match="numerically singular"):
         cholmod.CholmodFactor(K)
     # node 0 held, and node 1 (further along the bottom side) held vertically: restrained
@@ -83,7 +83,7 @@ def test_element_factor_blocks_against_cholmod_and_a_dense_solve():
     solve. On a 3,000-DOF element CHOLMOD left to itself picks a supernodal factor (whose
     arrays the kernel does not read), and the element factor is simplicial all the same."""
     scene = grid_scene(1, 1, mesh=0.0012)
-    K = build_model(scene, build_mesh(scene)).element_stiffnesses()[0]
+    K = Model(scene, build_mesh(scene)).element_stiffnesses()[0]
     keep = np.setdiff1d(np.arange(K.shape[0]), [0, 1, 3])  # as above: restrained
     A = K[keep][:, keep].tocsr()
     assert A.shape[0] > 2000
@@ -145,7 +145,7 @@ def test_every_backend_refuses_a_floating_element(backend, monkeypatch):
     monkeypatch.setattr(factor, "BACKEND", backend)
     monkeypatch.setattr(factor, "_warned", True)
     scene = grid_scene(1, 1, mesh=0.01)
-    K = build_model(scene, build_mesh(scene)).element_stiffnesses()[0]
+    K = Model(scene, build_mesh(scene)).element_stiffnesses()[0]
     with pytest.raises(SingularMatrixError, match="singular"):
         factor.factorize(K)
 

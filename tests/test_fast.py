@@ -8,7 +8,7 @@ from conftest import grid_scene, in_numba_threads, rel_max
 
 import decm_fast as d
 from decm_fast.mesh import build_mesh
-from decm_fast.model import build_model
+from decm_fast.model import Model
 from decm_fast.scene import workloads
 from decm_fast.solvers import coarse_space, slots, substructure
 
@@ -97,7 +97,7 @@ def test_iterations_do_not_grow_with_the_number_of_elements():
 
 def test_periodic_grid_needs_nine_factorizations():
     scene = workloads.periodic(5)
-    model = build_model(scene, build_mesh(scene))
+    model = Model(scene, build_mesh(scene))
     assert model.mesh.n_distinct == 1
     sub = substructure.Substructure(model)
     # corner, edge and interior positions: 3 x 3 patterns of one mesh (a 5 x 5 grid has
@@ -156,7 +156,7 @@ def test_stiff_contacts_join_the_coarse_space():
     res, err = agree(scene, "decm-fast")
     assert err < TOL
     assert res.iterations <= 15 and res.history.condition < 10
-    model = build_model(scene, build_mesh(scene))
+    model = Model(scene, build_mesh(scene))
     coarse = substructure.Substructure(model).coarse
     contact = coarse_space.stiff_contact(model)
     # the side midpoints where the inclusions touch are coarse DOFs, besides the cross points
@@ -200,7 +200,7 @@ def test_edge_averages_equal_monolithic_on_random_grid():
 
 def test_edge_averages_are_the_shared_sides():
     scene = workloads.periodic(5)
-    model = build_model(scene, build_mesh(scene))
+    model = Model(scene, build_mesh(scene))
     sub = substructure.Substructure(model)
     coarse, s = sub.coarse, sub.slots
     # 2 x 5 x 4 sides inside the grid, two components each

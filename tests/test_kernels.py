@@ -10,7 +10,7 @@ from skfem.helpers import ddot, sym_grad, trace
 import decm_fast as d
 from decm_fast import kernels as K
 from decm_fast.mesh import build_mesh
-from decm_fast.model import build_model, constitutive, stiffness
+from decm_fast.model import Model, constitutive, stiffness
 from decm_fast.model.assembly import stiffness_arrays
 
 
@@ -55,7 +55,7 @@ def test_stiffness_equals_skfem_p1(analysis):
     scene = grid_scene(2, 2, mesh=0.008, radius=0.0125, inclusion_size=0.004,
                        analysis=d.Analysis(type=analysis, thickness=0.7))
     gm = build_mesh(scene)
-    model = build_model(scene, gm)
+    model = Model(scene, gm)
     ours = model.global_stiffness()
     ref = skfem_stiffness(gm.points, gm.triangles, gm.tri_material, scene)
     diff = abs(ours - ref).max()
@@ -253,7 +253,7 @@ def test_reactions_element_by_element_equal_the_global_product():
     """Model.reactions (the element_products kernel, one stiffness per group of elements)
     against the assembled matrix: one field, two columns, and a few DOFs."""
     scene = grid_scene(3, 3, mesh=0.01, radius=0.012, inclusion_size=0.004)
-    m = build_model(scene, build_mesh(scene))
+    m = Model(scene, build_mesh(scene))
     u = np.random.default_rng(0).standard_normal(m.n_dofs)
     K, loads = m.global_stiffness(), m.loads(1.0)
     f = m.global_load(loads)

@@ -18,7 +18,7 @@ from test_kernels import skfem_stiffness
 
 import decm_fast as d
 from decm_fast.mesh import build_mesh
-from decm_fast.model import build_model
+from decm_fast.model import Model
 from decm_fast.solvers import MonolithicSolver
 
 
@@ -30,7 +30,7 @@ def test_monolithic_equals_skfem(analysis):
     scene = grid_scene(2, 3, mesh=0.006, radius=0.01, inclusion_size=0.003, loads=loads,
                        analysis=d.Analysis(type=analysis, thickness=0.5))
     gm = build_mesh(scene)
-    model = build_model(scene, gm)
+    model = Model(scene, gm)
     solver = MonolithicSolver(model, scene.solver)
     u = solver.solve(model.loads(), model.prescribed())
 

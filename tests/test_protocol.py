@@ -8,7 +8,7 @@ from conftest import grid_scene, rel_max
 import decm_fast as d
 from decm_fast.contact import PairProblem
 from decm_fast.mesh import build_mesh, split_twins
-from decm_fast.model import build_model
+from decm_fast.model import Model
 from decm_fast.scene import workloads
 from decm_fast.solvers import SOLVERS, make_solver
 
@@ -16,7 +16,7 @@ SOFT = d.Material(E=2.0e6, nu=0.3)  # a tenth of the matrix: a damaged element
 
 
 def model_of(scene):
-    return build_model(scene, build_mesh(scene))
+    return Model(scene, build_mesh(scene))
 
 
 def solve_fresh(model, options):
@@ -136,7 +136,7 @@ def test_result_keeps_the_material_state_of_its_step():
 def test_pair_problem_recondenses_the_groups_of_the_changed_elements():
     scene = d.load_scene(d.shipped_scene("contact_masonry_wall"))
     mesh, pairs = split_twins(build_mesh(scene), scene)
-    model = build_model(scene, mesh)
+    model = Model(scene, mesh)
     opts = d.SolverOptions(method="decm-fast", tol=1e-12)
     prob = PairProblem(model, pairs, opts)
     solves = prob.condensing_solves
@@ -176,7 +176,7 @@ def test_remesh_factorizes_the_remeshed_element_only(method):
                if unsplit.elements[e].key != model.mesh.elements[e].key]
     e = model.mesh.element_index(3, 4)
     assert changed == [e]
-    cracked = build_model(scene, split_crack_nodes(unsplit, unsplit.crack_edges)[0])
+    cracked = Model(scene, split_crack_nodes(unsplit, unsplit.crack_edges)[0])
     assert cracked.n_dofs > model.n_dofs
     done = solver.remesh(cracked, changed)
     assert done.elements == (e,) and done.factorizations == 1

@@ -10,7 +10,7 @@ import decm_fast as d
 from decm_fast import kernels
 from decm_fast.mesh import build_mesh
 from decm_fast.mesh.cracks import CrackLayout, split_crack_nodes
-from decm_fast.model import build_model
+from decm_fast.model import Model
 from decm_fast.scene import workloads
 from decm_fast.solvers import make_solver, slots
 from decm_fast.solvers.carry_over import carried
@@ -24,7 +24,7 @@ INDEX = {None: ("elements", "etype"), "interface": ("gamma_dofs", "gamma_of", "l
 
 
 def model_of(scene):
-    return build_model(scene, build_mesh(scene))
+    return Model(scene, build_mesh(scene))
 
 
 def cracked(scene, model, cracks):
@@ -37,7 +37,7 @@ def cracked(scene, model, cracks):
     unsplit = build_mesh(scene, lay, reuse=model.mesh)
     changed = [e for e in range(model.n_elements)
                if unsplit.elements[e].key != model.mesh.elements[e].key]
-    return build_model(scene, split_crack_nodes(unsplit, unsplit.crack_edges)[0]), changed
+    return Model(scene, split_crack_nodes(unsplit, unsplit.crack_edges)[0]), changed
 
 
 def assert_same_index(solver, fresh):

@@ -3,7 +3,10 @@ that grows cracks in them, and explicit dynamics on the time complex (Section 4)
 
 - :mod:`.run`: :func:`solve`, which sends a scene to its analysis;
 - :mod:`.static`: the static load steps, bonded or with contact (:func:`solve_static`);
-- :mod:`.cracking`: the load steps that grow cracks;
+- :mod:`.cracking`: the load steps that grow cracks (the loop of Fig. 32), on its working
+  state (:mod:`.crack_state`), with its records (:mod:`.crack_records`), the pieces the
+  cracks cut free (:mod:`.free_pieces`) and the secant iterations around the crack faces'
+  contact (:mod:`.crack_secant`);
 - :mod:`.dynamics`: the explicit dynamic run (:func:`simulate`), its records in
   :mod:`.dynamic_records`;
 - :mod:`.records`, :mod:`.equilibrium`, :mod:`.checkpoint` and :mod:`.resources`: what a

@@ -57,7 +57,7 @@ from ..fracture.tips import TipCheck
 from ..mesh import GridMesh, build_mesh
 from ..mesh.cracks import CrackFaces, split_crack_nodes
 from ..model import Model
-from ..scene import Scene, SceneError, SolverOptions
+from ..scene import Scene, SolverOptions
 from ..solvers import BACKEND, SOLVERS, make_solver
 from .checkpoint import Checkpoint, Saved
 from .crack_records import CrackHistory, CrackRun, CrackStep, Increment, Onset, StepField
@@ -121,10 +121,6 @@ class CrackingAnalysis:
         saved) continues after the last step saved. ``condense_every``: the secant
         iterations around a contact solve keep the crack pairs' condensation for so many
         iterations (:mod:`.crack_secant`)."""
-        if scene.relaxed_sides():
-            raise SceneError("interfaces", [i.kind for i in scene.interfaces],
-                             "cracks together with contact or cohesive interfaces are not "
-                             "supported yet")
         self.scene = scene
         self.options = options
         self.comm = comm

@@ -43,7 +43,7 @@ from .. import kernels
 from ..contact.explicit import PairImpulses
 from ..errors import ConvergenceError, Failure
 from ..mesh import build_mesh, split_twins
-from ..model import build_model
+from ..model import Model
 from ..model.forces import ElementForces
 from ..model.inertia import (
     SAFETY,
@@ -224,7 +224,7 @@ def simulate(scene: Scene, progress=None) -> DynamicResult:
     pairs = None
     if scene.relaxed_sides():
         mesh, pairs = split_twins(mesh, scene)
-    model = build_model(scene, mesh)
+    model = Model(scene, mesh)
     probes = locate_probes(scene, mesh)
     masses = nodal_masses(model)
     damping = d.damping

@@ -18,7 +18,7 @@ import numpy as np
 from ..contact import SETTLES, ContactHistory, PairProblem, PairStates, step_record
 from ..errors import SingularMatrixError
 from ..mesh import Pairs, Share, block_partition, build_mesh, split_twins
-from ..model import Model, build_model
+from ..model import Model
 from ..output.result import Result
 from ..scene import Scene, SolverOptions
 from ..solvers import BACKEND, make_solver
@@ -197,7 +197,7 @@ def solve_static(scene: Scene, progress=None, comm=None, checkpoint: Checkpoint 
     if scene.relaxed_sides():
         mesh, pairs = split_twins(mesh, scene)
     t1 = time.perf_counter()
-    model = build_model(scene, mesh)
+    model = Model(scene, mesh)
     t2 = time.perf_counter()
     run = StaticAnalysis(model, opts, pairs, comm, progress, checkpoint, saved).run()
     total = time.perf_counter() - t0

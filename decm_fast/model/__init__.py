@@ -3,7 +3,7 @@
 from .assembly import stiffness
 from .loads import Loads, global_load
 from .materials import constitutive, imposed_strain
-from .model import Model, build_model
+from .model import Model
 
-__all__ = ["Loads", "Model", "build_model", "constitutive", "global_load", "imposed_strain",
+__all__ = ["Loads", "Model", "constitutive", "global_load", "imposed_strain",
            "stiffness"]

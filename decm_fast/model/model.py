@@ -544,9 +544,3 @@ class Model:
         """Per platen, the sum over its DOFs of ``r`` (n_dofs, columns): the resultant of
         reactions, or the work conjugate of a platen's motion."""
         return np.array([r[p.dofs].sum(axis=0) for p in self.platens])
-
-
-def build_model(scene: Scene, mesh: GridMesh) -> Model:
-    """The model of ``scene`` on ``mesh``: loads, supports, prescribed displacements
-    (element stiffnesses on demand)."""
-    return Model(scene, mesh)
