@@ -43,17 +43,10 @@ class BDDC:
     def coarse_matrix(self) -> sp.csr_matrix:
         """The coarse problem: every element's ``Phi' S Phi`` summed over the coarse DOFs
         (of all ranks)."""
-        sub, s = self.sub, self.sub.slots
-        rows, cols, vals = [], [], []
-        for t, b, m in s.blocks:
-            c = s.nC[t]
-            P = s.coarse_block(s.pidx, t, b, m)
-            rows.append(np.repeat(P, c, axis=1).ravel())
-            cols.append(np.tile(P, (1, c)).ravel())
-            vals.append(np.tile(sub.types[t].S_coarse.ravel(), m))
+        sub = self.sub
         n = self.coarse.n_coarse
-        parts = sub.comm.allgather((np.concatenate(rows), np.concatenate(cols),
-                                    np.concatenate(vals)))
+        parts = sub.comm.allgather(sub.slots.matrix_triplets(
+            True, lambda t: sub.types[t].S_coarse))
         rows, cols, vals = (np.concatenate([p[k] for p in parts]) for k in range(3))
         return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
 

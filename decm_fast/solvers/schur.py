@@ -64,17 +64,10 @@ class SchurComplement:
     def assembled(self) -> sp.csr_matrix:
         """The twin-node stiffness as one sparse matrix (for the direct interface solve;
         one process only)."""
-        sub, s = self.sub, self.sub.slots
-        rows, cols, vals = [], [], []
-        for t, b, m in s.blocks:
-            n = s.nB[t]
-            G = s.block(s.gidx, t, b, m)
-            rows.append(np.repeat(G, n, axis=1).ravel())
-            cols.append(np.tile(G, (1, n)).ravel())
-            vals.append(np.tile(sub.types[t].S.ravel(), m))
+        sub = self.sub
+        rows, cols, vals = sub.slots.matrix_triplets(False, lambda t: sub.types[t].S)
         n = self.n_gamma
-        return sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                             shape=(n, n)).tocsr()
+        return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
 
     # ---------------------------------------------------------------- loads and recovery
     def condensed_rhs(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:

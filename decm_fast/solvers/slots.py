@@ -127,6 +127,20 @@ class ElementSlots:
         o = self.poff[b]
         return arr[o:o + m * c].reshape(m, c)
 
+    def matrix_triplets(self, coarse: bool, dense) -> tuple:
+        """The (rows, cols, values) that sum every element's dense matrix ``dense(t)`` (of
+        its type ``t``) onto its twin DOFs (``coarse``: its coarse DOFs), for a sparse
+        matrix: the twin-node stiffness, or BDDC's coarse problem."""
+        index, block = (self.pidx, self.coarse_block) if coarse else (self.gidx, self.block)
+        rows, cols, vals = [], [], []
+        for t, b, m in self.blocks:
+            G = block(index, t, b, m)
+            n = G.shape[1]
+            rows.append(np.repeat(G, n, axis=1).ravel())
+            cols.append(np.tile(G, (1, n)).ravel())
+            vals.append(np.tile(dense(t).ravel(), m))
+        return np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+
     def sum_to_gamma(self, packed: np.ndarray) -> np.ndarray:
         """Sum packed per-element values onto this rank's twin DOFs (before assembly)."""
         # (an empty interface makes bincount return integers)
