@@ -303,16 +303,62 @@ def test_a_cohesive_tip_turning_back_on_its_path_stops_the_run(heading_deg, refu
     assert err.value.reason == "turned_back" and "step 7" in str(err.value)
 
 
-def test_petersson_beams_cohesive_tip_is_refused_where_it_turns_back():
-    # the known defect of the direction rules with cohesive faces in bending (docs: how-to
-    # cracks): the crack rises from the notch, then would run back down to it; the run
-    # stops there, naming the step, rather than return a beam that stiffens again
+def test_petersson_beam_cracks_straight_through_its_peak_and_softens():
+    # the cohesive tip's rule (principal: local symmetry on the averaged stress) keeps the
+    # mode I crack of a deep-notched beam straight although its T-stress is positive (the
+    # pole rule, the hoop stress's peak and the normal to sigma_1 all turned it sideways and
+    # back, docs/explanation/cracks.md), and stops the tip where the ligament ahead is in
+    # compression: the curve rises to its peak and softens to the last step
     scene = d.load_scene(Path(__file__).parent.parent / "bench" / "scenes"
                          / "petersson_beam.toml")
-    with pytest.raises(d.ConvergenceError) as err:
-        d.solve(scene)
-    assert err.value.reason == "turned_back" and "step 15" in str(err.value)
-    assert err.value.history is not None and err.value.history.steps  # the steps before
+    res = d.solve(scene)
+    curve = res.load_curve()
+    assert len(curve.load) == 50
+    path = np.concatenate(res.crack_paths())
+    assert np.abs(path[:, 0] - 1.0).max() < 2e-3  # straight up from the notch
+    assert 0.16 < path[:, 1].max() < 0.2  # it rose most of the ligament, not through it
+    peak = int(np.argmax(np.abs(curve.load)))
+    # pinned (2026-12-24): 0.772 kN at 0.37 mm, code_aster's reference point 0.774 at 0.365
+    assert abs(curve.load[peak]) == pytest.approx(772.0, rel=0.01)
+    assert 0.3e-3 < abs(curve.displacement[peak]) < 0.45e-3
+    assert abs(curve.load[-1]) < 0.7 * abs(curve.load[peak])  # softened
+    # the faces spent no more than G_F over the ligament (0.1 m x 0.05 m)
+    assert 0.0 < curve.dissipated[-1] <= 124.0 * 0.1 * 0.05
+
+
+def test_the_principal_rule_keeps_a_mode_i_tip_straight_under_a_positive_t_stress():
+    # a uniform field whose stress along a vertical crack (sigma_yy, the T-stress) exceeds
+    # the stress across it: the pole rule follows sigma_1 and turns the tip 90 deg; the
+    # principal rule extends along the principal plane nearer the heading, straight
+    from decm_fast.fracture.tips import check_tip
+    pts, tris = _square_mesh(0.2, 21)
+    stress = np.tile([1.0e6, 2.0e6, 0.0], (len(tris), 1))
+    mat = np.zeros(len(tris), dtype=np.int64)
+    f_t, a = np.array([0.5e6]), np.array([5.0e6])
+    tip = np.array([0.0, 0.0])
+    common = (tip, 0.5 * math.pi, 0.02, 12)
+    pole = check_tip(*common, "pole", pts, tris, stress, mat, f_t, a, front=True)
+    principal = check_tip(*common, "principal", pts, tris, stress, mat, f_t, a, front=True)
+    assert abs(abs(pole.kink) - 0.5 * math.pi) < 1e-6
+    assert abs(principal.kink) < 1e-9
+    # its onset is the traction across the plane it extends: sigma_xx against f_t
+    assert principal.d == pytest.approx(0.5e6 - 1.0e6, rel=1e-9)
+    # a sheared field turns it onto the principal plane nearer the heading
+    stress[:, 2] = 0.4e6
+    sheared = check_tip(*common, "principal", pts, tris, stress, mat, f_t, a, front=True)
+    theta1 = 0.5 * math.atan2(0.8e6, -1.0e6)
+    assert sheared.kink == pytest.approx(
+        math.remainder(theta1 - 0.5 * math.pi, math.pi), abs=1e-9)
+
+
+def _square_mesh(half: float, n: int):
+    """A structured triangle mesh of the square [-half, half]^2, n nodes a side."""
+    x = np.linspace(-half, half, n)
+    X, Y = np.meshgrid(x, x)
+    pts = np.column_stack([X.ravel(), Y.ravel()])
+    k = np.arange(n * n).reshape(n, n)
+    a, b, c, e = k[:-1, :-1].ravel(), k[:-1, 1:].ravel(), k[1:, :-1].ravel(), k[1:, 1:].ravel()
+    return pts, np.concatenate([np.column_stack([a, b, e]), np.column_stack([a, e, c])])
 
 
 def test_the_load_curve_carries_the_energy_the_faces_dissipated():

@@ -13,6 +13,17 @@ Two rules give the direction:
   planes, at +-alpha from it. Of the two, the tip takes the one that points nearer the
   critical vertex: the crack runs into the material whose circle is critical, which is
   how we read the paper's "constraint conditions".
+- ``principal`` (the default with cohesive faces): the principle of local symmetry
+  (Goldstein and Salganik) on the stress averaged around the tip, each triangle within
+  ``PRINCIPAL_REACH`` r weighted by its area and a Gaussian of its distance (standard
+  deviation r), as Wells and Sluys (2001) average it: the crack extends along a principal
+  plane of that stress (no shear across it), the one nearer the heading whose normal
+  stress is tensile. A cohesive tip's field is smooth: on the crack line ahead of a mode I
+  process zone the stress along the crack equals the stress across it plus the T-stress
+  (Westergaard), so sigma_1 there is often the stress *along* the crack (a deep-notched
+  beam's T-stress is positive), and every rule that follows the largest stress, the pole
+  rule, the hoop stress's peak or the normal to sigma_1, turned Petersson's beam sideways
+  and back. A crack in pure mode I keeps straight, as linear fracture mechanics does.
 - ``hoop``: the generalised maximum tangential stress on the same circle: the hoop stress
   sampled along it, fitted with the first five terms of Williams' expansion, and the fit's
   maximum ahead of the faces. Where the circle meets a second material the expansion does
@@ -41,6 +52,7 @@ from .. import kernels as K
 TIE = 0.05  # d within 5% of the critical circle's radius: critical together
 HOOP_SAMPLES = 16  # hoop-stress samples per polygon side
 BRANCH_SHARE = 1 / 3  # the least weight each of two planes needs for the tip to branch
+PRINCIPAL_REACH = 2.0  # tip radii: the disc the principal rule averages the stress over
 
 
 @dataclass(frozen=True)
@@ -146,7 +158,8 @@ def _line(angle):
 def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: str,
               points: np.ndarray, triangles: np.ndarray, stress: np.ndarray,
               material: np.ndarray, f_t: np.ndarray, a: np.ndarray,
-              candidates: np.ndarray | None = None, vertex: str = "triangle") -> TipCheck:
+              candidates: np.ndarray | None = None, vertex: str = "triangle",
+              front: bool = False) -> TipCheck:
     """The criterion at the tip ``tip`` growing along ``heading`` (rad), from the triangle
     stresses ``stress`` (M, 3) of the mesh (``points``, ``triangles``), the triangles'
     ``material`` and the strength tables ``f_t``, ``a`` per material (``f_t = inf``: never
@@ -156,13 +169,16 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     :func:`vertex_stress`), or the triangle's for the onset and the nodal one for the
     direction (``"split"``, :data:`READINGS`). ``d``, ``R`` and ``vertex_d`` are the onset
     reading's; the direction, the fork and the vertices critical together the direction
-    reading's."""
+    reading's. ``front``: only the vertices ahead of the tip (within 90 deg of the
+    heading) are read, as at a cohesive tip, whose faces just behind carry f_t."""
     phi = heading + 2 * math.pi * np.arange(sides) / sides
     verts = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
     cand = near_triangles(tip, 1.01 * radius, points, triangles, candidates)
     tri = locate(verts, points, triangles, cand)
     behind = np.abs(wrap_angle(phi - heading - math.pi)) < 1e-9
     use = (tri >= 0) & ~behind
+    if front:
+        use &= np.abs(wrap_angle(phi - heading)) <= 0.5 * math.pi + 1e-9
     onset_reading, direction_reading = READINGS[vertex]
     circles = {}
     for reading in {onset_reading, direction_reading}:
@@ -187,6 +203,15 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     tie = np.flatnonzero(dd <= dd[j0] + TIE * max(Rd[j0], 1e-300))
     kink = _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress,
                       material) if rule == "hoop" else None
+    if rule == "principal":
+        kink = _principal_kink(tip, heading, radius, points, triangles, stress, material,
+                               candidates)
+        ahead = _traction_ahead(tip, heading + kink, radius, points, triangles, stress,
+                                material, cand)
+        if ahead is not None:  # the onset: the traction across the plane the tip would add
+            t_n, mat = ahead
+            return TipCheck(float(f_t[mat] - t_n), float(R[k0]), (), float(wrap_angle(
+                heading + kink)), float(kink), verts, d)
     fork = None
     if kink is None:
         kink, fork = _pole_kink(j0, sides, dd, theta1, alpha, Rd, phi, heading)
@@ -233,6 +258,49 @@ def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> tuple:
                                                       two[0] >= two[1]) else 1
                 return two[first], two[1 - first]
     return mean, None
+
+
+def _principal_kink(tip, heading, radius, points, triangles, stress, material,
+                    candidates) -> float:
+    """The principal rule's direction (rad, from the heading): a principal plane of the
+    weighted mean stress within ``PRINCIPAL_REACH`` r of the tip, in the material at the
+    tip, the one nearer the heading of those in tension (sigma_1's where neither is)."""
+    cand = near_triangles(tip, PRINCIPAL_REACH * radius, points, triangles, candidates)
+    p = points[triangles[cand]]
+    rho2 = ((p.mean(axis=1) - tip) ** 2).sum(axis=1) / radius**2
+    ahead = tip + 1e-3 * radius * np.array([math.cos(heading), math.sin(heading)])
+    at = locate(ahead[None, :], points, triangles, cand)[0]
+    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    w = np.where(rho2 <= PRINCIPAL_REACH**2, area * np.exp(-0.5 * rho2), 0.0)
+    if at >= 0:
+        w = np.where(material[cand] == material[at], w, 0.0)
+    if not w.sum() > 0:
+        return 0.0
+    sx, sy, txy = (w[:, None] * stress[cand]).sum(axis=0) / w.sum()
+    theta1 = 0.5 * math.atan2(2.0 * txy, sx - sy)  # sigma_1's direction
+    s2 = 0.5 * (sx + sy) - math.hypot(0.5 * (sx - sy), txy)
+    across1 = float(_line(theta1 + 0.5 * math.pi - heading))  # the plane normal to sigma_1
+    across2 = float(_line(theta1 - heading))  # the plane normal to sigma_2
+    return across2 if s2 > 0 and abs(across2) < abs(across1) else across1
+
+
+def _traction_ahead(tip, direction, radius, points, triangles, stress, material,
+                    cand) -> tuple[float, int] | None:
+    """The normal stress (Pa) across a crack line heading ``direction`` from ``tip``, read
+    (as :func:`vertex_stress` interpolates it) a tip radius ahead, or a half or a quarter
+    where the domain ends before; with the material there. None where the line leaves the
+    material at once."""
+    u = np.array([math.cos(direction), math.sin(direction)])
+    n = np.array([-u[1], u[0]])
+    for f in (1.0, 0.5, 0.25):
+        q = (tip + f * radius * u)[None, :]
+        tri = locate(q, points, triangles, cand)
+        if tri[0] >= 0:
+            s = vertex_stress(q, tri, points, triangles, stress, material, cand)[0]
+            return (float(s[0] * n[0] ** 2 + s[1] * n[1] ** 2 + 2 * s[2] * n[0] * n[1]),
+                    int(material[tri[0]]))
+    return None
 
 
 def williams_hoop(theta: np.ndarray) -> np.ndarray:

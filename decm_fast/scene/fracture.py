@@ -23,7 +23,7 @@ from .values import (
 __all__ = ["Crack", "Fracture"]
 
 
-DIRECTIONS = ("pole", "hoop")
+DIRECTIONS = ("pole", "hoop", "principal")
 VERTEX_STRESSES = ("triangle", "nodal", "split")
 LOOSE_PIECES = ("stop", "remove")
 FACES = ("free", "cohesive")
@@ -51,9 +51,14 @@ class Fracture:
     """Crack propagation (the ``[fracture]`` section). Without it nothing cracks.
 
     ``direction``: where a tip goes on the polygon of radius r around it, ``"pole"`` (from
-    the Mohr pole to the tangency point of the critical circle: the paper's rule) or
-    ``"hoop"`` (the largest hoop stress on the circle, a generalised MTS); both extend a tip
-    when its most critical circle crosses Leon's domain. ``tip_radius`` (m): r; by
+    the Mohr pole to the tangency point of the critical circle: the paper's rule; the
+    default with free faces) or ``"hoop"`` (the largest hoop stress on the circle, a
+    generalised MTS); both extend a tip when its most critical circle crosses Leon's
+    domain. ``"principal"`` (the default with cohesive faces): the principle of local
+    symmetry on the stress averaged around the tip, a principal plane of it, the one nearer
+    the heading in tension; the tip extends when the normal stress across that plane, a tip
+    radius ahead, reaches the strength (times the lead of cohesive tips)
+    (:mod:`decm_fast.fracture.tips`). ``tip_radius`` (m): r; by
     default it follows from each material's fracture energy (:meth:`radius`). ``polygon``:
     number of sides of the tip polygon (6 to 72, default 12). ``increment`` (m): crack
     advance per growth, at most r (default r / 2, :meth:`step`). ``max_increments``: growths
@@ -86,7 +91,7 @@ class Fracture:
     beta^2 w_t^2)`` (0 to 10, default 1).
     """
 
-    direction: str = "pole"
+    direction: str | None = None
     tip_radius: float | None = None
     polygon: int = 12
     increment: float | None = None
@@ -101,8 +106,10 @@ class Fracture:
     shear_weight: float = 1.0
 
     def __post_init__(self):
-        choice("direction", self.direction, DIRECTIONS)
         choice("faces", self.faces, FACES)
+        if self.direction is None:
+            object.__setattr__(self, "direction", "principal" if self.cohesive else "pole")
+        choice("direction", self.direction, DIRECTIONS)
         choice("softening", self.softening, SOFTENING)
         beta = number("shear_weight", self.shear_weight, nonnegative=True)
         if not SHEAR_WEIGHT_SPAN[0] <= beta <= SHEAR_WEIGHT_SPAN[1]:
