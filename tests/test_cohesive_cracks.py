@@ -304,7 +304,7 @@ def test_a_cohesive_tip_turning_back_on_its_path_stops_the_run(heading_deg, refu
 
 
 def test_petersson_beam_cracks_straight_through_its_peak_and_softens():
-    # the cohesive tip's rule (principal: local symmetry on the averaged stress) keeps the
+    # the cohesive tip's rule (traction: MTS with the averaged traction's mixity) keeps the
     # mode I crack of a deep-notched beam straight although its T-stress is positive (the
     # pole rule, the hoop stress's peak and the normal to sigma_1 all turned it sideways and
     # back, docs/explanation/cracks.md), and stops the tip where the ligament ahead is in
@@ -326,10 +326,10 @@ def test_petersson_beam_cracks_straight_through_its_peak_and_softens():
     assert 0.0 < curve.dissipated[-1] <= 124.0 * 0.1 * 0.05
 
 
-def test_the_principal_rule_keeps_a_mode_i_tip_straight_under_a_positive_t_stress():
+def test_the_traction_rule_keeps_a_mode_i_tip_straight_under_a_positive_t_stress():
     # a uniform field whose stress along a vertical crack (sigma_yy, the T-stress) exceeds
     # the stress across it: the pole rule follows sigma_1 and turns the tip 90 deg; the
-    # principal rule extends along the principal plane nearer the heading, straight
+    # traction rule reads the traction on the plane ahead (no shear: mode I), straight
     from decm_fast.fracture.tips import check_tip
     pts, tris = _square_mesh(0.2, 21)
     stress = np.tile([1.0e6, 2.0e6, 0.0], (len(tris), 1))
@@ -338,17 +338,22 @@ def test_the_principal_rule_keeps_a_mode_i_tip_straight_under_a_positive_t_stres
     tip = np.array([0.0, 0.0])
     common = (tip, 0.5 * math.pi, 0.02, 12)
     pole = check_tip(*common, "pole", pts, tris, stress, mat, f_t, a, front=True)
-    principal = check_tip(*common, "principal", pts, tris, stress, mat, f_t, a, front=True)
+    rule = check_tip(*common, "traction", pts, tris, stress, mat, f_t, a, front=True)
     assert abs(abs(pole.kink) - 0.5 * math.pi) < 1e-6
-    assert abs(principal.kink) < 1e-9
+    assert abs(rule.kink) < 1e-9
     # its onset is the traction across the plane it extends: sigma_xx against f_t
-    assert principal.d == pytest.approx(0.5e6 - 1.0e6, rel=1e-9)
-    # a sheared field turns it onto the principal plane nearer the heading
+    assert rule.d == pytest.approx(0.5e6 - 1.0e6, rel=1e-9)
+    # shear on the plane ahead turns it by the MTS angle of (K_I, K_II) = (t_n, t_s): the
+    # heading is +y, the plane's normal -x, so t_n = sigma_xx and t_s = -tau_xy
     stress[:, 2] = 0.4e6
-    sheared = check_tip(*common, "principal", pts, tris, stress, mat, f_t, a, front=True)
-    theta1 = 0.5 * math.atan2(0.8e6, -1.0e6)
-    assert sheared.kink == pytest.approx(
-        math.remainder(theta1 - 0.5 * math.pi, math.pi), abs=1e-9)
+    sheared = check_tip(*common, "traction", pts, tris, stress, mat, f_t, a, front=True)
+    k1, k2 = 1.0e6, -0.4e6
+    mts = 2 * math.atan((k1 - math.sqrt(k1**2 + 8 * k2**2)) / (4 * k2))
+    assert mts > 0 and sheared.kink == pytest.approx(mts, abs=1e-9)
+    # pure shear ahead: the MTS limit, 70.5 deg
+    stress[:] = [0.0, 0.0, 1.0e6]
+    shear = check_tip(*common, "traction", pts, tris, stress, mat, f_t, a, front=True)
+    assert abs(shear.kink) == pytest.approx(math.radians(70.53), abs=1e-3)
 
 
 def _square_mesh(half: float, n: int):

@@ -326,18 +326,24 @@ class FaceSettle:
         cp = np.flatnonzero(~tied)
         lam = np.zeros(k)
         corr = np.inf
-        for it in range(1, MAX_NEWTON + 1):
-            w_n, w_t = u[sys.bn] - u[sys.an], u[sys.bt] - u[sys.at]
+        A = self.area[cp]
+        idx = np.stack([sys.an[cp], sys.at[cp], sys.bn[cp], sys.bt[cp]], axis=1)
+        # B maps the copies' (an, at, bn, bt) to the jumps (w_n, w_t)
+        B = np.array([[-1.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 1.0]])
+
+        def forces(v):
+            """The structure's and the faces' forces at ``v``, and the faces' tangent."""
+            w_n, w_t = v[sys.bn] - v[sys.an], v[sys.bt] - v[sys.at]
             t_n, t_t, D = face_tractions(self.law, self.beta, w_n[cp], w_t[cp],
                                          delta_max[cp], loading[cp], smooth=True,
                                          broken=broken[cp])
-            A = self.area[cp]
-            R = sys.S @ u + sys.r
-            J = sys.S.copy()
-            idx = np.stack([sys.an[cp], sys.at[cp], sys.bn[cp], sys.bt[cp]], axis=1)
-            # B maps the copies' (an, at, bn, bt) to the jumps (w_n, w_t)
-            B = np.array([[-1.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 1.0]])
+            R = sys.S @ v + sys.r
             np.add.at(R, idx, A[:, None] * (np.stack([t_n, t_t], axis=1) @ B))
+            return R, D
+
+        R, D = forces(u)
+        for it in range(1, MAX_NEWTON + 1):
+            J = sys.S.copy()
             Ke = A[:, None, None] * np.einsum("ia,kij,jb->kab", B, D, B)
             np.add.at(J, (idx[:, :, None], idx[:, None, :]), Ke)
             ut = u[rows_i] - u[rows_j]
@@ -358,8 +364,8 @@ class FaceSettle:
                     "released, part of the structure is no longer held", history,
                     Failure.UNRESTRAINED) from None
             du = x[:len(free)]
-            lam = x[len(free):]
-            u[free] += du
+            u, lam, R, D = self._line_search(forces, M[:len(free), len(free):], free, u, du,
+                                             lam, x[len(free):], R)
             uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
             corr = float(np.abs(du).max(initial=0.0)) / uscale
             history.gaps.append(corr)
@@ -383,6 +389,25 @@ class FaceSettle:
         slips = tp[sliding]
         force[1, slips] = -self.friction[slips] * sense[slips] * force[0, slips]
         return u, force, (J[np.ix_(free, free)], C)
+
+    @staticmethod
+    def _line_search(forces, M_lam, free, u, du, lam, lam_full, R):
+        """Newton's step ``(du, lam_full)`` from ``(u, lam)``, halved (to 1/64 at most)
+        until the free unknowns' residual ``R + M_lam lam`` falls by Armijo's rule: on a
+        softening branch the full step can overshoot the curve's kink region and cycle
+        (Winkler's L-panel past its peak did). The ties are linear, so the full step meets
+        them and a shorter one leaves that fraction of their residual to the next."""
+        g0 = float(np.linalg.norm(R[free] + M_lam @ lam))
+        alpha = 1.0
+        while True:
+            v = u.copy()
+            v[free] += alpha * du
+            lam_a = lam_full if alpha == 1.0 else lam + alpha * (lam_full - lam)
+            R_a, D_a = forces(v)
+            g = float(np.linalg.norm(R_a[free] + M_lam @ lam_a))
+            if g <= (1.0 - 1e-4 * alpha) * g0 or alpha <= 1.0 / 64 or not g0 > 0:
+                return v, lam_a, R_a, D_a
+            alpha *= 0.5
 
     def _friction_columns(self, M, sys, pos, tp, sliding, sense, live, n_free) -> None:
         """The slipping pairs' tangential forces in the columns of their normal ties'

@@ -19,7 +19,7 @@ from ..mesh import GridMesh
 from .contours import bond_tractions
 from .cracks import Branch, CrackSet
 from .setup import FractureSetup
-from .tips import PRINCIPAL_REACH, TIE, TipCheck, check_tip, locate, near_triangles, wrap_angle
+from .tips import AVERAGE_REACH, TIE, TipCheck, check_tip, locate, near_triangles, wrap_angle
 
 log = logging.getLogger(__name__)
 
@@ -67,8 +67,8 @@ class TipCriterion:
             for bi, br in enumerate(crack.branches):
                 if not br.active:
                     continue
-                # the polygon, and the bond a radius along a contour; the principal rule's disc
-                reach = (PRINCIPAL_REACH + 0.1 if s.rule == "principal" else 1.1) * s.radius
+                # the polygon, and the bond a radius along a contour; the traction rule's disc
+                reach = (AVERAGE_REACH + 0.1 if s.rule == "traction" else 1.1) * s.radius
                 near = mesh.triangles_near(br.tip - reach, br.tip + reach)
                 chk = check_tip(br.tip, br.heading, s.radius, s.sides, s.rule, mesh.points,
                                 mesh.triangles, stress, mesh.tri_material, s.f_t, s.a, near,

@@ -118,14 +118,22 @@ class Nucleation:
         A kink between two increments is a point of the line: were it kept clear like an
         end, the kinks of a few cracks grown through a small specimen (one every increment)
         would together cover all of it, and the material between the cracks could then
-        carry any stress without cracking again."""
+        carry any stress without cracking again.
+
+        With cohesive faces the lines are kept clear like the ends: the faces carry the
+        stress across them but relieve none of the stress along them, which beside a
+        process zone is the stress across it plus the T-stress (Westergaard's field), so
+        the band along a cohesive crack would otherwise start parallel cracks a few
+        millimetres from it (Winkler's L-panel did, 4 mm above its main crack, and that
+        one curled round on itself)."""
         near = _to_lines(cracks, q)
         if near is None:
             return np.ones(len(q), dtype=bool)
         ends = np.array([p for c in cracks.cracks for p in crack_ends(c)])
         corner = np.sqrt(((q[:, None, :] - ends[None, :, :]) ** 2).sum(axis=2)).min(axis=1)
         r = self.setup.radius
-        return (near > 0.5 * r) & (corner > self.setup.clearance * r)
+        line = (self.setup.clearance if self.setup.cohesive else 0.5) * r
+        return (near > line) & (corner > self.setup.clearance * r)
 
     def _on_bonds(self, mesh: GridMesh, cracks: CrackSet, stress: np.ndarray):
         """Where a bonded contour fails first, away from the cracks, or None: the midpoint

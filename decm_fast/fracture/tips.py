@@ -5,7 +5,7 @@ vertex the Mohr circle of the stress of the triangle holding it (in whichever di
 element that is) is measured against Leon's domain by its signed distance d. The critical
 circle is the one with the most negative d, and the tip extends when d < 0.
 
-Two rules give the direction:
+Three rules give the direction:
 
 - ``pole`` (the paper's): the line from the Mohr pole to the tangency point of the critical
   circle, i.e. the plane whose traction is the point of the circle nearest the parabola.
@@ -13,17 +13,20 @@ Two rules give the direction:
   planes, at +-alpha from it. Of the two, the tip takes the one that points nearer the
   critical vertex: the crack runs into the material whose circle is critical, which is
   how we read the paper's "constraint conditions".
-- ``principal`` (the default with cohesive faces): the principle of local symmetry
-  (Goldstein and Salganik) on the stress averaged around the tip, each triangle within
-  ``PRINCIPAL_REACH`` r weighted by its area and a Gaussian of its distance (standard
-  deviation r), as Wells and Sluys (2001) average it: the crack extends along a principal
-  plane of that stress (no shear across it), the one nearer the heading whose normal
-  stress is tensile. A cohesive tip's field is smooth: on the crack line ahead of a mode I
-  process zone the stress along the crack equals the stress across it plus the T-stress
-  (Westergaard), so sigma_1 there is often the stress *along* the crack (a deep-notched
-  beam's T-stress is positive), and every rule that follows the largest stress, the pole
-  rule, the hoop stress's peak or the normal to sigma_1, turned Petersson's beam sideways
-  and back. A crack in pure mode I keeps straight, as linear fracture mechanics does.
+- ``traction`` (the default with cohesive faces): the maximum tangential stress criterion
+  with the mode mixity of the traction ahead. The stress is averaged round the tip (each
+  triangle within ``AVERAGE_REACH`` r weighted by its area and a Gaussian of its distance,
+  standard deviation r, as Wells and Sluys (2001) average it), and its traction on the
+  plane the crack would continue on, normal ``t_n`` and shear ``t_s``, stands for
+  (K_I, K_II): the kink is ``2 atan((t_n - sqrt(t_n^2 + 8 t_s^2)) / (4 t_s))``, the MTS
+  angle. A cohesive tip's field is smooth: on the line ahead of a mode I process zone the
+  stress along the crack equals the stress across it plus the T-stress (Westergaard), and
+  a deep-notched beam's T-stress is positive, so sigma_1 there is the stress *along* the
+  crack; every rule that follows the largest stress (the pole rule, the hoop stress's
+  peak, the normal to sigma_1, and the principal plane nearer the heading, which near
+  equal principal stresses follows their round-off) turned Petersson's beam sideways. The
+  traction on the continuation plane does not see the stress along the crack, as MTS does
+  not see T: a mode I tip (t_s = 0) goes straight.
 - ``hoop``: the generalised maximum tangential stress on the same circle: the hoop stress
   sampled along it, fitted with the first five terms of Williams' expansion, and the fit's
   maximum ahead of the faces. Where the circle meets a second material the expansion does
@@ -52,7 +55,7 @@ from .. import kernels as K
 TIE = 0.05  # d within 5% of the critical circle's radius: critical together
 HOOP_SAMPLES = 16  # hoop-stress samples per polygon side
 BRANCH_SHARE = 1 / 3  # the least weight each of two planes needs for the tip to branch
-PRINCIPAL_REACH = 2.0  # tip radii: the disc the principal rule averages the stress over
+AVERAGE_REACH = 2.0  # tip radii: the disc the traction rule averages the stress over
 
 
 @dataclass(frozen=True)
@@ -203,8 +206,8 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     tie = np.flatnonzero(dd <= dd[j0] + TIE * max(Rd[j0], 1e-300))
     kink = _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress,
                       material) if rule == "hoop" else None
-    if rule == "principal":
-        kink = _principal_kink(tip, heading, radius, points, triangles, stress, material,
+    if rule == "traction":
+        kink = _traction_kink(tip, heading, radius, points, triangles, stress, material,
                                candidates)
         ahead = _traction_ahead(tip, heading + kink, radius, points, triangles, stress,
                                 material, cand)
@@ -260,29 +263,33 @@ def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> tuple:
     return mean, None
 
 
-def _principal_kink(tip, heading, radius, points, triangles, stress, material,
-                    candidates) -> float:
-    """The principal rule's direction (rad, from the heading): a principal plane of the
-    weighted mean stress within ``PRINCIPAL_REACH`` r of the tip, in the material at the
-    tip, the one nearer the heading of those in tension (sigma_1's where neither is)."""
-    cand = near_triangles(tip, PRINCIPAL_REACH * radius, points, triangles, candidates)
+def _traction_kink(tip, heading, radius, points, triangles, stress, material,
+                   candidates) -> float:
+    """The traction rule's direction (rad, from the heading): MTS with the traction of the
+    weighted mean stress within ``AVERAGE_REACH`` r of the tip (in the material at the tip)
+    on the plane straight ahead, normal for K_I and shear for K_II. Where that plane is in
+    compression the mixity is pure mode II (the onset, across the kinked plane, decides
+    whether the tip grows at all)."""
+    cand = near_triangles(tip, AVERAGE_REACH * radius, points, triangles, candidates)
     p = points[triangles[cand]]
     rho2 = ((p.mean(axis=1) - tip) ** 2).sum(axis=1) / radius**2
-    ahead = tip + 1e-3 * radius * np.array([math.cos(heading), math.sin(heading)])
-    at = locate(ahead[None, :], points, triangles, cand)[0]
+    t = np.array([math.cos(heading), math.sin(heading)])
+    at = locate((tip + 1e-3 * radius * t)[None, :], points, triangles, cand)[0]
     area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
                         - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
-    w = np.where(rho2 <= PRINCIPAL_REACH**2, area * np.exp(-0.5 * rho2), 0.0)
+    w = np.where(rho2 <= AVERAGE_REACH**2, area * np.exp(-0.5 * rho2), 0.0)
     if at >= 0:
         w = np.where(material[cand] == material[at], w, 0.0)
     if not w.sum() > 0:
         return 0.0
     sx, sy, txy = (w[:, None] * stress[cand]).sum(axis=0) / w.sum()
-    theta1 = 0.5 * math.atan2(2.0 * txy, sx - sy)  # sigma_1's direction
-    s2 = 0.5 * (sx + sy) - math.hypot(0.5 * (sx - sy), txy)
-    across1 = float(_line(theta1 + 0.5 * math.pi - heading))  # the plane normal to sigma_1
-    across2 = float(_line(theta1 - heading))  # the plane normal to sigma_2
-    return across2 if s2 > 0 and abs(across2) < abs(across1) else across1
+    n = np.array([-t[1], t[0]])  # the continuation plane's normal, counter-clockwise
+    t_n = sx * n[0] ** 2 + sy * n[1] ** 2 + 2.0 * txy * n[0] * n[1]
+    t_s = sx * t[0] * n[0] + sy * t[1] * n[1] + txy * (t[0] * n[1] + t[1] * n[0])
+    if t_s == 0.0:
+        return 0.0
+    k_i = max(t_n, 0.0)
+    return float(2.0 * math.atan((k_i - math.sqrt(k_i * k_i + 8.0 * t_s * t_s)) / (4.0 * t_s)))
 
 
 def _traction_ahead(tip, direction, radius, points, triangles, stress, material,

@@ -23,7 +23,7 @@ from .values import (
 __all__ = ["Crack", "Fracture"]
 
 
-DIRECTIONS = ("pole", "hoop", "principal")
+DIRECTIONS = ("pole", "hoop", "traction")
 VERTEX_STRESSES = ("triangle", "nodal", "split")
 LOOSE_PIECES = ("stop", "remove")
 FACES = ("free", "cohesive")
@@ -54,10 +54,10 @@ class Fracture:
     the Mohr pole to the tangency point of the critical circle: the paper's rule; the
     default with free faces) or ``"hoop"`` (the largest hoop stress on the circle, a
     generalised MTS); both extend a tip when its most critical circle crosses Leon's
-    domain. ``"principal"`` (the default with cohesive faces): the principle of local
-    symmetry on the stress averaged around the tip, a principal plane of it, the one nearer
-    the heading in tension; the tip extends when the normal stress across that plane, a tip
-    radius ahead, reaches the strength (times the lead of cohesive tips)
+    domain. ``"traction"`` (the default with cohesive faces): MTS with the mode mixity of the
+    stress averaged round the tip, its traction on the plane straight ahead (normal for
+    K_I, shear for K_II); the tip extends when the normal stress across the kinked plane, a
+    tip radius ahead, reaches the strength (times the lead of cohesive tips)
     (:mod:`decm_fast.fracture.tips`). ``tip_radius`` (m): r; by
     default it follows from each material's fracture energy (:meth:`radius`). ``polygon``:
     number of sides of the tip polygon (6 to 72, default 12). ``increment`` (m): crack
@@ -108,7 +108,7 @@ class Fracture:
     def __post_init__(self):
         choice("faces", self.faces, FACES)
         if self.direction is None:
-            object.__setattr__(self, "direction", "principal" if self.cohesive else "pole")
+            object.__setattr__(self, "direction", "traction" if self.cohesive else "pole")
         choice("direction", self.direction, DIRECTIONS)
         choice("softening", self.softening, SOFTENING)
         beta = number("shear_weight", self.shear_weight, nonnegative=True)
