@@ -9,7 +9,13 @@ from the notch by the tip rule with cohesive faces (the stress at r reaching f_t
 faces soften. A curve is compared with the reference (h = 5 mm, r = 5 mm) step by step:
 the largest difference in force over the reference's peak force, and the peaks.
 
-Run: .venv/bin/python bench/cohesive_objectivity.py [--quick]
+With ``--beam`` the specimen is Petersson's notched beam instead
+(``bench/scenes/petersson_beam.toml``: three-point bending, the crack's direction found by
+the tip rule), its mid-span load-deflection curve against the tip radius (5, 10, 20 mm at
+h = 5 mm) and the mesh (10, 7.1, 5 mm at r = 10 mm); writes
+bench/results/cohesive_objectivity_beam.md.
+
+Run: .venv/bin/python bench/cohesive_objectivity.py [--quick | --beam]
 """
 
 from __future__ import annotations
@@ -18,9 +24,13 @@ import sys
 import time
 from pathlib import Path
 
+import dataclasses
+
 import numpy as np
 
 import decm_fast as d
+
+BEAM = Path(__file__).resolve().parent / "scenes" / "petersson_beam.toml"
 
 W, H = 0.1, 0.2
 
@@ -51,16 +61,36 @@ def curve(h: float, r: float) -> tuple[np.ndarray, np.ndarray, float, int]:
     return np.array(u), np.array(f), seconds, len(res.run.cracks.history.increments)
 
 
-def main(quick: bool = False) -> str:
+def beam_curve(h: float, r: float) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Petersson's beam with mesh size ``h`` and tip radius ``r``: the load point's
+    deflection and force per step (positive down), the run's seconds, increments."""
+    scene = d.load_scene(BEAM)
+    scene = dataclasses.replace(scene, mesh=dataclasses.replace(scene.mesh, size=h,
+                                                                inclusion_size=None),
+                                fracture=dataclasses.replace(scene.fracture, tip_radius=r))
+    t0 = time.perf_counter()
+    res = d.solve(scene)
+    seconds = time.perf_counter() - t0
+    c = res.load_curve()
+    return (-np.asarray(c.displacement), -np.asarray(c.load), seconds,
+            len(res.run.cracks.history.increments))
+
+
+def main(quick: bool = False, beam: bool = False) -> str:
     ref = (0.005, 0.005)
     radii = [(0.005, 0.0025), (0.005, 0.01)] if quick else [(0.005, 0.0025), (0.005, 0.02)]
     meshes = [(0.01, 0.01), (0.0071, 0.01), (0.005, 0.01)]
+    run, what, name = curve, "a notched plate", "cohesive_objectivity"
+    if beam:
+        radii = [(0.005, 0.01), (0.005, 0.02)]
+        run, what, name = beam_curve, "Petersson's notched beam", "cohesive_objectivity_beam"
     runs = {}
     for key in [ref, *radii, *meshes]:
         if key not in runs:
-            runs[key] = curve(*key)
-    lines = ["# Cohesive faces: tip-radius and mesh objectivity of a notched plate", "",
-             "Produced by `bench/cohesive_objectivity.py` on this machine (2 cores shared); "
+            runs[key] = run(*key)
+    lines = [f"# Cohesive faces: tip-radius and mesh objectivity of {what}", "",
+             "Produced by `bench/cohesive_objectivity.py"
+             + (" --beam" if beam else "") + "` on this machine (2 cores shared); "
              "the specimen is in its docstring.", "",
              "| h (mm) | r (mm) | peak (kN) | at (mm) | vs | largest difference / peak | "
              "seconds | increments |", "|---|---|---|---|---|---|---|---|"]
@@ -70,7 +100,7 @@ def main(quick: bool = False) -> str:
         ub, fb, _, _ = runs[base]
         k = int(np.argmax(f))
         diff = float(np.abs(f - fb).max() / fb.max())
-        lines.append(f"| {key[0] * 1e3:g} | {key[1] * 1e3:g} | {f[k] / 1e3:.2f} | "
+        lines.append(f"| {key[0] * 1e3:g} | {key[1] * 1e3:g} | {f[k] / 1e3:.3f} | "
                      f"{u[k] * 1e3:.4f} | h {base[0] * 1e3:g}, r {base[1] * 1e3:g} | "
                      f"{diff:.2%} | {sec:.0f} | {inc} |")
 
@@ -78,15 +108,16 @@ def main(quick: bool = False) -> str:
         row(key, ref)
     for key in meshes:
         row(key, meshes[-1])
-    lines += ["", "Curves (top displacement mm: force kN per step):", ""]
+    lines += ["", "Curves (" + ("mid-span deflection" if beam else "top displacement")
+              + " mm: force kN per step):", ""]
     for key, (u, f, _, _) in runs.items():
         lines.append(f"- h {key[0] * 1e3:g} mm, r {key[1] * 1e3:g} mm: " + ", ".join(
-            f"{a * 1e3:.3f}: {b / 1e3:.1f}" for a, b in zip(u, f)))
+            f"{a * 1e3:.3f}: {b / 1e3:.{3 if beam else 1}f}" for a, b in zip(u, f)))
     text = "\n".join(lines) + "\n"
-    out = Path(__file__).resolve().parent / "results" / "cohesive_objectivity.md"
+    out = Path(__file__).resolve().parent / "results" / f"{name}.md"
     out.write_text(text, encoding="utf-8")
     return text
 
 
 if __name__ == "__main__":
-    print(main("--quick" in sys.argv))  # noqa: T201 - a bench script reports on stdout
+    print(main("--quick" in sys.argv, "--beam" in sys.argv))  # noqa: T201 - a bench script reports on stdout

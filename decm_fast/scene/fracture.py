@@ -72,8 +72,8 @@ class Fracture:
     scatters four times less from mesh to mesh) or ``"split"`` (default: the triangle's for
     the onset, whose toughness g is derived for the stress at r, and the nodal one for the
     direction). ``clearance``: no crack starts within this many tip radii of an existing
-    crack's ends (its tips and mouths), nor within half a tip radius of its lines (0.5 to
-    10, default 3). ``loose_pieces``: what a piece the cracks cut out
+    crack's ends (its tips and mouths), nor within half a tip radius of its lines (with
+    cohesive faces within ``clearance`` tip radii of its lines too) (0.5 to 10, default 3). ``loose_pieces``: what a piece the cracks cut out
     does when nothing holds it, neither a support nor its closed crack faces: ``"stop"``
     (default: the run raises, naming the piece) or ``"remove"`` (it comes off, as a spall
     does: its nodes are held where they started, so it carries nothing, and the run goes on).
