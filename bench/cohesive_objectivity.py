@@ -63,7 +63,7 @@ def curve(h: float, r: float) -> tuple[np.ndarray, np.ndarray, float, int]:
 
 def beam_curve(h: float, r: float) -> tuple[np.ndarray, np.ndarray, float, int]:
     """Petersson's beam with mesh size ``h`` and tip radius ``r``: the load point's
-    deflection and force per step (positive down), the run's seconds, increments."""
+    deflection and force per step (their sizes), the run's seconds, increments."""
     scene = d.load_scene(BEAM)
     scene = dataclasses.replace(scene, mesh=dataclasses.replace(scene.mesh, size=h,
                                                                 inclusion_size=None),
@@ -72,7 +72,7 @@ def beam_curve(h: float, r: float) -> tuple[np.ndarray, np.ndarray, float, int]:
     res = d.solve(scene)
     seconds = time.perf_counter() - t0
     c = res.load_curve()
-    return (-np.asarray(c.displacement), -np.asarray(c.load), seconds,
+    return (np.abs(c.displacement), np.abs(c.load), seconds,
             len(res.run.cracks.history.increments))
 
 

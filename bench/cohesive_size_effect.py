@@ -16,12 +16,23 @@ Bazant's law sigma_N = B f_t / sqrt(1 + D / D_0) is fitted to the sizes (B, D_0 
 squares on 1 / sigma_N^2, which is linear in D); the fit is reported with the strength
 (small D) and LEFM (large D, slope -1/2) asymptotes it joins.
 
-Run: .venv/bin/python bench/cohesive_size_effect.py
+With ``--beam`` the specimens are notched beams in three-point bending instead,
+geometrically similar to Petersson's (``bench/scenes/petersson_beam.toml``, scaled: depth D,
+span 10 D, a notch D / 2 deep at mid-span, 50 mm thick; its concrete, E = 30 GPa,
+f_t = 3.33 MPa, G_F = 124 N/m, l_ch = 0.335 m, bilinear softening; h = r = D / 20, so every
+beam has the same mesh; the mid-span deflection to 5 D / 1000 in 50 steps; the crack's
+direction found by the tip rule), D = 0.1, 0.2, 0.4 and 0.8 m, and the nominal strength is
+sigma_N = 3 P S / (2 t D^2); writes bench/results/cohesive_size_effect_beam.md.
+
+Run: .venv/bin/python bench/cohesive_size_effect.py [--beam]
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import re
+import sys
 import time
 from pathlib import Path
 
@@ -33,6 +44,8 @@ from decm_fast.errors import ConvergenceError
 E, F_T, G_F = 3e10, 3e6, 100.0
 SIZES = (0.05, 0.1, 0.2, 0.4)
 COUNT = 40
+BEAM = Path(__file__).resolve().parent / "scenes" / "petersson_beam.toml"
+BEAM_SIZES = (0.1, 0.2, 0.4, 0.8)
 
 
 def plate(D: float, factors=None, scale: float = 1.0) -> d.Scene:
@@ -70,23 +83,54 @@ def peak(D: float) -> tuple[float, str]:
     return float(max(forces)), ended
 
 
-def main() -> str:
+def beam(D: float) -> d.Scene:
+    """Petersson's beam scaled to the depth ``D`` (its scene is 0.2 m deep)."""
+    sc = d.load_scene(BEAM)
+    k = D / 0.2
+    g = sc.grid
+    return dataclasses.replace(
+        sc, grid=dataclasses.replace(g, widths=tuple(w * k for w in g.widths),
+                                     heights=tuple(h * k for h in g.heights), size=None),
+        mesh=dataclasses.replace(sc.mesh, size=D / 20, inclusion_size=None),
+        supports=tuple(dataclasses.replace(s, point=tuple(x * k for x in s.point))
+                       for s in sc.supports),
+        loads=tuple(dataclasses.replace(ld, at=tuple(x * k for x in ld.at),
+                                        value={"y": -5e-3 * D}) for ld in sc.loads),
+        cracks=tuple(dataclasses.replace(c, start=tuple(x * k for x in c.start),
+                                         end=tuple(x * k for x in c.end)) for c in sc.cracks),
+        fracture=dataclasses.replace(sc.fracture, tip_radius=D / 20))
+
+
+def beam_peak(D: float) -> tuple[float, str]:
+    """The largest force at the beam's load point over the steps (N), and how it ended."""
+    try:
+        res, ended = d.solve(beam(D)), "to the end"
+    except ConvergenceError as err:
+        return math.nan, f"stopped: {err}"
+    return float(np.abs(res.load_curve().load).max()), ended
+
+
+def main(beams: bool = False) -> str:
     rows = []
-    for D in SIZES:
+    for D in BEAM_SIZES if beams else SIZES:
         t0 = time.perf_counter()
-        P, ended = peak(D)
-        rows.append((D, P, P / D / F_T, ended, time.perf_counter() - t0))
+        P, ended = beam_peak(D) if beams else peak(D)
+        # sigma_N: 3 P S / (2 t D^2) for the beams (S = 10 D, t = 0.05 m); P / (D t) else
+        s_n = 1.5 * P * 10 * D / (0.05 * D**2) if beams else P / D
+        rows.append((D, P, s_n / (3.33e6 if beams else F_T), ended, time.perf_counter() - t0))
     D = np.array([r[0] for r in rows])
     s = np.array([r[2] for r in rows])  # sigma_N / f_t
     # 1 / s^2 = (1 + D / D0) / B^2: a line in D
     slope, icept = np.polyfit(D, 1.0 / s**2, 1)
     B, D0 = 1.0 / np.sqrt(icept), icept / slope
-    lines = ["# Size effect of notched plates with cohesive faces", "",
-             "Produced by `bench/cohesive_size_effect.py` (the specimens in its docstring), "
+    what = "notched beams in three-point bending" if beams else "notched plates"
+    lines = [f"# Size effect of {what} with cohesive faces", "",
+             "Produced by `bench/cohesive_size_effect.py" + (" --beam" if beams else "")
+             + "` (the specimens in its docstring), "
              "one run each on this machine (2 cores shared).", "",
              "| D (m) | D / l_ch | P_max (kN) | sigma_N / f_t | Bazant fit | run | seconds |",
              "|---|---|---|---|---|---|---|"]
-    l_ch = E * G_F / F_T**2
+    l_ch = 3e10 * 124.0 / 3.33e6**2 if beams else E * G_F / F_T**2
     for (Dk, P, sk, ended, sec) in rows:
         fit = B / np.sqrt(1 + Dk / D0)
         lines.append(f"| {Dk:g} | {Dk / l_ch:.3f} | {P / 1e3:.2f} | {sk:.4f} | {fit:.4f} | "
@@ -98,10 +142,10 @@ def main() -> str:
               f"{np.log(s[-1] / s[-2]) / np.log(D[-1] / D[-2]):.3f} (strength criterion: 0; "
               "LEFM: -0.5)."]
     text = "\n".join(lines) + "\n"
-    (Path(__file__).resolve().parent / "results" / "cohesive_size_effect.md").write_text(
-        text, encoding="utf-8")
+    name = "cohesive_size_effect_beam.md" if beams else "cohesive_size_effect.md"
+    (Path(__file__).resolve().parent / "results" / name).write_text(text, encoding="utf-8")
     return text
 
 
 if __name__ == "__main__":
-    print(main())  # noqa: T201 - a bench script reports on stdout
+    print(main("--beam" in sys.argv))  # noqa: T201 - a bench script reports on stdout

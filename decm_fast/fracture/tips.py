@@ -209,12 +209,11 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     if rule == "traction":
         kink = _traction_kink(tip, heading, radius, points, triangles, stress, material,
                                candidates)
-        ahead = _traction_ahead(tip, heading + kink, radius, points, triangles, stress,
-                                material, cand)
-        if ahead is not None:  # the onset: the traction across the plane the tip would add
-            t_n, mat = ahead
-            return TipCheck(float(f_t[mat] - t_n), float(R[k0]), (), float(wrap_angle(
-                heading + kink)), float(kink), verts, d)
+        margin = _margin_ahead(tip, heading + kink, radius, points, triangles, stress,
+                               material, f_t, cand)
+        if margin is not None:  # the onset: the traction across the plane the tip would add
+            return TipCheck(margin, float(R[k0]), (), float(wrap_angle(heading + kink)),
+                            float(kink), verts, d)
     fork = None
     if kink is None:
         kink, fork = _pole_kink(j0, sides, dd, theta1, alpha, Rd, phi, heading)
@@ -267,9 +266,11 @@ def _traction_kink(tip, heading, radius, points, triangles, stress, material,
                    candidates) -> float:
     """The traction rule's direction (rad, from the heading): MTS with the traction of the
     weighted mean stress within ``AVERAGE_REACH`` r of the tip (in the material at the tip)
-    on the plane straight ahead, normal for K_I and shear for K_II. Where that plane is in
-    compression the mixity is pure mode II (the onset, across the kinked plane, decides
-    whether the tip grows at all)."""
+    on the plane straight ahead, normal for K_I and shear for K_II. Where that plane is
+    closed (no tension across it) MTS has no mixity to read, and a cohesive crack no
+    opening to kink: the tip keeps its heading, and the onset decides whether it grows (a
+    small shear there would otherwise turn it by the 70.5 deg of pure mode II, as it
+    turned Petersson's beam back under its load point)."""
     cand = near_triangles(tip, AVERAGE_REACH * radius, points, triangles, candidates)
     p = points[triangles[cand]]
     rho2 = ((p.mean(axis=1) - tip) ** 2).sum(axis=1) / radius**2
@@ -286,28 +287,31 @@ def _traction_kink(tip, heading, radius, points, triangles, stress, material,
     n = np.array([-t[1], t[0]])  # the continuation plane's normal, counter-clockwise
     t_n = sx * n[0] ** 2 + sy * n[1] ** 2 + 2.0 * txy * n[0] * n[1]
     t_s = sx * t[0] * n[0] + sy * t[1] * n[1] + txy * (t[0] * n[1] + t[1] * n[0])
-    if t_s == 0.0:
+    if t_s == 0.0 or not t_n > 0.0:
         return 0.0
-    k_i = max(t_n, 0.0)
-    return float(2.0 * math.atan((k_i - math.sqrt(k_i * k_i + 8.0 * t_s * t_s)) / (4.0 * t_s)))
+    return float(2.0 * math.atan((t_n - math.sqrt(t_n * t_n + 8.0 * t_s * t_s)) / (4.0 * t_s)))
 
 
-def _traction_ahead(tip, direction, radius, points, triangles, stress, material,
-                    cand) -> tuple[float, int] | None:
-    """The normal stress (Pa) across a crack line heading ``direction`` from ``tip``, read
-    (as :func:`vertex_stress` interpolates it) a tip radius ahead, or a half or a quarter
-    where the domain ends before; with the material there. None where the line leaves the
-    material at once."""
+def _margin_ahead(tip, direction, radius, points, triangles, stress, material, f_t,
+                  cand) -> float | None:
+    """How far the normal stress across a crack line heading ``direction`` from ``tip``
+    stays below the strength (Pa; negative: past it), the least over the points a quarter,
+    a half and a whole tip radius ahead (as :func:`vertex_stress` interpolates the stress),
+    up to where the line leaves the material; None where it leaves at once. Read close to
+    the tip too, because a tip whose faces behind have yielded up to it has fallen behind
+    the process zone whatever the stress a radius ahead (in compression near the top of a
+    bent beam): it must grow, or the material at the tip would carry more than f_t."""
     u = np.array([math.cos(direction), math.sin(direction)])
     n = np.array([-u[1], u[0]])
-    for f in (1.0, 0.5, 0.25):
-        q = (tip + f * radius * u)[None, :]
-        tri = locate(q, points, triangles, cand)
-        if tri[0] >= 0:
-            s = vertex_stress(q, tri, points, triangles, stress, material, cand)[0]
-            return (float(s[0] * n[0] ** 2 + s[1] * n[1] ** 2 + 2 * s[2] * n[0] * n[1]),
-                    int(material[tri[0]]))
-    return None
+    q = tip[None, :] + radius * np.array([0.25, 0.5, 1.0])[:, None] * u[None, :]
+    tri = locate(q, points, triangles, cand)
+    inside = np.cumprod(tri >= 0).astype(bool)  # up to where the line leaves the material
+    if not inside.any():
+        return None
+    q, tri = q[inside], tri[inside]
+    s = vertex_stress(q, tri, points, triangles, stress, material, cand)
+    t_n = s[:, 0] * n[0] ** 2 + s[:, 1] * n[1] ** 2 + 2 * s[:, 2] * n[0] * n[1]
+    return float((f_t[material[tri]] - t_n).min())
 
 
 def williams_hoop(theta: np.ndarray) -> np.ndarray:
