@@ -56,8 +56,9 @@ class Fracture:
     generalised MTS); both extend a tip when its most critical circle crosses Leon's
     domain. ``"traction"`` (the default with cohesive faces): MTS with the mode mixity of the
     stress averaged round the tip, its traction on the plane straight ahead (normal for
-    K_I, shear for K_II); the tip extends when the normal stress across the kinked plane, a
-    tip radius ahead, reaches the strength (times the lead of cohesive tips)
+    K_I, shear for K_II; a closed plane keeps the heading); the tip extends when the normal
+    stress across the kinked plane, at r / 4, r / 2 or r ahead, reaches the strength (times
+    the lead of cohesive tips)
     (:mod:`decm_fast.fracture.tips`). ``tip_radius`` (m): r; by
     default it follows from each material's fracture energy (:meth:`radius`). ``polygon``:
     number of sides of the tip polygon (6 to 72, default 12). ``increment`` (m): crack
