@@ -94,7 +94,8 @@ def beam(D: float) -> d.Scene:
         mesh=dataclasses.replace(sc.mesh, size=D / 20, inclusion_size=None),
         supports=tuple(dataclasses.replace(s, point=tuple(x * k for x in s.point))
                        for s in sc.supports),
-        loads=tuple(dataclasses.replace(ld, at=tuple(x * k for x in ld.at),
+        loads=tuple(dataclasses.replace(ld, segment=tuple(tuple(x * k for x in p)
+                                                          for p in ld.segment),
                                         value={"y": -5e-3 * D}) for ld in sc.loads),
         cracks=tuple(dataclasses.replace(c, start=tuple(x * k for x in c.start),
                                          end=tuple(x * k for x in c.end)) for c in sc.cracks),
@@ -121,6 +122,8 @@ def main(beams: bool = False) -> str:
     D = np.array([r[0] for r in rows])
     s = np.array([r[2] for r in rows])  # sigma_N / f_t
     # 1 / s^2 = (1 + D / D0) / B^2: a line in D
+    ok = np.isfinite(s)  # a beam that stopped before its peak is reported, not fitted
+    D, s = D[ok], s[ok]
     slope, icept = np.polyfit(D, 1.0 / s**2, 1)
     B, D0 = 1.0 / np.sqrt(icept), icept / slope
     what = "notched beams in three-point bending" if beams else "notched plates"

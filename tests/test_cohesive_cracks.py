@@ -211,9 +211,10 @@ def test_a_notched_plate_keeps_its_residual_strength_on_a_continuous_curve(plate
     res, f = runs[(0.01, 0.01)], curves[(0.01, 0.01)]
     k = int(np.argmax(f))
     assert 2 <= k <= 8  # the peak inside the run, the crack grown before it
-    # the tip runs ahead (its faces intact) before the peak; the faces yield behind it
+    # the crack grows from the peak on, as its faces yield (never ahead of the steps'
+    # stress: each step ends with every tip's check passed, d >= 0)
     grown = [i.step for i in res.run.cracks.history.increments]
-    assert grown and max(grown) <= k + 1
+    assert grown and min(grown) <= k + 1
     # past the peak it carries on, falling step by step: no jump, no lost piece
     after = f[k:]
     assert (np.diff(after) <= 1e-6 * f[k]).all()
@@ -356,10 +357,11 @@ def test_the_traction_rule_keeps_a_mode_i_tip_straight_under_a_positive_t_stress
     stress[:] = [1.0e3, 0.0, 1.0e6]
     shear = check_tip(*common, "traction", pts, tris, stress, mat, f_t, a, front=True)
     assert abs(shear.kink) == pytest.approx(math.radians(70.53), abs=2e-3)
-    # a closed plane ahead: no mixity to read, the heading is kept
-    stress[:] = [-1.0e6, 0.0, 1.0e6]
+    # a closed plane ahead: no mixity to read, the tip is arrested whatever the stress
+    # along it (here 3 MPa, six times the strength)
+    stress[:] = [-1.0e6, 3.0e6, 1.0e6]
     closed = check_tip(*common, "traction", pts, tris, stress, mat, f_t, a, front=True)
-    assert closed.kink == 0.0 and closed.d > 0
+    assert closed.kink == 0.0 and closed.d == pytest.approx(0.5e6 + 1.0e6, rel=1e-9)
 
 
 def _square_mesh(half: float, n: int):

@@ -139,7 +139,7 @@ class CrackingAnalysis:
         self.resume = resume
         self.condense_every = condense_every
         self.setup = FractureSetup.of(scene)
-        self.criterion = TipCriterion(self.setup.tip_setup())
+        self.criterion = TipCriterion(self.setup)
         self.nucleation = Nucleation(self.setup)
         self.contact = CrackFaceContact.of(scene, options, comm)
         # under load control free faces end the run at the first onset (the peak); cohesive

@@ -36,6 +36,7 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from ..contact.softening import Softening
 from ..errors import ConvergenceError, Failure
@@ -347,25 +348,23 @@ class FaceSettle:
             Ke = A[:, None, None] * np.einsum("ia,kij,jb->kab", B, D, B)
             np.add.at(J, (idx[:, :, None], idx[:, None, :]), Ke)
             ut = u[rows_i] - u[rows_j]
-            M = np.block([[J[np.ix_(free, free)], C.T], [C, np.zeros((k, k))]])
-            self._friction_columns(M, sys, pos, tp, sliding, sense, live, len(free))
-            rhs = np.concatenate([-R[free], target - ut])
+            J_ff = J[np.ix_(free, free)]
             try:
-                x = np.linalg.solve(M, rhs)
-                # a singular system (a piece that only broken faces would hold) gives no
-                # LinAlgError on round-off pivots, but a solution that misses its equations
-                scale = np.abs(M).max() * np.abs(x).max() + np.abs(rhs).max()
-                if not np.isfinite(x).all() or \
-                        np.abs(M @ x - rhs).max() > 1e-8 * max(scale, 1e-300):
-                    raise np.linalg.LinAlgError
+                if sliding.any():  # Coulomb's columns: the whole saddle point, by LU
+                    M = np.block([[J_ff, C.T], [C, np.zeros((k, k))]])
+                    self._friction_columns(M, sys, pos, tp, sliding, sense, live, len(free))
+                    x = checked_solve(M, np.concatenate([-R[free], target - ut]))
+                    du, lam_full, M_lam = x[:len(free)], x[len(free):], M[:len(free), len(free):]
+                else:
+                    du, lam_full = tie_eliminated(J_ff, pos[rows_i], pos[rows_j], -R[free],
+                                                  target - ut)
+                    M_lam = C.T
             except np.linalg.LinAlgError:
                 raise ConvergenceError(
                     f"step {step}: with {m - len(tp)} of {m} cohesive crack face pairs "
                     "released, part of the structure is no longer held", history,
                     Failure.UNRESTRAINED) from None
-            du = x[:len(free)]
-            u, lam, R, D = self._line_search(forces, M[:len(free), len(free):], free, u, du,
-                                             lam, x[len(free):], R)
+            u, lam, R, D = self._line_search(forces, M_lam, free, u, du, lam, lam_full, R)
             uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
             corr = float(np.abs(du).max(initial=0.0)) / uscale
             history.gaps.append(corr)
@@ -420,6 +419,51 @@ class FaceSettle:
         for copy, sign in ((sys.bt[p], -1.0), (sys.at[p], 1.0)):
             ok = pos[copy] >= 0
             np.add.at(M, (pos[copy][ok], n_free + col_of[i][ok]), sign * mu_s[ok])
+
+
+def checked_solve(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``M^-1 rhs``, or LinAlgError where M is singular: a singular system (a piece that
+    only broken faces would hold) gives no LinAlgError on round-off pivots, but a solution
+    that misses its equations."""
+    x = np.linalg.solve(M, rhs)
+    scale = np.abs(M).max(initial=0.0) * np.abs(x).max(initial=0.0) + np.abs(rhs).max(
+        initial=0.0)
+    if not np.isfinite(x).all() or np.abs(M @ x - rhs).max(initial=0.0) > 1e-8 * max(
+            scale, 1e-300):
+        raise np.linalg.LinAlgError
+    return x
+
+
+def tie_eliminated(J: np.ndarray, i: np.ndarray, j: np.ndarray, rhs: np.ndarray,
+                   rhs_tie: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The saddle point ``J du + C^T lam = rhs``, ``C du = rhs_tie`` of ties ``du[i] -
+    du[j]``, solved on the ties' null space: each tie's copy ``i`` (``j`` where ``i`` is
+    held, -1) follows the other, so the unknowns are those of the pairs that are not tied
+    and one copy of each tied one, some three times fewer than the saddle point's (its LU
+    took most of a cohesive run's time) and the system symmetric. Each unknown is in one
+    tie at most: a crack face copy is in one pair. The forces ``lam`` come from the
+    dependent copies' rows."""
+    n = len(rhs)
+    dep = np.where(i >= 0, i, j)  # the copy each tie moves
+    other = np.where(i >= 0, j, i)
+    sign = np.where(i >= 0, 1.0, -1.0)  # du[dep] = du[other] + sign * rhs_tie
+    is_dep = np.zeros(n, dtype=bool)
+    is_dep[dep] = True
+    if len(np.unique(dep)) < len(dep) or is_dep[other[other >= 0]].any():
+        raise np.linalg.LinAlgError  # a copy in two ties: not a crack face's
+    keep = np.flatnonzero(~is_dep)
+    col = np.full(n, -1, dtype=np.int64)
+    col[keep] = np.arange(len(keep))
+    rows = np.concatenate([keep, dep[other >= 0]])
+    cols = np.concatenate([col[keep], col[other[other >= 0]]])
+    Z = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, len(keep)))
+    dz = np.zeros(n)
+    dz[dep] = sign * rhs_tie
+    A = np.asarray((Z.T @ (Z.T @ J).T).T) if len(keep) else np.zeros((0, 0))
+    dv = checked_solve(A, Z.T @ (rhs - J @ dz)) if len(keep) else np.zeros(0)
+    du = Z @ dv + dz
+    lam = sign * (rhs - J @ du)[dep]  # the dependent copy's row: sign * lam = rhs - J du
+    return du, lam
 
 
 __all__ = ["FaceHistory", "FaceSettle", "FaceSystem", "FaceTrial", "face_tractions"]

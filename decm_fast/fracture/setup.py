@@ -11,7 +11,7 @@ meshed at.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -46,7 +46,6 @@ class FractureSetup:
     extent: tuple[float, float]
     lines_x: np.ndarray
     lines_y: np.ndarray
-    lead: float = 1.0
     # crack faces cohesive (``[fracture] faces = "cohesive"``): their field at a tip is smooth
     cohesive: bool = False
 
@@ -85,16 +84,7 @@ class FractureSetup:
             # the bonded inclusion contours, along which a crack may detach an inclusion
             contours=tuple(contour_paths(scene)) if fr is not None else (),
             extent=g.extent, lines_x=g.x_lines()[1:-1], lines_y=g.y_lines()[1:-1],
-            lead=fr.tip_lead if fr is not None and fr.cohesive else 1.0,
             cohesive=fr is not None and fr.cohesive)
-
-    def tip_setup(self) -> FractureSetup:
-        """The data the tip criterion reads: with cohesive faces a tip grows where the
-        stress ahead reaches ``lead`` times the strength (the faces it adds are intact and
-        yield by themselves at ``f_t``: the tip only keeps ahead of them); else this."""
-        if self.lead == 1.0:
-            return self
-        return replace(self, f_t=np.where(np.isfinite(self.a), self.lead * self.f_t, self.f_t))
 
     @property
     def tol(self) -> float:

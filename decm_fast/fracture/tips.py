@@ -207,11 +207,14 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     kink = _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress,
                       material) if rule == "hoop" else None
     if rule == "traction":
-        kink = _traction_kink(tip, heading, radius, points, triangles, stress, material,
-                               candidates)
-        margin = _margin_ahead(tip, heading + kink, radius, points, triangles, stress,
-                               material, f_t, cand)
-        if margin is not None:  # the onset: the traction across the plane the tip would add
+        kink, closed = _traction_kink(tip, heading, radius, points, triangles, stress,
+                                      material, f_t, candidates)
+        # the onset: the traction across the plane straight ahead, which the process zone
+        # would open next (across the kinked plane it would read the stress along a crack
+        # whose ligament is compressed: 2 MPa at the top of Petersson's beam's)
+        margin = closed if closed is not None else _margin_ahead(
+            tip, heading, radius, points, triangles, stress, material, f_t, cand)
+        if margin is not None:
             return TipCheck(margin, float(R[k0]), (), float(wrap_angle(heading + kink)),
                             float(kink), verts, d)
     fork = None
@@ -262,15 +265,17 @@ def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> tuple:
     return mean, None
 
 
-def _traction_kink(tip, heading, radius, points, triangles, stress, material,
-                   candidates) -> float:
+def _traction_kink(tip, heading, radius, points, triangles, stress, material, f_t,
+                   candidates) -> tuple[float, float | None]:
     """The traction rule's direction (rad, from the heading): MTS with the traction of the
     weighted mean stress within ``AVERAGE_REACH`` r of the tip (in the material at the tip)
-    on the plane straight ahead, normal for K_I and shear for K_II. Where that plane is
-    closed (no tension across it) MTS has no mixity to read, and a cohesive crack no
-    opening to kink: the tip keeps its heading, and the onset decides whether it grows (a
-    small shear there would otherwise turn it by the 70.5 deg of pure mode II, as it
-    turned Petersson's beam back under its load point)."""
+    on the plane straight ahead, normal for K_I and shear for K_II; and None, or where that
+    plane is closed (no tension across it) the onset's margin, the strength less that
+    traction. A closed plane has no mixity to read and a cohesive crack no opening to
+    grow by: the tip is arrested there (its faces behind go on softening). Grown on the
+    traction across a kinked plane instead, by the 70.5 deg of pure mode II that a small
+    shear gives, tips turned Petersson's beam back at the top of its ligament, where the
+    stress along the crack is tensile (2 MPa) and the stress across it compressive."""
     cand = near_triangles(tip, AVERAGE_REACH * radius, points, triangles, candidates)
     p = points[triangles[cand]]
     rho2 = ((p.mean(axis=1) - tip) ** 2).sum(axis=1) / radius**2
@@ -281,15 +286,18 @@ def _traction_kink(tip, heading, radius, points, triangles, stress, material,
     w = np.where(rho2 <= AVERAGE_REACH**2, area * np.exp(-0.5 * rho2), 0.0)
     if at >= 0:
         w = np.where(material[cand] == material[at], w, 0.0)
-    if not w.sum() > 0:
-        return 0.0
+    if not w.sum() > 0 or at < 0:
+        return 0.0, None
     sx, sy, txy = (w[:, None] * stress[cand]).sum(axis=0) / w.sum()
     n = np.array([-t[1], t[0]])  # the continuation plane's normal, counter-clockwise
     t_n = sx * n[0] ** 2 + sy * n[1] ** 2 + 2.0 * txy * n[0] * n[1]
     t_s = sx * t[0] * n[0] + sy * t[1] * n[1] + txy * (t[0] * n[1] + t[1] * n[0])
-    if t_s == 0.0 or not t_n > 0.0:
-        return 0.0
-    return float(2.0 * math.atan((t_n - math.sqrt(t_n * t_n + 8.0 * t_s * t_s)) / (4.0 * t_s)))
+    if not t_n > 0.0:
+        return 0.0, float(f_t[material[at]] - t_n)
+    if t_s == 0.0:
+        return 0.0, None
+    return float(2.0 * math.atan((t_n - math.sqrt(t_n * t_n + 8.0 * t_s * t_s))
+                                 / (4.0 * t_s))), None
 
 
 def _margin_ahead(tip, direction, radius, points, triangles, stress, material, f_t,

@@ -33,9 +33,6 @@ SHEAR_WEIGHT_SPAN = (0.0, 10.0)  # Camacho-Ortiz's beta: 0 (mode I only) to a sl
 # there is read where the process zone ahead of the tip begins, not at an LEFM length (the
 # toughness is in the faces, docs/explanation/cracks.md)
 COHESIVE_RADIUS = 1.0
-# With cohesive faces a tip grows where the stress at r reaches this fraction of f_t (the
-# faces it adds are intact and yield at f_t by themselves): the tip keeps ahead of them
-COHESIVE_LEAD = 0.5
 CLEARANCE_SPAN = (0.5, 10.0)  # tip radii: below r a new crack would sit in a tip polygon
 # Ratio g of the largest sigma_1 on a circle of radius r around a mode I tip to K / sqrt(2 pi r).
 # The onset check is the same for both direction rules (the polygon's most critical Mohr
@@ -56,9 +53,8 @@ class Fracture:
     generalised MTS); both extend a tip when its most critical circle crosses Leon's
     domain. ``"traction"`` (the default with cohesive faces): MTS with the mode mixity of the
     stress averaged round the tip, its traction on the plane straight ahead (normal for
-    K_I, shear for K_II; a closed plane keeps the heading); the tip extends when the normal
-    stress across the kinked plane, at r / 4, r / 2 or r ahead, reaches the strength (times
-    the lead of cohesive tips)
+    K_I, shear for K_II; a closed plane arrests the tip); the tip extends when the normal
+    stress across the plane straight ahead, at r / 4, r / 2 or r, reaches the strength
     (:mod:`decm_fast.fracture.tips`). ``tip_radius`` (m): r; by
     default it follows from each material's fracture energy (:meth:`radius`). ``polygon``:
     number of sides of the tip polygon (6 to 72, default 12). ``increment`` (m): crack
@@ -150,11 +146,6 @@ class Fracture:
     def cohesive(self) -> bool:
         """Whether the crack faces are cohesive (``faces = "cohesive"``)."""
         return self.faces == "cohesive"
-
-    @property
-    def tip_lead(self) -> float:
-        """The fraction of f_t at r that grows a tip with cohesive faces."""
-        return COHESIVE_LEAD
 
     def radius(self, material: Material, mesh_size: float | None = None) -> float:
         """Tip radius r (m) in ``material``: ``tip_radius`` when given; with cohesive faces
