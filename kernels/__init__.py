@@ -22,6 +22,7 @@ from .cell_method import (
     triangle_operators,
     triangle_operators_serial,
     triangle_stresses,
+    triangle_stresses_at,
     tributary_weights,
 )
 from .dense import cholesky_delete, strided_dot
@@ -94,5 +95,6 @@ __all__ = [
     "triangle_operators",
     "triangle_operators_serial",
     "triangle_stresses",
+    "triangle_stresses_at",
     "tributary_weights",
 ]

@@ -223,9 +223,9 @@ def thermal_load(n_nodes, triangles, area, B, material, D, eps0, thickness):
     return f
 
 
-@jit(types.void(int64, i2, f3, f1, f2, f1))
-def mechanical_strain_into(t, triangles, B, u, eps0, e):
-    """``e = B u - eps0`` of triangle t (its constant strain less the imposed one)."""
+@jit(types.void(int64, i2, f2, f1, f2, f1))
+def mechanical_strain_into(t, triangles, Bt, u, eps0, e):
+    """``e = Bt u - eps0``: triangle t's strain (``Bt`` its operator) less the imposed one."""
     for k in range(3):
         e[k] = 0.0
     for a in range(3):
@@ -233,7 +233,7 @@ def mechanical_strain_into(t, triangles, B, u, eps0, e):
         for c in range(2):
             ua = u[2 * n + c]
             for k in range(3):
-                e[k] += B[t, k, 2 * a + c] * ua
+                e[k] += Bt[k, 2 * a + c] * ua
     for k in range(3):
         e[k] -= eps0[t, k]
 
@@ -245,10 +245,26 @@ def triangle_stresses(triangles, B, material, D, u, eps0):
     S = np.empty((M, 3))
     for t in prange(M):
         e = np.empty(3)
-        mechanical_strain_into(t, triangles, B, u, eps0, e)
+        mechanical_strain_into(t, triangles, B[t], u, eps0, e)
         Dm = D[material[t]]
         for k in range(3):
             S[t, k] = Dm[k, 0] * e[0] + Dm[k, 1] * e[1] + Dm[k, 2] * e[2]
+    return S
+
+
+@jit(f2(f2, i2, i1, f3, f1, f2), parallel=True)
+def triangle_stresses_at(points, triangles, material, D, u, eps0):
+    """:func:`triangle_stresses` bit for bit, each ``B`` made on the way, none stored."""
+    M = triangles.shape[0]
+    S = np.empty((M, 3))
+    for blk in prange((M + FORCE_BLOCK - 1) // FORCE_BLOCK):
+        B, e = np.zeros((3, 6)), np.empty(3)
+        for t in range(blk * FORCE_BLOCK, min(M, (blk + 1) * FORCE_BLOCK)):
+            _operator_into(t, points, triangles, B)
+            mechanical_strain_into(t, triangles, B, u, eps0, e)
+            Dm = D[material[t]]
+            for k in range(3):
+                S[t, k] = Dm[k, 0] * e[0] + Dm[k, 1] * e[1] + Dm[k, 2] * e[2]
     return S
 
 

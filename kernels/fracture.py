@@ -21,7 +21,7 @@ wrappers in :mod:`decm_fast.fracture` accept only ``inf`` among those.
 """
 
 import numpy as np
-from numba import float64, types
+from numba import float64, int64, types
 
 from ._jit import f1, f2, i1, jit, prange
 
@@ -65,23 +65,47 @@ def leon_circles(C, R, f_t, a):
     return d, s_star, tau_star
 
 
+@jit(types.void(int64, f2, f1, f1, f1, f1, f1))
+def _plane(i, stress, f_t, a, d, theta1, alpha):
+    """:func:`leon_planes` of stress state ``i``, into its slots."""
+    sxx, syy, sxy = stress[i, 0], stress[i, 1], stress[i, 2]
+    C, R = _mohr(sxx, syy, sxy)
+    d[i], _, tau = _circle(C, R, f_t[i], a[i])
+    theta1[i] = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    # the ray from the centre to the tangency point runs along (s* - C, tau*) = (a/2, tau*)
+    alpha[i] = 0.5 * np.arctan2(tau, 0.5 * a[i]) if tau > 0.0 else 0.0
+
+
 @jit(types.Tuple((f1, f1, f1))(f2, f1, f1), parallel=True)
+def _leon_planes_parallel(stress, f_t, a):
+    n = stress.shape[0]
+    d, theta1, alpha = np.empty(n), np.empty(n), np.empty(n)
+    for i in prange(n):
+        _plane(i, stress, f_t, a, d, theta1, alpha)
+    return d, theta1, alpha
+
+
+@jit(types.Tuple((f1, f1, f1))(f2, f1, f1))
+def _leon_planes_serial(stress, f_t, a):
+    n = stress.shape[0]
+    d, theta1, alpha = np.empty(n), np.empty(n), np.empty(n)
+    for i in range(n):
+        _plane(i, stress, f_t, a, d, theta1, alpha)
+    return d, theta1, alpha
+
+
+# Below this many states a parallel region's start costs more than the work: a tip's dozen
+# vertices took 3 ms on two threads beside a busy core (16 x 16 crack increments), 5 us here.
+SERIAL_PLANES = 4096
+
+
 def leon_planes(stress, f_t, a):
     """Signed distance ``d``, sigma_1 direction ``theta1`` (rad from x, in (-pi/2, pi/2]; 0 for a
     hydrostatic state) and half-angle ``alpha`` of the two candidate crack normals
-    ``theta1 +- alpha`` (0 at the vertex), for each stress state ``[sxx, syy, sxy]``."""
-    n = stress.shape[0]
-    d = np.empty(n)
-    theta1 = np.empty(n)
-    alpha = np.empty(n)
-    for i in prange(n):
-        sxx, syy, sxy = stress[i, 0], stress[i, 1], stress[i, 2]
-        C, R = _mohr(sxx, syy, sxy)
-        d[i], _, tau = _circle(C, R, f_t[i], a[i])
-        theta1[i] = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
-        # the ray from the centre to the tangency point runs along (s* - C, tau*) = (a/2, tau*)
-        alpha[i] = 0.5 * np.arctan2(tau, 0.5 * a[i]) if tau > 0.0 else 0.0
-    return d, theta1, alpha
+    ``theta1 +- alpha`` (0 at the vertex), for each stress state ``[sxx, syy, sxy]``; in the
+    calling thread for few states (the same values: each state's are its own)."""
+    kernel = _leon_planes_serial if stress.shape[0] < SERIAL_PLANES else _leon_planes_parallel
+    return kernel(stress, f_t, a)
 
 
 @jit(f1(f2, i1, f1, f1), parallel=True)

@@ -43,7 +43,7 @@ def secant_ratios(triangles, B, u, eps0, law, law_start, law_strain, law_stress)
     out = np.empty((M, 2))
     for t in prange(M):
         e = np.empty(3)
-        mechanical_strain_into(t, triangles, B, u, eps0, e)
+        mechanical_strain_into(t, triangles, B[t], u, eps0, e)
         # the smaller principal strain (engineering shear: half of it is the tensor's)
         r = np.sqrt((0.5 * (e[0] - e[1])) ** 2 + (0.5 * e[2]) ** 2)
         eq = r - 0.5 * (e[0] + e[1])

@@ -207,6 +207,8 @@ def test_kernels_identical_for_one_and_two_threads(tmp_path):
         gm.n_nodes, gm.triangles, area, B, gm.tri_material, D, 1.0)
     out["stress"] = K.triangle_stresses(gm.triangles, B, gm.tri_material, D, u,
                                         np.zeros((len(gm.triangles), 3)))
+    out["stress_at"] = K.triangle_stresses_at(gm.points, gm.triangles, gm.tri_material, D, u,
+                                              np.zeros((len(gm.triangles), 3)))
     out["principal"] = K.principal_stresses(out["stress"])
     U = u[:, None].copy()
     F = K.triangle_forces(gm.points, gm.triangles, gm.tri_material, D, 1.0, U, 0,
@@ -221,6 +223,8 @@ def test_kernels_identical_for_one_and_two_threads(tmp_path):
     one, two = (in_numba_threads(code, n, tmp_path) for n in (1, 2))
     for key in one:
         assert np.array_equal(one[key], two[key]), key
+    # the operators made on the way give the stored operators' stresses bit for bit
+    assert np.array_equal(one["stress_at"], one["stress"])
 
 
 def test_cholmod_is_the_backend():

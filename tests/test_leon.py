@@ -318,6 +318,10 @@ def test_fracture_kernels_identical_for_one_and_two_threads(tmp_path):
     out["scan"] = scan(stress, material, f_t, a)
     ft, aa = np.full(len(stress), 3.0), np.full(len(stress), 16.1)
     out["d"], out["theta1"], out["alpha"] = K.leon_planes(stress, ft, aa)
+    # a few states (a tip's vertices) are judged in the calling thread: the same values
+    few = K.leon_planes(np.ascontiguousarray(stress[:12]), ft[:12], aa[:12])
+    out["few"] = np.array([np.array_equal(x, y[:12]) for x, y in
+                           zip(few, (out["d"], out["theta1"], out["alpha"]))])
     C = np.ascontiguousarray(stress[:, 0])
     R = np.abs(stress[:, 1])
     out["c_d"], out["s_star"], out["tau_star"] = K.leon_circles(C, R, ft, aa)
@@ -325,3 +329,4 @@ def test_fracture_kernels_identical_for_one_and_two_threads(tmp_path):
     one, two = (in_numba_threads(code, n, tmp_path) for n in (1, 2))
     for key in one:
         assert np.array_equal(one[key], two[key]), key
+    assert one["few"].all()

@@ -149,10 +149,12 @@ class GridMesh:
     def element_boxes(self) -> np.ndarray:
         """(n_elements, 2, 2) each element's bounding box (lower-left, upper-right)."""
         # a void element's empty box (lower-left above upper-right) meets no box
-        lo = np.array([m.points.min(axis=0) if m.n_nodes else [np.inf, np.inf]
-                       for m in self.elements]) + self.origins
-        hi = np.array([m.points.max(axis=0) if m.n_nodes else [-np.inf, -np.inf]
-                       for m in self.elements]) + self.origins
+        # once per distinct element mesh (a periodic grid shares a few among all elements)
+        box = {k: (m.points.min(axis=0), m.points.max(axis=0)) if m.n_nodes else
+               ([np.inf, np.inf], [-np.inf, -np.inf])
+               for k, m in {id(m): m for m in self.elements}.items()}
+        lo = np.array([box[id(m)][0] for m in self.elements]) + self.origins
+        hi = np.array([box[id(m)][1] for m in self.elements]) + self.origins
         return np.stack([lo, hi], axis=1)
 
     @cached_property

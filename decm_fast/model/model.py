@@ -403,11 +403,12 @@ class Model:
         displacements ``u`` and the temperature change ``delta_T``, in the material state
         of the snapshot ``tables`` (by default now)."""
         gm = self.mesh
-        _, B = gm.triangle_operators
         index, D = self.triangle_constitutive(tables)
         eps0 = self.imposed_strain(delta_T, tables)
-        return kernels.triangle_stresses(gm.triangles, B, index, D,
-                                         np.ascontiguousarray(u, dtype=float), eps0)
+        # each B made on the way: as fast as reading stored ones, and a crack increment's
+        # new mesh then never makes them all (a sixth of its time at 16 x 16)
+        return kernels.triangle_stresses_at(gm.points, gm.triangles, index, D,
+                                            np.ascontiguousarray(u, dtype=float), eps0)
 
     def imposed_strain(self, delta_T: float, tables: tuple | None = None) -> np.ndarray:
         """(M, 3) imposed (thermal) strain of every merged triangle, for the stresses."""
