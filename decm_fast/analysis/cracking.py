@@ -315,9 +315,10 @@ class CrackingAnalysis:
         smallest d reaches 0. The model is linear between changes, so the stresses are
         interpolated, and the fraction found by bisection (no solve)."""
         f0, s0 = self.state.before.factor, self.state.before.stress
+        ds = stress - s0  # once, not at each of the 33 fractions (the same values)
 
         def smallest(x: float) -> float:
-            return _smallest(*self.check(model, np.ascontiguousarray(s0 + x * (stress - s0))))
+            return _smallest(*self.check(model, np.ascontiguousarray(s0 + x * ds)))
 
         x = onset_fraction(smallest)
         return f0 if x is None else f0 + x * (factor - f0)

@@ -352,23 +352,30 @@ def _numbering(scene: Scene, elements, hpar, vpar):
     pts.append(np.column_stack([along[:h], line[:h]]))
     pts.append(np.column_stack([line[h:], along[h:]]))
     origins = np.array([[xl[c], yl[r + 1]] for r in range(R) for c in range(C)])
-    l2g = []
-    for r in range(R):
-        for c in range(C):
-            m = elements[r * C + c]
-            ids = np.empty(m.n_nodes, dtype=np.int64)
-            if m.key == VOID:
-                l2g.append(ids)
-                continue
-            ids[m.sides["bottom"]] = hid[(r + 1, c)]
-            ids[m.sides["top"]] = hid[(r, c)]
-            ids[m.sides["left"]] = vid[(r, c)]
-            ids[m.sides["right"]] = vid[(r, c + 1)]
-            n_in = m.n_nodes - m.n_boundary
-            ids[m.n_boundary:] = np.arange(nid, nid + n_in)
-            nid += n_in
-            pts.append(m.points[m.n_boundary:] + origins[r * C + c])
-            l2g.append(ids)
+    # the interior nodes element after element; the elements that share a mesh object are
+    # numbered together, one array operation for all of them (a loop over the elements was
+    # a tenth of a crack increment's meshing at 16 x 16)
+    n_in = np.array([0 if m.key == VOID else m.n_nodes - m.n_boundary for m in elements])
+    first = nid + np.concatenate([[0], np.cumsum(n_in)])
+    inside = np.empty((int(n_in.sum()), 2))
+    l2g: list = [np.empty(0, dtype=np.int64)] * (R * C)  # a void element holds no node
+    groups: dict = {}
+    for e, m in enumerate(elements):
+        if m.key != VOID:
+            groups.setdefault(id(m), (m, []))[1].append(e)
+    for m, es in groups.values():
+        ids = np.empty((len(es), m.n_nodes), dtype=np.int64)
+        rc = [divmod(e, C) for e in es]
+        ids[:, m.sides["bottom"]] = [hid[(r + 1, c)] for r, c in rc]
+        ids[:, m.sides["top"]] = [hid[(r, c)] for r, c in rc]
+        ids[:, m.sides["left"]] = [vid[(r, c)] for r, c in rc]
+        ids[:, m.sides["right"]] = [vid[(r, c + 1)] for r, c in rc]
+        own = first[es][:, None] + np.arange(m.n_nodes - m.n_boundary)
+        ids[:, m.n_boundary:] = own
+        inside[own - nid] = m.points[m.n_boundary:] + origins[es][:, None, :]
+        for j, e in enumerate(es):
+            l2g[e] = ids[j]
+    pts.append(inside)
     return hid, vid, l2g, np.ascontiguousarray(np.concatenate(pts)), origins, corner_id
 
 
