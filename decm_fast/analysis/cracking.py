@@ -376,7 +376,7 @@ class CrackingAnalysis:
         whose mesh changed."""
         st = self.state
         cm = crack_mesh(self.scene, st.cracks, previous)
-        model = Model(self.scene, cm.mesh)
+        model = Model(self.scene, cm.mesh, st.model)
         self._along_sides(cm.unsplit)
         st.pieces.update(model, (len(st.cracks.cracks),
                                  sum(not b.active for b in st.cracks.branches)))

@@ -370,10 +370,11 @@ def _faces(gm, T_new, crack_edges, originals, copies, n_nodes) -> CrackFaces:
     # the side of the crack a copy's triangles lie on: their centroids along the normal
     row = np.full(len(P), -1)
     row[copies] = np.arange(len(copies))
-    cen = P[T_new].mean(axis=1)
+    T = T_new[(row[T_new] >= 0).any(axis=1)]  # the copies' triangles, in their order
+    cen = P[T].mean(axis=1)
     side = np.zeros(len(copies))
     for k in range(3):
-        r = row[T_new[:, k]]
+        r = row[T[:, k]]
         mine = r >= 0
         np.add.at(side, r[mine], ((cen[mine] - P[copies[r[mine]]]) * n[r[mine]]).sum(axis=1))
     flip = side < 0  # the copy lies on the -n side: it is copy a

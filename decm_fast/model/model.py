@@ -42,7 +42,8 @@ class Model:
     full at every factor.
     """
 
-    def __init__(self, scene: Scene, mesh: GridMesh):
+    def __init__(self, scene: Scene, mesh: GridMesh, before: Model | None = None):
+        """``before``: a model of the scene on an earlier mesh, whose element loads last."""
         self.scene = scene
         self.mesh = mesh
         self.thickness = scene.analysis.thickness
@@ -64,8 +65,20 @@ class Model:
         self._ramped = LoadSet(scene.loads, mesh)
         constant = tuple(ld for ld in scene.loads if ld.constant)
         self._constant = LoadSet(constant, mesh) if constant else None
-        for s in self._load_sets():
-            s.element_f = [self._element_load(e, s) for e in range(mesh.n_elements)]
+        kept = self._kept_loads(before)
+        for k, s in enumerate(self._load_sets()):
+            s.element_f = [before._load_sets()[k].element_f[e] if e in kept else
+                           self._element_load(e, s) for e in range(mesh.n_elements)]
+
+    def _kept_loads(self, before: Model | None) -> set:
+        """The elements whose loads are ``before``'s: the same element mesh, where no load
+        depends on the material state and no element is void (a crack increment: the loads
+        of all were a tenth of its mesh and model)."""
+        if before is None or before.scene is not self.scene or self.mesh.void is not None \
+                or before.mesh.void is not None or any(s.delta_T for s in self._load_sets()):
+            return set()
+        return {e for e, (m, b) in enumerate(zip(self.mesh.elements, before.mesh.elements))
+                if m is b}
 
     def __getstate__(self):
         # a checkpoint keeps the model without its element stiffnesses: they are computed
