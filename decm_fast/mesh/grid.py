@@ -64,12 +64,14 @@ class GridMesh:
     # per element, whether it is void (absent: an empty mesh); None where none is
     void: np.ndarray | None = None
     n_corners: int | None = None  # the grid corners numbered first, where voids drop some
+    # (scene, its element geometries and each element's key into them), reused by a remesh
+    geometries: tuple | None = None
 
     def __getstate__(self):
         # the derived arrays (cached properties) are computed again on first use, not kept
         # in a checkpoint: they were half of a cracked mesh's pickle
         derived = {k for k, v in type(self).__dict__.items() if isinstance(v, cached_property)}
-        return {k: v for k, v in self.__dict__.items() if k not in derived}
+        return {k: v for k, v in self.__dict__.items() if k not in derived | {"geometries"}}
 
     @property
     def n_nodes(self) -> int:
@@ -419,7 +421,9 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
     """
     g = scene.grid
     R, C = g.rows, g.cols
-    geo, gkey = _geometries(scene)
+    # the geometries depend on the scene alone: a remesh of the same scene keeps them
+    known = None if reuse is None else reuse.geometries
+    geo, gkey = known[1:] if known is not None and known[0] is scene else _geometries(scene)
     hfix, vfix, pinned, located = fixed_side_points(scene, geo, gkey)
     xl, yl = g.x_lines(), g.y_lines()
     origins = np.array([[xl[c], yl[r + 1]] for r in range(R) for c in range(C)])
@@ -467,7 +471,8 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
     gm = GridMesh(elements=elements, origins=origins, local_to_global=l2g, points=points,
                   edge_nodes=edge_nodes, hard_nodes=hard_nodes, rows=R, cols=C,
                   n_distinct=n_distinct, meshes=meshes, sides=sides, meshed_here=meshed,
-                  void=void if void.any() else None, n_corners=n_corners)
+                  void=void if void.any() else None, n_corners=n_corners,
+                  geometries=(scene, geo, gkey))
     if scene.mesh.dual == "voronoi":
         gm.obtuse = sum(count_obtuse(m.points, m.triangles) for m in elements)
         if gm.obtuse:
