@@ -43,6 +43,62 @@ def grow(n: int, method: str, increments: int) -> dict:
     return {"increments": info.value.history.increments, "seconds": seconds}
 
 
+# where a decm-fast increment spends its time: (file, function) -> what it is
+PARTS = (
+    (("mesh/grid.py", "build_mesh"), "mesh + model: the elements meshed again, numbered"),
+    (("mesh/element.py", "mesh_element"), "- of which Triangle and the sizing"),
+    (("mesh/cracks.py", "split_crack_nodes"), "mesh + model: the crack faces split"),
+    (("model/model.py", "__init__"), "mesh + model: the new Model"),
+    (("solvers/substructure.py", "__init__"), "update: the substructure built again"),
+    (("solvers/substructure.py", "_build_types"),
+     "- of which the remeshed elements' operators (factorization, S, BDDC's)"),
+    (("solvers/bddc.py", "__init__"), "update: BDDC, its coarse problem assembled and "
+     "factorized"),
+    (("solvers/bddc.py", "coarse_matrix"), "- of which the coarse matrix assembled"),
+    (("solvers/fast.py", "solve"), "solve: condense, CG, recover"),
+    (("model/model.py", "stresses"), "criterion: the stresses of every triangle"),
+    (("fracture/criterion.py", "check"), "criterion: the tips"),
+    (("fracture/nucleation.py", "find"), "criterion: the nucleation scan"),
+)
+
+
+def breakdown(n: int) -> str:
+    """A decm-fast run under cProfile from its first increment on (the set-up, the first
+    solve and the onset left out): each part's seconds per increment (cProfile's overhead
+    included)."""
+    import cProfile
+    import pstats
+
+    from decm_fast.analysis.cracking import CrackingAnalysis
+
+    prof = cProfile.Profile()
+    change = CrackingAnalysis.change
+
+    def profiled(self, *args):
+        prof.enable()  # again at every increment: a no-op once on
+        return change(self, *args)
+
+    CrackingAnalysis.change = profiled
+    try:
+        run = grow(n, "decm-fast", 12)
+    finally:
+        CrackingAnalysis.change = change
+        prof.disable()
+    stats = pstats.Stats(prof).stats
+    incs = len(run["increments"])
+    rows = []
+    for (path, func), what in PARTS:
+        hit = [(v[1], v[3]) for (f, _, name), v in stats.items()
+               if f.replace("\\", "/").endswith(path) and name == func]
+        calls, cum = (sum(c for c, _ in hit), sum(t for _, t in hit)) if hit else (0, 0.0)
+        rows.append(f"| {what} | {calls} | {1e3 * cum / incs:.1f} |")
+    return (f"Where a decm-fast increment's time goes (one run of {incs} increments, "
+            f"{run['seconds']:.2f} s, profiled by cProfile from its first increment on: each "
+            "part's time per increment, cProfile's overhead included):\n\n"
+            "| part | calls | ms per increment |\n"
+            "|---|---|---|\n" + "\n".join(rows) + "\n")
+
+
 def phase(incs, name) -> float:
     return float(np.mean([getattr(i, name) for i in incs]))
 
@@ -92,6 +148,7 @@ def test_crack_increment_cost(benchmark, n):
         "elements per increment (max) | factorizations per increment (max) |\n"
         "|---|---|---|---|---|---|---|---|---|\n" + "\n".join(rows) + "\n\n"
         f"decm-fast / monolithic: solver part per increment {ratios['solver_per_increment']:.3f}, "
-        f"whole increment {ratios['increment']:.3f}, whole run {ratios['whole_run']:.3f}.\n")
+        f"whole increment {ratios['increment']:.3f}, whole run {ratios['whole_run']:.3f}.\n\n"
+        + breakdown(n))
     # decm-fast refactorizes only the elements meshed again: one, two where a side is reached
     assert max(fast["elements"]) <= 2 and max(fast["factorizations"]) <= 2

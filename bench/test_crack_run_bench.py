@@ -9,7 +9,7 @@ are meshed again at each increment) until it arrests, some 25 increments later. 
 ends by itself (no ``max_increments`` stop). Both methods run the same scene; the ratios
 are measured in one run:
 
-- the methods run in turns, ``DECM_CRACK_ROUNDS`` rounds (default 2), each keeping its
+- the methods run in turns, ``DECM_CRACK_ROUNDS`` rounds (default 3), each keeping its
   fastest whole run;
 - the whole run, set-up included (the first mesh and factorizations, the first solve, the
   onset found between the step's two states), and per increment the means of its phases
@@ -32,7 +32,7 @@ from decm_fast.scene import Crack
 from decm_fast.scene.workloads import L, cracked_periodic
 
 METHODS = ("monolithic", "decm-fast")
-ROUNDS = int(os.environ.get("DECM_CRACK_ROUNDS", "2"))
+ROUNDS = int(os.environ.get("DECM_CRACK_ROUNDS", "3"))
 N = 12
 RADIUS = 0.01  # m: the tip radius, and each growth
 
