@@ -64,12 +64,14 @@ class GridMesh:
     # per element, whether it is void (absent: an empty mesh); None where none is
     void: np.ndarray | None = None
     n_corners: int | None = None  # the grid corners numbered first, where voids drop some
+    # (scene, its element geometries and each element's key into them), reused by a remesh
+    geometries: tuple | None = None
 
     def __getstate__(self):
         # the derived arrays (cached properties) are computed again on first use, not kept
         # in a checkpoint: they were half of a cracked mesh's pickle
         derived = {k for k, v in type(self).__dict__.items() if isinstance(v, cached_property)}
-        return {k: v for k, v in self.__dict__.items() if k not in derived}
+        return {k: v for k, v in self.__dict__.items() if k not in derived | {"geometries"}}
 
     @property
     def n_nodes(self) -> int:
@@ -149,10 +151,12 @@ class GridMesh:
     def element_boxes(self) -> np.ndarray:
         """(n_elements, 2, 2) each element's bounding box (lower-left, upper-right)."""
         # a void element's empty box (lower-left above upper-right) meets no box
-        lo = np.array([m.points.min(axis=0) if m.n_nodes else [np.inf, np.inf]
-                       for m in self.elements]) + self.origins
-        hi = np.array([m.points.max(axis=0) if m.n_nodes else [-np.inf, -np.inf]
-                       for m in self.elements]) + self.origins
+        # once per distinct element mesh (a periodic grid shares a few among all elements)
+        box = {k: (m.points.min(axis=0), m.points.max(axis=0)) if m.n_nodes else
+               ([np.inf, np.inf], [-np.inf, -np.inf])
+               for k, m in {id(m): m for m in self.elements}.items()}
+        lo = np.array([box[id(m)][0] for m in self.elements]) + self.origins
+        hi = np.array([box[id(m)][1] for m in self.elements]) + self.origins
         return np.stack([lo, hi], axis=1)
 
     @cached_property
@@ -350,23 +354,30 @@ def _numbering(scene: Scene, elements, hpar, vpar):
     pts.append(np.column_stack([along[:h], line[:h]]))
     pts.append(np.column_stack([line[h:], along[h:]]))
     origins = np.array([[xl[c], yl[r + 1]] for r in range(R) for c in range(C)])
-    l2g = []
-    for r in range(R):
-        for c in range(C):
-            m = elements[r * C + c]
-            ids = np.empty(m.n_nodes, dtype=np.int64)
-            if m.key == VOID:
-                l2g.append(ids)
-                continue
-            ids[m.sides["bottom"]] = hid[(r + 1, c)]
-            ids[m.sides["top"]] = hid[(r, c)]
-            ids[m.sides["left"]] = vid[(r, c)]
-            ids[m.sides["right"]] = vid[(r, c + 1)]
-            n_in = m.n_nodes - m.n_boundary
-            ids[m.n_boundary:] = np.arange(nid, nid + n_in)
-            nid += n_in
-            pts.append(m.points[m.n_boundary:] + origins[r * C + c])
-            l2g.append(ids)
+    # the interior nodes element after element; the elements that share a mesh object are
+    # numbered together, one array operation for all of them (a loop over the elements was
+    # a tenth of a crack increment's meshing at 16 x 16)
+    n_in = np.array([0 if m.key == VOID else m.n_nodes - m.n_boundary for m in elements])
+    first = nid + np.concatenate([[0], np.cumsum(n_in)])
+    inside = np.empty((int(n_in.sum()), 2))
+    l2g: list = [np.empty(0, dtype=np.int64)] * (R * C)  # a void element holds no node
+    groups: dict = {}
+    for e, m in enumerate(elements):
+        if m.key != VOID:
+            groups.setdefault(id(m), (m, []))[1].append(e)
+    for m, es in groups.values():
+        ids = np.empty((len(es), m.n_nodes), dtype=np.int64)
+        rc = [divmod(e, C) for e in es]
+        ids[:, m.sides["bottom"]] = [hid[(r + 1, c)] for r, c in rc]
+        ids[:, m.sides["top"]] = [hid[(r, c)] for r, c in rc]
+        ids[:, m.sides["left"]] = [vid[(r, c)] for r, c in rc]
+        ids[:, m.sides["right"]] = [vid[(r, c + 1)] for r, c in rc]
+        own = first[es][:, None] + np.arange(m.n_nodes - m.n_boundary)
+        ids[:, m.n_boundary:] = own
+        inside[own - nid] = m.points[m.n_boundary:] + origins[es][:, None, :]
+        for j, e in enumerate(es):
+            l2g[e] = ids[j]
+    pts.append(inside)
     return hid, vid, l2g, np.ascontiguousarray(np.concatenate(pts)), origins, corner_id
 
 
@@ -410,7 +421,9 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
     """
     g = scene.grid
     R, C = g.rows, g.cols
-    geo, gkey = _geometries(scene)
+    # the geometries depend on the scene alone: a remesh of the same scene keeps them
+    known = None if reuse is None else reuse.geometries
+    geo, gkey = known[1:] if known is not None and known[0] is scene else _geometries(scene)
     hfix, vfix, pinned, located = fixed_side_points(scene, geo, gkey)
     xl, yl = g.x_lines(), g.y_lines()
     origins = np.array([[xl[c], yl[r + 1]] for r in range(R) for c in range(C)])
@@ -458,7 +471,8 @@ def build_mesh(scene: Scene, cracks: CrackLayout | None = None,
     gm = GridMesh(elements=elements, origins=origins, local_to_global=l2g, points=points,
                   edge_nodes=edge_nodes, hard_nodes=hard_nodes, rows=R, cols=C,
                   n_distinct=n_distinct, meshes=meshes, sides=sides, meshed_here=meshed,
-                  void=void if void.any() else None, n_corners=n_corners)
+                  void=void if void.any() else None, n_corners=n_corners,
+                  geometries=(scene, geo, gkey))
     if scene.mesh.dual == "voronoi":
         gm.obtuse = sum(count_obtuse(m.points, m.triangles) for m in elements)
         if gm.obtuse:

@@ -42,7 +42,8 @@ class Model:
     full at every factor.
     """
 
-    def __init__(self, scene: Scene, mesh: GridMesh):
+    def __init__(self, scene: Scene, mesh: GridMesh, before: Model | None = None):
+        """``before``: a model of the scene on an earlier mesh, whose element loads last."""
         self.scene = scene
         self.mesh = mesh
         self.thickness = scene.analysis.thickness
@@ -64,8 +65,20 @@ class Model:
         self._ramped = LoadSet(scene.loads, mesh)
         constant = tuple(ld for ld in scene.loads if ld.constant)
         self._constant = LoadSet(constant, mesh) if constant else None
-        for s in self._load_sets():
-            s.element_f = [self._element_load(e, s) for e in range(mesh.n_elements)]
+        kept = self._kept_loads(before)
+        for k, s in enumerate(self._load_sets()):
+            s.element_f = [before._load_sets()[k].element_f[e] if e in kept else
+                           self._element_load(e, s) for e in range(mesh.n_elements)]
+
+    def _kept_loads(self, before: Model | None) -> set:
+        """The elements whose loads are ``before``'s: the same element mesh, where no load
+        depends on the material state and no element is void (a crack increment: the loads
+        of all were a tenth of its mesh and model)."""
+        if before is None or before.scene is not self.scene or self.mesh.void is not None \
+                or before.mesh.void is not None or any(s.delta_T for s in self._load_sets()):
+            return set()
+        return {e for e, (m, b) in enumerate(zip(self.mesh.elements, before.mesh.elements))
+                if m is b}
 
     def __getstate__(self):
         # a checkpoint keeps the model without its element stiffnesses: they are computed
@@ -403,11 +416,12 @@ class Model:
         displacements ``u`` and the temperature change ``delta_T``, in the material state
         of the snapshot ``tables`` (by default now)."""
         gm = self.mesh
-        _, B = gm.triangle_operators
         index, D = self.triangle_constitutive(tables)
         eps0 = self.imposed_strain(delta_T, tables)
-        return kernels.triangle_stresses(gm.triangles, B, index, D,
-                                         np.ascontiguousarray(u, dtype=float), eps0)
+        # each B made on the way: as fast as reading stored ones, and a crack increment's
+        # new mesh then never makes them all (a sixth of its time at 16 x 16)
+        return kernels.triangle_stresses_at(gm.points, gm.triangles, index, D,
+                                            np.ascontiguousarray(u, dtype=float), eps0)
 
     def imposed_strain(self, delta_T: float, tables: tuple | None = None) -> np.ndarray:
         """(M, 3) imposed (thermal) strain of every merged triangle, for the stresses."""
