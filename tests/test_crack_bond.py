@@ -113,12 +113,15 @@ def test_a_crack_meeting_a_weak_bond_head_on_detaches_the_inclusion_both_ways():
     # every crack vertex outside the inclusion: none crossed it
     r = np.hypot(*(np.concatenate([first.path(), second.path()]) - [0.075, 0.1]).T)
     assert r.min() >= 0.008 * math.cos(math.pi / len(path.points)) - 1e-9
-    # the faces along the contour are split and none overlaps, but where three faces meet:
-    # there one pair of copies is left out of the contact (one frame per copy)
+    # the faces along the contour are split and none overlaps, where three faces meet too:
+    # there each of the three pairs of copies has its own frame, and none is left out
     faces = res.run.cracks.faces
     _, _, in_contact = crack_pairs(faces, 0.6, res.model.fixed)
-    assert np.abs(faces.points[~in_contact] - arrival).max() < 1e-9  # the branching point
-    opening = faces.opening(res.u)[in_contact]
+    assert in_contact.all()
+    junction = np.flatnonzero(np.abs(faces.points - arrival).max(axis=1) < 1e-9)
+    assert len(junction) == 3  # one pair across each face meeting at the branching point
+    assert len(np.unique(np.concatenate([faces.a[junction], faces.b[junction]]))) == 3
+    opening = faces.opening(res.u)
     assert len(opening) and opening.min() > -1e-6 * np.abs(res.u).max()
 
 

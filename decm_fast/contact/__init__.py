@@ -10,7 +10,10 @@ debonding of cohesive interfaces.
 - :mod:`.softening`, :mod:`.pair_laws` and :mod:`.joints`: softening curves, the law of
   every pair, and the Newton settle of softening pairs (Lourenco-Rots joints);
 - :mod:`.ties` and :mod:`.pair_system`: the constrained pair problem and its bordered
-  factorization for large interfaces.
+  factorization for large interfaces;
+- :mod:`.pair_frames`: pairs condensed in frames of their own (crack faces, and crack faces
+  with twin pairs), one frame per pair;
+- :mod:`.crack_faces`: the contact on crack faces in a cracking run.
 """
 
 from .joints import settle_joints

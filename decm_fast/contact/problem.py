@@ -68,8 +68,7 @@ class PairProblem:
         # taken in that state, whatever state the model has gone on to)
         self.tables = model.tables()
         self._keys = self._element_keys()
-        self.correction = None  # the extra nodal force of set_correction, if any
-        self.r_correction = 0.0
+        self.correction, self.r_correction = None, 0.0  # the extra force of set_correction
         an, at, bn, bt = pairs.dofs()
         self.P = np.unique(np.concatenate([an, at, bn, bt]))
         pos = np.full(model.n_dofs, -1, dtype=np.int64)
@@ -104,8 +103,7 @@ class PairProblem:
         # the entries (rows, columns, values) of S, each in the rows of one bonded group
         self._S_entries = (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
         self._condense(np.unique(self.group))
-        self.reduced_factorizations = 0
-        self.bordered_iterations = 0
+        self.reduced_factorizations = self.bordered_iterations = 0
         self._pattern_key = None
         self._reduced_system()
         self._loads_at_pairs()
@@ -198,10 +196,10 @@ class PairProblem:
         # the pairs at zero: a pair DOF the displacement control also drives has its value
         # in the pairs' u (held_values), and S u adds its effect (counted twice before: a
         # head joint reaching a driven edge left its top copies out of equilibrium)
-        prescribed = m.prescribed(factor).copy()
+        prescribed, n_p = m.prescribed(factor).copy(), len(self.P)
         prescribed[self.P] = 0.0
         r = self._held_reactions(m.loads(factor), prescribed)
-        r[len(self.P):] -= [p.force(factor) for p in m.platens]
+        r[n_p:n_p + len(m.platens)] -= [p.force(factor) for p in m.platens]
         return r
 
     def _held_reactions(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:
@@ -268,6 +266,9 @@ class PairProblem:
         # the loads reach every group through the supports' reactions
         self._loads_at_pairs()
         return done
+
+    def factorize(self, A):  # the reduced system's (a saddle point's: LU, pair_frames.py)
+        return factorize_any(A)
 
     def r0(self, factor: float) -> np.ndarray:
         return self.r0_const + factor * (self.r0_full - self.r0_const) + self.r_correction
@@ -488,7 +489,7 @@ class PairProblem:
             A = np.asarray((G @ (G @ self.S).T).T)
             A_ff, A_fk = A[np.ix_(free, free)], A[np.ix_(free, known)]
         try:
-            f = factorize_any(A_ff)
+            f = self.factorize(A_ff)
         except SingularMatrixError:
             f = _raise_singular
         self._reduced_key, self._reduced_value = key, (f, A_fk)

@@ -273,7 +273,8 @@ def split_crack_nodes(gm, crack_edges: np.ndarray):
     edge_nodes = {k: _with_copies(v, copy_of_new, n_nodes) for k, v in gm.edge_nodes.items()}
     out = replace(gm, elements=elements, local_to_global=l2g, points=points,
                   edge_nodes=edge_nodes, copy_of=copy_of)
-    return out, _faces(out, T_new, crack_edges, face_node[extra], face_id[extra], n_nodes)
+    faces = _faces(out, T_new, crack_edges, face_node[extra], face_id[extra], n_nodes)
+    return out, _with_junctions(faces, points, T, T_new, crack_edges, face_node[extra])
 
 
 def _near_cracked(gm) -> np.ndarray:
@@ -381,6 +382,52 @@ def _faces(gm, T_new, crack_edges, originals, copies, n_nodes) -> CrackFaces:
     pb = np.where(flip, originals, copies)
     return CrackFaces(pa.astype(np.int64), pb.astype(np.int64), n, length[originals],
                       P[originals].copy())
+
+
+def _with_junctions(faces: CrackFaces, P, T, T_new, crack_edges, originals) -> CrackFaces:
+    """The pairs where three or more crack faces meet (a T junction, a branching point, a
+    crack joined to another): one pair per crack edge through the node, between the copies
+    of its two triangles, with that edge's normal and half its length, instead of one pair
+    per copy with the node's mean normal (which left the faces of the third edge apart)."""
+    junction = np.bincount(originals, minlength=len(P)) >= 2
+    if not junction[originals].any():
+        return faces
+    n_all = len(P)
+    edges = crack_edges[junction[crack_edges[:, 0]] | junction[crack_edges[:, 1]]]
+    # every triangle edge by its key (lo, hi nodes before the split), with its triangle
+    lo = np.minimum(T, np.roll(T, -1, axis=1)).ravel()
+    hi = np.maximum(T, np.roll(T, -1, axis=1)).ravel()
+    key = lo * n_all + hi
+    order = np.argsort(key, kind="stable")
+    ek = np.minimum(edges[:, 0], edges[:, 1]) * n_all + np.maximum(edges[:, 0], edges[:, 1])
+    at = np.searchsorted(key[order], ek)
+    two = (at + 1 < len(key)) & (key[order][np.minimum(at + 1, len(key) - 1)] == ek)
+    edges, at = edges[two], at[two]
+    t1, t2 = order[at] // 3, order[at + 1] // 3  # the triangles on the edge's two sides
+    d = P[edges[:, 1]] - P[edges[:, 0]]
+    L = np.linalg.norm(d, axis=1)
+    n = np.column_stack([-d[:, 1], d[:, 0]]) / L[:, None]
+    # one sense for parallel edges (the two of a straight crack through the node), as the
+    # node normals of the other pairs have: n_y >= 0
+    n[(n[:, 1] < -1e-12) | ((np.abs(n[:, 1]) <= 1e-12) & (n[:, 0] < 0))] *= -1
+    a, b, normal, length, points = [], [], [], [], []
+    for end in (0, 1):
+        x = edges[:, end]
+        on = junction[x]
+        c1 = T_new[t1[on], np.argmax(T[t1[on]] == x[on, None], axis=1)]
+        c2 = T_new[t2[on], np.argmax(T[t2[on]] == x[on, None], axis=1)]
+        below = ((P[T_new[t1[on]]].mean(axis=1) - P[x[on]]) * n[on]).sum(axis=1) < 0
+        a.append(np.where(below, c1, c2))
+        b.append(np.where(below, c2, c1))
+        normal.append(n[on])
+        length.append(0.5 * L[on])
+        points.append(P[x[on]])
+    keep = ~junction[originals]  # the faces' pairs: one per copy, in the copies' order
+    a, b = np.concatenate([faces.a[keep], *a]), np.concatenate([faces.b[keep], *b])
+    split = a != b
+    return CrackFaces(a[split], b[split], np.concatenate([faces.normal[keep], *normal])[split],
+                      np.concatenate([faces.length[keep], *length])[split],
+                      np.concatenate([faces.points[keep], *points])[split])
 
 
 def free_surface_edges(triangles: np.ndarray) -> np.ndarray:
