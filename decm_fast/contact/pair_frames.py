@@ -187,12 +187,15 @@ class CrackFaceProblem(PairProblem):
         finally:
             self.n = n
         T = self.frame
-        S = sp.csr_matrix(T.T @ sp.csr_matrix(self.S) @ T)
-        if self.saddle:
-            k = self._layout[1]
-            B = self._binding(float(np.median(np.abs(S.diagonal()))) or 1.0)
-            A = sp.block_diag([S, sp.csr_matrix((2 * k, 2 * k))])
-            S = sp.bmat([[A, B.T], [B, None]], format="csr")
+        S = T.T @ self.S @ T
+        if not self.saddle:
+            self.S = S.tocsr() if self.sparse else np.asarray(S)
+            return
+        S = sp.csr_matrix(S)
+        k = self._layout[1]
+        B = self._binding(float(np.median(np.abs(S.diagonal()))) or 1.0)
+        A = sp.block_diag([S, sp.csr_matrix((2 * k, 2 * k))])
+        S = sp.bmat([[A, B.T], [B, None]], format="csr")
         self.S = S if self.sparse else S.toarray()
 
     def _groups(self, root, off, held):
