@@ -67,12 +67,19 @@ CASES = {
         lambda: scene(cracks=(d.Crack(start=(0.0, 0.025), end=(0.01, 0.025)),),
                       solver=d.SolverOptions(method="dynamic-relaxation")),
         "solver.method = 'dynamic-relaxation': solves bonded linear scenes, not cracks"),
-    "cracks with a cohesive interface": (
+    "cracks with a cohesive interface, by the paper's sweeps": (
         lambda: scene(grid=d.Grid(1, 2, size=(0.05, 0.05)),
                       interfaces=(d.Interface(kind="cohesive", between="cols",
                                               tensile_strength=1e5),),
                       cracks=(d.Crack(start=(0.0, 0.025), end=(0.01, 0.025)),)),
-        "interfaces = ['cohesive']: cracks together with contact or cohesive interfaces"),
+        "solver.method = 'decm': cracks together with contact or cohesive interfaces"),
+    "cracks with a cohesive interface, the sweeps chosen through with_solver": (
+        lambda: scene(grid=d.Grid(1, 2, size=(0.05, 0.05)),
+                      interfaces=(d.Interface(kind="cohesive", between="cols",
+                                              tensile_strength=1e5),),
+                      cracks=(d.Crack(start=(0.0, 0.025), end=(0.01, 0.025)),),
+                      solver=d.SolverOptions(method="monolithic")).with_solver(method="decm"),
+        "solver.method = 'decm': cracks together with contact or cohesive interfaces"),
 }
 
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..fracture.face_history import FaceStepRecord
 from ..fracture.cracks import Crack
+from ..mesh import Pairs
 from ..mesh.cracks import CrackFaces
 from ..model import Model
 
@@ -207,8 +208,10 @@ class CrackRun:
     """The cracks of a run: the crack records, the tip radius r, the increment length, the
     direction rule, every increment, the crack faces of the last mesh, the onset of every
     step that changed the cracks, (load control) the peak where the run ended, the
-    pieces that came off (``loose_pieces = "remove"``), by load step, and with cohesive
-    faces each step's :class:`CohesiveStep`."""
+    pieces that came off (``loose_pieces = "remove"``), by load step, with cohesive
+    faces each step's :class:`CohesiveStep`, and in a scene with contact or cohesive
+    interfaces their twin pairs on the last mesh (``twins``; each step's ``interfaces``
+    record holds them as that step's mesh had them)."""
 
     cracks: list[Crack]
     radius: float
@@ -220,6 +223,7 @@ class CrackRun:
     peak: Onset | None = None  # load control: where the cracks started, and the run ended
     removals: list[Removal] = field(default_factory=list)
     cohesive: list[CohesiveStep] = field(default_factory=list)  # cohesive faces, per step
+    twins: Pairs | None = None
 
 
 __all__ = ["CohesiveStep", "CrackHistory", "CrackRun", "CrackStep", "Increment", "Onset",

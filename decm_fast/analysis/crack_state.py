@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from ..contact.crack_faces import FaceContactState
 from ..contact.laws import ContactHistory
 from ..fracture.cracks import CrackSet
-from ..mesh import GridMesh
+from ..mesh import GridMesh, Pairs
 from ..mesh.cracks import CrackFaces
 from ..model import Model
 from ..solvers import Solver
@@ -27,9 +27,10 @@ class CrackState:
     secant solve judged its residual by (the floor of the next one's) and the secant
     iterations made; the load step under way and (load control) the peak where the run
     ends; and, rebuilt from the cracks, the mesh before the crack faces are split
-    (``unsplit``, which the next remesh keeps what it can of), the model, its crack faces
-    and the run's solver (None while a piece stands on its crack faces only: the crack
-    pairs' solver carries the run then).
+    (``unsplit``, which the next remesh keeps what it can of), the model, its crack faces,
+    the run's solver (None while a piece stands on its crack faces only, or while the
+    scene's contact or cohesive interfaces hold it: the pairs' solver carries the run then)
+    and the twin pairs of those interfaces (None: the scene has none).
 
     A checkpoint keeps what the next load step starts from: neither the step under way
     nor the peak (a run ends at its peak), nor what is rebuilt."""
@@ -49,6 +50,7 @@ class CrackState:
     model: Model | None = None
     faces: CrackFaces | None = None
     solver: Solver | None = None
+    twins: Pairs | None = None
 
     @classmethod
     def start(cls, cracks: CrackSet, method: str, tol: float) -> CrackState:
@@ -59,7 +61,7 @@ class CrackState:
 
     def __getstate__(self) -> dict:
         return {**self.__dict__, "step": 0, "peak": None, "unsplit": None, "model": None,
-                "faces": None, "solver": None}
+                "faces": None, "solver": None, "twins": None}
 
 
 __all__ = ["CrackState"]

@@ -49,15 +49,20 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..contact.crack_faces import ContactField, CrackFaceContact
+from ..contact.pair_memory import twin_points
+from ..contact.laws import BONDED, OPEN, SLIP
+from ..contact.settle import ContactStep
 from ..errors import ConvergenceError, Failure, MeshError, SingularMatrixError, UnsupportedError
 from ..fracture.cracks import CrackSet
 from ..fracture.criterion import CheckedTip, TipCriterion, onset_fraction
 from ..fracture.growth import grow_tip
+from ..fracture.interfaces import InterfaceRule, InterfaceTractions
 from ..fracture.nucleation import Nucleation, Nucleus
 from ..fracture.setup import FractureSetup
 from ..fracture.tips import TipCheck
-from ..mesh import GridMesh, build_mesh
+from ..mesh import GridMesh, build_mesh, split_twins
 from ..mesh.cracks import CrackFaces, split_crack_nodes
+from ..mesh.twins import faces_across
 from ..model import Model
 from ..scene import Scene, SolverOptions
 from ..solvers import BACKEND, SOLVERS, make_solver
@@ -107,7 +112,11 @@ def tip_checks(scene: Scene, factor: float = 1.0, method: str | None = None
                ) -> list[CheckedTip]:
     """The criterion at every tip of the scene's initial cracks under its loads at
     ``factor``, nothing grown: one :class:`~decm_fast.fracture.criterion.CheckedTip` per
-    tip."""
+    tip. Not for a scene with contact or cohesive interfaces (its solves are pair solves:
+    run it instead)."""
+    if scene.relaxed_sides():
+        raise UnsupportedError("tip_checks solves without the interfaces' pairs: run the "
+                               "scene instead")
     scene = scene.with_solver(method=method)
     analysis = CrackingAnalysis(scene, scene.solver)
     analysis.remesh()
@@ -142,6 +151,10 @@ class CrackingAnalysis:
         self.criterion = TipCriterion(self.setup.tip_setup())
         self.nucleation = Nucleation(self.setup)
         self.contact = CrackFaceContact.of(scene, options, comm)
+        # a tip reaching a contact or cohesive interface runs along it or crosses it
+        self.interfaces = InterfaceRule(scene, self.setup.radius, self.setup.increment,
+                                        self.setup.radius / 10) \
+            if scene.fracture is not None and scene.relaxed_sides() else None
         # under load control free faces end the run at the first onset (the peak); cohesive
         # faces carry on, and past the peak a step has no equilibrium (the faces' settle
         # stops there, naming the step)
@@ -158,8 +171,9 @@ class CrackingAnalysis:
         factors = self.scene.steps.load_factors
         steps = [] if self.resume is None else list(self.resume.steps)
         self.remesh()
-        # a structure that stands only on its crack faces is solved through them from the start
-        st.solver = None if st.pieces.free else make_solver(
+        # a structure that stands only on its crack faces, or on its interfaces' twin pairs,
+        # is solved through them from the start
+        st.solver = None if st.pieces.free or st.twins is not None else make_solver(
             st.model, self.options, comm=self.comm, progress=self.progress)
         st.peak = None
         model = st.model
@@ -184,7 +198,7 @@ class CrackingAnalysis:
         crack_run = CrackRun(st.cracks.cracks, s.radius, s.increment, s.rule, st.history,
                              st.faces, st.onsets, st.peak, list(st.pieces.removals),
                              cohesive_steps({k: v for k, v in st.contact.face_steps.items()
-                                             if k > 0}, st.cracks.cracks))
+                                             if k > 0}, st.cracks.cracks), st.twins)
         # the counts of the solver that solved last: the run's own, or the crack pairs'
         last = st.solver if st.solver is not None and not st.pieces.free else st.contact.solver
         timings = {**last.timings, **st.times}
@@ -238,14 +252,15 @@ class CrackingAnalysis:
                                              model.prescribed(p.factor), p.u, 0,
                                              model.tables(), model=model),
                                     model, self.options, st.history)
-            updated.update(self.change(k, n_inc, checks, nucleus))
+            updated.update(self.change(k, n_inc, checks, nucleus, field.interfaces))
             n_inc += 1
         st.history.steps.append(CrackStep(n_inc, len(st.cracks.tips), smallest,
                                           tuple(sorted(updated))))
         if self.scene.fracture is not None:
             st.before = StepField(factor, stress, field.u)
         return verified(LoadStep(k, factor, loads, model.prescribed(factor), field.u, n_inc,
-                                 model.tables(), field.contact, model=model),
+                                 model.tables(), field.contact, model=model,
+                                 interfaces=field.interfaces),
                         model, self.options, st.history)
 
     # ------------------------------------------------------------------ solve
@@ -264,7 +279,7 @@ class CrackingAnalysis:
                     model.stiffness_product(out.u))))
                 st.times["solve"] += time.perf_counter() - t0
                 return out
-            u = None if st.pieces.free else \
+            u = None if st.pieces.free or st.twins is not None else \
                 st.solver.solve(model.loads(factor), model.prescribed(factor))
             out = self._contact(model, u, factor, step)
         except LoosePiece as err:
@@ -281,7 +296,7 @@ class CrackingAnalysis:
         crack_faces.CrackFaceContact`); a piece no support holds is one the faces must."""
         st = self.state
         return self.contact.solve(st.contact, model, st.faces, u, factor, step, iterate,
-                                  self._mechanism if st.pieces.free else None)
+                                  self._mechanism if st.pieces.free else None, st.twins)
 
     def _mechanism(self, why: str, reason: Failure = Failure.UNRESTRAINED, history=None,
                    nodes: tuple = ()) -> LoosePiece:
@@ -292,8 +307,13 @@ class CrackingAnalysis:
         """The criterion at every growing tip under the triangle stresses ``stress``, and
         where the scan would start a crack (None: nowhere)."""
         st = self.state
+        off = st.pieces.off
+        if self.interfaces is not None:  # no crack starts within an increment of them
+            gm = model.mesh
+            near = self.interfaces.near(gm.points[gm.triangles].mean(axis=1))
+            off = np.union1d(off, np.flatnonzero(near))
         return (self.criterion.check(model.mesh, st.cracks, stress),
-                self.nucleation.find(model.mesh, st.cracks, stress, st.pieces.off))
+                self.nucleation.find(model.mesh, st.cracks, stress, off))
 
     def _record_onset(self, k: int, factor: float, checks: list, nucleus: Nucleus | None,
                       stress: np.ndarray, u: np.ndarray) -> None:
@@ -324,17 +344,23 @@ class CrackingAnalysis:
 
     # ------------------------------------------------------------------ change, remesh
     def change(self, k: int, n_inc: int, checks: list[CheckedTip],
-               nucleus: Nucleus | None) -> tuple:
+               nucleus: Nucleus | None, interfaces: ContactStep | None = None) -> tuple:
         """One change in load step ``k`` (its increment ``n_inc`` + 1): grow the most
-        critical tip, or start a crack where the scan found one; the elements it reaches
-        meshed again and the solver moved to the new model. Returns those elements."""
+        critical tip (or, where it reaches an interface, stop it there or cross it, by the
+        twin pairs ``interfaces`` of the last solve: :mod:`~decm_fast.fracture.interfaces`),
+        or start a crack where the scan found one; the elements it reaches meshed again and
+        the solver moved to the new model. Returns those elements."""
         st = self.state
         t0 = time.perf_counter()
         before = st.model
         best = min(checks, key=lambda c: c.check.d) if checks else None
         if best is not None and (nucleus is None or best.check.d <= nucleus.d):
-            grow_tip(self.setup, st.cracks, best,
-                     lambda q: self.criterion.material_at(before.mesh, q), k, st.history)
+            rule = self.interfaces
+            hit = None if rule is None else rule.reaches(best)
+            if hit is None or not rule.meet(best, rule.judge(
+                    *hit, tractions(st.twins, interfaces, before.thickness), best.check.d), k):
+                grow_tip(self.setup, st.cracks, best,
+                         lambda q: self.criterion.material_at(before.mesh, q), k, st.history)
             crack, branch, chk = best.crack, best.index, best.check
             d, direction, kink = chk.d, chk.direction, chk.kink
         else:
@@ -375,15 +401,19 @@ class CrackingAnalysis:
         whose mesh changed."""
         st = self.state
         cm = crack_mesh(self.scene, st.cracks, previous)
-        model = Model(self.scene, cm.mesh)
+        mesh, twins = split_twins(cm.mesh, self.scene) if self.scene.relaxed_sides() else \
+            (cm.mesh, None)
+        model = Model(self.scene, mesh)
         self._along_sides(cm.unsplit)
         st.pieces.update(model, (len(st.cracks.cracks),
-                                 sum(not b.active for b in st.cracks.branches)))
+                                 sum(not b.active for b in st.cracks.branches)), twins)
+        st.twins = twins
         if st.pieces.free and not len(cm.faces):
             if not self.setup.remove_loose or st.pieces.driven(model):
                 raise self._mechanism("no support holds it")
             self._remove(model, "no support holds it", every=True)
-        st.unsplit, st.model, st.faces = cm.unsplit, model, cm.faces
+        st.unsplit, st.model, st.faces = cm.unsplit, model, \
+            cm.faces if twins is None else faces_across(cm.faces, twins)
         return cm.changed
 
     def _along_sides(self, unsplit: GridMesh) -> None:
@@ -412,12 +442,25 @@ class CrackingAnalysis:
         # the crack pairs' problem was condensed with those pieces free
         st.contact.forget()
         st.contact.meshed_again(elements)
-        if st.pieces.free:  # the others stand on their faces: the pairs' solver alone goes on
+        if st.pieces.free or st.twins is not None:  # the pairs' solver alone goes on
             return
         if st.solver is not None and st.solver.model is model:
             st.solver.remesh(model, tuple(sorted(elements)))
         else:  # the run's solver did not follow while the pieces stood on their faces
             st.solver = make_solver(model, self.options, comm=self.comm, progress=self.progress)
+
+
+def tractions(twins, record: ContactStep | None, thickness: float):
+    """The interfaces' twin pairs at the last solve, as the interface rule judges them
+    (:class:`~decm_fast.fracture.interfaces.InterfaceTractions`); None without a record."""
+    if twins is None or record is None or len(record.state) != len(twins):
+        return None
+    area = twins.length * thickness
+    return InterfaceTractions(
+        twin_points(twins)[:, :2], twin_points(twins)[:, 2:],
+        (record.state == OPEN) | (record.state == SLIP), record.state == BONDED,
+        record.normal_force / area, record.tangential_force / area, twins.tensile,
+        twins.shear, twins.mohr_coulomb, twins.friction)
 
 
 def _smallest(checks: list[CheckedTip], nucleus: Nucleus | None) -> float:

@@ -14,9 +14,12 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..errors import ConvergenceError, Failure
 from ..fracture.criterion import locate_in
+from ..mesh import Pairs
 from ..mesh.cracks import triangle_pieces
 from ..model import Model
 from ..solvers import History
@@ -46,12 +49,18 @@ class FreePiece:
     elements: tuple
 
 
-def free_pieces(model: Model) -> list[FreePiece]:
+def free_pieces(model: Model, twins: Pairs | None = None) -> list[FreePiece]:
     """The pieces of ``model``'s mesh that no support holds (:class:`FreePiece`): closed
-    crack faces may still hold them."""
+    crack faces may still hold them. The copies of a twin pair (``twins``: the scene's
+    contact and cohesive interfaces) are one piece: the interface's pairs hold them."""
     gm = model.mesh
     T = gm.triangles
     count, label = triangle_pieces(T, gm.n_nodes)
+    if twins is not None and len(twins) and count > 1:
+        links = coo_matrix((np.ones(len(twins)), (label[twins.a], label[twins.b])),
+                           shape=(count, count))
+        count, joined = connected_components(links, directed=False)
+        label = joined[label]
     if count == 1:
         return []
     fixed = model.fixed.reshape(-1, 2)
@@ -93,13 +102,14 @@ class PieceState:
     def __getstate__(self) -> dict:
         return {**self.__dict__, "pieces": [], "off": np.zeros(0, dtype=np.int64)}
 
-    def update(self, model: Model, surfaces: tuple) -> None:
+    def update(self, model: Model, surfaces: tuple, twins: Pairs | None = None) -> None:
         """Find the free pieces of a new ``model`` whose cracks and stopped tips are
         ``surfaces`` (a piece comes free only where a crack reaches a free surface: a tip
         stopping there, a crack starting from one, a new crack); the pieces come off are
-        held again on it."""
+        held again on it. ``twins``: the twin pairs of the interfaces, which hold the
+        pieces they join."""
         if surfaces != self.surfaces or len(self.removed) or self.free:
-            free = free_pieces(model)
+            free = free_pieces(model, twins)
             off = self._come_off(model, free)
             for piece in off:
                 model.hold(piece.nodes)

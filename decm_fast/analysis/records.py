@@ -68,6 +68,9 @@ class LoadStep:
     model: Model | None = None
     equilibrium: Equilibrium | None = None  # the field's equilibrium check
     controls: tuple[ControlReading, ...] = ()
+    # a cracking run in a scene with contact or cohesive interfaces: their twin pairs at the
+    # end of the step (``contact`` holds the crack faces' pairs there)
+    interfaces: ContactStep | None = None
 
 
 @dataclass(frozen=True)

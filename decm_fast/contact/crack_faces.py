@@ -8,6 +8,11 @@ crack normal n, the DOFs (x, y) become (normal, tangent) with the tangent ``(n_y
 In that frame the ties and laws of the twin pairs apply unchanged (axis 0 is the normal,
 copy b lies on the side n points to). Where three faces meet, every pair keeps its frame.
 
+In a scene with contact or cohesive interfaces the twin pairs of those interfaces and the
+crack face pairs are one pair problem: condensed together and settled by the same settle,
+each pair in its own frame (a twin pair's is x, y), and what a solve leaves for the next
+has the twin pairs' states too (:mod:`.pair_memory`).
+
 :class:`CrackFaceContact` solves a field with that contact (Section 2.1 on the faces of a
 cracking run): only the pairs that close are condensed and settled, and what a solve leaves
 for the next (the pairs' states, the condensation) is a :class:`FaceContactState`.
@@ -30,7 +35,6 @@ from ..errors import ConvergenceError, Failure, SingularMatrixError
 from ..fracture.cohesive_faces import FaceHistory, FaceSettle, FaceSystem, FaceTrial
 from ..fracture.face_history import (
     FaceMemory,
-    FaceStepRecord,
     face_step_record,
     match_points,
     notch_shares,
@@ -42,7 +46,8 @@ from ..scene import Scene, SolverOptions
 from ..solvers import Solver
 from . import SETTLES
 from .laws import OPEN, STICK, ContactHistory
-from .pair_frames import CrackFaceProblem, crack_frames, crack_pairs
+from .pair_frames import CrackFaceProblem, crack_frames, crack_pairs, join_pairs, twin_frames
+from .pair_memory import PairMemory, carry, joined, split, twin_points, twin_states
 from .settle import ContactStep, PairStates, Unrestrained, step_record
 from .softening import Softening
 
@@ -50,21 +55,14 @@ COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacemen
 
 
 @dataclass(frozen=True)
-class PairMemory:
-    """The crack face pairs' positions and states at the last contact solve (a pair is the
-    same pair after a remesh where it is at the same position)."""
-
-    points: np.ndarray
-    states: PairStates
-
-
-@dataclass(frozen=True)
 class ContactField:
     """A field with contact on the crack faces: the displacements, and the face pairs'
-    record (None where no contact solve was needed: every face open)."""
+    record (None where no contact solve was needed: every face open); in a scene with
+    contact or cohesive interfaces, their twin pairs' record (``interfaces``)."""
 
     u: np.ndarray | None
     contact: ContactStep | None
+    interfaces: ContactStep | None = None
 
 
 @dataclass
@@ -77,6 +75,7 @@ class FaceContactState:
 
     history: ContactHistory
     memory: PairMemory | None = None
+    twins: PairMemory | None = None  # the interfaces' twin pairs at the last solve
     problem: CrackFaceProblem | None = None
     key: tuple | None = None
     condensed_at: list = field(default_factory=list)
@@ -169,7 +168,7 @@ class CrackFaceContact:
     def solve(self, state: FaceContactState, model: Model, faces: CrackFaces,
               u: np.ndarray | None, factor: float, step: int,
               iterate: np.ndarray | None = None,
-              mechanism: Mechanism | None = None) -> ContactField:
+              mechanism: Mechanism | None = None, twins: Pairs | None = None) -> ContactField:
         """The field with contact on the crack faces (Section 2.1), and the pairs' record.
 
         While every face stays open the free solve ``u`` is the answer. Where faces would
@@ -183,39 +182,52 @@ class CrackFaceContact:
 
         ``iterate``: a secant iterate whose moduli the model now has; the pairs'
         condensation at an earlier state is then kept, and the state's change comes in as a
-        load (:meth:`_settle`)."""
-        if not len(faces):
+        load (:meth:`_settle`).
+
+        ``twins``: the twin pairs of the scene's contact and cohesive interfaces. Every solve
+        is then a pair solve (``u`` is None): the twin pairs and the crack face pairs that
+        close, condensed together in one :class:`~.pair_frames.CrackFaceProblem` and
+        settled by the same settle, each pair in its own frame."""
+        if not len(faces) and twins is None:
             return ContactField(u, None)
         pairs, normals, kept = crack_pairs(faces, self.face_friction(faces), model.fixed,
                                            junctions=self.cohesion is None)
-        if not len(pairs):
+        if not len(pairs) and twins is None:
             if mechanism is not None:
                 raise mechanism("no crack face pair touches it")
             return ContactField(u, None)
         if self.cohesion is not None:
             return self._cohesive(state, model, faces, pairs, normals, kept, factor, step,
                                   iterate, mechanism)
-        if u is None:
+        if twins is not None:  # the pairs that closed before; more as the solves overlap
+            managed = self._closed_before(state, pairs)
+            gap = np.full(len(pairs), -1.0)
+        elif u is None:
             managed = np.ones(len(pairs), dtype=bool)
             gap = np.full(len(pairs), -1.0)
         else:
             gap = faces.opening(u)[kept]
             managed = self._closed_before(state, pairs) | \
                 (gap < -COMPENETRATION * displacement_scale(u))
-        if not managed.any():
+        if not managed.any() and twins is None:
             return ContactField(u, None)
-        while True:
+        for _ in range(len(pairs) + 1):  # each round adds a pair at least
             u_new, sol, ps, sub = self._settle(state, model, pairs, normals, managed, gap,
-                                               factor, step, iterate, mechanism)
+                                               factor, step, iterate, mechanism, twins)
             opening = faces.opening(u_new)[kept]
             more = ~managed & (opening < -COMPENETRATION * displacement_scale(u_new))
             if not more.any():
                 break
             managed |= more
             gap = np.where(managed, np.minimum(gap, opening), gap)
+        n_t = 0 if twins is None else len(twins)
+        (ps_t, sol_t), (ps, sol) = split(ps, sol, n_t)
         state.memory = PairMemory(sub.points.copy(), ps)
+        if twins is not None:
+            state.twins = PairMemory(twin_points(twins), ps_t)
         return ContactField(u_new, _full_record(len(pairs), managed, ps, sol, opening, faces,
-                                                kept, u_new))
+                                                kept, u_new),
+                            None if twins is None else step_record(ps_t, sol_t))
 
     def _notched(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Which pairs lie on a notch, and the cohesive part of each pair's face
@@ -246,15 +258,16 @@ class CrackFaceContact:
 
     def _closed_before(self, state: FaceContactState, pairs: Pairs) -> np.ndarray:
         """The pairs closed at the last contact solve (matched by position)."""
-        if state.memory is None:
+        if state.memory is None or not len(state.memory.points):
             return np.zeros(len(pairs), dtype=bool)
         j, same = match_points(pairs.points, state.memory.points, self.tol)
         return same & (state.memory.states.state[j] != OPEN)
 
     def _settle(self, state: FaceContactState, model: Model, pairs: Pairs, normals, managed,
-                gap, factor: float, step: int, iterate, mechanism):
-        """Condense and settle the managed pairs; the field with them, their solution and
-        states, and their Pairs.
+                gap, factor: float, step: int, iterate, mechanism, twins: Pairs | None = None):
+        """Condense and settle the managed pairs (after the ``twins``, where there are
+        some); the field with them, the solution and states of them all, and the managed
+        crack pairs' Pairs.
 
         Where a secant state changed elements since the pairs were condensed, they are
         condensed again; or, given the ``iterate`` whose moduli the model has, the
@@ -262,8 +275,13 @@ class CrackFaceContact:
         (:meth:`~decm_fast.contact.PairProblem.set_correction`): condensing costs a solve
         per pair DOF, four-fifths of a law prism's run when it was done every iteration."""
         sub = pairs.select(managed)
-        prob = self._problem(state, model, sub, normals[managed], managed, iterate, mechanism)
+        every, frames = sub, crack_frames(normals[managed])
         ps = self._pair_states(state, sub, gap[managed])
+        if twins is not None:
+            every = join_pairs(twins, sub)
+            frames = np.concatenate([twin_frames(len(twins)), frames])
+            ps = joined(twin_states(state.twins, twins, self.tol), ps)
+        prob = self._problem(state, model, every, frames, managed, iterate, mechanism)
         opts = self.options
         try:
             sol, _ = SETTLES[opts.contact](prob, ps, step, factor, state.history, opts.tol,
@@ -271,7 +289,7 @@ class CrackFaceContact:
         except ConvergenceError as err:
             if mechanism is not None and err.reason is Failure.UNRESTRAINED:
                 pair = err.pair if isinstance(err, Unrestrained) else -1
-                nodes = (int(sub.a[pair]), int(sub.b[pair])) if pair >= 0 else ()
+                nodes = (int(every.a[pair]), int(every.b[pair])) if pair >= 0 else ()
                 raise mechanism("its crack faces open: they cannot hold it",
                                 history=err.history, nodes=nodes) from err
             if mechanism is not None and err.reason in (Failure.MAX_CYCLES,
@@ -283,7 +301,7 @@ class CrackFaceContact:
         prescribed[prob.P] = prob.to_global(sol.u)
         return prob.solver.solve(prob.loads(factor), prescribed), sol, ps, sub
 
-    def _problem(self, state: FaceContactState, model: Model, sub: Pairs, normals, managed,
+    def _problem(self, state: FaceContactState, model: Model, sub: Pairs, frames, managed,
                  iterate, mechanism) -> CrackFaceProblem:
         """The structure condensed onto the pairs ``sub`` (kept from the last solve where
         the model and the pairs are the same)."""
@@ -295,8 +313,8 @@ class CrackFaceContact:
         keys = [model.element_key(e) for e in range(model.n_elements)]
         try:
             if prob is None:
-                prob = CrackFaceProblem(model, sub, crack_frames(normals), self.options,
-                                        self.comm, remeshed)
+                prob = CrackFaceProblem(model, sub, frames, self.options, self.comm,
+                                        remeshed)
                 state.problem, state.key, state.remeshed = prob, key, ()
                 state.condensed_at = keys
             elif keys != state.condensed_at and iterate is None:
@@ -321,7 +339,8 @@ class CrackFaceContact:
         the pairs' record, and the step's :class:`FaceStepRecord` kept in ``state``."""
         law, beta = self.cohesion
         managed = np.ones(len(pairs), dtype=bool)
-        prob = self._problem(state, model, pairs, normals, managed, iterate, mechanism)
+        prob = self._problem(state, model, pairs, crack_frames(normals), managed, iterate,
+                             mechanism)
         if state.face_history is None:
             state.face_history = FaceHistory("cohesive faces", self.options.tol)
         base = state.start_step(step)
@@ -373,10 +392,7 @@ class CrackFaceContact:
         ps = PairStates.at_rest(pairs)
         ps.state[:] = np.where(gap < 0, STICK, OPEN)
         if state.memory is not None:
-            old = state.memory.states
-            j, same = match_points(pairs.points, state.memory.points, self.tol)
-            for name in ("state", "debonded", "offset_t", "friction_force", "slip_ref", "sense"):
-                getattr(ps, name)[same] = getattr(old, name)[j[same]]
+            carry(ps, state.memory, pairs.points, self.tol)
         return ps
 
 

@@ -7,6 +7,8 @@
 - :mod:`.cracks`: the cracks of a run, their branches, and how a tip grows.
 - :mod:`.contours`: bonded inclusion contours, judged by the traction on them, along which
   a crack may detach an inclusion.
+- :mod:`.interfaces`: a tip reaching a contact or cohesive interface runs along it or
+  crosses it, whichever of the interface's and the material's criteria is the more critical.
 - :mod:`.setup`: what a cracking run reads from its scene once (strengths, r, increment,
   rule, contours).
 - :mod:`.criterion`: the criterion at every tip of a run's cracks on the merged mesh, and

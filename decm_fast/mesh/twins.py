@@ -98,6 +98,8 @@ def split_twins(gm: GridMesh, scene: Scene) -> tuple[GridMesh, Pairs]:
     new_id = group_id[inverse.ravel()]
     l2g = [new_id[starts[e]:starts[e + 1]] for e in range(len(l2g))]
     copy_of = np.concatenate([np.arange(gm.n_nodes), group_node[extra]]).astype(np.int64)
+    if gm.copy_of is not None:  # a mesh whose crack faces are split already: their originals
+        copy_of = gm.copy_of[copy_of]
     points = np.ascontiguousarray(gm.points[copy_of])
     # every copy of an edge node lies on that edge, listed in the edge's order
     edge_nodes = {k: _copies_of(copy_of, v, gm.n_nodes) for k, v in gm.edge_nodes.items()}
@@ -105,6 +107,39 @@ def split_twins(gm: GridMesh, scene: Scene) -> tuple[GridMesh, Pairs]:
     out = replace(gm, local_to_global=l2g, points=points, edge_nodes=edge_nodes,
                   hard_nodes=hard_nodes, copy_of=copy_of)
     return out, _pairs(out, relaxed, scene)
+
+
+def faces_across(faces, twins: Pairs):
+    """The crack face pairs of ``faces`` (:class:`~.cracks.CrackFaces`), with those of a
+    crack crossing a relaxed side given to both of its elements: where both copies of a
+    crack pair have twin partners across the same side, the partners face each other
+    across the crack too (same normal); the pairs of a node share its length."""
+    if not len(faces) or not len(twins):
+        return faces
+    side = np.unique(np.asarray(twins.sides, dtype=np.int64).reshape(-1, 4), axis=0,
+                     return_inverse=True)[1].ravel()
+    # each copy's partner across its sides, both ways, sorted by copy
+    copy = np.concatenate([twins.a, twins.b])
+    partner = np.concatenate([twins.b, twins.a])
+    side = np.concatenate([side, side])
+    order = np.argsort(copy, kind="stable")
+    copy, partner, side = copy[order], partner[order], side[order]
+    lo_a, hi_a = np.searchsorted(copy, faces.a), np.searchsorted(copy, faces.a, side="right")
+    lo_b, hi_b = np.searchsorted(copy, faces.b), np.searchsorted(copy, faces.b, side="right")
+    found = []
+    for r in np.flatnonzero((hi_a > lo_a) & (hi_b > lo_b)):  # the few on a relaxed side
+        across = dict(zip(side[lo_a[r]:hi_a[r]].tolist(), partner[lo_a[r]:hi_a[r]].tolist()))
+        for s_b, p_b in zip(side[lo_b[r]:hi_b[r]].tolist(), partner[lo_b[r]:hi_b[r]].tolist()):
+            if s_b in across:
+                found.append((r, across[s_b], p_b))
+    if not found:
+        return faces
+    r, a2, b2 = (np.array(x, dtype=np.int64) for x in zip(*found))
+    length = faces.length / (np.bincount(r, minlength=len(faces.length)) + 1.0)
+    return type(faces)(np.concatenate([faces.a, a2]), np.concatenate([faces.b, b2]),
+                       np.concatenate([faces.normal, faces.normal[r]]),
+                       np.concatenate([length, length[r]]),
+                       np.concatenate([faces.points, faces.points[r]]))
 
 
 def _copies_of(copy_of: np.ndarray, nodes: np.ndarray, n_nodes: int) -> np.ndarray:
@@ -129,6 +164,9 @@ def _pairs(gm: GridMesh, relaxed: dict, scene: Scene) -> Pairs:
         d = np.diff(s)
         L[:-1] += 0.5 * d
         L[1:] += 0.5 * d
+        if (d == 0).any():  # the copies of a crack crossing the side: they share the length
+            _, at, count = np.unique(s, return_inverse=True, return_counts=True)
+            L = (np.bincount(at.ravel(), weights=L) / count)[at.ravel()]
         keep = na != nb  # a corner joined around by bonded sides is not split
         cols["a"].append(na[keep])
         cols["b"].append(nb[keep])

@@ -4,6 +4,8 @@ that no analysis solves yet. Each failure is a :class:`~.values.SceneError` nami
 
 from __future__ import annotations
 
+import numpy as np
+
 from .boundary_checks import check_inside, tolerance
 from .values import MISSING_VALUE, VOID, SceneError
 
@@ -150,6 +152,11 @@ def check_solver(s) -> None:
     """The cross-checks that read the solver options (:meth:`~.spec.Scene.with_solver` makes
     them again): dynamic relaxation solves bonded linear scenes, so contact, cracks and
     effective laws are refused before any work. A dynamic run reads no solver options."""
+    if s.dynamics is None and s.solver.method == "decm" and s.relaxed_sides() and \
+            (s.fracture is not None or s.cracks):
+        raise SceneError("solver.method", "decm", "cracks together with contact or cohesive "
+                         "interfaces: the paper's sweeps do not debond the sides a crack "
+                         "cuts; use decm-fast, decm-direct or monolithic")
     if s.dynamics is not None or s.solver.method != "dynamic-relaxation":
         return
     why = None
@@ -165,9 +172,62 @@ def check_solver(s) -> None:
 
 
 def check_crack_scope(s) -> None:
-    """Cracks (``[fracture]`` or ``[[cracks]]``) are not solved together with contact or
-    cohesive interfaces yet."""
-    if (s.fracture is not None or s.cracks) and s.relaxed_sides():
-        raise SceneError("interfaces", [i.kind for i in s.interfaces],
-                         "cracks together with contact or cohesive interfaces are not "
-                         "supported yet")
+    """Cracks (``[fracture]`` or ``[[cracks]]``) together with contact or brittle cohesive
+    interfaces are one pair problem (:mod:`decm_fast.contact.pair_frames`). Refused: softening
+    joints (``G_F``) and cohesive crack faces beside interfaces (each settled by a method of
+    its own that takes no pairs of the other kind yet), effective laws beside them (their
+    secant iterations do not go through the interface's pairs yet), and an initial crack
+    that reaches a relaxed side (a crack keeps a tip size away from an interface: it stops
+    there or crosses it, :mod:`decm_fast.fracture.interfaces`)."""
+    if not (s.fracture is not None or s.cracks):
+        return
+    relaxed = s.relaxed_sides()
+    if not relaxed:
+        return
+    specs = list(relaxed.values())
+    for i, spec in enumerate(s.interfaces):
+        if spec in specs and spec.softens:
+            raise SceneError(f"interfaces[{i}].G_F", spec.G_F, "softening joints beside "
+                             "cracks: their Newton settle takes no crack face pairs yet; "
+                             "cracks together with interfaces take contact or brittle "
+                             "cohesive ones (no G_F)")
+    if s.fracture is not None and s.fracture.cohesive:
+        raise SceneError("fracture.faces", "cohesive", "cohesive crack faces beside contact "
+                         "or cohesive interfaces: the faces' settle takes no twin pairs yet; "
+                         "with interfaces the crack faces are free (faces = 'free')")
+    for name, m in s.materials.items():
+        if m.law is not None and m.law.effective:
+            raise SceneError(f"materials.{name}.law", m.law.kind, "effective laws in a "
+                             "cracking run with contact or cohesive interfaces: their secant "
+                             "iterations do not go through the interfaces' pairs yet")
+    seg, keys = s.relaxed_segments()
+    for i, c in enumerate(s.cracks):
+        dist = segment_distance(np.array(c.start, float), np.array(c.end, float), seg)
+        if (dist <= 1e-6 * max(s.grid.extent)).any():
+            a, b = keys[int(np.argmin(dist))]
+            raise SceneError(f"cracks[{i}]", [list(c.start), list(c.end)],
+                             f"reaches the relaxed side between elements {list(a)} and "
+                             f"{list(b)}: a crack ends a tip size away from an interface "
+                             "(a tip stops there or crosses it); move it off the side")
+
+
+def segment_distance(p: np.ndarray, q: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """The distance from the segment p-q to each segment ``seg`` (k, 2, 2); 0 where they
+    cross."""
+    a, b = seg[:, 0], seg[:, 1]
+
+    def to_segment(x, lo, hi):  # from the points x to the segments lo-hi
+        d = hi - lo
+        t = np.clip(((x - lo) * d).sum(axis=-1) / np.maximum((d * d).sum(axis=-1), 1e-300),
+                    0.0, 1.0)
+        return np.hypot(*(lo + t[..., None] * d - x).T)
+
+    def cross(u, v):
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+    P, Q = np.broadcast_to(p, a.shape), np.broadcast_to(q, a.shape)
+    dist = np.minimum.reduce([to_segment(P, a, b), to_segment(Q, a, b),
+                              to_segment(a, P, Q), to_segment(b, P, Q)])
+    s1, s2 = cross(Q - P, a - P), cross(Q - P, b - P)
+    s3, s4 = cross(b - a, P - a), cross(b - a, Q - a)
+    return np.where((s1 * s2 < 0) & (s3 * s4 < 0), 0.0, dist)

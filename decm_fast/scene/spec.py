@@ -19,6 +19,8 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass, field, replace
 
+import numpy as np
+
 from .analysis_checks import check_solver
 from .boundary import Interface, Load, Support, selected_sides
 from .checks import check_scene, check_types
@@ -131,3 +133,19 @@ class Scene:
                 else:
                     out[key] = spec
         return out
+
+    def relaxed_segments(self) -> tuple[np.ndarray, list]:
+        """The relaxed sides as segments ``(k, 2, 2)`` (each from its lower or left end), in
+        the order of :meth:`relaxed_sides`, and their keys ``(element a, element b)``."""
+        X, Y = self.grid.x_lines(), self.grid.y_lines()
+        keys = list(self.relaxed_sides())
+        e = np.array(keys, dtype=np.int64).reshape(-1, 2, 2)  # (side, a/b, row/col)
+        ra, ca, rb = e[:, 0, 0], e[:, 0, 1], e[:, 1, 0]
+        vertical = ra == rb  # between two columns
+        seg = np.where(vertical[:, None, None],
+                       np.stack([np.column_stack([X[ca + 1], Y[ra + 1]]),
+                                 np.column_stack([X[ca + 1], Y[ra]])], axis=1),
+                       np.stack([np.column_stack([X[ca], Y[rb]]),
+                                 np.column_stack([X[np.minimum(ca + 1, len(X) - 1)], Y[rb]])],
+                                axis=1))
+        return seg.reshape(-1, 2, 2), keys
