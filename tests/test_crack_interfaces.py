@@ -175,3 +175,25 @@ def test_cracks_beside_interfaces_refuse_what_is_not_built():
         dataclasses.replace(base, solver=d.SolverOptions(method="decm"))
     with pytest.raises(d.SceneError, match=r"cracks\[0\] = .*reaches the relaxed side"):
         dataclasses.replace(base, cracks=(d.Crack(start=(0.0, H / 2), end=(0.06, H / 2)),))
+
+
+def test_the_interface_criterion_of_each_kind_of_pair():
+    from decm_fast.fracture.interfaces import InterfaceTractions
+
+    # bonded brittle, bonded Mohr-Coulomb, sticking contact, open, slipping
+    inf = np.inf
+    t = InterfaceTractions(
+        points=np.zeros((5, 2)), sides=np.zeros((5, 4)),
+        failed=np.array([False, False, False, True, True]),
+        bonded=np.array([True, True, False, False, False]),
+        sigma=np.array([1e5, -2e5, -3e5, 0.0, -1e5]),
+        tau=np.array([4e5, 1e5, 1e5, 0.0, 6e4]),
+        tensile=np.array([3e5, 2e5, np.nan, np.nan, np.nan]),
+        shear=np.array([5e5, 1e5, np.nan, np.nan, np.nan]),
+        mohr_coulomb=np.array([False, True, False, False, False]),
+        friction=np.full(5, 0.6))
+    d_if = t.margin()
+    assert d_if[0] == pytest.approx(min(3e5 - 1e5, 5e5 - 4e5))
+    assert d_if[1] == pytest.approx(min(2e5 + 2e5, 1e5 + 0.6 * 2e5 - 1e5))
+    assert d_if[2] == pytest.approx(0.6 * 3e5 - 1e5)
+    assert (d_if[3:] == -inf).all()
