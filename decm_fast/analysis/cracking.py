@@ -49,6 +49,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..contact.crack_faces import ContactField, CrackFaceContact
+from ..contact.pair_frames import junction_pairs
 from ..contact.pair_memory import twin_points
 from ..contact.laws import BONDED, OPEN, SLIP
 from ..contact.settle import ContactStep
@@ -101,7 +102,7 @@ def crack_mesh(scene: Scene, cracks: CrackSet, previous: GridMesh | None = None)
     unsplit mesh) and split the crack faces."""
     layout = cracks.layout() if cracks.cracks else None
     unsplit = build_mesh(scene, layout, reuse=previous)
-    mesh, faces = split_crack_nodes(unsplit, unsplit.crack_edges)
+    mesh, faces = split_crack_nodes(unsplit, unsplit.crack_edges, junction_pairs(scene))
     changed = () if previous is None else tuple(
         e for e, (m, p) in enumerate(zip(unsplit.elements, previous.elements))
         if m.key != p.key)

@@ -46,7 +46,14 @@ from ..scene import Scene, SolverOptions
 from ..solvers import Solver
 from . import SETTLES
 from .laws import OPEN, STICK, ContactHistory
-from .pair_frames import CrackFaceProblem, crack_frames, crack_pairs, join_pairs, twin_frames
+from .pair_frames import (
+    CrackFaceProblem,
+    crack_frames,
+    crack_pairs,
+    join_pairs,
+    junction_pairs,
+    twin_frames,
+)
 from .pair_memory import PairMemory, carry, joined, split, twin_points, twin_states
 from .settle import ContactStep, PairStates, Unrestrained, step_record
 from .softening import Softening
@@ -146,6 +153,7 @@ class CrackFaceContact:
         self.own = own
         self.tol = tol
         self.cohesion = cohesion
+        self.junctions = cohesion is None  # every pair of a junction (junction_pairs)
 
     @classmethod
     def of(cls, scene: Scene, options: SolverOptions, comm=None) -> CrackFaceContact:
@@ -158,12 +166,14 @@ class CrackFaceContact:
             cohesion = (Softening(fr.softening, m.f_t, m.G_F), fr.shear_weight)
         # the initial cracks that are notches: cut through, their faces never cohesive
         notches = [c for c in scene.cracks if not c.cohesive]
-        return cls(options, comm, fr.crack_friction if fr is not None else 0.6, OwnFriction(
+        out = cls(options, comm, fr.crack_friction if fr is not None else 0.6, OwnFriction(
             np.array([c.start for c in own], dtype=float).reshape(-1, 2),
             np.array([c.end for c in own], dtype=float).reshape(-1, 2),
             np.array([c.friction for c in own], dtype=float)), 1e-9 * max(scene.grid.extent),
             cohesion, (np.array([c.start for c in notches], dtype=float).reshape(-1, 2),
                        np.array([c.end for c in notches], dtype=float).reshape(-1, 2)))
+        out.junctions = junction_pairs(scene)
+        return out
 
     def solve(self, state: FaceContactState, model: Model, faces: CrackFaces,
               u: np.ndarray | None, factor: float, step: int,
@@ -191,7 +201,7 @@ class CrackFaceContact:
         if not len(faces) and twins is None:
             return ContactField(u, None)
         pairs, normals, kept = crack_pairs(faces, self.face_friction(faces), model.fixed,
-                                           junctions=self.cohesion is None)
+                                           junctions=self.junctions)
         if not len(pairs) and twins is None:
             if mechanism is not None:
                 raise mechanism("no crack face pair touches it")

@@ -71,6 +71,18 @@ def crack_pairs(faces: CrackFaces, friction, fixed: np.ndarray,
     return pairs, faces.normal[keep], keep
 
 
+def junction_pairs(scene) -> bool:
+    """Whether every pair where three crack faces meet is in contact, each in its own frame:
+    with free faces and linear materials. Cohesive faces keep one frame per copy (their
+    settle works on it); with effective laws the secant iterations around the contact did
+    not converge with the junctions' pairs (the concrete prism between friction platens,
+    ``tests/test_effective_law.py``: the secant state still changing by 0.004 after 200
+    iterations at step 6), so both keep one pair per copy there, as before."""
+    fr = scene.fracture
+    effective = any(m.law is not None and m.law.effective for m in scene.materials.values())
+    return not effective and not (fr is not None and fr.cohesive)
+
+
 def join_pairs(first: Pairs, second: Pairs) -> Pairs:
     """The pairs of ``first`` then those of ``second``, every field alike."""
     return Pairs(**{name: (getattr(first, name) + getattr(second, name) if name == "sides"
@@ -246,4 +258,5 @@ class CrackFaceProblem(PairProblem):
         return self.frame @ u_frame[:len(self.P)]
 
 
-__all__ = ["CrackFaceProblem", "crack_frames", "crack_pairs", "join_pairs", "twin_frames"]
+__all__ = ["CrackFaceProblem", "crack_frames", "crack_pairs", "join_pairs", "junction_pairs",
+           "twin_frames"]

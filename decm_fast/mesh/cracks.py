@@ -207,11 +207,13 @@ class CrackFaces:
         return du[:, 0] * self.normal[:, 1] - du[:, 1] * self.normal[:, 0]
 
 
-def split_crack_nodes(gm, crack_edges: np.ndarray):
+def split_crack_nodes(gm, crack_edges: np.ndarray, junctions: bool = True):
     """Split the nodes of the crack edges (global node pairs) into one copy per crack face.
 
     Returns the mesh with the copies (new node ids after the existing ones, each element's
-    local mesh extended by its copies) and the :class:`CrackFaces` pairs.
+    local mesh extended by its copies) and the :class:`CrackFaces` pairs: where three or
+    more faces meet, one pair per face through the node (``junctions``; else one pair per
+    copy, with the node's mean normal).
     """
     crack_edges = np.asarray(crack_edges, dtype=np.int64).reshape(-1, 2)
     n_nodes = gm.n_nodes
@@ -274,6 +276,8 @@ def split_crack_nodes(gm, crack_edges: np.ndarray):
     out = replace(gm, elements=elements, local_to_global=l2g, points=points,
                   edge_nodes=edge_nodes, copy_of=copy_of)
     faces = _faces(out, T_new, crack_edges, face_node[extra], face_id[extra], n_nodes)
+    if not junctions:
+        return out, faces
     return out, _with_junctions(faces, points, T, T_new, crack_edges, face_node[extra])
 
 
