@@ -3,10 +3,15 @@ crack (open, Mode I; closed with Coulomb friction, Mode II).
 
 A crack face pair has the normal of its crack, not of an element side. The structure is
 condensed onto the pairs' DOFs as for twin pairs (:class:`~.problem.PairProblem`), and the
-condensed system turned into each pair's own frame: for a copy with crack normal n, the
-DOFs (x, y) become (normal, tangent) with the tangent ``(n_y, -n_x)``. In that frame the
-ties and laws of the twin pairs apply unchanged (axis 0 is the normal, copy b lies on the
-side n points to).
+condensed system turned into each pair's own frame (:mod:`.pair_frames`): for a copy with
+crack normal n, the DOFs (x, y) become (normal, tangent) with the tangent ``(n_y, -n_x)``.
+In that frame the ties and laws of the twin pairs apply unchanged (axis 0 is the normal,
+copy b lies on the side n points to). Where three faces meet, every pair keeps its frame.
+
+In a scene with contact or cohesive interfaces the twin pairs of those interfaces and the
+crack face pairs are one pair problem: condensed together and settled by the same settle,
+each pair in its own frame (a twin pair's is x, y), and what a solve leaves for the next
+has the twin pairs' states too (:mod:`.pair_memory`).
 
 :class:`CrackFaceContact` solves a field with that contact (Section 2.1 on the faces of a
 cracking run): only the pairs that close are condensed and settled, and what a solve leaves
@@ -24,14 +29,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from .. import kernels as K
 from ..errors import ConvergenceError, Failure, SingularMatrixError
 from ..fracture.cohesive_faces import FaceHistory, FaceSettle, FaceSystem, FaceTrial
 from ..fracture.face_history import (
     FaceMemory,
-    FaceStepRecord,
     face_step_record,
     match_points,
     notch_shares,
@@ -43,104 +46,30 @@ from ..scene import Scene, SolverOptions
 from ..solvers import Solver
 from . import SETTLES
 from .laws import OPEN, STICK, ContactHistory
-from .problem import PairProblem
+from .pair_frames import (
+    CrackFaceProblem,
+    crack_frames,
+    crack_pairs,
+    join_pairs,
+    junction_pairs,
+    twin_frames,
+)
+from .pair_memory import PairMemory, carry, joined, split, twin_points, twin_states
 from .settle import ContactStep, PairStates, Unrestrained, step_record
 from .softening import Softening
 
 COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacement, let pass
 
 
-def crack_pairs(faces: CrackFaces, friction,
-                fixed: np.ndarray) -> tuple[Pairs, np.ndarray, np.ndarray]:
-    """The crack face pairs as contact pairs (normal axis 0, each in its own frame), their
-    normals, and which of the faces' pairs they are (bool). ``friction``: one Coulomb
-    coefficient, or one per face pair. Pairs whose copies a support or a driven edge holds
-    are left out: the support takes their force."""
-    held = fixed.reshape(-1, 2)
-    keep = ~(held[faces.a].any(axis=1) | held[faces.b].any(axis=1))
-    # where three faces meet (a crack's junction, a branching point) a copy faces two
-    # others across faces of different normals, and one frame per copy cannot serve both:
-    # a pair is kept when it is the first of both its copies, the others left out
-    idx = np.flatnonzero(keep)
-    first = np.full(int(max(faces.a.max(initial=-1), faces.b.max(initial=-1))) + 1,
-                    len(faces.a))
-    np.minimum.at(first, faces.a[idx], idx)
-    np.minimum.at(first, faces.b[idx], idx)
-    keep[idx] = (first[faces.a[idx]] == idx) & (first[faces.b[idx]] == idx)
-    n = int(keep.sum())
-    pairs = Pairs(a=faces.a[keep], b=faces.b[keep], axis=np.zeros(n, dtype=np.int64),
-                  sign=np.ones(n), length=faces.length[keep],
-                  friction=np.broadcast_to(np.asarray(friction, dtype=float),
-                                           faces.a.shape)[keep].copy(),
-                  tensile=np.full(n, np.nan), shear=np.full(n, np.nan),
-                  mohr_coulomb=np.zeros(n, dtype=bool),
-                  cohesive=np.zeros(n, dtype=bool), points=faces.points[keep],
-                  sides=[("crack", "crack")] * n)
-    return pairs, faces.normal[keep], keep
-
-
-class CrackFaceProblem(PairProblem):
-    """The structure condensed onto the crack face pairs, in each pair's frame."""
-
-    def __init__(self, model, pairs: Pairs, normals: np.ndarray, options, comm=None,
-                 remeshed=None):
-        self.normals = np.asarray(normals, dtype=float)
-        self._frame = None
-        super().__init__(model, pairs, options, comm, remeshed)
-
-    @property
-    def frame(self) -> sp.csr_matrix:
-        """T with ``u_xy[P] = T u_frame``: per copy, the columns (normal, tangent)."""
-        if self._frame is None:
-            n_p = len(self.P)
-            pos = np.full(self.model.n_dofs, -1, dtype=np.int64)
-            pos[self.P] = np.arange(n_p)
-            rows, cols, vals = [], [], []
-            for copies in (self.pairs.a, self.pairs.b):
-                nx, ny = self.normals[:, 0], self.normals[:, 1]
-                x, y = pos[2 * copies], pos[2 * copies + 1]
-                # the x row takes (n_x, t_x) = (n_x, n_y); the y row (n_y, t_y) = (n_y, -n_x)
-                rows += [x, x, y, y]
-                cols += [x, y, x, y]
-                vals += [nx, ny, ny, -nx]
-            rows, cols, vals = (np.concatenate(v) for v in (rows, cols, vals))
-            # a copy in two pairs (where two crack faces meet) appears twice: keep one
-            key = rows * n_p + cols
-            _, first = np.unique(key, return_index=True)
-            self._frame = sp.csr_matrix((vals[first], (rows[first], cols[first])),
-                                        shape=(n_p, n_p))
-        return self._frame
-
-    def _condense(self, groups: np.ndarray) -> None:
-        super()._condense(groups)
-        T = self.frame
-        S = T.T @ self.S @ T
-        self.S = S.tocsr() if self.sparse else np.asarray(S)
-
-    def _held_reactions(self, loads, prescribed) -> np.ndarray:
-        return self.frame.T @ super()._held_reactions(loads, prescribed)
-
-    def to_global(self, u_frame: np.ndarray) -> np.ndarray:
-        """The pair DOFs' displacements in x, y from their values in the pairs' frames."""
-        return self.frame @ u_frame
-
-
-@dataclass(frozen=True)
-class PairMemory:
-    """The crack face pairs' positions and states at the last contact solve (a pair is the
-    same pair after a remesh where it is at the same position)."""
-
-    points: np.ndarray
-    states: PairStates
-
-
 @dataclass(frozen=True)
 class ContactField:
     """A field with contact on the crack faces: the displacements, and the face pairs'
-    record (None where no contact solve was needed: every face open)."""
+    record (None where no contact solve was needed: every face open); in a scene with
+    contact or cohesive interfaces, their twin pairs' record (``interfaces``)."""
 
     u: np.ndarray | None
     contact: ContactStep | None
+    interfaces: ContactStep | None = None
 
 
 @dataclass
@@ -153,6 +82,7 @@ class FaceContactState:
 
     history: ContactHistory
     memory: PairMemory | None = None
+    twins: PairMemory | None = None  # the interfaces' twin pairs at the last solve
     problem: CrackFaceProblem | None = None
     key: tuple | None = None
     condensed_at: list = field(default_factory=list)
@@ -223,6 +153,7 @@ class CrackFaceContact:
         self.own = own
         self.tol = tol
         self.cohesion = cohesion
+        self.junctions = cohesion is None  # every pair of a junction (junction_pairs)
 
     @classmethod
     def of(cls, scene: Scene, options: SolverOptions, comm=None) -> CrackFaceContact:
@@ -235,17 +166,19 @@ class CrackFaceContact:
             cohesion = (Softening(fr.softening, m.f_t, m.G_F), fr.shear_weight)
         # the initial cracks that are notches: cut through, their faces never cohesive
         notches = [c for c in scene.cracks if not c.cohesive]
-        return cls(options, comm, fr.crack_friction if fr is not None else 0.6, OwnFriction(
+        out = cls(options, comm, fr.crack_friction if fr is not None else 0.6, OwnFriction(
             np.array([c.start for c in own], dtype=float).reshape(-1, 2),
             np.array([c.end for c in own], dtype=float).reshape(-1, 2),
             np.array([c.friction for c in own], dtype=float)), 1e-9 * max(scene.grid.extent),
             cohesion, (np.array([c.start for c in notches], dtype=float).reshape(-1, 2),
                        np.array([c.end for c in notches], dtype=float).reshape(-1, 2)))
+        out.junctions = junction_pairs(scene)
+        return out
 
     def solve(self, state: FaceContactState, model: Model, faces: CrackFaces,
               u: np.ndarray | None, factor: float, step: int,
               iterate: np.ndarray | None = None,
-              mechanism: Mechanism | None = None) -> ContactField:
+              mechanism: Mechanism | None = None, twins: Pairs | None = None) -> ContactField:
         """The field with contact on the crack faces (Section 2.1), and the pairs' record.
 
         While every face stays open the free solve ``u`` is the answer. Where faces would
@@ -259,38 +192,52 @@ class CrackFaceContact:
 
         ``iterate``: a secant iterate whose moduli the model now has; the pairs'
         condensation at an earlier state is then kept, and the state's change comes in as a
-        load (:meth:`_settle`)."""
-        if not len(faces):
+        load (:meth:`_settle`).
+
+        ``twins``: the twin pairs of the scene's contact and cohesive interfaces. Every solve
+        is then a pair solve (``u`` is None): the twin pairs and the crack face pairs that
+        close, condensed together in one :class:`~.pair_frames.CrackFaceProblem` and
+        settled by the same settle, each pair in its own frame."""
+        if not len(faces) and twins is None:
             return ContactField(u, None)
-        pairs, normals, kept = crack_pairs(faces, self.face_friction(faces), model.fixed)
-        if not len(pairs):
+        pairs, normals, kept = crack_pairs(faces, self.face_friction(faces), model.fixed,
+                                           junctions=self.junctions)
+        if not len(pairs) and twins is None:
             if mechanism is not None:
                 raise mechanism("no crack face pair touches it")
             return ContactField(u, None)
         if self.cohesion is not None:
             return self._cohesive(state, model, faces, pairs, normals, kept, factor, step,
                                   iterate, mechanism)
-        if u is None:
+        if twins is not None:  # the pairs that closed before; more as the solves overlap
+            managed = self._closed_before(state, pairs)
+            gap = np.full(len(pairs), -1.0)
+        elif u is None:
             managed = np.ones(len(pairs), dtype=bool)
             gap = np.full(len(pairs), -1.0)
         else:
             gap = faces.opening(u)[kept]
             managed = self._closed_before(state, pairs) | \
                 (gap < -COMPENETRATION * displacement_scale(u))
-        if not managed.any():
+        if not managed.any() and twins is None:
             return ContactField(u, None)
-        while True:
+        for _ in range(len(pairs) + 1):  # each round adds a pair at least
             u_new, sol, ps, sub = self._settle(state, model, pairs, normals, managed, gap,
-                                               factor, step, iterate, mechanism)
+                                               factor, step, iterate, mechanism, twins)
             opening = faces.opening(u_new)[kept]
             more = ~managed & (opening < -COMPENETRATION * displacement_scale(u_new))
             if not more.any():
                 break
             managed |= more
             gap = np.where(managed, np.minimum(gap, opening), gap)
+        n_t = 0 if twins is None else len(twins)
+        (ps_t, sol_t), (ps, sol) = split(ps, sol, n_t)
         state.memory = PairMemory(sub.points.copy(), ps)
+        if twins is not None:
+            state.twins = PairMemory(twin_points(twins), ps_t)
         return ContactField(u_new, _full_record(len(pairs), managed, ps, sol, opening, faces,
-                                                kept, u_new))
+                                                kept, u_new),
+                            None if twins is None else step_record(ps_t, sol_t))
 
     def _notched(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Which pairs lie on a notch, and the cohesive part of each pair's face
@@ -321,15 +268,16 @@ class CrackFaceContact:
 
     def _closed_before(self, state: FaceContactState, pairs: Pairs) -> np.ndarray:
         """The pairs closed at the last contact solve (matched by position)."""
-        if state.memory is None:
+        if state.memory is None or not len(state.memory.points):
             return np.zeros(len(pairs), dtype=bool)
         j, same = match_points(pairs.points, state.memory.points, self.tol)
         return same & (state.memory.states.state[j] != OPEN)
 
     def _settle(self, state: FaceContactState, model: Model, pairs: Pairs, normals, managed,
-                gap, factor: float, step: int, iterate, mechanism):
-        """Condense and settle the managed pairs; the field with them, their solution and
-        states, and their Pairs.
+                gap, factor: float, step: int, iterate, mechanism, twins: Pairs | None = None):
+        """Condense and settle the managed pairs (after the ``twins``, where there are
+        some); the field with them, the solution and states of them all, and the managed
+        crack pairs' Pairs.
 
         Where a secant state changed elements since the pairs were condensed, they are
         condensed again; or, given the ``iterate`` whose moduli the model has, the
@@ -337,8 +285,13 @@ class CrackFaceContact:
         (:meth:`~decm_fast.contact.PairProblem.set_correction`): condensing costs a solve
         per pair DOF, four-fifths of a law prism's run when it was done every iteration."""
         sub = pairs.select(managed)
-        prob = self._problem(state, model, sub, normals[managed], managed, iterate, mechanism)
+        every, frames = sub, crack_frames(normals[managed])
         ps = self._pair_states(state, sub, gap[managed])
+        if twins is not None:
+            every = join_pairs(twins, sub)
+            frames = np.concatenate([twin_frames(len(twins)), frames])
+            ps = joined(twin_states(state.twins, twins, self.tol), ps)
+        prob = self._problem(state, model, every, frames, managed, iterate, mechanism)
         opts = self.options
         try:
             sol, _ = SETTLES[opts.contact](prob, ps, step, factor, state.history, opts.tol,
@@ -346,7 +299,7 @@ class CrackFaceContact:
         except ConvergenceError as err:
             if mechanism is not None and err.reason is Failure.UNRESTRAINED:
                 pair = err.pair if isinstance(err, Unrestrained) else -1
-                nodes = (int(sub.a[pair]), int(sub.b[pair])) if pair >= 0 else ()
+                nodes = (int(every.a[pair]), int(every.b[pair])) if pair >= 0 else ()
                 raise mechanism("its crack faces open: they cannot hold it",
                                 history=err.history, nodes=nodes) from err
             if mechanism is not None and err.reason in (Failure.MAX_CYCLES,
@@ -358,7 +311,7 @@ class CrackFaceContact:
         prescribed[prob.P] = prob.to_global(sol.u)
         return prob.solver.solve(prob.loads(factor), prescribed), sol, ps, sub
 
-    def _problem(self, state: FaceContactState, model: Model, sub: Pairs, normals, managed,
+    def _problem(self, state: FaceContactState, model: Model, sub: Pairs, frames, managed,
                  iterate, mechanism) -> CrackFaceProblem:
         """The structure condensed onto the pairs ``sub`` (kept from the last solve where
         the model and the pairs are the same)."""
@@ -370,7 +323,7 @@ class CrackFaceContact:
         keys = [model.element_key(e) for e in range(model.n_elements)]
         try:
             if prob is None:
-                prob = CrackFaceProblem(model, sub, normals, self.options, self.comm,
+                prob = CrackFaceProblem(model, sub, frames, self.options, self.comm,
                                         remeshed)
                 state.problem, state.key, state.remeshed = prob, key, ()
                 state.condensed_at = keys
@@ -396,7 +349,8 @@ class CrackFaceContact:
         the pairs' record, and the step's :class:`FaceStepRecord` kept in ``state``."""
         law, beta = self.cohesion
         managed = np.ones(len(pairs), dtype=bool)
-        prob = self._problem(state, model, pairs, normals, managed, iterate, mechanism)
+        prob = self._problem(state, model, pairs, crack_frames(normals), managed, iterate,
+                             mechanism)
         if state.face_history is None:
             state.face_history = FaceHistory("cohesive faces", self.options.tol)
         base = state.start_step(step)
@@ -448,10 +402,7 @@ class CrackFaceContact:
         ps = PairStates.at_rest(pairs)
         ps.state[:] = np.where(gap < 0, STICK, OPEN)
         if state.memory is not None:
-            old = state.memory.states
-            j, same = match_points(pairs.points, state.memory.points, self.tol)
-            for name in ("state", "debonded", "offset_t", "friction_force", "slip_ref", "sense"):
-                getattr(ps, name)[same] = getattr(old, name)[j[same]]
+            carry(ps, state.memory, pairs.points, self.tol)
         return ps
 
 
