@@ -14,8 +14,9 @@ from decm_fast.contact import OPEN, SLIP, STICK
 from decm_fast.mesh import build_mesh
 from decm_fast.model import Model
 from decm_fast.solvers import MonolithicSolver
+from plates import L, squeezed_plate
 
-L, A = 0.15, 0.02
+A = 0.02
 
 
 def compressed_crack(beta_deg, mu, method="monolithic"):
@@ -24,15 +25,8 @@ def compressed_crack(beta_deg, mu, method="monolithic"):
     psi = math.radians(90.0 - beta_deg)
     t = np.array([math.cos(psi), math.sin(psi)])
     c = np.array([L / 2, L / 2])
-    return d.Scene(
-        grid=d.Grid(rows=3, cols=3, size=(L / 3, L / 3)), mesh=d.MeshOptions(size=0.01),
-        materials={"matrix": d.Material(E=3e10, nu=0.2, f_t=3e9, f_c=3e10)},
-        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",)),
-                  d.Support(point=(0.0, L), fix=("x",))),
-        loads=(d.Load(kind="displacement", edge="top", value={"y": -1e-5}),),
-        cracks=(d.Crack(start=tuple(c - A * t), end=tuple(c + A * t)),),
-        fracture=d.Fracture(crack_friction=mu, tip_radius=0.004, nucleation=False),
-        steps=d.Steps(count=2), solver=d.SolverOptions(method=method, check=False))
+    return squeezed_plate((d.Crack(start=tuple(c - A * t), end=tuple(c + A * t)),), mu,
+                          method)
 
 
 def test_a_sticking_crack_is_the_uncracked_mesh():

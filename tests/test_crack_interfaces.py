@@ -11,6 +11,7 @@ import pytest
 
 import decm_fast as d
 from decm_fast.contact import BONDED, OPEN, SLIP, STICK
+from plates import L, squeezed_plate
 
 H = 0.1  # the strip: two elements side by side, the joint between them at x = H / 2
 JOINT = H / 2
@@ -140,19 +141,11 @@ def test_the_weak_joint_by_decm_fast_is_the_monolithic_run():
 def compressed_crack(interface: d.Interface | None) -> d.Scene:
     """A crack at 45 deg inside the middle element of a 3 x 3 plate squeezed along y, every
     row joined by ``interface``; nothing grows."""
-    L, A = 0.15, 0.02
+    A = 0.02
     t = np.array([math.cos(math.radians(45.0)), math.sin(math.radians(45.0))])
     c = np.array([L / 2, L / 2])
-    return d.Scene(
-        grid=d.Grid(rows=3, cols=3, size=(L / 3, L / 3)), mesh=d.MeshOptions(size=0.01),
-        materials={"matrix": d.Material(E=3e10, nu=0.2, f_t=3e9, f_c=3e10)},
-        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",)),
-                  d.Support(point=(0.0, L), fix=("x",))),
-        loads=(d.Load(kind="displacement", edge="top", value={"y": -1e-5}),),
-        interfaces=() if interface is None else (interface,),
-        cracks=(d.Crack(start=tuple(c - A * t), end=tuple(c + A * t)),),
-        fracture=d.Fracture(crack_friction=0.6, tip_radius=0.004, nucleation=False),
-        steps=d.Steps(count=2), solver=d.SolverOptions(method="monolithic", check=False))
+    return squeezed_plate((d.Crack(start=tuple(c - A * t), end=tuple(c + A * t)),), 0.6,
+                          interfaces=() if interface is None else (interface,))
 
 
 def test_sticking_joints_beside_a_slipping_crack_are_the_bonded_plate():

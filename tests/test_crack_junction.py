@@ -11,8 +11,8 @@ from scipy.sparse.linalg import spsolve
 
 import decm_fast as d
 from decm_fast.contact import OPEN, SLIP, STICK
+from plates import L, squeezed_plate
 
-L = 0.15
 CENTRE = np.array([L / 2, L / 2])
 
 
@@ -22,16 +22,9 @@ def t_junction(mu: float, method: str = "monolithic", angle: float = 30.0) -> d.
     a = math.radians(angle)
     t = np.array([math.cos(a), math.sin(a)])
     n = np.array([-t[1], t[0]])
-    return d.Scene(
-        grid=d.Grid(rows=3, cols=3, size=(L / 3, L / 3)), mesh=d.MeshOptions(size=0.01),
-        materials={"matrix": d.Material(E=3e10, nu=0.2, f_t=3e9, f_c=3e10)},
-        supports=(d.Support(edge="bottom", fix=("y",)), d.Support(point=(0.0, 0.0), fix=("x",)),
-                  d.Support(point=(0.0, L), fix=("x",))),
-        loads=(d.Load(kind="displacement", edge="top", value={"y": -1e-5}),),
-        cracks=(d.Crack(start=tuple(CENTRE - 0.02 * t), end=tuple(CENTRE + 0.02 * t)),
-                d.Crack(start=tuple(CENTRE), end=tuple(CENTRE + 0.015 * n))),
-        fracture=d.Fracture(crack_friction=mu, tip_radius=0.004, nucleation=False),
-        steps=d.Steps(count=2), solver=d.SolverOptions(method=method, check=False))
+    return squeezed_plate((d.Crack(start=tuple(CENTRE - 0.02 * t), end=tuple(CENTRE + 0.02 * t)),
+                           d.Crack(start=tuple(CENTRE), end=tuple(CENTRE + 0.015 * n))),
+                          mu, method)
 
 
 def kkt_on(res, closed: np.ndarray):
