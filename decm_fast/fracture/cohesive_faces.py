@@ -246,18 +246,20 @@ class FaceSettle:
         return FaceTrial(u, w_n, w_t, t_n, t_t, tied, offset_t, dmax, yielded | ~tied)
 
     @staticmethod
-    def _stable(J_ff: np.ndarray, C: np.ndarray, step: int, history) -> None:
+    def _stable(J_ff: np.ndarray, C: np.ndarray, ties: tuple, step: int, history) -> None:
         """Raise where the converged state has passed a limit point of the controlled
         structure: the tangent on the ties' null space is no longer positive definite (a
         snap-back: the curve turns back under the scene's control, and a next solution
         would be a jump)."""
-        if len(C):
+        sym = 0.5 * (J_ff + J_ff.T)
+        basis = tie_basis(len(J_ff), *ties)
+        if basis is not None:  # the ties' own basis: an SVD of C took a sixth of a run
+            ev = np.linalg.eigvalsh(projected(sym, basis[0]))
+        else:
             _, sv, vt = np.linalg.svd(C)
             rank = int((sv > 1e-12 * sv.max(initial=0.0)).sum())
             Z = vt[rank:].T
-        else:
-            Z = np.eye(len(J_ff))
-        ev = np.linalg.eigvalsh(Z.T @ (0.5 * (J_ff + J_ff.T)) @ Z)
+            ev = np.linalg.eigvalsh(Z.T @ sym @ Z)
         if len(ev) and ev[0] < -1e-9 * np.abs(ev).max():
             raise ConvergenceError(
                 f"step {step}: the cohesive crack faces snap back under the scene's control "
@@ -387,7 +389,7 @@ class FaceSettle:
         force[tie_dir, tie_pair] = lam
         slips = tp[sliding]
         force[1, slips] = -self.friction[slips] * sense[slips] * force[0, slips]
-        return u, force, (J[np.ix_(free, free)], C)
+        return u, force, (J[np.ix_(free, free)], C, (pos[rows_i], pos[rows_j]))
 
     @staticmethod
     def _line_search(forces, M_lam, free, u, du, lam, lam_full, R):
@@ -434,33 +436,46 @@ def checked_solve(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return x
 
 
-def tie_eliminated(J: np.ndarray, i: np.ndarray, j: np.ndarray, rhs: np.ndarray,
-                   rhs_tie: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The saddle point ``J du + C^T lam = rhs``, ``C du = rhs_tie`` of ties ``du[i] -
-    du[j]``, solved on the ties' null space: each tie's copy ``i`` (``j`` where ``i`` is
-    held, -1) follows the other, so the unknowns are those of the pairs that are not tied
-    and one copy of each tied one, some three times fewer than the saddle point's (its LU
-    took most of a cohesive run's time) and the system symmetric. Each unknown is in one
-    tie at most: a crack face copy is in one pair. The forces ``lam`` come from the
-    dependent copies' rows."""
-    n = len(rhs)
-    dep = np.where(i >= 0, i, j)  # the copy each tie moves
+def tie_basis(n: int, i: np.ndarray, j: np.ndarray):
+    """The ties ``u[i] - u[j]`` (-1: a held side) of ``n`` unknowns as a basis ``Z`` (n, r)
+    of their null space, each tie's copy ``dep`` (``i``, or ``j`` where ``i`` is held)
+    following the other, with ``sign`` (``du[dep] = du[other] + sign * tie``); None where
+    an unknown is in two ties (a crack face copy is in one pair)."""
+    dep = np.where(i >= 0, i, j)
     other = np.where(i >= 0, j, i)
-    sign = np.where(i >= 0, 1.0, -1.0)  # du[dep] = du[other] + sign * rhs_tie
     is_dep = np.zeros(n, dtype=bool)
     is_dep[dep] = True
     if len(np.unique(dep)) < len(dep) or is_dep[other[other >= 0]].any():
-        raise np.linalg.LinAlgError  # a copy in two ties: not a crack face's
+        return None
     keep = np.flatnonzero(~is_dep)
     col = np.full(n, -1, dtype=np.int64)
     col[keep] = np.arange(len(keep))
     rows = np.concatenate([keep, dep[other >= 0]])
     cols = np.concatenate([col[keep], col[other[other >= 0]]])
     Z = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, len(keep)))
-    dz = np.zeros(n)
+    return Z, dep, np.where(i >= 0, 1.0, -1.0)
+
+
+def projected(J: np.ndarray, Z) -> np.ndarray:
+    """``Z^T J Z`` for a sparse ``Z``, dense."""
+    return np.asarray((Z.T @ (Z.T @ J).T).T) if Z.shape[1] else np.zeros((0, 0))
+
+
+def tie_eliminated(J: np.ndarray, i: np.ndarray, j: np.ndarray, rhs: np.ndarray,
+                   rhs_tie: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The saddle point ``J du + C^T lam = rhs``, ``C du = rhs_tie`` of ties ``du[i] -
+    du[j]``, solved on the ties' null space (:func:`tie_basis`): the unknowns are those of
+    the pairs that are not tied and one copy of each tied one, some three times fewer than
+    the saddle point's (its LU took most of a cohesive run's time) and the system
+    symmetric. The forces ``lam`` come from the dependent copies' rows."""
+    basis = tie_basis(len(rhs), i, j)
+    if basis is None:
+        raise np.linalg.LinAlgError  # a copy in two ties: not a crack face's
+    Z, dep, sign = basis
+    dz = np.zeros(len(rhs))
     dz[dep] = sign * rhs_tie
-    A = np.asarray((Z.T @ (Z.T @ J).T).T) if len(keep) else np.zeros((0, 0))
-    dv = checked_solve(A, Z.T @ (rhs - J @ dz)) if len(keep) else np.zeros(0)
+    A = projected(J, Z)
+    dv = checked_solve(A, Z.T @ (rhs - J @ dz)) if len(A) else np.zeros(0)
     du = Z @ dv + dz
     lam = sign * (rhs - J @ du)[dep]  # the dependent copy's row: sign * lam = rhs - J du
     return du, lam
