@@ -253,3 +253,31 @@ def test_the_shear_wall_begins_as_pinned():
     top = res.model.mesh.edge_nodes["top"]
     uy = res.displacement.reshape(-1, 2)[top, 1]
     assert np.ptp(uy) <= 1e-12 * np.abs(res.displacement).max()
+
+
+def test_a_brick_with_its_potential_crack_splits_in_tension_and_dissipates_G_F():
+    """``brick_crack`` (Lourenco & Rots' potential vertical crack in the middle of each
+    brick): one brick pulled apart along its length carries at most f_t times its section,
+    then softens to nothing, and the work done equals G_F times the crack's area (the bulk
+    gives back its elastic energy). Measured: 11,766 N at the last elastic step against
+    12,400 N (the yield falls between steps), 0.4942 J against 0.496 J."""
+    wall = d.Masonry(brick=(0.21, 0.052), joint=0.01, courses=1, length=1.0, kind="cohesive",
+                     friction=0.75, tensile_strength=0.25e6, cohesion=0.35e6, G_F=18.0,
+                     G_F_II=125.0, brick_crack=d.BrickCrack(tensile_strength=2.0e6, G_F=80.0))
+    (crack,) = wall.interfaces()  # one course, one brick: no bed or head joint
+    assert crack.sides == (((0, 0), (0, 1)),) and crack.G_F == 80.0
+    scene = wall.scene(
+        mesh=d.MeshOptions(size=0.02), analysis=d.Analysis(thickness=0.1),
+        materials={"brick": d.Material(E=1.67e10, nu=0.15)},
+        elements=d.Elements(material="brick"),
+        supports=(d.Support(edge="left", fix=("x",)), d.Support(point=(0.0, 0.0), fix=("y",))),
+        loads=(d.Load(kind="displacement", edge="right", value={"x": 3e-4}),),
+        steps=d.Steps(60),
+        solver=d.SolverOptions(method="monolithic", check=False, contact="newton"))
+    curve = d.solve(scene).load_curve()
+    F, u = np.asarray(curve.load), np.asarray(curve.displacement)
+    area = 0.062 * 0.1
+    assert 0.9 * 2.0e6 * area <= F.max() <= 2.0e6 * area * (1 + 1e-9)
+    assert abs(F[-1]) <= 1e-3 * F.max()
+    work = np.trapezoid(np.r_[0.0, F], np.r_[0.0, u])
+    assert work == pytest.approx(80.0 * area, rel=0.01)

@@ -18,7 +18,7 @@ from .domain import ElementOverride, Elements, Grid, Inclusion, MeshOptions
 from .dynamics import Damping, Dynamics, Probe, TimeFunction
 from .fracture import Crack, Fracture
 from .identify import Identification, identify
-from .masonry import Masonry
+from .masonry import BrickCrack, Masonry
 from .materials import Bond, Law, Material
 from .options import Analysis, Output, SolverOptions, Steps
 from .spec import Scene
@@ -27,6 +27,6 @@ from .values import EDGES, METHODS, VOID, SceneError
 
 __all__ = ["EDGES", "METHODS", "VOID", "Analysis", "Bond", "Crack", "Damping", "Dynamics",
            "ElementOverride", "Elements", "Fracture", "Grid", "Identification", "Inclusion",
-           "Interface", "Law", "Load", "Masonry", "Material", "MeshOptions", "Output", "Probe",
+           "BrickCrack", "Interface", "Law", "Load", "Masonry", "Material", "MeshOptions", "Output", "Probe",
            "Scene", "SceneError", "SolverOptions", "Steps", "Support", "TimeFunction",
            "identify", "load_scene", "scene_from_dict", "scene_to_dict"]

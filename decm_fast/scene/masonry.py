@@ -8,7 +8,9 @@ left end in even courses, a half brick first in odd ones) the vertical side righ
 c is a head joint where ``c + k`` is odd, and the inside of a brick where it is even. The
 joints follow one law (an :class:`~.boundary.Interface` kind, its friction and strengths: a
 ``cohesive`` joint with ``cohesion`` is the Mohr-Coulomb masonry joint; with ``G_F`` and
-``G_F_II`` it softens, Lourenco & Rots' joint). Optional beams of
+``G_F_II`` it softens, Lourenco & Rots' joint). ``brick_crack`` (a :class:`BrickCrack`)
+makes the inside of every brick a potential crack, as Lourenco and Rots modelled the
+Eindhoven walls: a vertical interface at mid-length that softens in tension. Optional beams of
 ``beam`` height and ``beam_material`` run along the bottom and the top, bonded within
 themselves and jointed to the wall.
 """
@@ -20,9 +22,29 @@ from dataclasses import dataclass, replace
 from .boundary import Interface
 from .domain import ElementOverride, Elements, Grid
 from .spec import Scene
-from .values import SceneError, choice, integer, number, string
+from .values import MISSING_VALUE, SceneError, choice, integer, number, string
 
 BONDS = ("running",)
+
+
+@dataclass(frozen=True)
+class BrickCrack:
+    """The potential vertical crack in the middle of each brick (Lourenco & Rots 1997): the
+    side between a brick's two half-brick elements is a softening interface, rigid until
+    its normal tension reaches ``tensile_strength`` (Pa), then opening along the
+    ``softening`` curve (default Lourenco-Rots' exponential) with ``G_F`` (N/m). Its shear
+    has no strength surface: a brick cracks in tension (mode I), and the crack's two sides
+    keep their shear stiffness as they open (shear retention; the brick cracks of the
+    walls open across a diagonal strut, where shear on the crack is small)."""
+
+    tensile_strength: float
+    G_F: float
+    softening: str | None = None
+
+    def interface(self, sides) -> Interface:
+        return Interface(kind="cohesive", sides=tuple(sides),
+                         tensile_strength=self.tensile_strength, G_F=self.G_F,
+                         softening=self.softening)
 
 
 @dataclass(frozen=True)
@@ -47,6 +69,7 @@ class Masonry:
     residual_friction: float | None = None
     stiffness: dict | tuple | None = None
     softening: str | None = None
+    brick_crack: BrickCrack | None = None
 
     def __post_init__(self):
         b = self.brick
@@ -71,6 +94,20 @@ class Masonry:
             string("beam_material", self.beam_material)
         law = self.joint_law(between="rows")  # the interface's own checks, named by key
         object.__setattr__(self, "stiffness", law.stiffness)
+        if self.brick_crack is not None:
+            if not isinstance(self.brick_crack, BrickCrack):
+                raise SceneError("brick_crack", self.brick_crack, "must be a BrickCrack "
+                                 "(in a scene file: brick_crack = { tensile_strength = ..., "
+                                 "G_F = ... })")
+            try:
+                self.brick_crack.interface(sides=[((0, 0), (0, 1))])
+            except SceneError as e:
+                raise e.under("brick_crack") from None
+            if self.G_F is None:
+                raise SceneError("G_F", MISSING_VALUE, "is required by brick_crack: a "
+                                 "softening brick crack beside brittle joints is refused (their "
+                                 "settles take no softening pairs); give the joints G_F "
+                                 "(Lourenco-Rots), or leave brick_crack out")
 
     @property
     def columns(self) -> int:
@@ -112,15 +149,18 @@ class Masonry:
         top = 1 if self.beam > 0 else 0  # the grid row of the top course
         bed_rows = tuple(range(self.rows - 1)) if self.beam > 0 else \
             tuple(range(self.courses - 1))
-        heads = []
+        heads, insides = [], []
         for r in range(top, top + self.courses):
             k = top + self.courses - 1 - r  # the course, from the bottom
-            heads += [((r, c), (r, c + 1)) for c in range(self.columns - 1) if (c + k) % 2]
+            for c in range(self.columns - 1):
+                (heads if (c + k) % 2 else insides).append(((r, c), (r, c + 1)))
         out = []
         if bed_rows:
             out.append(self.joint_law(between="rows", rows=bed_rows))
         if heads:
             out.append(self.joint_law(sides=tuple(heads)))
+        if self.brick_crack is not None and insides:
+            out.append(self.brick_crack.interface(insides))
         return tuple(out)
 
     def overrides(self) -> tuple[ElementOverride, ...]:

@@ -16,7 +16,7 @@ from .boundary import Interface, Load, Support
 from .domain import ElementOverride, Elements, Grid, Inclusion, MeshOptions
 from .dynamics import Damping, Dynamics, Probe, TimeFunction
 from .fracture import Crack, Fracture
-from .masonry import Masonry
+from .masonry import BrickCrack, Masonry
 from .materials import Bond, Law, Material
 from .options import Analysis, Output, SolverOptions, Steps
 from .spec import Scene
@@ -39,6 +39,7 @@ _INLINE = {
     Material: {"law": (Law, '{ kind = "effective", strain = [...], stress = [...] }')},
     Load: {"time": (TimeFunction, '{ kind = "step" | "ramp" | "sine" | "table", ... }')},
     Dynamics: {"damping": (Damping, "{ mass = alpha, stiffness = beta }")},
+    Masonry: {"brick_crack": (BrickCrack, "{ tensile_strength = ..., G_F = ... }")},
 }
 _LISTS = {"inclusions": Inclusion, "supports": Support, "loads": Load,
           "interfaces": Interface, "cracks": Crack, "probes": Probe}
