@@ -2,8 +2,11 @@
 
 The curve is a code (:data:`LINEAR`, :data:`BILINEAR`, :data:`EXPONENTIAL`, :data:`HORDIJK`);
 ``f_t`` (Pa) and ``G_F`` (N/m) fix it. Every curve is zero from its end opening ``w_c`` on
-(the exponential one is cut off where it falls below :data:`EXP_CUTOFF` ``f_t``, at
-``w_c = ln(1/EXP_CUTOFF) G_F / f_t``: it loses ``EXP_CUTOFF G_F`` of its energy there).
+(the exponential one ends where ``exp(-a w)`` falls to :data:`EXP_CUTOFF`: ``t = f_t
+(exp(-a w) - e) / (1 - e)``, ``e = EXP_CUTOFF``, reaches zero there continuously, and its rate
+``a = EXP_RATE f_t / G_F`` keeps the area under it G_F; it differs from Lourenco-Rots'
+``f_t exp(-f_t w / G_F)`` by under 0.7% of f_t. A traction that jumped to zero at a cut-off
+left the joints' Newton iterations without an equilibrium near the pairs that crossed it).
 The scalar functions are also called by the joint kernel (:mod:`.joints`).
 """
 
@@ -15,6 +18,8 @@ from ._jit import f1, jit
 
 LINEAR, BILINEAR, EXPONENTIAL, HORDIJK = 0, 1, 2, 3
 EXP_CUTOFF = 1e-3
+# the exponential's rate, of f_t / G_F, that keeps G_F under the curve shifted to end at zero
+EXP_RATE = 1.0 - EXP_CUTOFF * math.log(1.0 / EXP_CUTOFF) / (1.0 - EXP_CUTOFF)
 HORDIJK_C1, HORDIJK_C2 = 3.0, 6.93
 
 
@@ -26,7 +31,7 @@ def end_opening(curve, f_t, G_F):
     if curve == BILINEAR:
         return 3.6 * G_F / f_t
     if curve == EXPONENTIAL:
-        return math.log(1.0 / EXP_CUTOFF) * G_F / f_t
+        return math.log(1.0 / EXP_CUTOFF) * G_F / (EXP_RATE * f_t)
     return 5.14 * G_F / f_t
 
 
@@ -48,8 +53,9 @@ def curve_point(curve, f_t, G_F, w):
         s = -(f_t / 3.0) / (wc - w1)
         return f_t / 3.0 + s * (w - w1), s
     if curve == EXPONENTIAL:
-        t = f_t * math.exp(-f_t * w / G_F)
-        return t, -f_t / G_F * t
+        a = EXP_RATE * f_t / G_F
+        e = math.exp(-a * w)
+        return f_t * (e - EXP_CUTOFF) / (1.0 - EXP_CUTOFF), -a * f_t * e / (1.0 - EXP_CUTOFF)
     # Hordijk (1991)
     x = w / wc
     c1, c2 = HORDIJK_C1, HORDIJK_C2
@@ -78,7 +84,8 @@ def curve_energy(curve, f_t, G_F, w):
             e += (w - w1) * 0.5 * (f_t / 3.0 + curve_point(curve, f_t, G_F, w)[0])
         return e
     if curve == EXPONENTIAL:
-        return G_F * (1.0 - math.exp(-f_t * w / G_F))
+        a = EXP_RATE * f_t / G_F
+        return f_t * ((1.0 - math.exp(-a * w)) / a - EXP_CUTOFF * w) / (1.0 - EXP_CUTOFF)
     # Hordijk: composite Simpson on 2000 panels, far below the 1e-6 tests need
     n = 2000
     h = w / n

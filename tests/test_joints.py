@@ -138,7 +138,7 @@ def test_a_bar_longer_than_its_characteristic_length_snaps_back_and_is_refused()
     Eb, gf = 1e9, 10.0
     U = 1.05 * Softening("exponential", FT, gf).w_c + 2 * H * FT / Eb
     n = 120
-    with pytest.raises(ConvergenceError, match=r"step 89 .*snaps back"):
+    with pytest.raises(ConvergenceError, match=r"step 88 .*snaps back"):
         d.solve(bar("exponential", U, np.linspace(1 / n, 1, n), E=Eb, G_F=gf))
 
 

@@ -19,7 +19,7 @@ def test_each_curve_starts_at_f_t_ends_at_w_c_and_holds_G_F(curve):
     t = s.traction(w)
     assert (np.diff(t) <= 1e-9 * F_T).all()  # it never hardens
     # the energy function equals an independent quadrature of the traction, and G_F at w_c
-    # (less the exponential's cut tail of 1e-3 G_F; Hordijk's rounded constants: +7.7e-4)
+    # (Hordijk's rounded constants: +7.7e-4)
     area = quad(lambda x: float(s.traction(x)), 0.0, s.w_c, limit=200,
                 points=[0.8 * G_F / F_T] if curve == "bilinear" else None)[0]
     assert float(s.energy(s.w_c)) == pytest.approx(area, rel=1e-8)
@@ -36,7 +36,12 @@ def test_end_openings_as_the_note_gives_them():
     assert Softening("bilinear", F_T, G_F).w_c == pytest.approx(3.6 * G_F / F_T)
     assert Softening("hordijk", F_T, G_F).w_c == pytest.approx(5.14 * G_F / F_T)
     s = Softening("exponential", F_T, G_F)
-    assert float(s.traction(s.w_c * (1 - 1e-12))) == pytest.approx(1e-3 * F_T, rel=1e-6)
+    # Lourenco-Rots' exponential shifted to reach zero at w_c continuously, G_F kept
+    assert s.w_c == pytest.approx(np.log(1000) * G_F / F_T / 0.99308533, rel=1e-7)
+    assert float(s.traction(s.w_c * (1 - 1e-9))) <= 1e-7 * F_T
+    w = np.linspace(0.0, s.w_c, 101)
+    assert np.abs(s.traction(w) - F_T * np.exp(-F_T * w / G_F)).max() <= 7e-3 * F_T
+    assert float(s.energy(s.w_c)) == pytest.approx(G_F, rel=1e-12)
     b = Softening("bilinear", F_T, G_F)
     assert float(b.traction(0.8 * G_F / F_T)) == pytest.approx(F_T / 3, rel=1e-12)
 

@@ -15,7 +15,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..contact import SETTLES, ContactHistory, PairProblem, PairStates, step_record
+from ..contact import SETTLES, ContactHistory, PairProblem, PairStates, next_increment, \
+    settle_opening, step_record
+from ..contact.opening import STALL
 from ..errors import SingularMatrixError
 from ..mesh import Pairs, Share, block_partition, build_mesh, split_twins
 from ..model import Model
@@ -133,13 +135,26 @@ class StaticAnalysis:
             steps = list(self.resume.steps)
             ps, history = self.resume.carry
         t_contact = t_field = 0.0
+        control = model.scene.steps.control
+        if control is not None:
+            increment = control.increment
+            largest = control.max_increment or increment
         factors = self.factors()
         for k, factor in enumerate(factors, start=1):
             if k <= len(steps):  # done before the run was stopped
                 continue
+            if control is not None and ps.factor >= 1.0:
+                break  # the opening control reached the full load
             tc = time.perf_counter()
-            sol, it = SETTLES[opts.contact](prob, ps, k, factor, history, opts.tol,
-                                            opts.max_cycles, model.thickness)
+            if control is not None:
+                taken = settle_opening(prob, ps, k, increment, history, opts.tol,
+                                       opts.max_cycles, floor=control.increment / STALL)
+                sol, it, factor = taken.solution, taken.iterations, taken.factor
+                if taken.advance > 0.0:  # not the elastic step to the first yield
+                    increment = next_increment(taken, increment, largest)
+            else:
+                sol, it = SETTLES[opts.contact](prob, ps, k, factor, history, opts.tol,
+                                                opts.max_cycles, model.thickness)
             tf = time.perf_counter()
             # the whole field, with the pair displacements prescribed
             loads = model.loads(factor)

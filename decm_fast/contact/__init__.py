@@ -9,6 +9,7 @@ debonding of cohesive interfaces.
   interface from the sets of :mod:`.splitting` (ADMM);
 - :mod:`.softening`, :mod:`.pair_laws` and :mod:`.joints`: softening curves, the law of
   every pair, and the Newton settle of softening pairs (Lourenco-Rots joints);
+  :mod:`.opening`: the same pairs under an indirect control (the load factor found);
 - :mod:`.ties` and :mod:`.pair_system`: the constrained pair problem and its bordered
   factorization for large interfaces;
 - :mod:`.pair_frames`: pairs condensed in frames of their own (crack faces, and crack faces
@@ -19,6 +20,7 @@ debonding of cohesive interfaces.
 from .joints import settle_joints
 from .laws import BONDED, OPEN, SLIP, STATE_NAMES, STICK, ContactHistory, PairChange
 from .newton import coupled_solve, settle_newton
+from .opening import OpeningStep, next_increment, settle_opening
 from .pair_laws import PairLaws
 from .problem import PairProblem, PairSolution
 from .settle import (
@@ -50,5 +52,6 @@ SETTLES = {"align": softening_aware(settle_step),
 
 __all__ = ["BONDED", "OPEN", "SLIP", "STATE_NAMES", "STICK", "ContactHistory", "ContactStep",
            "PairChange", "PairLaws", "PairProblem", "PairSolution", "PairStates", "Unrestrained",
-           "SETTLES", "Softening", "coupled_solve", "settle_active_set", "settle_joints",
-           "settle_newton", "settle_step", "step_record"]
+           "OpeningStep", "SETTLES", "Softening", "coupled_solve", "next_increment",
+           "settle_active_set", "settle_joints",
+           "settle_newton", "settle_opening", "settle_step", "step_record"]

@@ -188,13 +188,8 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
     state = Linearised(prob, laws, start, kn, ks, r0, held, offset)
     now = state.at(u, tied)
     for it in range(1, min(MAX_ITER, max_cycles) + 1):
-        p, B, D, out = now.p, now.B, now.D, now.out
-        A2 = np.repeat(laws.area[p], 2)
-        blocks = (A2.reshape(-1, 2)[:, :, None] * D.reshape(-1, 2, 2))
-        K = sp.block_diag(list(blocks), format="csr") if len(p) else sp.csr_matrix((0, 0))
-        f0 = A2 * out[:, :2].ravel() - K @ (B @ u)
-        sol, sign = prob.solve_linear(tied, tied, offset, (B.T @ K @ B).tocsr(), B.T @ f0,
-                                      r0, held)
+        sol, sign = prob.solve_linear(tied, tied, offset, *springs_linear(laws, now, u), r0,
+                                      held)
         if sol is None:
             raise ConvergenceError(f"step {step}: the softening pair system is singular at "
                                    f"Newton iteration {it}", history, Failure.UNRESTRAINED)
@@ -202,15 +197,22 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
             negative = it
         # the damped step: as far along the Newton direction as the residual falls
         du = sol.u - u
-        alpha = 1.0
-        full = trial = state.at(sol.u, tied)
-        while trial.merit > (1.0 - 1e-4 * alpha) * now.merit and alpha > MIN_STEP:
-            alpha *= 0.5
-            trial = state.at(u + alpha * du, tied)
-        if trial.merit > now.merit:
-            # no shorter step descends: the tangent was taken on a surface (elastic there)
-            # while the pairs load plastically; the full step lands inside the branch
-            alpha, trial = 1.0, full
+        alpha, trial = damped(lambda a, du=du: state.at(u + a * du, tied), now)
+        if alpha is None:
+            # no shorter step descends: the tangent was taken on a surface. Along the
+            # springs' elastic stiffness the return mapping contracts (a pair that
+            # unloads elastically from a surface); where that does not descend either, the
+            # full Newton step (a pair taken as elastic while it loads plastically lands
+            # inside its branch)
+            el, _ = prob.solve_linear(tied, tied, offset,
+                                      *springs_linear(laws, now, u, (kn, ks)), r0, held)
+            if el is not None:
+                de = el.u - u
+                alpha, trial = damped(lambda a, de=de: state.at(u + a * de, tied), now)
+            if alpha is not None:
+                sol, du = el, de
+            else:
+                alpha, trial = 1.0, state.at(sol.u, tied)
         u, now = u + alpha * du, trial
         merit = now.merit
         history.gaps.append(merit / fscale)
@@ -240,6 +242,38 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
     raise ConvergenceError(f"step {step} (factor {factor:.6g}): the softening joints did not "
                            f"converge in {it} Newton iterations{snap}", history,
                            Failure.MAX_CYCLES)
+
+
+def springs_linear(laws: PairLaws, now: Evaluation, u: np.ndarray,
+                   stiffness: tuple | None = None) -> tuple[sp.csr_matrix, np.ndarray]:
+    """The spring pairs' law linearised about ``u`` as the pair system takes it
+    (``S_add``, ``r_add`` of :meth:`~.problem.PairProblem.solve_linear`): their tangent
+    times their area, or with ``stiffness`` (``kn``, ``ks`` per pair) their elastic one."""
+    p, B, out = now.p, now.B, now.out
+    A2 = np.repeat(laws.area[p], 2)
+    if stiffness is None:
+        D = now.D
+    else:
+        D = np.zeros((len(p), 4))
+        D[:, 0], D[:, 3] = stiffness[0][p], stiffness[1][p]
+    blocks = A2.reshape(-1, 2)[:, :, None] * D.reshape(-1, 2, 2)
+    K = sp.block_diag(list(blocks), format="csr") if len(p) else sp.csr_matrix((0, 0))
+    f0 = A2 * out[:, :2].ravel() - K @ (B @ u)
+    return (B.T @ K @ B).tocsr(), B.T @ f0
+
+
+def damped(evaluate, now: Evaluation):
+    """The Armijo step along a direction: ``(alpha, evaluate(alpha))`` for the longest
+    ``alpha`` from 1, halved down to :data:`MIN_STEP`, that lowers the merit enough;
+    ``(None, None)`` where none lowers it at all."""
+    alpha = 1.0
+    trial = evaluate(alpha)
+    while trial.merit > (1.0 - 1e-4 * alpha) * now.merit and alpha > MIN_STEP:
+        alpha *= 0.5
+        trial = evaluate(alpha)
+    if trial.merit > now.merit:
+        return None, None
+    return alpha, trial
 
 
 @dataclass

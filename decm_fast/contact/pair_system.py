@@ -222,7 +222,7 @@ def lu_solve_signed(A, b) -> tuple[np.ndarray, int]:
         x = lu.solve(b)
     else:
         if not len(b):
-            return np.zeros(0), 1
+            return np.zeros(np.shape(b)), 1
         lu, piv = sla.lu_factor(np.asarray(A), check_finite=False)
         d = np.diag(lu)
         sign = -1 if int((piv != np.arange(len(piv))).sum()) % 2 else 1

@@ -52,6 +52,8 @@ class PairSolution:
     lam_t: np.ndarray
     gap: np.ndarray
     slip_t: np.ndarray
+    # the load factor's change an indirect control took (PairProblem.solve_linear)
+    dfactor: float = 0.0
 
 
 class PairProblem:
@@ -340,14 +342,21 @@ class PairProblem:
         slip_t = u[self.bt] - u[self.at]
         return PairSolution(u, lam_n, lam_t, gap, slip_t)
 
-    def solve_linear(self, closed, tied_t, offset_t, S_add, r_add, r0,
-                     held) -> tuple[PairSolution | None, int]:
+    def solve_linear(self, closed, tied_t, offset_t, S_add, r_add, r0, held,
+                     control=None) -> tuple[PairSolution | None, int]:
         """The pairs with the given ties (``closed``: normal, ``tied_t``: tangent, at
         ``offset_t``) and a linear law on the others, ``S_add`` (sparse) and ``r_add`` added
         to ``S`` and ``r0``: a Newton iteration of the softening settle (:mod:`.joints`).
         By LU (a softening tangent is indefinite, non-symmetric with non-associated flow).
         Returns the solution (None where singular) and the sign of the reduced system's
-        determinant (0 where singular): negative past a limit point of the structure."""
+        determinant (0 where singular): negative past a limit point of the structure.
+
+        ``control``: ``(dr0, dheld, pick)`` where the load factor is an unknown too (the
+        indirect control of :mod:`.opening`): ``dr0`` and ``dheld`` are the rates of ``r0``
+        and ``held`` per unit factor, and ``pick(u, du)`` returns the factor's change that
+        the control's constraint takes, given the solution ``u`` at this factor and its
+        rate ``du`` (one LU, two right-hand sides). The solution is then at the changed
+        factor and ``PairSolution`` carries the change in ``dfactor``."""
         root, off, forces = self._pattern(closed, tied_t, offset_t)
         S = self.S + S_add if self.sparse else self.S + S_add.toarray()
         r0 = r0 + r_add
@@ -358,11 +367,25 @@ class PairProblem:
         Sc = S @ c0 + r0
         # G S G^T (S is not symmetric)
         A = (G @ S @ G.T).tocsc() if self.sparse else np.asarray(G @ np.asarray(G @ S).T).T
+        rhs = -(G @ Sc)
+        if control is not None:
+            dr0, dheld, pick = control
+            dc = np.zeros(m)
+            dc[T[self.held]] = dheld[self.held]
+            dc0 = dc[T]
+            rhs = np.column_stack([rhs, -(G @ (S @ dc0 + dr0))])
         try:
-            x, sign = lu_solve_signed(A, -(G @ Sc))
+            x, sign = lu_solve_signed(A, rhs)
         except SingularMatrixError:
             return None, 0
-        u = G.T @ x + c0
+        dfactor = 0.0
+        if control is not None:
+            u, du = G.T @ x[:, 0] + c0, G.T @ x[:, 1] + dc0
+            dfactor = pick(u, du)
+            u = u + dfactor * du
+            r0 = r0 + dfactor * dr0
+        else:
+            u = G.T @ x + c0
         if not np.isfinite(u).all():  # an LU of a nearly singular system
             return None, 0
         lam = forces @ (S @ u + r0)
@@ -370,7 +393,7 @@ class PairProblem:
         lam_n[closed] = lam[:n_closed] * self.pairs.sign[closed]
         lam_t[tied_t] = lam[n_closed:]
         return PairSolution(u, lam_n, lam_t, self.pairs.sign * (u[self.bn] - u[self.an]),
-                            u[self.bt] - u[self.at]), sign
+                            u[self.bt] - u[self.at], dfactor), sign
 
     def free_residual(self, closed, tied_t, offset_t, held, R: np.ndarray) -> np.ndarray:
         """The forces ``R`` (per pair-system unknown) summed over each free tie group of the

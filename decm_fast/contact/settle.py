@@ -79,6 +79,9 @@ class PairStates:
     # the softening laws' history at the last step's end (PairLaws.history), carried here
     # so that a checkpoint's pair states resume the joints where they were
     joint_history: dict | None = None
+    # the pairs' jumps' advance over the last step of an opening control (opening.py): the
+    # direction its next step's constraint advances along
+    direction: np.ndarray | None = None
 
     @classmethod
     def at_rest(cls, pairs) -> PairStates:

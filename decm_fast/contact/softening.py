@@ -7,9 +7,11 @@ A :class:`Softening` is one curve ``t(w)``: the normal traction falls from ``f_t
 - ``linear``: ``t = f_t (1 - w / w_c)``, ``w_c = 2 G_F / f_t``;
 - ``bilinear`` (Petersson 1981): the kink at ``f_t / 3``, ``w_1 = 0.8 G_F / f_t``,
   ``w_c = 3.6 G_F / f_t``;
-- ``exponential``: ``t = f_t exp(-f_t w / G_F)``, cut off to zero where it falls below
-  1e-3 ``f_t`` (``w_c = ln(1000) G_F / f_t = 6.91 G_F / f_t``; the tail it drops holds
-  0.1% of ``G_F``);
+- ``exponential``: ``t = f_t (exp(-a w) - e) / (1 - e)`` with ``e = 1e-3`` and
+  ``a = 0.99309 f_t / G_F``: Lourenco-Rots' ``f_t exp(-f_t w / G_F)`` shifted to reach zero
+  continuously at ``w_c = ln(1000) / a = 6.96 G_F / f_t``, its rate keeping the area ``G_F``
+  (it differs from the unshifted curve by under 0.7% of ``f_t``; a curve that jumped to
+  zero at a cut-off stalled the joints' Newton iterations where pairs crossed it);
 - ``hordijk`` (Hordijk 1991, after Cornelissen, Hordijk & Reinhardt 1986):
   ``t / f_t = (1 + (c1 x)^3) exp(-c2 x) - x (1 + c1^3) exp(-c2)``, ``x = w / w_c``,
   ``c1 = 3``, ``c2 = 6.93``, ``w_c = 5.14 G_F / f_t`` (its area is 1.0008 ``G_F``: the
@@ -111,7 +113,7 @@ class Softening:
 
     def energy(self, w) -> np.ndarray:
         """The energy dissipated per area opening along the envelope to ``w`` (J/m^2):
-        ``G_F`` (less the exponential curve's cut tail) from ``w_c`` on."""
+        ``G_F`` from ``w_c`` on."""
         return self._shaped(w, 2)
 
     def secant(self, delta, delta_max) -> tuple[np.ndarray, np.ndarray]:

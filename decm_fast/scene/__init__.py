@@ -20,13 +20,14 @@ from .fracture import Crack, Fracture
 from .identify import Identification, identify
 from .masonry import BrickCrack, Masonry
 from .materials import Bond, Law, Material
-from .options import Analysis, Output, SolverOptions, Steps
+from .options import Analysis, Control, Output, SolverOptions, Steps
 from .spec import Scene
 from .toml import load_scene, scene_from_dict, scene_to_dict
 from .values import EDGES, METHODS, VOID, SceneError
 
-__all__ = ["EDGES", "METHODS", "VOID", "Analysis", "Bond", "Crack", "Damping", "Dynamics",
-           "ElementOverride", "Elements", "Fracture", "Grid", "Identification", "Inclusion",
-           "BrickCrack", "Interface", "Law", "Load", "Masonry", "Material", "MeshOptions", "Output", "Probe",
+__all__ = ["EDGES", "METHODS", "VOID", "Analysis", "Bond", "BrickCrack", "Control", "Crack",
+           "Damping", "Dynamics", "ElementOverride", "Elements", "Fracture", "Grid",
+           "Identification", "Inclusion", "Interface", "Law", "Load", "Masonry", "Material",
+           "MeshOptions", "Output", "Probe",
            "Scene", "SceneError", "SolverOptions", "Steps", "Support", "TimeFunction",
            "identify", "load_scene", "scene_from_dict", "scene_to_dict"]

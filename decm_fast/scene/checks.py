@@ -64,6 +64,7 @@ def check_scene(s) -> None:
     check_dynamics(s)
     check_solver(s)
     check_crack_scope(s)
+    check_control(s)
 
 
 def check_materials(s) -> None:
@@ -284,3 +285,17 @@ def inclusions_overlap(ia, ib, target: float) -> bool:
     qa, qb = ia.inner_point(pa), ib.inner_point(pb)
     return bool(points_in_polygon(qa[None], pb, strict=True)[0]
                 or points_in_polygon(qb[None], pa, strict=True)[0])
+
+
+def check_control(s) -> None:
+    """``[steps] control`` (the opening control) follows the softening joints' jumps: it
+    needs softening joints on every relaxed side, the pairs it advances. (Softening joints
+    are refused before this in a dynamic run and beside crack growth.)"""
+    c = s.steps.control
+    if c is None:
+        return
+    specs = set(s.relaxed_sides().values())
+    if not specs or not all(sp.softens for sp in specs):
+        raise SceneError("steps.control.kind", c.kind, "advances the jumps of softening "
+                         "joints: the scene needs cohesive interfaces with G_F on every "
+                         "relaxed side" + ("" if specs else " (it has none)"))

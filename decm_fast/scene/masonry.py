@@ -32,7 +32,9 @@ class BrickCrack:
     """The potential vertical crack in the middle of each brick (Lourenco & Rots 1997): the
     side between a brick's two half-brick elements is a softening interface, rigid until
     its normal tension reaches ``tensile_strength`` (Pa), then opening along the
-    ``softening`` curve (default Lourenco-Rots' exponential) with ``G_F`` (N/m). Its shear
+    ``softening`` curve (default Lourenco-Rots' exponential) with ``G_F`` (N/m); with
+    ``stiffness = {normal, shear}`` (N/m^3) it is elastic before that (Lourenco and Rots
+    gave their potential brick cracks a high dummy stiffness). Its shear
     has no strength surface: a brick cracks in tension (mode I), and the crack's two sides
     keep their shear stiffness as they open (shear retention; the brick cracks of the
     walls open across a diagonal strut, where shear on the crack is small)."""
@@ -40,11 +42,15 @@ class BrickCrack:
     tensile_strength: float
     G_F: float
     softening: str | None = None
+    stiffness: dict | tuple | None = None
 
     def interface(self, sides) -> Interface:
+        v = self.stiffness
         return Interface(kind="cohesive", sides=tuple(sides),
                          tensile_strength=self.tensile_strength, G_F=self.G_F,
-                         softening=self.softening)
+                         softening=self.softening,
+                         stiffness={"normal": v[0], "shear": v[1]}
+                         if isinstance(v, tuple) and len(v) == 2 else v)
 
 
 @dataclass(frozen=True)

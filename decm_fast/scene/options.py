@@ -15,7 +15,7 @@ from .values import (
     number,
 )
 
-__all__ = ["Analysis", "Output", "SolverOptions", "Steps"]
+__all__ = ["Analysis", "Control", "Output", "SolverOptions", "Steps"]
 
 MAX_STEPS = 10_000
 
@@ -37,16 +37,64 @@ class Analysis:
         return self.type == "plane_strain"
 
 
+CONTROL_KINDS = ("opening",)
+
+
+@dataclass(frozen=True)
+class Control:
+    """An indirect control of the load steps (``[steps] control``), arc-length style: the
+    load factor is an unknown of each step, and the step advances something the structure
+    does instead. ``kind = "opening"``: the softening joints' jumps (openings and slips of
+    every pair, one vector) advance by ``increment`` (m) along the direction of the last
+    step's advance (Crisfield's linearised constraint, on the pairs' jumps); the first step
+    advances them along their elastic growth with the load. A step that converges in a few
+    Newton iterations doubles the next one's advance, up to ``max_increment`` (default
+    ``increment``: constant steps); one that had to be cut keeps the cut advance. The curve
+    is then followed
+    through a snap-back (the load factor falls while the joints go on opening), where the
+    scene's displacement control stops with a named error
+    (:mod:`decm_fast.contact.opening`)."""
+
+    kind: str
+    increment: float
+    max_increment: float | None = None
+
+    def __post_init__(self):
+        choice("kind", self.kind, CONTROL_KINDS)
+        object.__setattr__(self, "increment", number("increment", self.increment,
+                                                     positive=True, span=LENGTH, unit=" m"))
+        if self.max_increment is not None:
+            v = number("max_increment", self.max_increment, positive=True, span=LENGTH,
+                       unit=" m")
+            if v < self.increment:
+                raise SceneError("max_increment", v, f"is below increment ({self.increment:g} "
+                                 "m): the steps start at increment and grow to max_increment")
+            object.__setattr__(self, "max_increment", v)
+
+
 @dataclass(frozen=True)
 class Steps:
     """Incremental loading: loads scaled 1/count, 2/count ... 1 (``constant`` ones in full),
     or at the given load ``factors``, increasing to 1 (finer steps where the response
-    changes fast: before a peak). With ``factors``, ``count`` is their number."""
+    changes fast: before a peak). With ``factors``, ``count`` is their number.
+
+    With ``control`` (a :class:`Control`) the load factor of each step is found, not given:
+    the run takes at most ``count`` steps and ends at the full load (factor 1, the last step
+    taken there by the scene's own control) or after ``count`` steps, wherever the curve
+    then is."""
 
     count: int | None = None
     factors: tuple[float, ...] | None = None
+    control: Control | None = None
 
     def __post_init__(self):
+        if self.control is not None:
+            if not isinstance(self.control, Control):
+                raise SceneError("control", self.control, "must be a Control (in a scene "
+                                 "file: control = { kind = \"opening\", increment = ... })")
+            if self.factors is not None:
+                raise SceneError("factors", list(self.factors), "are found by the control "
+                                 "(control = {...}): give count, the most steps, instead")
         if self.factors is not None:
             f = self.factors
             if isinstance(f, (str, bytes)) or not hasattr(f, "__len__") or not len(f):

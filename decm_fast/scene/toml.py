@@ -18,7 +18,7 @@ from .dynamics import Damping, Dynamics, Probe, TimeFunction
 from .fracture import Crack, Fracture
 from .masonry import BrickCrack, Masonry
 from .materials import Bond, Law, Material
-from .options import Analysis, Output, SolverOptions, Steps
+from .options import Analysis, Control, Output, SolverOptions, Steps
 from .spec import Scene
 from .values import MISSING_VALUE, SceneError, plain
 
@@ -39,6 +39,7 @@ _INLINE = {
     Material: {"law": (Law, '{ kind = "effective", strain = [...], stress = [...] }')},
     Load: {"time": (TimeFunction, '{ kind = "step" | "ramp" | "sine" | "table", ... }')},
     Dynamics: {"damping": (Damping, "{ mass = alpha, stiffness = beta }")},
+    Steps: {"control": (Control, '{ kind = "opening", increment = ... }')},
     Masonry: {"brick_crack": (BrickCrack, "{ tensile_strength = ..., G_F = ... }")},
 }
 _LISTS = {"inclusions": Inclusion, "supports": Support, "loads": Load,

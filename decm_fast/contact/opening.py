@@ -1,0 +1,305 @@
+"""The indirect control of the softening joints (``[steps] control = { kind = "opening",
+increment = ... }``): the load factor is an unknown of each step, and the step advances the
+joints' jumps instead, arc-length style.
+
+The jumps ``w`` of every pair (its opening and slip, one vector of 2 per pair) are linear in
+the pair system's unknowns, ``w = J u``. A step from the jumps ``w0`` of the last step's end
+solves the equilibrium of :mod:`.joints` together with Crisfield's linearised constraint
+
+    ``c . (J u - w0) = increment``,  ``c = d / |d|``,
+
+``d`` the jumps' advance of the step before (the first step: their growth per unit load
+factor at the start, so that the load first rises). Each Newton iteration solves the pair
+system at the current factor for two right-hand sides with one LU (the residual's and the
+load's rate, :meth:`~.problem.PairProblem.solve_linear`), and the constraint, linear in
+``u``, gives the factor's change exactly. Past a limit point the factor falls while the
+jumps go on advancing along ``d``: the curve is followed through the snap-back that the
+displacement control refuses (:func:`~.joints.settle_joints`).
+
+A step whose iterations do not converge is taken again with half the increment, down to
+1/2^:data:`~.joints.MAX_CUTS` of it; a step that would pass the full load (factor 1) is
+settled at the full load by the scene's own control instead, which ends the run.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import ConvergenceError, Failure, UnsupportedError
+from .joints import MAX_CUTS, MAX_ITER, Linearised, damped, finish, jump_operator, \
+    settle_at, spring_stiffness, springs_linear, yield_excess
+from .laws import ContactHistory
+from .pair_laws import CONTACT, PairLaws
+from .problem import PairProblem, PairSolution
+
+log = logging.getLogger(__name__)
+
+# a tied pair this close to its surface (relative excess) yields at the first controlled
+# step: the elastic step before ends with it on the surface
+ONSET = 1e-6
+FEW = 4  # Newton iterations of a step under which the next step's advance doubles
+STALL = 2 ** 12  # the shortest advance a cut takes, as a fraction of the first increment
+
+
+@dataclass
+class OpeningStep:
+    """One step under the opening control: the pairs' solution, the Newton iterations, the
+    load factor it reached and the jumps' advance it took (m, along the last direction)."""
+
+    solution: PairSolution
+    iterations: int
+    factor: float
+    advance: float
+
+
+@dataclass
+class Advanced:
+    """A converged step of :func:`advance_at`, not yet written to the pairs' history."""
+
+    solution: PairSolution
+    iterations: int
+    factor: float
+    u: np.ndarray
+    start: dict
+    springs: np.ndarray  # the pairs the law acts on (not tied)
+    out: np.ndarray  # their tractions and history after the step
+    tied: np.ndarray
+
+
+def next_increment(taken: OpeningStep, increment: float, largest: float) -> float:
+    """The next step's advance: the cut one where this step had to be cut, twice this one
+    (up to ``largest``) where it converged in :data:`FEW` Newton iterations or fewer."""
+    if taken.advance < increment:
+        return max(taken.advance, 1e-300)
+    if taken.iterations <= FEW:
+        return min(2.0 * increment, largest)
+    return increment
+
+
+def all_jumps(prob: PairProblem):
+    """``J`` (2 n_pairs x n): every pair's opening and slip from the pair system's
+    unknowns (rows ``2p``, ``2p + 1``)."""
+    return jump_operator(prob, np.ones(len(prob.pairs), dtype=bool))
+
+
+def settle_opening(prob: PairProblem, ps, step: int, increment: float,
+                   history: ContactHistory, tol: float, max_cycles: int,
+                   laws: PairLaws | None = None, floor: float = 0.0) -> OpeningStep:
+    """One step of the opening control (module docstring) from the pairs' state ``ps`` (its
+    ``u``, ``factor``, the joints' history and ``ps.direction``, the last advance of the
+    jumps, which this step replaces).
+
+    ``floor``: the shortest advance a cut may take (the stagnation test: a path whose
+    steps have been cut below it stalls, and the run stops rather than crawl).
+
+    Raises
+    ------
+    ConvergenceError
+        When even 1/2^MAX_CUTS of the increment does not converge, a cut would go below
+        ``floor``, or the load has no grip on the controlled jumps (every pair tied: the
+        jumps do not move).
+    """
+    laws = prob.laws if laws is None else laws
+    if laws is None or (laws.kind == CONTACT).any():
+        raise UnsupportedError("the opening control takes softening pairs only: give every "
+                               "relaxed interface G_F", history)
+    if ps.joint_history is not None and len(ps.joint_history["kappa_1"]) == len(laws):
+        laws.commit(ps.joint_history)
+    J = all_jumps(prob)
+    if ps.u is None or len(ps.u) != prob.n:
+        # the state the control starts from: the constant loads' (a pre-compression),
+        # settled at the last factor by the scene's own control
+        settle_at(prob, ps, laws, step, ps.factor, history, tol, max_cycles)
+        ps.joint_history = laws.history()
+    start = laws.history()
+    if ps.direction is None and (laws.rigid & ~start["yielded"]).all():
+        # every pair tied: the structure is linear until the first one yields, and the
+        # load alone moves it there (its jumps are zero: nothing for the control to take)
+        onset = elastic_onset(prob, ps, laws, start, tol)
+        sol, it = settle_at(prob, ps, laws, step, onset, history, tol, max_cycles)
+        ps.factor = onset
+        ps.joint_history = laws.history()
+        ps.direction = np.zeros(J.shape[0])  # none yet: the next step takes the first
+        history.per_step.append(it)
+        log.info("opening control: step %d: elastic to the first yield, factor %.6g", step,
+                 onset)
+        return OpeningStep(sol, it, onset, 0.0)
+    u0 = ps.u.copy()
+    w0 = J @ u0
+    total = 0
+    for cut in range(MAX_CUTS + 1):
+        advance = increment / 2 ** cut
+        if advance < floor:
+            raise ConvergenceError(
+                f"step {step} (opening control): the path stalls at factor {ps.factor:.6g}: "
+                f"its steps have been cut below {floor:.3g} m (1/{STALL} of the first "
+                f"increment) and still do not converge; the joints' states change back and "
+                f"forth there (a bifurcation the control does not resolve)", history,
+                Failure.MAX_CYCLES)
+        try:
+            done = advance_at(prob, ps, laws, J, u0, w0, step, advance, history, tol,
+                              max_cycles)
+        except ConvergenceError as e:
+            if e.reason != Failure.MAX_CYCLES:
+                raise
+            total += MAX_ITER
+            log.info("opening control: step %d: cut to 1/%d of the increment", step,
+                     2 ** (cut + 1))
+            continue
+        total += done.iterations
+        if done.factor > 1.0:
+            # the full load lies within this step: take it there by the scene's control
+            try:
+                sol, it = settle_at(prob, ps, laws, step, 1.0, history, tol, max_cycles)
+            except ConvergenceError as e:
+                if e.reason not in (Failure.MAX_CYCLES, Failure.DIVERGED):
+                    raise
+                log.info("opening control: step %d: the full load is past a limit point "
+                         "of the scene's control; the step ends at factor %.6g", step,
+                         done.factor)
+            else:
+                total += it
+                w = J @ ps.u
+                ps.direction, ps.factor = w - w0, 1.0
+                ps.joint_history = laws.history()
+                history.per_step.append(total)
+                return OpeningStep(sol, total, 1.0, float(np.linalg.norm(w - w0)))
+        finish(laws, done.start, ps, done.solution, done.springs, done.out, done.tied)
+        w = J @ done.u
+        ps.u, ps.factor, ps.direction = done.u.copy(), done.factor, w - w0
+        ps.joint_history = laws.history()
+        history.per_step.append(total)
+        return OpeningStep(done.solution, total, done.factor, advance)
+    raise ConvergenceError(f"step {step} (opening control): the softening joints did not "
+                           f"converge even with the increment cut to 1/{2 ** MAX_CUTS} "
+                           f"({increment / 2 ** MAX_CUTS:.3g} m), from factor "
+                           f"{ps.factor:.6g}", history, Failure.MAX_CYCLES)
+
+
+def elastic_onset(prob: PairProblem, ps, laws: PairLaws, start: dict, tol: float) -> float:
+    """The load factor, between the last one and 1, where the first tied pair reaches its
+    law's surface (its excess 0, :func:`~.joints.yield_excess`): every pair tied, the ties'
+    forces are affine in the factor, and the onset is found by bisection (1 if none
+    yields)."""
+    tied = laws.rigid & ~start["yielded"]
+    offset, zero = np.zeros(len(laws)), sp.csr_matrix((prob.n, prob.n))
+    ends = []
+    for f in (ps.factor, 1.0):
+        sol, _ = prob.solve_linear(tied, tied, offset, zero, np.zeros(prob.n), prob.r0(f),
+                                   prob.held_values(f))
+        if sol is None:
+            raise ConvergenceError("the tied pair system is singular: a rigid-body motion is "
+                                   "free (opening control)", ContactHistory(method="joints"),
+                                   Failure.UNRESTRAINED)
+        ends.append(sol)
+    a, b = ends
+
+    def excess(f: float) -> float:
+        t = (f - ps.factor) / (1.0 - ps.factor) if ps.factor < 1.0 else 1.0
+        sol = PairSolution(a.u, a.lam_n + t * (b.lam_n - a.lam_n),
+                           a.lam_t + t * (b.lam_t - a.lam_t), a.gap, a.slip_t)
+        return float(yield_excess(laws, start, sol, tied).max(initial=-np.inf))
+
+    lo, hi = ps.factor, 1.0
+    if excess(hi) <= 0.0:
+        return 1.0
+    for _ in range(60):  # to the factor's last bits
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if excess(mid) <= 0.0 else (lo, mid)
+    return lo
+
+
+def advance_at(prob: PairProblem, ps, laws: PairLaws, J, u0: np.ndarray, w0: np.ndarray,
+               step: int, advance: float, history: ContactHistory, tol: float,
+               max_cycles: int) -> Advanced:
+    """Newton's method on the pairs' equilibrium and the opening constraint, from the last
+    step's end (:func:`settle_opening`); writes nothing to the pairs' history."""
+    start = laws.history()
+    kn, ks = spring_stiffness(prob, laws)
+    tied = laws.rigid & ~start["yielded"]
+    offset = np.zeros(len(laws))
+    dr0 = prob.r0(1.0) - prob.r0(0.0)
+    dheld = prob.held_values(1.0) - prob.held_values(0.0)
+    u, lam = u0.copy(), ps.factor
+    d = getattr(ps, "direction", None)
+    c = None if d is None or not np.any(d) else d / np.linalg.norm(d)
+    fscale = max(float(np.abs(prob.r0(1.0)).max(initial=0.0)),
+                 float((laws.area * np.where(np.isfinite(laws.f_t), laws.f_t, 0.0)).max()),
+                 1e-300)
+
+    def state(at: float) -> Linearised:
+        return Linearised(prob, laws, start, kn, ks, prob.r0(at), prob.held_values(at), offset)
+
+    if c is None:
+        # the first controlled step: the pairs at their surface (where the elastic step
+        # ended) yield now, or the jumps would have nothing to advance
+        sol, _ = prob.solve_linear(tied, tied, offset, sp.csr_matrix((prob.n, prob.n)),
+                                   np.zeros(prob.n), prob.r0(lam), prob.held_values(lam))
+        if sol is not None:
+            tied &= ~(yield_excess(laws, start, sol, tied) > -ONSET)
+    now = state(lam).at(u, tied)
+    taken = {}
+
+    def pick(ua, du):
+        """The factor's change that meets the constraint from ``ua`` along ``du``."""
+        nonlocal c
+        if c is None:  # the first step: along the jumps' growth with the load
+            g = J @ du
+            norm = float(np.linalg.norm(g))
+            if norm == 0.0:
+                raise ConvergenceError(
+                    f"step {step} (opening control): the jumps do not move with the load "
+                    f"(every pair is tied: rigid joints that hold)", history,
+                    Failure.UNRESTRAINED)
+            c = g / norm
+        rate = float(c @ (J @ du))
+        if rate == 0.0 or abs(rate) <= 1e-14 * float(np.linalg.norm(J @ du)):
+            raise ConvergenceError(f"step {step} (opening control): the load has no grip "
+                                   f"on the controlled jumps at Newton iteration "
+                                   f"{taken['it']}", history, Failure.UNRESTRAINED)
+        return (advance - float(c @ (J @ ua - w0))) / rate
+
+    for it in range(1, min(MAX_ITER, max_cycles) + 1):
+        taken["it"] = it
+        r0, held = prob.r0(lam), prob.held_values(lam)
+        sol, _ = prob.solve_linear(tied, tied, offset, *springs_linear(laws, now, u), r0,
+                                   held, (dr0, dheld, pick))
+        if sol is None:
+            raise ConvergenceError(f"step {step}: the softening pair system is singular at "
+                                   f"Newton iteration {it} (opening control)", history,
+                                   Failure.UNRESTRAINED)
+
+        def along(a, sol=sol):
+            return state(lam + a * sol.dfactor).at(u + a * (sol.u - u), tied)
+
+        alpha, trial = damped(along, now)
+        if alpha is None:  # as the displacement control's settle does (joints.settle_at)
+            el, _ = prob.solve_linear(tied, tied, offset,
+                                      *springs_linear(laws, now, u, (kn, ks)), r0, held,
+                                      (dr0, dheld, pick))
+            if el is not None:
+                alpha, trial = damped(lambda a, el=el: along(a, el), now)
+            if alpha is not None:
+                sol = el
+            else:
+                alpha, trial = 1.0, along(1.0)
+        du, dlam = sol.u - u, sol.dfactor
+        u, lam, now = u + alpha * du, lam + alpha * dlam, trial
+        merit = now.merit
+        history.gaps.append(merit / fscale)
+        log.debug("opening: step %d, iteration %d: residual %.3g, factor %.6g, step %.3g",
+                  step, it, merit / fscale, lam, alpha)
+        if alpha < 1.0 or merit > tol * fscale:
+            continue
+        over = yield_excess(laws, start, sol, tied)
+        if (over > tol).any():
+            tied &= ~(over > tol)
+            now = state(lam).at(u, tied)
+            continue
+        return Advanced(sol, it, lam, u, start, now.p, now.out, tied)
+    raise ConvergenceError(f"step {step} (opening control): the softening joints did not "
+                           f"converge in {it} Newton iterations", history, Failure.MAX_CYCLES)
