@@ -41,7 +41,7 @@ from .fracture import leon_circles, leon_planes, leon_tractions, scan_triangles
 from .geometry import nearest_segment, triangle_areas
 from .joints import joint_tractions
 from .laws import secant_ratios
-from .softening import curve_arrays, curve_energy, curve_point, end_opening
+from .softening import curve_arrays, curve_energy, curve_point, curve_points, end_opening
 from .sparse import element_products, ldl_half_solve, ldl_solve, ldl_solve_vector, split_blocks
 from .stabilisation import row_cycle, solve_condensed
 from .substructure import bddc_finish, bddc_local, element_operators, schur_apply
@@ -56,6 +56,7 @@ __all__ = [
     "bddc_local",
     "cholesky_delete",
     "curve_arrays",
+    "curve_points",
     "curve_energy",
     "curve_point",
     "end_opening",

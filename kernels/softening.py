@@ -95,6 +95,16 @@ def curve_energy(curve, f_t, G_F, w):
     return s * h / 3.0
 
 
+@jit(types.void(int64, float64, float64, f1, f1, f1))
+def curve_points(curve, f_t, G_F, w, traction, slope):
+    """:func:`curve_point` over the openings ``w`` (the tractions a settle reads: Hordijk's
+    energy, a quadrature per opening, is left out)."""
+    for i in range(len(w)):
+        t, s = curve_point(curve, f_t, G_F, w[i])
+        traction[i] = t
+        slope[i] = s
+
+
 @jit(types.void(int64, float64, float64, f1, f1, f1, f1))
 def curve_arrays(curve, f_t, G_F, w, traction, slope, energy):
     """:func:`curve_point` and :func:`curve_energy` over the openings ``w``."""

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..kernels import curve_arrays
+from ..kernels import curve_points
 
 # the opening step of the differences, of each curve's G_F / f_t
 STEP = 1e-6
@@ -34,8 +34,8 @@ def envelope(laws, p: np.ndarray, delta: np.ndarray) -> np.ndarray:
     for j, (curve, f_t, G_F) in enumerate(uniq):  # a few curves: a loop over sets, not pairs
         q = np.flatnonzero(which == j)
         w = np.ascontiguousarray(delta[q])
-        t, s, e = np.empty_like(w), np.empty_like(w), np.empty_like(w)
-        curve_arrays(int(curve), float(f_t), float(G_F), w, t, s, e)
+        t, s = np.empty_like(w), np.empty_like(w)
+        curve_points(int(curve), float(f_t), float(G_F), w, t, s)
         out[q] = t
     return out
 

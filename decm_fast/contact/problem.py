@@ -131,7 +131,7 @@ class PairProblem:
             units = np.zeros((self.model.n_dofs, len(ks)))
             for j, k in enumerate(ks):
                 units[self.P[column[:, k][column[:, k] >= 0]], j] = 1.0
-            R = self.model.reactions(self.solver.solve_many(units), None, dofs=self.P,
+            R = self.model.reactions(self.solver.solve_many(units, self.P), None, dofs=self.P,
                                      tables=self._factorized_tables())
             for j, k in enumerate(ks):
                 c = column[group, k]  # the unit that moved each row's group in this solve

@@ -40,6 +40,7 @@ from ..kernels.softening import (
     HORDIJK,
     LINEAR,
     curve_arrays,
+    curve_points,
     end_opening,
 )
 
@@ -94,14 +95,18 @@ class Softening:
         """The opening where the traction reaches zero (m)."""
         return float(end_opening(self.code, float(self.f_t), float(self.G_F)))
 
-    def _arrays(self, w):
+    def _arrays(self, w, energy: bool):
         w = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
-        t, s, e = np.empty_like(w), np.empty_like(w), np.empty_like(w)
+        t, s = np.empty_like(w), np.empty_like(w)
+        if not energy:
+            curve_points(self.code, float(self.f_t), float(self.G_F), w, t, s)
+            return t, s
+        e = np.empty_like(w)
         curve_arrays(self.code, float(self.f_t), float(self.G_F), w, t, s, e)
         return t, s, e
 
     def _shaped(self, w, k: int) -> np.ndarray:
-        return self._arrays(w)[k].reshape(np.shape(w))
+        return self._arrays(w, k == 2)[k].reshape(np.shape(w))
 
     def traction(self, w) -> np.ndarray:
         """The envelope's traction at the openings ``w`` (Pa; ``w < 0`` reads as 0)."""

@@ -73,6 +73,28 @@ class SubstructuredSolver(Solver):
             self.timings[name] = self.timings.get(name, 0.0) + dt
         return u
 
+    def solve_many(self, columns: np.ndarray, needed: np.ndarray | None = None) -> np.ndarray:
+        """One solve per column; with ``needed``, each column's interiors are recovered in
+        the elements holding those DOFs only (a condensation onto pairs reads the reactions
+        there: the other elements' interior solves, most of a solve, are left out)."""
+        if needed is None:
+            return super().solve_many(columns, needed)
+        t0 = time.perf_counter()
+        schur, sub = self.schur, self.sub
+        holds = np.zeros(self.model.mesh.n_elements, dtype=bool)
+        owner = np.repeat(np.arange(len(sub.dof_start) - 1), np.diff(sub.dof_start))
+        holds[owner[np.isin(sub.all_dofs, needed)]] = True
+        todo = holds[sub.elements]
+        zero = self.model.loads().zero()
+        out = np.empty_like(columns)
+        with one_blas_thread():
+            for j in range(columns.shape[1]):
+                g = schur.condensed_rhs(zero, columns[:, j])
+                out[:, j] = schur.recover(self.interface_solve(g), todo)
+        self._carry.solved(out[:, -1], self.model.mesh)
+        self.timings["solve"] = self.timings.get("solve", 0.0) + time.perf_counter() - t0
+        return out
+
     preconditions = True
 
     def precondition(self, r):

@@ -70,8 +70,8 @@ class MonolithicSolver(Solver):
         z[self.free] = self.factor(r[self.free])
         return z
 
-    def solve_many(self, columns):
-        """All columns in one multi-right-hand-side solve."""
+    def solve_many(self, columns, needed=None):
+        """All columns in one multi-right-hand-side solve (every field whole)."""
         t0 = time.perf_counter()
         U = np.where(self.fixed[:, None], columns, 0.0)
         U[self.free] = self._solve_free(-(self.K_fx @ columns[~self.free]))

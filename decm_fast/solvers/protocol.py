@@ -4,8 +4,9 @@ solved many times, and updated element by element when the model changes.
 - ``solve(loads, prescribed) -> u``: the displacements (n_dofs,) for those loads, with
   ``prescribed`` imposed on the solver's fixed DOFs; ``history`` then holds that solve's
   record;
-- ``solve_many(columns)``: the same for prescribed displacements only (no loads), one
-  column (n_dofs, k) each;
+- ``solve_many(columns, needed=None)``: the same for prescribed displacements only (no
+  loads), one column (n_dofs, k) each; with ``needed`` (global DOFs), only the field of the
+  elements holding those DOFs need be right (the caller reads their reactions);
 - ``reactions(u, loads, dofs=None)``: ``K u - f`` on the global DOFs;
 - ``update(elements)``: the named discrete elements changed (their stiffness or loads, in
   the model); refactorize or recondense those only, keep every other factorization, and
@@ -85,8 +86,10 @@ class Solver(ABC):
     def solve(self, loads: Loads, prescribed: np.ndarray) -> np.ndarray:
         """Displacements for ``loads`` with ``prescribed`` on the fixed DOFs."""
 
-    def solve_many(self, columns: np.ndarray) -> np.ndarray:
-        """Columns (n_dofs, k) of prescribed values, no loads: displacements (n_dofs, k)."""
+    def solve_many(self, columns: np.ndarray, needed: np.ndarray | None = None) -> np.ndarray:
+        """Columns (n_dofs, k) of prescribed values, no loads: displacements (n_dofs, k).
+        ``needed``: the DOFs whose elements' fields the caller reads; this default solves
+        every field whole."""
         zero = self.model.loads().zero()
         return np.column_stack([self.solve(zero, columns[:, j])
                                 for j in range(columns.shape[1])])

@@ -100,8 +100,10 @@ class SchurComplement:
         g += point if tw.owned is None else np.where(tw.owned, point, 0.0)
         return self.assemble(g)
 
-    def recover(self, x: np.ndarray) -> np.ndarray:
-        """Global displacements from the twin-node solution: each interior solved once.
+    def recover(self, x: np.ndarray, todo: np.ndarray | None = None) -> np.ndarray:
+        """Global displacements from the twin-node solution: each interior solved once;
+        with ``todo`` (bool per element slot) only those elements' interiors, the others'
+        left at zero.
 
         On several ranks, each recovers its own elements and the pieces are gathered, so
         every rank returns the whole field.
@@ -112,10 +114,10 @@ class SchurComplement:
         fixed, values = sub.fixed, self.loads.values
         u[fixed] = values[fixed]
 
-        pieces = list(self._chunks())
+        pieces = list(self._chunks(todo))
         rhs = [self._interior_loads(t, ks)
                # K_BI.T is K_IB as a CSC view: no copy of it is kept per type
-               - sub.types[t].K_BI.T @ x[s.block(s.gidx, t, ks.start, len(ks))].T
+               - sub.types[t].K_BI.T @ x[self._twin_slots(t, ks)].T
                for t, ks in pieces]
         for (t, ks), UI in zip(pieces, self._interior_solves(pieces, rhs)):
             u[sub.all_dofs[sub.entries(ks, sub.types[t].I)]] = UI.T  # distinct elements' DOFs
@@ -128,6 +130,14 @@ class SchurComplement:
             for idx, val in pieces:
                 u[idx] = val
         return u
+
+    def _twin_slots(self, t: int, ks) -> np.ndarray:
+        """The twin DOFs of elements ks (all of type t) as (len(ks), n_B): a view for a run
+        of slots, a gather for chosen ones."""
+        s = self.sub.slots
+        if isinstance(ks, range):
+            return s.block(s.gidx, t, ks.start, len(ks))
+        return s.gidx[s.off[ks][:, None] + np.arange(s.nB[t])]
 
     def _interior_loads(self, t: int, ks) -> np.ndarray:
         """Interior load vectors (n_I, len(ks)) of elements ks (all of type t), point loads on
