@@ -45,8 +45,9 @@ from ..solvers.history import History
 log = logging.getLogger(__name__)
 
 MAX_NEWTON = 60  # Newton iterations within one state pattern
-# new faces past f_t by at least this fraction of the worst one's excess yield with it
-BATCH = 0.5
+# new faces past f_t by at least this fraction of the worst one's excess yield with it (at
+# 0.5 the monolithic L-panel met a state at its peak its Newton iterations did not settle)
+BATCH = 0.8
 # below this fraction of w_c an effective opening counts as this fraction: the secant
 # T / delta of a face that has just yielded is finite (a stiff initial branch holding
 # 1e-8 of G_F), and Camacho-Ortiz's tangent has no 0 / 0
