@@ -78,19 +78,30 @@ def truncated(scene, upto: int):
                                steps=d.Steps(factors=tuple(x / last for x in f)))
 
 
-def run(scene, method: str) -> Outcome:
+def stopped_at(error: Exception) -> tuple[str, int]:
+    """An error's first line and the steps done before the step it names (the errors name
+    the step they stop at; 0 where none is named)."""
+    line = str(error).split("\n")[0]
+    at = re.search(r"step (\d+)", line)
+    return line, int(at.group(1)) - 1 if at else 0
+
+
+def attempt(scene, method: str):
+    """The scene solved by ``method``: the result (None where it stopped), the error's first
+    line ("" where none) and the steps done before it, and the scene as solved."""
     scene = dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, method=method))
-    t = time.perf_counter()
-    stopped = ""
     try:
-        res = d.solve(scene)
+        return d.solve(scene), "", 0, scene
     except d.DecmError as e:
-        stopped = str(e).split("\n")[0]
-        at = re.search(r"step (\d+)", stopped)  # the errors name the step they stop at
-        upto = int(at.group(1)) - 1 if at else 0
+        return (None, *stopped_at(e), scene)
+
+
+def run(scene, method: str) -> Outcome:
+    t = time.perf_counter()
+    res, stopped, upto, scene = attempt(scene, method)
+    if res is None:
         LOG.warning("%s stopped: %s; the %d steps before, on their own", method, stopped,
                     upto)
-        res = None
         # the steps before, rescaled to end at 1, round differently: near a failure the path
         # can stop a step earlier, so try a few shorter runs
         for n in range(upto, max(upto - 3, 0), -1):

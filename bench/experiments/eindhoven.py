@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import logging
-import re
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 import decm_fast as d
+from compare import attempt
 from compare import run as controlled_run
 from decm_fast.output.plots import deformed
 
@@ -79,15 +79,9 @@ def softened_pairs(res) -> dict:
 def opening_run(scene, wall: str, method: str, keep: dict) -> WallRun:
     """The wall under its opening control; where it stops, its curve to there from the
     steps before it run again on their own (the same increments: the same path)."""
-    scene = dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, method=method))
     t = time.perf_counter()
-    stopped = ""
-    try:
-        res = d.solve(scene)
-    except d.DecmError as e:
-        stopped = str(e).split("\n")[0]
-        at = re.search(r"step (\d+)", stopped)
-        upto = int(at.group(1)) - 1 if at else 0
+    res, stopped, upto, scene = attempt(scene, method)
+    if res is None:
         LOG.warning("%s %s stopped: %s", wall, method, stopped)
         if upto < 1:
             return WallRun(wall, method, "opening", np.zeros(0), np.zeros(0),
