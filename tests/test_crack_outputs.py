@@ -175,3 +175,11 @@ def test_write_gives_the_crack_figures_and_one_vtu_per_step_on_its_mesh(run):
     assert set(np.flatnonzero(res.crack_face)) == set(faces.a) | set(faces.b)
     pvd = (out / "steps.pvd").read_text()
     assert pvd.count("<DataSet") == len(res.steps)
+
+
+def test_a_cracking_run_without_interfaces_has_no_twin_pairs_to_report(run):
+    """No twin pair is relaxed in the strip: the pair table and the contact quality are
+    empty, as for a bonded run (they used to raise AttributeError on a cracking run)."""
+    res, _, _ = run
+    assert res.contact is None
+    assert res.pair_table() == {} and res.contact_quality() == {}

@@ -254,7 +254,8 @@ class Result(RunResult):
         return tables.pair_table(self, step)
 
     def contact_quality(self, step: int = -1) -> dict:
-        """How well the contact laws hold at a step: compenetration, complementarity, Coulomb."""
+        """How well the contact laws hold at a step on the twin pairs: compenetration,
+        complementarity, Coulomb (``{}`` for a run without twin pairs)."""
         return tables.contact_quality(self, step)
 
     def equilibrium(self) -> dict:

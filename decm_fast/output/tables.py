@@ -77,7 +77,12 @@ def pair_table(result, step: int = -1) -> dict:
 
 
 def contact_quality(result, step: int = -1) -> dict:
-    """How well the contact laws hold at a step: compenetration, complementarity, Coulomb."""
+    """How well the contact laws hold at a step on the twin pairs: compenetration,
+    complementarity, Coulomb. A run without twin pairs (bonded, or cracking without contact
+    or cohesive interfaces) has none: ``{}``, as :func:`pair_table` gives (the crack faces'
+    contact is not reported here)."""
+    if result.contact is None:
+        return {}
     t = pair_table(result, step)
     pairs = result.contact.pairs
     gap, N, T = t["gap"], t["normal_force"], t["tangential_force"]
