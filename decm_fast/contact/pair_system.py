@@ -230,3 +230,17 @@ def lu_solve_signed(A, b) -> tuple[np.ndarray, int]:
     if (d == 0).any():
         raise SingularMatrixError("a zero pivot in the softening pair system")
     return x, sign * (-1 if int((d < 0).sum()) % 2 else 1)
+
+
+def platen_triplets(at_pairs: np.ndarray, own: np.ndarray) -> tuple:
+    """The entries of S (rows, columns, values) in the platens' rows and columns, after the
+    ``n_p`` pair DOFs: ``at_pairs`` (n_p, k) the reactions at the pair DOFs to each
+    platen's unit motion, ``own`` (k, k) their sums over each platen. Both halves of the
+    off-diagonal block: S is made symmetric by averaging."""
+    n_p, k = at_pairs.shape
+    cols = n_p + np.arange(k)
+    pairs = np.arange(n_p)
+    rows = np.concatenate([np.repeat(pairs, k), np.tile(cols, n_p), np.repeat(cols, k)])
+    cols_ = np.concatenate([np.tile(cols, n_p), np.repeat(pairs, k), np.tile(cols, k)])
+    return rows, cols_, np.concatenate([at_pairs.ravel(), at_pairs.ravel(), own.ravel()])
+

@@ -1,19 +1,16 @@
 """The structure condensed onto its twin pairs, and the constrained solve of the pairs.
 
-The structure is solved with every pair DOF prescribed, by the chosen method (``decm``
-sweeps, ``decm-fast``, ``decm-direct`` or ``monolithic``). A unit displacement of each pair
-DOF, and the loads, give the reactions there: the Dirichlet-to-Neumann map
-``r = S u_P + r0``, which is exact and linear. The pair DOFs stay Dirichlet for the whole
-run, so no element factorization is redone, whatever the pairs do. When the model changes
-(:meth:`PairProblem.update`), the solver refactorizes the changed elements and only the
-bonded groups holding them are condensed again. Or the condensation stays, and the change
-comes in as a load (:meth:`PairProblem.set_correction`): the secant iterations of an
-effective law around the contact solve then keep S, at the price of more iterations.
+The structure is solved with every pair DOF prescribed, by the chosen method. A unit
+displacement of each pair DOF, and the loads, give the reactions there: the exact, linear
+Dirichlet-to-Neumann map ``r = S u_P + r0``. The pair DOFs stay Dirichlet for the whole run:
+no element factorization is redone, whatever the pairs do. When the model changes
+(:meth:`PairProblem.update`) the solver refactorizes the changed elements and the bonded
+groups holding them are condensed again; or S stays and the change comes in as a load
+(:meth:`PairProblem.set_correction`: an effective law's secant iterations keep S).
 
-A platen (an edge that moves as one in a component, under a given resultant force) is one
-more unknown of the pair system, after the pair DOFs: its column of S is the reactions to
-its unit motion, its row of ``r0`` the sum of its reactions with everything held at zero
-less its force. It is never tied.
+A platen (an edge moving as one in a component under a given resultant) is one more
+unknown, after the pair DOFs, never tied: its column of S the reactions to its unit motion,
+its row of ``r0`` its reactions with everything held at zero less its force.
 """
 
 from __future__ import annotations
@@ -32,7 +29,7 @@ from ..solvers import Update, make_solver
 from ..solvers.factorization import factorize_any, factorize_lu
 from .laws import BONDED, OPEN, SLIP, STICK
 from .pair_laws import PairLaws
-from .pair_system import BorderedPairSystem, lu_solve_signed
+from .pair_system import BorderedPairSystem, lu_solve_signed, platen_triplets
 from .ties import bonded_groups, rank_within, tie_force_operator, tie_groups
 
 CONDENSE_BLOCK = 256  # pair DOFs condensed per batch of structural solves
@@ -155,21 +152,14 @@ class PairProblem:
         platen's unit motion (every pair DOF held at zero), at the pair DOFs and summed
         over each platen. Solved again whenever any group is condensed again (a platen's
         edge may cross several groups; it is one solve per platen)."""
-        m, n_p = self.model, len(self.P)
+        m = self.model
         k = len(m.platens)
         if not k:
             return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
         self.condensing_solves += k
         R = m.reactions(self.solver.solve_many(m.platen_field(np.eye(k))), None,
                         tables=self._factorized_tables())
-        at_pairs, own = R[self.P], m.platen_forces(R)  # (n_p, k), (k, k)
-        cols = n_p + np.arange(k)
-        pairs = np.arange(n_p)
-        # both halves of the off-diagonal block: S is made symmetric by averaging
-        rows = np.concatenate([np.repeat(pairs, k), np.tile(cols, n_p), np.repeat(cols, k)])
-        cols_ = np.concatenate([np.tile(cols, n_p), np.repeat(pairs, k), np.tile(cols, k)])
-        vals = np.concatenate([at_pairs.ravel(), at_pairs.ravel(), own.ravel()])
-        return rows, cols_, vals
+        return platen_triplets(R[self.P], m.platen_forces(R))
 
     def _reduced_system(self) -> None:
         """A large interface: one factorization of the all-tied system, states as released
@@ -195,9 +185,9 @@ class PairProblem:
     def _r0(self, factor: float) -> np.ndarray:
         """Reactions at the pairs under the loads at ``factor`` with the pairs held at zero."""
         m = self.model
-        # the pairs at zero: a pair DOF the displacement control also drives has its value
-        # in the pairs' u (held_values), and S u adds its effect (counted twice before: a
-        # head joint reaching a driven edge left its top copies out of equilibrium)
+        # a pair DOF the displacement control also drives has its value in the pairs' u
+        # (held_values) and S u adds its effect (counted twice, a head joint reaching a
+        # driven edge left its top copies out of equilibrium)
         prescribed, n_p = m.prescribed(factor).copy(), len(self.P)
         prescribed[self.P] = 0.0
         r = self._held_reactions(m.loads(factor), prescribed)
@@ -216,15 +206,14 @@ class PairProblem:
         return np.concatenate([r[self.P], m.platen_forces(r)])
 
     def prescribe(self, prescribed: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``prescribed`` (n_dofs) with the pair system's solution ``u`` written in: the
-        pair DOFs' values and each platen's motion on its DOFs."""
+        """``prescribed`` with the pair system's ``u`` written in (pairs and platens)."""
         out = prescribed.copy()
         out[self.P] = u[:len(self.P)]
         if self.model.platens:
             out += self.model.platen_field(u[len(self.P):])
         return out
 
-    def _element_keys(self) -> list:
+    def _element_keys(self) -> list:  # what the solver's factorizations were made for
         return [self.model.element_key(e) for e in range(self.model.n_elements)]
 
     def _factorized_tables(self) -> tuple | None:
@@ -248,10 +237,9 @@ class PairProblem:
 
     def loads(self, factor: float) -> Loads:
         """The model's loads at ``factor``, with the correction force if one is set."""
-        loads = self.model.loads(factor)
-        if self.correction is None:
-            return loads
-        return Loads(loads.element_f, loads.point_f + self.correction, loads.delta_T)
+        ld = self.model.loads(factor)
+        return ld if self.correction is None else \
+            Loads(ld.element_f, ld.point_f + self.correction, ld.delta_T)
 
     def update(self, elements) -> Update:
         """The named elements changed in the model: the solver refactorizes them, and the
@@ -278,21 +266,17 @@ class PairProblem:
     def held_values(self, factor: float) -> np.ndarray:
         return self.held_const + factor * (self.held_full - self.held_const)
 
-    # ------------------------------------------------------------------ one constrained solve
     def solve(self, state, offset_t, friction_force, r0, held,
               gain: np.ndarray | None = None, spring: float = 0.0) -> PairSolution | None:
         """Displacements and pair forces for the given states (stick/bonded: both directions
-        tied; slip: normal tied, tangential force given; open: free); ``held`` are the values
-        of the pair DOFs that supports or displacement control prescribe. None when the
-        states leave a rigid-body motion free. ``gain`` (per pair): each slipping pair's
-        tangential force is ``gain`` times its own normal force of this solve (``mu`` times
-        the sense of the force on b), not ``friction_force``: the slipping forces are
-        unknowns of one (non-symmetric) system with the displacements
-        (:meth:`_coupled_solve`). ``spring`` (with ``gain``, N/m) adds that tangential
-        stiffness to every slipping pair, from its slip reference ``offset_t``: a brick
-        between two sliding joints, whose position the Coulomb laws leave free, then takes
-        the position of least spring energy. Its force is in the pair's tangential force,
-        so the slipping force's balance against mu N shows it."""
+        tied; slip: normal tied, tangential force given; open: free); ``held``: the pair
+        DOFs' values that supports or displacement control prescribe. None where a
+        rigid-body motion is left free. ``gain`` (per pair): each slipping pair's tangential
+        force is ``gain`` (mu times the force's sense on b) times its normal force of this
+        solve, one non-symmetric system with the displacements (:meth:`_coupled_solve`).
+        ``spring`` (N/m, with ``gain``) adds that tangential stiffness to every slipping
+        pair from its slip reference ``offset_t``: a brick between two sliding joints takes
+        the position of least spring energy (its force is in the pair's tangential force)."""
         n = self.n
         closed = state != OPEN
         tied_t = (state == STICK) | (state == BONDED)
@@ -351,41 +335,32 @@ class PairProblem:
         Returns the solution (None where singular) and the sign of the reduced system's
         determinant (0 where singular): negative past a limit point of the structure.
 
-        ``control``: ``(dr0, dheld, pick)`` where the load factor is an unknown too (the
-        indirect control of :mod:`.opening`): ``dr0`` and ``dheld`` are the rates of ``r0``
-        and ``held`` per unit factor, and ``pick(u, du)`` returns the factor's change that
-        the control's constraint takes, given the solution ``u`` at this factor and its
-        rate ``du`` (one LU, two right-hand sides). The solution is then at the changed
-        factor and ``PairSolution`` carries the change in ``dfactor``."""
+        ``control = (dr0, dheld, pick)``: the load factor an unknown too (:mod:`.opening`),
+        ``r0`` and ``held`` changing by ``dr0``, ``dheld`` per unit factor; ``pick(u, du)``
+        gives the factor's change (``PairSolution.dfactor``) from the solution at this
+        factor and its rate (one LU, two right-hand sides)."""
         root, off, forces = self._pattern(closed, tied_t, offset_t)
         S = self.S + S_add if self.sparse else self.S + S_add.toarray()
         r0 = r0 + r_add
-        T, m, known, value = self._groups(root, off, held)
-        c0 = value[T] + off
-        free = np.flatnonzero(~known)
-        G = sp.csr_matrix((np.ones(self.n), (T, np.arange(self.n))), shape=(m, self.n))[free]
+        T, m, c0, free, G = self._free_groups(root, off, held)
         Sc = S @ c0 + r0
-        # G S G^T (S is not symmetric)
         A = (G @ S @ G.T).tocsc() if self.sparse else np.asarray(G @ np.asarray(G @ S).T).T
-        rhs = -(G @ Sc)
-        if control is not None:
+        rhs, dfactor = -(G @ Sc), 0.0
+        if control is not None:  # the rate's right-hand side: the held values' rate lifted
             dr0, dheld, pick = control
-            dc = np.zeros(m)
-            dc[T[self.held]] = dheld[self.held]
-            dc0 = dc[T]
+            dc0 = np.zeros(m)
+            dc0[T[self.held]] = dheld[self.held]  # a group's held DOFs share one value
+            dc0 = dc0[T]
             rhs = np.column_stack([rhs, -(G @ (S @ dc0 + dr0))])
         try:
             x, sign = lu_solve_signed(A, rhs)
         except SingularMatrixError:
             return None, 0
-        dfactor = 0.0
+        u = G.T @ (x if control is None else x[:, 0]) + c0
         if control is not None:
-            u, du = G.T @ x[:, 0] + c0, G.T @ x[:, 1] + dc0
+            du = G.T @ x[:, 1] + dc0
             dfactor = pick(u, du)
-            u = u + dfactor * du
-            r0 = r0 + dfactor * dr0
-        else:
-            u = G.T @ x + c0
+            u, r0 = u + dfactor * du, r0 + dfactor * dr0
         if not np.isfinite(u).all():  # an LU of a nearly singular system
             return None, 0
         lam = forces @ (S @ u + r0)
@@ -396,8 +371,7 @@ class PairProblem:
                             u[self.bt] - u[self.at], dfactor), sign
 
     def free_residual(self, closed, tied_t, offset_t, held, R: np.ndarray) -> np.ndarray:
-        """The forces ``R`` (per pair-system unknown) summed over each free tie group of the
-        given ties: the residual the softening settle's line search reads."""
+        """``R`` summed over each free tie group: the softening settle's line-search residual."""
         root, off, _ = self._pattern(closed, tied_t, offset_t)
         T, m, known, _ = self._groups(root, off, held)
         return np.bincount(T, weights=R, minlength=m)[~known]
@@ -434,6 +408,14 @@ class PairProblem:
         value[T[self.held]] = held[self.held] - off[self.held]
         return T, m, known, value
 
+    def _free_groups(self, root, off, held):
+        """A pattern's groups ``T`` (``m`` of them), ``c0`` what the known groups and offsets
+        give (the free groups at zero), the free groups and ``G`` summing each one's DOFs."""
+        T, m, known, value = self._groups(root, off, held)
+        free = np.flatnonzero(~known)
+        G = sp.csr_matrix((np.ones(self.n), (T, np.arange(self.n))), shape=(m, self.n))
+        return T, m, value[T] + off, free, G[free]
+
     def _grouped_solve(self, root, off, F, r0, held):
         """Assemble and factorize (again whenever the tie pattern changes) the system in the tie
         groups."""
@@ -464,10 +446,7 @@ class PairProblem:
         anew for every pattern and set of gains (a Newton iteration's system). ``S``: the
         pairs' S, or S with the springs of :meth:`solve`."""
         n = self.n
-        T, m, known, value = self._groups(root, off, held)
-        c0 = value[T] + off  # the free groups at zero
-        free = np.flatnonzero(~known)
-        G = sp.csr_matrix((np.ones(n), (T, np.arange(n))), shape=(m, n))[free]
+        _, _, c0, free, G = self._free_groups(root, off, held)
         p = np.flatnonzero(slip)
         k = len(p)
         N = sp.csr_matrix((np.concatenate([np.ones(k), -np.ones(k)]),
@@ -494,10 +473,8 @@ class PairProblem:
         return G.T @ x[:len(free)] + c0, x[len(free):]
 
     def _reduced(self, T, m, known):
-        """Factorized G S G^T on the free tie groups, G summing the positions of each group.
-
-        It depends on the tie pattern only, so the friction bisection, which changes the
-        slipping forces and not the states, reuses it."""
+        """Factorized G S G^T on the free tie groups, G summing the positions of each group:
+        of the tie pattern only (the friction bisection, changing forces only, reuses it)."""
         key = (T.tobytes(), known.tobytes())
         if key == self._reduced_key:
             return self._reduced_value

@@ -45,9 +45,6 @@ from ..solvers.history import History
 log = logging.getLogger(__name__)
 
 MAX_NEWTON = 60  # Newton iterations within one state pattern
-# new faces past f_t by at least this fraction of the worst one's excess yield with it (at
-# 0.5 the monolithic L-panel met a state at its peak its Newton iterations did not settle)
-BATCH = 0.8
 # below this fraction of w_c an effective opening counts as this fraction: the secant
 # T / delta of a face that has just yielded is finite (a stiff initial branch holding
 # 1e-8 of G_F), and Camacho-Ortiz's tangent has no 0 / 0
@@ -229,10 +226,9 @@ class FaceSettle:
                     f"step {step}: the cohesive crack faces still change state after "
                     f"{self.max_changes} changes", history, Failure.MAX_CYCLES)
             if kind == "release":
-                # with it, every new face as far past f_t, within BATCH of the worst: the
-                # faces ahead of a tip yield together, each change a Newton solve less
-                if not yielded[p]:
-                    p = self._fresh_past(tied, yielded, t_n, t_t, BATCH * measure)
+                # one face at a time: releasing every face past f_t together (tried, within
+                # 0.8 of the worst) broke the snap-back bar of tests/test_cohesive_cracks.py
+                # through in one step, a jump its check no longer saw
                 tied[p], sense[p] = False, 0.0
                 loading[p] = True
             elif kind == "close":
@@ -277,14 +273,6 @@ class FaceSettle:
     def _delta(self, w_n, w_t) -> np.ndarray:
         """Camacho-Ortiz's effective opening (a closed normal jump does not count)."""
         return np.sqrt(np.maximum(w_n, 0.0) ** 2 + self.beta ** 2 * w_t ** 2)
-
-    def _fresh_past(self, tied, yielded, t_n, t_t, floor: float) -> np.ndarray:
-        """The tied new faces whose effective traction is past ``f_t`` by more than
-        ``floor`` (relative), as :meth:`_next_change` measures it."""
-        b = self.beta
-        eff = np.sqrt(np.maximum(t_n, 0.0) ** 2 + ((t_t / b) ** 2 if b > 0 else 0.0))
-        return np.flatnonzero(tied & ~yielded & (t_n > 0)
-                              & (eff / self.law.f_t - 1.0 >= max(floor, self.tol)))
 
     def _next_change(self, tied, yielded, sense, t_n, t_t, w_n, w_t, offset_t, u):
         """The pair most past its state's law (pair, "release", "close", "slip" or
