@@ -225,7 +225,7 @@ def advance_at(prob: PairProblem, ps, laws: PairLaws, J, u0: np.ndarray, w0: np.
     dr0 = prob.r0(1.0) - prob.r0(0.0)
     dheld = prob.held_values(1.0) - prob.held_values(0.0)
     u, lam = u0.copy(), ps.factor
-    d = getattr(ps, "direction", None)
+    d = ps.direction
     c = None if d is None or not np.any(d) else d / np.linalg.norm(d)
     fscale = max(float(np.abs(prob.r0(1.0)).max(initial=0.0)),
                  float((laws.area * np.where(np.isfinite(laws.f_t), laws.f_t, 0.0)).max()),
