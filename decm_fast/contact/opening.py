@@ -119,7 +119,7 @@ def settle_opening(prob: PairProblem, ps, step: int, increment: float,
     if ps.direction is None and (laws.rigid & ~start["yielded"]).all():
         # every pair tied: the structure is linear until the first one yields, and the
         # load alone moves it there (its jumps are zero: nothing for the control to take)
-        onset = elastic_onset(prob, ps, laws, start, tol)
+        onset = elastic_onset(prob, ps, laws, start, history)
         sol, it = settle_at(prob, ps, laws, step, onset, history, tol, max_cycles)
         ps.factor = onset
         ps.joint_history = laws.history()
@@ -180,7 +180,8 @@ def settle_opening(prob: PairProblem, ps, step: int, increment: float,
                            f"{ps.factor:.6g}", history, Failure.MAX_CYCLES)
 
 
-def elastic_onset(prob: PairProblem, ps, laws: PairLaws, start: dict, tol: float) -> float:
+def elastic_onset(prob: PairProblem, ps, laws: PairLaws, start: dict,
+                  history: ContactHistory) -> float:
     """The load factor, between the last one and 1, where the first tied pair reaches its
     law's surface (its excess 0, :func:`~.joints.yield_excess`): every pair tied, the ties'
     forces are affine in the factor, and the onset is found by bisection (1 if none
@@ -193,7 +194,7 @@ def elastic_onset(prob: PairProblem, ps, laws: PairLaws, start: dict, tol: float
                                    prob.held_values(f))
         if sol is None:
             raise ConvergenceError("the tied pair system is singular: a rigid-body motion is "
-                                   "free (opening control)", ContactHistory(method="joints"),
+                                   "free (opening control)", history,
                                    Failure.UNRESTRAINED)
         ends.append(sol)
     a, b = ends
