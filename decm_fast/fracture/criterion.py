@@ -72,7 +72,7 @@ class TipCriterion:
                 near = mesh.triangles_near(br.tip - reach, br.tip + reach)
                 chk = check_tip(br.tip, br.heading, s.radius, s.sides, s.rule, mesh.points,
                                 mesh.triangles, stress, mesh.tri_material, s.f_t, s.a, near,
-                                s.vertex_stress, front=s.cohesive)
+                                s.vertex_stress, front=s.cohesive, reach=s.reach)
                 if br.contour >= 0:
                     chk = self._on_contour(mesh, stress, br, chk, near, cracks.tip_size)
                 out.append(CheckedTip(ci, bi, br, chk))

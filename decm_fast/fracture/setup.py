@@ -48,6 +48,9 @@ class FractureSetup:
     lines_y: np.ndarray
     # crack faces cohesive (``[fracture] faces = "cohesive"``): their field at a tip is smooth
     cohesive: bool = False
+    # how far ahead of a cohesive tip its onset reads the stress (m): the tip radius, at most
+    # the mesh size (None: the radius)
+    reach: float | None = None
 
     @classmethod
     def of(cls, scene: Scene) -> FractureSetup:
@@ -84,7 +87,11 @@ class FractureSetup:
             # the bonded inclusion contours, along which a crack may detach an inclusion
             contours=tuple(contour_paths(scene)) if fr is not None else (),
             extent=g.extent, lines_x=g.x_lines()[1:-1], lines_y=g.y_lines()[1:-1],
-            cohesive=fr is not None and fr.cohesive)
+            cohesive=fr is not None and fr.cohesive,
+            # the strength is reached where the stress ahead of the tip does, which the mesh
+            # resolves, whatever the tip radius (the direction's disc): read at r, a tip
+            # lagged by a fraction of r (Petersson's beam: r = 20 mm peaked 5% above 5 mm)
+            reach=min(radius, scene.mesh.size) if fr is not None and fr.cohesive else None)
 
     @property
     def tol(self) -> float:

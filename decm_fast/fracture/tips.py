@@ -56,6 +56,7 @@ TIE = 0.05  # d within 5% of the critical circle's radius: critical together
 HOOP_SAMPLES = 16  # hoop-stress samples per polygon side
 BRANCH_SHARE = 1 / 3  # the least weight each of two planes needs for the tip to branch
 AVERAGE_REACH = 2.0  # tip radii: the disc the traction rule averages the stress over
+READ_AT = (0.25, 0.5, 1.0)  # where the traction rule reads its onset, in reaches
 
 
 @dataclass(frozen=True)
@@ -162,7 +163,7 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
               points: np.ndarray, triangles: np.ndarray, stress: np.ndarray,
               material: np.ndarray, f_t: np.ndarray, a: np.ndarray,
               candidates: np.ndarray | None = None, vertex: str = "triangle",
-              front: bool = False) -> TipCheck:
+              front: bool = False, reach: float | None = None) -> TipCheck:
     """The criterion at the tip ``tip`` growing along ``heading`` (rad), from the triangle
     stresses ``stress`` (M, 3) of the mesh (``points``, ``triangles``), the triangles'
     ``material`` and the strength tables ``f_t``, ``a`` per material (``f_t = inf``: never
@@ -173,7 +174,8 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     direction (``"split"``, :data:`READINGS`). ``d``, ``R`` and ``vertex_d`` are the onset
     reading's; the direction, the fork and the vertices critical together the direction
     reading's. ``front``: only the vertices ahead of the tip (within 90 deg of the
-    heading) are read, as at a cohesive tip, whose faces just behind carry f_t."""
+    heading) are read, as at a cohesive tip, whose faces just behind carry f_t. ``reach``
+    (m): how far ahead the traction rule's onset reads the stress (default ``radius``)."""
     phi = heading + 2 * math.pi * np.arange(sides) / sides
     verts = tip[None, :] + radius * np.column_stack([np.cos(phi), np.sin(phi)])
     cand = near_triangles(tip, 1.01 * radius, points, triangles, candidates)
@@ -207,13 +209,27 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
     kink = _hoop_kink(tip, heading, radius, sides, points, triangles, cand, stress,
                       material) if rule == "hoop" else None
     if rule == "traction":
-        kink, closed = _traction_kink(tip, heading, radius, points, triangles, stress,
-                                      material, f_t, candidates)
+        kink = _traction_kink(tip, heading, radius, points, triangles, stress, material,
+                              candidates)
         # the onset: the traction across the plane straight ahead, which the process zone
         # would open next (across the kinked plane it would read the stress along a crack
-        # whose ligament is compressed: 2 MPa at the top of Petersson's beam's)
-        margin = closed if closed is not None else _margin_ahead(
-            tip, heading, radius, points, triangles, stress, material, f_t, cand)
+        # whose ligament is compressed: 2 MPa at the top of Petersson's beam's). A plane
+        # closed on average within ``reach`` arrests the tip (a closed plane has no opening
+        # to grow by; without it tips near the compressed top turned back); else the tip
+        # grows where the stress just ahead reaches the strength. Both within ``reach``,
+        # not over the direction's disc: averaged over 2 r the compressed top of a bent
+        # beam's ligament arrested a tip whose material ahead was past f_t (r = 20 mm:
+        # Petersson's tail 36% above r = 5 mm's)
+        e = radius if reach is None else reach
+        ahead = _traction_ahead(tip, heading, e, points, triangles, stress, material,
+                                candidates)
+        if ahead is not None and not ahead[0] > 0.0:
+            at = locate((tip + 1e-3 * e * np.array([math.cos(heading), math.sin(heading)]))
+                        [None, :], points, triangles, cand)[0]
+            margin = float(f_t[material[at]] - ahead[0])
+        else:
+            margin = _margin_ahead(tip, heading, e, points, triangles, stress, material,
+                                   f_t, cand)
         if margin is not None:
             return TipCheck(margin, float(R[k0]), (), float(wrap_angle(heading + kink)),
                             float(kink), verts, d)
@@ -265,17 +281,32 @@ def _pole_kink(k0, sides, d, theta1, alpha, R, phi, heading) -> tuple:
     return mean, None
 
 
-def _traction_kink(tip, heading, radius, points, triangles, stress, material, f_t,
-                   candidates) -> tuple[float, float | None]:
+def _traction_kink(tip, heading, radius, points, triangles, stress, material,
+                   candidates) -> float:
     """The traction rule's direction (rad, from the heading): MTS with the traction of the
-    weighted mean stress within ``AVERAGE_REACH`` r of the tip (in the material at the tip)
-    on the plane straight ahead, normal for K_I and shear for K_II; and None, or where that
-    plane is closed (no tension across it) the onset's margin, the strength less that
-    traction. A closed plane has no mixity to read and a cohesive crack no opening to
-    grow by: the tip is arrested there (its faces behind go on softening). Grown on the
+    weighted mean stress within ``AVERAGE_REACH`` r of the tip (:func:`_traction_ahead`)
+    on the plane straight ahead, normal for K_I and shear for K_II. Where that plane is
+    closed (no tension across it) there is no mixity to read: straight on. Grown on the
     traction across a kinked plane instead, by the 70.5 deg of pure mode II that a small
     shear gives, tips turned Petersson's beam back at the top of its ligament, where the
     stress along the crack is tensile (2 MPa) and the stress across it compressive."""
+    ahead = _traction_ahead(tip, heading, radius, points, triangles, stress, material,
+                            candidates)
+    if ahead is None:
+        return 0.0
+    t_n, t_s = ahead
+    if not t_n > 0.0 or t_s == 0.0:
+        return 0.0
+    return float(2.0 * math.atan((t_n - math.sqrt(t_n * t_n + 8.0 * t_s * t_s))
+                                 / (4.0 * t_s)))
+
+
+def _traction_ahead(tip, heading, radius, points, triangles, stress, material,
+                    candidates) -> tuple[float, float] | None:
+    """The traction (normal, shear; Pa) on the plane straight ahead of ``tip`` of the
+    stress averaged within ``AVERAGE_REACH`` ``radius`` of it (each triangle of the
+    material at the tip weighted by its area and a Gaussian of its distance, standard
+    deviation ``radius``); None where no material lies ahead."""
     cand = near_triangles(tip, AVERAGE_REACH * radius, points, triangles, candidates)
     p = points[triangles[cand]]
     rho2 = ((p.mean(axis=1) - tip) ** 2).sum(axis=1) / radius**2
@@ -287,31 +318,26 @@ def _traction_kink(tip, heading, radius, points, triangles, stress, material, f_
     if at >= 0:
         w = np.where(material[cand] == material[at], w, 0.0)
     if not w.sum() > 0 or at < 0:
-        return 0.0, None
+        return None
     sx, sy, txy = (w[:, None] * stress[cand]).sum(axis=0) / w.sum()
     n = np.array([-t[1], t[0]])  # the continuation plane's normal, counter-clockwise
     t_n = sx * n[0] ** 2 + sy * n[1] ** 2 + 2.0 * txy * n[0] * n[1]
     t_s = sx * t[0] * n[0] + sy * t[1] * n[1] + txy * (t[0] * n[1] + t[1] * n[0])
-    if not t_n > 0.0:
-        return 0.0, float(f_t[material[at]] - t_n)
-    if t_s == 0.0:
-        return 0.0, None
-    return float(2.0 * math.atan((t_n - math.sqrt(t_n * t_n + 8.0 * t_s * t_s))
-                                 / (4.0 * t_s))), None
+    return float(t_n), float(t_s)
 
 
 def _margin_ahead(tip, direction, radius, points, triangles, stress, material, f_t,
                   cand) -> float | None:
     """How far the normal stress across a crack line heading ``direction`` from ``tip``
-    stays below the strength (Pa; negative: past it), the least over the points a quarter,
-    a half and a whole tip radius ahead (as :func:`vertex_stress` interpolates the stress),
+    stays below the strength (Pa; negative: past it), the least over the points
+    :data:`READ_AT` of ``radius`` ahead (as :func:`vertex_stress` interpolates the stress),
     up to where the line leaves the material; None where it leaves at once. Read close to
     the tip too, because a tip whose faces behind have yielded up to it has fallen behind
     the process zone whatever the stress a radius ahead (in compression near the top of a
     bent beam): it must grow, or the material at the tip would carry more than f_t."""
     u = np.array([math.cos(direction), math.sin(direction)])
     n = np.array([-u[1], u[0]])
-    q = tip[None, :] + radius * np.array([0.25, 0.5, 1.0])[:, None] * u[None, :]
+    q = tip[None, :] + radius * np.asarray(READ_AT)[:, None] * u[None, :]
     tri = locate(q, points, triangles, cand)
     inside = np.cumprod(tri >= 0).astype(bool)  # up to where the line leaves the material
     if not inside.any():

@@ -53,9 +53,9 @@ class Fracture:
     generalised MTS); both extend a tip when its most critical circle crosses Leon's
     domain. ``"traction"`` (the default with cohesive faces): MTS with the mode mixity of the
     stress averaged round the tip, its traction on the plane straight ahead (normal for
-    K_I, shear for K_II; a closed plane arrests the tip); the tip extends when the normal
-    stress across the plane straight ahead, at r / 4, r / 2 or r, reaches the strength
-    (:mod:`decm_fast.fracture.tips`). ``tip_radius`` (m): r; by
+    K_I, shear for K_II; a closed plane gives no kink); the tip extends when the normal
+    stress across the plane straight ahead, at e / 4, e / 2 or e (e = r, at most
+    the mesh size), reaches the strength (:mod:`decm_fast.fracture.tips`). ``tip_radius`` (m): r; by
     default it follows from each material's fracture energy (:meth:`radius`). ``polygon``:
     number of sides of the tip polygon (6 to 72, default 12). ``increment`` (m): crack
     advance per growth, at most r (default r / 2, :meth:`step`). ``max_increments``: growths
