@@ -31,6 +31,12 @@ from .substructure import Substructure
 
 log = logging.getLogger(__name__)
 
+# decm-fast's solves of many columns with one operator go direct from this many columns on
+# (:meth:`DecmFastSolver.many_interface_solve`), up to this many twin-node DOFs (beyond,
+# the assembled operator's factorization would outweigh the iterations it saves)
+MANY_COLUMNS = 32
+MANY_DIRECT_DOFS = 200_000
+
 
 class SubstructuredSolver(Solver):
     """Elements condensed onto their twin nodes once (:class:`~.substructure.Substructure`);
@@ -88,9 +94,10 @@ class SubstructuredSolver(Solver):
         zero = self.model.loads().zero()
         out = np.empty_like(columns)
         with one_blas_thread():
+            solve = self.many_interface_solve(columns.shape[1])
             for j in range(columns.shape[1]):
                 g = schur.condensed_rhs(zero, columns[:, j])
-                out[:, j] = schur.recover(self.interface_solve(g), todo)
+                out[:, j] = schur.recover(solve(g), todo)
         self._carry.solved(out[:, -1], self.model.mesh)
         self.timings["solve"] = self.timings.get("solve", 0.0) + time.perf_counter() - t0
         return out
@@ -142,6 +149,12 @@ class SubstructuredSolver(Solver):
         """The twin-node displacements for the condensed loads ``g``."""
         raise NotImplementedError
 
+    def many_interface_solve(self, count: int):
+        """The interface solve for ``count`` right-hand sides with one operator (a
+        condensation onto pairs): :meth:`interface_solve` unless a solver has a cheaper
+        way for many."""
+        return self.interface_solve
+
 
 @register
 class DecmFastSolver(SubstructuredSolver):
@@ -158,9 +171,24 @@ class DecmFastSolver(SubstructuredSolver):
 
     def _factor_interface(self):
         self.bddc = None
+        self._many = None  # the assembled operator's factorization, for many columns
         if self.schur.n_gamma:
             self.bddc = BDDC(self.sub)  # its coarse problem factorized
             self.global_factorizations += 1
+
+    def many_interface_solve(self, count):
+        """With :data:`MANY_COLUMNS` columns or more on one process, the twin-node operator
+        assembled and factorized once per set of element operators, its solves direct: a
+        condensation onto face pairs solves one column per pair DOF (some 200 in Winkler's
+        L-panel), each a conjugate-gradient run of about 14 BDDC applications, and those
+        runs were two thirds of the panel's time (68 of 99 s, Python's profiler)."""
+        n = self.schur.n_gamma
+        if count < MANY_COLUMNS or self.comm.size > 1 or not n or n > MANY_DIRECT_DOFS:
+            return self.interface_solve
+        if self._many is None:
+            self._many = factorize(self.schur.assembled())
+            self.global_factorizations += 1
+        return self._many
 
     def interface_precondition(self, g):
         return self.bddc.precondition(g)
