@@ -208,3 +208,40 @@ def test_element_types_build_each_new_key_once_and_drop_the_unused():
     # a remeshed model's cache starts from the types of the one before
     assert ElementTypes(lambda e: keys[e], reuse=cache).new(range(5)) == [1]
     assert ElementTypes(lambda e: keys[e], reuse=cache)["a"] == "Ta"
+
+
+def test_decm_fast_solves_many_columns_direct_as_its_conjugate_gradients_do(monkeypatch):
+    # a condensation onto pairs: DOFs on element sides prescribed, one column each. From
+    # MANY_COLUMNS columns on decm-fast factorizes the assembled twin-node operator once
+    # (and again after an update); the fields equal its conjugate gradients' and the
+    # monolithic solve's
+    from decm_fast.solvers import fast
+    scene = workloads.periodic(4)
+    model = model_of(scene)
+    x = model.mesh.points[:, 0]
+    side = np.flatnonzero(np.isclose(x, 0.5 * x.max()))  # the grid's middle line
+    P = np.sort(np.concatenate([2 * side, 2 * side + 1]))
+    fixed = model.fixed.copy()
+    fixed[P] = True
+    rng = np.random.default_rng(7)
+    cols = np.zeros((model.n_dofs, fast.MANY_COLUMNS))
+    cols[P] = rng.standard_normal((len(P), cols.shape[1]))
+    opts = d.SolverOptions(method="decm-fast", tol=1e-12)
+    solver = make_solver(model, opts, fixed=fixed)
+    mono = make_solver(model, d.SolverOptions(method="monolithic"), fixed=fixed)
+    before = solver.global_factorizations
+    many = solver.solve_many(cols, P)
+    assert solver.global_factorizations == before + 1  # the assembled operator, once
+    R = model.reactions(many, None, dofs=P)
+    assert rel_max(R, model.reactions(mono.solve_many(cols, P), None, dofs=P)) < 1e-9
+    monkeypatch.setattr(fast, "MANY_COLUMNS", 10**9)  # the conjugate gradients' way
+    cg = solver.solve_many(cols, P)
+    assert rel_max(R, model.reactions(cg, None, dofs=P)) < 1e-9
+    monkeypatch.undo()
+    # an update makes a new operator: factorized again, the fields follow the change
+    e = model.mesh.element_index(1, 1)
+    solver.update(model.set_material([e], "matrix", SOFT))
+    mono = make_solver(model, d.SolverOptions(method="monolithic"), fixed=fixed)
+    R1 = model.reactions(solver.solve_many(cols, P), None, dofs=P)
+    assert rel_max(R1, model.reactions(mono.solve_many(cols, P), None, dofs=P)) < 1e-9
+    assert rel_max(R1, R) > 1e-3
