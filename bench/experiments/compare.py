@@ -96,21 +96,26 @@ def attempt(scene, method: str):
         return (None, *stopped_at(e), scene)
 
 
+def before_stop(scene, upto: int, label: str):
+    """The result of the steps before a stop (``upto`` of them) on their own, or of up to
+    two steps fewer; None where those stop too. The steps, rescaled to end at 1, round
+    differently: near a failure the path can stop a step earlier."""
+    for n in range(upto, max(upto - 3, 0), -1):
+        try:
+            return d.solve(truncated(scene, n))
+        except d.DecmError as again:
+            LOG.warning("%s: the first %d steps alone stopped too: %s", label, n,
+                        str(again).split("\n")[0])
+    return None
+
+
 def run(scene, method: str) -> Outcome:
     t = time.perf_counter()
     res, stopped, upto, scene = attempt(scene, method)
     if res is None:
         LOG.warning("%s stopped: %s; the %d steps before, on their own", method, stopped,
                     upto)
-        # the steps before, rescaled to end at 1, round differently: near a failure the path
-        # can stop a step earlier, so try a few shorter runs
-        for n in range(upto, max(upto - 3, 0), -1):
-            try:
-                res = d.solve(truncated(scene, n))
-                break
-            except d.DecmError as again:
-                LOG.warning("%s: the first %d steps alone stopped too: %s", method, n,
-                            str(again).split("\n")[0])
+        res = before_stop(scene, upto, method)
         if res is None:
             return Outcome(method, np.zeros(0), np.zeros(0), time.perf_counter() - t, (),
                            stopped, 0)

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 import decm_fast as d
-from compare import attempt, truncated
+from compare import attempt, before_stop
 from eindhoven import WALLS, walls_wanted
 from decm_fast.output.plots import crack_pattern
 
@@ -55,7 +55,7 @@ def run(scene, label: str, method: str, keep: dict) -> Outcome:
     t = time.perf_counter()
     res, stopped, upto, scene = attempt(scene, method)
     if res is None and upto > 0:
-        res = d.solve(truncated(scene, upto))
+        res = before_stop(scene, upto, label)
     seconds = time.perf_counter() - t
     if res is None:
         return Outcome(label, np.zeros(0), np.zeros(0), seconds, 0, 0.0, stopped)
