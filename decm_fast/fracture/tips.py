@@ -224,9 +224,7 @@ def check_tip(tip: np.ndarray, heading: float, radius: float, sides: int, rule: 
         ahead = _traction_ahead(tip, heading, e, points, triangles, stress, material,
                                 candidates)
         if ahead is not None and not ahead[0] > 0.0:
-            at = locate((tip + 1e-3 * e * np.array([math.cos(heading), math.sin(heading)]))
-                        [None, :], points, triangles, cand)[0]
-            margin = float(f_t[material[at]] - ahead[0])
+            margin = float(f_t[ahead[2]] - ahead[0])
         else:
             margin = _margin_ahead(tip, heading, e, points, triangles, stress, material,
                                    f_t, cand)
@@ -294,7 +292,7 @@ def _traction_kink(tip, heading, radius, points, triangles, stress, material,
                             candidates)
     if ahead is None:
         return 0.0
-    t_n, t_s = ahead
+    t_n, t_s, _ = ahead
     if not t_n > 0.0 or t_s == 0.0:
         return 0.0
     return float(2.0 * math.atan((t_n - math.sqrt(t_n * t_n + 8.0 * t_s * t_s))
@@ -302,11 +300,11 @@ def _traction_kink(tip, heading, radius, points, triangles, stress, material,
 
 
 def _traction_ahead(tip, heading, radius, points, triangles, stress, material,
-                    candidates) -> tuple[float, float] | None:
+                    candidates) -> tuple[float, float, int] | None:
     """The traction (normal, shear; Pa) on the plane straight ahead of ``tip`` of the
     stress averaged within ``AVERAGE_REACH`` ``radius`` of it (each triangle of the
     material at the tip weighted by its area and a Gaussian of its distance, standard
-    deviation ``radius``); None where no material lies ahead."""
+    deviation ``radius``), and that material; None where no material lies ahead."""
     cand = near_triangles(tip, AVERAGE_REACH * radius, points, triangles, candidates)
     p = points[triangles[cand]]
     rho2 = ((p.mean(axis=1) - tip) ** 2).sum(axis=1) / radius**2
@@ -323,7 +321,7 @@ def _traction_ahead(tip, heading, radius, points, triangles, stress, material,
     n = np.array([-t[1], t[0]])  # the continuation plane's normal, counter-clockwise
     t_n = sx * n[0] ** 2 + sy * n[1] ** 2 + 2.0 * txy * n[0] * n[1]
     t_s = sx * t[0] * n[0] + sy * t[1] * n[1] + txy * (t[0] * n[1] + t[1] * n[0])
-    return float(t_n), float(t_s)
+    return float(t_n), float(t_s), int(material[at])
 
 
 def _margin_ahead(tip, direction, radius, points, triangles, stress, material, f_t,
