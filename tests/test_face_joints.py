@@ -10,6 +10,10 @@ elements, settled by the joints' Newton method together with the faces.
 - The laws hold at every step: the faces' tractions within the curve, the joints within
   their tension cut-off and Coulomb surface.
 - A wall on a platen whose bricks may crack and do not: the joints' own run.
+- Cohesive faces beside brittle and contact interfaces, and free faces beside softening
+  joints, are the same one pair problem: a brittle joint too strong to break leaves the
+  curve as it was; a weak one stops the crack, breaks for good and then only touches
+  (no tension, Coulomb); contact pairs settle as the contact settles' active set does.
 """
 
 import dataclasses
@@ -19,10 +23,10 @@ import numpy as np
 import pytest
 
 import decm_fast as d
-from decm_fast.contact import OPEN, SLIP
+from decm_fast.contact import BONDED, OPEN, SLIP
 from plates import G_F, PH, PW, F_T
 from plates import notched_plate as plate
-from plates import top_force
+from plates import squeezed_plate, top_force
 
 JOINT_X = PW / 2  # the vertical joint between the plate's two columns
 FRICTION = 0.6
@@ -108,17 +112,93 @@ def test_every_law_holds_at_every_step(compliant):
                 + 1e-6 * scale).all()
 
 
-def test_free_faces_beside_softening_joints_are_refused_by_name():
-    scene = plate(0.01, 0.01, interfaces=(joint("cols", F_T, 1e13),))
-    with pytest.raises(d.SceneError, match=r"interfaces\[0\]\.G_F = 10.0: softening joints "
-                                           r"beside free crack faces"):
-        dataclasses.replace(scene, fracture=dataclasses.replace(scene.fracture,
-                                                                faces="free"))
-    brittle = d.Interface(kind="cohesive", between="cols", friction=FRICTION,
-                          tensile_strength=F_T, shear_strength=F_T)
-    with pytest.raises(d.SceneError, match=r"cohesive crack faces beside a contact or "
-                                           r"brittle cohesive interface"):
-        dataclasses.replace(scene, interfaces=(brittle,))
+def brittle(strength: float) -> d.Interface:
+    """A brittle Mohr-Coulomb joint of tensile strength and cohesion ``strength``."""
+    return d.Interface(kind="cohesive", between="cols", friction=FRICTION,
+                       tensile_strength=strength, cohesion=strength)
+
+
+def free_faces(scene: d.Scene) -> d.Scene:
+    return dataclasses.replace(scene, fracture=dataclasses.replace(scene.fracture,
+                                                                   faces="free"))
+
+
+def test_a_brittle_joint_that_never_breaks_leaves_the_curve_as_it_was(alone):
+    base, f0 = alone
+    res = d.solve(plate(0.01, 0.01, interfaces=(brittle(100 * F_T),)))
+    assert np.abs(top_force(res) - f0).max() < 1e-3 * f0.max()
+    assert res.run.cracks.cohesive[-1].dissipated == pytest.approx(
+        base.run.cracks.cohesive[-1].dissipated, rel=1e-3)
+    assert tips(res)[:, 0].max() == pytest.approx(PW)
+    assert (res.steps[-1].interfaces.state == BONDED).all()
+
+
+def test_a_crack_stops_at_a_weak_brittle_joint_which_breaks_and_then_only_touches():
+    res = d.solve(plate(0.01, 0.01, interfaces=(brittle(0.1 * F_T),)))
+    x = tips(res)[:, 0].max()
+    assert JOINT_X - 0.0015 <= x < JOINT_X
+    twins = res.run.cracks.twins
+    area = twins.length * res.model.thickness
+    strength = 0.1 * F_T
+    broke = np.zeros(len(twins), dtype=bool)
+    checked = 0
+    for step in res.steps:
+        rec = step.interfaces
+        if len(rec.state) != len(twins):  # before the last remesh by the joint
+            continue
+        checked += 1
+        sigma, tau = rec.normal_force / area, np.abs(rec.tangential_force) / area
+        bonded = rec.state == BONDED
+        assert not (broke & bonded).any()  # broken for good
+        broke |= ~bonded
+        # bonded within the strength; broken: contact, no tension, Coulomb friction
+        assert (sigma[bonded] <= strength * (1 + 1e-6)).all()
+        assert (tau[bonded] <= strength + FRICTION * np.maximum(-sigma[bonded], 0.0)
+                + 1e-6 * strength).all()
+        assert (sigma[~bonded] <= 1e-9 * strength).all()
+        assert (tau[~bonded] <= FRICTION * np.maximum(-sigma[~bonded], 0.0)
+                + 1e-9 * strength).all()
+    assert checked >= 10
+    at_crack = np.abs(twins.points[:, 1] - PH / 2) < 0.01
+    assert broke[at_crack].all() and not broke.all()
+    f = top_force(res)
+    assert (np.diff(f[-5:]) > 0).all()  # the right column carries on
+
+
+def test_contact_interfaces_beside_cohesive_faces_settle_as_the_contact_settles_do():
+    # the squeezed plate with a closed inclined notch and contact between its rows: the
+    # joints' Newton method (penalty contact) against the active set on the same pairs
+    notch = d.Crack(start=(0.06, 0.06), end=(0.09, 0.09))
+    scene = squeezed_plate((notch,), 0.3, interfaces=(
+        d.Interface(kind="contact", between="rows", friction=0.3),))
+    scene = dataclasses.replace(scene, materials={"matrix": d.Material(
+        E=3e10, nu=0.2, f_t=3e9, f_c=3e10, G_F=100.0)})
+    cohesive = dataclasses.replace(scene, fracture=dataclasses.replace(scene.fracture,
+                                                                       faces="cohesive"))
+    a, b = d.solve(scene), d.solve(cohesive)
+    for sa, sb in zip(a.steps, b.steps):
+        ra, rb = sa.interfaces, sb.interfaces
+        scale = np.abs(ra.normal_force).max()
+        assert np.abs(sa.u - sb.u).max() < 1e-3 * np.abs(sa.u).max()
+        assert np.abs(ra.normal_force - rb.normal_force).max() < 1e-3 * scale
+        assert np.abs(ra.tangential_force - rb.tangential_force).max() < 1e-3 * scale
+
+
+def test_free_faces_beside_softening_joints_are_one_pair_problem():
+    # a strong joint leaves the free faces' run as it was (the crack breaks the plate);
+    # at a weak one the crack stops and the joint softens
+    f0 = top_force(d.solve(free_faces(plate(0.01, 0.01))))
+    strong = d.solve(free_faces(plate(0.01, 0.01, interfaces=(joint("cols", 100 * F_T,
+                                                                        1e13),))))
+    assert np.abs(top_force(strong) - f0).max() < 1e-3 * f0.max()
+    assert tips(strong)[:, 0].max() == pytest.approx(PW)
+    weak = d.solve(free_faces(plate(0.01, 0.01, interfaces=(joint("cols", 0.1 * F_T,
+                                                                      1e13),))))
+    assert JOINT_X - 0.0015 <= tips(weak)[:, 0].max() < JOINT_X
+    twins = weak.run.cracks.twins
+    at_crack = np.abs(twins.points[:, 1] - PH / 2) < 0.01
+    assert np.isin(weak.steps[-1].interfaces.state[at_crack], (OPEN, SLIP)).all()
+    assert (np.diff(top_force(weak)[-5:]) > 0).all()
 
 
 def test_a_wall_on_a_platen_cracking_nowhere_is_the_joints_run():

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import decm_fast as d
-from decm_fast.contact import PairProblem
+from decm_fast.contact import SLIP, PairProblem
 from decm_fast.contact.softening import CURVES, Softening
 from decm_fast.errors import ConvergenceError
 from decm_fast.mesh import build_mesh, split_twins
@@ -245,3 +245,63 @@ def test_the_softening_wall_reads_its_joints_and_both_methods_agree_while_elasti
         H.append([-row["reactions"]["bottom"][0] for row in res.step_table()])
         assert [st.iterations for st in res.steps] == [1, 1]  # elastic: one solve a step
     assert H[1] == pytest.approx(H[0], rel=1e-6)
+
+
+def platen_block(interfaces, ux: float) -> d.Scene:
+    """Two rows of two 0.1 m elements, the bottom clamped, the top edge pushed down by
+    10 um and sideways by ``ux``, with ``interfaces`` between them."""
+    return d.Scene(
+        grid=d.Grid(rows=2, cols=2, size=(0.1, 0.1)), mesh=d.MeshOptions(size=0.02),
+        materials={"m": d.Material(E=E, nu=0.2)}, elements=d.Elements(material="m"),
+        supports=(d.Support(edge="bottom", fix=("x", "y")),),
+        loads=(d.Load(kind="displacement", edge="top", value={"x": ux, "y": -1e-5}),),
+        interfaces=tuple(interfaces), steps=d.Steps(count=2),
+    ).with_solver(method="monolithic", contact="newton", check=False)
+
+
+@pytest.mark.parametrize("ux", [2e-5, 3e-5])
+def test_contact_pairs_beside_softening_joints_settle_as_the_contact_newton_does(ux):
+    # a contact interface between the rows, slipping in part (ux = 20 um) or
+    # everywhere (30 um), beside joints too strong to yield between the columns: the
+    # joints' Newton method (penalty contact) gives the semismooth Newton settle's field
+    # without them. (Where part slips, the active set and align settles, two steps or
+    # more, end on other stick-slip splits of the same reactions: frictional contact at
+    # mu = 0.6 need not have one solution)
+    contact = d.Interface(kind="contact", between="rows", friction=0.6)
+    joint = d.Interface(kind="cohesive", between="cols", friction=0.6, tensile_strength=1e9,
+                        cohesion=1e9, G_F=10.0, G_F_II=20.0)
+    a, b = d.solve(platen_block((contact,), ux)), d.solve(platen_block((contact, joint), ux))
+    pa, pb = a.model.mesh.points, b.model.mesh.points
+    # the nodes off the contact line, where twin copies would differ by the slip
+    off = np.abs(pa[:, 1] - 0.1) > 1e-9
+    match = np.array([np.flatnonzero((np.abs(pb - q) < 1e-12).all(axis=1))[0]
+                      for q in pa[off]])
+    for sa, sb in zip(a.steps, b.steps):
+        ua, ub = sa.u.reshape(-1, 2)[off], sb.u.reshape(-1, 2)[match]
+        assert np.abs(ua - ub).max() < 1e-3 * np.abs(ua).max()
+        ra = a.model.reactions(sa.u, sa.loads).reshape(-1, 2)[pa[:, 1] > 0.2 - 1e-9].sum(0)
+        rb = b.model.reactions(sb.u, sb.loads).reshape(-1, 2)[pb[:, 1] > 0.2 - 1e-9].sum(0)
+        assert np.abs(ra - rb).max() < 1e-3 * np.abs(ra).max()
+    slipping = a.steps[-1].contact.state == SLIP
+    assert slipping.all() if ux == 3e-5 else 0 < slipping.sum() < len(slipping)
+
+
+def test_a_brittle_joint_beside_a_softening_one_breaks_at_its_strength():
+    # a column of three elements: a softening joint (f_t) below, a brittle one (f_t / 2)
+    # above; the brittle one breaks at its strength and the column then carries nothing
+    scene = d.Scene(
+        grid=d.Grid(rows=3, cols=1, size=(H, H)), mesh=d.MeshOptions(size=0.05),
+        materials={"m": d.Material(E=E, nu=0.0)}, elements=d.Elements(material="m"),
+        supports=(d.Support(edge="bottom", fix=("x", "y")),),
+        loads=(d.Load(kind="displacement", edge="top", value={"x": 0.0, "y": 3 * H * FT / E}),),
+        interfaces=(d.Interface(kind="cohesive", between="rows", rows=(0,),
+                                tensile_strength=FT, G_F=GF),
+                    d.Interface(kind="cohesive", between="rows", rows=(1,),
+                                tensile_strength=FT / 2)),
+        steps=d.Steps(count=12), analysis=d.Analysis(thickness=T),
+    ).with_solver(method="monolithic", contact="newton", check=False)
+    F, u = curve_of(d.solve(scene))
+    k = int(np.argmax(F))
+    assert F[k] <= 0.5 * FT * AREA * (1 + 1e-9)
+    assert F[k] > 0.45 * FT * AREA  # the step before the break lies within a step of it
+    assert np.abs(F[k + 1:]).max() < 1e-9 * FT * AREA

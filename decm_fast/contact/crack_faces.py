@@ -180,6 +180,8 @@ class CrackFaceContact:
         self.tol = tol
         self.cohesion = cohesion
         self.junctions = cohesion is None  # every pair of a junction (junction_pairs)
+        # the interfaces have softening joints: every solve with twins is the joints' one
+        self.joints = False
 
     @classmethod
     def of(cls, scene: Scene, options: SolverOptions, comm=None) -> CrackFaceContact:
@@ -199,6 +201,7 @@ class CrackFaceContact:
             cohesion, (np.array([c.start for c in notches], dtype=float).reshape(-1, 2),
                        np.array([c.end for c in notches], dtype=float).reshape(-1, 2)))
         out.junctions = junction_pairs(scene)
+        out.joints = any(sp.softens for sp in scene.relaxed_sides().values())
         return out
 
     def solve(self, state: FaceContactState, model: Model, faces: CrackFaces,
@@ -232,7 +235,8 @@ class CrackFaceContact:
             if mechanism is not None:
                 raise mechanism("no crack face pair touches it")
             return ContactField(u, None)
-        if self.cohesion is not None and twins is not None:  # beside softening joints
+        if twins is not None and (self.cohesion is not None or self.joints):
+            # cohesive faces beside any interface, free faces beside softening joints
             return ContactField(*settle_beside_joints(self, state, model, faces, pairs,
                                                       normals, kept, twins, factor, step,
                                                       iterate, mechanism))

@@ -1,16 +1,18 @@
-"""Cohesive crack faces beside softening joints: one pair problem, settled by the joints'
-Newton method.
+"""Cohesive crack faces beside any interface, and free faces beside softening joints: one
+pair problem, settled by the joints' Newton method.
 
-In a cracking run with cohesive faces (``[fracture] faces = "cohesive"``) whose interfaces
-soften (Lourenco-Rots joints with ``G_F``, a masonry's ``brick_crack``), the interfaces' twin
-pairs and every crack face pair are condensed together (:class:`~.pair_frames.
-CrackFaceProblem`, each pair in its own frame: a twin pair's x, y, a face pair's normal and
-tangent) and settled by :func:`~.joints.settle_joints` with one :class:`~.pair_laws.PairLaws`,
-the joints' laws then the faces' (:mod:`.face_law`: the softening curve in Camacho and
-Ortiz's effective opening, rigid until ``f_t``, secant unloading, penalty contact and
-Coulomb friction once closed). A joint and a face meet where a crack reaches an interface:
-both are pairs of the one system, so a crack that stops at a joint loads it and the joint
-softens by its own law in the same Newton iterations.
+In a cracking run with cohesive faces (``[fracture] faces = "cohesive"``) beside interfaces
+of any kind, or with free faces beside softening interfaces (Lourenco-Rots joints with
+``G_F``, a masonry's ``brick_crack``), the interfaces' twin pairs and every crack face pair
+are condensed together (:class:`~.pair_frames.CrackFaceProblem`, each pair in its own
+frame: a twin pair's x, y, a face pair's normal and tangent) and settled by
+:func:`~.joints.settle_joints` with one :class:`~.pair_laws.PairLaws`, the interfaces' laws
+then the faces' (:mod:`.face_law`: the softening curve in Camacho and Ortiz's effective
+opening, rigid until ``f_t``, secant unloading, penalty contact and Coulomb friction once
+closed; a free face, a contact interface's pair and a brittle one past its strength take
+the contact part alone, :data:`~.pair_laws.CONTACT`). A joint and a face meet where a crack
+reaches an interface: both are pairs of the one system, so a crack that stops at a joint
+loads it and the joint softens by its own law in the same Newton iterations.
 
 Every solve of a load step starts from the history at the step's start (a crack grows
 several increments within one step, each solved again): the faces' (:class:`~decm_fast.
@@ -33,7 +35,7 @@ from ..mesh.cracks import CrackFaces
 from ..model import Model
 from .joints import jump_operator, settle_joints
 from .pair_frames import crack_frames, join_pairs, twin_frames
-from .pair_laws import JOINT, PairLaws
+from .pair_laws import CONTACT, JOINT, PairLaws
 from .pair_memory import JointMemory, PairMemory, joined, split, twin_points, twin_states
 from .settle import PairStates, step_record
 
@@ -47,7 +49,6 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
     Returns the field, the crack face pairs' record and the twin pairs' record."""
     from .crack_faces import cohesive_record, pair_field  # the module that calls this one
 
-    law, beta = contact.cohesion
     n_t = len(twins)
     every = join_pairs(twins, pairs)
     frames = np.concatenate([twin_frames(n_t), crack_frames(normals)])
@@ -55,12 +56,18 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
     prob = contact.condensed(state, model, every, frames, managed, iterate, mechanism)
     start = contact.face_start(state, pairs, step)  # commits the last step's trials
     area = contact.face_area(pairs, model.thickness)
-    face_laws = PairLaws.faces(law, area, beta)
+    if contact.cohesion is None:  # free faces: contact pairs, cut through from the start
+        law = None
+        face_laws = PairLaws.uniform(len(pairs), CONTACT, area)
+        face_laws.yielded[:] = True
+    else:
+        law, beta = contact.cohesion
+        face_laws = PairLaws.faces(law, area, beta)
+        face_laws.delta_max = start.delta_max.copy()
+        face_laws.yielded = start.yielded.copy()
     face_laws.friction = np.asarray(pairs.friction, dtype=float).copy()
-    face_laws.delta_max = start.delta_max.copy()
-    face_laws.yielded = start.yielded.copy()
     face_laws.wp_t = start.offset_t.copy()
-    joints = prob.laws.select(np.arange(n_t)).at_rest()  # the interfaces' own laws
+    joints = PairLaws.of_interfaces(model.scene, twins, model.thickness)  # at rest
     points = twin_points(twins)
     if state.joints is not None:
         joints.commit(state.joints.carried(points, contact.tol, joints.history()))
@@ -94,7 +101,8 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
                       tied, wp, after["delta_max"][n_t:], yielded)
     state.trial = FaceMemory(pairs.points.copy(), trial.delta_max, yielded, tied, wp, step)
     u = pair_field(prob, model, sol.u, factor)
-    state.face_steps[step] = face_step_record(step, pairs.points, trial, area, law)
+    if law is not None:  # the cohesive faces' energy record
+        state.face_steps[step] = face_step_record(step, pairs.points, trial, area, law)
     (ps_t, sol_t), _ = split(ps, sol, n_t)
     state.twins = PairMemory(points, ps_t)
     return u, cohesive_record(len(faces), kept, trial, area, faces, u), \

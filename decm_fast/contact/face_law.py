@@ -14,7 +14,9 @@ Ortiz's effective opening, secant unloading from the largest opening reached.
   sticking where it is).
 
 The tangent is the law's own (:func:`face_law`). A face on its envelope at a step's start
-takes the envelope's (loading) slope.
+takes the envelope's (loading) slope. A :data:`~.pair_laws.CONTACT` pair takes the law of a
+face cut through (past any opening: no cohesive traction), its penalty contact and
+friction.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels import curve_points
+from .pair_laws import CONTACT
 
 
 def envelope(laws, p: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -67,7 +70,11 @@ def branch(laws, p, dmax0, k, w_n, w_t) -> FaceBranch:
         secant = np.where(at > 0, t / np.where(at > 0, at, 1.0), np.inf)
         on = loading & (secant < k) & (delta > 0)  # on the softening envelope
         dg = np.where(on, (slope * delta - t) / np.where(on, delta, 1.0) ** 2, 0.0)
-    return FaceBranch(delta, np.minimum(k, secant), dg, w_n < 0)
+    # a contact pair touching (no jump: at rest, as the contact settles start it) is closed;
+    # a brittle one just released is not (it broke in tension or slides: closed, Newton's
+    # first step would pull its penalty and fall back to the shortest damped step)
+    closed = (w_n < 0) | ((w_n == 0) & (laws.kind[p] == CONTACT) & ~laws.brittle[p])
+    return FaceBranch(delta, np.minimum(k, secant), dg, closed)
 
 
 def face_tractions(laws, p, dmax0, k, w_n, w_t, wp0):
@@ -93,7 +100,9 @@ def face_law(laws, start: dict, kn: np.ndarray, p: np.ndarray, w_n, w_t):
     indefinite). With ``t = g(delta) (w_n, beta^2 w_t)``: ``dt_i / dw_j = g I_ij +
     g'(delta) c_i d(delta) / dw_j``; closed, the penalty normal and the friction's
     stick (``k``) or slip (``-mu k`` on w_n, signed) terms."""
-    k, dmax0, wp0 = kn[p], start["delta_max"][p], start["wp_t"][p]
+    k, wp0 = kn[p], start["wp_t"][p]
+    # a contact pair is a face cut through (past any opening): contact and friction only
+    dmax0 = np.where(laws.kind[p] == CONTACT, np.inf, start["delta_max"][p])
     out = np.zeros((len(p), 6))
     t_n, t_t, dmax, wp = face_tractions(laws, p, dmax0, k, w_n, w_t, wp0)
     out[:, 0], out[:, 1], out[:, 2] = t_n, t_t, dmax

@@ -37,11 +37,11 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import ConvergenceError, Failure, UnsupportedError
+from ..errors import ConvergenceError, Failure
 from ..kernels import joint_tractions
 from .face_law import face_excess, face_law
-from .laws import BONDED, OPEN, SLIP, STICK, ContactHistory
-from .pair_laws import CONTACT, FACE, PairLaws
+from .laws import BONDED, OPEN, SLIP, STICK, ContactHistory, force_ratios
+from .pair_laws import FACE, JOINT, PairLaws
 from .problem import PairProblem, PairSolution
 
 log = logging.getLogger(__name__)
@@ -81,7 +81,7 @@ def law_at(laws: PairLaws, start: dict, kn, ks, p: np.ndarray, w_n, w_t):
     ``(n, 4)`` of the pairs ``p`` at the jumps, from the history ``start``."""
     m = len(p)
     out, tangent = np.zeros((m, 6)), np.zeros((m, 4))
-    face = laws.kind[p] == FACE
+    face = laws.kind[p] != JOINT  # faces, and contact pairs (face_law: faces cut through)
     if face.any():
         out[face], tangent[face] = face_law(laws, start, kn, p[face], w_n[face], w_t[face])
     if face.all():
@@ -100,14 +100,18 @@ def law_at(laws: PairLaws, start: dict, kn, ks, p: np.ndarray, w_n, w_t):
 
 def yield_excess(laws: PairLaws, start: dict, sol: PairSolution, tied: np.ndarray):
     """Per tied pair, how far its ties' tractions lie past the law's surfaces, relative to
-    the strength (tension cut-off and Coulomb at the step's start); -inf elsewhere."""
+    the strength (a joint's tension cut-off and Coulomb at the step's start, a face's
+    effective traction, a brittle pair's strength ratio); -inf elsewhere."""
     sigma = -sol.lam_n / laws.area  # tension positive
     tau = np.abs(sol.lam_t) / laws.area
-    f1 = (sigma - laws.f_t) / laws.f_t
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore"):  # each kind reads its own columns
+        f1 = (sigma - laws.f_t) / laws.f_t
         f2 = np.where(np.isfinite(laws.cohesion),
                       (tau + sigma * laws.friction - laws.cohesion) / laws.cohesion, -np.inf)
-    excess = np.where(laws.kind == FACE, face_excess(laws, sigma, tau), np.fmax(f1, f2))
+        excess = np.where(laws.kind == FACE, face_excess(laws, sigma, tau), np.fmax(f1, f2))
+        brittle = force_ratios(sol.lam_n, sol.lam_t, laws.area, laws.f_t, laws.cohesion,
+                               laws.mohr_coulomb, laws.friction) - 1.0
+    excess = np.where(laws.brittle, np.nan_to_num(brittle, nan=-np.inf), excess)
     return np.where(tied, excess, -np.inf)
 
 
@@ -131,9 +135,6 @@ def settle_joints(prob: PairProblem, ps, step: int, factor: float, history: Cont
         limit point (snap-back), naming the step.
     """
     laws = prob.laws if laws is None else laws
-    if (laws.kind == CONTACT).any():
-        raise UnsupportedError("contact or brittle cohesive pairs together with softening "
-                               "joints: give every cohesive interface G_F", history)
     if ps.joint_history is not None and len(ps.joint_history["kappa_1"]) == len(laws):
         laws.commit(ps.joint_history)  # the pairs' own record (a resumed run's)
     last = ps.factor
@@ -273,13 +274,16 @@ def springs_linear(laws: PairLaws, now: Evaluation, u: np.ndarray,
 def damped(evaluate, now: Evaluation):
     """The Armijo step along a direction: ``(alpha, evaluate(alpha))`` for the longest
     ``alpha`` from 1, halved down to :data:`MIN_STEP`, that lowers the merit enough;
-    ``(None, None)`` where none lowers it at all."""
+    ``(None, None)`` where none does, the shortest included: the shortest step that lowers
+    the merit by less than Armijo's share is no step. Taken again and again (from a state
+    already converged, whose merit round-off cannot lower: a released brittle tie that
+    carried next to nothing), it never ended the solve."""
     alpha = 1.0
     trial = evaluate(alpha)
     while trial.merit > (1.0 - 1e-4 * alpha) * now.merit and alpha > MIN_STEP:
         alpha *= 0.5
         trial = evaluate(alpha)
-    if trial.merit > now.merit:
+    if trial.merit > (1.0 - 1e-4 * alpha) * now.merit:
         return None, None
     return alpha, trial
 
@@ -329,10 +333,11 @@ def finish(laws: PairLaws, start: dict, ps, sol: PairSolution, p: np.ndarray,
     pairs' states (bonded: tied; stick: elastic; slip / open: softening in shear /
     tension)."""
     values = {k: v.copy() for k, v in start.items()}
-    face = laws.kind[p] == FACE
+    face = laws.kind[p] != JOINT  # faces and contact pairs
     for j, k in enumerate(("kappa_1", "kappa_2", "wp_n", "wp_t")):
         values[k][p[~face]] = new[~face, 2 + j]
-    values["delta_max"][p[face]] = new[face, 2]
+    cut = laws.kind[p] == FACE  # a contact pair has no opening history
+    values["delta_max"][p[cut]] = new[cut, 2]
     values["wp_t"][p[face]] = new[face, 5]
     values["yielded"] = ~tied & laws.rigid | start["yielded"]
     laws.commit(values)

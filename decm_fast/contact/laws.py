@@ -136,12 +136,17 @@ def next_debonding(state, lam_n, lam_t, pairs, thickness):
 
 def strength_ratios(lam_n, lam_t, pairs, thickness) -> np.ndarray:
     """Per pair, its forces over its cohesive strength (above 1: past it; NaN where the
-    pair is not cohesive): the larger of tension over the tensile strength and shear over
-    the shear strength, a Mohr-Coulomb joint's shear strength being its cohesion plus
-    friction times its compression (``lam_n`` positive in compression)."""
-    area = pairs.length * thickness
-    shear = area * pairs.shear + np.where(pairs.mohr_coulomb,
-                                          pairs.friction * np.maximum(lam_n, 0.0), 0.0)
+    pair is not cohesive): :func:`force_ratios` with the pairs' strengths."""
+    return force_ratios(lam_n, lam_t, pairs.length * thickness, pairs.tensile, pairs.shear,
+                        pairs.mohr_coulomb, pairs.friction)
+
+
+def force_ratios(lam_n, lam_t, area, tensile, shear, mohr_coulomb, friction) -> np.ndarray:
+    """Per pair, the larger of its tension over its tensile strength and its shear over its
+    shear strength, a Mohr-Coulomb joint's shear strength being its cohesion ``shear`` plus
+    ``friction`` times its compression (``lam_n`` positive in compression; strengths in
+    Pa over the pairs' ``area``)."""
+    shear = area * shear + np.where(mohr_coulomb, friction * np.maximum(lam_n, 0.0), 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.fmax(np.where(lam_n < 0, -lam_n, 0.0) / (area * pairs.tensile),
+        return np.fmax(np.where(lam_n < 0, -lam_n, 0.0) / (area * tensile),
                        np.abs(lam_t) / shear)

@@ -43,14 +43,19 @@ HISTORY = ("kappa_1", "kappa_2", "wp_n", "wp_t", "delta_max", "yielded")
 class PairLaws:
     """Per pair (module docstring):
 
-    - ``kind``: :data:`CONTACT` (unilateral contact with Coulomb ``friction``, as the
-      contact settles solve it), :data:`FACE` (a cohesive crack face: the ``curve`` in the
+    - ``kind``: :data:`CONTACT` (unilateral contact with Coulomb ``friction``, a penalty
+      normal in compression and a penalty stick bounded by ``friction`` times it, as the
+      face law has them once a face is closed; a ``brittle`` one is a brittle cohesive
+      interface's pair, tied until its strength, :func:`~.laws.force_ratios`), :data:`FACE` (a cohesive crack face: the ``curve`` in the
       effective opening of weight ``beta``, secant unloading; contact when closed) or
       :data:`JOINT` (Lourenco & Rots' interface: tension cut-off ``f_t`` softening along
       the ``curve`` with ``G_F``, Coulomb ``cohesion`` softening exponentially with
       ``G_F_II``, its friction coefficient from ``friction`` to ``residual_friction`` as the
       cohesion softens, the two coupled; ``kn``, ``ks`` its elastic stiffness);
     - ``curve``: the code of a :data:`~.softening.CURVES` entry;
+    - ``brittle``: a :data:`CONTACT` pair tied until its strength (``f_t``, ``cohesion``;
+      ``mohr_coulomb``: that shear strength grows by ``friction`` times the compression),
+      contact for good once past it;
     - the history: ``kappa_1`` and ``kappa_2`` the softening parameters of the tension and
       the shear surface (m), ``wp_n`` and ``wp_t`` the plastic opening and slip (m),
       ``delta_max`` a face's largest effective opening (m), ``yielded`` whether a rigid pair
@@ -69,6 +74,8 @@ class PairLaws:
     kn: np.ndarray
     ks: np.ndarray
     area: np.ndarray
+    brittle: np.ndarray
+    mohr_coulomb: np.ndarray
     kappa_1: np.ndarray
     kappa_2: np.ndarray
     wp_n: np.ndarray
@@ -92,7 +99,9 @@ class PairLaws:
                    cohesion=full(cohesion), G_F_II=full(G_F_II),
                    curve=full(CURVES[curve], np.int64), beta=full(beta),
                    friction=full(friction), residual_friction=full(rf), kn=full(kn),
-                   ks=full(ks), area=full(area), kappa_1=zero.copy(), kappa_2=zero.copy(),
+                   ks=full(ks), area=full(area), brittle=np.zeros(n, dtype=bool),
+                   mohr_coulomb=np.zeros(n, dtype=bool), kappa_1=zero.copy(),
+                   kappa_2=zero.copy(),
                    wp_n=zero.copy(), wp_t=zero.copy(), delta_max=zero.copy(),
                    yielded=np.zeros(n, dtype=bool))
 
@@ -115,15 +124,23 @@ class PairLaws:
     def from_scene(cls, scene, pairs, thickness: float, mesh) -> PairLaws | None:
         """The laws of the scene's pairs (``pairs`` of :func:`~decm_fast.mesh.split_twins`),
         or None where no interface softens (the contact settles then run as they always
-        did): a softening interface's pairs are joints, every other pair keeps its contact
-        or brittle cohesive law (:data:`CONTACT`)."""
+        did): :meth:`of_interfaces`."""
         relaxed = scene.relaxed_sides()
         if not any(sp.softens for sp in relaxed.values()):
             return None  # every scene without softening joints: nothing read per pair
-        # a pair on no interface's side (a crack face's) keeps the law its caller gives it
-        specs = [relaxed.get(tuple(side)) for side in pairs.sides]
-        if not any(sp is not None and sp.softens for sp in specs):
+        if not any(sp is not None and sp.softens
+                   for sp in (relaxed.get(tuple(side)) for side in pairs.sides)):
             return None
+        return cls.of_interfaces(scene, pairs, thickness)
+
+    @classmethod
+    def of_interfaces(cls, scene, pairs, thickness: float) -> PairLaws:
+        """The laws of the interfaces' pairs ``pairs``: a softening interface's pairs are
+        joints, every other pair keeps its contact or brittle cohesive law
+        (:data:`CONTACT`); a pair on no interface's side (a crack face's) is contact, its
+        caller giving it its own law."""
+        relaxed = scene.relaxed_sides()
+        specs = [relaxed.get(tuple(side)) for side in pairs.sides]
         specs = [Interface(kind="contact", between="all") if sp is None else sp
                  for sp in specs]
         n = len(specs)
@@ -132,13 +149,15 @@ class PairLaws:
             return np.array([default if get(sp) is None else get(sp) for sp in specs],
                             dtype=float)
 
-        joint = np.array([sp.softens for sp in specs])
+        joint = np.array([sp.softens for sp in specs], dtype=bool)
         stiff = [sp.stiffness or (np.inf, np.inf) for sp in specs]
         laws = cls.uniform(n, CONTACT, np.asarray(pairs.length, dtype=float) * thickness)
         laws.kind = np.where(joint, JOINT, CONTACT).astype(np.int64)
         laws.f_t = column(lambda sp: sp.tensile_strength)
         laws.G_F = column(lambda sp: sp.G_F)
-        laws.cohesion = column(lambda sp: sp.cohesion)
+        # a joint's cohesion; a brittle pair's shear strength (its Mohr-Coulomb cohesion)
+        laws.cohesion = np.where(joint, column(lambda sp: sp.cohesion),
+                                 np.asarray(pairs.shear, dtype=float))
         laws.G_F_II = column(lambda sp: sp.G_F_II)
         laws.curve = np.array([CURVES[sp.softening or "exponential"] for sp in specs],
                               dtype=np.int64)
@@ -148,6 +167,8 @@ class PairLaws:
             column(lambda sp: sp.residual_friction, np.nan))
         laws.kn = np.array([k[0] for k in stiff], dtype=float)
         laws.ks = np.array([k[1] for k in stiff], dtype=float)
+        laws.brittle = np.asarray(pairs.cohesive, dtype=bool) & ~joint
+        laws.mohr_coulomb = np.asarray(pairs.mohr_coulomb, dtype=bool) & laws.brittle
         return laws
 
     def select(self, keep: np.ndarray) -> PairLaws:
@@ -161,8 +182,9 @@ class PairLaws:
 
     @property
     def rigid(self) -> np.ndarray:
-        """The softening pairs tied until they yield (no elastic stiffness given)."""
-        return self.softening & ~np.isfinite(self.kn)
+        """The pairs tied until they yield: softening ones without an elastic stiffness,
+        and brittle ones."""
+        return (self.softening & ~np.isfinite(self.kn)) | self.brittle
 
     def history(self) -> dict:
         """A copy of the history variables (the step's start)."""

@@ -172,34 +172,18 @@ def check_solver(s) -> None:
 
 
 def check_crack_scope(s) -> None:
-    """Cracks (``[fracture]`` or ``[[cracks]]``) together with contact or brittle cohesive
-    interfaces are one pair problem (:mod:`decm_fast.contact.pair_frames`), and cohesive crack
-    faces together with softening joints (``G_F``) another (:mod:`decm_fast.contact.
-    face_joints`). Refused: softening joints beside free faces and cohesive faces beside
-    contact or brittle interfaces (their settles take no pairs of the other kind yet),
-    effective laws beside interfaces (their
+    """Cracks (``[fracture]`` or ``[[cracks]]``) and interfaces are one pair problem: free
+    faces beside contact or brittle cohesive interfaces settled by the contact settles
+    (:mod:`decm_fast.contact.pair_frames`), cohesive faces beside any interface and free
+    faces beside softening joints (``G_F``) by the joints' Newton method
+    (:mod:`decm_fast.contact.face_joints`). Refused: effective laws beside interfaces (their
     secant iterations do not go through the interface's pairs yet), and an initial crack
     that reaches a relaxed side (a crack keeps a tip size away from an interface: it stops
     there or crosses it, :mod:`decm_fast.fracture.interfaces`)."""
     if not (s.fracture is not None or s.cracks):
         return
-    relaxed = s.relaxed_sides()
-    if not relaxed:
+    if not s.relaxed_sides():
         return
-    specs = list(relaxed.values())
-    cohesive = s.fracture is not None and s.fracture.cohesive
-    for i, spec in enumerate(s.interfaces):
-        if spec not in specs:
-            continue
-        if spec.softens and not cohesive:
-            raise SceneError(f"interfaces[{i}].G_F", spec.G_F, "softening joints beside "
-                             "free crack faces: the joints' Newton settle takes cohesive "
-                             "faces (faces = 'cohesive'), not the free faces' contact yet")
-        if cohesive and not spec.softens:
-            raise SceneError(f"interfaces[{i}].kind", spec.kind, "cohesive crack faces "
-                             "beside a contact or brittle cohesive interface: the faces are "
-                             "settled with softening joints only (give the interface G_F), "
-                             "or use free faces (faces = 'free')")
     for name, m in s.materials.items():
         if m.law is not None and m.law.effective:
             raise SceneError(f"materials.{name}.law", m.law.kind, "effective laws in a "

@@ -306,20 +306,11 @@ def check_interfaces(s) -> None:
 
 def check_softening_joints(s, relaxed: dict) -> None:
     """Softening joints (``G_F``) are settled by their own Newton method
-    (:mod:`decm_fast.contact.joints`), which takes no contact or brittle pairs beside them,
-    and only in a static run."""
-    specs = set(relaxed.values())
-    soft = [sp for sp in specs if sp.softens]
-    if not soft:
+    (:mod:`decm_fast.contact.joints`, contact and brittle pairs beside them included), only
+    in a static run."""
+    if not any(sp.softens for sp in relaxed.values()):
         return
     i = next(k for k, sp in enumerate(s.interfaces) if sp.softens)
-    if len(soft) < len(specs):
-        other = next(k for k, sp in enumerate(s.interfaces)
-                     if sp in specs and not sp.softens)
-        raise SceneError(f"interfaces[{other}].kind", s.interfaces[other].kind,
-                         f"beside the softening joints of interfaces[{i}] (G_F): their settle "
-                         "takes no contact or brittle cohesive pairs yet; give every relaxed "
-                         "interface G_F, or none")
     if s.dynamics is not None:
         raise SceneError(f"interfaces[{i}].G_F", s.interfaces[i].G_F, "softening joints are "
                          "a static analysis: the explicit run's contact does not soften")
@@ -349,30 +340,32 @@ ADJACENT = {"bottom": ("left", "right"), "top": ("left", "right"),
             "left": ("bottom", "top"), "right": ("bottom", "top")}
 
 
-def faces_beside_joints(s) -> bool:
-    """Whether the scene's cracks are cohesive faces beside interfaces that all soften:
-    every solve is then the one pair problem of :mod:`decm_fast.contact.face_joints`,
-    platen included."""
+def faces_settled_with_joints(s) -> bool:
+    """Whether the scene's cracks are settled with its interfaces by the joints' Newton
+    method (cohesive faces beside any interface, free faces beside softening joints): every
+    solve is then the one pair problem of :mod:`decm_fast.contact.face_joints`, platen
+    included."""
     relaxed = s.relaxed_sides()
-    return s.fracture is not None and s.fracture.cohesive and bool(relaxed) and \
-        all(spec.softens for spec in relaxed.values())
+    return s.fracture is not None and bool(relaxed) and (
+        s.fracture.cohesive or any(spec.softens for spec in relaxed.values()))
 
 
 def check_platens(s) -> None:
     """A platen's edge moves as one in its components, so none of its nodes (corners
     included) may be held in them otherwise; it is solved with the contact pairs or by
-    superposition on a linear bonded model, with crack growth only as cohesive faces beside
-    softening joints (:func:`faces_beside_joints`), not with effective laws."""
+    superposition on a linear bonded model, with crack growth only where the faces are
+    settled with the joints (:func:`faces_settled_with_joints`), not with effective laws."""
     W, H = s.grid.extent
     tol = tolerance(s)
     for i, ld in enumerate(s.loads):
         if ld.kind != "platen":
             continue
         key = f"loads[{i}]"
-        if (s.fracture is not None or s.cracks) and not faces_beside_joints(s):
+        if (s.fracture is not None or s.cracks) and not faces_settled_with_joints(s):
             raise SceneError(f"{key}.kind", ld.kind, "a platen is not solved with crack "
-                             "growth ([fracture] or [[cracks]]) yet, except with cohesive "
-                             "faces beside softening joints (one pair problem)")
+                             "growth ([fracture] or [[cracks]]) yet, except where the faces "
+                             "are settled with the interfaces' joints (cohesive faces beside "
+                             "any interface, free faces beside softening joints)")
         effective = [k for k, m in s.materials.items()
                      if getattr(m, "law", None) is not None and m.law.effective]
         if effective:

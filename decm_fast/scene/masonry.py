@@ -111,9 +111,11 @@ class Masonry:
                 raise e.under("brick_crack") from None
             if self.G_F is None:
                 raise SceneError("G_F", MISSING_VALUE, "is required by brick_crack: a "
-                                 "softening brick crack beside brittle joints is refused (their "
-                                 "settles take no softening pairs); give the joints G_F "
-                                 "(Lourenco-Rots), or leave brick_crack out")
+                                 "softening brick crack makes the joints' Newton settle take "
+                                 "the wall's brittle joints too, which break one tie at a "
+                                 "time, a Newton solve or more each, and do not converge on "
+                                 "a wall; give the joints G_F (Lourenco-Rots), or leave "
+                                 "brick_crack out")
 
     @property
     def columns(self) -> int:
