@@ -46,8 +46,9 @@ class PairLaws:
     - ``kind``: :data:`CONTACT` (unilateral contact with Coulomb ``friction``, a penalty
       normal in compression and a penalty stick bounded by ``friction`` times it, as the
       face law has them once a face is closed; a ``brittle`` one is a brittle cohesive
-      interface's pair, tied until its strength, :func:`~.laws.force_ratios`), :data:`FACE` (a cohesive crack face: the ``curve`` in the
-      effective opening of weight ``beta``, secant unloading; contact when closed) or
+      interface's pair, tied until its strength, :func:`~.laws.force_ratios`),
+      :data:`FACE` (a cohesive crack face: the ``curve`` in the effective opening of
+      weight ``beta``, secant unloading; contact when closed) or
       :data:`JOINT` (Lourenco & Rots' interface: tension cut-off ``f_t`` softening along
       the ``curve`` with ``G_F``, Coulomb ``cohesion`` softening exponentially with
       ``G_F_II``, its friction coefficient from ``friction`` to ``residual_friction`` as the
