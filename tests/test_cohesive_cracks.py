@@ -377,3 +377,22 @@ def test_the_load_curve_carries_the_energy_the_faces_dissipated():
     assert curve.dissipated[0] == 0.0
     assert curve.dissipated[-1] == pytest.approx(G_F * H * T, rel=1e-9)
     assert (np.diff(curve.dissipated) >= 0).all()
+
+
+def test_an_intact_face_in_compression_yields_in_shear_past_beta_f_t_plus_coulomb():
+    # what bounds a tied (intact) face: in tension its Camacho-Ortiz effective traction;
+    # in compression its shear less mu |t_n|, over beta (before, an intact face in
+    # compression never yielded, and a compressed prism's shear cracks carried 17 times
+    # their compression)
+    from decm_fast.contact.face_law import effective_traction
+
+    f_t, beta, mu = 3e6, 0.5, 0.6
+    t_n = np.array([2e6, -10e6, -10e6, -10e6, 0.0])
+    t_t = np.array([0.0, beta * f_t + mu * 10e6 - 1.0, beta * f_t + mu * 10e6 + 1.0,
+                    -(beta * f_t + mu * 10e6 + 1.0), beta * f_t])
+    eff = effective_traction(t_n, t_t, beta, mu)
+    assert eff[0] == pytest.approx(2e6)  # pure tension: t_n itself
+    assert eff[1] < f_t < eff[2]  # compression: the shear strength beta f_t + mu |t_n|
+    assert eff[3] == pytest.approx(eff[2])  # either sense of the shear
+    assert eff[4] == pytest.approx(f_t)  # no normal traction: |t_t| / beta
+    assert effective_traction(t_n[1:2], np.array([5e7]), 0.0, mu)[0] == 0.0  # beta = 0

@@ -128,7 +128,22 @@ def face_law(laws, start: dict, kn: np.ndarray, p: np.ndarray, w_n, w_t):
     return out, tangent
 
 
+def effective_traction(t_n, t_t, beta, friction) -> np.ndarray:
+    """A tied (intact) face's effective traction, what its strength ``f_t`` bounds:
+    ``sqrt(<t_n>^2 + (s / beta)^2)`` with ``s`` its shear less the Coulomb friction
+    ``mu <-t_n>`` that a closed face adds to the curve's ``beta T`` once it has yielded. In
+    compression the face then yields in shear at ``beta f_t + mu |t_n|``, where its law
+    takes over with that same traction; without the friction term an intact face in
+    compression never yielded at all (a concrete prism's shear cracks carried 17 times
+    their compression)."""
+    s = np.maximum(np.abs(t_t) - friction * np.maximum(-t_n, 0.0), 0.0)
+    beta = np.asarray(beta, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        shear = np.where(beta > 0, s / np.where(beta > 0, beta, 1.0), 0.0)
+    return np.sqrt(np.maximum(t_n, 0.0) ** 2 + shear ** 2)
+
+
 def face_excess(laws, sigma: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """A tied face's effective traction past its strength, relative to it."""
-    return (np.sqrt(np.maximum(sigma, 0.0) ** 2 + (tau / laws.beta) ** 2) - laws.f_t) / \
-        laws.f_t
+    """A tied face's effective traction (:func:`effective_traction`) past its strength,
+    relative to it."""
+    return (effective_traction(sigma, tau, laws.beta, laws.friction) - laws.f_t) / laws.f_t

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from ..contact.face_law import effective_traction
 from ..contact.softening import Softening
 from ..errors import ConvergenceError, Failure
 from ..solvers.history import History
@@ -45,6 +46,7 @@ from ..solvers.history import History
 log = logging.getLogger(__name__)
 
 MAX_NEWTON = 60  # Newton iterations within one state pattern
+MAX_FLIPS = 3  # changes of one pair straight back to its previous state, in one settle
 # below this fraction of w_c an effective opening counts as this fraction: the secant
 # T / delta of a face that has just yielded is finite (a stiff initial branch holding
 # 1e-8 of G_F), and Camacho-Ortiz's tangent has no 0 / 0
@@ -165,6 +167,7 @@ class FaceSettle:
         """The step's faces from the history (``delta_max``, ``yielded``), the tie pattern
         to start from (``tied``, ``offset_t``) and a first guess ``u0`` (None: zero)."""
         tied = tied.copy()
+        yielded = yielded.copy()
         offset_t = offset_t.copy()
         # where each pair's slip stood when the step began: a face that closes in this step
         # sticks there (the iterates between are no path)
@@ -173,6 +176,7 @@ class FaceSettle:
         u[sys.held] = sys.values[sys.held]
         changes = 0
         last = None
+        flips = np.zeros(len(tied), dtype=np.int64)  # per pair: changes straight back
         sense = np.zeros(len(tied))  # per tied pair: 0 sticking, +1 / -1 slipping that way
         # the pairs on the envelope: chosen before the iterations, judged after them
         w_n, w_t = u[sys.bn] - u[sys.an], u[sys.bt] - u[sys.at]
@@ -215,17 +219,26 @@ class FaceSettle:
             p, kind, measure = change
             history.changes.append((step, p, kind, measure))
             undo = {"release": "close", "close": "release", "slip": "stick", "stick": "slip"}
-            if last == (p, undo[kind]):
+            flips[p] += last == (p, undo[kind])
+            if flips[p] > MAX_FLIPS:
+                # a face at the edge of contact (t_n near zero) may open and close again
+                # once or twice as its neighbours change (a compressed prism's shear cracks
+                # failing together); one that keeps doing it chatters
                 raise ConvergenceError(
                     f"step {step}: cohesive crack face pair {p} is released and closed again "
-                    "(chattering)", history, Failure.CHATTERING)
+                    f"{flips[p]} times (chattering)", history, Failure.CHATTERING)
             last = (p, kind)
             changes += 1
             if changes > self.max_changes:
                 raise ConvergenceError(
                     f"step {step}: the cohesive crack faces still change state after "
                     f"{self.max_changes} changes", history, Failure.MAX_CYCLES)
-            if kind == "release":
+            if kind == "release" and not yielded[p] and t_n[p] <= 0.0:
+                # a new face yielding in compression (in shear) is a closed face from now
+                # on, sticking where it is: Coulomb decides next whether it slips (released
+                # to the curve, it would overlap and close again at once)
+                yielded[p], sense[p], offset_t[p] = True, 0.0, w_t[p]
+            elif kind == "release":
                 # one face at a time: releasing every face past f_t together (tried, within
                 # 0.8 of the worst) broke the snap-back bar of tests/test_cohesive_cracks.py
                 # through in one step, a jump its check no longer saw
@@ -277,15 +290,15 @@ class FaceSettle:
     def _next_change(self, tied, yielded, sense, t_n, t_t, w_n, w_t, offset_t, u):
         """The pair most past its state's law (pair, "release", "close", "slip" or
         "stick", measure), or None. A tied new face yields where its effective traction
-        ``sqrt(<t_n>^2 + (t_t / beta)^2)`` passes ``f_t`` in tension; a tied face that had
-        yielded opens in tension; a cohesive face that overlaps closes; a closed face (one
-        that had yielded) slips where its tangential traction passes mu |t_n| (Coulomb),
-        and sticks again where its slip turns back."""
+        passes ``f_t`` (:func:`~decm_fast.contact.face_law.face_excess`: in compression its
+        shear less Coulomb's mu |t_n|); a tied face that had yielded opens in tension; a
+        cohesive face that overlaps closes; a closed face (one that had yielded) slips
+        where its tangential traction passes mu |t_n| (Coulomb), and sticks again where its
+        slip turns back."""
         f_t = self.law.f_t
-        b = self.beta
-        eff = np.sqrt(np.maximum(t_n, 0.0) ** 2 + ((t_t / b) ** 2 if b > 0 else 0.0))
         none = np.full(len(tied), -np.inf)
-        fresh = np.where(tied & ~yielded & (t_n > 0), eff / f_t - 1.0, none)
+        eff = effective_traction(t_n, t_t, self.beta, self.friction)
+        fresh = np.where(tied & ~yielded, eff / f_t - 1.0, none)
         reopen = np.where(tied & yielded, t_n / f_t, none)
         uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
         close = np.where(~tied, -w_n / uscale, none)
