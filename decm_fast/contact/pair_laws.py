@@ -5,8 +5,9 @@ A caller builds one :class:`PairLaws` for the pairs of its :class:`~decm_fast.me
 (same order, same length) and hands it to :func:`~.joints.settle_joints` with the
 :class:`~.problem.PairProblem` of those pairs:
 
-- the scene's interfaces: :meth:`PairLaws.from_scene` (contact pairs as today, a cohesive
-  interface with ``G_F`` a Lourenco-Rots joint);
+- the scene's interfaces: :meth:`PairLaws.from_scene` where some interface softens, or
+  :meth:`PairLaws.of_interfaces` (a cohesive interface with ``G_F`` a Lourenco-Rots
+  joint, a contact interface's pairs contact, a brittle one's tied until its strength);
 - crack faces (the crack analysis): :meth:`PairLaws.faces` gives every pair the cohesive
   face law of one :class:`~.softening.Softening` curve (Camacho-Ortiz with weight ``beta``,
   secant unloading, contact with ``friction`` when closed); :meth:`PairLaws.join` puts
