@@ -132,10 +132,12 @@ def effective_traction(t_n, t_t, beta, friction) -> np.ndarray:
     """A tied (intact) face's effective traction, what its strength ``f_t`` bounds:
     ``sqrt(<t_n>^2 + (s / beta)^2)`` with ``s`` its shear less the Coulomb friction
     ``mu <-t_n>`` that a closed face adds to the curve's ``beta T`` once it has yielded. In
-    compression the face then yields in shear at ``beta f_t + mu |t_n|``, where its law
-    takes over with that same traction; without the friction term an intact face in
-    compression never yielded at all (a concrete prism's shear cracks carried 17 times
-    their compression)."""
+    compression the face then yields in shear at ``beta f_t + mu |t_n|``, where the law
+    here (:func:`face_law`) takes over with that same traction; the faces' own settle
+    (:mod:`decm_fast.fracture.cohesive_faces`) keeps Coulomb's ``mu |t_n|`` alone for a
+    closed face, so there the face drops ``beta f_t`` as it yields. Without the friction
+    term an intact face in compression never yielded at all (a concrete prism's shear
+    cracks carried 17 times their compression)."""
     s = np.maximum(np.abs(t_t) - friction * np.maximum(-t_n, 0.0), 0.0)
     beta = np.asarray(beta, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -290,8 +290,9 @@ class FaceSettle:
     def _next_change(self, tied, yielded, sense, t_n, t_t, w_n, w_t, offset_t, u):
         """The pair most past its state's law (pair, "release", "close", "slip" or
         "stick", measure), or None. A tied new face yields where its effective traction
-        passes ``f_t`` (:func:`~decm_fast.contact.face_law.face_excess`: in compression its
-        shear less Coulomb's mu |t_n|); a tied face that had yielded opens in tension; a
+        passes ``f_t`` (:func:`~decm_fast.contact.face_law.effective_traction`: in
+        compression its shear less Coulomb's mu |t_n|; yielding there, it keeps the
+        friction alone, brittle in shear by beta f_t); a tied face that had yielded opens in tension; a
         cohesive face that overlaps closes; a closed face (one that had yielded) slips
         where its tangential traction passes mu |t_n| (Coulomb), and sticks again where its
         slip turns back."""
