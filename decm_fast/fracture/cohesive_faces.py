@@ -221,9 +221,8 @@ class FaceSettle:
             undo = {"release": "close", "close": "release", "slip": "stick", "stick": "slip"}
             flips[p] += last == (p, undo[kind])
             if flips[p] > MAX_FLIPS:
-                # a face at the edge of contact (t_n near zero) may open and close again
-                # once or twice as its neighbours change (a compressed prism's shear cracks
-                # failing together); one that keeps doing it chatters
+                # a face at the edge of contact may open and close again once or twice as
+                # its neighbours change (a prism's shear cracks failing together)
                 raise ConvergenceError(
                     f"step {step}: cohesive crack face pair {p} is released and closed again "
                     f"{flips[p]} times (chattering)", history, Failure.CHATTERING)
