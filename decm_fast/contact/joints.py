@@ -24,7 +24,8 @@ system, which the linear solve meets exactly).
 
 Snap-back: the sign of the reduced system's determinant is read at every iteration. A
 converged step whose determinant is negative has passed a limit point of the controlled
-structure, and so has a step whose iterations do not converge after meeting one: either is
+structure, and so has a step whose iterations do not converge after meeting one with its
+last pattern of ties (the first iterate after a tie leaves, overloaded, says nothing): either is
 a :class:`~decm_fast.errors.ConvergenceError` naming the step and the snap-back, never a
 jump returned as the curve.
 """
@@ -46,7 +47,7 @@ from .problem import PairProblem, PairSolution
 
 log = logging.getLogger(__name__)
 
-MAX_ITER = 40  # Newton iterations of one solve (besides one per tie released)
+MAX_ITER = 40  # Newton iterations of one solve with one pattern of ties
 MAX_CUTS = 6  # halvings of a step that does not converge
 # a rigid joint's elastic stiffness once it has yielded, as a multiple of the largest
 # diagonal entry of S per its area: the LU of the pair system stays far from its precision
@@ -185,13 +186,16 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
     fscale = max(float(np.abs(r0).max(initial=0.0)),
                  float((laws.area * np.where(np.isfinite(laws.f_t), laws.f_t, 0.0)).max()),
                  1e-300)
-    negative = None  # the first iteration whose determinant was negative
+    negative = None  # the first iteration of these ties whose determinant was negative
     state = Linearised(prob, laws, start, kn, ks, r0, held, offset)
     now = state.at(u, tied)
-    it, released = 0, 0
-    # each release of a tie is an iteration more: a tie leaves once, so they are bounded
-    while it < min(MAX_ITER, max_cycles) + released:
+    it, since = 0, 0
+    # the iterations are capped per pattern of ties: each release starts the count again
+    # (a new crack's faces leave their ties one by one, a few iterations each), and a tie
+    # leaves once, so the solve is bounded by the ties' number times the cap
+    while since < min(MAX_ITER, max_cycles):
         it += 1
+        since += 1
         sol, sign = prob.solve_linear(tied, tied, offset, *springs_linear(laws, now, u), r0,
                                       held)
         if sol is None:
@@ -230,7 +234,7 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
             # before the next is judged (releasing all of them at once releases some that
             # the first one's softening would unload, and Newton then finds no way back)
             tied[int(np.argmax(over))] = False
-            released += 1
+            since, negative = 0, None  # an overloaded tie's determinant says nothing
             log.debug("joints: step %d: a tie yields (%d past the law)", step,
                       int((over > tol).sum()))
             now = state.at(u, tied)
