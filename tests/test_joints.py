@@ -305,3 +305,29 @@ def test_a_brittle_joint_beside_a_softening_one_breaks_at_its_strength():
     assert F[k] <= 0.5 * FT * AREA * (1 + 1e-9)
     assert F[k] > 0.45 * FT * AREA  # the step before the break lies within a step of it
     assert np.abs(F[k + 1:]).max() < 1e-9 * FT * AREA
+
+
+def test_a_brittle_joint_of_many_pairs_breaks_whole_within_one_step():
+    # the column above, squeezed and sheared, with a brittle Mohr-Coulomb joint of 60 pairs:
+    # pushed past its strength in one step, every tie leaves in one solve, one at a time,
+    # each then slipping by friction (a few iterations each). The iterations are capped per
+    # pattern of ties, so the step converges uncut (capped in all at 40 plus one per tie,
+    # the solve ran out after some 40 ties, and the step was cut)
+    squeeze = 1e-6 * 3 * H
+    scene = d.Scene(
+        grid=d.Grid(rows=3, cols=1, size=(H, H)), mesh=d.MeshOptions(size=H / 60),
+        materials={"m": d.Material(E=E, nu=0.0)}, elements=d.Elements(material="m"),
+        supports=(d.Support(edge="bottom", fix=("x", "y")),),
+        loads=(d.Load(kind="displacement", edge="top",
+                      value={"x": 1000 * squeeze, "y": -squeeze}),),
+        interfaces=(d.Interface(kind="cohesive", between="rows", rows=(0,), friction=0.6,
+                                tensile_strength=1e9, cohesion=1e9, G_F=GF, G_F_II=GF),
+                    d.Interface(kind="cohesive", between="rows", rows=(1,), friction=0.6,
+                                tensile_strength=FT, cohesion=FT)),
+        steps=d.Steps(count=1), analysis=d.Analysis(thickness=T),
+    ).with_solver(method="monolithic", contact="newton", check=False)
+    res = d.solve(scene)
+    r = res.model.reactions(res.steps[0].u, res.steps[0].loads).reshape(-1, 2)
+    top = res.model.mesh.points[:, 1] > 3 * H - 1e-9
+    shear, normal = np.abs(r[top].sum(axis=0))
+    assert shear == pytest.approx(0.6 * normal, rel=1e-6)  # broken whole: friction alone
