@@ -380,3 +380,51 @@ def test_a_prism_between_friction_platens_softens_through_its_cracks():
     assert abs(stress[k] - 1.0) <= 0.15  # f_cm is the law's own strength
     assert stress[k + 1:].min() < 0.7 * stress[k]  # and softens
     assert len(res.run.cracks.cracks) > 2  # through cracks that grew (two are the platens')
+
+
+def platen_interfaces(scene):
+    """The prism ``scene`` with its platens held by contact interfaces (friction 0.3)
+    instead of initial cracks along its ends."""
+    rows = scene.grid.rows
+    return replace(scene, cracks=(), interfaces=(
+        d.Interface(kind="contact", between="rows", rows=(0, rows - 2), friction=0.3),))
+
+
+def test_effective_laws_beside_contact_interfaces_are_iterated():
+    """An effective law beside contact interfaces, no crack: the h/d = 1 prism with its
+    platens on contact interfaces. Its secant iterations go around the pair solves (the
+    contact settles alone took the moduli as they were, and the run was silently linear);
+    the platens stick, so it is the prism bonded to them, a bonded secant run, to 1e-6."""
+    from decm_fast.scene.workloads import concrete_prism
+
+    base = concrete_prism(1, count=4, mesh=0.02, strain=1.0e-3)
+    res = d.solve(replace(platen_interfaces(base), fracture=None))
+    bonded = d.solve(replace(base, cracks=(), fracture=None))
+    assert res.at_step(len(res.steps) - 1).secant[:, 1].min() < 0.99  # the law at work
+    a, b = res.load_curve().load, bonded.load_curve().load
+    assert np.abs(a - b).max() < 1e-6 * np.abs(b).max()
+    assert (np.abs(np.diff(b)) < 0.99 * np.abs(b[0])).any()  # softer than linear
+
+
+def test_effective_laws_crack_beside_contact_interfaces():
+    """An effective law in a cracking run beside contact interfaces: the h/d = 1 prism of
+    the synthetic concrete with its platens on contact interfaces. Every solve is a pair
+    solve, the secant iterations around it. Before the first crack it is the prism bonded
+    to its platens without cracks (a bonded secant run: the platens stick) to 1e-6; its
+    cracks then start near the law's strength and grow, every step passing the
+    equilibrium check."""
+    from decm_fast.scene.workloads import concrete_prism
+
+    base = concrete_prism(1, count=12, mesh=0.02)
+    scene = platen_interfaces(base).with_solver(check=True)
+    res = d.solve(scene)
+    bonded = d.solve(replace(base, cracks=(), fracture=None, steps=d.Steps(count=12)))
+    f_c = scene.materials["concrete"].f_c
+    curve = res.load_curve(onsets=True)
+    k = int(np.flatnonzero(curve.onset)[0])  # the first crack's onset
+    assert curve.step[k] == 6
+    without = bonded.load_curve().load
+    assert np.abs(curve.load[:5] - without[:5]).max() < 1e-6 * without[4]
+    assert abs(curve.load[k] / (scene.grid.widths[0] * f_c) - 1.0) <= 0.15
+    assert len(res.run.cracks.cracks) >= 2
+    assert res.steps[-1].equilibrium.residual <= res.steps[-1].equilibrium.bound

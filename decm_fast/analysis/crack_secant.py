@@ -41,8 +41,9 @@ def secant_solve(state: CrackState, options: SolverOptions, contact: ContactSolv
     then, while faces touch, those around the contact solve (:class:`FaceSecant`). Faces
     that open again give the free iterations back."""
     model = state.model
-    if state.pieces.free:  # a piece stands on its faces only: every solve is a contact one,
-        # the crack pairs' problem following the elements whose state changed
+    if pair_solves(state):  # every solve is a pair one (a piece stands on its faces only,
+        # or the interfaces' twin pairs are in the problem), the pairs' problem following
+        # the elements whose state changed
         secant = None
         field = contact(None, None)
         u = field.u
@@ -63,6 +64,13 @@ def secant_solve(state: CrackState, options: SolverOptions, contact: ContactSolv
     if steps.opened:  # the faces opened: the free iterations
         return secant_solve(state, options, contact, factor, step, condense_every)
     return steps.field
+
+
+def pair_solves(state: CrackState) -> bool:
+    """Whether every solve of the state is a pair solve, with no free solve before it: a
+    piece stands on its crack faces only, or the scene's interfaces are relaxed (their twin
+    pairs settled with the faces; the run then has no solver of the joined structure)."""
+    return bool(state.pieces.free) or state.twins is not None
 
 
 class FaceSecant(SecantSteps):
@@ -113,9 +121,9 @@ class FaceSecant(SecantSteps):
         model.set_secant(model.secant_moduli(x_next, self.delta_T)[:, 1], self.tol)
         self.state.secant_iterations += 1
         frozen = not self.delta_T and k < self.condense_every
-        self.field = self.contact(None if self.state.pieces.free else self.field.u,
-                                  x_next if frozen else None)
-        if self.field.contact is None and not self.state.pieces.free:
+        pairs = pair_solves(self.state)
+        self.field = self.contact(None if pairs else self.field.u, x_next if frozen else None)
+        if self.field.contact is None and not pairs:
             if self.secant is not None:
                 self.secant.factorize_state()
             self.opened = True

@@ -208,7 +208,7 @@ def solve_static(scene: Scene, progress=None, comm=None, checkpoint: Checkpoint 
     comm = world() if comm is None else comm
     check_memory(scene)
     saved = checkpoint.load() if resume and checkpoint is not None else None
-    if scene.fracture is not None or scene.cracks:
+    if scene.fracture is not None or scene.cracks or secant_beside_interfaces(scene):
         return _cracking(scene, opts, comm, progress, checkpoint, saved)
     t0 = time.perf_counter()
     mesh = build_mesh(scene, share=mesh_share(scene, comm))
@@ -228,6 +228,15 @@ def solve_static(scene: Scene, progress=None, comm=None, checkpoint: Checkpoint 
     if opts.check:
         compare_with_monolithic(result)
     return result
+
+
+def secant_beside_interfaces(scene: Scene) -> bool:
+    """Whether the scene has effective laws beside relaxed interfaces: their secant
+    iterations go around the pair solves of the cracking analysis (:mod:`.crack_secant`),
+    which then runs with no crack (the contact settles of :class:`StaticAnalysis` take the
+    moduli as they are)."""
+    return bool(scene.relaxed_sides()) and any(
+        m.law is not None and m.law.effective for m in scene.materials.values())
 
 
 def mesh_share(scene: Scene, comm) -> Share | None:

@@ -176,19 +176,14 @@ def check_crack_scope(s) -> None:
     faces beside contact or brittle cohesive interfaces settled by the contact settles
     (:mod:`decm_fast.contact.pair_frames`), cohesive faces beside any interface and free
     faces beside softening joints (``G_F``) by the joints' Newton method
-    (:mod:`decm_fast.contact.face_joints`). Refused: effective laws beside interfaces (their
-    secant iterations do not go through the interface's pairs yet), and an initial crack
-    that reaches a relaxed side (a crack keeps a tip size away from an interface: it stops
+    (:mod:`decm_fast.contact.face_joints`); effective laws take their secant iterations
+    around those pair solves (:mod:`decm_fast.analysis.crack_secant`). Refused: an initial
+    crack that reaches a relaxed side (a crack keeps a tip size away from an interface: it stops
     there or crosses it, :mod:`decm_fast.fracture.interfaces`)."""
     if not (s.fracture is not None or s.cracks):
         return
     if not s.relaxed_sides():
         return
-    for name, m in s.materials.items():
-        if m.law is not None and m.law.effective:
-            raise SceneError(f"materials.{name}.law", m.law.kind, "effective laws in a "
-                             "cracking run with contact or cohesive interfaces: their secant "
-                             "iterations do not go through the interfaces' pairs yet")
     seg, keys = s.relaxed_segments()
     for i, c in enumerate(s.cracks):
         dist = segment_distance(np.array(c.start, float), np.array(c.end, float), seg)
