@@ -289,8 +289,10 @@ def inclusions_overlap(ia, ib, target: float) -> bool:
 
 def check_control(s) -> None:
     """``[steps] control`` (the opening control) follows the softening joints' jumps: it
-    needs softening joints on every relaxed side, the pairs it advances. (Softening joints
-    are refused before this in a dynamic run and beside crack growth.)"""
+    needs softening joints on every relaxed side, the pairs it advances, and neither
+    cracks nor effective laws: the cracking analysis, which also takes the secant
+    iterations of effective laws beside interfaces, follows the scene's own control only.
+    (Softening joints are refused before this in a dynamic run.)"""
     c = s.steps.control
     if c is None:
         return
@@ -299,3 +301,14 @@ def check_control(s) -> None:
         raise SceneError("steps.control.kind", c.kind, "advances the jumps of softening "
                          "joints: the scene needs cohesive interfaces with G_F on every "
                          "relaxed side" + ("" if specs else " (it has none)"))
+    # a cracking run, and effective laws beside interfaces (their secant iterations go
+    # around the cracking analysis' pair solves), follow the scene's own control only
+    if s.fracture is not None or s.cracks:
+        raise SceneError("steps.control.kind", c.kind, "is not built for a run with cracks "
+                         "([fracture] or [[cracks]]): leave it out, and the load steps "
+                         "follow the scene's displacement control (a run stops, naming the "
+                         "step, where the curve snaps back)")
+    for name, m in s.materials.items():
+        if m.law is not None and m.law.effective:
+            raise SceneError("steps.control.kind", c.kind, "is not built with effective "
+                             f"laws (materials.{name}.law): leave one of them out")
