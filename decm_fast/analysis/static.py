@@ -235,8 +235,7 @@ def secant_beside_interfaces(scene: Scene) -> bool:
     iterations go around the pair solves of the cracking analysis (:mod:`.crack_secant`),
     which then runs with no crack (the contact settles of :class:`StaticAnalysis` take the
     moduli as they are)."""
-    return bool(scene.relaxed_sides()) and any(
-        m.law is not None and m.law.effective for m in scene.materials.values())
+    return bool(scene.relaxed_sides()) and bool(scene.effective_laws)
 
 
 def mesh_share(scene: Scene, comm) -> Share | None:

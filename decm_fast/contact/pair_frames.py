@@ -79,7 +79,7 @@ def junction_pairs(scene) -> bool:
     ``tests/test_effective_law.py``: the secant state still changing by 0.004 after 200
     iterations at step 6), so both keep one pair per copy there, as before."""
     fr = scene.fracture
-    effective = any(m.law is not None and m.law.effective for m in scene.materials.values())
+    effective = bool(scene.effective_laws)
     return not effective and not (fr is not None and fr.cohesive)
 
 

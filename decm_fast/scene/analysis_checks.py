@@ -164,7 +164,7 @@ def check_solver(s) -> None:
         why = "contact and cohesive interfaces (the pair condensation would relax once per pair)"
     elif s.fracture is not None or s.cracks:
         why = "cracks"
-    elif any(m.law is not None and m.law.effective for m in s.materials.values()):
+    elif s.effective_laws:
         why = "effective laws"
     if why is not None:
         raise SceneError("solver.method", "dynamic-relaxation", f"solves bonded linear "

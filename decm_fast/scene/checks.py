@@ -308,7 +308,6 @@ def check_control(s) -> None:
                          "([fracture] or [[cracks]]): leave it out, and the load steps "
                          "follow the scene's displacement control (a run stops, naming the "
                          "step, where the curve snaps back)")
-    for name, m in s.materials.items():
-        if m.law is not None and m.law.effective:
-            raise SceneError("steps.control.kind", c.kind, "is not built with effective "
-                             f"laws (materials.{name}.law): leave one of them out")
+    if s.effective_laws:
+        raise SceneError("steps.control.kind", c.kind, "is not built with effective laws "
+                         f"(materials.{s.effective_laws[0]}.law): leave one of them out")

@@ -94,6 +94,12 @@ class Scene:
         """The materials in index order: the table the triangles' material indices point into."""
         return tuple(self.materials[n] for n in self.material_names)
 
+    @property
+    def effective_laws(self) -> tuple[str, ...]:
+        """The names of the materials that follow an effective law (in index order)."""
+        return tuple(n for n, m in self.materials.items()
+                     if m.law is not None and m.law.effective)
+
     def element_material(self, row: int, col: int) -> str:
         name = self.elements.material
         for ov in self.elements.override:
