@@ -118,7 +118,7 @@ def test_a_crack_meeting_a_weak_bond_head_on_detaches_the_inclusion_both_ways():
     faces = res.run.cracks.faces
     _, _, in_contact = crack_pairs(faces, 0.6, res.model.fixed)
     assert in_contact.all()
-    junction = np.flatnonzero(np.abs(faces.points - arrival).max(axis=1) < 1e-9)
+    junction = np.flatnonzero(np.abs(faces.points - arrival).max(axis=1) < 1e-6)
     assert len(junction) == 3  # one pair across each face meeting at the branching point
     assert len(np.unique(np.concatenate([faces.a[junction], faces.b[junction]]))) == 3
     opening = faces.opening(res.u)

@@ -48,7 +48,7 @@ def kkt_on(res, closed: np.ndarray):
 
 
 def junction_pairs(faces) -> np.ndarray:
-    return np.flatnonzero(np.abs(faces.points - CENTRE).max(axis=1) < 1e-9)
+    return np.flatnonzero(np.abs(faces.points - CENTRE).max(axis=1) < 1e-6)
 
 
 def test_every_pair_of_a_t_junction_is_a_contact_pair():
@@ -92,3 +92,100 @@ def test_coulomb_holds_at_the_junction(method):
         assert np.abs(np.abs(T[slip]) - mu * N[slip]).max(initial=0.0) <= 1e-8 * scale
         assert (np.abs(T[stick]) <= mu * N[stick] + 1e-8 * scale).all()
     assert (res.steps[-1].contact.state[j] != OPEN).any()  # the junction carries load
+
+
+# ---------------------------------------------------------------- cohesive faces
+# Cohesive faces settle the junction too, every pair in its own frame: where all three pairs
+# of a junction are tied, the ties and the private frames' bindings close a cycle and some
+# bindings are redundant (decm_fast.fracture.face_ties.redundant_bindings)
+Y_JUNCTION = np.array([L / 2, 0.075])
+
+
+def cohesive_cracks(shape: str, f_t: float, method: str = "monolithic",
+                    count: int = 2) -> d.Scene:
+    """The plate held at its bottom and pushed at its top to the right and down, with two
+    cohesive initial cracks meeting at a junction: ``"t"``, the T of :func:`t_junction`
+    (their tips would grow, so the strength stays far above the stresses); ``"y"``, a crack
+    across the plate from side to side and a branch from its middle to the left side (no
+    tip: the faces may yield, nothing grows)."""
+    if shape == "t":
+        a = math.radians(30.0)
+        t = np.array([math.cos(a), math.sin(a)])
+        n = np.array([-t[1], t[0]])
+        ends = ((CENTRE - 0.02 * t, CENTRE + 0.02 * t), (CENTRE, CENTRE + 0.015 * n))
+    else:
+        ends = ((np.array([0.0, 0.06]), np.array([L, 0.09])), (Y_JUNCTION, np.array([0.0, 0.12])))
+    return d.Scene(
+        grid=d.Grid(rows=3, cols=3, size=(L / 3, L / 3)), mesh=d.MeshOptions(size=0.01),
+        materials={"matrix": d.Material(E=3e10, nu=0.2, f_t=f_t, f_c=10 * f_t, G_F=100.0)},
+        supports=(d.Support(edge="bottom", fix=("x", "y")),),
+        loads=(d.Load(kind="displacement", edge="top", value={"x": 2e-5, "y": -1e-5}),),
+        cracks=tuple(d.Crack(start=tuple(s), end=tuple(e), faces="cohesive") for s, e in ends),
+        fracture=d.Fracture(crack_friction=0.6, tip_radius=0.004, nucleation=False,
+                            faces="cohesive"),
+        steps=d.Steps(count=count), solver=d.SolverOptions(method=method, check=False))
+
+
+def tied_whole(res) -> np.ndarray:
+    """The field with every face pair's copies moving as one (each copy tied to the first of
+    the copies its pairs join: a junction's cycle of three ties counted once), by one
+    sparse saddle-point solve on the global stiffness."""
+    from scipy.sparse.csgraph import connected_components
+    model, faces = res.model, res.run.cracks.faces
+    K, f = model.global_stiffness(), model.global_load(model.loads())
+    fixed, up = model.fixed, model.prescribed()
+    nodes = model.n_dofs // 2
+    _, group = connected_components(sp.coo_matrix(
+        (np.ones(len(faces.a)), (faces.a, faces.b)), shape=(nodes, nodes)), directed=False)
+    first = np.full(group.max() + 1, nodes)
+    np.minimum.at(first, group, np.arange(nodes))
+    dep = np.flatnonzero(first[group] != np.arange(nodes))
+    root, q = first[group[dep]], len(dep)
+    rows = np.concatenate([np.arange(q), np.arange(q), q + np.arange(q), q + np.arange(q)])
+    cols = np.concatenate([2 * dep, 2 * root, 2 * dep + 1, 2 * root + 1])
+    vals = np.tile(np.concatenate([np.ones(q), -np.ones(q)]), 2) * K.diagonal().mean()
+    C = sp.csr_matrix((vals, (rows, cols)), shape=(2 * q, model.n_dofs))
+    free = np.flatnonzero(~fixed)
+    rhs = np.concatenate([f[free] - K[free][:, fixed] @ up[fixed], -(C[:, fixed] @ up[fixed])])
+    x = spsolve(sp.bmat([[K[free][:, free], C[:, free].T], [C[:, free], None]]).tocsc(), rhs)
+    u = up.copy()
+    u[free] = x[:len(free)]
+    return u
+
+
+def test_intact_cohesive_faces_at_a_t_junction_hold_the_plate_as_one():
+    res = d.solve(cohesive_cracks("t", 3e9))
+    faces = res.run.cracks.faces
+    j = junction_pairs(faces)
+    assert len(j) == 3  # one pair across each face at the junction
+    assert len(np.unique(np.concatenate([faces.a[j], faces.b[j]]))) == 3
+    st = res.steps[-1].contact
+    assert (st.state == STICK).all() and not st.debonded.any()  # every face intact
+    # every copy moves with the others of its node: one pair left out at the junction (one
+    # frame per copy, before) let the plate open there by 0.2% of its largest displacement
+    u_ref = tied_whole(res)
+    assert np.abs(res.u - u_ref).max() < 1e-8 * np.abs(u_ref).max()
+
+
+@pytest.mark.parametrize("method", ["monolithic", "decm-fast"])
+def test_cohesive_faces_yield_round_a_junction_each_pair_by_its_law(method):
+    res = d.solve(cohesive_cracks("y", 1e5, method, count=3))
+    faces = res.run.cracks.faces
+    j = np.flatnonzero(np.abs(faces.points - Y_JUNCTION).max(axis=1) < 1e-6)
+    assert len(j) == 3
+    for step in res.steps:
+        st = step.contact
+        assert len(st.state) == len(faces)
+        scale = np.abs(step.u).max()
+        assert (st.gap >= -1e-9 * scale).all()  # no face overlaps, the junction's included
+        tied = st.state == STICK
+        # an open face carries the softening curve's traction at most (f_t times its area)
+        area = faces.length * step.model.thickness
+        assert (st.normal_force[~tied] <= 1e5 * area[~tied] * (1 + 1e-9)).all()
+    # the branch's faces open at the junction and the main crack's pair across from the
+    # branch stays intact: the junction's pairs take different states
+    st = res.steps[-1].contact
+    assert (st.state[j] == OPEN).sum() == 2 and (st.state[j] == STICK).sum() == 1
+    if method == "decm-fast":  # the same field as the monolithic run's
+        ref = d.solve(cohesive_cracks("y", 1e5, "monolithic", count=3))
+        assert np.abs(res.u - ref.u).max() < 1e-6 * np.abs(ref.u).max()

@@ -179,7 +179,7 @@ class CrackFaceContact:
         self.own = own
         self.tol = tol
         self.cohesion = cohesion
-        self.junctions = cohesion is None  # every pair of a junction (junction_pairs)
+        self.junctions = True  # every pair of a junction (junction_pairs)
         # the interfaces have softening joints: every solve with twins is the joints' one
         self.joints = False
 
@@ -392,7 +392,7 @@ class CrackFaceContact:
                                np.where(tr.tied, tr.offset_t, start.offset_t), step, tr.u)
         S = prob.S.toarray() if prob.sparse else np.asarray(prob.S)
         system = FaceSystem(S, prob.r0(factor), prob.held, prob.held_values(factor), prob.an,
-                            prob.at, prob.bn, prob.bt)
+                            prob.at, prob.bn, prob.bt, prob.multipliers)
         area = self.face_area(pairs, model.thickness)
         settle = FaceSettle(law, beta, area, pairs.friction, self.options.tol,
                             max_changes=4 * len(pairs) + 20)

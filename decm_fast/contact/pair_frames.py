@@ -73,14 +73,12 @@ def crack_pairs(faces: CrackFaces, friction, fixed: np.ndarray,
 
 def junction_pairs(scene) -> bool:
     """Whether every pair where three crack faces meet is in contact, each in its own frame:
-    with free faces and linear materials. Cohesive faces keep one frame per copy (their
-    settle works on it); with effective laws the secant iterations around the contact did
-    not converge with the junctions' pairs (the concrete prism between friction platens,
-    ``tests/test_effective_law.py``: the secant state still changing by 0.004 after 200
-    iterations at step 6), so both keep one pair per copy there, as before."""
-    fr = scene.fracture
-    effective = bool(scene.effective_laws)
-    return not effective and not (fr is not None and fr.cohesive)
+    with linear materials, free faces or cohesive ones. With effective laws the secant
+    iterations around the contact did not converge with the junctions' pairs (the concrete
+    prism between friction platens, ``tests/test_effective_law.py``: the secant state still
+    changing by 0.004 after 200 iterations at step 6), so there each copy keeps one pair, as
+    before."""
+    return not scene.effective_laws
 
 
 def join_pairs(first: Pairs, second: Pairs) -> Pairs:
@@ -191,6 +189,13 @@ class CrackFaceProblem(PairProblem):
         return scale * sp.csr_matrix((np.concatenate([np.ones(2 * k), v4]),
                                       (np.concatenate([rows, r4]), np.concatenate([priv, c4]))),
                                      shape=(2 * k, n_f + 2 * k))
+
+    @property
+    def multipliers(self) -> np.ndarray:
+        """The unknowns that are the bindings' multipliers (the last ones; none without a
+        private frame)."""
+        k = self._layout[1] if self._layout is not None else 0
+        return np.arange(self.n - 2 * k, self.n) if k else np.zeros(0, dtype=np.int64)
 
     @property
     def saddle(self) -> bool:

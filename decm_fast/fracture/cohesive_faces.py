@@ -36,16 +36,20 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..contact.face_law import effective_traction
 from ..contact.softening import Softening
 from ..errors import ConvergenceError, Failure
 from ..solvers.history import History
+from .face_ties import (checked_solve, projected, redundant_bindings, tie_basis,
+                        tie_eliminated)
 
 log = logging.getLogger(__name__)
 
 MAX_NEWTON = 60  # Newton iterations within one state pattern
+# a residual under this many machine epsilons of |S| |u| sqrt(n) is round-off: the sum
+# S u + r is computed no closer
+ROUNDOFF = 100
 MAX_FLIPS = 3  # changes of one pair straight back to its previous state, in one settle
 # below this fraction of w_c an effective opening counts as this fraction: the secant
 # T / delta of a face that has just yielded is finite (a stiff initial branch holding
@@ -69,7 +73,9 @@ class FaceSystem:
     """The condensed structure at one load factor: ``S`` (n, n) dense, ``r`` the reactions
     with the pairs held at zero, ``held`` the unknowns a support or the control holds and
     their ``values``, and per pair the positions of its copies' normal and tangential
-    unknowns (``an``, ``at`` of copy a, ``bn``, ``bt`` of copy b)."""
+    unknowns (``an``, ``at`` of copy a, ``bn``, ``bt`` of copy b); ``bound`` the unknowns
+    that are the multipliers of bindings (where three faces meet, a copy seen in a frame not
+    its own: S is then a saddle point, :mod:`.face_ties`)."""
 
     S: np.ndarray
     r: np.ndarray
@@ -79,6 +85,7 @@ class FaceSystem:
     at: np.ndarray
     bn: np.ndarray
     bt: np.ndarray
+    bound: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 @dataclass(frozen=True)
@@ -261,11 +268,14 @@ class FaceSettle:
         return FaceTrial(u, w_n, w_t, t_n, t_t, tied, offset_t, dmax, yielded | ~tied)
 
     @staticmethod
-    def _stable(J_ff: np.ndarray, C: np.ndarray, ties: tuple, step: int, history) -> None:
+    def _stable(J_ff: np.ndarray, C: np.ndarray, ties: tuple, n_bound: int, step: int,
+                history) -> None:
         """Raise where the converged state has passed a limit point of the controlled
         structure: the tangent on the ties' null space is no longer positive definite (a
         snap-back: the curve turns back under the scene's control, and a next solution
-        would be a jump)."""
+        would be a jump). With ``n_bound`` bindings the tangent is a saddle point whose
+        bindings bring as many negative eigenvalues (its inertia is the reduced tangent's
+        plus one positive and one negative per binding): the count beyond them is read."""
         sym = 0.5 * (J_ff + J_ff.T)
         basis = tie_basis(len(J_ff), *ties)
         if basis is not None:  # the ties' own basis: an SVD of C took a sixth of a run
@@ -275,11 +285,11 @@ class FaceSettle:
             rank = int((sv > 1e-12 * sv.max(initial=0.0)).sum())
             Z = vt[rank:].T
             ev = np.linalg.eigvalsh(Z.T @ sym @ Z)
-        if len(ev) and ev[0] < -1e-9 * np.abs(ev).max():
+        if len(ev) > n_bound and ev[n_bound] < -1e-9 * np.abs(ev).max():
             raise ConvergenceError(
                 f"step {step}: the cohesive crack faces snap back under the scene's control "
                 f"(the tangent of the structure with its faces has a negative eigenvalue, "
-                f"{ev[0]:.3g} N/m): the curve turns back here, and no control on a crack "
+                f"{ev[n_bound]:.3g} N/m): the curve turns back here, and no control on a crack "
                 "opening is built yet to follow it", history, Failure.DIVERGED)
 
     def _delta(self, w_n, w_t) -> np.ndarray:
@@ -291,8 +301,8 @@ class FaceSettle:
         "stick", measure), or None. A tied new face yields where its effective traction
         passes ``f_t`` (:func:`~decm_fast.contact.face_law.effective_traction`: in
         compression its shear less Coulomb's mu |t_n|; yielding there, it keeps the
-        friction alone, brittle in shear by beta f_t); a tied face that had yielded opens in tension; a
-        cohesive face that overlaps closes; a closed face (one that had yielded) slips
+        friction alone, brittle in shear by beta f_t); a tied face that had yielded opens in
+        tension; a cohesive face that overlaps closes; a closed face (one that had yielded) slips
         where its tangential traction passes mu |t_n| (Coulomb), and sticks again where its
         slip turns back."""
         f_t = self.law.f_t
@@ -323,9 +333,6 @@ class FaceSettle:
         against its slip (``N lam_n``, linear in its normal tie's force: the system is not
         symmetric then)."""
         n, m = len(u), len(tied)
-        free = np.flatnonzero(~sys.held)
-        pos = np.full(n, -1, dtype=np.int64)
-        pos[free] = np.arange(len(free))
         tp = np.flatnonzero(tied)
         # one tie per tied pair and direction; one whose both copies are held carries the
         # support's force, not a tie's
@@ -333,9 +340,20 @@ class FaceSettle:
         rows_j = np.concatenate([sys.an[tp], sys.at[tp]])
         target = np.concatenate([np.zeros(len(tp)), offset_t[tp]])
         sliding = sense[tp] != 0
-        live = (pos[rows_i] >= 0) | (pos[rows_j] >= 0)
+        live = ~sys.held[rows_i] | ~sys.held[rows_j]
         live[len(tp):] &= ~sliding  # a slipping pair's tangent is free
         rows_i, rows_j, target = rows_i[live], rows_j[live], target[live]
+        # a junction's bindings that this pattern's ties imply: their multipliers held at 0
+        out = np.zeros(n, dtype=bool)
+        out[redundant_bindings(sys.S, sys.bound, sys.held,
+                               np.where(sys.held[rows_i], -1, rows_i),
+                               np.where(sys.held[rows_j], -1, rows_j))] = True
+        u = u.copy()
+        u[out] = 0.0
+        n_bound = len(sys.bound) - int(out.sum())
+        free = np.flatnonzero(~sys.held & ~out)
+        pos = np.full(n, -1, dtype=np.int64)
+        pos[free] = np.arange(len(free))
         k = len(rows_i)
         C = np.zeros((k, len(free)))
         ok = pos[rows_i] >= 0
@@ -360,7 +378,9 @@ class FaceSettle:
             np.add.at(R, idx, A[:, None] * (np.stack([t_n, t_t], axis=1) @ B))
             return R, D
 
+        eliminable = tie_basis(len(free), pos[rows_i], pos[rows_j]) is not None
         R, D = forces(u)
+        s_max = float(np.abs(sys.S).max(initial=0.0))
         for it in range(1, MAX_NEWTON + 1):
             J = sys.S.copy()
             Ke = A[:, None, None] * np.einsum("ia,kij,jb->kab", B, D, B)
@@ -368,7 +388,9 @@ class FaceSettle:
             ut = u[rows_i] - u[rows_j]
             J_ff = J[np.ix_(free, free)]
             try:
-                if sliding.any():  # Coulomb's columns: the whole saddle point, by LU
+                if sliding.any() or not eliminable:
+                    # Coulomb's columns, or a copy in two ties (where three faces meet):
+                    # the whole saddle point, by LU
                     M = np.block([[J_ff, C.T], [C, np.zeros((k, k))]])
                     self._friction_columns(M, sys, pos, tp, sliding, sense, live, len(free))
                     x = checked_solve(M, np.concatenate([-R[free], target - ut]))
@@ -386,7 +408,11 @@ class FaceSettle:
             uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
             corr = float(np.abs(du).max(initial=0.0)) / uscale
             history.gaps.append(corr)
-            if corr <= self.tol:
+            # or the residual is round-off: on an ill-conditioned tangent (a face just past
+            # f_t on its stiff first branch beside a slipping one) the corrections of an
+            # exact residual are round-off amplified, and never fall under tol
+            floor = ROUNDOFF * np.finfo(float).eps * s_max * uscale * np.sqrt(len(free))
+            if corr <= self.tol or np.linalg.norm(R[free] + M_lam @ lam) <= floor:
                 break
         else:
             soft = bool((loading[cp] & ~broken[cp]).any())
@@ -405,7 +431,7 @@ class FaceSettle:
         force[tie_dir, tie_pair] = lam
         slips = tp[sliding]
         force[1, slips] = -self.friction[slips] * sense[slips] * force[0, slips]
-        return u, force, (J[np.ix_(free, free)], C, (pos[rows_i], pos[rows_j]))
+        return u, force, (J[np.ix_(free, free)], C, (pos[rows_i], pos[rows_j]), n_bound)
 
     @staticmethod
     def _line_search(forces, M_lam, free, u, du, lam, lam_full, R):
@@ -437,64 +463,6 @@ class FaceSettle:
         for copy, sign in ((sys.bt[p], -1.0), (sys.at[p], 1.0)):
             ok = pos[copy] >= 0
             np.add.at(M, (pos[copy][ok], n_free + col_of[i][ok]), sign * mu_s[ok])
-
-
-def checked_solve(M: np.ndarray, rhs: np.ndarray) -> np.ndarray:
-    """``M^-1 rhs``, or LinAlgError where M is singular: a singular system (a piece that
-    only broken faces would hold) gives no LinAlgError on round-off pivots, but a solution
-    that misses its equations."""
-    x = np.linalg.solve(M, rhs)
-    scale = np.abs(M).max(initial=0.0) * np.abs(x).max(initial=0.0) + np.abs(rhs).max(
-        initial=0.0)
-    if not np.isfinite(x).all() or np.abs(M @ x - rhs).max(initial=0.0) > 1e-8 * max(
-            scale, 1e-300):
-        raise np.linalg.LinAlgError
-    return x
-
-
-def tie_basis(n: int, i: np.ndarray, j: np.ndarray):
-    """The ties ``u[i] - u[j]`` (-1: a held side) of ``n`` unknowns as a basis ``Z`` (n, r)
-    of their null space, each tie's copy ``dep`` (``i``, or ``j`` where ``i`` is held)
-    following the other, with ``sign`` (``du[dep] = du[other] + sign * tie``); None where
-    an unknown is in two ties (a crack face copy is in one pair)."""
-    dep = np.where(i >= 0, i, j)
-    other = np.where(i >= 0, j, i)
-    is_dep = np.zeros(n, dtype=bool)
-    is_dep[dep] = True
-    if len(np.unique(dep)) < len(dep) or is_dep[other[other >= 0]].any():
-        return None
-    keep = np.flatnonzero(~is_dep)
-    col = np.full(n, -1, dtype=np.int64)
-    col[keep] = np.arange(len(keep))
-    rows = np.concatenate([keep, dep[other >= 0]])
-    cols = np.concatenate([col[keep], col[other[other >= 0]]])
-    Z = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, len(keep)))
-    return Z, dep, np.where(i >= 0, 1.0, -1.0)
-
-
-def projected(J: np.ndarray, Z) -> np.ndarray:
-    """``Z^T J Z`` for a sparse ``Z``, dense."""
-    return np.asarray((Z.T @ (Z.T @ J).T).T) if Z.shape[1] else np.zeros((0, 0))
-
-
-def tie_eliminated(J: np.ndarray, i: np.ndarray, j: np.ndarray, rhs: np.ndarray,
-                   rhs_tie: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The saddle point ``J du + C^T lam = rhs``, ``C du = rhs_tie`` of ties ``du[i] -
-    du[j]``, solved on the ties' null space (:func:`tie_basis`): the unknowns are those of
-    the pairs that are not tied and one copy of each tied one, some three times fewer than
-    the saddle point's (its LU took most of a cohesive run's time) and the system
-    symmetric. The forces ``lam`` come from the dependent copies' rows."""
-    basis = tie_basis(len(rhs), i, j)
-    if basis is None:
-        raise np.linalg.LinAlgError  # a copy in two ties: not a crack face's
-    Z, dep, sign = basis
-    dz = np.zeros(len(rhs))
-    dz[dep] = sign * rhs_tie
-    A = projected(J, Z)
-    dv = checked_solve(A, Z.T @ (rhs - J @ dz)) if len(A) else np.zeros(0)
-    du = Z @ dv + dz
-    lam = sign * (rhs - J @ du)[dep]  # the dependent copy's row: sign * lam = rhs - J du
-    return du, lam
 
 
 __all__ = ["FaceHistory", "FaceSettle", "FaceSystem", "FaceTrial", "face_tractions"]

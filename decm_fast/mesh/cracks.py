@@ -108,6 +108,8 @@ class ElementCrack:
         return h
 
 
+JUNCTION_OFFSET = 1e-6  # of the extent: far above the histories' match (1e-9), below any h
+
 def clip_segments(segments: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """The parts of ``segments`` (k, 2, 2) inside the rectangle [lo, hi] (Liang-Barsky),
     as (m, 2, 2); pieces shorter than 1e-12 of the rectangle are dropped."""
@@ -393,7 +395,11 @@ def _with_junctions(faces: CrackFaces, P, T, T_new, crack_edges, originals) -> C
     """The pairs where three or more crack faces meet (a T junction, a branching point, a
     crack joined to another): one pair per crack edge through the node, between the copies
     of its two triangles, with that edge's normal and half its length, instead of one pair
-    per copy with the node's mean normal (which left the faces of the third edge apart)."""
+    per copy with the node's mean normal (which left the faces of the third edge apart).
+
+    Each such pair sits :data:`JUNCTION_OFFSET` of the mesh's extent along its own edge from
+    the node: a position of its own, by which its history is carried (at the node, the two
+    halves of a crack a branch leaves would have one position and one normal)."""
     junction = np.bincount(originals, minlength=len(P)) >= 2
     if not junction[originals].any():
         return faces
@@ -416,6 +422,7 @@ def _with_junctions(faces: CrackFaces, P, T, T_new, crack_edges, originals) -> C
     # node normals of the other pairs have: n_y >= 0
     n[(n[:, 1] < -1e-12) | ((np.abs(n[:, 1]) <= 1e-12) & (n[:, 0] < 0))] *= -1
     a, b, normal, length, points = [], [], [], [], []
+    offset = JUNCTION_OFFSET * float(np.ptp(P, axis=0).max())
     for end in (0, 1):
         x = edges[:, end]
         on = junction[x]
@@ -426,7 +433,8 @@ def _with_junctions(faces: CrackFaces, P, T, T_new, crack_edges, originals) -> C
         b.append(np.where(below, c2, c1))
         normal.append(n[on])
         length.append(0.5 * L[on])
-        points.append(P[x[on]])
+        along = (1.0 - 2.0 * end) * d[on] / L[on, None]  # from the node along its edge
+        points.append(P[x[on]] + offset * along)
     keep = ~junction[originals]  # the faces' pairs: one per copy, in the copies' order
     a, b = np.concatenate([faces.a[keep], *a]), np.concatenate([faces.b[keep], *b])
     split = a != b
