@@ -50,6 +50,7 @@ MAX_NEWTON = 60  # Newton iterations within one state pattern
 # a residual under this many machine epsilons of |S| |u| sqrt(n) is round-off: the sum
 # S u + r is computed no closer
 ROUNDOFF = 100
+STAGNANT = 0.5  # a Newton iteration that leaves this much of the residual has stagnated
 MAX_FLIPS = 3  # changes of one pair straight back to its previous state, in one settle
 # below this fraction of w_c an effective opening counts as this fraction: the secant
 # T / delta of a face that has just yielded is finite (a stiff initial branch holding
@@ -381,6 +382,7 @@ class FaceSettle:
         eliminable = tie_basis(len(free), pos[rows_i], pos[rows_j]) is not None
         R, D = forces(u)
         s_max = float(np.abs(sys.S).max(initial=0.0))
+        g = np.inf
         for it in range(1, MAX_NEWTON + 1):
             J = sys.S.copy()
             Ke = A[:, None, None] * np.einsum("ia,kij,jb->kab", B, D, B)
@@ -408,11 +410,14 @@ class FaceSettle:
             uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
             corr = float(np.abs(du).max(initial=0.0)) / uscale
             history.gaps.append(corr)
-            # or the residual is round-off: on an ill-conditioned tangent (a face just past
-            # f_t on its stiff first branch beside a slipping one) the corrections of an
-            # exact residual are round-off amplified, and never fall under tol
+            # or the residual is round-off and no longer falls: on an ill-conditioned
+            # tangent (a face just past f_t on its stiff first branch beside a slipping
+            # one) the corrections of an exact residual are round-off amplified and never
+            # fall under tol; while it still falls, the corrections decide (near a peak a
+            # residual of round-off size can still move the field by far more than tol)
+            g, g_last = float(np.linalg.norm(R[free] + M_lam @ lam)), g
             floor = ROUNDOFF * np.finfo(float).eps * s_max * uscale * np.sqrt(len(free))
-            if corr <= self.tol or np.linalg.norm(R[free] + M_lam @ lam) <= floor:
+            if corr <= self.tol or (g <= floor and g >= STAGNANT * g_last):
                 break
         else:
             soft = bool((loading[cp] & ~broken[cp]).any())
