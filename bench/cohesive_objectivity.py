@@ -12,8 +12,8 @@ the largest difference in force over the reference's peak force, and the peaks.
 With ``--beam`` the specimen is Petersson's notched beam instead
 (``bench/scenes/petersson_beam.toml``: three-point bending, the crack's direction found by
 the tip rule), its mid-span load-deflection curve against the tip radius (5, 10, 20 mm at
-h = 5 mm) and the mesh (10, 7.1, 5 mm at r = 10 mm); writes
-bench/results/cohesive_objectivity_beam.md.
+h = 5 mm) and the mesh (10, 7.1, 5 and 3.5 mm at r = 10 mm, each against the finest);
+writes bench/results/cohesive_objectivity_beam.md.
 
 Run: .venv/bin/python bench/cohesive_objectivity.py [--quick | --beam]
 """
@@ -83,6 +83,7 @@ def main(quick: bool = False, beam: bool = False) -> str:
     run, what, name = curve, "a notched plate", "cohesive_objectivity"
     if beam:
         radii = [(0.005, 0.01), (0.005, 0.02)]
+        meshes = [(0.01, 0.01), (0.0071, 0.01), (0.005, 0.01), (0.0035, 0.01)]
         run, what, name = beam_curve, "Petersson's notched beam", "cohesive_objectivity_beam"
     runs = {}
     for key in [ref, *radii, *meshes]:
