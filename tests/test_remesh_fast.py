@@ -183,3 +183,53 @@ def test_dense_to_csr_equals_scipy():
     assert np.array_equal(val, ref.data)
     ptr, idx, val = kernels.substructure.dense_to_csr(np.zeros((0, 3)))
     assert list(ptr) == [0] and len(idx) == len(val) == 0
+
+
+def test_a_remeshed_coarse_problem_keeps_the_last_factorization_updated():
+    """After a crack increment only the remeshed elements' coarse rows change: the coarse
+    problem keeps the factorization it had, with a low-rank update (Woodbury), and solves
+    as a fresh factorization of the new coarse matrix does."""
+    from decm_fast.solvers.factorization import factorize
+
+    scene = workloads.periodic(6)
+    model = model_of(scene)
+    solver = make_solver(model, OPTS)
+    solver.solve(model.loads(), model.prescribed())
+    before = solver.global_factorizations
+    a, b = crack_in(scene, 2, 3)
+    rng = np.random.default_rng(0)
+    for cracks in ([(a, b)], [(a, b + np.array([0.012, 0.0]))]):
+        model, changed = cracked(scene, model, cracks)
+        solver.remesh(model, changed)
+        coarse = solver.bddc.factor
+        assert not coarse.factorized and len(coarse.update[0]) > 0
+        A = solver.bddc.coarse_matrix()
+        r = rng.standard_normal(A.shape[0])
+        assert rel_max(coarse(r), factorize(A)(r)) < 1e-10
+    assert solver.global_factorizations == before  # no coarse problem factorized whole
+    u = solver.solve(model.loads(), model.prescribed())
+    assert rel_max(u, make_solver(model, OPTS).solve(model.loads(), model.prescribed())) < 1e-10
+
+
+def test_the_coarse_update_gives_way_to_a_factorization():
+    """Many rows changed, or a change that leaves the matrix singular: factorized whole
+    (where the factorization's own checks judge it)."""
+    from decm_fast.solvers.bddc import LOW_RANK_MAX, CoarseSolve
+
+    n = 3 * LOW_RANK_MAX
+    A0 = sp.diags([-np.ones(n - 1), 2.05 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1]).tocsr()
+    base = CoarseSolve(A0)
+    few = A0 + sp.csr_matrix(([0.5, 0.25, 0.25], ([3, 3, 4], [3, 4, 3])), shape=(n, n))
+    upd = CoarseSolve(few, base)
+    assert not upd.factorized and list(upd.update[0]) == [3, 4]
+    b = np.arange(n, dtype=float)
+    assert rel_max(few @ upd(b), b) < 1e-12
+    many = A0 + sp.identity(n, format="csr")
+    assert CoarseSolve(many, base).factorized
+    # the last row's diagonal taken to where the matrix is singular
+    e = np.zeros(n)
+    e[-1] = 1.0
+    x = base(e)
+    singular = A0 - sp.csr_matrix(([1.0 / x[-1]], ([n - 1], [n - 1])), shape=(n, n))
+    assert np.linalg.eigvalsh(singular.toarray())[0] < 1e-12
+    assert CoarseSolve(singular, base).factorized

@@ -170,11 +170,12 @@ class DecmFastSolver(SubstructuredSolver):
         return self.options.coarse == "edges"
 
     def _factor_interface(self):
-        self.bddc = None
+        previous, self.bddc = getattr(self, "bddc", None), None
         self._many = None  # the assembled operator's factorization, for many columns
         if self.schur.n_gamma:
-            self.bddc = BDDC(self.sub)  # its coarse problem factorized
-            self.global_factorizations += 1
+            # its coarse problem factorized, or the last factorization updated (low rank)
+            self.bddc = BDDC(self.sub, previous)
+            self.global_factorizations += int(self.bddc.factor.factorized)
 
     def many_interface_solve(self, count):
         """With :data:`MANY_COLUMNS` columns or more on one process, the twin-node operator
