@@ -73,11 +73,11 @@ def crack_pairs(faces: CrackFaces, friction, fixed: np.ndarray,
 
 def junction_pairs(scene) -> bool:
     """Whether every pair where three crack faces meet is in contact, each in its own frame:
-    with linear materials, free faces or cohesive ones. With effective laws the secant
-    iterations around the contact did not converge with the junctions' pairs (the concrete
-    prism between friction platens, ``tests/test_effective_law.py``: the secant state still
-    changing by 0.004 after 200 iterations at step 6), so there each copy keeps one pair, as
-    before."""
+    with linear materials, free faces or cohesive ones. With effective laws each copy keeps
+    one pair, as before: with the junctions' pairs the prism with its platens on contact
+    interfaces (``tests/test_effective_law.py``) stops at step 6, the active set not settling
+    in 1000 changes (2026-12-25; the prism between friction platens, which failed so before,
+    then runs)."""
     return not scene.effective_laws
 
 
