@@ -27,24 +27,31 @@ def t_junction(mu: float, method: str = "monolithic", angle: float = 30.0) -> d.
                           mu, method)
 
 
-def kkt_on(res, closed: np.ndarray):
-    """The frictionless reference with the normal gaps of the ``closed`` pairs tied (one
-    sparse saddle-point solve on the global stiffness, every pair's own normal)."""
-    model, faces = res.model, res.run.cracks.faces
+def constrained(res, C: sp.csr_matrix) -> np.ndarray:
+    """The field with the constraints ``C u = 0`` on the global DOFs (rows scaled as the
+    stiffness), by one sparse saddle-point solve on the global stiffness."""
+    model = res.model
     K, f = model.global_stiffness(), model.global_load(model.loads())
     fixed, up = model.fixed, model.prescribed()
-    p = np.flatnonzero(closed)
-    rows = np.repeat(np.arange(len(p)), 4)
-    cols = np.column_stack([2 * faces.b[p], 2 * faces.b[p] + 1, 2 * faces.a[p],
-                            2 * faces.a[p] + 1]).ravel()
-    vals = np.column_stack([faces.normal[p], -faces.normal[p]]).ravel() * K.diagonal().mean()
-    C = sp.csr_matrix((vals, (rows, cols)), shape=(len(p), model.n_dofs))
     free = np.flatnonzero(~fixed)
     rhs = np.concatenate([f[free] - K[free][:, fixed] @ up[fixed], -(C[:, fixed] @ up[fixed])])
     x = spsolve(sp.bmat([[K[free][:, free], C[:, free].T], [C[:, free], None]]).tocsc(), rhs)
     u = up.copy()
     u[free] = x[:len(free)]
     return u
+
+
+def kkt_on(res, closed: np.ndarray):
+    """The frictionless reference with the normal gaps of the ``closed`` pairs tied (every
+    pair's own normal)."""
+    model, faces = res.model, res.run.cracks.faces
+    p = np.flatnonzero(closed)
+    rows = np.repeat(np.arange(len(p)), 4)
+    cols = np.column_stack([2 * faces.b[p], 2 * faces.b[p] + 1, 2 * faces.a[p],
+                            2 * faces.a[p] + 1]).ravel()
+    vals = np.column_stack([faces.normal[p], -faces.normal[p]]).ravel() * \
+        model.global_stiffness().diagonal().mean()
+    return constrained(res, sp.csr_matrix((vals, (rows, cols)), shape=(len(p), model.n_dofs)))
 
 
 def junction_pairs(faces) -> np.ndarray:
@@ -128,12 +135,9 @@ def cohesive_cracks(shape: str, f_t: float, method: str = "monolithic",
 
 def tied_whole(res) -> np.ndarray:
     """The field with every face pair's copies moving as one (each copy tied to the first of
-    the copies its pairs join: a junction's cycle of three ties counted once), by one
-    sparse saddle-point solve on the global stiffness."""
+    the copies its pairs join: a junction's cycle of three ties counted once)."""
     from scipy.sparse.csgraph import connected_components
     model, faces = res.model, res.run.cracks.faces
-    K, f = model.global_stiffness(), model.global_load(model.loads())
-    fixed, up = model.fixed, model.prescribed()
     nodes = model.n_dofs // 2
     _, group = connected_components(sp.coo_matrix(
         (np.ones(len(faces.a)), (faces.a, faces.b)), shape=(nodes, nodes)), directed=False)
@@ -143,14 +147,9 @@ def tied_whole(res) -> np.ndarray:
     root, q = first[group[dep]], len(dep)
     rows = np.concatenate([np.arange(q), np.arange(q), q + np.arange(q), q + np.arange(q)])
     cols = np.concatenate([2 * dep, 2 * root, 2 * dep + 1, 2 * root + 1])
-    vals = np.tile(np.concatenate([np.ones(q), -np.ones(q)]), 2) * K.diagonal().mean()
-    C = sp.csr_matrix((vals, (rows, cols)), shape=(2 * q, model.n_dofs))
-    free = np.flatnonzero(~fixed)
-    rhs = np.concatenate([f[free] - K[free][:, fixed] @ up[fixed], -(C[:, fixed] @ up[fixed])])
-    x = spsolve(sp.bmat([[K[free][:, free], C[:, free].T], [C[:, free], None]]).tocsc(), rhs)
-    u = up.copy()
-    u[free] = x[:len(free)]
-    return u
+    vals = np.tile(np.concatenate([np.ones(q), -np.ones(q)]), 2) * \
+        model.global_stiffness().diagonal().mean()
+    return constrained(res, sp.csr_matrix((vals, (rows, cols)), shape=(2 * q, model.n_dofs)))
 
 
 def test_intact_cohesive_faces_at_a_t_junction_hold_the_plate_as_one():
