@@ -24,7 +24,8 @@ def solve_demo(out):
 
 def solver_protocol(out):
     before, after, coarse, umax = out
-    assert (before, after, coarse) == (9, 1, 1)  # one element again, plus the coarse problem
+    # one element again; the coarse problem's factorization updated in that element's rows
+    assert (before, after, coarse) == (9, 1, 0)
     assert umax == pytest.approx(3.179042e-4, rel=1e-6)
 
 

@@ -49,8 +49,10 @@ def test_update_refactorizes_the_changed_element_only(method):
         assert (done.factorizations, done.global_factorizations) == (1, 0)
     else:
         # the element's new stiffness: one new type, one factorization; and the global
-        # problem built from the elements (BDDC's coarse problem, the assembled interface)
-        assert (done.factorizations, done.global_factorizations) == (1, 1)
+        # problem built from the elements: decm-direct's assembled interface factorized
+        # again, BDDC's coarse problem updated in that element's rows (no factorization)
+        assert (done.factorizations, done.global_factorizations) == \
+            (1, 0 if method == "decm-fast" else 1)
         assert len(solver.sub.types) == 10
     u1 = solver.solve(model.loads(), model.prescribed())
     fresh = solve_fresh(model, opts)
@@ -181,8 +183,8 @@ def test_remesh_factorizes_the_remeshed_element_only(method):
     done = solver.remesh(cracked, changed)
     assert done.elements == (e,) and done.factorizations == 1
     assert solver.factorizations == before + 1
-    if method != "monolithic":
-        assert done.global_factorizations == 1  # the coarse problem, the assembled interface
+    if method != "monolithic":  # the assembled interface again; the coarse problem updated
+        assert done.global_factorizations == (0 if method == "decm-fast" else 1)
     u = solver.solve(cracked.loads(), cracked.prescribed())
     assert rel_max(u, solve_fresh(cracked, opts)) < 1e-10
 

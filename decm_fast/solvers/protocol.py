@@ -41,8 +41,8 @@ log = logging.getLogger(__name__)
 class Update:
     """What :meth:`Solver.update` redid: the elements named, the factorizations it computed
     for them (element-level; for the monolithic solver, its one matrix of the whole mesh),
-    and the global ones it had to redo besides (the BDDC coarse problem, the assembled
-    interface)."""
+    and the global ones it had to redo besides (the BDDC coarse problem where it was
+    factorized whole rather than updated, the assembled interface)."""
 
     elements: tuple
     factorizations: int
@@ -55,8 +55,8 @@ class Solver(ABC):
 
     ``factorizations`` counts the factorizations the object has computed at element level
     (the monolithic solver: of its one matrix), ``global_factorizations`` those of global
-    problems built from the elements (the BDDC coarse problem, the assembled interface);
-    both are cumulative. ``timings`` accumulates seconds by phase (``factor``: the set-up,
+    problems built from the elements (the BDDC coarse problem, each time it is factorized
+    whole rather than updated; the assembled interface); both are cumulative. ``timings`` accumulates seconds by phase (``factor``: the set-up,
     ``solve``: the solves, ``update``: the updates).
     """
 
