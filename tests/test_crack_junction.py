@@ -158,6 +158,11 @@ def test_intact_cohesive_faces_at_a_t_junction_hold_the_plate_as_one():
     j = junction_pairs(faces)
     assert len(j) == 3  # one pair across each face at the junction
     assert len(np.unique(np.concatenate([faces.a[j], faces.b[j]]))) == 3
+    # each pair of the junction keeps a position of its own (its history is carried by it)
+    from decm_fast.fracture.face_history import match_points
+    tol = 1e-9 * L
+    match, same = match_points(faces.points[j], faces.points, tol)
+    assert same.all() and np.array_equal(match, j)
     st = res.steps[-1].contact
     assert (st.state == STICK).all() and not st.debonded.any()  # every face intact
     # every copy moves with the others of its node: one pair left out at the junction (one
