@@ -48,8 +48,8 @@ def crack_pairs(faces: CrackFaces, friction, fixed: np.ndarray,
     normals, and which of the faces' pairs they are (bool). ``friction``: one Coulomb
     coefficient, or one per face pair. Pairs whose copies a support or a driven edge holds
     are left out: the support takes their force. ``junctions=False``: where three faces
-    meet, only the first pair of each copy is kept (the cohesive faces' settle works in one
-    frame per copy)."""
+    meet, only the first pair of each copy is kept (runs with effective laws:
+    :func:`junction_pairs`)."""
     held = fixed.reshape(-1, 2)
     keep = ~(held[faces.a].any(axis=1) | held[faces.b].any(axis=1))
     if not junctions:
