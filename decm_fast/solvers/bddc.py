@@ -27,7 +27,8 @@ from .factorization import factorize
 from .substructure import Substructure
 
 # coarse DOFs whose rows changed since the last whole factorization, at most, for the
-# low-rank update: each costs a column of A0^-1 and the small system grows as its square
+# low-rank update (and at most half of them): each costs a column of A0^-1 and the small
+# system grows as its square
 LOW_RANK_MAX = 96
 # entries of the change below this fraction of the matrix's largest are its round-off (the
 # same elements summed in another order), not a change
@@ -63,7 +64,7 @@ class CoarseSolve:
         dA = (A - self.A0).tocoo()
         big = np.abs(dA.data) > CHANGE_FLOOR * np.abs(A.data).max(initial=0.0)
         R = np.unique(dA.row[big])
-        if len(R) > LOW_RANK_MAX:
+        if len(R) > min(LOW_RANK_MAX, n // 2):  # low rank, or a factorization pays
             return None
         if not len(R):
             return R, np.zeros((n, 0)), np.zeros((0, 0)), None
