@@ -27,7 +27,7 @@ The modules:
   :mod:`.secant`: the secant iterations of effective laws.
 """
 
-from .bddc import BDDC
+from .bddc import BDDC, CoarseSolve
 from .factorization import BACKEND, factorize, factorize_any
 from .fast import DecmDirectSolver, DecmFastSolver
 from .history import DirectHistory, History
@@ -43,6 +43,7 @@ from .sweep import RowStabilisation, StabilisationHistory, TwinData
 __all__ = [
     "BACKEND",
     "BDDC",
+    "CoarseSolve",
     "SOLVERS",
     "DecmDirectSolver",
     "DecmFastSolver",
