@@ -81,6 +81,17 @@ def junction_pairs(scene) -> bool:
     return not scene.effective_laws
 
 
+def dependent_rows(M: np.ndarray) -> np.ndarray:
+    """The rows of ``M`` (sorted) that the others span: a pivoted QR of ``M'`` keeps an
+    independent set, its first pivots (pivots under 1e-10 of the largest count as zero)."""
+    if not M.size:
+        return np.arange(len(M))
+    _, R, piv = sla.qr(M.T, mode="economic", pivoting=True)
+    d = np.abs(np.diag(R))
+    rank = int((d > 1e-10 * d.max(initial=0.0)).sum())
+    return np.sort(piv[rank:])
+
+
 def join_pairs(first: Pairs, second: Pairs) -> Pairs:
     """The pairs of ``first`` then those of ``second``, every field alike."""
     return Pairs(**{name: (getattr(first, name) + getattr(second, name) if name == "sides"
@@ -246,10 +257,7 @@ class CrackFaceProblem(PairProblem):
             cols, Tb = np.unique(T.ravel()[B.col], return_inverse=True)
             Bg = np.zeros((2 * k, len(cols)))
             np.add.at(Bg, (B.row, Tb.ravel()), B.data)
-            _, R, piv = sla.qr(Bg.T, mode="economic", pivoting=True)
-            d = np.abs(np.diag(R))
-            rank = int((d > 1e-10 * d.max(initial=0.0)).sum())
-            self._dropped = self.n_frame + 2 * k + np.sort(piv[rank:])
+            self._dropped = self.n_frame + 2 * k + dependent_rows(Bg)
             self._bound_key = key
         return self._dropped
 
@@ -272,5 +280,5 @@ class CrackFaceProblem(PairProblem):
         return self.frame @ u_frame[:len(self.P)]
 
 
-__all__ = ["CrackFaceProblem", "crack_frames", "crack_pairs", "join_pairs", "junction_pairs",
-           "twin_frames"]
+__all__ = ["CrackFaceProblem", "crack_frames", "crack_pairs", "dependent_rows", "join_pairs",
+           "junction_pairs", "twin_frames"]

@@ -12,8 +12,9 @@ of ties.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
+
+from ..contact.pair_frames import dependent_rows
 
 MAX_CLOSURE = 16  # rounds of gathering a junction's unknowns through its ties
 
@@ -116,13 +117,7 @@ def redundant_bindings(S: np.ndarray, bound: np.ndarray, held: np.ndarray, i: np
         Z = vt[rank:].T
     else:
         Z = np.eye(len(cols))
-    P = B[:, cols] @ Z
-    if not P.size:
-        return bound
-    _, R, piv = sla.qr(P.T, mode="economic", pivoting=True)
-    d = np.abs(np.diag(R))
-    rank = int((d > 1e-10 * d.max(initial=0.0)).sum())
-    return np.sort(bound[piv[rank:]])
+    return bound[dependent_rows(B[:, cols] @ Z)]
 
 
 __all__ = ["checked_solve", "projected", "redundant_bindings", "tie_basis", "tie_eliminated"]
