@@ -379,7 +379,7 @@ class FaceSettle:
             np.add.at(R, idx, A[:, None] * (np.stack([t_n, t_t], axis=1) @ B))
             return R, D
 
-        eliminable = tie_basis(len(free), pos[rows_i], pos[rows_j]) is not None
+        basis = tie_basis(len(free), pos[rows_i], pos[rows_j])  # one per pattern of ties
         R, D = forces(u)
         s_max = float(np.abs(sys.S).max(initial=0.0))
         g = np.inf
@@ -390,7 +390,7 @@ class FaceSettle:
             ut = u[rows_i] - u[rows_j]
             J_ff = J[np.ix_(free, free)]
             try:
-                if sliding.any() or not eliminable:
+                if sliding.any() or basis is None:
                     # Coulomb's columns, or a copy in two ties (where three faces meet):
                     # the whole saddle point, by LU
                     M = np.block([[J_ff, C.T], [C, np.zeros((k, k))]])
@@ -399,7 +399,7 @@ class FaceSettle:
                     du, lam_full, M_lam = x[:len(free)], x[len(free):], M[:len(free), len(free):]
                 else:
                     du, lam_full = tie_eliminated(J_ff, pos[rows_i], pos[rows_j], -R[free],
-                                                  target - ut)
+                                                  target - ut, basis)
                     M_lam = C.T
             except np.linalg.LinAlgError:
                 raise ConvergenceError(

@@ -58,13 +58,14 @@ def projected(J: np.ndarray, Z) -> np.ndarray:
 
 
 def tie_eliminated(J: np.ndarray, i: np.ndarray, j: np.ndarray, rhs: np.ndarray,
-                   rhs_tie: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                   rhs_tie: np.ndarray, basis=None) -> tuple[np.ndarray, np.ndarray]:
     """The saddle point ``J du + C^T lam = rhs``, ``C du = rhs_tie`` of ties ``du[i] -
     du[j]``, solved on the ties' null space (:func:`tie_basis`): the unknowns are those of
     the pairs that are not tied and one copy of each tied one, some three times fewer than
     the saddle point's (its LU took most of a cohesive run's time) and the system
-    symmetric. The forces ``lam`` come from the dependent copies' rows."""
-    basis = tie_basis(len(rhs), i, j)
+    symmetric. The forces ``lam`` come from the dependent copies' rows. ``basis``: the
+    ties' :func:`tie_basis`, where the caller has it (one per pattern of ties)."""
+    basis = tie_basis(len(rhs), i, j) if basis is None else basis
     if basis is None:
         raise np.linalg.LinAlgError  # a copy in two ties: not a crack face's
     Z, dep, sign = basis
