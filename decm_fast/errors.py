@@ -38,6 +38,10 @@ class Failure(str, Enum):
     #: a returned field fails its equilibrium check
     #: (:mod:`decm_fast.analysis.equilibrium`), and no rigid-body mode explains it
     INACCURATE = "inaccurate"
+    #: the opening control's load does not move the jumps it advances (every pair tied, or
+    #: the load's rate orthogonal to the direction): a control that has no grip, not a
+    #: mechanism
+    NO_GRIP = "no_grip"
 
     def __str__(self) -> str:
         return self.value

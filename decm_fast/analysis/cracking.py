@@ -49,6 +49,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..contact.crack_faces import ContactField, CrackFaceContact
+from ..contact.opening import CrackControl
 from ..contact.pair_frames import junction_pairs
 from ..contact.pair_memory import twin_points
 from ..contact.laws import BONDED, OPEN, SLIP
@@ -174,8 +175,10 @@ class CrackingAnalysis:
         self.remesh()
         # a structure that stands only on its crack faces, or on its interfaces' twin pairs,
         # is solved through them from the start
-        st.solver = None if st.pieces.free or st.twins is not None else make_solver(
+        st.solver = None if self._pairs_only() else make_solver(
             st.model, self.options, comm=self.comm, progress=self.progress)
+        if self.contact.controlled and st.contact.control is None:
+            st.contact.control = CrackControl.of(self.scene.steps.control)
         st.peak = None
         model = st.model
         if self.resume is None:
@@ -191,6 +194,8 @@ class CrackingAnalysis:
                                 f"increments: {err}", st.history) from err
             if st.peak is not None:  # load control: the run ends at its peak
                 break
+            if self.contact.controlled and steps[-1].factor >= 1.0:
+                break  # the opening control reached the full load
             if self.checkpoint is not None and (self.comm is None or self.comm.rank == 0):
                 self.checkpoint.save(steps, st)
             if self.progress is not None:
@@ -218,7 +223,9 @@ class CrackingAnalysis:
         n_inc, updated = 0, set()
         while True:
             ts = time.perf_counter()
-            field = self.solve(factor, k)
+            field = self.solve(factor, k, advance=n_inc == 0)
+            if field.factor is not None:  # the opening control found this step's factor
+                factor = field.factor
             tc = time.perf_counter()
             model = st.model
             loads = model.loads(factor)
@@ -265,10 +272,12 @@ class CrackingAnalysis:
                         model, self.options, st.history)
 
     # ------------------------------------------------------------------ solve
-    def solve(self, factor: float, step: int) -> ContactField:
+    def solve(self, factor: float, step: int, advance: bool = False) -> ContactField:
         """The field at ``factor`` on the current model: by the run's solver while the crack
         faces are free, through the crack face pairs once they touch. A piece that nothing
-        holds comes off here, where the scene lets it, and the solve is made again."""
+        holds comes off here, where the scene lets it, and the solve is made again.
+        ``advance``: under the opening control, the step's first solve, which advances the
+        pairs' jumps and finds the factor (the others settle at the factor found)."""
         st = self.state
         t0 = time.perf_counter()
         model = st.model
@@ -280,24 +289,31 @@ class CrackingAnalysis:
                     model.stiffness_product(out.u))))
                 st.times["solve"] += time.perf_counter() - t0
                 return out
-            u = None if st.pieces.free or st.twins is not None else \
+            u = None if self._pairs_only() else \
                 st.solver.solve(model.loads(factor), model.prescribed(factor))
-            out = self._contact(model, u, factor, step)
+            out = self._contact(model, u, factor, step, advance=advance)
         except LoosePiece as err:
             if not self.setup.remove_loose or not st.pieces.free or st.pieces.driven(model):
                 raise
             self._remove(model, str(err).rsplit("; ", 1)[-1], near=err.nodes)
-            return self.solve(factor, step)
+            return self.solve(factor, step, advance)
         st.times["solve"] += time.perf_counter() - t0
         return out
 
     def _contact(self, model: Model, u: np.ndarray | None, factor: float, step: int,
-                 iterate: np.ndarray | None = None) -> ContactField:
+                 iterate: np.ndarray | None = None, advance: bool = False) -> ContactField:
         """The field with contact on the current crack faces (:class:`~decm_fast.contact.
         crack_faces.CrackFaceContact`); a piece no support holds is one the faces must."""
         st = self.state
+        control = st.contact.control if advance else None
         return self.contact.solve(st.contact, model, st.faces, u, factor, step, iterate,
-                                  self._mechanism if st.pieces.free else None, st.twins)
+                                  self._mechanism if st.pieces.free else None, st.twins,
+                                  control)
+
+    def _pairs_only(self) -> bool:
+        """Whether every solve is a pair solve (faces or twins hold it, or the control)."""
+        st = self.state
+        return bool(st.pieces.free) or st.twins is not None or self.contact.controlled
 
     def _mechanism(self, why: str, reason: Failure = Failure.UNRESTRAINED, history=None,
                    nodes: tuple = ()) -> LoosePiece:
@@ -328,7 +344,9 @@ class CrackingAnalysis:
         else:
             kind, point = "nucleation", nucleus.point.copy()
         f0 = before.factor
-        u_onset = before.u + (onset - f0) / (factor - f0) * (u - before.u)
+        # (under the opening control a step may end at the factor it started from)
+        u_onset = u if factor == f0 else \
+            before.u + (onset - f0) / (factor - f0) * (u - before.u)
         st.onsets.append(Onset(k, onset, u_onset, model, kind, point, model.tables()))
 
     def _onset(self, model: Model, factor: float, stress: np.ndarray) -> float:
@@ -447,7 +465,7 @@ class CrackingAnalysis:
         # the crack pairs' problem was condensed with those pieces free
         st.contact.forget()
         st.contact.meshed_again(elements)
-        if st.pieces.free or st.twins is not None:  # the pairs' solver alone goes on
+        if self._pairs_only():  # the pairs' solver alone goes on
             return
         if st.solver is not None and st.solver.model is model:
             st.solver.remesh(model, tuple(sorted(elements)))

@@ -48,6 +48,7 @@ from ..scene import Scene, SolverOptions
 from ..solvers import Solver
 from . import SETTLES
 from .face_joints import settle_beside_joints
+from .opening import CrackControl
 from .laws import OPEN, STICK, ContactHistory
 from .pair_frames import (
     CrackFaceProblem,
@@ -76,11 +77,13 @@ COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacemen
 class ContactField:
     """A field with contact on the crack faces: the displacements, and the face pairs'
     record (None where no contact solve was needed: every face open); in a scene with
-    contact or cohesive interfaces, their twin pairs' record (``interfaces``)."""
+    contact or cohesive interfaces, their twin pairs' record (``interfaces``); under the
+    opening control, the load factor the step found (``factor``, else None)."""
 
     u: np.ndarray | None
     contact: ContactStep | None
     interfaces: ContactStep | None = None
+    factor: float | None = None
 
 
 @dataclass
@@ -109,6 +112,8 @@ class FaceContactState:
     # step started from and the last solve's
     joints: JointMemory | None = None
     joints_trial: JointMemory | None = None
+    # the opening control's advance and direction from step to step ([steps] control)
+    control: CrackControl | None = None
 
     def __getstate__(self) -> dict:
         return {**self.__dict__, "problem": None, "key": None, "condensed_at": [],
@@ -182,6 +187,9 @@ class CrackFaceContact:
         self.junctions = True  # every pair of a junction (junction_pairs)
         # the interfaces have softening joints: every solve with twins is the joints' one
         self.joints = False
+        # the opening control ([steps] control): every solve is the joints' one, with or
+        # without interfaces, so that each step's jumps advance on one settle's history
+        self.controlled = False
 
     @classmethod
     def of(cls, scene: Scene, options: SolverOptions, comm=None) -> CrackFaceContact:
@@ -202,12 +210,14 @@ class CrackFaceContact:
                        np.array([c.end for c in notches], dtype=float).reshape(-1, 2)))
         out.junctions = junction_pairs(scene)
         out.joints = any(sp.softens for sp in scene.relaxed_sides().values())
+        out.controlled = scene.steps.control is not None
         return out
 
     def solve(self, state: FaceContactState, model: Model, faces: CrackFaces,
               u: np.ndarray | None, factor: float, step: int,
               iterate: np.ndarray | None = None,
-              mechanism: Mechanism | None = None, twins: Pairs | None = None) -> ContactField:
+              mechanism: Mechanism | None = None, twins: Pairs | None = None,
+              control: CrackControl | None = None) -> ContactField:
         """The field with contact on the crack faces (Section 2.1), and the pairs' record.
 
         While every face stays open the free solve ``u`` is the answer. Where faces would
@@ -226,11 +236,18 @@ class CrackFaceContact:
         ``twins``: the twin pairs of the scene's contact and cohesive interfaces. Every solve
         is then a pair solve (``u`` is None): the twin pairs and the crack face pairs that
         close, condensed together in one :class:`~.pair_frames.CrackFaceProblem` and
-        settled by the same settle, each pair in its own frame."""
+        settled by the same settle, each pair in its own frame.
+
+        ``control``: this solve advances the pairs' jumps by the opening control (the first
+        of a load step under ``[steps] control``), and the field carries the factor found.
+        Under the control every solve is the joints' settle's (:mod:`.face_joints`), the
+        twin pairs none where the scene has no interfaces."""
         if not len(faces) and twins is None:
             return ContactField(u, None)
         pairs, normals, kept = crack_pairs(faces, self.face_friction(faces), model.fixed,
                                            junctions=self.junctions)
+        if self.controlled and twins is None:
+            twins = pairs.select(np.zeros(len(pairs), dtype=bool))
         if not len(pairs) and twins is None:
             if mechanism is not None:
                 raise mechanism("no crack face pair touches it")
@@ -239,7 +256,7 @@ class CrackFaceContact:
             # cohesive faces beside any interface, free faces beside softening joints
             return ContactField(*settle_beside_joints(self, state, model, faces, pairs,
                                                       normals, kept, twins, factor, step,
-                                                      iterate, mechanism))
+                                                      iterate, mechanism, control))
         if self.cohesion is not None:
             return self._cohesive(state, model, faces, pairs, normals, kept, factor, step,
                                   iterate, mechanism)

@@ -34,6 +34,7 @@ from ..mesh import Pairs
 from ..mesh.cracks import CrackFaces
 from ..model import Model
 from .joints import jump_operator, settle_joints
+from .opening import CrackControl, Jumps
 from .pair_frames import crack_frames, join_pairs, twin_frames
 from .pair_laws import CONTACT, JOINT, PairLaws
 from .pair_memory import JointMemory, PairMemory, joined, split, twin_points, twin_states
@@ -42,11 +43,13 @@ from .settle import PairStates, step_record
 
 def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs: Pairs,
                          normals, kept, twins: Pairs, factor: float, step: int, iterate,
-                         mechanism):
+                         mechanism, control: CrackControl | None = None):
     """The field with the cohesive faces ``pairs`` and the softening twin pairs
     ``twins`` settled together (module docstring), by ``contact`` (a
     :class:`~.crack_faces.CrackFaceContact`) from ``state``'s history at the step's start.
-    Returns the field, the crack face pairs' record and the twin pairs' record."""
+    ``control``: the step advances the pairs' jumps by the opening control instead
+    (:meth:`~.opening.CrackControl.advance`), and the load factor is found. Returns the
+    field, the crack face pairs' record, the twin pairs' record and the load factor."""
     from .crack_faces import cohesive_record, pair_field  # the module that calls this one
 
     n_t = len(twins)
@@ -78,9 +81,21 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
     last = state.joints_trial or state.joints
     if last is not None and last.u is not None and len(last.u) == prob.n:
         ps.u = last.u.copy()  # the last solve's unknowns, where the pairs are the same
+    # the control takes over once a pair can soften: before the first cohesive face (a
+    # notch's faces are cut through) or softening joint, the steps are the scene's own
+    if control is not None and not ((laws.kind == JOINT).any() or (
+            law is not None and np.isfinite(start.delta_max).any())):
+        control = None
     try:
-        sol, _ = settle_joints(prob, ps, step, factor, state.history, contact.options.tol,
-                               contact.options.max_cycles, model.thickness)
+        if control is None:
+            sol, _ = settle_joints(prob, ps, step, factor, state.history,
+                                   contact.options.tol, contact.options.max_cycles,
+                                   model.thickness)
+        else:
+            taken = control.advance(prob, ps, step, state.history, contact.options.tol,
+                                    contact.options.max_cycles, points, pairs.points,
+                                    contact.tol)
+            sol, factor = taken.solution, taken.factor
     except ConvergenceError as err:
         if mechanism is not None and err.reason is Failure.UNRESTRAINED:
             raise mechanism("its crack faces and joints cannot hold it",
@@ -94,6 +109,8 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
                                      step, factor, ps.u.copy(),
                                      (laws.kind[:n_t] == JOINT) & rest)
     w = jump_operator(prob, np.ones(len(every), dtype=bool)) @ sol.u
+    if state.control is not None:
+        state.control.observe(Jumps(step, points, pairs.points.copy(), w))
     w_n, w_t = w[2 * n_t::2], w[2 * n_t + 1::2]
     yielded, wp = after["yielded"][n_t:], after["wp_t"][n_t:]
     tied = ~yielded | (w_n < 0)  # intact, or closed again
@@ -106,7 +123,7 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
     (ps_t, sol_t), _ = split(ps, sol, n_t)
     state.twins = PairMemory(points, ps_t)
     return u, cohesive_record(len(faces), kept, trial, area, faces, u), \
-        step_record(ps_t, sol_t)
+        step_record(ps_t, sol_t), factor
 
 
 __all__ = ["settle_beside_joints"]

@@ -24,7 +24,7 @@ settled at the full load by the scene's own control instead, which ends the run.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -34,6 +34,7 @@ from .joints import MAX_CUTS, MAX_ITER, Linearised, damped, finish, jump_operato
     settle_at, spring_stiffness, springs_linear, yield_excess
 from .laws import ContactHistory
 from .pair_laws import CONTACT, PairLaws
+from .pair_memory import same_points
 from .problem import PairProblem, PairSolution
 
 log = logging.getLogger(__name__)
@@ -68,6 +69,86 @@ class Advanced:
     springs: np.ndarray  # the pairs the law acts on (not tied)
     out: np.ndarray  # their tractions and history after the step
     tied: np.ndarray
+
+
+@dataclass(frozen=True)
+class Jumps:
+    """The pairs' jumps after a solve of load step ``step`` (two entries per pair: the twin
+    pairs' then the face pairs'), at the pairs' places then (the twin pairs'
+    :func:`~.pair_memory.twin_points`, the face pairs' points)."""
+
+    step: int
+    twin_points: np.ndarray
+    face_points: np.ndarray
+    w: np.ndarray
+
+    def at(self, twin_points: np.ndarray, face_points: np.ndarray, tol: float) -> np.ndarray:
+        """The jumps at the pairs now: a pair at the place of one then takes its jumps, a
+        new one (a face a remesh added) none."""
+        n_t = len(self.twin_points)
+        last = self.w.reshape(-1, 2)
+        out = np.zeros((len(twin_points) + len(face_points), 2))
+        j, on = same_points(twin_points, self.twin_points, tol)
+        out[:len(twin_points)][on] = last[:n_t][j[on]]
+        j, on = same_points(face_points, self.face_points, tol)
+        out[len(twin_points):][on] = last[n_t:][j[on]]
+        return out.ravel()
+
+
+@dataclass
+class CrackControl:
+    """The opening control of a cracking run with cohesive faces: the next step's advance
+    (``increment``), the largest and the shortest it may take, the jumps at the end of the
+    last two load steps (``ends``) and after the last solve (``latest``). A step's
+    direction is the jumps' advance over the step before, carried to the pairs by place,
+    so that a step after a remesh advances along it too (where no step has ended yet, the
+    jumps' growth from rest)."""
+
+    increment: float
+    largest: float
+    floor: float
+    ends: list = field(default_factory=list)
+    latest: Jumps | None = None
+    elastic: bool = False  # the step elastic to the first yield has been taken
+
+    @classmethod
+    def of(cls, control) -> CrackControl:
+        """The control of ``[steps] control`` (a :class:`~decm_fast.scene.Control`)."""
+        return cls(control.increment, control.max_increment or control.increment,
+                   control.increment / STALL)
+
+    def observe(self, jumps: Jumps) -> None:
+        """Every solve's jumps: the last solve of a step is that step's end."""
+        if self.latest is not None and self.latest.step < jumps.step:
+            self.ends = [*self.ends[-1:], self.latest]
+        self.latest = jumps
+
+    def direction(self, twin_points: np.ndarray, face_points: np.ndarray,
+                  tol: float) -> np.ndarray | None:
+        """The last step's advance at the pairs now (class docstring); None where nothing
+        moved yet."""
+        ends = self.ends if self.latest is None else [*self.ends[-1:], self.latest]
+        if not ends:
+            return None
+        d = ends[-1].at(twin_points, face_points, tol)
+        if len(ends) > 1:
+            d = d - ends[-2].at(twin_points, face_points, tol)
+        # at rest: settle_opening first takes the load elastically to the first yield
+        return d if np.any(d) or self.elastic else None
+
+    def advance(self, prob: PairProblem, ps, step: int, history: ContactHistory, tol: float,
+                max_cycles: int, twin_points: np.ndarray, face_points: np.ndarray,
+                same: float) -> OpeningStep:
+        """One controlled step (:func:`settle_opening`) from ``ps`` (the last step's end on
+        the pairs now, at ``twin_points`` and ``face_points``; ``same``: the distance within
+        which two places are one); the next step's advance kept."""
+        ps.direction = self.direction(twin_points, face_points, same)
+        taken = settle_opening(prob, ps, step, self.increment, history, tol, max_cycles,
+                               floor=self.floor)
+        if taken.advance > 0.0:  # not the elastic step to the first yield
+            self.increment = next_increment(taken, self.increment, self.largest)
+        self.elastic = True
+        return taken
 
 
 def next_increment(taken: OpeningStep, increment: float, largest: float) -> float:
@@ -255,13 +336,13 @@ def advance_at(prob: PairProblem, ps, laws: PairLaws, J, u0: np.ndarray, w0: np.
                 raise ConvergenceError(
                     f"step {step} (opening control): the jumps do not move with the load "
                     f"(every pair is tied: rigid joints that hold)", history,
-                    Failure.UNRESTRAINED)
+                    Failure.NO_GRIP)
             c = g / norm
         rate = float(c @ (J @ du))
         if rate == 0.0 or abs(rate) <= 1e-14 * float(np.linalg.norm(J @ du)):
             raise ConvergenceError(f"step {step} (opening control): the load has no grip "
                                    f"on the controlled jumps at Newton iteration "
-                                   f"{taken['it']}", history, Failure.UNRESTRAINED)
+                                   f"{taken['it']}", history, Failure.NO_GRIP)
         return (advance - float(c @ (J @ ua - w0))) / rate
 
     for it in range(1, min(MAX_ITER, max_cycles) + 1):

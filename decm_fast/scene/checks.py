@@ -288,26 +288,29 @@ def inclusions_overlap(ia, ib, target: float) -> bool:
 
 
 def check_control(s) -> None:
-    """``[steps] control`` (the opening control) follows the softening joints' jumps: it
-    needs softening joints on every relaxed side, the pairs it advances, and neither
-    cracks nor effective laws: the cracking analysis, which also takes the secant
-    iterations of effective laws beside interfaces, follows the scene's own control only.
-    (Softening joints are refused before this in a dynamic run.)"""
+    """``[steps] control`` (the opening control) advances the jumps of softening pairs: the
+    softening joints of every relaxed side, and in a cracking run the cohesive crack faces
+    beside them. It needs such pairs from the first step (free faces carry nothing to
+    advance), and no effective laws: their secant iterations go around the pair solves and
+    follow the scene's own control only. (Softening joints are refused before this in a
+    dynamic run.)"""
     c = s.steps.control
     if c is None:
         return
     specs = set(s.relaxed_sides().values())
-    if not specs or not all(sp.softens for sp in specs):
+    cracking = s.fracture is not None or bool(s.cracks)
+    if specs and not all(sp.softens for sp in specs):
         raise SceneError("steps.control.kind", c.kind, "advances the jumps of softening "
-                         "joints: the scene needs cohesive interfaces with G_F on every "
-                         "relaxed side" + ("" if specs else " (it has none)"))
-    # a cracking run, and effective laws beside interfaces (their secant iterations go
-    # around the cracking analysis' pair solves), follow the scene's own control only
-    if s.fracture is not None or s.cracks:
-        raise SceneError("steps.control.kind", c.kind, "is not built for a run with cracks "
-                         "([fracture] or [[cracks]]): leave it out, and the load steps "
-                         "follow the scene's displacement control (a run stops, naming the "
-                         "step, where the curve snaps back)")
+                         "pairs: every relaxed side needs cohesive interfaces with G_F")
+    if cracking and (s.fracture is None or not s.fracture.cohesive):
+        raise SceneError("steps.control.kind", c.kind, "advances the jumps of softening "
+                         "pairs: a run with cracks needs cohesive faces ([fracture] faces = "
+                         "\"cohesive\"); free faces carry nothing to advance")
+    if not specs and not (cracking and s.cracks):
+        raise SceneError("steps.control.kind", c.kind, "advances the jumps of softening "
+                         "pairs, and the scene has none at its first step: give cohesive "
+                         "interfaces with G_F, or an initial crack ([[cracks]]) with cohesive "
+                         "faces")
     if s.effective_laws:
         raise SceneError("steps.control.kind", c.kind, "is not built with effective laws "
                          f"(materials.{s.effective_laws[0]}.law): leave one of them out")
