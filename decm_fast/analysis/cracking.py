@@ -277,7 +277,7 @@ class CrackingAnalysis:
         faces are free, through the crack face pairs once they touch. A piece that nothing
         holds comes off here, where the scene lets it, and the solve is made again.
         ``advance``: under the opening control, the step's first solve, which advances the
-        pairs' jumps and finds the factor (the others settle at the factor found)."""
+        pairs' jumps and finds the factor (the others hold that advance)."""
         st = self.state
         t0 = time.perf_counter()
         model = st.model
@@ -305,10 +305,9 @@ class CrackingAnalysis:
         """The field with contact on the current crack faces (:class:`~decm_fast.contact.
         crack_faces.CrackFaceContact`); a piece no support holds is one the faces must."""
         st = self.state
-        control = st.contact.control if advance else None
         return self.contact.solve(st.contact, model, st.faces, u, factor, step, iterate,
                                   self._mechanism if st.pieces.free else None, st.twins,
-                                  control)
+                                  advance)
 
     def _pairs_only(self) -> bool:
         """Whether every solve is a pair solve (faces or twins hold it, or the control)."""

@@ -217,7 +217,7 @@ class CrackFaceContact:
               u: np.ndarray | None, factor: float, step: int,
               iterate: np.ndarray | None = None,
               mechanism: Mechanism | None = None, twins: Pairs | None = None,
-              control: CrackControl | None = None) -> ContactField:
+              advance: bool = False) -> ContactField:
         """The field with contact on the crack faces (Section 2.1), and the pairs' record.
 
         While every face stays open the free solve ``u`` is the answer. Where faces would
@@ -238,10 +238,11 @@ class CrackFaceContact:
         close, condensed together in one :class:`~.pair_frames.CrackFaceProblem` and
         settled by the same settle, each pair in its own frame.
 
-        ``control``: this solve advances the pairs' jumps by the opening control (the first
-        of a load step under ``[steps] control``), and the field carries the factor found.
-        Under the control every solve is the joints' settle's (:mod:`.face_joints`), the
-        twin pairs none where the scene has no interfaces."""
+        Under the opening control (``[steps] control``) every solve is the joints'
+        settle's (:mod:`.face_joints`), the twin pairs none where the scene has no
+        interfaces, and the field carries the load factor found; ``advance``: the load
+        step's first solve, which advances the pairs' jumps (the others hold that
+        advance)."""
         if not len(faces) and twins is None:
             return ContactField(u, None)
         pairs, normals, kept = crack_pairs(faces, self.face_friction(faces), model.fixed,
@@ -256,7 +257,7 @@ class CrackFaceContact:
             # cohesive faces beside any interface, free faces beside softening joints
             return ContactField(*settle_beside_joints(self, state, model, faces, pairs,
                                                       normals, kept, twins, factor, step,
-                                                      iterate, mechanism, control))
+                                                      iterate, mechanism, advance))
         if self.cohesion is not None:
             return self._cohesive(state, model, faces, pairs, normals, kept, factor, step,
                                   iterate, mechanism)

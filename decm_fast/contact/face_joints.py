@@ -34,7 +34,7 @@ from ..mesh import Pairs
 from ..mesh.cracks import CrackFaces
 from ..model import Model
 from .joints import jump_operator, settle_joints
-from .opening import CrackControl, Jumps
+from .opening import Jumps
 from .pair_frames import crack_frames, join_pairs, twin_frames
 from .pair_laws import CONTACT, JOINT, PairLaws
 from .pair_memory import JointMemory, PairMemory, joined, split, twin_points, twin_states
@@ -43,13 +43,14 @@ from .settle import PairStates, step_record
 
 def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs: Pairs,
                          normals, kept, twins: Pairs, factor: float, step: int, iterate,
-                         mechanism, control: CrackControl | None = None):
+                         mechanism, advance: bool = False):
     """The field with the cohesive faces ``pairs`` and the softening twin pairs
     ``twins`` settled together (module docstring), by ``contact`` (a
     :class:`~.crack_faces.CrackFaceContact`) from ``state``'s history at the step's start.
-    ``control``: the step advances the pairs' jumps by the opening control instead
-    (:meth:`~.opening.CrackControl.advance`), and the load factor is found. Returns the
-    field, the crack face pairs' record, the twin pairs' record and the load factor."""
+    Under the opening control (``state.control``) the load factor is found: the step's
+    first solve (``advance``) advances the pairs' jumps, a solve after a crack change holds
+    that advance (:class:`~.opening.CrackControl`). Returns the field, the crack face
+    pairs' record, the twin pairs' record and the load factor."""
     from .crack_faces import cohesive_record, pair_field  # the module that calls this one
 
     n_t = len(twins)
@@ -81,20 +82,28 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
     last = state.joints_trial or state.joints
     if last is not None and last.u is not None and len(last.u) == prob.n:
         ps.u = last.u.copy()  # the last solve's unknowns, where the pairs are the same
-    # the control takes over once a pair can soften: before the first cohesive face (a
-    # notch's faces are cut through) or softening joint, the steps are the scene's own
-    if control is not None and not ((laws.kind == JOINT).any() or (
-            law is not None and np.isfinite(start.delta_max).any())):
+    # the control advances the pairs that soften: the joints and the cohesive faces (a
+    # notch's faces are cut through: their contact's penalty jumps are no measure); before
+    # the first of them, the steps are the scene's own
+    control = state.control
+    controlled = np.concatenate([laws.kind[:n_t] == JOINT, np.isfinite(start.delta_max)
+                                 if law is not None else np.zeros(len(pairs), dtype=bool)])
+    if not controlled.any():
         control = None
     try:
-        if control is None:
+        taken = None
+        if control is not None:
+            if not advance and state.joints_trial is not None:
+                ps.factor = state.joints_trial.factor  # a hold starts where the last ended
+            how = control.advance if advance else control.hold
+            taken = how(prob, ps, step, state.history, contact.options.tol,
+                        contact.options.max_cycles, points, pairs.points, contact.tol,
+                        controlled, factor)
+        if taken is None:
             sol, _ = settle_joints(prob, ps, step, factor, state.history,
                                    contact.options.tol, contact.options.max_cycles,
                                    model.thickness)
         else:
-            taken = control.advance(prob, ps, step, state.history, contact.options.tol,
-                                    contact.options.max_cycles, points, pairs.points,
-                                    contact.tol)
             sol, factor = taken.solution, taken.factor
     except ConvergenceError as err:
         if mechanism is not None and err.reason is Failure.UNRESTRAINED:
@@ -110,7 +119,8 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
                                      (laws.kind[:n_t] == JOINT) & rest)
     w = jump_operator(prob, np.ones(len(every), dtype=bool)) @ sol.u
     if state.control is not None:
-        state.control.observe(Jumps(step, points, pairs.points.copy(), w))
+        state.control.observe(Jumps(step, points, pairs.points.copy(),
+                                    w * np.repeat(controlled, 2)))
     w_n, w_t = w[2 * n_t::2], w[2 * n_t + 1::2]
     yielded, wp = after["yielded"][n_t:], after["wp_t"][n_t:]
     tied = ~yielded | (w_n < 0)  # intact, or closed again

@@ -98,17 +98,24 @@ class Jumps:
 @dataclass
 class CrackControl:
     """The opening control of a cracking run with cohesive faces: the next step's advance
-    (``increment``), the largest and the shortest it may take, the jumps at the end of the
-    last two load steps (``ends``) and after the last solve (``latest``). A step's
-    direction is the jumps' advance over the step before, carried to the pairs by place,
-    so that a step after a remesh advances along it too (where no step has ended yet, the
-    jumps' growth from rest)."""
+    (``increment``), the largest and the shortest it may take, and the pairs' jumps after
+    the solves (:meth:`observe`): at the end of the last steps (``ends``), after the last
+    solve (``latest``) and after the first solve of its step (``first``).
+
+    A step's first solve advances the jumps by the increment along the last step's advance
+    (:meth:`advance`), carried to the pairs by place, so that a step after a remesh advances
+    along it too. The step's cracks then grow at the advance it reached: each solve after a
+    change holds the jumps' advance over the step at the first solve's (:meth:`hold`), and
+    the factor falls as the cracks weaken the structure, where under the scene's control a
+    solve at the step's factor would find no equilibrium (the snap-back of a crack that
+    runs)."""
 
     increment: float
     largest: float
     floor: float
     ends: list = field(default_factory=list)
     latest: Jumps | None = None
+    first: Jumps | None = None
     elastic: bool = False  # the step elastic to the first yield has been taken
 
     @classmethod
@@ -119,15 +126,21 @@ class CrackControl:
 
     def observe(self, jumps: Jumps) -> None:
         """Every solve's jumps: the last solve of a step is that step's end."""
-        if self.latest is not None and self.latest.step < jumps.step:
-            self.ends = [*self.ends[-1:], self.latest]
+        if self.latest is None or self.latest.step < jumps.step:
+            if self.latest is not None:
+                self.ends = [*self.ends[-1:], self.latest]
+            self.first = jumps
         self.latest = jumps
 
-    def direction(self, twin_points: np.ndarray, face_points: np.ndarray,
+    def _ended(self, step: int) -> list:
+        """The ends of the (up to two) steps before ``step``."""
+        return [e for e in [*self.ends, self.latest] if e is not None and e.step < step][-2:]
+
+    def direction(self, step: int, twin_points: np.ndarray, face_points: np.ndarray,
                   tol: float) -> np.ndarray | None:
-        """The last step's advance at the pairs now (class docstring); None where nothing
-        moved yet."""
-        ends = self.ends if self.latest is None else [*self.ends[-1:], self.latest]
+        """The advance of the step before ``step`` at the pairs now (class docstring); None
+        where nothing moved yet."""
+        ends = self._ended(step)
         if not ends:
             return None
         d = ends[-1].at(twin_points, face_points, tol)
@@ -138,17 +151,40 @@ class CrackControl:
 
     def advance(self, prob: PairProblem, ps, step: int, history: ContactHistory, tol: float,
                 max_cycles: int, twin_points: np.ndarray, face_points: np.ndarray,
-                same: float) -> OpeningStep:
-        """One controlled step (:func:`settle_opening`) from ``ps`` (the last step's end on
+                same: float, controlled: np.ndarray, factor: float) -> OpeningStep:
+        """A step's first solve (:func:`settle_opening`) from ``ps`` (the last step's end on
         the pairs now, at ``twin_points`` and ``face_points``; ``same``: the distance within
-        which two places are one); the next step's advance kept."""
-        ps.direction = self.direction(twin_points, face_points, same)
+        which two places are one; ``controlled``: the pairs advanced). While every pair
+        is tied the step is elastic, to the first yield or to the scene's own ``factor``
+        of the step, whichever comes first. The next step's advance is kept."""
+        ps.direction = self.direction(step, twin_points, face_points, same)
         taken = settle_opening(prob, ps, step, self.increment, history, tol, max_cycles,
-                               floor=self.floor)
-        if taken.advance > 0.0:  # not the elastic step to the first yield
+                               floor=self.floor, controlled=controlled, cap=factor)
+        if taken.advance > 0.0:  # not an elastic step
             self.increment = next_increment(taken, self.increment, self.largest)
-        self.elastic = True
+        self.elastic = self.elastic or ps.direction is not None
         return taken
+
+    def hold(self, prob: PairProblem, ps, step: int, history: ContactHistory, tol: float,
+             max_cycles: int, twin_points: np.ndarray, face_points: np.ndarray,
+             same: float, controlled: np.ndarray, factor: float) -> OpeningStep | None:
+        """A solve of step ``step`` after its cracks changed: the jumps' advance over the
+        step, along its direction, held at what the step's first solve reached
+        (:func:`hold_opening`); None where the step has no direction (nothing moved yet:
+        the scene's control settles it)."""
+        d = self.direction(step, twin_points, face_points, same)
+        ends = self._ended(step)
+        if d is None or not np.any(d) or not ends or self.first is None or \
+                self.first.step != step:
+            return None
+        w0 = ends[-1].at(twin_points, face_points, same)
+        c = d / np.linalg.norm(d)
+        target = float(c @ (self.first.at(twin_points, face_points, same) - w0))
+        ps.direction = d
+        out = hold_opening(prob, ps, step, target, w0, history, tol, max_cycles, controlled)
+        log.info("opening control: step %d held at an advance of %.4g m: factor %.6g (%d "
+                 "Newton iterations)", step, target, out.factor, out.iterations)
+        return out
 
 
 def next_increment(taken: OpeningStep, increment: float, largest: float) -> float:
@@ -161,21 +197,28 @@ def next_increment(taken: OpeningStep, increment: float, largest: float) -> floa
     return increment
 
 
-def all_jumps(prob: PairProblem):
+def all_jumps(prob: PairProblem, controlled: np.ndarray | None = None):
     """``J`` (2 n_pairs x n): every pair's opening and slip from the pair system's
-    unknowns (rows ``2p``, ``2p + 1``)."""
-    return jump_operator(prob, np.ones(len(prob.pairs), dtype=bool))
+    unknowns (rows ``2p``, ``2p + 1``); ``controlled``: the pairs the control advances, the
+    others' rows zero."""
+    J = jump_operator(prob, np.ones(len(prob.pairs), dtype=bool))
+    if controlled is None:
+        return J
+    return sp.diags(np.repeat(controlled, 2).astype(float)) @ J
 
 
 def settle_opening(prob: PairProblem, ps, step: int, increment: float,
                    history: ContactHistory, tol: float, max_cycles: int,
-                   laws: PairLaws | None = None, floor: float = 0.0) -> OpeningStep:
+                   laws: PairLaws | None = None, floor: float = 0.0,
+                   controlled: np.ndarray | None = None, cap: float = 1.0) -> OpeningStep:
     """One step of the opening control (module docstring) from the pairs' state ``ps`` (its
     ``u``, ``factor``, the joints' history and ``ps.direction``, the last advance of the
     jumps, which this step replaces).
 
     ``floor``: the shortest advance a cut may take (the stagnation test: a path whose
     steps have been cut below it stalls, and the run stops rather than crawl).
+    ``controlled``: the pairs whose jumps the control advances (default every one);
+    ``cap``: the largest factor of a step elastic to the first yield.
 
     Raises
     ------
@@ -185,29 +228,33 @@ def settle_opening(prob: PairProblem, ps, step: int, increment: float,
         jumps do not move).
     """
     laws = prob.laws if laws is None else laws
-    if laws is None or (laws.kind == CONTACT).any():
+    if laws is None or (controlled is None and (laws.kind == CONTACT).any()):
         raise UnsupportedError("the opening control takes softening pairs only: give every "
                                "relaxed interface G_F", history)
     if ps.joint_history is not None and len(ps.joint_history["kappa_1"]) == len(laws):
         laws.commit(ps.joint_history)
-    J = all_jumps(prob)
+    J = all_jumps(prob, controlled)
+    every = np.ones(len(laws), dtype=bool) if controlled is None else controlled
     if ps.u is None or len(ps.u) != prob.n:
         # the state the control starts from: the constant loads' (a pre-compression),
         # settled at the last factor by the scene's own control
         settle_at(prob, ps, laws, step, ps.factor, history, tol, max_cycles)
         ps.joint_history = laws.history()
     start = laws.history()
-    if ps.direction is None and (laws.rigid & ~start["yielded"]).all():
+    if ps.direction is None and (laws.rigid & ~start["yielded"])[every].all():
         # every pair tied: the structure is linear until the first one yields, and the
         # load alone moves it there (its jumps are zero: nothing for the control to take)
+        # (no further than ``cap``: a cracking run's cracks may start before any pair yields)
         onset = elastic_onset(prob, ps, laws, start, history)
+        reached, onset = onset <= cap, min(onset, cap)
         sol, it = settle_at(prob, ps, laws, step, onset, history, tol, max_cycles)
         ps.factor = onset
         ps.joint_history = laws.history()
-        ps.direction = np.zeros(J.shape[0])  # none yet: the next step takes the first
+        # none yet: the step after the first yield takes the first
+        ps.direction = np.zeros(J.shape[0]) if reached else None
         history.per_step.append(it)
-        log.info("opening control: step %d: elastic to the first yield, factor %.6g", step,
-                 onset)
+        log.info("opening control: step %d: elastic, to factor %.6g%s", step, onset,
+                 " (the first yield)" if reached else "")
         return OpeningStep(sol, it, onset, 0.0)
     u0 = ps.u.copy()
     w0 = J @ u0
@@ -259,6 +306,24 @@ def settle_opening(prob: PairProblem, ps, step: int, increment: float,
                            f"converge even with the increment cut to 1/{2 ** MAX_CUTS} "
                            f"({increment / 2 ** MAX_CUTS:.3g} m), from factor "
                            f"{ps.factor:.6g}", history, Failure.MAX_CYCLES)
+
+
+def hold_opening(prob: PairProblem, ps, step: int, target: float, w0: np.ndarray,
+                 history: ContactHistory, tol: float, max_cycles: int,
+                 controlled: np.ndarray | None = None) -> OpeningStep:
+    """The step's equilibrium with the jumps' advance from ``w0`` along ``ps.direction``
+    held at ``target`` (:meth:`CrackControl.hold`), the factor found, from the pairs' state
+    ``ps`` (its unknowns where they are the pairs' now, else at rest; ``controlled``: the
+    pairs advanced). No cuts: the advance is the step's own."""
+    laws = prob.laws
+    J = all_jumps(prob, controlled)
+    u0 = ps.u if ps.u is not None and len(ps.u) == prob.n else np.zeros(prob.n)
+    done = advance_at(prob, ps, laws, J, u0.copy(), w0, step, target, history, tol,
+                      max_cycles)
+    finish(laws, done.start, ps, done.solution, done.springs, done.out, done.tied)
+    ps.u, ps.factor = done.u.copy(), done.factor
+    history.per_step.append(done.iterations)
+    return OpeningStep(done.solution, done.iterations, done.factor, target)
 
 
 def elastic_onset(prob: PairProblem, ps, laws: PairLaws, start: dict,
