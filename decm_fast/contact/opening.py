@@ -319,7 +319,7 @@ def hold_opening(prob: PairProblem, ps, step: int, target: float, w0: np.ndarray
     J = all_jumps(prob, controlled)
     u0 = ps.u if ps.u is not None and len(ps.u) == prob.n else np.zeros(prob.n)
     done = advance_at(prob, ps, laws, J, u0.copy(), w0, step, target, history, tol,
-                      max_cycles)
+                      max_cycles, release=True)
     finish(laws, done.start, ps, done.solution, done.springs, done.out, done.tied)
     ps.u, ps.factor = done.u.copy(), done.factor
     history.per_step.append(done.iterations)
@@ -362,9 +362,11 @@ def elastic_onset(prob: PairProblem, ps, laws: PairLaws, start: dict,
 
 def advance_at(prob: PairProblem, ps, laws: PairLaws, J, u0: np.ndarray, w0: np.ndarray,
                step: int, advance: float, history: ContactHistory, tol: float,
-               max_cycles: int) -> Advanced:
+               max_cycles: int, release: bool = False) -> Advanced:
     """Newton's method on the pairs' equilibrium and the opening constraint, from the last
-    step's end (:func:`settle_opening`); writes nothing to the pairs' history."""
+    step's end (:func:`settle_opening`); writes nothing to the pairs' history.
+    ``release``: the tied pairs past their surface at the start yield at once (a solve
+    again within a step, whose first solve took them there)."""
     start = laws.history()
     kn, ks = spring_stiffness(prob, laws)
     tied = laws.rigid & ~start["yielded"]
@@ -381,7 +383,7 @@ def advance_at(prob: PairProblem, ps, laws: PairLaws, J, u0: np.ndarray, w0: np.
     def state(at: float) -> Linearised:
         return Linearised(prob, laws, start, kn, ks, prob.r0(at), prob.held_values(at), offset)
 
-    if c is None:
+    if c is None or release:
         # the first controlled step: the pairs at their surface (where the elastic step
         # ended) yield now, or the jumps would have nothing to advance
         sol, _ = prob.solve_linear(tied, tied, offset, sp.csr_matrix((prob.n, prob.n)),
