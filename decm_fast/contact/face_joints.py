@@ -120,7 +120,7 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
     w = jump_operator(prob, np.ones(len(every), dtype=bool)) @ sol.u
     if state.control is not None:
         state.control.observe(Jumps(step, points, pairs.points.copy(),
-                                    w * np.repeat(controlled, 2)))
+                                    w * np.repeat(controlled, 2), w))
     w_n, w_t = w[2 * n_t::2], w[2 * n_t + 1::2]
     yielded, wp = after["yielded"][n_t:], after["wp_t"][n_t:]
     tied = ~yielded | (w_n < 0)  # intact, or closed again

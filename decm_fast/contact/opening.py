@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from ..errors import ConvergenceError, Failure, UnsupportedError
 from .joints import MAX_CUTS, MAX_ITER, Linearised, damped, finish, jump_operator, \
@@ -81,12 +82,15 @@ class Jumps:
     twin_points: np.ndarray
     face_points: np.ndarray
     w: np.ndarray
+    every: np.ndarray | None = None  # every pair's, the controlled or not
 
-    def at(self, twin_points: np.ndarray, face_points: np.ndarray, tol: float) -> np.ndarray:
-        """The jumps at the pairs now: a pair at the place of one then takes its jumps, a
-        new one (a face a remesh added) none."""
+    def at(self, twin_points: np.ndarray, face_points: np.ndarray, tol: float,
+           every: bool = False) -> np.ndarray:
+        """The jumps at the pairs now (``every``: of every pair, else of the controlled
+        ones): a pair at the place of one then takes its jumps, a new one (a face a
+        remesh added) none."""
         n_t = len(self.twin_points)
-        last = self.w.reshape(-1, 2)
+        last = (self.every if every else self.w).reshape(-1, 2)
         out = np.zeros((len(twin_points) + len(face_points), 2))
         j, on = same_points(twin_points, self.twin_points, tol)
         out[:len(twin_points)][on] = last[:n_t][j[on]]
@@ -181,7 +185,9 @@ class CrackControl:
         c = d / np.linalg.norm(d)
         target = float(c @ (self.first.at(twin_points, face_points, same) - w0))
         ps.direction = d
-        out = hold_opening(prob, ps, step, target, w0, history, tol, max_cycles, controlled)
+        start = self.latest.at(twin_points, face_points, same, every=True)
+        out = hold_opening(prob, ps, step, target, w0, history, tol, max_cycles, controlled,
+                           start)
         log.info("opening control: step %d held at an advance of %.4g m: factor %.6g (%d "
                  "Newton iterations)", step, target, out.factor, out.iterations)
         return out
@@ -310,20 +316,44 @@ def settle_opening(prob: PairProblem, ps, step: int, increment: float,
 
 def hold_opening(prob: PairProblem, ps, step: int, target: float, w0: np.ndarray,
                  history: ContactHistory, tol: float, max_cycles: int,
-                 controlled: np.ndarray | None = None) -> OpeningStep:
+                 controlled: np.ndarray | None = None,
+                 start: np.ndarray | None = None) -> OpeningStep:
     """The step's equilibrium with the jumps' advance from ``w0`` along ``ps.direction``
     held at ``target`` (:meth:`CrackControl.hold`), the factor found, from the pairs' state
-    ``ps`` (its unknowns where they are the pairs' now, else at rest; ``controlled``: the
-    pairs advanced). No cuts: the advance is the step's own."""
+    ``ps`` (its unknowns where they are the pairs' now; else unknowns with every pair's
+    jumps ``start``, the last solve's carried to the pairs now, so that closed faces start
+    closed; ``controlled``: the pairs advanced). No cuts: the advance is the step's own."""
     laws = prob.laws
     J = all_jumps(prob, controlled)
-    u0 = ps.u if ps.u is not None and len(ps.u) == prob.n else np.zeros(prob.n)
+    if ps.u is not None and len(ps.u) == prob.n:
+        u0 = ps.u
+    elif start is not None:
+        u0 = with_jumps(all_jumps(prob), start)
+    else:
+        u0 = np.zeros(prob.n)
     done = advance_at(prob, ps, laws, J, u0.copy(), w0, step, target, history, tol,
                       max_cycles, release=True)
     finish(laws, done.start, ps, done.solution, done.springs, done.out, done.tied)
     ps.u, ps.factor = done.u.copy(), done.factor
     history.per_step.append(done.iterations)
     return OpeningStep(done.solution, done.iterations, done.factor, target)
+
+
+def with_jumps(J, w: np.ndarray) -> np.ndarray:
+    """Pair unknowns whose jumps ``J u`` are ``w``: the least-norm ones, ``J^T (J J^T)^-1
+    w`` (each pair's jumps involve its own copies, so ``J J^T`` is nearly diagonal; where
+    a junction's copies make it singular, by least squares)."""
+    JJ = (J @ J.T).tocsc()
+    keep = JJ.diagonal() > 0
+    y = np.zeros(J.shape[0])
+    if keep.any():
+        try:
+            y[keep] = spla.spsolve(JJ[keep][:, keep], w[keep])
+        except RuntimeError:
+            y[keep] = spla.lsqr(JJ[keep][:, keep], w[keep])[0]
+        if not np.all(np.isfinite(y)):
+            return spla.lsqr(J.tocsr(), w)[0]
+    return J.T @ y
 
 
 def elastic_onset(prob: PairProblem, ps, laws: PairLaws, start: dict,
