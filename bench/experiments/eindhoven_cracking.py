@@ -1,8 +1,8 @@
 """The Eindhoven walls with bricks that crack anywhere (``bench/scenes/eindhoven_*_cracking
 .toml``): the crack machinery's cohesive cracks in the bricks and the softening joints in one
 run, against the same walls with Lourenco and Rots' potential mid-brick cracks
-(``eindhoven_*.toml``), both under the top's displacement control (160 steps of 0.025 mm), in
-one session. J6D also at a brick f_c of 10 and 40 MPa (the 20 MPa of the scenes is not from a
+(``eindhoven_*.toml``), both under the opening control (the softening pairs' jumps advance,
+the load factor found), in one session. J6D also at a brick f_c of 10 and 40 MPa (the 20 MPa of the scenes is not from a
 source).
 
     .venv/bin/python bench/experiments/eindhoven_cracking.py            # J4D, J6D, J7D
@@ -50,11 +50,16 @@ class Outcome:
 
 
 def run(scene, label: str, method: str, keep: dict) -> Outcome:
-    """``scene`` by ``method``; where it stops, the steps before it again on their own."""
+    """``scene`` by ``method``; where it stops, the steps before it again on their own (under
+    the opening control: as many steps, the same path)."""
     scene = dataclasses.replace(scene, solver=dataclasses.replace(scene.solver, method=method))
     t = time.perf_counter()
     res, stopped, upto, scene = attempt(scene, method)
-    if res is None and upto > 0:
+    if res is None and upto > 0 and scene.steps.control is not None:
+        # the steps before the stop again, the same increments: the same path
+        res = d.solve(dataclasses.replace(scene, steps=dataclasses.replace(scene.steps,
+                                                                           count=upto)))
+    elif res is None and upto > 0:
         res = before_stop(scene, upto, label)
     seconds = time.perf_counter() - t
     if res is None:
@@ -122,7 +127,6 @@ def main(argv=None) -> None:
     for wall in walls_wanted(argv, __doc__):
         cracking = d.load_scene(SCENES / f"eindhoven_{wall}_cracking.toml")
         potential = d.load_scene(SCENES / f"eindhoven_{wall}.toml")
-        potential = dataclasses.replace(potential, steps=d.Steps(count=160))
         runs = [(cracking, f"{wall} cracking, decm-fast", "decm-fast"),
                 (cracking, f"{wall} cracking, monolithic", "monolithic"),
                 (potential, f"{wall} mid-brick cracks, decm-fast", "decm-fast")]
@@ -135,7 +139,7 @@ def main(argv=None) -> None:
             LOG.warning("%s: %.1f s, %s", label, o.seconds, o.stopped or "to the end")
             name = label.replace(",", "").replace(" ", "_").replace("=", "")
             with (RESULTS / f"eindhoven_cracking_{name}.csv").open("w") as f:
-                f.write(f"# {label}: H at the top, displacement control\nu_m,F_N\n")
+                f.write(f"# {label}: H at the top, the opening control\nu_m,F_N\n")
                 for u, F in zip(o.displacement, o.force):
                     f.write(f"{u:.9e},{F:.9e}\n")
     lines = ["# The Eindhoven walls with bricks cracking anywhere "
@@ -145,11 +149,12 @@ def main(argv=None) -> None:
              "Leon's criterion, brick f_c = 20 MPa not from a source) in the same run as the "
              "softening joints, one pair problem; beside them the walls of "
              "`eindhoven_*.toml` with the potential mid-brick cracks instead. Both under "
-             "the top's displacement control, 160 steps of 0.025 mm to 4 mm: a run stops, "
-             "naming the step, where the curve snaps back (the opening control is not built "
-             "for cracking runs). One session on this machine; a run that stops includes "
-             "the rerun of the steps before it. **No published curve of these tests was "
-             "found as numbers.**\n",
+             "the opening control of the scenes (the softening pairs' jumps advance 2 um a "
+             "step at first, up to 0.1 mm; the load factor found) to 4 mm at the top; under "
+             "the top's displacement control (160 steps of 0.025 mm, the bench before) the "
+             "cracking walls stopped near 1.5 mm, where the curve snaps back. One session on "
+             "this machine; a run that stops includes the rerun of the steps before it. **No "
+             "published curve of these tests was found as numbers.**\n",
              "| run | steps | peak H (kN) at (mm) | H at the end (kN) at (mm) | cracks | "
              "dissipated by the crack faces (J) | seconds | stopped |",
              "|---|---|---|---|---|---|---|---|"]

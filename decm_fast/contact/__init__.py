@@ -9,7 +9,8 @@ debonding of cohesive interfaces.
   interface from the sets of :mod:`.splitting` (ADMM);
 - :mod:`.softening`, :mod:`.pair_laws` and :mod:`.joints`: softening curves, the law of
   every pair, and the Newton settle of softening pairs (Lourenco-Rots joints);
-  :mod:`.opening`: the same pairs under an indirect control (the load factor found);
+  :mod:`.opening`: the same pairs under an indirect control (the load factor found), in a
+  cracking run with cohesive faces too (:class:`~.opening.CrackControl`);
 - :mod:`.ties` and :mod:`.pair_system`: the constrained pair problem and its bordered
   factorization for large interfaces;
 - :mod:`.pair_frames`: pairs condensed in frames of their own (crack faces, and crack faces
@@ -20,7 +21,7 @@ debonding of cohesive interfaces.
 from .joints import settle_joints
 from .laws import BONDED, OPEN, SLIP, STATE_NAMES, STICK, ContactHistory, PairChange
 from .newton import coupled_solve, settle_newton
-from .opening import OpeningStep, next_increment, settle_opening
+from .opening import CrackControl, Jumps, OpeningStep, next_increment, settle_opening
 from .pair_laws import PairLaws
 from .problem import PairProblem, PairSolution
 from .settle import (
@@ -51,6 +52,7 @@ SETTLES = {"align": softening_aware(settle_step),
            "newton": softening_aware(settle_newton)}
 
 __all__ = ["BONDED", "OPEN", "SLIP", "STATE_NAMES", "STICK", "ContactHistory", "ContactStep",
+           "CrackControl", "Jumps",
            "PairChange", "PairLaws", "PairProblem", "PairSolution", "PairStates", "Unrestrained",
            "OpeningStep", "SETTLES", "Softening", "coupled_solve", "next_increment",
            "settle_active_set", "settle_joints",

@@ -145,11 +145,11 @@ class CrackControl:
         """The advance of the step before ``step`` at the pairs now (class docstring); None
         where nothing moved yet."""
         ends = self._ended(step)
-        if not ends:
-            return None
-        d = ends[-1].at(twin_points, face_points, tol)
-        if len(ends) > 1:
-            d = d - ends[-2].at(twin_points, face_points, tol)
+        if len(ends) < 2:  # the first step (after the constant loads' solve at factor 0)
+            return np.zeros(2 * (len(twin_points) + len(face_points))) \
+                if ends and self.elastic else None
+        d = ends[-1].at(twin_points, face_points, tol) - ends[-2].at(twin_points, face_points,
+                                                                     tol)
         # at rest: settle_opening first takes the load elastically to the first yield
         return d if np.any(d) or self.elastic else None
 

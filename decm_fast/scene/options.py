@@ -53,7 +53,11 @@ class Control:
     is then followed
     through a snap-back (the load factor falls while the joints go on opening), where the
     scene's displacement control stops with a named error
-    (:mod:`decm_fast.contact.opening`)."""
+    (:mod:`decm_fast.contact.opening`). In a cracking run with cohesive faces the jumps are
+    those of the softening pairs (the cohesive faces and the joints; a notch's faces are
+    no measure): until one of them can soften the steps are the scene's own, each step's
+    solves after a crack change hold its advance, and the factor falls where a crack
+    runs (:class:`~decm_fast.contact.opening.CrackControl`)."""
 
     kind: str
     increment: float
