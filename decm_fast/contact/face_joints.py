@@ -25,6 +25,8 @@ factor the step started at.
 
 from __future__ import annotations
 
+import logging
+
 import numpy as np
 
 from ..errors import ConvergenceError, Failure
@@ -39,6 +41,8 @@ from .pair_frames import crack_frames, join_pairs, twin_frames
 from .pair_laws import CONTACT, JOINT, PairLaws
 from .pair_memory import JointMemory, PairMemory, joined, split, twin_points, twin_states
 from .settle import PairStates, step_record
+
+log = logging.getLogger(__name__)
 
 
 def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs: Pairs,
@@ -96,9 +100,18 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
             if not advance and state.joints_trial is not None:
                 ps.factor = state.joints_trial.factor  # a hold starts where the last ended
             how = control.advance if advance else control.hold
-            taken = how(prob, ps, step, state.history, contact.options.tol,
-                        contact.options.max_cycles, points, pairs.points, contact.tol,
-                        controlled, factor)
+            try:
+                taken = how(prob, ps, step, state.history, contact.options.tol,
+                            contact.options.max_cycles, points, pairs.points, contact.tol,
+                            controlled, factor)
+            except ConvergenceError as err:
+                if advance or err.reason is not Failure.MAX_CYCLES:
+                    raise
+                # a hold whose Newton iterations cycle: the step's crack settles at the
+                # factor its last solve found instead, as under the scene's own control
+                # (which stops, naming the step, where that has no equilibrium)
+                log.info("opening control: step %d: the hold did not converge; settled at "
+                         "factor %.6g", step, factor)
         if taken is None:
             sol, _ = settle_joints(prob, ps, step, factor, state.history,
                                    contact.options.tol, contact.options.max_cycles,

@@ -340,20 +340,9 @@ def hold_opening(prob: PairProblem, ps, step: int, target: float, w0: np.ndarray
 
 
 def with_jumps(J, w: np.ndarray) -> np.ndarray:
-    """Pair unknowns whose jumps ``J u`` are ``w``: the least-norm ones, ``J^T (J J^T)^-1
-    w`` (each pair's jumps involve its own copies, so ``J J^T`` is nearly diagonal; where
-    a junction's copies make it singular, by least squares)."""
-    JJ = (J @ J.T).tocsc()
-    keep = JJ.diagonal() > 0
-    y = np.zeros(J.shape[0])
-    if keep.any():
-        try:
-            y[keep] = spla.spsolve(JJ[keep][:, keep], w[keep])
-        except RuntimeError:
-            y[keep] = spla.lsqr(JJ[keep][:, keep], w[keep])[0]
-        if not np.all(np.isfinite(y)):
-            return spla.lsqr(J.tocsr(), w)[0]
-    return J.T @ y
+    """Pair unknowns whose jumps ``J u`` are ``w``: the least-norm ones, by least squares
+    (each pair's jumps involve its own copies, but a junction's copies are shared)."""
+    return spla.lsqr(J.tocsr(), w, atol=1e-14, btol=1e-14)[0]
 
 
 def elastic_onset(prob: PairProblem, ps, laws: PairLaws, start: dict,
