@@ -131,6 +131,33 @@ def test_a_killed_cracking_run_resumes_to_the_same_result(tmp_path):
     assert not (broken / ".checkpoint").exists()
 
 
+KILLED_CONTROLLED = textwrap.dedent("""
+    import os, signal, sys
+    from decm_fast.contact.opening import CrackControl
+    from decm_fast.cli import main
+
+    real = CrackControl.advance
+    def advance(self, prob, ps, step, *args, **kw):
+        if step == int(sys.argv[1]):  # the step's first solve: die mid-step
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(self, prob, ps, step, *args, **kw)
+    CrackControl.advance = advance
+    sys.exit(main(sys.argv[2:]))
+""")
+
+
+def test_a_killed_run_under_the_opening_control_resumes_to_the_same_result(tmp_path):
+    # the snap-back bar, killed in step 30 (past its peak, the load factor falling): it
+    # resumes with the control's advance and direction as step 29 left them
+    scene = SCENES / "crack_cohesive_snap_back.toml"
+    whole, broken = whole_and_killed(tmp_path, scene, 30, KILLED_CONTROLLED)
+    run(["run", str(scene), "--out", str(broken), "--no-figures", "-q", "--resume"])
+    a, b = fields(whole), fields(broken)
+    assert np.abs(a["u"] - b["u"]).max() <= 1e-14 * np.abs(a["u"]).max()
+    assert a["summary"]["steps"] == b["summary"]["steps"]
+    assert not (broken / ".checkpoint").exists()
+
+
 def test_a_scene_with_cracks_refuses_a_checkpoint_without_them(tmp_path):
     # a checkpoint of the crack scene whose state is not a cracking run's (as a run without
     # cracks saves it): refused when the checkpoint is loaded, naming --resume, before any

@@ -86,9 +86,34 @@ PINNED_DYNAMIC = {
 }
 
 
+# cracking scenes under the opening control ([steps] control): DOFs, steps, the peak's step
+# (1-based), its load factor, the reaction there (N), the least elongation after it (m) and
+# the energy the faces dissipated (J)
+PINNED_CONTROLLED = {
+    "crack_cohesive_snap_back": (790, 60, 18, 0.3, 3.0e5, 2.082201866106994e-08, 3.0e-3),
+}
+
+
 def test_every_shipped_scene_is_pinned():
     assert sorted(p.stem for p in SCENES.glob("*.toml")) == sorted(
-        PINNED | PINNED_CONTACT | PINNED_CRACK | PINNED_LAW | PINNED_DYNAMIC)
+        PINNED | PINNED_CONTACT | PINNED_CRACK | PINNED_LAW | PINNED_DYNAMIC | PINNED_CONTROLLED)
+
+
+@pytest.mark.parametrize("name", sorted(PINNED_CONTROLLED))
+def test_shipped_controlled_scene(name):
+    dofs, steps, peak, factor, force, least, spent = PINNED_CONTROLLED[name]
+    res = d.solve(d.load_scene(SCENES / f"{name}.toml"))
+    model = res.steps[-1].model
+    right = np.flatnonzero(np.isclose(model.mesh.points[:, 0], model.mesh.points[:, 0].max()))
+    F = np.array([s.model.reactions(s.u, s.loads)[2 * right].sum() for s in res.steps])
+    u = np.array([s.u[2 * right[0]] for s in res.steps])
+    assert res.dofs == dofs and len(res.steps) == steps
+    k = int(np.argmax(F))
+    assert k + 1 == peak and res.steps[k].factor == pytest.approx(factor, rel=1e-9)
+    assert F[k] == pytest.approx(force, rel=1e-9)
+    # past the peak the elongation falls back to the crack's opening: the snap-back
+    assert u[k:].min() == pytest.approx(least, rel=1e-6)
+    assert res.run.cracks.cohesive[-1].dissipated == pytest.approx(spent, rel=1e-9)
 
 
 @pytest.mark.parametrize("name", sorted(PINNED_DYNAMIC))
