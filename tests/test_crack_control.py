@@ -99,8 +99,9 @@ def test_the_opening_control_keeps_a_growing_crack_on_the_displacement_controlle
     # the crack grew through the peak under both
     assert len(by_opening.run.cracks.history.increments) >= 10
     # within 1.5% of the peak: the two controls grow the crack on slightly different paths
-    # within a step (at the step's displacement, or at its jumps' advance). Measured
-    # alone: 2.4% at 20 steps, 1.3% at 40, 0.6% at 80, the largest after the peak; beside
-    # the joint 1.18% at 80, and 0.96% with both controls' steps halved
+    # within a step (at the step's displacement, or at its jumps' advance), the largest
+    # difference just after the peak. Measured: alone 1.01%, beside the joint 0.87%; the
+    # peaks 0.04% and 0.09% apart (the displacement control's curve, 2.4% off at 20 steps
+    # and 1.3% at 40, is straight between its points)
     assert same_curve(by_load, by_opening) < 0.015
     assert top_force(by_opening).max() == pytest.approx(top_force(by_load).max(), rel=0.005)
