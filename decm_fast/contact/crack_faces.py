@@ -7,22 +7,17 @@ condensed system turned into each pair's own frame (:mod:`.pair_frames`): for a 
 crack normal n, the DOFs (x, y) become (normal, tangent) with the tangent ``(n_y, -n_x)``.
 In that frame the ties and laws of the twin pairs apply unchanged (axis 0 is the normal,
 copy b lies on the side n points to). Where three faces meet, every pair keeps its frame.
+With contact or cohesive interfaces their twin pairs and the crack face pairs are one pair
+problem, settled together (a twin pair's frame is x, y; :mod:`.pair_memory`).
 
-In a scene with contact or cohesive interfaces the twin pairs of those interfaces and the
-crack face pairs are one pair problem: condensed together and settled by the same settle,
-each pair in its own frame (a twin pair's is x, y), and what a solve leaves for the next
-has the twin pairs' states too (:mod:`.pair_memory`).
-
-:class:`CrackFaceContact` solves a field with that contact (Section 2.1 on the faces of a
-cracking run): only the pairs that close are condensed and settled, and what a solve leaves
-for the next (the pairs' states, the condensation) is a :class:`FaceContactState`.
-
+:class:`CrackFaceContact` solves a field with that contact: only the pairs that close are
+condensed and settled; what a solve leaves for the next is a :class:`FaceContactState`.
 Cohesive faces (``[fracture] faces = "cohesive"``) carry the softening curve's tractions
 while they open: every face pair is condensed, and each solve is the faces' settle
 (:class:`~decm_fast.fracture.cohesive_faces.FaceSettle`) from the history of the last load
-step (:class:`~decm_fast.fracture.face_history.FaceMemory`, carried to a new mesh by position).
-Beside softening joints the faces and the joints' twin pairs are one pair problem, settled
-by the joints' Newton method (:mod:`.face_joints`).
+step (:class:`~decm_fast.fracture.face_history.FaceMemory`, carried to a new mesh by position);
+beside softening joints, under the opening control or with ``G_F_II``, the joints' Newton
+settle's (:mod:`.face_joints`).
 """
 
 from __future__ import annotations
@@ -37,6 +32,7 @@ from ..errors import ConvergenceError, Failure, SingularMatrixError
 from ..fracture.cohesive_faces import FaceHistory, FaceSettle, FaceSystem, FaceTrial
 from ..fracture.face_history import (
     FaceMemory,
+    FaceStepRecord,
     face_step_record,
     match_points,
     notch_shares,
@@ -68,7 +64,7 @@ from .pair_memory import (
     twin_states,
 )
 from .settle import ContactStep, PairStates, Unrestrained, step_record
-from .softening import Softening
+from .softening import FaceCohesion, Softening
 
 COMPENETRATION = 1e-6  # crack-face overlap, relative to the largest displacement, let pass
 
@@ -129,6 +125,10 @@ class FaceContactState:
             self.joints, self.joints_trial = self.joints_trial, None
         return self.committed
 
+    def face_record_before(self, step: int) -> FaceStepRecord | None:
+        """The cohesive faces' record of the last load step before ``step``, if any."""
+        return self.face_steps.get(max((k for k in self.face_steps if k < step), default=-1))
+
     def intact_joints(self, n: int) -> np.ndarray:
         """Which of the ``n`` twin pairs of the last solve are softening joints still at
         rest (:class:`~.pair_memory.JointMemory`); none where no joint was settled."""
@@ -172,11 +172,11 @@ class CrackFaceContact:
     ``tol`` the distance within which two points are the same (m)."""
 
     def __init__(self, options: SolverOptions, comm, friction: float, own: OwnFriction,
-                 tol: float, cohesion: tuple[Softening, float] | None = None,
+                 tol: float, cohesion: FaceCohesion | None = None,
                  notches: tuple = (np.zeros((0, 2)), np.zeros((0, 2)))):
-        """``cohesion``: the cohesive faces' softening curve and shear weight (None: the
-        faces are free); ``notches``: the segments (starts, ends) of the initial cracks
-        whose faces are free in a cohesive run."""
+        """``cohesion``: the cohesive faces' law (None: the faces are free); ``notches``:
+        the segments (starts, ends) of the initial cracks whose faces are free in a
+        cohesive run."""
         self.notches = notches
         self.options = options
         self.comm = comm
@@ -199,7 +199,8 @@ class CrackFaceContact:
         cohesion = None
         if fr is not None and fr.cohesive:  # the scene's checks: one f_t and G_F
             m = next(m for m in scene.material_table if m.crackable)
-            cohesion = (Softening(fr.softening, m.f_t, m.G_F), fr.shear_weight)
+            cohesion = FaceCohesion(Softening(fr.softening, m.f_t, m.G_F), fr.shear_weight,
+                                    fr.G_F_II)
         # the initial cracks that are notches: cut through, their faces never cohesive
         notches = [c for c in scene.cracks if not c.cohesive]
         out = cls(options, comm, fr.crack_friction if fr is not None else 0.6, OwnFriction(
@@ -238,16 +239,17 @@ class CrackFaceContact:
         close, condensed together in one :class:`~.pair_frames.CrackFaceProblem` and
         settled by the same settle, each pair in its own frame.
 
-        Under the opening control (``[steps] control``) every solve is the joints'
-        settle's (:mod:`.face_joints`), the twin pairs none where the scene has no
-        interfaces, and the field carries the load factor found; ``advance``: the load
-        step's first solve, which advances the pairs' jumps (the others hold that
-        advance)."""
+        Under the opening control (``[steps] control``), and with the faces' mode II energy
+        given (``[fracture] G_F_II``), every solve is the joints' settle's
+        (:mod:`.face_joints`), the twin pairs none where the scene has no interfaces, and
+        the field carries the load factor found; ``advance``: the load step's first solve,
+        which advances the pairs' jumps (the others hold that advance)."""
         if not len(faces) and twins is None:
             return ContactField(u, None)
         pairs, normals, kept = crack_pairs(faces, self.face_friction(faces), model.fixed,
                                            junctions=self.junctions)
-        if self.controlled and twins is None:
+        if twins is None and (self.controlled or (self.cohesion is not None and len(pairs)
+                                                  and self.cohesion.own_sliding)):
             twins = pairs.select(np.zeros(len(pairs), dtype=bool))
         if not len(pairs) and twins is None:
             if mechanism is not None:
@@ -397,7 +399,7 @@ class CrackFaceContact:
         """The field with cohesive crack faces: every pair condensed and settled by
         :class:`~decm_fast.fracture.cohesive_faces.FaceSettle` from the last step's history;
         the pairs' record, and the step's :class:`FaceStepRecord` kept in ``state``."""
-        law, beta = self.cohesion
+        law, beta = self.cohesion.law, self.cohesion.beta
         managed = np.ones(len(pairs), dtype=bool)
         prob = self.condensed(state, model, pairs, crack_frames(normals), managed, iterate,
                              mechanism)
@@ -426,7 +428,8 @@ class CrackFaceContact:
         state.trial = FaceMemory(pairs.points.copy(), trial.delta_max, trial.yielded,
                                  trial.tied, trial.offset_t, step, trial.u)
         u = pair_field(prob, model, trial.u, factor)
-        state.face_steps[step] = face_step_record(step, pairs.points, trial, area, law)
+        state.face_steps[step] = face_step_record(step, pairs.points, trial, area,
+                                                  self.cohesion)
         record = cohesive_record(len(faces), kept, trial, area, faces, u)
         return ContactField(u, record)
 

@@ -69,8 +69,9 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
         face_laws = PairLaws.uniform(len(pairs), CONTACT, area)
         face_laws.yielded[:] = True
     else:
-        law, beta = contact.cohesion
-        face_laws = PairLaws.faces(law, area, beta)
+        cohesion = contact.cohesion
+        law = cohesion.law
+        face_laws = PairLaws.faces(law, area, cohesion.beta, cohesion.G_F_II)
         face_laws.delta_max = start.delta_max.copy()
         face_laws.yielded = start.yielded.copy()
     face_laws.friction = np.asarray(pairs.friction, dtype=float).copy()
@@ -142,7 +143,9 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
     state.trial = FaceMemory(pairs.points.copy(), trial.delta_max, yielded, tied, wp, step)
     u = pair_field(prob, model, sol.u, factor)
     if law is not None:  # the cohesive faces' energy record
-        state.face_steps[step] = face_step_record(step, pairs.points, trial, area, law)
+        state.face_steps[step] = face_step_record(step, pairs.points, trial, area,
+                                                  contact.cohesion,
+                                                  state.face_record_before(step), contact.tol)
     (ps_t, sol_t), _ = split(ps, sol, n_t)
     state.twins = PairMemory(points, ps_t)
     return u, cohesive_record(len(faces), kept, trial, area, faces, u), \

@@ -2,13 +2,15 @@
 :class:`~.softening.Softening` curve of each :data:`~.pair_laws.FACE` pair in Camacho &
 Ortiz's effective opening, secant unloading from the largest opening reached.
 
-- the effective opening ``delta = sqrt(<w_n>^2 + beta^2 w_t^2)``, its traction
+- the effective opening ``delta = sqrt(<w_n>^2 + (beta / rho)^2 w_t^2)``, its traction
   ``T = min(k delta, t(delta))`` past the largest opening ``delta_max`` and
   ``T = t(delta_max) delta / delta_max`` below it (``k``: the penalty the settle gives a
   rigid pair once it has left its tie, so that a released face starts from zero opening);
-  ``t_n = T w_n / delta``, ``t_t = beta^2 T w_t / delta``;
+  ``t_n = T w_n / delta``, ``t_t = (beta^2 / rho) T w_t / delta`` (``rho = G_F_II /
+  G_F``, 1 unless the faces have a mode II energy of their own: :mod:`.softening`);
 - closed (``w_n < 0``): the normal is a penalty contact ``t_n = k w_n``; the sliding
-  still follows the curve in ``beta |w_t|``, and Coulomb friction (the pair's
+  still follows the curve in ``(beta / rho) |w_t|`` (its shear ``beta`` times the curve's
+  traction, the work of a whole slide G_F_II), and Coulomb friction (the pair's
   ``friction``) adds ``k (w_t - wp_t)`` bounded by ``mu |t_n|``, ``wp_t`` the slip where
   the face last stuck (the history's ``wp_t``: an open face slides freely, so it closes
   sticking where it is).
@@ -57,10 +59,21 @@ class FaceBranch:
     closed: np.ndarray
 
 
+def weights(laws, p) -> tuple[np.ndarray, np.ndarray]:
+    """The faces' ``p`` weights of the sliding, in the effective opening (``beta / rho``)
+    and in the shear traction (``beta^2 / rho``), ``rho = G_F_II / G_F`` (1 for a contact
+    pair, whose curve is none; :mod:`.softening`)."""
+    G, G2 = laws.G_F[p], laws.G_F_II[p]
+    ok = np.isfinite(G) & np.isfinite(G2) & (G > 0)
+    rho = np.where(ok, G2 / np.where(ok, G, 1.0), 1.0)
+    beta = laws.beta[p]
+    return beta / rho, beta * beta / rho
+
+
 def branch(laws, p, dmax0, k, w_n, w_t) -> FaceBranch:
     """The faces ``p`` on their law at the jumps (module docstring)."""
-    beta = laws.beta[p]
-    delta = np.sqrt(np.maximum(w_n, 0.0) ** 2 + (beta * w_t) ** 2)
+    a, _ = weights(laws, p)
+    delta = np.sqrt(np.maximum(w_n, 0.0) ** 2 + (a * w_t) ** 2)
     loading = delta >= dmax0
     at = np.where(loading, delta, dmax0)  # where the secant is taken
     finite = np.isfinite(at)
@@ -80,13 +93,13 @@ def branch(laws, p, dmax0, k, w_n, w_t) -> FaceBranch:
 def face_tractions(laws, p, dmax0, k, w_n, w_t, wp0):
     """``(t_n, t_t, delta_max, wp_t)`` of the faces ``p`` at the jumps, from the largest
     openings ``dmax0`` and the slips ``wp0`` where they stuck (module docstring)."""
-    beta = laws.beta[p]
+    _, c = weights(laws, p)
     b = branch(laws, p, dmax0, k, w_n, w_t)
     t_n = np.where(b.closed, k * w_n, b.g * w_n)
     limit = laws.friction[p] * k * np.maximum(-w_n, 0.0)  # mu |t_n|
     friction = np.where(b.closed, np.clip(k * (w_t - wp0), -limit, limit), 0.0)
     wp = np.where(b.closed, w_t - friction / k, w_t)
-    return t_n, beta * beta * b.g * w_t + friction, np.maximum(dmax0, b.delta), wp
+    return t_n, c * b.g * w_t + friction, np.maximum(dmax0, b.delta), wp
 
 
 def face_law(laws, start: dict, kn: np.ndarray, p: np.ndarray, w_n, w_t):
@@ -97,7 +110,7 @@ def face_law(laws, start: dict, kn: np.ndarray, p: np.ndarray, w_n, w_t):
     The tangent is exact (a difference quotient is not: near a face's yield the secant
     ``T / delta`` is as stiff as the penalty, and a step that a tenth of delta long puts
     errors of that order into the softening slope, which turned the pair system
-    indefinite). With ``t = g(delta) (w_n, beta^2 w_t)``: ``dt_i / dw_j = g I_ij +
+    indefinite). With ``t = g(delta) (w_n, (beta^2 / rho) w_t)``: ``dt_i / dw_j = g I_ij +
     g'(delta) c_i d(delta) / dw_j``; closed, the penalty normal and the friction's
     stick (``k``) or slip (``-mu k`` on w_n, signed) terms."""
     k, wp0 = kn[p], start["wp_t"][p]
@@ -108,17 +121,17 @@ def face_law(laws, start: dict, kn: np.ndarray, p: np.ndarray, w_n, w_t):
     out[:, 0], out[:, 1], out[:, 2] = t_n, t_t, dmax
     out[:, 3] = start["kappa_2"][p]
     out[:, 4], out[:, 5] = start["wp_n"][p], wp
-    b2 = laws.beta[p] ** 2
+    a, c = weights(laws, p)
     br = branch(laws, p, dmax0, k, w_n, w_t)
     open_n = np.where(br.closed, 0.0, w_n)
     with np.errstate(invalid="ignore", divide="ignore"):
         inv = np.where(br.delta > 0, 1.0 / np.where(br.delta > 0, br.delta, 1.0), 0.0)
-    dd_n, dd_t = open_n * inv, b2 * w_t * inv  # d(delta) / d(w_n, w_t)
+    dd_n, dd_t = open_n * inv, a * a * w_t * inv  # d(delta) / d(w_n, w_t)
     tangent = np.zeros((len(p), 4))
     tangent[:, 0] = np.where(br.closed, k, br.g + open_n * br.dg * dd_n)
     tangent[:, 1] = open_n * br.dg * dd_t
-    tangent[:, 2] = b2 * w_t * br.dg * dd_n
-    tangent[:, 3] = b2 * br.g + b2 * w_t * br.dg * dd_t
+    tangent[:, 2] = c * w_t * br.dg * dd_n
+    tangent[:, 3] = c * br.g + c * w_t * br.dg * dd_t
     trial = k * (w_t - wp0)
     limit = laws.friction[p] * k * np.maximum(-w_n, 0.0)
     stick = br.closed & (np.abs(trial) <= limit)

@@ -49,7 +49,8 @@ class PairLaws:
       face law has them once a face is closed; a ``brittle`` one is a brittle cohesive
       interface's pair, tied until its strength, :func:`~.laws.force_ratios`),
       :data:`FACE` (a cohesive crack face: the ``curve`` in the effective opening of
-      weight ``beta``, secant unloading; contact when closed) or
+      weight ``beta``, its sliding of mode II energy ``G_F_II``, secant unloading; contact
+      when closed) or
       :data:`JOINT` (Lourenco & Rots' interface: tension cut-off ``f_t`` softening along
       the ``curve`` with ``G_F``, Coulomb ``cohesion`` softening exponentially with
       ``G_F_II``, its friction coefficient from ``friction`` to ``residual_friction`` as the
@@ -109,11 +110,13 @@ class PairLaws:
 
     @classmethod
     def faces(cls, softening: Softening, area, beta: float = 1.0,
-              friction: float = 0.0) -> PairLaws:
+              G_F_II: float | None = None, friction: float = 0.0) -> PairLaws:
         """Cohesive crack faces, one per entry of ``area``: the curve of ``softening`` in
-        Camacho & Ortiz's effective opening (weight ``beta``), rigid until ``f_t``."""
+        Camacho & Ortiz's effective opening (weight ``beta``), rigid until ``f_t``; their
+        mode II energy ``G_F_II`` (None: the curve's G_F; :mod:`.softening`)."""
         area = np.atleast_1d(np.asarray(area, dtype=float))
         return cls.uniform(len(area), FACE, area, f_t=softening.f_t, G_F=softening.G_F,
+                           G_F_II=softening.G_F if G_F_II is None else G_F_II,
                            curve=softening.curve, beta=beta, friction=friction)
 
     @classmethod

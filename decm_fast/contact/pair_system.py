@@ -36,6 +36,8 @@ from ..kernels import cholesky_delete
 from ..solvers.factorization import factorize_any
 
 SINGULAR = 1e-12  # a new pivot of W below this fraction of its diagonal: W is singular
+# a pivot of an LU below this fraction of the largest is a round-off zero: its sign is noise
+ROUNDOFF_PIVOT = 1e3 * np.finfo(float).eps
 
 
 class BorderedPairSystem:
@@ -211,7 +213,8 @@ def permutation_sign(p: np.ndarray) -> int:
 
 def lu_solve_signed(A, b) -> tuple[np.ndarray, int]:
     """``A^-1 b`` by LU, and the sign of ``det A`` (from U's diagonal and the
-    permutations); raises :class:`SingularMatrixError` on a zero pivot."""
+    permutations; 0 where a pivot is at round-off, :data:`ROUNDOFF_PIVOT` of the largest);
+    raises :class:`SingularMatrixError` on a zero pivot."""
     if sp.issparse(A):
         try:
             lu = spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A")
@@ -229,6 +232,11 @@ def lu_solve_signed(A, b) -> tuple[np.ndarray, int]:
         x = sla.lu_solve((lu, piv), b, check_finite=False)
     if (d == 0).any():
         raise SingularMatrixError("a zero pivot in the softening pair system")
+    if (np.abs(d) <= ROUNDOFF_PIVOT * np.abs(d).max()).any():
+        # a pivot at round-off is a zero whose sign is noise (a prism between frictional
+        # platens at rest has one: -1.7e-5 against pivots of 1e10), so the determinant's
+        # sign says nothing of a limit point
+        return x, 0
     return x, sign * (-1 if int((d < 0).sum()) % 2 else 1)
 
 

@@ -24,6 +24,15 @@ the largest effective opening reached, ``delta_max``: below it the faces unload 
 along the secant to the origin, ``T = t(delta_max) delta / delta_max``; past it they follow
 the curve. Faces in compression are contact pairs (the caller's ties), not this law.
 
+A mode II energy of its own (``[fracture] G_F_II``, :class:`FaceCohesion`): with ``rho =
+G_F_II / G_F`` the sliding counts ``beta / rho`` in the opening, ``delta = sqrt(<w_n>^2 +
+(beta / rho)^2 w_t^2)``, and ``t_t = (beta^2 / rho) T w_t / delta``: in pure sliding the
+shear strength stays ``beta f_t`` and the work of the shear traction is ``rho G_F =
+G_F_II``. The law has no potential then (no single function's gradient gives both energies),
+and a face that softens at the mode mix ``psi`` (``tan psi = (beta / rho) w_t / <w_n>``)
+dissipates ``cos^2 psi + rho sin^2 psi`` times what it would in mode I (:meth:`FaceCohesion.
+mode_factor`).
+
 The curves are evaluated by the kernels of ``kernels/softening.py``, which the joint law's
 kernel calls per pair.
 """
@@ -48,7 +57,8 @@ CURVES = {"linear": LINEAR, "bilinear": BILINEAR, "exponential": EXPONENTIAL,
           "hordijk": HORDIJK}
 CURVE_NAMES = {v: k for k, v in CURVES.items()}
 
-__all__ = ["CURVES", "CURVE_NAMES", "MixedTractions", "Softening", "effective_opening"]
+__all__ = ["CURVES", "CURVE_NAMES", "FaceCohesion", "MixedTractions", "Softening",
+           "effective_opening"]
 
 
 def effective_opening(w_n, w_t, beta: float) -> np.ndarray:
@@ -143,3 +153,35 @@ class Softening:
         with np.errstate(invalid="ignore", divide="ignore"):
             ratio = np.where(delta > 0, T / np.where(delta > 0, delta, 1.0), 0.0)
         return MixedTractions(ratio * np.maximum(w_n, 0.0), beta * beta * ratio * w_t, dmax)
+
+
+@dataclass(frozen=True)
+class FaceCohesion:
+    """The cohesive crack faces' law of a run: the softening curve ``law``, Camacho and
+    Ortiz's shear weight ``beta`` and the mode II energy ``G_F_II`` (N/m; None: the curve's
+    G_F, the law with a potential). Module docstring."""
+
+    law: Softening
+    beta: float
+    G_F_II: float | None = None
+
+    @property
+    def rho(self) -> float:
+        """``G_F_II / G_F``: 1 without a mode II energy of its own."""
+        return 1.0 if self.G_F_II is None else float(self.G_F_II) / float(self.law.G_F)
+
+    @property
+    def own_sliding(self) -> bool:
+        """Whether the faces have a mode II energy given (equal to G_F or not: the faces
+        then soften in sliding when closed too, :mod:`.face_law`)."""
+        return self.G_F_II is not None
+
+    def mode_factor(self, w_n, w_t) -> np.ndarray:
+        """What the faces at the jumps ``(w_n, w_t)`` dissipate over what they would in
+        mode I at the same effective opening: ``cos^2 psi + rho sin^2 psi`` at their mode mix
+        (1 where the opening is zero: a face closed without sliding opened in mode I)."""
+        wn = np.maximum(np.asarray(w_n, dtype=float), 0.0)
+        s2 = (self.beta / self.rho * np.asarray(w_t, dtype=float)) ** 2
+        d2 = wn * wn + s2
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(d2 > 0, (wn * wn + self.rho * s2) / np.where(d2 > 0, d2, 1.0), 1.0)

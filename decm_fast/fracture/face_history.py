@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import kernels as K
-from ..contact.softening import Softening
+from ..contact.softening import FaceCohesion
 from .cohesive_faces import FaceTrial
 
 
@@ -109,17 +109,34 @@ class FaceStepRecord:
 
 
 def face_step_record(step: int, points: np.ndarray, trial: FaceTrial, area: np.ndarray,
-                     law: Softening) -> FaceStepRecord:
+                     cohesion: FaceCohesion, before: FaceStepRecord | None = None,
+                     tol: float = 0.0) -> FaceStepRecord:
     """The faces' record of a settle; each pair has dissipated the energy under the curve
     to its ``delta_max`` less what the secant to the origin gives back,
-    ``A (G(delta_max) - t(delta_max) delta_max / 2)``."""
+    ``A (G(delta_max) - t(delta_max) delta_max / 2)``. With a mode II energy of its own
+    (:class:`~decm_fast.contact.softening.FaceCohesion`) that energy is weighted by the
+    mode mix: the part a pair spent by the last step's record ``before`` (matched by
+    position within ``tol``) is kept, and what its ``delta_max`` grew by since is counted at
+    the mix of its jumps now; exact where a pair's mix does not change within a step."""
+    law = cohesion.law
     dm = trial.delta_max
     cut = ~np.isfinite(dm)  # a notch's faces: cut through, they dissipate nothing
     dm = np.where(cut, 0.0, dm)
-    back = 0.5 * law.traction(dm) * dm
+    spent = law.energy(dm) - 0.5 * law.traction(dm) * dm
+    if cohesion.own_sliding:
+        so_far = np.zeros(len(dm))
+        if before is not None and len(before.points):
+            j, same = match_points(points, before.points, tol)
+            old = np.where(np.isfinite(before.delta_max[j]), before.delta_max[j], 0.0)
+            was = law.energy(old) - 0.5 * law.traction(old) * old
+            a = before.area[j]
+            so_far = np.where(same & (a > 0), before.dissipated[j] / np.where(a > 0, a, 1.0),
+                              0.0)
+            spent = np.where(same, np.maximum(spent - was, 0.0), spent)
+        spent = so_far + cohesion.mode_factor(trial.w_n, trial.w_t) * spent
     return FaceStepRecord(step, points.copy(), trial.w_n, trial.w_t, trial.t_n, trial.t_t,
                           trial.delta_max, area.copy(), trial.tied, trial.yielded, law.w_c,
-                          area * (law.energy(dm) - back))
+                          area * spent)
 
 
 def notch_shares(points: np.ndarray, start: np.ndarray, end: np.ndarray,

@@ -224,10 +224,14 @@ class GridMesh:
 
     @property
     def crack_edges(self) -> np.ndarray:
-        """(k, 2) global node pairs of the mesh edges along crack lines."""
+        """(k, 2) global node pairs of the mesh edges along crack lines, each edge once (a
+        crack along an element side is an edge of both elements' meshes: counted twice, it
+        gave its face pairs twice their length, twice f_t and G_F in a cohesive crack)."""
         parts = [ids[m.crack_edges] for ids, m in zip(self.local_to_global, self.elements)
                  if len(m.crack_edges)]
-        return np.concatenate(parts) if parts else np.zeros((0, 2), dtype=np.int64)
+        if not parts:
+            return np.zeros((0, 2), dtype=np.int64)
+        return np.unique(np.sort(np.concatenate(parts), axis=1), axis=0)
 
 
 def _geometries(scene: Scene):

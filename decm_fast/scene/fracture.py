@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from .materials import Material
 from .values import (
     COORDINATE,
+    ENERGY,
     FRICTION,
     LENGTH,
     MISSING_VALUE,
@@ -85,7 +86,12 @@ class Fracture:
     ``G_F``, and the tip radius no longer comes from it). ``softening``: ``"linear"``
     (default), ``"bilinear"`` (Petersson), ``"exponential"`` or ``"hordijk"``.
     ``shear_weight``: beta of Camacho and Ortiz's effective opening ``delta = sqrt(w_n^2 +
-    beta^2 w_t^2)`` (0 to 10, default 1).
+    beta^2 w_t^2)`` (0 to 10, default 1). ``G_F_II`` (N/m): the cohesive faces' mode II
+    energy, the work of their shear traction in pure sliding (default: none, the curve's
+    G_F, as Camacho and Ortiz's law has it; given, the faces slide on the same curve shape
+    with the opening's sliding part scaled so that the area is G_F_II, and every solve is
+    the joints' Newton settle's, which carries a closed face's sliding softening: docs/
+    explanation/cracks.md).
     """
 
     direction: str | None = None
@@ -101,9 +107,16 @@ class Fracture:
     faces: str = "free"
     softening: str = "linear"
     shear_weight: float = 1.0
+    G_F_II: float | None = None
 
     def __post_init__(self):
         choice("faces", self.faces, FACES)
+        if self.G_F_II is not None:
+            object.__setattr__(self, "G_F_II", number("G_F_II", self.G_F_II, positive=True,
+                                                      span=ENERGY, unit=" N/m"))
+            if not self.cohesive:
+                raise SceneError("G_F_II", self.G_F_II, "needs faces = 'cohesive' (free "
+                                 "faces carry no traction to soften in sliding)")
         if self.direction is None:
             object.__setattr__(self, "direction", "traction" if self.cohesive else "pole")
         choice("direction", self.direction, DIRECTIONS)
