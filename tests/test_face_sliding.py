@@ -8,8 +8,10 @@ A block 0.1 x 0.1 m (nu = 0, one element) cut across its middle by a cohesive in
 crack: its base held, its top moved sideways (pure sliding), up (pure opening) or both at
 once (the mode mix fixed along the path). Once the faces are past their end the load's work
 (the area under the force-displacement curve, an independent measure) is what the faces
-dissipated, and their own record says the same. And a crack along an element side counts
-its faces once (it counted them twice: twice f_t and twice G_F).
+dissipated, and their own record says the same. With ``face_strength = "leon"`` a face
+yields on Leon's parabola, the tip's criterion, and goes on down its curve from there with
+no drop. And a crack along an element side counts its faces once (it counted them twice:
+twice f_t and twice G_F).
 """
 
 import dataclasses
@@ -18,6 +20,7 @@ import numpy as np
 import pytest
 
 import decm_fast as d
+from decm_fast.fracture.leon import leon_a
 from decm_fast.scene import SceneError
 from test_cohesive_cracks import bar, curve_of
 
@@ -97,6 +100,28 @@ def test_a_face_sliding_under_compression_ends_on_coulomb():
     assert 0.9 * F_T * W < excess.max() <= (1 + 1e-6) * F_T * W
 
 
+@pytest.mark.parametrize("mu, push", [(0.0, 0.0), (0.6, 2e-5)])
+def test_a_face_on_leons_parabola_yields_there_without_a_drop(mu, push):
+    # face_strength = "leon": the face yields where Leon's tau^2 = a (f_t - sigma) is met
+    # and takes the shear weight that puts its law's strength there; the steps here are
+    # coarse (the second ends 0.7 f_t past the first), so the peak is a step past the yield
+    rho = 25.0
+    scene = block(rho * G_F, (2.0 * 2 * rho * G_F / F_T, -push), friction=mu)
+    scene = dataclasses.replace(scene, fracture=dataclasses.replace(
+        scene.fracture, face_strength="leon"))
+    res = d.solve(scene)
+    curve = top_curve(res)
+    tau, sigma = np.abs(curve[:, 2]) / W, curve[:, 3] / W
+    k = int(np.argmax(tau))
+    on_parabola = np.sqrt(leon_a(F_T, 10 * F_T) * (F_T - sigma[k]))  # 2.3 f_t
+    assert 0.9 * on_parabola < tau[k] <= on_parabola * (1 + 1e-9)
+    # from there down the curve, with no drop: each step after the peak sheds less than
+    # a tenth of it (the effective strength, beta f_t + mu |sigma|, is under half of it)
+    assert (np.diff(tau[k:]) > -0.1 * tau[k]).all()
+    assert F_T + mu * abs(sigma[k]) < 0.5 * tau[k]
+    assert res.run.cracks.cohesive[-1].dissipated >= 0.99 * rho * G_F * W
+
+
 def test_a_crack_along_an_element_side_counts_its_faces_once():
     # the bar of test_cohesive_cracks with its crack on the side between two elements
     scene = bar("linear", 40)
@@ -110,8 +135,12 @@ def test_a_crack_along_an_element_side_counts_its_faces_once():
     assert res.run.cracks.cohesive[-1].dissipated == pytest.approx(G_F * H_bar, rel=0.01)
 
 
-def test_G_F_II_is_checked():
+def test_G_F_II_and_face_strength_are_checked():
     with pytest.raises(SceneError, match="G_F_II"):
         d.Fracture(faces="cohesive", G_F_II=-1.0)
     with pytest.raises(SceneError, match="G_F_II.*cohesive"):
         d.Fracture(G_F_II=100.0)
+    with pytest.raises(SceneError, match="face_strength"):
+        d.Fracture(faces="cohesive", face_strength="mohr")
+    with pytest.raises(SceneError, match="face_strength.*cohesive"):
+        d.Fracture(face_strength="leon")

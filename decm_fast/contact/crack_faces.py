@@ -13,11 +13,10 @@ problem, settled together (a twin pair's frame is x, y; :mod:`.pair_memory`).
 :class:`CrackFaceContact` solves a field with that contact: only the pairs that close are
 condensed and settled; what a solve leaves for the next is a :class:`FaceContactState`.
 Cohesive faces (``[fracture] faces = "cohesive"``) carry the softening curve's tractions
-while they open: every face pair is condensed, and each solve is the faces' settle
-(:class:`~decm_fast.fracture.cohesive_faces.FaceSettle`) from the history of the last load
-step (:class:`~decm_fast.fracture.face_history.FaceMemory`, carried to a new mesh by position);
-beside softening joints, under the opening control or with ``G_F_II``, the joints' Newton
-settle's (:mod:`.face_joints`).
+while they open: every face pair is condensed, and each solve is the faces' settle from the
+last load step's history (:class:`~decm_fast.fracture.face_history.FaceMemory`, carried to a
+new mesh by position); beside softening joints, under the opening control, with ``G_F_II``
+or Leon's strength, the joints' Newton settle's (:mod:`.face_joints`).
 """
 
 from __future__ import annotations
@@ -30,6 +29,7 @@ import numpy as np
 from .. import kernels as K
 from ..errors import ConvergenceError, Failure, SingularMatrixError
 from ..fracture.cohesive_faces import FaceHistory, FaceSettle, FaceSystem, FaceTrial
+from ..fracture.leon import leon_a
 from ..fracture.face_history import (
     FaceMemory,
     FaceStepRecord,
@@ -200,7 +200,7 @@ class CrackFaceContact:
         if fr is not None and fr.cohesive:  # the scene's checks: one f_t and G_F
             m = next(m for m in scene.material_table if m.crackable)
             cohesion = FaceCohesion(Softening(fr.softening, m.f_t, m.G_F), fr.shear_weight,
-                                    fr.G_F_II)
+                                    fr.G_F_II, leon_a(m.f_t, m.f_c) if fr.leon else None)
         # the initial cracks that are notches: cut through, their faces never cohesive
         notches = [c for c in scene.cracks if not c.cohesive]
         out = cls(options, comm, fr.crack_friction if fr is not None else 0.6, OwnFriction(
@@ -239,8 +239,8 @@ class CrackFaceContact:
         close, condensed together in one :class:`~.pair_frames.CrackFaceProblem` and
         settled by the same settle, each pair in its own frame.
 
-        Under the opening control (``[steps] control``), and with the faces' mode II energy
-        given (``[fracture] G_F_II``), every solve is the joints' settle's
+        Under the opening control (``[steps] control``), with the faces' mode II energy
+        given (``[fracture] G_F_II``) or Leon's strength, every solve is the joints' settle's
         (:mod:`.face_joints`), the twin pairs none where the scene has no interfaces, and
         the field carries the load factor found; ``advance``: the load step's first solve,
         which advances the pairs' jumps (the others hold that advance)."""
@@ -249,7 +249,7 @@ class CrackFaceContact:
         pairs, normals, kept = crack_pairs(faces, self.face_friction(faces), model.fixed,
                                            junctions=self.junctions)
         if twins is None and (self.controlled or (self.cohesion is not None and len(pairs)
-                                                  and self.cohesion.own_sliding)):
+                                                  and self.cohesion.by_joints)):
             twins = pairs.select(np.zeros(len(pairs), dtype=bool))
         if not len(pairs) and twins is None:
             if mechanism is not None:

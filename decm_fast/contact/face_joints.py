@@ -71,9 +71,11 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
     else:
         cohesion = contact.cohesion
         law = cohesion.law
-        face_laws = PairLaws.faces(law, area, cohesion.beta, cohesion.G_F_II)
+        face_laws = PairLaws.faces(law, area, cohesion.beta, cohesion.G_F_II, cohesion.leon_a)
         face_laws.delta_max = start.delta_max.copy()
         face_laws.yielded = start.yielded.copy()
+        if start.beta is not None:  # the weights the faces on Leon's parabola yielded with
+            face_laws.beta = np.where(np.isfinite(start.beta), start.beta, cohesion.beta)
     face_laws.friction = np.asarray(pairs.friction, dtype=float).copy()
     face_laws.wp_t = start.offset_t.copy()
     joints = PairLaws.of_interfaces(model.scene, twins, model.thickness)  # at rest
@@ -140,7 +142,9 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
     tied = ~yielded | (w_n < 0)  # intact, or closed again
     trial = FaceTrial(sol.u, w_n, w_t, -sol.lam_n[n_t:] / area, -sol.lam_t[n_t:] / area,
                       tied, wp, after["delta_max"][n_t:], yielded)
-    state.trial = FaceMemory(pairs.points.copy(), trial.delta_max, yielded, tied, wp, step)
+    leon = law is not None and contact.cohesion.leon_a is not None
+    state.trial = FaceMemory(pairs.points.copy(), trial.delta_max, yielded, tied, wp, step,
+                             beta=np.where(yielded, laws.beta[n_t:], np.nan) if leon else None)
     u = pair_field(prob, model, sol.u, factor)
     if law is not None:  # the cohesive faces' energy record
         state.face_steps[step] = face_step_record(step, pairs.points, trial, area,

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels import curve_points
-from .pair_laws import CONTACT
+from ..scene.fracture import SHEAR_WEIGHT_SPAN
+from .pair_laws import CONTACT, FACE
 
 
 def envelope(laws, p: np.ndarray, delta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -159,6 +160,33 @@ def effective_traction(t_n, t_t, beta, friction) -> np.ndarray:
 
 
 def face_excess(laws, sigma: np.ndarray, tau: np.ndarray) -> np.ndarray:
-    """A tied face's effective traction (:func:`effective_traction`) past its strength,
-    relative to it."""
-    return (effective_traction(sigma, tau, laws.beta, laws.friction) - laws.f_t) / laws.f_t
+    """A tied face's traction past its strength, relative to ``f_t``: its effective
+    traction (:func:`effective_traction`) past ``f_t``; with a finite ``leon_a``, Leon's
+    ``sigma + tau^2 / a`` past ``f_t`` (the parabola ``tau^2 = a (f_t - sigma)``, the
+    criterion that started the crack)."""
+    effective = (effective_traction(sigma, tau, laws.beta, laws.friction) - laws.f_t) / laws.f_t
+    with np.errstate(invalid="ignore", divide="ignore"):
+        leon = (sigma + tau * tau / laws.leon_a - laws.f_t) / laws.f_t
+    return np.where(np.isfinite(laws.leon_a), leon, effective)
+
+
+def yield_weights(laws, lam_n: np.ndarray, released: np.ndarray) -> None:
+    """The faces ``released`` (a mask) that yield on Leon's parabola (finite ``leon_a``)
+    take the shear weight that puts their law's strength on the parabola at their normal
+    traction ``t_n``: ``beta = s / sqrt(f_t^2 - <t_n>^2)``, ``s = sqrt(a (f_t - t_n)) - mu
+    <-t_n>`` Leon's shear strength less Coulomb's friction (:func:`effective_traction` at
+    Leon's shear is then ``f_t``: a face yielding on the parabola goes on on its law with
+    no drop; one a coarse step took past it drops to the parabola), within the shear
+    weight's span 0 to 10; at the parabola's vertex (pure tension) their own. ``lam_n``,
+    ``lam_t``: the ties' forces (compression positive)."""
+    p = np.flatnonzero(released & (laws.kind == FACE) & np.isfinite(laws.leon_a))
+    if not len(p):
+        return
+    t_n = -lam_n[p] / laws.area[p]
+    leon = np.sqrt(laws.leon_a[p] * np.maximum(laws.f_t[p] - t_n, 0.0))
+    s = np.maximum(leon - laws.friction[p] * np.maximum(-t_n, 0.0), 0.0)
+    room = laws.f_t[p] ** 2 - np.maximum(t_n, 0.0) ** 2
+    ok = room > 1e-6 * laws.f_t[p] ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        beta = np.clip(s / np.sqrt(np.where(ok, room, 1.0)), *SHEAR_WEIGHT_SPAN)
+    laws.beta[p] = np.where(ok, beta, laws.beta[p])

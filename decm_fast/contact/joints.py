@@ -40,7 +40,7 @@ import scipy.sparse as sp
 
 from ..errors import ConvergenceError, Failure
 from ..kernels import joint_tractions
-from .face_law import face_excess, face_law
+from .face_law import face_excess, face_law, yield_weights
 from .laws import BONDED, OPEN, SLIP, STICK, ContactHistory, force_ratios
 from .pair_laws import FACE, JOINT, PairLaws
 from .problem import PairProblem, PairSolution
@@ -233,7 +233,9 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
             # past the law: the tie most past it leaves, and the structure settles again
             # before the next is judged (releasing all of them at once releases some that
             # the first one's softening would unload, and Newton then finds no way back)
-            tied[int(np.argmax(over))] = False
+            worst = int(np.argmax(over))
+            tied[worst] = False
+            yield_weights(laws, sol.lam_n, np.arange(len(tied)) == worst)
             since, negative = 0, None  # an overloaded tie's determinant says nothing
             log.debug("joints: step %d: a tie yields (%d past the law)", step,
                       int((over > tol).sum()))

@@ -33,6 +33,7 @@ import scipy.sparse.linalg as spla
 from ..errors import ConvergenceError, Failure, UnsupportedError
 from .joints import MAX_CUTS, MAX_ITER, Linearised, damped, finish, jump_operator, \
     settle_at, spring_stiffness, springs_linear, yield_excess
+from .face_law import yield_weights
 from .laws import ContactHistory
 from .pair_laws import CONTACT, PairLaws
 from .pair_memory import same_points
@@ -408,7 +409,9 @@ def advance_at(prob: PairProblem, ps, laws: PairLaws, J, u0: np.ndarray, w0: np.
         sol, _ = prob.solve_linear(tied, tied, offset, sp.csr_matrix((prob.n, prob.n)),
                                    np.zeros(prob.n), prob.r0(lam), prob.held_values(lam))
         if sol is not None:
-            tied &= ~(yield_excess(laws, start, sol, tied) > -ONSET)
+            at_surface = yield_excess(laws, start, sol, tied) > -ONSET
+            yield_weights(laws, sol.lam_n, at_surface)
+            tied &= ~at_surface
     now = state(lam).at(u, tied)
     taken = {}
 
@@ -465,6 +468,7 @@ def advance_at(prob: PairProblem, ps, laws: PairLaws, J, u0: np.ndarray, w0: np.
             continue
         over = yield_excess(laws, start, sol, tied)
         if (over > tol).any():
+            yield_weights(laws, sol.lam_n, over > tol)
             tied &= ~(over > tol)
             now = state(lam).at(u, tied)
             continue

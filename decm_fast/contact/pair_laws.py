@@ -50,7 +50,8 @@ class PairLaws:
       interface's pair, tied until its strength, :func:`~.laws.force_ratios`),
       :data:`FACE` (a cohesive crack face: the ``curve`` in the effective opening of
       weight ``beta``, its sliding of mode II energy ``G_F_II``, secant unloading; contact
-      when closed) or
+      when closed; with a finite ``leon_a`` it yields on Leon's parabola and takes, as it
+      yields, the ``beta`` that puts its law's strength at its traction) or
       :data:`JOINT` (Lourenco & Rots' interface: tension cut-off ``f_t`` softening along
       the ``curve`` with ``G_F``, Coulomb ``cohesion`` softening exponentially with
       ``G_F_II``, its friction coefficient from ``friction`` to ``residual_friction`` as the
@@ -72,6 +73,7 @@ class PairLaws:
     G_F_II: np.ndarray
     curve: np.ndarray
     beta: np.ndarray
+    leon_a: np.ndarray
     friction: np.ndarray
     residual_friction: np.ndarray
     kn: np.ndarray
@@ -91,7 +93,8 @@ class PairLaws:
 
     @classmethod
     def uniform(cls, n: int, kind: int, area, *, f_t=np.inf, G_F=np.inf, cohesion=np.inf,
-                G_F_II=np.inf, curve: str = "exponential", beta=1.0, friction=0.0,
+                G_F_II=np.inf, curve: str = "exponential", beta=1.0, leon_a=np.inf,
+                friction=0.0,
                 residual_friction=None, kn=np.inf, ks=np.inf) -> PairLaws:
         """``n`` pairs of one law; ``area`` per pair (or one value); the history at rest."""
         def full(v, dtype=float):
@@ -101,6 +104,7 @@ class PairLaws:
         return cls(kind=full(kind, np.int64), f_t=full(f_t), G_F=full(G_F),
                    cohesion=full(cohesion), G_F_II=full(G_F_II),
                    curve=full(CURVES[curve], np.int64), beta=full(beta),
+                   leon_a=full(leon_a),
                    friction=full(friction), residual_friction=full(rf), kn=full(kn),
                    ks=full(ks), area=full(area), brittle=np.zeros(n, dtype=bool),
                    mohr_coulomb=np.zeros(n, dtype=bool), kappa_1=zero.copy(),
@@ -110,14 +114,18 @@ class PairLaws:
 
     @classmethod
     def faces(cls, softening: Softening, area, beta: float = 1.0,
-              G_F_II: float | None = None, friction: float = 0.0) -> PairLaws:
+              G_F_II: float | None = None, leon_a: float | None = None,
+              friction: float = 0.0) -> PairLaws:
         """Cohesive crack faces, one per entry of ``area``: the curve of ``softening`` in
         Camacho & Ortiz's effective opening (weight ``beta``), rigid until ``f_t``; their
-        mode II energy ``G_F_II`` (None: the curve's G_F; :mod:`.softening`)."""
+        mode II energy ``G_F_II`` (None: the curve's G_F; :mod:`.softening`); ``leon_a``:
+        they yield on Leon's parabola of that ``a`` (None: on their effective traction,
+        :mod:`.face_law`)."""
         area = np.atleast_1d(np.asarray(area, dtype=float))
         return cls.uniform(len(area), FACE, area, f_t=softening.f_t, G_F=softening.G_F,
                            G_F_II=softening.G_F if G_F_II is None else G_F_II,
-                           curve=softening.curve, beta=beta, friction=friction)
+                           curve=softening.curve, beta=beta,
+                           leon_a=np.inf if leon_a is None else leon_a, friction=friction)
 
     @classmethod
     def join(cls, *parts: PairLaws) -> PairLaws:

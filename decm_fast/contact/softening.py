@@ -158,12 +158,14 @@ class Softening:
 @dataclass(frozen=True)
 class FaceCohesion:
     """The cohesive crack faces' law of a run: the softening curve ``law``, Camacho and
-    Ortiz's shear weight ``beta`` and the mode II energy ``G_F_II`` (N/m; None: the curve's
-    G_F, the law with a potential). Module docstring."""
+    Ortiz's shear weight ``beta``, the mode II energy ``G_F_II`` (N/m; None: the curve's
+    G_F, the law with a potential) and Leon's ``leon_a`` where the faces yield on his
+    parabola (``[fracture] face_strength = "leon"``). Module docstring."""
 
     law: Softening
     beta: float
     G_F_II: float | None = None
+    leon_a: float | None = None  # the faces yield on Leon's parabola of this a
 
     @property
     def rho(self) -> float:
@@ -175,6 +177,12 @@ class FaceCohesion:
         """Whether the faces have a mode II energy given (equal to G_F or not: the faces
         then soften in sliding when closed too, :mod:`.face_law`)."""
         return self.G_F_II is not None
+
+    @property
+    def by_joints(self) -> bool:
+        """Whether the faces' solves are the joints' Newton settle's, which alone carries
+        a closed face's softening in sliding and the yield on Leon's parabola."""
+        return self.own_sliding or self.leon_a is not None
 
     def mode_factor(self, w_n, w_t) -> np.ndarray:
         """What the faces at the jumps ``(w_n, w_t)`` dissipate over what they would in

@@ -5,7 +5,7 @@ notch (:func:`notch_shares`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -29,7 +29,9 @@ class FaceMemory:
     """Cohesive faces after a solve: per pair its position, largest effective opening
     ``delta_max`` (m), whether it has yielded, whether it is tied and its tangential offset
     then, and the load step it was solved in; ``u`` the pair system's unknowns (the next
-    solve's first guess on the same pairs)."""
+    solve's first guess on the same pairs); ``beta`` the shear weight each face yielded
+    with (faces on Leon's parabola, :func:`~decm_fast.contact.face_law.yield_weights`;
+    None: the run's own for every face)."""
 
     points: np.ndarray
     delta_max: np.ndarray
@@ -38,6 +40,7 @@ class FaceMemory:
     offset_t: np.ndarray
     step: int
     u: np.ndarray | None = None
+    beta: np.ndarray | None = None
 
     @classmethod
     def intact(cls, points: np.ndarray, step: int) -> FaceMemory:
@@ -53,12 +56,16 @@ class FaceMemory:
         (default: intact)."""
         # what a new face is: intact, or a notch's
         out = FaceMemory.intact(points, step) if intact is None else intact
+        if self.beta is not None:  # a new face's weight is set as it yields
+            out = replace(out, beta=np.full(len(points), np.nan))
         if not len(self.points) or not len(points):
             return out
         j, same = match_points(points, self.points, tol)
-        dm, y, t, o = out.delta_max, out.yielded, out.tied, out.offset_t
+        dm, y, t, o, b = out.delta_max, out.yielded, out.tied, out.offset_t, out.beta
         dm[same], y[same] = self.delta_max[j[same]], self.yielded[j[same]]
         t[same], o[same] = self.tied[j[same]], self.offset_t[j[same]]
+        if b is not None:
+            b[same] = self.beta[j[same]]
         if len(self.points) >= 2:
             for i in np.flatnonzero(~same):  # the few pairs of remeshed faces
                 d = np.hypot(*(self.points - points[i]).T)
@@ -74,6 +81,8 @@ class FaceMemory:
                     dm[i] = (1 - s) * self.delta_max[p] + s * self.delta_max[q]
                     y[i], t[i] = True, self.tied[p] and self.tied[q]
                     o[i] = (1 - s) * self.offset_t[p] + s * self.offset_t[q]
+                    if b is not None:
+                        b[i] = (1 - s) * self.beta[p] + s * self.beta[q]
         return out
 
 

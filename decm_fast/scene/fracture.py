@@ -29,6 +29,7 @@ VERTEX_STRESSES = ("triangle", "nodal", "split")
 LOOSE_PIECES = ("stop", "remove")
 FACES = ("free", "cohesive")
 SOFTENING = ("linear", "bilinear", "exponential", "hordijk")
+FACE_STRENGTHS = ("effective", "leon")
 SHEAR_WEIGHT_SPAN = (0.0, 10.0)  # Camacho-Ortiz's beta: 0 (mode I only) to a sliding tenfold
 # With cohesive faces the tip radius, when not given, is this many mesh sizes: the stress
 # there is read where the process zone ahead of the tip begins, not at an LEFM length (the
@@ -91,7 +92,12 @@ class Fracture:
     G_F, as Camacho and Ortiz's law has it; given, the faces slide on the same curve shape
     with the opening's sliding part scaled so that the area is G_F_II, and every solve is
     the joints' Newton settle's, which carries a closed face's sliding softening: docs/
-    explanation/cracks.md).
+    explanation/cracks.md). ``face_strength``: where an intact cohesive face yields,
+    ``"effective"`` (default: its effective traction ``sqrt(<t_n>^2 + (s / beta)^2)``,
+    ``s`` the shear less Coulomb's ``mu <-t_n>``, reaching ``f_t``) or ``"leon"`` (on
+    Leon's parabola, the criterion that starts the crack, each face then taking the shear
+    weight that puts its law's strength at the traction it yielded at: no drop as a face
+    yields in shear under compression; every solve is then the joints' Newton settle's).
     """
 
     direction: str | None = None
@@ -108,9 +114,14 @@ class Fracture:
     softening: str = "linear"
     shear_weight: float = 1.0
     G_F_II: float | None = None
+    face_strength: str = "effective"
 
     def __post_init__(self):
         choice("faces", self.faces, FACES)
+        choice("face_strength", self.face_strength, FACE_STRENGTHS)
+        if self.leon and not self.cohesive:
+            raise SceneError("face_strength", self.face_strength, "needs faces = 'cohesive' "
+                             "(free faces have no strength of their own)")
         if self.G_F_II is not None:
             object.__setattr__(self, "G_F_II", number("G_F_II", self.G_F_II, positive=True,
                                                       span=ENERGY, unit=" N/m"))
@@ -154,6 +165,11 @@ class Fracture:
         """g = 3 sqrt(3) / 4 = 1.299: the largest sigma_1 on the tip circle over K / sqrt(2 pi
         r), for both direction rules (they share the onset check)."""
         return TIP_FACTOR
+
+    @property
+    def leon(self) -> bool:
+        """Whether the cohesive faces yield on Leon's parabola (``face_strength``)."""
+        return self.face_strength == "leon"
 
     @property
     def cohesive(self) -> bool:
@@ -208,6 +224,11 @@ class Crack:
         if self.friction is not None:
             object.__setattr__(self, "friction", number("friction", self.friction,
                                                         nonnegative=True, span=FRICTION))
+
+    @property
+    def leon(self) -> bool:
+        """Whether the cohesive faces yield on Leon's parabola (``face_strength``)."""
+        return self.face_strength == "leon"
 
     @property
     def cohesive(self) -> bool:
