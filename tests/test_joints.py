@@ -331,3 +331,17 @@ def test_a_brittle_joint_of_many_pairs_breaks_whole_within_one_step():
     top = res.model.mesh.points[:, 1] > 3 * H - 1e-9
     shear, normal = np.abs(r[top].sum(axis=0))
     assert shear == pytest.approx(0.6 * normal, rel=1e-6)  # broken whole: friction alone
+
+
+def test_the_determinant_sign_is_undetermined_at_a_round_off_pivot():
+    # the sign of det says where a curve turns back (a negative determinant at a converged
+    # state); a pivot at round-off is a zero whose sign is noise: the prism between its
+    # frictional platens at rest has one (-1.7e-5 against 1e10), and its first step stopped
+    # as a snap-back
+    from decm_fast.contact.pair_system import lu_solve_signed
+
+    A = np.diag([1e10, 2e10, -1.7e-5])
+    x, sign = lu_solve_signed(A, np.ones(3))
+    assert sign == 0 and np.allclose(A @ x, 1.0)
+    assert lu_solve_signed(np.diag([1e10, -2e10, 3e10]), np.ones(3))[1] == -1
+    assert lu_solve_signed(np.diag([1e10, 2e10, 3e0]), np.ones(3))[1] == 1

@@ -231,7 +231,9 @@ class GridMesh:
                  if len(m.crack_edges)]
         if not parts:
             return np.zeros((0, 2), dtype=np.int64)
-        return np.unique(np.sort(np.concatenate(parts), axis=1), axis=0)
+        edges = np.concatenate(parts)
+        _, first = np.unique(np.sort(edges, axis=1), axis=0, return_index=True)
+        return edges[np.sort(first)]  # in their order, as the faces' pairs follow it
 
 
 def _geometries(scene: Scene):
