@@ -175,10 +175,10 @@ def yield_weights(laws, lam_n: np.ndarray, released: np.ndarray) -> None:
     take the shear weight that puts their law's strength on the parabola at their normal
     traction ``t_n``: ``beta = s / sqrt(f_t^2 - <t_n>^2)``, ``s = sqrt(a (f_t - t_n)) - mu
     <-t_n>`` Leon's shear strength less Coulomb's friction (:func:`effective_traction` at
-    Leon's shear is then ``f_t``: a face yielding on the parabola goes on on its law with
-    no drop; one a coarse step took past it drops to the parabola), within the shear
-    weight's span 0 to 10; at the parabola's vertex (pure tension) their own. ``lam_n``,
-    ``lam_t``: the ties' forces (compression positive)."""
+    Leon's shear is then ``f_t``: a face yielding on the parabola goes on along its law
+    with no drop; one a coarse step took past it drops to the parabola), within the shear
+    weight's span 0 to 10; at the parabola's vertex (pure tension) their own. ``lam_n``:
+    the ties' normal forces (compression positive)."""
     p = np.flatnonzero(released & (laws.kind == FACE) & np.isfinite(laws.leon_a))
     if not len(p):
         return
