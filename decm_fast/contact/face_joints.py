@@ -40,6 +40,7 @@ from .opening import Jumps
 from .pair_frames import crack_frames, join_pairs, twin_frames
 from .pair_laws import CONTACT, JOINT, PairLaws
 from .pair_memory import JointMemory, PairMemory, joined, split, twin_points, twin_states
+from .laws import OPEN, SLIP, STICK
 from .settle import PairStates, step_record
 
 log = logging.getLogger(__name__)
@@ -84,7 +85,11 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
         joints.commit(state.joints.carried(points, contact.tol, joints.history()))
     laws = PairLaws.join(joints, face_laws)
     prob.laws = laws
-    ps = joined(twin_states(state.twins, twins, contact.tol), PairStates.at_rest(pairs))
+    faces_at = PairStates.at_rest(pairs)
+    # a face that yielded is closed (sticking) where the step started closed, else open: the
+    # exact contact's first sets (face_contact.py)
+    faces_at.state[start.yielded & ~start.tied] = OPEN
+    ps = joined(twin_states(state.twins, twins, contact.tol), faces_at)
     ps.factor = 0.0 if state.joints is None else state.joints.factor
     last = state.joints_trial or state.joints
     if last is not None and last.u is not None and len(last.u) == prob.n:
@@ -139,7 +144,8 @@ def settle_beside_joints(contact, state, model: Model, faces: CrackFaces, pairs:
                                     w * np.repeat(controlled, 2), w))
     w_n, w_t = w[2 * n_t::2], w[2 * n_t + 1::2]
     yielded, wp = after["yielded"][n_t:], after["wp_t"][n_t:]
-    tied = ~yielded | (w_n < 0)  # intact, or closed again
+    closed = (ps.state[n_t:] == STICK) | (ps.state[n_t:] == SLIP)
+    tied = ~yielded | (w_n < 0) | closed  # intact, or closed again
     trial = FaceTrial(sol.u, w_n, w_t, -sol.lam_n[n_t:] / area, -sol.lam_t[n_t:] / area,
                       tied, wp, after["delta_max"][n_t:], yielded)
     leon = law is not None and contact.cohesion.leon_a is not None

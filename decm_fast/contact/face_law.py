@@ -71,8 +71,10 @@ def weights(laws, p) -> tuple[np.ndarray, np.ndarray]:
     return beta / rho, beta * beta / rho
 
 
-def branch(laws, p, dmax0, k, w_n, w_t) -> FaceBranch:
-    """The faces ``p`` on their law at the jumps (module docstring)."""
+def branch(laws, p, dmax0, k, w_n, w_t, extend=False) -> FaceBranch:
+    """The faces ``p`` on their law at the jumps (module docstring); ``extend`` (one bool,
+    or one per face): none of those is closed, the open branch goes on into overlap
+    (:mod:`.face_contact`)."""
     a, _ = weights(laws, p)
     delta = np.sqrt(np.maximum(w_n, 0.0) ** 2 + (a * w_t) ** 2)
     loading = delta >= dmax0
@@ -88,14 +90,16 @@ def branch(laws, p, dmax0, k, w_n, w_t) -> FaceBranch:
     # a brittle one just released is not (it broke in tension or slides: closed, Newton's
     # first step would pull its penalty and fall back to the shortest damped step)
     closed = (w_n < 0) | ((w_n == 0) & (laws.kind[p] == CONTACT) & ~laws.brittle[p])
+    closed = closed & ~np.asarray(extend)
     return FaceBranch(delta, np.minimum(k, secant), dg, closed)
 
 
-def face_tractions(laws, p, dmax0, k, w_n, w_t, wp0):
+def face_tractions(laws, p, dmax0, k, w_n, w_t, wp0, extend=False):
     """``(t_n, t_t, delta_max, wp_t)`` of the faces ``p`` at the jumps, from the largest
-    openings ``dmax0`` and the slips ``wp0`` where they stuck (module docstring)."""
+    openings ``dmax0`` and the slips ``wp0`` where they stuck (module docstring;
+    ``extend``: :func:`branch`)."""
     _, c = weights(laws, p)
-    b = branch(laws, p, dmax0, k, w_n, w_t)
+    b = branch(laws, p, dmax0, k, w_n, w_t, extend)
     t_n = np.where(b.closed, k * w_n, b.g * w_n)
     limit = laws.friction[p] * k * np.maximum(-w_n, 0.0)  # mu |t_n|
     friction = np.where(b.closed, np.clip(k * (w_t - wp0), -limit, limit), 0.0)
@@ -103,7 +107,7 @@ def face_tractions(laws, p, dmax0, k, w_n, w_t, wp0):
     return t_n, c * b.g * w_t + friction, np.maximum(dmax0, b.delta), wp
 
 
-def face_law(laws, start: dict, kn: np.ndarray, p: np.ndarray, w_n, w_t):
+def face_law(laws, start: dict, kn: np.ndarray, p: np.ndarray, w_n, w_t, extend=False):
     """The columns the settle reads, ``(n, 6)``: ``t_n``, ``t_t``, ``delta_max`` and
     ``wp_t`` after the jumps (columns 0, 1, 2, 5), the rest of the history unchanged; and
     the consistent tangents ``(n, 4)``: ``d(t_n, t_t) / d(w_n, w_t)`` row by row.
@@ -113,21 +117,23 @@ def face_law(laws, start: dict, kn: np.ndarray, p: np.ndarray, w_n, w_t):
     errors of that order into the softening slope, which turned the pair system
     indefinite). With ``t = g(delta) (w_n, (beta^2 / rho) w_t)``: ``dt_i / dw_j = g I_ij +
     g'(delta) c_i d(delta) / dw_j``; closed, the penalty normal and the friction's
-    stick (``k``) or slip (``-mu k`` on w_n, signed) terms."""
+    stick (``k``) or slip (``-mu k`` on w_n, signed) terms. ``extend``: the faces on their
+    open branch (:func:`branch`), for the exact contact of :mod:`.face_contact`."""
     k, wp0 = kn[p], start["wp_t"][p]
     # a contact pair is a face cut through (past any opening): contact and friction only
     dmax0 = np.where(laws.kind[p] == CONTACT, np.inf, start["delta_max"][p])
     out = np.zeros((len(p), 6))
-    t_n, t_t, dmax, wp = face_tractions(laws, p, dmax0, k, w_n, w_t, wp0)
+    t_n, t_t, dmax, wp = face_tractions(laws, p, dmax0, k, w_n, w_t, wp0, extend)
     out[:, 0], out[:, 1], out[:, 2] = t_n, t_t, dmax
     out[:, 3] = start["kappa_2"][p]
     out[:, 4], out[:, 5] = start["wp_n"][p], wp
     a, c = weights(laws, p)
-    br = branch(laws, p, dmax0, k, w_n, w_t)
+    br = branch(laws, p, dmax0, k, w_n, w_t, extend)
     open_n = np.where(br.closed, 0.0, w_n)
     with np.errstate(invalid="ignore", divide="ignore"):
         inv = np.where(br.delta > 0, 1.0 / np.where(br.delta > 0, br.delta, 1.0), 0.0)
-    dd_n, dd_t = open_n * inv, a * a * w_t * inv  # d(delta) / d(w_n, w_t)
+    # d(delta) / d(w_n, w_t): an overlap (extend) does not count in delta
+    dd_n, dd_t = np.maximum(open_n, 0.0) * inv, a * a * w_t * inv
     tangent = np.zeros((len(p), 4))
     tangent[:, 0] = np.where(br.closed, k, br.g + open_n * br.dg * dd_n)
     tangent[:, 1] = open_n * br.dg * dd_t

@@ -14,6 +14,11 @@ element factorization is kept between iterations and load steps). Each pair is e
   largest diagonal entry of S over its area (so the elastic part of its jump is under
   1/PENALTY of its elements' own displacement): its tractions are the return mapping of
   the law (``kernels/joints.py``) at its jumps, from the history of the step's start.
+- **a closed face** (a crack face or contact pair in compression): its normal tied, its
+  tangent tied where it sticks or its force ``mu lam_n`` of its own normal force where it
+  slips, in the same linear solve; its cohesive shear a spring (:mod:`.face_contact`:
+  the faces' contact sets, changed once the springs have converged). The opening control
+  keeps the penalty contact of :mod:`.face_law` for faces.
 
 One Newton iteration linearises every spring at the current jumps (its tangent, by
 central differences of the return mapping) and solves the pair system with those springs
@@ -40,6 +45,7 @@ import scipy.sparse as sp
 
 from ..errors import ConvergenceError, Failure
 from ..kernels import joint_tractions
+from .face_contact import MAX_ROUNDS, FaceSets, closed_shear, contact_tractions, slipping_forces
 from .face_law import face_excess, face_law, yield_weights
 from .laws import BONDED, OPEN, SLIP, STICK, ContactHistory, force_ratios
 from .pair_laws import FACE, JOINT, PairLaws
@@ -76,15 +82,17 @@ def jump_operator(prob: PairProblem, springs: np.ndarray) -> sp.csr_matrix:
     return sp.csr_matrix((vals, (rows, cols)), shape=(2 * m, prob.n))
 
 
-def law_at(laws: PairLaws, start: dict, kn, ks, p: np.ndarray, w_n, w_t):
+def law_at(laws: PairLaws, start: dict, kn, ks, p: np.ndarray, w_n, w_t, extend=False):
     """The tractions ``(n, 6)`` (sigma, tau and the history after them: a joint's
     kappa_1, kappa_2, wp_n, wp_t; a face's delta_max in the third column) and tangents
-    ``(n, 4)`` of the pairs ``p`` at the jumps, from the history ``start``."""
+    ``(n, 4)`` of the pairs ``p`` at the jumps, from the history ``start``; ``extend``:
+    the faces on their open branch (:func:`~.face_law.face_law`)."""
     m = len(p)
     out, tangent = np.zeros((m, 6)), np.zeros((m, 4))
     face = laws.kind[p] != JOINT  # faces, and contact pairs (face_law: faces cut through)
     if face.any():
-        out[face], tangent[face] = face_law(laws, start, kn, p[face], w_n[face], w_t[face])
+        ext = extend if np.ndim(extend) == 0 else extend[face]
+        out[face], tangent[face] = face_law(laws, start, kn, p[face], w_n[face], w_t[face], ext)
     if face.all():
         return out, tangent
     j = p[~face]
@@ -188,45 +196,77 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
                  1e-300)
     negative = None  # the first iteration of these ties whose determinant was negative
     state = Linearised(prob, laws, start, kn, ks, r0, held, offset)
-    now = state.at(u, tied)
-    it, since = 0, 0
+    sets = FaceSets.start(laws, start, ps.state, tied, prob.pairs.sign * (u[prob.bn] -
+                                                                           u[prob.an]))
+    now = state.at(u, tied, sets)
+    it, since, rounds, seen, project, single, cycle = 0, 0, 0, {}, False, False, ""
     # the iterations are capped per pattern of ties: each release starts the count again
     # (a new crack's faces leave their ties one by one, a few iterations each), and a tie
-    # leaves once, so the solve is bounded by the ties' number times the cap
+    # leaves once, so the solve is bounded by the ties' number times the cap; the faces'
+    # contact sets change at most MAX_ROUNDS times per pattern of ties
     while since < min(MAX_ITER, max_cycles):
         it += 1
         since += 1
-        sol, sign = prob.solve_linear(tied, tied, offset, *springs_linear(laws, now, u), r0,
-                                      held)
+        ties = state.ties(tied, sets)
+        sol, sign = prob.solve_linear(*ties.pattern, *springs_linear(laws, now, u), r0, held,
+                                      slip=ties.slip, gain=ties.gain)
         if sol is None:
             raise ConvergenceError(f"step {step}: the softening pair system is singular at "
                                    f"Newton iteration {it}", history, Failure.UNRESTRAINED)
         if sign < 0 and negative is None:
             negative = it
-        # the damped step: as far along the Newton direction as the residual falls
         du = sol.u - u
-        alpha, trial = damped(lambda a, du=du: state.at(u + a * du, tied), now)
+        if project:  # the first solve of new sets: its ties hold, the last iterate's do not
+            alpha, trial, project = 1.0, state.at(sol.u, tied, sets), False
+        else:  # the damped step: as far along the Newton direction as the residual falls
+            alpha, trial = damped(lambda a, du=du: state.at(u + a * du, tied, sets), now)
         if alpha is None:
             # no shorter step descends: the tangent was taken on a surface. Along the
             # springs' elastic stiffness the return mapping contracts (a pair that
             # unloads elastically from a surface); where that does not descend either, the
             # full Newton step (a pair taken as elastic while it loads plastically lands
             # inside its branch)
-            el, _ = prob.solve_linear(tied, tied, offset,
-                                      *springs_linear(laws, now, u, (kn, ks)), r0, held)
+            el, _ = prob.solve_linear(*ties.pattern,
+                                      *springs_linear(laws, now, u, (kn, ks)), r0, held,
+                                      slip=ties.slip, gain=ties.gain)
             if el is not None:
                 de = el.u - u
-                alpha, trial = damped(lambda a, de=de: state.at(u + a * de, tied), now)
+                alpha, trial = damped(lambda a, de=de: state.at(u + a * de, tied, sets), now)
             if alpha is not None:
                 sol, du = el, de
             else:
-                alpha, trial = 1.0, state.at(sol.u, tied)
+                alpha, trial = 1.0, state.at(sol.u, tied, sets)
         u, now = u + alpha * du, trial
         merit = now.merit
         history.gaps.append(merit / fscale)
-        log.debug("joints: step %d, iteration %d: residual %.3g, step %.3g, %d tied, det %+d",
-                  step, it, merit / fscale, alpha, int(tied.sum()), sign)
+        log.debug("joints: step %d, iteration %d: residual %.3g, step %.3g, %d tied, %d "
+                  "closed, det %+d", step, it, merit / fscale, alpha, int(tied.sum()),
+                  int(sets.closed.sum()), sign)
         if alpha < 1.0 or merit > tol * fscale:
+            continue
+        uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
+        changed = sets.update(laws, sol.gap, sol.slip_t, sol.lam_n, sol.lam_t, ~tied,
+                              tol * fscale, tol * uscale, single)
+        if changed:
+            rounds += 1
+            seen[sets.key()] = seen.get(sets.key(), 0) + 1
+            if seen[sets.key()] > 2 and sets.demote():
+                # they cycle one at a time too: the faces that changed twice keep the
+                # penalty contact from now on (at a junction, ties that two closed faces
+                # make redundant for the third)
+                seen, single = {}, False
+                log.debug("joints: step %d: %d faces keep the penalty contact", step,
+                          int(sets.penalty.sum()))
+            elif rounds > MAX_ROUNDS or seen[sets.key()] > 2:
+                cycle = (f"; the crack faces' contact sets changed {rounds - 1} times"
+                         if rounds > MAX_ROUNDS else
+                         "; the crack faces' contact sets cycle, changed one at a time too")
+                break
+            # sets met before: from them on, one face at a time
+            single = single or seen.get(sets.key(), 0) > 1
+            log.debug("joints: step %d: %d faces change their contact sets", step, changed)
+            since, project = 0, True
+            now = state.at(u, tied, sets)
             continue
         over = yield_excess(laws, start, sol, tied)
         if (over > tol).any():
@@ -235,11 +275,14 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
             # the first one's softening would unload, and Newton then finds no way back)
             worst = int(np.argmax(over))
             tied[worst] = False
-            yield_weights(laws, sol.lam_n, np.arange(len(tied)) == worst)
-            since, negative = 0, None  # an overloaded tie's determinant says nothing
+            yields = np.arange(len(tied)) == worst
+            yield_weights(laws, sol.lam_n, yields)
+            sets.released(laws, yields, sol.lam_n, sol.slip_t)
+            # an overloaded tie's determinant says nothing; the sets' count starts again
+            since, negative, rounds, seen, single = 0, None, 0, {}, False
             log.debug("joints: step %d: a tie yields (%d past the law)", step,
                       int((over > tol).sum()))
-            now = state.at(u, tied)
+            now = state.at(u, tied, sets)
             continue
         if sign < 0:
             raise ConvergenceError(
@@ -248,14 +291,16 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
                 f"converged state): no neighbouring equilibrium follows the curve, and a "
                 f"jump would not be the curve; use smaller steps before it or an "
                 f"indirect control", history, Failure.DIVERGED)
+        contact_tractions(sets, laws, now.p, now.out, sol)
         finish(laws, start, ps, sol, now.p, now.out, tied)
+        sets.mark(ps.state)
         ps.u = u.copy()
         return sol, it
     snap = "" if negative is None else (
         f"; the pair system's determinant turned negative at iteration {negative}: the "
         f"curve snaps back under the scene's control")
     raise ConvergenceError(f"step {step} (factor {factor:.6g}): the softening joints did not "
-                           f"converge in {it} Newton iterations{snap}", history,
+                           f"converge in {it} Newton iterations{snap}{cycle}", history,
                            Failure.MAX_CYCLES)
 
 
@@ -308,18 +353,47 @@ class Linearised:
     held: np.ndarray
     offset: np.ndarray
 
-    def at(self, u, tied) -> Evaluation:
+    def ties(self, tied: np.ndarray, sets: FaceSets | None) -> Ties:
+        """The linear solve's ties and slipping forces: the tied pairs', and the closed
+        faces' of ``sets`` (:mod:`.face_contact`)."""
+        if sets is None:
+            return Ties((tied, tied, self.offset), None, None)
+        return Ties((tied | sets.closed, tied | sets.stick,
+                     np.where(sets.stick, sets.ref, self.offset)),
+                    sets.slip, sets.gain(self.laws))
+
+    def at(self, u, tied, sets: FaceSets | None = None) -> Evaluation:
         """The spring pairs at ``u``: the law's tractions and tangents there, and the norm
         of the forces left out of equilibrium on the free tie groups (the springs' forces
-        from the law; Newton's direction descends on it)."""
+        from the law, the slipping faces' from their normal forces; Newton's direction
+        descends on it). ``sets``: the faces' contact sets (:mod:`.face_contact`); None:
+        their contact a penalty (:mod:`.face_law`)."""
         p = np.flatnonzero(~tied)
         B = jump_operator(self.prob, ~tied)
         w = B @ u
-        out, D = law_at(self.laws, self.start, self.kn, self.ks, p, w[0::2], w[1::2])
+        w_n, w_t = w[0::2], w[1::2]
+        extend = False if sets is None else ~sets.penalty[p]
+        out, D = law_at(self.laws, self.start, self.kn, self.ks, p, w_n, w_t, extend)
+        ties = self.ties(tied, sets)
+        if sets is not None and sets.closed.any():
+            c = sets.closed[p]
+            out[c], D[c] = closed_shear(self.laws, self.start, self.kn, p[c], w_t[c])
         R = self.prob.S @ u + self.r0 + B.T @ (np.repeat(self.laws.area[p], 2) *
                                                out[:, :2].ravel())
-        free = self.prob.free_residual(tied, tied, self.offset, self.held, R)
+        if ties.slip is not None:
+            R = slipping_forces(self.prob, *ties.pattern, ties.slip, ties.gain, R)
+        free = self.prob.free_residual(*ties.pattern, self.held, R)
         return Evaluation(float(np.sqrt(free @ free)), p, B, out, D)
+
+
+@dataclass(frozen=True)
+class Ties:
+    """What a linear solve ties (``pattern``: the normals, the tangents and their offsets)
+    and the slipping faces with their gains (None: none)."""
+
+    pattern: tuple
+    slip: np.ndarray | None
+    gain: np.ndarray | None
 
 
 @dataclass(frozen=True)

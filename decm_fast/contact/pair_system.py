@@ -252,3 +252,37 @@ def platen_triplets(at_pairs: np.ndarray, own: np.ndarray) -> tuple:
     cols_ = np.concatenate([np.tile(cols, n_p), np.repeat(pairs, k), np.tile(cols, k)])
     return rows, cols_, np.concatenate([at_pairs.ravel(), at_pairs.ravel(), own.ravel()])
 
+
+
+def slip_coupling(pairs, at, bt, n: int, forces, closed, slip, gain) -> tuple:
+    """``N`` (n x k) placing each of the ``k`` slipping pairs' tangential forces on its
+    pair DOFs (+ on b at ``bt``, - on a at ``at``), and ``D L``: the rows of the tie-force
+    operator ``forces`` of those pairs' normal ties, times the pair's sign and ``gain``,
+    so that ``f = D L (S u + r0 - N f)`` is each slipping force at ``gain`` times its
+    normal force."""
+    p = np.flatnonzero(slip)
+    k = len(p)
+    N = sp.csr_matrix((np.concatenate([np.ones(k), -np.ones(k)]),
+                       (np.concatenate([bt[p], at[p]]), np.tile(np.arange(k), 2))),
+                      shape=(n, k))
+    row = np.cumsum(closed) - 1  # each closed pair's normal tie
+    return N, sp.diags(gain[p] * pairs.sign[p]) @ forces[row[p]]
+
+
+def coupled_matrix(G, S, N, DL, sparse: bool, symmetric: bool = False):
+    """The pair system in the free tie groups (``G`` summing each one's DOFs) and the
+    slipping forces ``f`` of :func:`slip_coupling`:
+
+        [ G S G^T       -G N     ]
+        [ -D L S G^T   I + D L N ]
+
+    (the groups' equilibrium, and ``f = D L (S u + r0 - N f)``); sparse or dense as
+    ``S``, which need not be ``symmetric`` (a dense symmetric S: ``S G^T`` as ``(G S)^T``,
+    the contact Newton settle's products, whose round-off its pinned runs were made with)."""
+    k = N.shape[1]
+    if sparse:
+        return sp.bmat([[(G @ S @ G.T).tocsr(), -(G @ N)],
+                        [-(DL @ S @ G.T), sp.identity(k) + DL @ N]], format="csc")
+    SG = np.asarray(G @ S).T if symmetric else np.asarray(G @ np.asarray(S).T).T  # S G^T
+    return np.block([[np.asarray(G @ SG), -(G @ N).toarray()],
+                     [-np.asarray(DL @ SG), np.eye(k) + (DL @ N).toarray()]])

@@ -29,7 +29,13 @@ from ..solvers import Update, make_solver
 from ..solvers.factorization import factorize_any, factorize_lu
 from .laws import BONDED, OPEN, SLIP, STICK
 from .pair_laws import PairLaws
-from .pair_system import BorderedPairSystem, lu_solve_signed, platen_triplets
+from .pair_system import (
+    BorderedPairSystem,
+    coupled_matrix,
+    lu_solve_signed,
+    platen_triplets,
+    slip_coupling,
+)
 from .ties import bonded_groups, rank_within, tie_force_operator, tie_groups
 
 CONDENSE_BLOCK = 256  # pair DOFs condensed per batch of structural solves
@@ -289,9 +295,7 @@ class PairProblem:
         if gain is not None and slip.any():
             if spring > 0.0:  # S + k N N^T, r0 - k N ref over the slipping pairs
                 p = np.flatnonzero(slip)
-                N = sp.csr_matrix((np.concatenate([np.ones(len(p)), -np.ones(len(p))]),
-                                   (np.concatenate([self.bt[p], self.at[p]]),
-                                    np.tile(np.arange(len(p)), 2))), shape=(n, len(p)))
+                N, _ = slip_coupling(self.pairs, self.at, self.bt, n, forces, closed, slip, gain)
                 NN = spring * (N @ N.T)
                 S = S + NN if self.sparse else S + NN.toarray()
                 r0 = r0 - spring * (N @ offset_t[p])
@@ -327,46 +331,61 @@ class PairProblem:
         return PairSolution(u, lam_n, lam_t, gap, slip_t)
 
     def solve_linear(self, closed, tied_t, offset_t, S_add, r_add, r0, held,
-                     control=None) -> tuple[PairSolution | None, int]:
+                     control=None, slip=None, gain=None) -> tuple[PairSolution | None, int]:
         """The pairs with the given ties (``closed``: normal, ``tied_t``: tangent, at
         ``offset_t``) and a linear law on the others, ``S_add`` (sparse) and ``r_add`` added
-        to ``S`` and ``r0``: a Newton iteration of the softening settle (:mod:`.joints`).
-        By LU (a softening tangent is indefinite, non-symmetric with non-associated flow).
+        to ``S`` and ``r0``: a Newton iteration of the softening settle (:mod:`.joints`), by
+        LU (a softening tangent is indefinite, non-symmetric with non-associated flow).
         Returns the solution (None where singular) and the sign of the reduced system's
         determinant (0 where singular): negative past a limit point of the structure.
-
-        ``control = (dr0, dheld, pick)``: the load factor an unknown too (:mod:`.opening`),
-        ``r0`` and ``held`` changing by ``dr0``, ``dheld`` per unit factor; ``pick(u, du)``
-        gives the factor's change (``PairSolution.dfactor``) from the solution at this
-        factor and its rate (one LU, two right-hand sides)."""
+        ``slip`` (closed pairs with a free tangent) and ``gain``: their tangential forces on
+        b also ``gain`` times their normal forces, unknowns of the same system
+        (:func:`~.pair_system.coupled_matrix`). ``control = (dr0, dheld, pick)``: the load
+        factor an unknown too (:mod:`.opening`), ``r0`` and ``held`` changing by ``dr0``,
+        ``dheld`` per unit factor; ``pick(u, du)`` gives the factor's change
+        (``PairSolution.dfactor``) from the solution and its rate (two right-hand sides)."""
         root, off, forces = self._pattern(closed, tied_t, offset_t)
         S = self.S + S_add if self.sparse else self.S + S_add.toarray()
         r0 = r0 + r_add
         T, m, c0, free, G = self._free_groups(root, off, held)
-        Sc = S @ c0 + r0
-        A = (G @ S @ G.T).tocsc() if self.sparse else np.asarray(G @ np.asarray(G @ S).T).T
-        rhs, dfactor = -(G @ Sc), 0.0
+        coupled = slip is not None and bool(slip.any())
+        if coupled:
+            N, DL = slip_coupling(self.pairs, self.at, self.bt, self.n, forces, closed, slip,
+                                  gain)
+            A = coupled_matrix(G, S, N, DL, self.sparse)
+        else:
+            N, DL = sp.csr_matrix((self.n, 0)), sp.csr_matrix((0, self.n))
+            A = (G @ S @ G.T).tocsc() if self.sparse else np.asarray(G @ np.asarray(G @ S).T).T
+
+        def right(v):  # the system's right-hand side for the net force v
+            return np.concatenate([-(G @ v), DL @ v]) if coupled else -(G @ v)
+        rhs, dfactor = right(S @ c0 + r0), 0.0
         if control is not None:  # the rate's right-hand side: the held values' rate lifted
             dr0, dheld, pick = control
             dc0 = np.zeros(m)
             dc0[T[self.held]] = dheld[self.held]  # a group's held DOFs share one value
             dc0 = dc0[T]
-            rhs = np.column_stack([rhs, -(G @ (S @ dc0 + dr0))])
+            rhs = np.column_stack([rhs, right(S @ dc0 + dr0)])
         try:
             x, sign = lu_solve_signed(A, rhs)
         except SingularMatrixError:
             return None, 0
-        u = G.T @ (x if control is None else x[:, 0]) + c0
-        if control is not None:
-            du = G.T @ x[:, 1] + dc0
+        nf = len(free)
+        if control is None:
+            u, f = G.T @ x[:nf] + c0, x[nf:]
+        else:  # the solution at this factor, moved along its rate by the factor's change
+            u, f = G.T @ x[:nf, 0] + c0, x[nf:, 0]
+            du = G.T @ x[:nf, 1] + dc0
             dfactor = pick(u, du)
-            u, r0 = u + dfactor * du, r0 + dfactor * dr0
+            u, f, r0 = u + dfactor * du, f + dfactor * x[nf:, 1], r0 + dfactor * dr0
         if not np.isfinite(u).all():  # an LU of a nearly singular system
             return None, 0
-        lam = forces @ (S @ u + r0)
+        lam = forces @ (S @ u + r0 - N @ f)
         n_closed, lam_n, lam_t = int(closed.sum()), np.zeros(len(closed)), np.zeros(len(closed))
         lam_n[closed] = lam[:n_closed] * self.pairs.sign[closed]
         lam_t[tied_t] = lam[n_closed:]
+        if coupled:
+            lam_t[slip] = f
         return PairSolution(u, lam_n, lam_t, self.pairs.sign * (u[self.bn] - u[self.an]),
                             u[self.bt] - u[self.at], dfactor), sign
 
@@ -375,6 +394,10 @@ class PairProblem:
         root, off, _ = self._pattern(closed, tied_t, offset_t)
         T, m, known, _ = self._groups(root, off, held)
         return np.bincount(T, weights=R, minlength=m)[~known]
+
+    def tie_forces(self, closed, tied_t, offset_t) -> sp.csr_matrix:
+        """The ties' forces (normals, then tangents) from the net forces, as an operator."""
+        return self._pattern(closed, tied_t, offset_t)[2]
 
     def _pattern(self, closed, tied_t, offset_t):
         """The ties of the given sets: each position's root and offset, and the operator
@@ -432,40 +455,17 @@ class PairProblem:
 
     def _coupled_solve(self, root, off, r0, held, forces, closed, slip, gain, S):
         """The displacements and the slipping forces ``f = gain lam_n`` together: (u, f) of
-        the slipping pairs, or None where the system is singular.
-
-        With ``Gf`` summing the positions of each free tie group, ``c0`` the displacements
-        the known groups and the offsets give, ``N`` placing each slipping force on its
-        pair's tangential DOFs (+ on b, - on a) and ``L`` the rows of the tie-force operator
-        of the slipping pairs' normal ties (times the pair's sign and ``gain``: ``D L``),
-
-            [ Gf S Gf^T       -Gf N     ] [v]   [ -Gf (S c0 + r0) ]
-            [ -D L S Gf^T   I + D L N   ] [f] = [  D L (S c0 + r0) ]
-
-        the equilibrium of the groups and ``f = D L (S u + r0 - N f)``. It is factorized
-        anew for every pattern and set of gains (a Newton iteration's system). ``S``: the
-        pairs' S, or S with the springs of :meth:`solve`."""
-        n = self.n
+        the slipping pairs, or None where the system is singular. With ``c0`` the
+        displacements the known groups and the offsets give, the system of
+        :func:`~.pair_system.coupled_matrix` and the right-hand side ``[-G (S c0 + r0),
+        D L (S c0 + r0)]``, factorized anew for every pattern and set of gains (a Newton
+        iteration's system). ``S``: the pairs' S, or S with the springs of :meth:`solve`."""
         _, _, c0, free, G = self._free_groups(root, off, held)
-        p = np.flatnonzero(slip)
-        k = len(p)
-        N = sp.csr_matrix((np.concatenate([np.ones(k), -np.ones(k)]),
-                           (np.concatenate([self.bt[p], self.at[p]]), np.tile(np.arange(k), 2))),
-                          shape=(n, k))
-        row = np.cumsum(closed) - 1  # each closed pair's normal tie
-        DL = sp.diags(gain[p] * self.pairs.sign[p]) @ forces[row[p]]
+        N, DL = slip_coupling(self.pairs, self.at, self.bt, self.n, forces, closed, slip, gain)
         Sc = S @ c0 + r0
-        if self.sparse:
-            A_ff = (G @ S @ G.T).tocsr()
-            M = sp.bmat([[A_ff, -(G @ N)],
-                         [-(DL @ S @ G.T), sp.identity(k) + DL @ N]], format="csc")
-        else:
-            SG = np.asarray(G @ S).T  # S Gf^T (S is symmetric), dense
-            M = np.block([[np.asarray(G @ SG), -(G @ N).toarray()],
-                          [-np.asarray(DL @ SG), np.eye(k) + (DL @ N).toarray()]])
         rhs = np.concatenate([-(G @ Sc), DL @ Sc])
         try:
-            x = factorize_lu(M)(rhs)
+            x = factorize_lu(coupled_matrix(G, S, N, DL, self.sparse, symmetric=True))(rhs)
         except SingularMatrixError:
             return None
         if not np.isfinite(x).all():

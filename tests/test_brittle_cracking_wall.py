@@ -1,0 +1,56 @@
+"""A wall of brittle joints whose bricks crack, pushed until its bed joint slides: the
+softening settle solves the closed faces' slipping forces with their normal forces
+(``decm_fast/contact/face_contact.py``).
+
+The Eindhoven wall J4D of ``bench/scenes/eindhoven_J4D_cracking.toml`` (bricks that crack
+anywhere with cohesive faces) with brittle Mohr-Coulomb joints instead of softening ones
+(no ``G_F``, ``G_F_II``, joint stiffness or residual friction), a 50 mm mesh, pushed
+sideways to 0.3 mm in six steps under its 29.7 kN. Its joints break in a cascade and the
+wall then slides on a bed joint at the friction limit, mu N = 0.75 x 29.7 kN. With the
+faces' contact a penalty (before), the released pairs slipping at the friction limit had no
+shear stiffness in the Newton step, which slid them past the stick band: the run stopped in
+step 4 (past factor 0.516, the step cut to 1/64); on the 30 mm mesh to 1 mm in 20 steps it
+stopped in step 5 and now runs all 20 steps at mu N (374 s).
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+import decm_fast as d
+
+SCENE = Path(__file__).parent.parent / "bench" / "scenes" / "eindhoven_J4D_cracking.toml"
+SOFTENING_KEYS = ("G_F", "G_F_II", "stiffness", "residual_friction")
+
+
+def brittle_wall(tmp_path: Path) -> d.Scene:
+    """The scene's text with the joints' softening keys taken out, the steps and the push
+    of the module docstring, the direct displacement control."""
+    lines, section = [], None
+    for line in SCENE.read_text().splitlines():
+        if line.startswith("["):
+            section = line.strip()
+        key = line.split("=")[0].strip()
+        if section == "[masonry]" and key in SOFTENING_KEYS:
+            continue
+        if section == "[steps]" and key == "control":
+            continue
+        lines.append({"count = 3000": "count = 6", "value = { x = 4.0e-3 }":
+                      "value = { x = 3.0e-4 }", "size = 0.03": "size = 0.05"}.get(line, line))
+    path = tmp_path / "brittle_J4D_cracking.toml"
+    path.write_text("\n".join(lines))
+    return d.load_scene(path)
+
+
+def test_a_brittle_wall_whose_bricks_crack_slides_at_the_friction_limit(tmp_path):
+    scene = brittle_wall(tmp_path)
+    assert scene.interfaces and all(i.G_F is None for i in scene.interfaces)  # brittle
+    res = d.solve(scene)
+    H = np.abs(res.load_curve().load)
+    assert len(H) == 6  # every step
+    mu_N = 0.75 * 29.7e3
+    assert H.max() <= mu_N * (1 + 1e-3)  # no more than friction once the joints broke
+    # it slides at mu N from the third step on (measured 22.28, 22.28, 22.27 kN; 17.2 and
+    # 21.3 kN before, while the joints break)
+    assert np.abs(H[2:] - mu_N).max() < 1e-3 * mu_N
+    assert H[0] < H[1] < H[2]
