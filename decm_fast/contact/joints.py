@@ -14,12 +14,11 @@ element factorization is kept between iterations and load steps). Each pair is e
   largest diagonal entry of S over its area (so the elastic part of its jump is under
   1/PENALTY of its elements' own displacement): its tractions are the return mapping of
   the law (``kernels/joints.py``) at its jumps, from the history of the step's start.
-- **a closed face** (a crack face or contact pair in compression): a penalty contact
-  with Coulomb friction (:mod:`.face_law`); where a solve with it does not converge, the
-  same solve again with exact contact (:mod:`.face_contact`: its normal tied, its tangent
-  tied where it sticks or its force ``mu lam_n`` of its own normal force where it slips,
-  in the same linear solve, its cohesive shear a spring), before the step is cut. The
-  opening control keeps the penalty contact.
+- **a closed face** (a crack face or contact pair in compression): its normal tied, its
+  tangent tied where it sticks or its force ``mu lam_n`` of its own normal force where it
+  slips, in the same linear solve; its cohesive shear a spring (:mod:`.face_contact`:
+  the faces' contact sets, changed once the springs have converged). The opening control
+  keeps the penalty contact of :mod:`.face_law` for faces.
 
 One Newton iteration linearises every spring at the current jumps (its tangent, by
 central differences of the return mapping) and solves the pair system with those springs
@@ -153,19 +152,7 @@ def settle_joints(prob: PairProblem, ps, step: int, factor: float, history: Cont
     while True:
         target = min(at + length, factor) if cuts else factor
         try:
-            try:
-                sol, it = settle_at(prob, ps, laws, step, target, history, tol, max_cycles)
-            except ConvergenceError as e:
-                if e.reason != Failure.MAX_CYCLES:
-                    raise
-                # the faces' penalty contact did not converge: their exact contact from
-                # the same start (face_contact.py), before the step is cut
-                snapped = snapped or "snaps back" in str(e)
-                total += MAX_ITER
-                log.info("joints: step %d: the faces' exact contact at factor %.6g", step,
-                         target)
-                sol, it = settle_at(prob, ps, laws, step, target, history, tol, max_cycles,
-                                    exact=True)
+            sol, it = settle_at(prob, ps, laws, step, target, history, tol, max_cycles)
         except ConvergenceError as e:
             if e.reason != Failure.MAX_CYCLES:
                 raise
@@ -193,11 +180,10 @@ def settle_joints(prob: PairProblem, ps, step: int, factor: float, history: Cont
 
 
 def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
-              history: ContactHistory, tol: float, max_cycles: int,
-              exact: bool = False) -> tuple[PairSolution, int]:
+              history: ContactHistory, tol: float,
+              max_cycles: int) -> tuple[PairSolution, int]:
     """One Newton solve of the softening pairs at ``factor`` from the history of the last
-    factor settled (:func:`settle_joints`); ``exact``: the faces' exact contact
-    (:mod:`.face_contact`), else their penalty contact (:mod:`.face_law`)."""
+    factor settled (:func:`settle_joints`)."""
     r0, held = prob.r0(factor), prob.held_values(factor)
     start = laws.history()
     kn, ks = spring_stiffness(prob, laws)
@@ -211,8 +197,7 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
     negative = None  # the first iteration of these ties whose determinant was negative
     state = Linearised(prob, laws, start, kn, ks, r0, held, offset)
     sets = FaceSets.start(laws, start, ps.state, tied, prob.pairs.sign * (u[prob.bn] -
-                                                                           u[prob.an])) \
-        if exact else None
+                                                                           u[prob.an]))
     now = state.at(u, tied, sets)
     it, since, rounds, seen, project, single, cycle = 0, 0, 0, {}, False, False, ""
     # the iterations are capped per pattern of ties: each release starts the count again
@@ -256,13 +241,12 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
         history.gaps.append(merit / fscale)
         log.debug("joints: step %d, iteration %d: residual %.3g, step %.3g, %d tied, %d "
                   "closed, det %+d", step, it, merit / fscale, alpha, int(tied.sum()),
-                  0 if sets is None else int(sets.closed.sum()), sign)
+                  int(sets.closed.sum()), sign)
         if alpha < 1.0 or merit > tol * fscale:
             continue
         uscale = max(float(np.abs(u).max(initial=0.0)), 1e-300)
-        changed = 0 if sets is None else sets.update(
-            laws, sol.gap, sol.slip_t, sol.lam_n, sol.lam_t, ~tied, tol * fscale,
-            tol * uscale, single)
+        changed = sets.update(laws, sol.gap, sol.slip_t, sol.lam_n, sol.lam_t, ~tied,
+                              tol * fscale, tol * uscale, single)
         if changed:
             rounds += 1
             seen[sets.key()] = seen.get(sets.key(), 0) + 1
@@ -293,8 +277,7 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
             tied[worst] = False
             yields = np.arange(len(tied)) == worst
             yield_weights(laws, sol.lam_n, yields)
-            if sets is not None:
-                sets.released(laws, yields, sol.lam_n, sol.slip_t)
+            sets.released(laws, yields, sol.lam_n, sol.slip_t)
             # an overloaded tie's determinant says nothing; the sets' count starts again
             since, negative, rounds, seen, single = 0, None, 0, {}, False
             log.debug("joints: step %d: a tie yields (%d past the law)", step,
@@ -308,11 +291,9 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
                 f"converged state): no neighbouring equilibrium follows the curve, and a "
                 f"jump would not be the curve; use smaller steps before it or an "
                 f"indirect control", history, Failure.DIVERGED)
-        if sets is not None:
-            contact_tractions(sets, laws, now.p, now.out, sol)
+        contact_tractions(sets, laws, now.p, now.out, sol)
         finish(laws, start, ps, sol, now.p, now.out, tied)
-        if sets is not None:
-            sets.mark(ps.state)
+        sets.mark(ps.state)
         ps.u = u.copy()
         return sol, it
     snap = "" if negative is None else (
