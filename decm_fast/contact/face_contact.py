@@ -31,7 +31,12 @@ stick band to slip the other way: the Eindhoven wall J4D with brittle joints and
 bricks stopped in step 5 of 20 (to 1 mm); with the slipping forces solved with their
 normal forces it runs to 1 mm at mu N. A face that had softened (its secant 3e4 times
 softer than the penalty) and that a step closed was linearised on its open side and
-overshot into the penalty; on the tied normal it meets no kink. The opening control
+overshot into the penalty; on the tied normal it meets no kink. Its cost: a wall whose
+brittle joints the penalty settled (the coarse mid-brick wall, six steps, its scene check
+taken out) takes 344-433
+Newton iterations a step against 13-16, its sets changing and cycling; taking it only where
+the penalty did not converge left the 20-step wall stopping in step 12 (the penalty's
+field there moved 506 m). The opening control
 (:mod:`.opening`) keeps the penalty contact: a closed face does not move at all, and the
 control lost its grip on a cohesive bar whose faces closed.
 """
