@@ -92,7 +92,7 @@ class FaceSets:
                    np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64),
                    start["wp_t"].copy(), closed | tied)
 
-    def released(self, laws: PairLaws, yields: np.ndarray, lam_n, slip_t) -> None:
+    def released(self, laws: PairLaws, yields: np.ndarray, lam_n) -> None:
         """Faces whose ties ``yields`` (a mask) leave: those in compression (``lam_n`` > 0,
         their ties' normal force) closed, sticking where the step started (the cone then
         makes them slip); the others open."""

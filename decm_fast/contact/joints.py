@@ -277,7 +277,7 @@ def settle_at(prob: PairProblem, ps, laws: PairLaws, step: int, factor: float,
             tied[worst] = False
             yields = np.arange(len(tied)) == worst
             yield_weights(laws, sol.lam_n, yields)
-            sets.released(laws, yields, sol.lam_n, sol.slip_t)
+            sets.released(laws, yields, sol.lam_n)
             # an overloaded tie's determinant says nothing; the sets' count starts again
             since, negative, rounds, seen, single = 0, None, 0, {}, False
             log.debug("joints: step %d: a tie yields (%d past the law)", step,
