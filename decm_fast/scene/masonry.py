@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 from .boundary import Interface
 from .domain import ElementOverride, Elements, Grid
 from .spec import Scene
-from .values import MISSING_VALUE, SceneError, choice, integer, number, string
+from .values import SceneError, choice, integer, number, string
 
 BONDS = ("running",)
 
@@ -109,13 +109,6 @@ class Masonry:
                 self.brick_crack.interface(sides=[((0, 0), (0, 1))])
             except SceneError as e:
                 raise e.under("brick_crack") from None
-            if self.G_F is None:
-                raise SceneError("G_F", MISSING_VALUE, "is required by brick_crack: a "
-                                 "softening brick crack makes the joints' Newton settle take "
-                                 "the wall's brittle joints too, which break one tie at a "
-                                 "time, a Newton solve or more each, and do not converge on "
-                                 "a wall; give the joints G_F (Lourenco-Rots), or leave "
-                                 "brick_crack out")
 
     @property
     def columns(self) -> int:
