@@ -211,10 +211,20 @@ def permutation_sign(p: np.ndarray) -> int:
     return -1 if (len(p) - cycles) % 2 else 1
 
 
+REFINEMENTS = 2  # iterative refinement steps of a pair system's LU solve
+
+
 def lu_solve_signed(A, b) -> tuple[np.ndarray, int]:
     """``A^-1 b`` by LU, and the sign of ``det A`` (from U's diagonal and the
     permutations; 0 where a pivot is at round-off, :data:`ROUNDOFF_PIVOT` of the largest);
-    raises :class:`SingularMatrixError` on a zero pivot."""
+    raises :class:`SingularMatrixError` on a zero pivot.
+
+    The solution is refined (:data:`REFINEMENTS` steps, each kept only where it lowers the
+    residual): the softening settle solves for the whole displacement, not its change, and
+    a yielded rigid pair's penalty spring (1e3 times S's largest diagonal) makes the LU's
+    backward error, eps |A| |x|, a force of 0.1-0.3 N on the Eindhoven walls, above their
+    tolerance (1e-8 of 9e6 N): Newton's iterations then stalled there. The residual ``b -
+    A x`` from the sparse product is exact to eps |A_ij x_j|, a thousandth of that."""
     if sp.issparse(A):
         try:
             lu = spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A")
@@ -222,22 +232,45 @@ def lu_solve_signed(A, b) -> tuple[np.ndarray, int]:
             raise SingularMatrixError(str(e)) from None
         d = lu.U.diagonal()
         sign = permutation_sign(lu.perm_r) * permutation_sign(lu.perm_c)
-        x = lu.solve(b)
+        solve = lu.solve
     else:
         if not len(b):
             return np.zeros(np.shape(b)), 1
         lu, piv = sla.lu_factor(np.asarray(A), check_finite=False)
         d = np.diag(lu)
         sign = -1 if int((piv != np.arange(len(piv))).sum()) % 2 else 1
-        x = sla.lu_solve((lu, piv), b, check_finite=False)
+
+        def solve(v):
+            return sla.lu_solve((lu, piv), v, check_finite=False)
     if (d == 0).any():
         raise SingularMatrixError("a zero pivot in the softening pair system")
+    x = refined(A, b, solve)
     if (np.abs(d) <= ROUNDOFF_PIVOT * np.abs(d).max()).any():
         # a pivot at round-off is a zero whose sign is noise (a prism between frictional
         # platens at rest has one: -1.7e-5 against pivots of 1e10), so the determinant's
         # sign says nothing of a limit point
         return x, 0
     return x, sign * (-1 if int((d < 0).sum()) % 2 else 1)
+
+
+def refined(A, b, solve) -> np.ndarray:
+    """``solve(b)`` improved by iterative refinement with the LU's ``solve``; a step that
+    does not lower the residual's norm (per right-hand side) is not taken."""
+    x = solve(b)
+    r = b - A @ x
+    norm = np.linalg.norm(r, axis=0)
+    for _ in range(REFINEMENTS):
+        if not np.isfinite(x).all() or not norm.any():
+            break
+        x_new = x + solve(r)
+        r_new = b - A @ x_new
+        better = np.linalg.norm(r_new, axis=0) < norm
+        if not better.any():
+            break
+        x = np.where(better, x_new, x)
+        r = np.where(better, r_new, r)
+        norm = np.linalg.norm(r, axis=0)
+    return x
 
 
 def platen_triplets(at_pairs: np.ndarray, own: np.ndarray) -> tuple:
