@@ -345,3 +345,58 @@ def test_the_determinant_sign_is_undetermined_at_a_round_off_pivot():
     assert sign == 0 and np.allclose(A @ x, 1.0)
     assert lu_solve_signed(np.diag([1e10, -2e10, 3e10]), np.ones(3))[1] == -1
     assert lu_solve_signed(np.diag([1e10, 2e10, 3e0]), np.ones(3))[1] == 1
+
+
+def test_the_pair_system_solve_is_refined_where_its_lu_loses_accuracy():
+    # Wilkinson's matrix: partial pivoting's growth 2^(n-1) makes the LU's backward error
+    # large; refined, the solve meets its system to round-off. The softening settle solves
+    # for the whole displacement, and on the Eindhoven wall J6D a yielded rigid pair's
+    # penalty spring left 0.1-0.3 N unmet, above its tolerance: Newton stalled there
+    import scipy.linalg as sla
+
+    from decm_fast.contact.pair_system import lu_solve_signed
+
+    n = 45
+    A = np.eye(n) - np.tril(np.ones((n, n)), -1)
+    A[:, -1] = 1.0
+    b = A @ np.linspace(1.0, 2.0, n)
+    plain = sla.lu_solve(sla.lu_factor(A), b)
+    x, _ = lu_solve_signed(A, b)
+    assert np.abs(b - A @ plain).max() > 1e-4  # measured 2.3e-3
+    assert np.abs(b - A @ x).max() < 1e-12  # measured 7e-15
+    assert np.allclose(x, np.linspace(1.0, 2.0, n), atol=1e-12)
+
+
+def kernel_law(k1, wpn, wn, wt=0.0, k2=0.0, wpt=0.0):
+    """One J6D joint (k_n = 82 N/mm^3, k_s = 36 N/mm^3, f_t = 0.16 MPa, G_F = 12 N/m, c =
+    0.224 MPa, G_F_II = 50 N/m, tan phi = 0.75) by the kernel: tractions and history,
+    tangent."""
+    from decm_fast.contact.softening import CURVES
+    from decm_fast.kernels import joint_tractions
+
+    def a(v, t=float):
+        return np.array([v], dtype=t)
+    out, tan = np.zeros((1, 6)), np.zeros((1, 4))
+    joint_tractions(a(CURVES["exponential"], np.int64), a(0.16e6), a(12.0), a(0.224e6),
+                    a(50.0), a(0.75), a(0.75), a(82e9), a(36e9), a(k1), a(k2), a(wpn),
+                    a(wpt), a(wn), a(wt), out, tan)
+    return out[0], tan[0]
+
+
+@pytest.mark.parametrize("inside", [0.3, 0.01])
+def test_a_compliant_joint_just_inside_its_softened_surface_takes_the_elastic_tangent(inside):
+    # softened in tension, then a jump within the difference step (1e-6 G_F / f_t) of its
+    # surface: elastic there, and Newton's tangent must say so. A difference across the
+    # surface averaged both branches (2.3e10 N/m^3 at 0.3 of the step, the softening one at
+    # 0.01), and J6D's Newton iterations converged at a rate of 0.9995 near its peak
+    out, _ = kernel_law(0.0, 0.0, 3 * 0.16e6 / 82e9)
+    k1, wpn, sigma = out[2], out[4], out[0]
+    at = wpn + sigma / 82e9  # the jump that reaches the softened surface again
+    h = 1e-6 * 12.0 / 0.16e6
+    o, t = kernel_law(k1, wpn, at - inside * h)
+    assert o[2] == k1  # elastic: no softening
+    assert np.array_equal(t, [82e9, 0.0, 0.0, 36e9])
+    o, t = kernel_law(k1, wpn, at + inside * h)  # just outside: it softens
+    assert o[2] > k1 and t[0] < 0.0
+    assert t[0] == pytest.approx((o[0] - kernel_law(k1, wpn, at + 2 * inside * h)[0][0]) /
+                                 (-inside * h), rel=1e-3)

@@ -91,3 +91,27 @@ def test_the_control_ends_at_the_full_load():
     u, F = curve(res)
     assert u[-1] == pytest.approx(4e-4, rel=1e-12)
     assert abs(F[-1]) <= 1e-3 * FT * AREA
+
+
+def test_the_control_advances_along_the_inelastic_part_of_the_last_step():
+    # the next step's direction: the plastic opening and slip of the joints that softened
+    # (their history's change), a face's largest opening and friction slip; nothing of the
+    # elastic or tied pairs, whose jumps move back and forth as the structure loads and
+    # unloads (along them the control turned back on the wall J6D)
+    from decm_fast.contact.joints import inelastic_advance
+    from decm_fast.contact.pair_laws import FACE, JOINT, PairLaws
+
+    joints = PairLaws.uniform(3, JOINT, 0.01, f_t=1e5, G_F=10.0, kn=1e11, ks=1e11)
+    faces = PairLaws.uniform(2, FACE, 0.01, f_t=1e6, G_F=100.0)
+    laws = PairLaws.join(joints, faces)
+    start = laws.history()
+    start["wp_n"][0], start["delta_max"][3] = 1e-6, 2e-6
+    start["delta_max"][4] = np.inf  # a free face's history
+    p = np.array([0, 1, 3, 4])  # pair 2 tied
+    out = np.zeros((4, 6))
+    out[0, 4], out[0, 5] = 3e-6, -2e-6  # joint 0: plastic opening 2 um, slip -2 um
+    out[1, 4:6] = 0.0  # joint 1 elastic: its jumps moved, its plastic ones did not
+    out[2, 2], out[2, 5] = 5e-6, 1e-6  # face 3: opened 3 um further, slid 1 um
+    out[3, 2] = np.inf
+    d = inelastic_advance(laws, start, p, out)
+    assert d == pytest.approx([2e-6, -2e-6, 0, 0, 0, 0, 3e-6, 1e-6, 0, 0])

@@ -436,3 +436,21 @@ def finish(laws: PairLaws, start: dict, ps, sol: PairSolution, p: np.ndarray,
     state[f] = np.where(new[face, 0] >= 0, OPEN, np.where(soft_t[f], SLIP, STICK))
     ps.state = state
     ps.debonded = ~tied
+
+
+def inelastic_advance(laws: PairLaws, start: dict, p: np.ndarray,
+                      out: np.ndarray) -> np.ndarray:
+    """Per pair (rows ``2q``, ``2q + 1``, as the jumps), the inelastic part of a step's
+    advance, from the law's history: a joint's plastic opening and slip, a face's largest
+    opening and its friction slip; zero for the tied pairs and the elastic ones."""
+    d = np.zeros(2 * len(laws))
+    joint = laws.kind[p] == JOINT
+    q = p[joint]
+    d[2 * q] = out[joint, 4] - start["wp_n"][q]
+    d[2 * q + 1] = out[joint, 5] - start["wp_t"][q]
+    q = p[~joint]
+    cut = laws.kind[q] == FACE  # a contact pair has no opening history
+    with np.errstate(invalid="ignore"):  # a free face's opening history is inf
+        d[2 * q[cut]] = out[~joint, 2][cut] - start["delta_max"][q[cut]]
+    d[2 * q + 1] = out[~joint, 5] - start["wp_t"][q]
+    return np.where(np.isfinite(d), d, 0.0)

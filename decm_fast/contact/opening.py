@@ -8,22 +8,29 @@ solves the equilibrium of :mod:`.joints` together with Crisfield's linearised co
 
     ``c . (J u - w0) = increment``,  ``c = d / |d|``,
 
-``d`` the jumps' advance of the step before (the first step: their growth per unit load
-factor at the start, so that the load first rises). Each Newton iteration solves the pair
-system at the current factor for two right-hand sides with one LU (the residual's and the
-load's rate, :meth:`~.problem.PairProblem.solve_linear`), and the constraint, linear in
-``u``, gives the factor's change exactly. Past a limit point the factor falls while the
-jumps go on advancing along ``d``: the curve is followed through the snap-back that the
-displacement control refuses (:func:`~.joints.settle_joints`).
+``d`` the inelastic part of the jumps' advance of the step before: the plastic opening and
+slip of the joints that softened in it, the faces' largest opening and friction slip
+(:func:`~.joints.inelastic_advance`; where nothing softened, the whole advance; the first
+step: the jumps' growth per unit load factor at the start, so that the load first rises).
+Along the whole advance, which the elastic pairs' jumps share, the control turned back on
+the wall J6D: the structure unloaded and was pushed the other way, its elastic jumps still
+"advancing"; a softened pair's jump grows only by softening on. Each Newton iteration
+solves the pair system at the current factor for two right-hand sides with one LU (the
+residual's and the load's rate, :meth:`~.problem.PairProblem.solve_linear`), and the
+constraint, linear in ``u``, gives the factor's change exactly. Past a limit point the
+factor falls while the jumps go on advancing along ``d``: the curve is followed through
+the snap-back that the displacement control refuses (:func:`~.joints.settle_joints`).
 
 A step whose iterations do not converge is taken again with half the increment, down to
-1/2^:data:`~.joints.MAX_CUTS` of it; a step that would pass the full load (factor 1) is
+the floor of :class:`CrackControl` (1/:data:`STALL` of the first increment; at least
+1/2^:data:`~.joints.MAX_CUTS` of it); a step that would pass the full load (factor 1) is
 settled at the full load by the scene's own control instead, which ends the run.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,8 +38,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..errors import ConvergenceError, Failure, UnsupportedError
-from .joints import MAX_CUTS, MAX_ITER, Linearised, damped, finish, jump_operator, \
-    settle_at, spring_stiffness, springs_linear, yield_excess
+from .joints import MAX_CUTS, MAX_ITER, Linearised, damped, finish, inelastic_advance, \
+    jump_operator, settle_at, spring_stiffness, springs_linear, yield_excess
 from .face_law import yield_weights
 from .laws import ContactHistory
 from .pair_laws import CONTACT, PairLaws
@@ -230,9 +237,9 @@ def settle_opening(prob: PairProblem, ps, step: int, increment: float,
     Raises
     ------
     ConvergenceError
-        When even 1/2^MAX_CUTS of the increment does not converge, a cut would go below
-        ``floor``, or the load has no grip on the controlled jumps (every pair tied: the
-        jumps do not move).
+        When even the shortest cut does not converge (1/2^MAX_CUTS of the increment, or
+        ``floor``), a cut would go below ``floor``, or the load has no grip on the
+        controlled jumps (every pair tied: the jumps do not move).
     """
     laws = prob.laws if laws is None else laws
     if laws is None or (controlled is None and (laws.kind == CONTACT).any()):
@@ -266,7 +273,10 @@ def settle_opening(prob: PairProblem, ps, step: int, increment: float,
     u0 = ps.u.copy()
     w0 = J @ u0
     total = 0
-    for cut in range(MAX_CUTS + 1):
+    # halvings: down to the floor (a step at the largest advance may need more than the
+    # settle's MAX_CUTS), and no fewer than MAX_CUTS
+    cuts = MAX_CUTS if floor <= 0.0 else max(MAX_CUTS, math.ceil(math.log2(increment / floor)))
+    for cut in range(cuts + 1):
         advance = increment / 2 ** cut
         if advance < floor:
             raise ConvergenceError(
@@ -305,13 +315,19 @@ def settle_opening(prob: PairProblem, ps, step: int, increment: float,
                 return OpeningStep(sol, total, 1.0, float(np.linalg.norm(w - w0)))
         finish(laws, done.start, ps, done.solution, done.springs, done.out, done.tied)
         w = J @ done.u
-        ps.u, ps.factor, ps.direction = done.u.copy(), done.factor, w - w0
+        d = inelastic_advance(laws, done.start, done.springs, done.out) * \
+            np.repeat(every, 2)
+        # the next step advances the jumps of the pairs that softened in this one, along
+        # their inelastic advance; the total jumps' advance included the elastic pairs,
+        # and along it the control turned back (J6D: unloaded and pushed the wall the
+        # other way); where nothing softened, the total advance
+        ps.u, ps.factor, ps.direction = done.u.copy(), done.factor, d if d.any() else w - w0
         ps.joint_history = laws.history()
         history.per_step.append(total)
         return OpeningStep(done.solution, total, done.factor, advance)
     raise ConvergenceError(f"step {step} (opening control): the softening joints did not "
-                           f"converge even with the increment cut to 1/{2 ** MAX_CUTS} "
-                           f"({increment / 2 ** MAX_CUTS:.3g} m), from factor "
+                           f"converge even with the increment cut to 1/{2 ** cuts} "
+                           f"({increment / 2 ** cuts:.3g} m), from factor "
                            f"{ps.factor:.6g}", history, Failure.MAX_CYCLES)
 
 
