@@ -5,6 +5,7 @@ where that stops.
 
     .venv/bin/python bench/experiments/eindhoven.py            # all three walls
     .venv/bin/python bench/experiments/eindhoven.py J4D
+    .venv/bin/python bench/experiments/eindhoven.py --fast-only  # decm-fast, opening only
 
 Writes ``bench/results/eindhoven_walls.md`` (peak, the load at 4 mm against mu N, where
 the mechanism lies, iterations, seconds), ``eindhoven_<wall>_<method>.csv`` (the load
@@ -160,24 +161,31 @@ def figure(runs: list[WallRun], keep: dict, out: Path) -> None:
     fig.savefig(out, dpi=130)
 
 
-def walls_wanted(argv, doc: str) -> list[str]:
-    """The walls named on the command line (all where none), the logging set up."""
+def walls_wanted(argv, doc: str, fast: bool = False):
+    """The walls named on the command line (all where none), the logging set up; with
+    ``fast``, also whether ``--fast-only`` was given."""
     p = argparse.ArgumentParser(description=doc.split("\n")[0])
     p.add_argument("walls", nargs="*", help="of " + ", ".join(WALLS) + " (default: all)")
+    if fast:
+        p.add_argument("--fast-only", action="store_true",
+                       help="decm-fast under the opening control only: no monolithic and "
+                            "no displacement-control runs")
     a = p.parse_args(argv)
     for wall in a.walls:
         if wall not in WALLS:
             p.error(f"no wall {wall!r}; the walls: {', '.join(WALLS)}")
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    return a.walls or list(WALLS)
+    walls = a.walls or list(WALLS)
+    return (walls, a.fast_only) if fast else walls
 
 
 def main(argv=None) -> None:
     runs, keep, Ns = [], {}, {}
-    for wall in walls_wanted(argv, __doc__):
+    walls, fast_only = walls_wanted(argv, __doc__, fast=True)
+    for wall in walls:
         scene = d.load_scene(SCENES / f"eindhoven_{wall}.toml")
         Ns[wall] = pre_compression(scene)
-        for method in ("decm-fast", "monolithic"):
+        for method in ("decm-fast",) if fast_only else ("decm-fast", "monolithic"):
             r = opening_run(scene, wall, method, keep)
             runs.append(r)
             LOG.warning("%s %s: %.1f s, peak %.2f kN", wall, method, r.seconds,
@@ -187,7 +195,8 @@ def main(argv=None) -> None:
                         "u_m,F_N\n")
                 for u, F in zip(r.displacement, r.force):
                     f.write(f"{u:.9e},{F:.9e}\n")
-        runs.append(by_displacement(scene, wall))
+        if not fast_only:
+            runs.append(by_displacement(scene, wall))
     lines = ["# The TU Eindhoven shear walls (`bench/experiments/eindhoven.py`)\n",
              "`bench/scenes/eindhoven_*.toml` as they are: Lourenco & Rots' parameters as "
              "issue 28 gives them (unchecked against their tables), compliant softening "
@@ -197,7 +206,9 @@ def main(argv=None) -> None:
              "mu = 0.75). Softened: the joint pairs that opened or slipped past their law's surface at some step, and the brick cracks that yielded. Iterations:"
              " Newton iterations in all (largest per step, median). Seconds: a run that "
              "stops includes the rerun of the steps before it. **No published curve "
-             "of these tests was found as numbers**: nothing here is compared with them.\n",
+             "of these tests was found as numbers**: nothing here is compared with them."
+             + (" Run with `--fast-only`: decm-fast under the opening control only." if
+                fast_only else "") + "\n",
              "| wall | method | control | steps | peak H (kN) at (mm) | H at the end (kN) "
              "at (mm) (/ mu N) | softened pairs | iterations | seconds | stopped |",
              "|---|---|---|---|---|---|---|---|---|---|"]
