@@ -146,6 +146,13 @@ def return_map(curve, f_t, G_F, c0, G_F_II, mu0, mu_r, kn, ks, k1, k2, wpn, wpt,
     return sig0 - kn * l1, tau0 - s * ks * l2, k1 + d1, k2 + d2, wpn + l1, wpt + s * l2
 
 
+@jit(int64(types.UniTuple(float64, 6), float64, float64))
+def branch(r, wpn, wpt):
+    """Which surfaces a return mapping ``r`` flowed on from the plastic jumps ``wpn``,
+    ``wpt``: 0 none (elastic), 1 the cut-off, 2 Coulomb, 3 both."""
+    return (1 if r[4] > wpn else 0) + (2 if r[5] != wpt else 0)
+
+
 @jit(types.UniTuple(float64, 2)(float64, float64, float64, float64, float64, float64,
                                 float64, float64, int64))
 def difference(sa, ta, sb, tb, sr, tr, h, k, along):
@@ -192,9 +199,11 @@ def joint_tractions(curve, f_t, G_F, c0, G_F_II, mu0, mu_r, kn, ks, k1, k2, wpn,
                     out, tangent):
     """Per pair: ``out[p] = (sigma, tau, k1, k2, wp_n, wp_t)`` after the jumps
     (:func:`return_map`) and ``tangent[p] = (d sigma/d wn, d sigma/d wt, d tau/d wn,
-    d tau/d wt)``: the consistent one of an elastic state or one active surface
-    (:func:`single_tangent`; a trial exactly on a surface is taken as loading it); at the
-    corner, central differences of the return mapping (one-sided on a surface)."""
+    d tau/d wt)``: for a stiff (penalty) pair the consistent one of an elastic state or
+    one active surface (:func:`single_tangent`; a trial exactly on a surface is taken as
+    loading it); at the corner, and for a compliant joint, central differences of the
+    return mapping (one-sided on a surface; a compliant joint within a difference step of
+    a surface, the consistent one of the branch it is on)."""
     for p in range(len(wn)):
         c, ft, gf, cc, g2, m0, mr = curve[p], f_t[p], G_F[p], c0[p], G_F_II[p], mu0[p], mu_r[p]
         n, t, a1, a2, pn, pt = kn[p], ks[p], k1[p], k2[p], wpn[p], wpt[p]
@@ -204,34 +213,44 @@ def joint_tractions(curve, f_t, G_F, c0, G_F_II, mu0, mu_r, kn, ks, k1, k2, wpn,
         # steps of 1e-6 of the softening curves' own openings
         hn = 1e-6 * gf / ft
         ht = 1e-6 * (g2 / cc if math.isfinite(g2) and math.isfinite(cc) else gf / ft)
-        # one surface active or none: the consistent tangent, by which surfaces the return
-        # mapping used (the plastic jumps it added; on a surface within 1e-9 of the
-        # strength, elastic still, the loading one). A difference there straddles the
-        # surface wherever the jump lies within a step of it, and averages elastic and
-        # plastic: a stiff (penalty) pair's whole elastic range is below those steps, and
-        # a compliant joint just inside its softened cut-off got a tangent between kn and
-        # the softening one (J6D: Newton converged at a rate of 0.9995 near the peak)
+        # a stiff (penalty) pair's elastic range is far below those steps, and a difference
+        # across it averages elastic and plastic: there the consistent tangent, by which
+        # surfaces the return mapping used (the plastic jumps it added; on a surface within
+        # 1e-9 of the strength, elastic still, the loading one). A compliant joint keeps
+        # the differences (its elastic range is a thousand steps and more) but near a
+        # surface
+        coarse = hn > 1e-3 * ft / n or (math.isfinite(cc) and ht > 1e-3 * cc / t)
         l1, l2 = r[4] - pn, abs(r[5] - pt)
         g1, g2s = surfaces(c, ft, gf, cc, g2, m0, mr, r[0], abs(r[1]), r[2], r[3], 0.0, 0.0)
         near = 1e-9 * (ft + (cc if math.isfinite(cc) else 0.0))
         on1 = l1 > 0.0 or g1 >= -near
         on2 = l2 > 0.0 or g2s >= -near
-        if not (on1 and on2):
+        corner = on1 and on2
+        across = False
+        if corner or not coarse:
+            # the corner, or a compliant joint: one-sided differences each way; where they
+            # differ, the jump sits on a surface (a converged plastic state, at the next
+            # step's start, or a released rigid pair) and a central difference would
+            # average loading and unloading: the loading side's (the softer) is taken there
+            a = return_map(c, ft, gf, cc, g2, m0, mr, n, t, a1, a2, pn, pt, wn[p] + hn, wt[p])
+            b = return_map(c, ft, gf, cc, g2, m0, mr, n, t, a1, a2, pn, pt, wn[p] - hn, wt[p])
+            tangent[p, 0], tangent[p, 2] = difference(a[0], a[1], b[0], b[1], r[0], r[1], hn,
+                                                      n, 0)
+            now = branch(r, pn, pt)
+            across = branch(a, pn, pt) != now or branch(b, pn, pt) != now
+            a = return_map(c, ft, gf, cc, g2, m0, mr, n, t, a1, a2, pn, pt, wn[p], wt[p] + ht)
+            b = return_map(c, ft, gf, cc, g2, m0, mr, n, t, a1, a2, pn, pt, wn[p], wt[p] - ht)
+            tangent[p, 1], tangent[p, 3] = difference(a[0], a[1], b[0], b[1], r[0], r[1], ht,
+                                                      t, 1)
+            across = across or branch(a, pn, pt) != now or branch(b, pn, pt) != now
+        if not corner and (coarse or across):
+            # a stiff pair; or a compliant one within a difference step of a surface, whose
+            # steps straddle it so that even the one-sided difference mixes both branches
+            # (J6D: a joint elastic just inside its softened cut-off got a tangent between
+            # kn and the softening one, and Newton converged at a rate of 0.9995): the
+            # consistent tangent of the branch the jump is on
             mode = 1 if on1 else (2 if on2 else 0)
             d = single_tangent(c, ft, gf, cc, g2, m0, mr, n, t, a1, a2, r[0], r[1],
                                r[2] - a1, r[3] - a2, mode)
             for j in range(4):
                 tangent[p, j] = d[j]
-            continue
-        # the corner: one-sided differences each way; where they differ, the jump sits on
-        # a surface (a converged plastic state, at the next step's start, or a released
-        # rigid pair) and a central difference would average loading and unloading: the
-        # loading side's (the softer) is taken there
-        a = return_map(c, ft, gf, cc, g2, m0, mr, n, t, a1, a2, pn, pt, wn[p] + hn, wt[p])
-        b = return_map(c, ft, gf, cc, g2, m0, mr, n, t, a1, a2, pn, pt, wn[p] - hn, wt[p])
-        tangent[p, 0], tangent[p, 2] = difference(a[0], a[1], b[0], b[1], r[0], r[1], hn, n,
-                                                  0)
-        a = return_map(c, ft, gf, cc, g2, m0, mr, n, t, a1, a2, pn, pt, wn[p], wt[p] + ht)
-        b = return_map(c, ft, gf, cc, g2, m0, mr, n, t, a1, a2, pn, pt, wn[p], wt[p] - ht)
-        tangent[p, 1], tangent[p, 3] = difference(a[0], a[1], b[0], b[1], r[0], r[1], ht, t,
-                                                  1)
